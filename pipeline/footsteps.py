@@ -1,0 +1,106 @@
+"""Footstep timing, ZMP reference and swing-foot trajectory of one step transition (numpy, no robot).
+
+A step x = (x_s, y_s, x_e, y_e): the left (swing) sole starts at (x_s, y_s) and lands at (x_e, y_e), both in the
+frame of the right (support) sole, which stays at the origin. Phases, in order:
+
+    0 REST_START  double support at rest, ZMP at the middle of the initial feet        (initial_rest)
+    1 TRANSFER_IN double support, ZMP moves linearly onto the support sole            (double_support)
+    2 SWING       single support on the right sole, the left sole travels              (single_support)
+    3 TRANSFER_OUT double support, ZMP moves linearly to the middle of the new feet   (double_support)
+    4 REST_END    double support, ZMP still, the CoM comes to rest                      (final_rest)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+
+from pipeline.params import GaitParams
+
+
+class Phase(IntEnum):
+    """Phase of a control tick (stored per tick in trajectories as int8)."""
+
+    REST_START = 0
+    TRANSFER_IN = 1
+    SWING = 2
+    TRANSFER_OUT = 3
+    REST_END = 4
+
+
+@dataclass(frozen=True)
+class StepPlan:
+    """Everything planned for one step before any dynamics: per-tick arrays of length n.
+
+    Attributes:
+        t: (n,) times, s, t[0] = 0.
+        phase: (n,) :class:`Phase` codes (int8).
+        zmp_ref: (n, 2) ZMP reference, m.
+        left_sole: (n, 3) planned left (swing) sole position, m.
+        right_sole: (n, 3) planned right (support) sole position, m (always the origin).
+        swing_progress: (n,) 0 before lift-off, 1 after touch-down.
+    """
+
+    t: np.ndarray
+    phase: np.ndarray
+    zmp_ref: np.ndarray
+    left_sole: np.ndarray
+    right_sole: np.ndarray
+    swing_progress: np.ndarray
+
+
+def phase_boundaries(params: GaitParams) -> np.ndarray:
+    """(6,) start times of the phases and end of the trajectory, s."""
+    durations = [params.initial_rest, params.double_support, params.single_support, params.double_support,
+                 params.final_rest]
+    return np.concatenate([[0.0], np.cumsum(durations)])
+
+
+def tick_times(params: GaitParams) -> np.ndarray:
+    """(n,) control-tick times covering the whole trajectory (the last tick is at the end), s."""
+    n = int(round(params.duration / params.control_period)) + 1
+    return np.arange(n) * params.control_period
+
+
+def min_jerk(s: np.ndarray) -> np.ndarray:
+    """Quintic 10 s^3 - 15 s^4 + 6 s^5 on [0, 1]: 0 -> 1 with zero velocity and acceleration at both ends."""
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def swing_lift(s: np.ndarray) -> np.ndarray:
+    """64 s^3 (1 - s)^3 on [0, 1]: 0 -> 1 (at s = 1/2) -> 0, zero velocity and acceleration at both ends."""
+    s = np.clip(s, 0.0, 1.0)
+    return 64.0 * (s * (1.0 - s)) ** 3
+
+
+def plan_step(step: np.ndarray, params: GaitParams) -> StepPlan:
+    """Timing, ZMP reference and sole trajectories of the step ``step`` (4,) = (x_s, y_s, x_e, y_e), m."""
+    x_s, y_s, x_e, y_e = (float(v) for v in step)
+    t = tick_times(params)
+    bounds = phase_boundaries(params)
+    # Half-open phase intervals; the very last tick belongs to the last phase. A small tolerance keeps ticks that
+    # fall on a boundary in the later phase regardless of rounding.
+    phase = (np.searchsorted(bounds[1:-1], t + 1e-9, side="right")).astype(np.int8)
+
+    support = np.zeros(2)
+    start_mid = 0.5 * np.array([x_s, y_s])
+    end_mid = 0.5 * np.array([x_e, y_e])
+    t_in, t_swing, t_out = bounds[1], bounds[2], bounds[3]
+    zmp = np.empty((t.size, 2))
+    ramp_in = np.clip((t - t_in) / params.double_support, 0.0, 1.0)[:, None]
+    ramp_out = np.clip((t - t_out) / params.double_support, 0.0, 1.0)[:, None]
+    zmp[:] = start_mid + ramp_in * (support - start_mid)
+    after = t >= t_out - 1e-12
+    zmp[after] = (support + ramp_out * (end_mid - support))[after]
+
+    progress = np.clip((t - t_swing) / params.single_support, 0.0, 1.0)
+    s = min_jerk(progress)
+    left = np.empty((t.size, 3))
+    left[:, 0] = x_s + s * (x_e - x_s)
+    left[:, 1] = y_s + s * (y_e - y_s)
+    left[:, 2] = params.swing_height * swing_lift(progress)
+    right = np.zeros((t.size, 3))
+    return StepPlan(t=t, phase=phase, zmp_ref=zmp, left_sole=left, right_sole=right, swing_progress=progress)

@@ -1,0 +1,80 @@
+"""Validation of user input at the library boundary.
+
+One function per input kind; each raises :class:`ValueError` with a one-line message, which the CLI turns into
+exit code 2. Inside the library arguments are trusted.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+STEP_DIM = 4
+STEP_FIELDS = ("x_s", "y_s", "x_e", "y_e")
+
+
+def as_steps(steps: Any) -> np.ndarray:
+    """Return ``steps`` as a float64 array of shape (n, 4), in metres, or raise ``ValueError``.
+
+    A single step (4,) becomes (1, 4). Each row is (x_s, y_s, x_e, y_e): swing-foot start and landing positions
+    in the support-sole frame.
+    """
+    try:
+        arr = np.asarray(steps, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"steps must be numbers, got {type(steps).__name__}: {exc}") from None
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != STEP_DIM:
+        raise ValueError(
+            f"a step has {STEP_DIM} coordinates {STEP_FIELDS}; got an array of shape {np.shape(steps)}"
+        )
+    if arr.shape[0] == 0:
+        raise ValueError("no steps given")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise ValueError(f"step {row} has a non-finite {STEP_FIELDS[col]} = {arr[row, col]}")
+    return arr
+
+
+def positive(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float > 0 or raise ``ValueError`` naming ``name``."""
+    v = finite(name, value)
+    if v <= 0.0:
+        raise ValueError(f"{name} must be > 0, got {v}")
+    return v
+
+
+def non_negative(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float >= 0 or raise ``ValueError`` naming ``name``."""
+    v = finite(name, value)
+    if v < 0.0:
+        raise ValueError(f"{name} must be >= 0, got {v}")
+    return v
+
+
+def finite(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float or raise ``ValueError`` naming ``name``."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {v}")
+    return v
+
+
+def positive_int(name: str, value: Any) -> int:
+    """Return ``value`` as an int >= 1 (integral floats accepted) or raise ``ValueError``."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
