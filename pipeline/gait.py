@@ -19,8 +19,11 @@ its per-tick IK residual says how far the sole misses its target.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import time
 from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 
@@ -159,13 +162,28 @@ def _solve_legs(robot: RobotModel, base: np.ndarray, left_sole: np.ndarray, righ
     return q, overreach
 
 
-def walk_step(step, params: GaitParams | None = None, robot: str = "talos") -> StepTrajectory:
+@contextlib.contextmanager
+def _timed(timings: dict[str, float] | None, part: str) -> Iterator[None]:
+    """Add the wall time of the block to ``timings[part]`` (s) when a dict is given."""
+    if timings is None:
+        yield
+        return
+    start = time.perf_counter()
+    yield
+    timings[part] = timings.get(part, 0.0) + time.perf_counter() - start
+
+
+def walk_step(
+    step, params: GaitParams | None = None, robot: str = "talos", timings: dict[str, float] | None = None
+) -> StepTrajectory:
     """Generate the whole-body trajectory of one step transition.
 
     Args:
         step: (4,) (x_s, y_s, x_e, y_e), m: left sole start and landing in the right (support) sole frame.
         params: gait parameters; defaults to :class:`GaitParams()`.
         robot: robot name (``'talos'``).
+        timings: if a dict is given, wall time per part (plan, preview_control, leg_ik, kinematics, residuals)
+            is added to it, in s (used by ``benchmarks/bench_gait.py``).
 
     Returns:
         The :class:`StepTrajectory`; an unreachable placement is reported through ``ik_residual`` and
@@ -181,9 +199,11 @@ def walk_step(step, params: GaitParams | None = None, robot: str = "talos") -> S
     params = params or GaitParams()
     model = load_robot(robot)
     height = params.com_height if params.com_height is not None else model.com_height
-    plan: StepPlan = plan_step(step_arr, params)
-    gains = _gains(params.control_period, height, params.preview_q, params.preview_r, params.preview_horizon)
-    cart = simulate_preview_control(gains, plan.zmp_ref)
+    with _timed(timings, "plan"):
+        plan: StepPlan = plan_step(step_arr, params)
+    with _timed(timings, "preview_control"):
+        gains = _gains(params.control_period, height, params.preview_q, params.preview_r, params.preview_horizon)
+        cart = simulate_preview_control(gains, plan.zmp_ref)
     n = plan.t.size
     com_plan = np.empty((n, 3))
     com_plan[:, :2] = cart.com[:, 0, :]
@@ -197,9 +217,11 @@ def walk_step(step, params: GaitParams | None = None, robot: str = "talos") -> S
     iterations = 0
     jac_inv = np.linalg.inv(_com_base_jacobian(robot)) if params.com_tracking == "com" else None
     while True:
-        q, overreach = _solve_legs(model, base, plan.left_sole, plan.right_sole)
-        kin = kinematics.forward_kinematics(model.model, q)
-        com = kinematics.center_of_mass(model.model, kin)
+        with _timed(timings, "leg_ik"):
+            q, overreach = _solve_legs(model, base, plan.left_sole, plan.right_sole)
+        with _timed(timings, "kinematics"):
+            kin = kinematics.forward_kinematics(model.model, q)
+            com = kinematics.center_of_mass(model.model, kin)
         com_err_vec = com_plan - com
         if jac_inv is None or iterations >= params.ik_max_iterations:
             break
@@ -208,18 +230,19 @@ def walk_step(step, params: GaitParams | None = None, robot: str = "talos") -> S
         base = base + com_err_vec @ jac_inv.T
         iterations += 1
 
-    sole_pos_err = np.empty((n, 2))
-    sole_rot_err = np.empty((n, 2))
-    reached = []
-    for col, (frame, target) in enumerate(((model.left_sole_frame, plan.left_sole), (model.right_sole_frame, plan.right_sole))):
-        rot, pos = kinematics.frame_placement(model.model, kin, frame)
-        reached.append(pos)
-        sole_pos_err[:, col] = np.linalg.norm(pos - target, axis=1)
-        sole_rot_err[:, col] = kinematics.rotation_angle(rot)
-    com_error = np.linalg.norm(com_err_vec, axis=1)
-    residual = np.maximum(sole_pos_err.max(axis=1), sole_rot_err.max(axis=1))
-    if params.com_tracking == "com":
-        residual = np.maximum(residual, com_error)
+    with _timed(timings, "residuals"):
+        sole_pos_err = np.empty((n, 2))
+        sole_rot_err = np.empty((n, 2))
+        reached = []
+        for col, (frame, target) in enumerate(((model.left_sole_frame, plan.left_sole), (model.right_sole_frame, plan.right_sole))):
+            rot, pos = kinematics.frame_placement(model.model, kin, frame)
+            reached.append(pos)
+            sole_pos_err[:, col] = np.linalg.norm(pos - target, axis=1)
+            sole_rot_err[:, col] = kinematics.rotation_angle(rot)
+        com_error = np.linalg.norm(com_err_vec, axis=1)
+        residual = np.maximum(sole_pos_err.max(axis=1), sole_rot_err.max(axis=1))
+        if params.com_tracking == "com":
+            residual = np.maximum(residual, com_error)
     return StepTrajectory(
         step=step_arr.copy(),
         t=plan.t,

@@ -33,15 +33,17 @@ class GaitParams:
     """Control period T of the preview controller and of the joint trajectory, s."""
     preview_horizon: float = 1.6
     """Length of the ZMP preview window, s."""
-    initial_rest: float = 0.8
+    initial_rest: float = 1.2
     """Time at rest in double support, ZMP at the middle of the initial feet, before the first transfer, s.
-    Lets the preview controller anticipate the first ZMP transfer from a state at rest."""
+    Lets the preview controller anticipate the first transfer from a state at rest: with 1.2 s the start-up
+    ZMP transient (2.1 mm) stays below the transfer errors (3.3 mm max); with 0.8 s it is 10 mm."""
     double_support: float = 0.1
     """Duration of each double-support ZMP transfer (onto the support sole; onto the new mid-feet point), s."""
     single_support: float = 0.78
     """Duration of the swing (single support on the right foot), s."""
     final_rest: float = 1.2
-    """Time in the final double support after the last transfer, long enough for the CoM to come to rest, s."""
+    """Time in the final double support after the last transfer, s. With 1.2 s the CoM ends within 1 mm and
+    3.3 mm/s of the middle of the feet (1.6 s: 0.26 mm, 0.9 mm/s, at 40 % more ticks)."""
     swing_height: float = 0.07
     """Apex height of the swing sole above the ground, m."""
     preview_q: float = 1.0

@@ -152,3 +152,14 @@ def load_robot(name: str = "talos") -> RobotModel:
         base_to_com=com - q_ref[:3],
         feet_width=float(data.oMf[lf].translation[1] - data.oMf[rf].translation[1]),
     )
+
+
+def configuration_names(model: pin.Model) -> list[str]:
+    """Names of the entries of q, in order: base x y z (m), base quaternion x y z w, then one per joint (rad)."""
+    names: list[str] = []
+    for j in range(1, model.njoints):
+        if model.joints[j].shortname() == "JointModelFreeFlyer":
+            names += [f"{model.names[j]}_{c}" for c in ("x", "y", "z", "qx", "qy", "qz", "qw")]
+        else:
+            names.append(model.names[j])
+    return names

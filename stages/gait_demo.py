@@ -1,0 +1,38 @@
+"""Stage ``gait``: walk the default step of params.yaml [demo] and report it.
+
+Outputs: data/gait/default_step.h5 (trajectory), reports/gait/summary.json (metrics), reports/gait/default_step.png.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from pipeline import params as params_mod
+from pipeline.gait import walk_step
+from pipeline.plots import plot_step_trajectory
+from pipeline.robot import configuration_names, load_robot
+from pipeline.storage import save_trajectory
+
+TRAJECTORY = Path("data/gait/default_step.h5")
+SUMMARY = Path("reports/gait/summary.json")
+FIGURE = Path("reports/gait/default_step.png")
+
+
+def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+    """Walk params [demo].step with params [gait]; write the trajectory, the summary and the figure."""
+    all_params = params_mod.load_yaml(params_path)
+    gait = params_mod.from_mapping(params_mod.GaitParams, all_params.get("gait"), "gait")
+    step = (all_params.get("demo") or {}).get("step", [0.0, 0.17, 0.2, 0.17])
+    traj = walk_step(step, gait)
+    save_trajectory(traj, TRAJECTORY, configuration_names(load_robot().model))
+    summary = traj.summary()
+    SUMMARY.parent.mkdir(parents=True, exist_ok=True)
+    SUMMARY.write_text(json.dumps(summary, indent=2) + "\n")
+    plot_step_trajectory(traj, FIGURE)
+    return {"summary": summary, "outputs": [TRAJECTORY, SUMMARY, FIGURE]}
+
+
+if __name__ == "__main__":
+    run(sys.argv[1] if len(sys.argv) > 1 else params_mod.DEFAULT_PARAMS_PATH)

@@ -1,0 +1,77 @@
+"""The blink CLI, run as a real subprocess (what users type)."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pipeline.storage import load_trajectory
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def blink(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", *args],
+        cwd=cwd or REPO,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        timeout=300,
+    )
+
+
+def test_gait_json_and_out(tmp_path):
+    out = tmp_path / "step.h5"
+    res = blink("gait", "0.0", "0.17", "0.2", "0.17", "--json", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["ik_converged"] is True
+    assert abs(summary["final_left_sole_m"][0] - 0.2) < 1e-3
+    assert summary["max_zmp_tracking_error_m"] > 0
+    traj = load_trajectory(out)
+    assert traj.q.shape[1] == 19
+
+
+def test_gait_text_and_negative_coordinates():
+    res = blink("gait", "0.0", "0.17", "0.05", "-0.05")
+    assert res.returncode == 0, res.stderr
+    assert "max IK residual" in res.stdout and "final left sole" in res.stdout
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("gait", "0", "0.17", "0.2"),
+        ("gait", "0", "nan", "0.2", "0.17"),
+        ("gait", "0", "abc", "0.2", "0.17"),
+        ("gait", "0", "0.17", "0.2", "0.17", "9"),
+    ],
+)
+def test_gait_bad_input_one_line_exit_2(args):
+    res = blink(*args)
+    assert res.returncode == 2
+    assert res.stderr.strip().count("\n") == 0 and res.stderr.startswith("error:")
+    assert "Traceback" not in res.stderr
+
+
+def test_bad_params_file_one_line_exit_2(tmp_path):
+    bad = tmp_path / "params.yaml"
+    bad.write_text("gait:\n  single_support: -1\n")
+    res = blink("gait", "0", "0.17", "0.2", "0.17", "--params", str(bad))
+    assert res.returncode == 2 and "single_support must be > 0" in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_run_main_job(tmp_path):
+    shutil.copy(REPO / "params.yaml", tmp_path / "params.yaml")
+    res = blink("run", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    for rel in ("data/gait/default_step.h5", "reports/gait/summary.json", "reports/gait/default_step.png"):
+        assert (tmp_path / rel).stat().st_size > 0, rel
+    summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())
+    assert summary["ik_converged"]
