@@ -19,3 +19,32 @@ gait:
 # The step walked by the main job (blink run / dvc stage gait): left sole from (xs, ys) to (xe, ye), m.
 demo:
   step: [0.0, 0.17, 0.2, 0.17]
+
+# Feasibility oracle f (pipeline.params.OracleParams): term t = (worst margin - safety) / scale, f = min t.
+oracle:
+  joint_position_safety: 0.0524    # rad (3 deg)
+  joint_position_scale: 0.1745     # rad (10 deg)
+  joint_velocity_safety: 0.5       # rad/s
+  joint_velocity_scale: 2.0        # rad/s
+  collision_safety: 0.005          # m (convex hulls; Talos's thighs are 11 mm apart standing)
+  collision_scale: 0.05            # m
+  zmp_support_safety: 0.01         # m inside the support polygon
+  zmp_support_scale: 0.05          # m
+  zmp_max_deviation: 0.05          # m allowed between the multi-body ZMP and its reference
+  zmp_max_deviation_scale: 0.05    # m
+  zmp_rms_deviation: 0.02          # m allowed (root mean square)
+  zmp_rms_deviation_scale: 0.02    # m
+  reach_scale: 0.05                # m
+  sole_x: [-0.108, 0.097]          # m, Talos sole contact patch in the sole frame
+  sole_y: [-0.062, 0.062]
+  collision_tolerance: 1.0e-5      # m
+
+# Uniform sampling of the step box (blink sample / dvc stage sample).
+sample:
+  budget: 512
+  seed: 0
+  chunk_size: 32
+  jobs: 2
+  lower: [-0.45, -0.05, -0.45, -0.05]   # m: x_s, y_s, x_e, y_e
+  upper: [0.45, 0.55, 0.45, 0.55]
+  out: data/samples.h5

@@ -88,6 +88,69 @@ def format_gait_summary(s: dict) -> str:
     return "\n".join(lines)
 
 
+@app.command("f", context_settings=NUMERIC_ARGS)
+def feasibility(
+    coords: list[str] = typer.Argument(..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."),
+    as_json: bool = typer.Option(False, "--json", help="Print f and all terms as JSON."),
+    params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file ([gait], [oracle])."),
+) -> None:
+    """Evaluate the feasibility f of one step transition (f > 0: feasible) and print its terms."""
+    from pipeline import params as params_mod
+    from pipeline.feasibility import evaluate
+
+    step = _float_args(coords, ("xs", "ys", "xe", "ye"))
+    try:
+        batch = evaluate([step], params_mod.gait_params(params_file), params_mod.oracle_params(params_file))
+    except ValueError as exc:
+        fail(str(exc))
+    row = batch.row(0)
+    if as_json:
+        typer.echo(json.dumps(row, indent=2))
+        return
+    verdict = "FEASIBLE" if row["feasible"] else "INFEASIBLE"
+    typer.echo(f"f = {row['f']:+.4f}  {verdict}  (limiting: {row['limiting_term']})")
+    if row["status"] != "ok":
+        typer.echo(f"evaluation error: {row['message']}")
+        return
+    dt = 0.005
+    for name in batch.term_names:
+        tick = row["worst_ticks"][name]
+        when = f"t = {tick * dt:.3f} s" if tick >= 0 else "whole trajectory"
+        typer.echo(f"  {name:18s} {row['terms'][name]:+9.4f}   margin {row['margins'][name]:+.5f}   ({when})")
+    typer.echo(f"  ik residual        {row['ik_residual']:.2e}")
+
+
+@app.command()
+def sample(
+    budget: Optional[int] = typer.Option(None, "--budget", help="Number of samples (default: params.yaml [sample])."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the sample sequence."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", help="Local worker processes."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Samples file (default data/samples.h5)."),
+    chunk_size: Optional[int] = typer.Option(None, "--chunk-size", help="Samples per atomic chunk."),
+    backend: str = typer.Option("loky", "--backend", help="loky (local cores) or dask (a dask.distributed cluster)."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address, with --backend dask."),
+    resume: bool = typer.Option(True, "--resume/--no-resume", help="Continue an interrupted run (default). --no-resume refuses to touch an existing file."),
+    params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file."),
+) -> None:
+    """Sample the step box uniformly with the real oracle into data/samples.h5 (parallel, resumable)."""
+    from stages import sample as stage
+
+    try:
+        if not resume:
+            from pipeline import params as params_mod
+            from pipeline.sampling import SampleStore
+
+            p = params_mod.sample_params(params_file, out=str(out) if out else None)
+            store = SampleStore(p.out)
+            if store.path.exists() or store.journal.exists():
+                fail(f"{store.path} (or its journal) exists and --no-resume was given; remove it or use --out")
+        summary = stage.run(params_file, backend=backend, scheduler=scheduler, budget=budget, seed=seed, jobs=jobs,
+                            out=str(out) if out else None, chunk_size=chunk_size)
+    except ValueError as exc:
+        fail(str(exc))
+    typer.echo(stage.describe(summary))
+
+
 @app.command()
 def run(params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file.")) -> None:
     """Run the main job on the embedded default: walk the default step, write data/ and reports/."""

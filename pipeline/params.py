@@ -11,6 +11,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping, TypeVar
 
+import numpy as np
 import yaml
 
 from pipeline import validation
@@ -81,6 +82,120 @@ class GaitParams:
         return self.initial_rest + 2 * self.double_support + self.single_support + self.final_rest
 
 
+TERM_NAMES = (
+    "joint_position",
+    "joint_velocity",
+    "collision",
+    "zmp_support",
+    "zmp_max_deviation",
+    "zmp_rms_deviation",
+    "reach",
+)
+"""The constraint terms of f, in storage order."""
+
+
+@dataclass(frozen=True)
+class OracleParams:
+    """Safety margins and scales of the terms of f (SI units), and the sole contact rectangle.
+
+    Each term is t_i = (margin_i - safety_i) / scale_i, with margin_i the worst value over the trajectory (every
+    control tick), and f = min_i t_i: f > 0 feasible. Scales make one unit of f mean "comfortably away" in every
+    term (10 deg, 2 rad/s, 5 cm...). The 2010 HRP-2 study used 2.5 cm of collision margin and 3 deg of joint
+    margin; here the collision safety is 5 mm because the convex hulls of Talos's thighs are only 11 mm apart
+    standing still (hulls are conservative: see docs/feasibility.md).
+    """
+
+    joint_position_safety: float = 0.0524
+    """rad (3 deg) kept from the URDF position limits of the 12 leg joints."""
+    joint_position_scale: float = 0.1745
+    """rad (10 deg)."""
+    joint_velocity_safety: float = 0.5
+    """rad/s kept from the URDF velocity limits."""
+    joint_velocity_scale: float = 2.0
+    """rad/s."""
+    collision_safety: float = 0.005
+    """m kept between the convex hulls of the checked link pairs."""
+    collision_scale: float = 0.05
+    """m."""
+    zmp_support_safety: float = 0.01
+    """m kept between the multi-body ZMP and the edges of the support polygon."""
+    zmp_support_scale: float = 0.05
+    """m."""
+    zmp_max_deviation: float = 0.05
+    """m, largest allowed distance between the multi-body ZMP and the ZMP reference."""
+    zmp_max_deviation_scale: float = 0.05
+    """m."""
+    zmp_rms_deviation: float = 0.02
+    """m, largest allowed root-mean-square distance between the multi-body ZMP and the ZMP reference."""
+    zmp_rms_deviation_scale: float = 0.02
+    """m."""
+    reach_scale: float = 0.05
+    """m; the reach margin is how far each hip-ankle distance stays inside [|thigh - shank|, thigh + shank]."""
+    sole_x: tuple[float, float] = (-0.108, 0.097)
+    """m, sole contact patch along x in the sole frame (Talos: mesh vertices of leg_*_6_link at the sole plane)."""
+    sole_y: tuple[float, float] = (-0.062, 0.062)
+    """m, sole contact patch along y in the sole frame."""
+    collision_tolerance: float = 1e-5
+    """m, accuracy of the minimum hull distance over the trajectory."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("sole_x", "sole_y"):
+                lo, hi = (validation.finite(f.name, v) for v in value)
+                if not lo < 0.0 < hi:
+                    raise ValueError(f"{f.name} must be (negative, positive) around the sole frame, got {value}")
+                object.__setattr__(self, f.name, (lo, hi))
+            elif f.name.endswith("_scale") or f.name == "collision_tolerance":
+                validation.positive(f.name, value)
+            else:
+                validation.non_negative(f.name, value)
+
+    def safety_and_scale(self) -> tuple[np.ndarray, np.ndarray]:
+        """(7,) safety margins and (7,) scales in the order of :data:`TERM_NAMES`."""
+        safety = np.array([self.joint_position_safety, self.joint_velocity_safety, self.collision_safety,
+                           self.zmp_support_safety, 0.0, 0.0, 0.0])
+        scale = np.array([self.joint_position_scale, self.joint_velocity_scale, self.collision_scale,
+                          self.zmp_support_scale, self.zmp_max_deviation_scale, self.zmp_rms_deviation_scale,
+                          self.reach_scale])
+        return safety, scale
+
+
+@dataclass(frozen=True)
+class SampleParams:
+    """Uniform sampling of the step box (``blink sample``, DVC stage ``sample``).
+
+    The box contains the feasible steps of Talos (landing x_e in about [-0.3, 0.3] m, y_e in [0.13, 0.41] m for a
+    start at (0, 0.17)) and a generous band of infeasible ones around them, including crossed feet (y < 0.1).
+    """
+
+    budget: int = 512
+    """Number of samples (ids 0 .. budget-1)."""
+    seed: int = 0
+    """Seed of the sample sequence; chunk i draws from numpy SeedSequence([seed, i])."""
+    chunk_size: int = 32
+    """Samples per chunk: the unit of parallel work and of atomic commits (at most one chunk per worker is lost
+    in a crash)."""
+    jobs: int = 2
+    """Local worker processes."""
+    lower: tuple[float, float, float, float] = (-0.45, -0.05, -0.45, -0.05)
+    """m, lower corner of the box (x_s, y_s, x_e, y_e)."""
+    upper: tuple[float, float, float, float] = (0.45, 0.55, 0.45, 0.55)
+    """m, upper corner of the box."""
+    out: str = "data/samples.h5"
+    """Output file."""
+
+    def __post_init__(self) -> None:
+        validation.positive_int("budget", self.budget)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        validation.positive_int("chunk_size", self.chunk_size)
+        validation.positive_int("jobs", self.jobs)
+        lower, upper = validation.as_bounds(self.lower, self.upper, dim=4)
+        object.__setattr__(self, "lower", tuple(lower.tolist()))
+        object.__setattr__(self, "upper", tuple(upper.tolist()))
+
+
 def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str) -> T:
     """Build dataclass ``cls`` from ``data``, rejecting unknown keys with a one-line ``ValueError``."""
     data = dict(data or {})
@@ -115,6 +230,18 @@ def load_yaml(path: str | Path = DEFAULT_PARAMS_PATH) -> dict[str, Any]:
 def gait_params(path: str | Path = DEFAULT_PARAMS_PATH) -> GaitParams:
     """The ``gait`` section of ``path`` as :class:`GaitParams`."""
     return from_mapping(GaitParams, load_yaml(path).get("gait"), "gait")
+
+
+def oracle_params(path: str | Path = DEFAULT_PARAMS_PATH) -> OracleParams:
+    """The ``oracle`` section of ``path`` as :class:`OracleParams`."""
+    return from_mapping(OracleParams, load_yaml(path).get("oracle"), "oracle")
+
+
+def sample_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> SampleParams:
+    """The ``sample`` section of ``path`` as :class:`SampleParams`, with non-None ``overrides`` applied."""
+    data = dict(load_yaml(path).get("sample") or {})
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    return from_mapping(SampleParams, data, "sample")
 
 
 def as_dict(params: Any) -> dict[str, Any]:

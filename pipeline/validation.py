@@ -78,3 +78,23 @@ def positive_int(name: str, value: Any) -> int:
     if not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
+
+
+def as_bounds(lower: Any, upper: Any, dim: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Validate box bounds: two finite vectors of the same length (``dim`` if given) with lower < upper."""
+    try:
+        lo = np.asarray(lower, dtype=np.float64).ravel()
+        hi = np.asarray(upper, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"bounds must be numbers, got lower={lower!r}, upper={upper!r}") from None
+    if lo.shape != hi.shape or lo.size == 0:
+        raise ValueError(f"lower and upper bounds must have the same length, got {lo.size} and {hi.size}")
+    if dim is not None and lo.size != dim:
+        raise ValueError(f"bounds must have {dim} coordinates, got {lo.size}")
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise ValueError("bounds must be finite")
+    bad = np.flatnonzero(lo >= hi)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"lower bound must be < upper bound in every dimension; dimension {i}: {lo[i]} >= {hi[i]}")
+    return lo, hi

@@ -1,0 +1,44 @@
+"""Progress bars for long stages (rich), shared by the CLI and ``dvc repro``."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from typing import Callable, Iterator
+
+import numpy as np
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+console = Console(stderr=True)
+
+
+@contextlib.contextmanager
+def sample_progress(description: str, total: int, already: int = 0) -> Iterator[Callable]:
+    """A bar over ``total`` samples; yields ``update(batch)`` that adds a FeasibilityBatch.
+
+    The bar shows samples/s and the running share of feasible samples (of this run's samples).
+    """
+    stats = {"n": 0, "feasible": 0, "errors": 0, "start": time.perf_counter()}
+    columns = [
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]:>7.1f} samples/s"),
+        TextColumn("feasible {task.fields[share]:5.1%}"),
+        TextColumn("errors {task.fields[errors]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    ]
+    with Progress(*columns, console=console) as bar:
+        task = bar.add_task(description, total=total, completed=already, rate=0.0, share=0.0, errors=0)
+
+        def update(batch) -> None:
+            stats["n"] += len(batch)
+            stats["feasible"] += int(np.count_nonzero(batch.f > 0))
+            stats["errors"] += int(np.count_nonzero(batch.status != 0))
+            elapsed = max(time.perf_counter() - stats["start"], 1e-9)
+            bar.update(task, advance=len(batch), rate=stats["n"] / elapsed,
+                       share=stats["feasible"] / max(stats["n"], 1), errors=stats["errors"])
+
+        yield update

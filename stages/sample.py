@@ -1,0 +1,43 @@
+"""Stage ``sample``: uniform samples of the step box with the real oracle, into data/samples.h5 (resumable).
+
+    python -m stages.sample [params.yaml]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from pipeline import params as params_mod
+from pipeline.progress import console, sample_progress
+from pipeline.sampling import SamplingSummary, run_sampling
+
+
+def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: str = "loky",
+        scheduler: str | None = None, **overrides) -> SamplingSummary:
+    """Read params [sample] [gait] [oracle] (``overrides`` replace [sample] entries), sample, return the summary."""
+    sample = params_mod.sample_params(params_path, **overrides)
+    gait = params_mod.gait_params(params_path)
+    oracle = params_mod.oracle_params(params_path)
+    return run_sampling(sample, gait, oracle, backend=backend, scheduler=scheduler,
+                        progress=lambda total, already: sample_progress("sampling f", total, already))
+
+
+def describe(s: SamplingSummary) -> str:
+    """One-paragraph summary of a sampling run."""
+    if s.evaluated == 0:
+        return f"{s.path}: {s.total} samples, {s.message}"
+    return (
+        f"{s.path}: {s.total} samples ({s.evaluated} evaluated now, {s.resumed_chunks} chunks resumed"
+        f"{', ' + s.message if s.message else ''}); feasible {s.feasible} ({s.feasible / s.total:.1%}), "
+        f"evaluation errors {s.errors}; {s.seconds:.1f} s, {s.rate:.1f} samples/s"
+    )
+
+
+if __name__ == "__main__":
+    try:
+        summary = run(sys.argv[1] if len(sys.argv) > 1 else params_mod.DEFAULT_PARAMS_PATH)
+    except ValueError as exc:
+        console.print(f"error: {exc}", markup=False)
+        sys.exit(2)
+    console.print(describe(summary), markup=False)
