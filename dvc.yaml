@@ -1,3 +1,4 @@
+# One stage = one `blink` command = one module of stages/. Run with `dvc repro` (pip install dvc).
 stages:
   gait:
     cmd: python -m stages.gait_demo
@@ -15,3 +16,34 @@ stages:
     plots:
       - reports/gait/default_step.png:
           cache: false
+
+  f_slice:
+    cmd: python -m stages.f_slice
+    deps:
+      - pipeline
+      - stages/f_slice.py
+    params:
+      - gait
+      - oracle
+      - slice
+      - sample.jobs
+    outs:
+      - data/f_slice.h5
+    plots:
+      - reports/f_slice.png:
+          cache: false
+
+  sample:
+    # persist: an interrupted run resumes from data/samples.h5.journal; changing [sample] seed/box on an existing
+    # file is refused (remove data/samples.h5 to start over).
+    cmd: python -m stages.sample
+    deps:
+      - pipeline
+      - stages/sample.py
+    params:
+      - gait
+      - oracle
+      - sample
+    outs:
+      - data/samples.h5:
+          persist: true

@@ -48,3 +48,10 @@ sample:
   lower: [-0.45, -0.05, -0.45, -0.05]   # m: x_s, y_s, x_e, y_e
   upper: [0.45, 0.55, 0.45, 0.55]
   out: data/samples.h5
+
+# f over landing positions for a fixed swing start (stage f_slice, reports/f_slice.png).
+slice:
+  start: [0.0, 0.17]        # m, swing start (x_s, y_s)
+  x_e: [-0.45, 0.45]        # m
+  y_e: [-0.05, 0.55]        # m
+  resolution: [37, 31]      # grid points along x_e, y_e

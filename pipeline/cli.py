@@ -153,15 +153,23 @@ def sample(
 
 @app.command()
 def run(params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file.")) -> None:
-    """Run the main job on the embedded default: walk the default step, write data/ and reports/."""
-    from stages import gait_demo
+    """Run the main job on the embedded default: walk the default step, slice f, sample the step box."""
+    from stages import f_slice, gait_demo
+    from stages import sample as sample_stage
 
     try:
         result = gait_demo.run(params_file)
+        typer.echo(format_gait_summary(result["summary"]))
+        outputs = list(result["outputs"])
+        sliced = f_slice.run(params_file)
+        typer.echo(f"f slice: {sliced['steps']} landings, {sliced['feasible_share']:.1%} feasible")
+        outputs += sliced["outputs"]
+        summary = sample_stage.run(params_file)
+        typer.echo(sample_stage.describe(summary))
+        outputs.append(summary.path)
     except ValueError as exc:
         fail(str(exc))
-    typer.echo(format_gait_summary(result["summary"]))
-    for path in result["outputs"]:
+    for path in outputs:
         typer.echo(f"wrote {path}")
 
 

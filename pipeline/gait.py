@@ -223,9 +223,10 @@ def walk_step(
             kin = kinematics.forward_kinematics(model.model, q)
             com = kinematics.center_of_mass(model.model, kin)
         com_err_vec = com_plan - com
+        com_error = np.linalg.norm(com_err_vec, axis=1)
         if jac_inv is None or iterations >= params.ik_max_iterations:
             break
-        if np.abs(com_err_vec).max() <= params.ik_tolerance:
+        if com_error.max() <= params.ik_tolerance:  # the same measure as the reported residual
             break
         base = base + com_err_vec @ jac_inv.T
         iterations += 1
@@ -239,7 +240,6 @@ def walk_step(
             reached.append(pos)
             sole_pos_err[:, col] = np.linalg.norm(pos - target, axis=1)
             sole_rot_err[:, col] = kinematics.rotation_angle(rot)
-        com_error = np.linalg.norm(com_err_vec, axis=1)
         residual = np.maximum(sole_pos_err.max(axis=1), sole_rot_err.max(axis=1))
         if params.com_tracking == "com":
             residual = np.maximum(residual, com_error)

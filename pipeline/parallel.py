@@ -27,19 +27,27 @@ def _evaluate_chunk(index: int, steps: np.ndarray, gait: GaitParams, oracle: Ora
     return index, evaluate(steps, gait, oracle, robot)
 
 
+def check_backend(backend: str, scheduler: str | None) -> None:
+    """``ValueError`` unless ``backend`` can run here: loky, or dask with dask.distributed and a scheduler."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if backend == "dask":
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError:
+            raise ValueError("the dask backend needs dask.distributed: pip install 'blink[dask]'") from None
+        if not scheduler:
+            raise ValueError("the dask backend needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+
+
 @contextlib.contextmanager
 def _backend(backend: str, scheduler: str | None) -> Iterator[None]:
+    check_backend(backend, scheduler)
     if backend == "loky":
         yield
         return
-    if backend != "dask":
-        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise ValueError("the dask backend needs dask.distributed: pip install 'blink[dask]'") from None
-    if not scheduler:
-        raise ValueError("the dask backend needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+    from dask.distributed import Client
+
     try:
         client = Client(scheduler, timeout="10s")
     except (OSError, TimeoutError) as exc:
@@ -67,6 +75,7 @@ def evaluate_chunks(
     ``jobs == 1`` and the local backend everything runs in this process.
     """
     chunks = list(chunks)
+    check_backend(backend, scheduler)
     if backend == "loky" and jobs == 1:
         for index, steps in chunks:
             yield _evaluate_chunk(index, steps, gait, oracle, robot)

@@ -50,3 +50,47 @@ def plot_step_trajectory(traj, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _draw_sole(ax, center, oracle, **kw) -> None:
+    (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
+    ax.add_patch(plt.Rectangle((center[0] + x0, center[1] + y0), x1 - x0, y1 - y0, fill=False, **kw))
+
+
+def plot_f_slice(x_e: np.ndarray, y_e: np.ndarray, f: np.ndarray, limiting: np.ndarray, start, term_names,
+                 oracle, path: str | Path) -> Path:
+    """f over landing positions (x_e, y_e) for a fixed swing start, and the term that limits it.
+
+    ``x_e`` (nx,), ``y_e`` (ny,) m; ``f``, ``limiting`` (ny, nx).
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), constrained_layout=True)
+    ax = axes[0]
+    finite = np.where(np.isfinite(f), f, np.nan)
+    vmax = max(float(np.nanmax(finite)), 1e-3)
+    mesh = ax.pcolormesh(x_e, y_e, np.clip(finite, -1.0, vmax), cmap="RdYlGn", shading="nearest",
+                         norm=TwoSlopeNorm(vmin=-1.0, vcenter=0.0, vmax=vmax))
+    ax.contour(x_e, y_e, finite, levels=[0.0], colors="k", linewidths=1.5)
+    fig.colorbar(mesh, ax=ax, label="f (clipped at -1)")
+    ax.set_title(f"f(x_s={start[0]:+.2f}, y_s={start[1]:+.2f}, x_e, y_e); black: f = 0")
+    ax = axes[1]
+    colors = plt.get_cmap("tab10").colors[: len(term_names)]
+    cmap = ListedColormap(colors)
+    ax.pcolormesh(x_e, y_e, limiting, cmap=cmap, norm=BoundaryNorm(np.arange(len(term_names) + 1) - 0.5, len(term_names)),
+                  shading="nearest")
+    ax.contour(x_e, y_e, finite, levels=[0.0], colors="k", linewidths=1.5)
+    ax.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=c) for c in colors], labels=list(term_names), fontsize=7,
+              loc="upper right", framealpha=0.9)
+    ax.set_title("limiting term (smallest normalised margin)")
+    for ax in axes:
+        _draw_sole(ax, (0.0, 0.0), oracle, color="k", lw=2)
+        _draw_sole(ax, start, oracle, color="b", lw=1.5, ls="--")
+        ax.annotate("support", (0.0, 0.0), ha="center", fontsize=8)
+        ax.annotate("swing start", tuple(start), ha="center", fontsize=8, color="b")
+        ax.set(xlabel="x_e [m]", ylabel="y_e [m]", aspect="equal")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

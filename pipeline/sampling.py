@@ -34,7 +34,7 @@ import numpy as np
 from pipeline import __version__
 from pipeline.feasibility import STATUS_ERROR, FeasibilityBatch
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
-from pipeline.parallel import evaluate_chunks
+from pipeline.parallel import check_backend, evaluate_chunks
 from pipeline.storage import atomic_h5
 
 SAMPLES_SCHEMA = "blink.samples"
@@ -224,6 +224,7 @@ def run_sampling(
     Raises ``ValueError`` (data untouched) when the existing file is foreign or was made with other settings.
     """
     start = time.perf_counter()
+    check_backend(backend, scheduler)
     store = SampleStore(params.out)
     identity = run_identity(params, gait, oracle, robot)
     old_identity, old = store.existing()

@@ -37,6 +37,25 @@ def test_gait_json_and_out(tmp_path):
     assert traj.q.shape[1] == 19
 
 
+def test_f_json_and_text():
+    res = blink("f", "0.0", "0.17", "0.1", "-0.05", "--json")
+    assert res.returncode == 0, res.stderr
+    row = json.loads(res.stdout)
+    assert row["feasible"] is False and row["limiting_term"] == "collision"
+    res = blink("f", "0.0", "0.17", "0.2", "0.17")
+    assert res.returncode == 0 and "FEASIBLE" in res.stdout and "collision" in res.stdout
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("sample", "--budget", "0"), "budget"),
+    (("sample", "--budget", "4", "--backend", "dask"), "scheduler"),
+    (("f", "0", "0.17", "inf", "0.17"), "non-finite"),
+])
+def test_sample_and_f_bad_input(tmp_path, args, needle):
+    res = blink(*args, cwd=tmp_path)
+    assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
+
+
 def test_gait_text_and_negative_coordinates():
     res = blink("gait", "0.0", "0.17", "0.05", "-0.05")
     assert res.returncode == 0, res.stderr
@@ -67,11 +86,15 @@ def test_bad_params_file_one_line_exit_2(tmp_path):
     assert "Traceback" not in res.stderr
 
 
+@pytest.mark.slow
 def test_run_main_job(tmp_path):
-    shutil.copy(REPO / "params.yaml", tmp_path / "params.yaml")
+    params = (REPO / "params.yaml").read_text()
+    params = params.replace("resolution: [37, 31]", "resolution: [5, 4]").replace("budget: 512", "budget: 16")
+    (tmp_path / "params.yaml").write_text(params)
     res = blink("run", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    for rel in ("data/gait/default_step.h5", "reports/gait/summary.json", "reports/gait/default_step.png"):
+    for rel in ("data/gait/default_step.h5", "reports/gait/summary.json", "reports/gait/default_step.png",
+                "reports/f_slice.png", "data/f_slice.h5", "data/samples.h5"):
         assert (tmp_path / rel).stat().st_size > 0, rel
     summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())
     assert summary["ik_converged"]

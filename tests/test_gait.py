@@ -74,6 +74,14 @@ def test_zmp_tracking_error_is_reported_and_small(forward_step):
     assert np.abs(forward_step.zmp_planned[steady]).max() < 5e-3  # on the support sole while it swings
 
 
+@pytest.mark.parametrize("step", [[0.0, 0.17, 0.275, 0.17], [0.0, 0.17, 0.25, 0.23]])
+def test_reachable_steps_converge_to_the_reported_tolerance(step):
+    """Regression: the CoM loop stopped on the per-axis error while the residual is the norm (1.015e-6 > 1e-6)."""
+    traj = walk_step(step)
+    assert traj.ik_converged
+    assert traj.com_error.max() <= traj.params.ik_tolerance
+
+
 def test_deterministic():
     a, b = walk_step(FORWARD_20CM), walk_step(FORWARD_20CM)
     np.testing.assert_array_equal(a.q, b.q)

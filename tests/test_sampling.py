@@ -146,3 +146,4 @@ def test_dask_backend_errors(tmp_path):
         run_sampling(_params(tmp_path, budget=4), QUICK_GAIT, OracleParams(), backend="dask")
     with pytest.raises(ValueError, match="unknown backend"):
         run_sampling(_params(tmp_path, budget=4), QUICK_GAIT, OracleParams(), backend="mpi")
+    assert list(tmp_path.iterdir()) == []  # refused before anything was written

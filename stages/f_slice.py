@@ -1,0 +1,65 @@
+"""Stage ``f_slice``: f over a grid of landing positions (x_e, y_e) for a fixed swing start; a picture to believe.
+
+Outputs data/f_slice.h5 (grid, f, terms, limiting term) and reports/f_slice.png.
+
+    python -m stages.f_slice [params.yaml]
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import params as params_mod
+from pipeline.parallel import evaluate_parallel
+from pipeline.params import TERM_NAMES
+from pipeline.plots import plot_f_slice
+from pipeline.progress import console
+from pipeline.storage import atomic_h5
+
+DATA = Path("data/f_slice.h5")
+FIGURE = Path("reports/f_slice.png")
+DEFAULTS = {"start": [0.0, 0.17], "x_e": [-0.45, 0.45], "y_e": [-0.05, 0.55], "resolution": [37, 31]}
+
+
+def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+    """Evaluate the grid of params [slice] with params [gait] [oracle] and [sample].jobs; write data and figure."""
+    all_params = params_mod.load_yaml(params_path)
+    cfg = {**DEFAULTS, **(all_params.get("slice") or {})}
+    unknown = sorted(set(cfg) - set(DEFAULTS))
+    if unknown:
+        raise ValueError(f"params.yaml [slice]: unknown key(s) {', '.join(unknown)}")
+    gait = params_mod.gait_params(params_path)
+    oracle = params_mod.oracle_params(params_path)
+    jobs = params_mod.sample_params(params_path).jobs
+    nx, ny = (int(v) for v in cfg["resolution"])
+    if nx < 2 or ny < 2:
+        raise ValueError("params.yaml [slice]: resolution needs at least 2 x 2 points")
+    x_e = np.linspace(*cfg["x_e"], nx)
+    y_e = np.linspace(*cfg["y_e"], ny)
+    gx, gy = np.meshgrid(x_e, y_e)
+    steps = np.column_stack([np.full(gx.size, cfg["start"][0]), np.full(gx.size, cfg["start"][1]), gx.ravel(), gy.ravel()])
+    with console.status(f"f slice: {steps.shape[0]} steps on {jobs} workers"):
+        batch = evaluate_parallel(steps, gait, oracle, jobs=jobs)
+    f = batch.f.reshape(ny, nx)
+    limiting = batch.limiting.reshape(ny, nx)
+    with atomic_h5(DATA) as h5:
+        h5.attrs["schema"] = "blink.f_slice"
+        h5.attrs["schema_version"] = 1
+        h5.attrs["start"] = cfg["start"]
+        h5["x_e"], h5["y_e"], h5["f"], h5["limiting"] = x_e, y_e, f, limiting
+        h5["terms"] = batch.terms.reshape(ny, nx, -1)
+        h5.attrs["term_names"] = list(TERM_NAMES)
+    plot_f_slice(x_e, y_e, f, limiting, cfg["start"], TERM_NAMES, oracle, FIGURE)
+    return {"feasible_share": float(np.mean(f > 0)), "steps": int(f.size), "outputs": [DATA, FIGURE]}
+
+
+if __name__ == "__main__":
+    try:
+        result = run(sys.argv[1] if len(sys.argv) > 1 else params_mod.DEFAULT_PARAMS_PATH)
+    except ValueError as exc:
+        console.print(f"error: {exc}", markup=False)
+        sys.exit(2)
+    console.print(f"f slice: {result['steps']} steps, {result['feasible_share']:.1%} feasible", markup=False)
