@@ -1,0 +1,429 @@
+"""Adaptive box tree: recursive stratified sampling that spends samples on the frontier of {f > 0}.
+
+The method of the paper (section II-C) and of the 2010 HRP-2 study that preceded it:
+
+* the tree divides the input box into disjoint boxes by halving; the split dimension cycles with the depth
+  (depth mod d), so every box is a scaled copy of the root's shape. A leaf splits when it holds more than
+  ``k_max`` samples (children that still hold more split again, down to ``max_depth``);
+* leaves are **frontier** boxes (samples of both signs, or no sample) or **regular** boxes (one sign only), the
+  sign being f > 0 (feasible) versus f <= 0;
+* confidence (``confidence="original"``): regular leaf (samples / volume) x min |f| over its samples; frontier leaf
+  samples / volume; an empty leaf inherits half the confidence its parent had when it split. Volumes are relative
+  to the root box;
+  Known behaviour of this rule: a regular leaf holding one sample with a tiny |f| (right next to the frontier)
+  keeps a low confidence however many samples it gets, since min |f| can only decrease; it is refined a few
+  levels deeper than its neighbours (clusters of a few dozen samples in 2-D). A variant that moved such
+  "uncertifiable" regular leaves to the frontier set was tried and was worse on the benchmark; it was dropped;
+* each pick: with probability ``rho_boost`` the frontier set, otherwise the regular set (the other one if that set
+  is empty); in that set the leaf of **lowest confidence** gets a new sample, placed by approximate **farthest
+  point sampling**: ``candidates`` uniform points in the box, keep the one farthest (in coordinates scaled to the
+  box) from the samples already in the leaf (the parent's samples for an empty leaf).
+
+Batches: f is evaluated ``batch`` points at a time so that parallel workers stay busy. A round makes ``batch``
+picks in sequence against the tree as it is at the start of the round; a leaf already picked in the round is not
+picked again while the chosen set has another leaf (otherwise it is, and its farthest-point sampling then also
+keeps away from the round's earlier points in it). The result depends only on the seed, the batch size and the
+inputs: the random stream is consumed in a fixed order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from pipeline import validation
+
+CONFIDENCE_RULES = ("original",)
+MAX_DIM = 8
+
+
+def default_k_max(dim: int) -> int:
+    """2 d. Small leaves concentrate the samples at the frontier fastest (``benchmarks/bench_tree.py``: in 4-D at
+    4000 samples, 23 % of the samples within 0.04 of the frontier with k_max = 4, 10 % with k_max = 30, 15 % for
+    uniform sampling); leaf models borrow their neighbours' samples where a leaf has too few."""
+    return 2 * dim
+
+
+@dataclass
+class _Nodes:
+    """Growable per-node arrays (structure of arrays)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    split_dim: np.ndarray
+    split_value: np.ndarray
+    children: np.ndarray
+    parent: np.ndarray
+    depth: np.ndarray
+    inherited: np.ndarray
+    count: np.ndarray
+    n_pos: np.ndarray
+    min_abs: np.ndarray
+
+
+class BoxTree:
+    """The tree: disjoint boxes, their samples, the frontier/regular sets and the confidences.
+
+    Attributes:
+        lower, upper: (d,) root box.
+        k_max: a leaf splits when it holds more than ``k_max`` samples.
+        max_depth: leaves at this depth never split.
+        X: (n, d) every sample inserted, in insertion order; y: (n,) its f values.
+    """
+
+    def __init__(self, lower, upper, *, k_max: int | None = None, max_depth: int | None = None,
+                 confidence: str = "original"):
+        lo, hi = validation.as_bounds(lower, upper)
+        d = lo.size
+        if d > MAX_DIM:
+            raise ValueError(f"BoxTree supports 1 to {MAX_DIM} dimensions, got {d}")
+        if confidence not in CONFIDENCE_RULES:
+            raise ValueError(f"confidence must be one of {', '.join(CONFIDENCE_RULES)}, got {confidence!r}")
+        self.lower, self.upper, self.dim = lo, hi, d
+        self.k_max = validation.positive_int("k_max", k_max if k_max is not None else default_k_max(d))
+        self.max_depth = validation.positive_int("max_depth", max_depth if max_depth is not None else 12 * d)
+        self.confidence_rule = confidence
+        self._n_nodes = 0
+        self._nodes = self._alloc(64)
+        self._leaf_samples: dict[int, list[int]] = {}
+        self._X = np.empty((256, d))
+        self._y = np.empty(256)
+        self._n = 0
+        self._new_node(lo, hi, parent=-1, depth=0, inherited=0.0)
+
+    # ----------------------------------------------------------------------------------------- storage
+    def _alloc(self, capacity: int) -> _Nodes:
+        d = self.dim
+        return _Nodes(
+            lower=np.empty((capacity, d)), upper=np.empty((capacity, d)),
+            split_dim=np.full(capacity, -1, dtype=np.int64), split_value=np.full(capacity, np.nan),
+            children=np.full((capacity, 2), -1, dtype=np.int64), parent=np.full(capacity, -1, dtype=np.int64),
+            depth=np.zeros(capacity, dtype=np.int64), inherited=np.zeros(capacity),
+            count=np.zeros(capacity, dtype=np.int64), n_pos=np.zeros(capacity, dtype=np.int64),
+            min_abs=np.full(capacity, np.inf),
+        )
+
+    def _new_node(self, lo, hi, parent: int, depth: int, inherited: float) -> int:
+        if self._n_nodes == self._nodes.count.size:
+            bigger = self._alloc(2 * self._n_nodes)
+            for name in bigger.__dataclass_fields__:
+                getattr(bigger, name)[: self._n_nodes] = getattr(self._nodes, name)[: self._n_nodes]
+            self._nodes = bigger
+        i = self._n_nodes
+        nd = self._nodes
+        nd.lower[i], nd.upper[i] = lo, hi
+        nd.parent[i], nd.depth[i], nd.inherited[i] = parent, depth, inherited
+        self._n_nodes += 1
+        self._leaf_samples[i] = []
+        return i
+
+    @property
+    def X(self) -> np.ndarray:
+        """(n, d) all samples, in insertion order."""
+        return self._X[: self._n]
+
+    @property
+    def y(self) -> np.ndarray:
+        """(n,) f at the samples."""
+        return self._y[: self._n]
+
+    @property
+    def n_nodes(self) -> int:
+        return self._n_nodes
+
+    def node_arrays(self) -> dict[str, np.ndarray]:
+        """Copies of the node arrays (lower, upper, split_dim, split_value, children, parent, depth, inherited)."""
+        nd, m = self._nodes, self._n_nodes
+        return {name: getattr(nd, name)[:m].copy() for name in
+                ("lower", "upper", "split_dim", "split_value", "children", "parent", "depth", "inherited")}
+
+    # ----------------------------------------------------------------------------------------- sets
+    def leaves(self) -> np.ndarray:
+        """Node ids of the leaves, increasing."""
+        return np.flatnonzero(self._nodes.children[: self._n_nodes, 0] < 0)
+
+    def _is_frontier(self, nodes: np.ndarray) -> np.ndarray:
+        """Empty leaves or leaves with samples of both signs."""
+        nd = self._nodes
+        count, pos = nd.count[nodes], nd.n_pos[nodes]
+        return (count == 0) | ((pos > 0) & (pos < count))
+
+    def frontier_leaves(self) -> np.ndarray:
+        """Leaves with samples of both signs, or none."""
+        leaves = self.leaves()
+        return leaves[self._is_frontier(leaves)]
+
+    def regular_leaves(self) -> np.ndarray:
+        """Leaves whose samples all have the same sign."""
+        leaves = self.leaves()
+        return leaves[~self._is_frontier(leaves)]
+
+    def volume(self, nodes: np.ndarray) -> np.ndarray:
+        """Volumes of ``nodes`` relative to the root box."""
+        nd = self._nodes
+        return np.prod((nd.upper[nodes] - nd.lower[nodes]) / (self.upper - self.lower), axis=1)
+
+    def confidence(self, nodes: np.ndarray) -> np.ndarray:
+        """Confidence of the leaves ``nodes`` (see the module docstring)."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        nd = self._nodes
+        count = nd.count[nodes]
+        density = count / self.volume(nodes)
+        regular = ~self._is_frontier(nodes)
+        out = np.where(regular, density * np.where(regular, nd.min_abs[nodes], 0.0), density)
+        return np.where(count == 0, nd.inherited[nodes], out)
+
+    def leaf_samples(self, leaf: int) -> np.ndarray:
+        """Indices into X / y of the samples in ``leaf``."""
+        return np.asarray(self._leaf_samples.get(int(leaf), []), dtype=np.int64)
+
+    def leaf_bounds(self, leaf: int) -> tuple[np.ndarray, np.ndarray]:
+        return self._nodes.lower[leaf].copy(), self._nodes.upper[leaf].copy()
+
+    # ----------------------------------------------------------------------------------------- queries
+    def locate(self, points) -> np.ndarray:
+        """Leaf id containing each of ``points`` (n, d) (points outside the root go to the nearest boundary leaf)."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        if p.shape[1] != self.dim:
+            raise ValueError(f"points must have {self.dim} coordinates, got shape {p.shape}")
+        nd = self._nodes
+        node = np.zeros(p.shape[0], dtype=np.int64)
+        active = nd.children[node, 0] >= 0
+        while active.any():
+            idx = np.flatnonzero(active)
+            cur = node[idx]
+            dims = nd.split_dim[cur]
+            go_right = p[idx, dims] >= nd.split_value[cur]
+            node[idx] = nd.children[cur, go_right.astype(np.int64)]
+            active[idx] = nd.children[node[idx], 0] >= 0
+        return node
+
+    def predict_sign(self, points) -> np.ndarray:
+        """Leaf-majority rule: True where most samples of the point's leaf are feasible (ties and empty leaves:
+        the nearest sample's sign, in coordinates scaled to the root box)."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        leaves = self.locate(p)
+        nd = self._nodes
+        count, pos = nd.count[leaves], nd.n_pos[leaves]
+        out = 2 * pos > count
+        undecided = 2 * pos == count
+        if undecided.any():
+            out[undecided] = nearest_sample_sign(self, p[undecided])
+        return out
+
+    # ----------------------------------------------------------------------------------------- updates
+    def insert(self, X, y) -> None:
+        """Add samples X (m, d), y (m,) and split the leaves that now hold more than ``k_max``.
+
+        Raises ``ValueError`` for shapes that do not match or non-finite values (nothing is inserted then).
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        y = np.asarray(y, dtype=np.float64).reshape(-1)
+        if X.shape[1] != self.dim or X.shape[0] != y.size:
+            raise ValueError(f"insert needs X (m, {self.dim}) and y (m,), got {X.shape} and {y.shape}")
+        if not np.all(np.isfinite(X)) or not np.all(np.isfinite(y)):
+            raise ValueError("insert: non-finite sample or value; nothing inserted")
+        if np.any(X < self.lower) or np.any(X > self.upper):
+            raise ValueError("insert: sample outside the tree's box; nothing inserted")
+        m = X.shape[0]
+        if self._n + m > self._X.shape[0]:
+            cap = max(2 * self._X.shape[0], self._n + m)
+            self._X = np.concatenate([self._X[: self._n], np.empty((cap - self._n, self.dim))])
+            self._y = np.concatenate([self._y[: self._n], np.empty(cap - self._n)])
+        first = self._n
+        self._X[first: first + m], self._y[first: first + m] = X, y
+        self._n += m
+        leaves = self.locate(X)
+        touched = []
+        for i, leaf in enumerate(leaves.tolist()):
+            self._leaf_samples[leaf].append(first + i)
+            touched.append(leaf)
+        for leaf in dict.fromkeys(touched):
+            self._refresh(leaf)
+            self._split_if_needed(leaf)
+
+    def _refresh(self, leaf: int) -> None:
+        idx = self._leaf_samples[leaf]
+        nd = self._nodes
+        values = self._y[idx]
+        nd.count[leaf] = len(idx)
+        nd.n_pos[leaf] = int(np.count_nonzero(values > 0))
+        nd.min_abs[leaf] = float(np.abs(values).min()) if len(idx) else np.inf
+
+    def _split_if_needed(self, leaf: int) -> None:
+        stack = [leaf]
+        nd = self._nodes
+        while stack:
+            node = stack.pop()
+            if len(self._leaf_samples[node]) <= self.k_max or nd.depth[node] >= self.max_depth:
+                continue
+            dim = int(nd.depth[node] % self.dim)
+            lo, hi = nd.lower[node].copy(), nd.upper[node].copy()
+            mid = 0.5 * (lo[dim] + hi[dim])
+            inherited = 0.5 * float(self.confidence(np.array([node]))[0])
+            left_hi, right_lo = hi.copy(), lo.copy()
+            left_hi[dim], right_lo[dim] = mid, mid
+            depth = int(nd.depth[node]) + 1
+            left = self._new_node(lo, left_hi, node, depth, inherited)
+            right = self._new_node(right_lo, hi, node, depth, inherited)
+            nd = self._nodes  # may have been reallocated
+            nd.split_dim[node], nd.split_value[node] = dim, mid
+            nd.children[node] = (left, right)
+            samples = self._leaf_samples.pop(node)
+            goes_right = self._X[samples, dim] >= mid
+            self._leaf_samples[left] = [s for s, r in zip(samples, goes_right) if not r]
+            self._leaf_samples[right] = [s for s, r in zip(samples, goes_right) if r]
+            nd.count[node] = len(samples)  # keep the parent's stats (for the record)
+            for child in (left, right):
+                self._refresh(child)
+                stack.append(child)
+
+    # ----------------------------------------------------------------------------------------- sampling
+    def pick_leaves(self, count: int, rho_boost: float, rng: np.random.Generator) -> list[int]:
+        """``count`` leaves for the next round (see the module docstring for the rule)."""
+        leaves = self.leaves()
+        conf = self.confidence(leaves)
+        frontier = self._is_frontier(leaves)
+        # Lowest confidence first; ties broken by node id (leaves are sorted by id, the sort is stable).
+        order = {
+            True: leaves[frontier][np.argsort(conf[frontier], kind="stable")].tolist(),
+            False: leaves[~frontier][np.argsort(conf[~frontier], kind="stable")].tolist(),
+        }
+        position = {True: 0, False: 0}
+        chosen: list[int] = []
+        for _ in range(count):
+            want = bool(rng.random() < rho_boost)
+            for which in (want, not want):
+                if position[which] < len(order[which]):
+                    chosen.append(order[which][position[which]])
+                    position[which] += 1
+                    break
+            else:  # both sets exhausted in this round: start again from the lowest confidence
+                which = want if order[want] else not want
+                position[which] = 0
+                chosen.append(order[which][0])
+                position[which] = 1
+        return chosen
+
+    def farthest_point(self, leaf: int, rng: np.random.Generator, candidates: int, extra: list[np.ndarray]) -> np.ndarray:
+        """A new point in ``leaf``: of ``candidates`` uniform draws, the farthest from the leaf's samples."""
+        lo, hi = self._nodes.lower[leaf], self._nodes.upper[leaf]
+        cand = lo + (hi - lo) * rng.random((candidates, self.dim))
+        idx = self._leaf_samples[leaf]
+        if not idx and self._nodes.parent[leaf] >= 0:
+            parent = int(self._nodes.parent[leaf])
+            idx = [s for child in self._nodes.children[parent] for s in self._leaf_samples.get(int(child), [])]
+        existing = [self._X[idx]] if idx else []
+        existing += [e[None, :] for e in extra]
+        if not existing:
+            return cand[0]
+        pts = np.concatenate(existing)
+        scale = hi - lo
+        diff = (cand[:, None, :] - pts[None, :, :]) / scale
+        nearest = np.min(np.einsum("cpd,cpd->cp", diff, diff), axis=1)
+        return cand[int(np.argmax(nearest))]
+
+    def propose(self, count: int, rho_boost: float, rng: np.random.Generator, candidates: int = 40) -> tuple[np.ndarray, np.ndarray]:
+        """Points (count, d) for the next round and the leaves they were drawn for."""
+        leaves = self.pick_leaves(count, rho_boost, rng)
+        points: list[np.ndarray] = []
+        per_leaf: dict[int, list[np.ndarray]] = {}
+        for leaf in leaves:
+            p = self.farthest_point(leaf, rng, candidates, per_leaf.get(leaf, []))
+            per_leaf.setdefault(leaf, []).append(p)
+            points.append(p)
+        return np.array(points), np.array(leaves, dtype=np.int64)
+
+
+def nearest_sample_sign(tree: BoxTree, points: np.ndarray) -> np.ndarray:
+    """True where the nearest sample (coordinates scaled to the root box) is feasible."""
+    import scipy.spatial
+
+    scale = tree.upper - tree.lower
+    kd = scipy.spatial.cKDTree(tree.X / scale)
+    _, idx = kd.query(np.atleast_2d(points) / scale)
+    return tree.y[idx] > 0
+
+
+def _checked_values(f: Callable, points: np.ndarray) -> np.ndarray:
+    values = np.asarray(f(points), dtype=np.float64)
+    if values.shape != (points.shape[0],):
+        raise ValueError(f"f returned shape {values.shape} for {points.shape[0]} points; expected ({points.shape[0]},)")
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"f returned a non-finite value {values[i]} at {points[i].tolist()}; nothing inserted")
+    return values
+
+
+def refine(
+    f: Callable[[np.ndarray], np.ndarray],
+    lower,
+    upper,
+    budget: int,
+    *,
+    rho_boost: float = 0.5,
+    k_max: int | None = None,
+    batch: int = 1,
+    seed: int = 0,
+    initial=None,
+    candidates: int = 40,
+    confidence: str = "original",
+    max_depth: int | None = None,
+    on_round: Callable[[BoxTree, int, np.ndarray, np.ndarray], None] | None = None,
+) -> BoxTree:
+    """Build a :class:`BoxTree` by adaptive sampling of ``f`` in the box [lower, upper].
+
+    Args:
+        f: vectorised callable, (n, d) points -> (n,) finite values; f > 0 is the "positive" (feasible) side.
+        lower, upper: (d,) box, 1 <= d <= 8.
+        budget: number of evaluations of f made here (initial uniform points included; given samples not).
+        rho_boost: probability of sampling the frontier set rather than the regular set, in [0, 1].
+        k_max: split threshold (default 2 d).
+        batch: points evaluated per call of f (one round).
+        seed: seed of every random choice.
+        initial: None (``min(budget, 2 ** d + 1)`` uniform points first), an int (that many uniform points), or
+            ``(X, y)`` samples already evaluated (inserted as they are).
+        candidates: uniform candidates per farthest-point sampling.
+        on_round: called after each round with (tree, round index, points, values).
+
+    Raises:
+        ValueError: bad parameters, or f returning the wrong shape or non-finite values (nothing inserted).
+    """
+    budget = validation.positive_int("budget", budget)
+    rho = validation.finite("rho_boost", rho_boost)
+    if not 0.0 <= rho <= 1.0:
+        raise ValueError(f"rho_boost must be in [0, 1], got {rho}")
+    batch = validation.positive_int("batch", batch)
+    candidates = validation.positive_int("candidates", candidates)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    tree = BoxTree(lower, upper, k_max=k_max, max_depth=max_depth, confidence=confidence)
+    rng = np.random.default_rng(seed)
+    used = 0
+    round_index = 0
+    if isinstance(initial, tuple):
+        X0, y0 = initial
+        tree.insert(X0, y0)
+    else:
+        n0 = min(budget, 2 ** tree.dim + 1) if initial is None else validation.positive_int("initial", initial)
+        n0 = min(n0, budget)
+        X0 = tree.lower + (tree.upper - tree.lower) * rng.random((n0, tree.dim))
+        y0 = _checked_values(f, X0)
+        tree.insert(X0, y0)
+        used += n0
+        if on_round is not None:
+            on_round(tree, round_index, X0, y0)
+        round_index += 1
+    while used < budget:
+        count = min(batch, budget - used)
+        points, _ = tree.propose(count, rho, rng, candidates)
+        values = _checked_values(f, points)
+        tree.insert(points, values)
+        used += count
+        if on_round is not None:
+            on_round(tree, round_index, points, values)
+        round_index += 1
+    return tree
