@@ -47,3 +47,37 @@ stages:
     outs:
       - data/samples.h5:
           persist: true
+
+  refine:
+    # persist: an interrupted run resumes from data/tree.h5.journal (rounds replayed bit for bit).
+    cmd: python -m stages.refine
+    deps:
+      - pipeline
+      - stages/refine.py
+      - data/samples.h5
+    params:
+      - gait
+      - oracle
+      - refine
+      - sample.jobs
+      - slice.start
+    outs:
+      - data/tree.h5:
+          persist: true
+    plots:
+      - reports/tree_slice.png:
+          cache: false
+
+  tree_demo:
+    cmd: python -m stages.tree_demo
+    deps:
+      - pipeline/tree.py
+      - pipeline/analytic.py
+      - stages/tree_demo.py
+    params:
+      - refine.rho_boost
+      - refine.batch
+      - refine.seed
+    plots:
+      - reports/tree_analytic.png:
+          cache: false

@@ -55,3 +55,14 @@ slice:
   x_e: [-0.45, 0.45]        # m
   y_e: [-0.05, 0.55]        # m
   resolution: [37, 31]      # grid points along x_e, y_e
+
+# Adaptive refinement with the box tree (blink refine / dvc stage refine).
+refine:
+  budget: 512              # new f evaluations chosen by the tree
+  rho_boost: 0.5           # probability of sampling the frontier boxes
+  k_max: null              # split threshold; null: 2 d = 8
+  batch: 16                # points per round, evaluated in parallel
+  candidates: 40           # farthest-point sampling candidates
+  seed: 1
+  samples: data/samples.h5
+  out: data/tree.h5

@@ -152,9 +152,35 @@ def sample(
 
 
 @app.command()
+def refine(
+    budget: Optional[int] = typer.Option(None, "--budget", help="New f evaluations chosen by the tree."),
+    rho_boost: Optional[float] = typer.Option(None, "--rho-boost", help="Probability of sampling the frontier boxes."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the tree's choices."),
+    batch: Optional[int] = typer.Option(None, "--batch", help="Points per round."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", help="Local worker processes."),
+    samples: Optional[Path] = typer.Option(None, "--samples", help="Initial samples (default data/samples.h5)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Tree file (default data/tree.h5)."),
+    backend: str = typer.Option("loky", "--backend", help="loky (local cores) or dask."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address."),
+    params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file."),
+) -> None:
+    """Grow the adaptive box tree from the samples with the real oracle (parallel, resumable)."""
+    from stages import refine as stage
+
+    try:
+        summary = stage.run(params_file, backend=backend, scheduler=scheduler, jobs=jobs, budget=budget,
+                            rho_boost=rho_boost, seed=seed, batch=batch,
+                            samples=str(samples) if samples else None, out=str(out) if out else None)
+    except ValueError as exc:
+        fail(str(exc))
+    typer.echo(stage.describe(summary))
+
+
+@app.command()
 def run(params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file.")) -> None:
-    """Run the main job on the embedded default: walk the default step, slice f, sample the step box."""
-    from stages import f_slice, gait_demo
+    """Run the main job on the embedded default: walk the default step, slice f, sample, refine with the tree."""
+    from stages import f_slice, gait_demo, tree_demo
+    from stages import refine as refine_stage
     from stages import sample as sample_stage
 
     try:
@@ -167,6 +193,10 @@ def run(params_file: Path = typer.Option(Path("params.yaml"), "--params", help="
         summary = sample_stage.run(params_file)
         typer.echo(sample_stage.describe(summary))
         outputs.append(summary.path)
+        refined = refine_stage.run(params_file)
+        typer.echo(refine_stage.describe(refined))
+        outputs += [refined.path, refine_stage.FIGURE]
+        outputs += tree_demo.run(params_file)["outputs"]
     except ValueError as exc:
         fail(str(exc))
     for path in outputs:

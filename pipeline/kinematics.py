@@ -14,7 +14,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from pipeline.robot import LegGeometry, RobotModel
+from pipeline.robot import LegGeometry
 
 
 def rot_x(angle: np.ndarray) -> np.ndarray:

@@ -196,6 +196,40 @@ class SampleParams:
         object.__setattr__(self, "upper", tuple(upper.tolist()))
 
 
+@dataclass(frozen=True)
+class RefineParams:
+    """Adaptive refinement of the samples with the box tree (``blink refine``, DVC stage ``refine``)."""
+
+    budget: int = 512
+    """New f evaluations chosen by the tree (on top of data/samples.h5)."""
+    rho_boost: float = 0.5
+    """Probability of sampling the frontier set."""
+    k_max: int | None = None
+    """Split threshold; None: 2 d."""
+    batch: int = 16
+    """Points per round (evaluated in parallel)."""
+    candidates: int = 40
+    """Uniform candidates per farthest-point sampling."""
+    seed: int = 1
+    """Seed of the tree's random choices (independent of [sample].seed)."""
+    samples: str = "data/samples.h5"
+    """Initial samples."""
+    out: str = "data/tree.h5"
+    """Tree and all samples."""
+
+    def __post_init__(self) -> None:
+        validation.positive_int("budget", self.budget)
+        rho = validation.finite("rho_boost", self.rho_boost)
+        if not 0.0 <= rho <= 1.0:
+            raise ValueError(f"rho_boost must be in [0, 1], got {rho}")
+        if self.k_max is not None:
+            validation.positive_int("k_max", self.k_max)
+        validation.positive_int("batch", self.batch)
+        validation.positive_int("candidates", self.candidates)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+
+
 def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str) -> T:
     """Build dataclass ``cls`` from ``data``, rejecting unknown keys with a one-line ``ValueError``."""
     data = dict(data or {})
@@ -242,6 +276,13 @@ def sample_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> S
     data = dict(load_yaml(path).get("sample") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(SampleParams, data, "sample")
+
+
+def refine_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> RefineParams:
+    """The ``refine`` section of ``path`` as :class:`RefineParams`, with non-None ``overrides`` applied."""
+    data = dict(load_yaml(path).get("refine") or {})
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    return from_mapping(RefineParams, data, "refine")
 
 
 def as_dict(params: Any) -> dict[str, Any]:

@@ -94,3 +94,35 @@ def plot_f_slice(x_e: np.ndarray, y_e: np.ndarray, f: np.ndarray, limiting: np.n
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_tree_slice(lower_nodes: np.ndarray, upper_nodes: np.ndarray, leaves: np.ndarray, X: np.ndarray, y: np.ndarray,
+                    dims: tuple[int, int], fixed: dict[int, float], window: float, labels: tuple[str, str],
+                    title: str, path: str | Path) -> Path:
+    """Like the paper's Fig. 2 and 3: the leaf boxes that cut a 2-D slice, the negative and the positive samples.
+
+    ``lower_nodes``/``upper_nodes`` (m, d) node boxes, ``leaves`` leaf ids; ``fixed`` {dim: value} defines the
+    slice for d > 2 (leaves containing it are drawn, samples within ``window`` of it are shown).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    a, b = dims
+    cut = np.ones(len(leaves), bool)
+    near = np.ones(X.shape[0], bool)
+    for k, v in fixed.items():
+        cut &= (lower_nodes[leaves, k] <= v) & (v < upper_nodes[leaves, k])
+        near &= np.abs(X[:, k] - v) <= window
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6), constrained_layout=True)
+    for ax, sign, color, what in ((axes[0], False, "tab:red", "negative (infeasible)"), (axes[1], True, "tab:green", "positive (feasible)")):
+        for leaf in leaves[cut]:
+            lo, hi = lower_nodes[leaf], upper_nodes[leaf]
+            ax.add_patch(plt.Rectangle((lo[a], lo[b]), hi[a] - lo[a], hi[b] - lo[b], fill=False, lw=0.4, color="0.4"))
+        pick = near & ((y > 0) == sign)
+        ax.scatter(X[pick, a], X[pick, b], s=4, c=color)
+        ax.set(xlim=(lower_nodes[0, a], upper_nodes[0, a]), ylim=(lower_nodes[0, b], upper_nodes[0, b]),
+               xlabel=labels[0], ylabel=labels[1], title=f"tree boxes and {what} samples ({int(pick.sum())})",
+               aspect="equal")
+    fig.suptitle(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -42,3 +42,29 @@ def sample_progress(description: str, total: int, already: int = 0) -> Iterator[
                        share=stats["feasible"] / max(stats["n"], 1), errors=stats["errors"])
 
         yield update
+
+
+@contextlib.contextmanager
+def tree_progress(description: str, total: int) -> Iterator[Callable]:
+    """A bar over ``total`` new samples showing frontier/regular leaf counts and samples/s; yields
+    ``update(tree, n_new)``."""
+    start = time.perf_counter()
+    columns = [
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]:>7.1f} samples/s"),
+        TextColumn("leaves: {task.fields[frontier]} frontier, {task.fields[regular]} regular"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    ]
+    with Progress(*columns, console=console) as bar:
+        task = bar.add_task(description, total=total, rate=0.0, frontier=0, regular=0)
+        done = {"n": 0}
+
+        def update(tree, n_new: int) -> None:
+            done["n"] += n_new
+            bar.update(task, completed=min(done["n"], total), rate=done["n"] / max(time.perf_counter() - start, 1e-9),
+                       frontier=len(tree.frontier_leaves()), regular=len(tree.regular_leaves()))
+
+        yield update

@@ -117,7 +117,7 @@ def read_samples(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
             raise ValueError(f"{path}: missing dataset(s) {', '.join(missing)}")
         identity = json.loads(f.attrs["identity"])
         arrays = {k: np.asarray(f[k]) for k in ("id", *ARRAYS)}
-        arrays["messages"] = np.array([m.decode() if isinstance(m, bytes) else m for m in f["messages"][...]], dtype=object)
+        arrays["messages"] = _read_messages(f["messages"])
     n = arrays["id"].size
     if any(arrays[k].shape[0] != n for k in ARRAYS) or not np.array_equal(arrays["id"], np.arange(n)):
         raise ValueError(f"{path}: inconsistent samples file (ids are not 0..{n - 1} or lengths differ)")
@@ -125,17 +125,48 @@ def read_samples(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
 
 
 def _write_arrays(f: h5py.File, arrays: dict[str, np.ndarray]) -> None:
-    for k in ("id", *ARRAYS):
-        f.create_dataset(k, data=arrays[k], compression="gzip" if arrays[k].size > 1024 else None)
-    f.create_dataset("messages", data=np.asarray(arrays["messages"], dtype=object), dtype=h5py.string_dtype())
+    for k, v in arrays.items():
+        if k == "messages":
+            f.create_dataset(k, data=np.asarray(v, dtype=object), dtype=h5py.string_dtype())
+        else:
+            f.create_dataset(k, data=v, compression="gzip" if v.size > 1024 else None)
 
 
-def _batch_arrays(ids: np.ndarray, batch: FeasibilityBatch) -> dict[str, np.ndarray]:
-    out = {k: getattr(batch, k) for k in ARRAYS}
+def _read_messages(dataset) -> np.ndarray:
+    return np.array([m.decode() if isinstance(m, bytes) else m for m in dataset[...]], dtype=object)
+
+
+def batch_rows(batch: FeasibilityBatch, ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The per-sample arrays of a batch as stored (``id`` first when given, :data:`ARRAYS`, ``messages``)."""
+    out = {} if ids is None else {"id": np.asarray(ids, dtype=np.int64)}
+    out.update({k: getattr(batch, k) for k in ARRAYS})
     out["ticks"] = out["ticks"].astype(np.int32)
-    out["id"] = ids.astype(np.int64)
     out["messages"] = np.array(batch.messages, dtype=object)
     return out
+
+
+def write_rows(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
+    """A journal file: ``rows`` and the ``schema`` attribute, written atomically."""
+    with atomic_h5(path) as f:
+        f.attrs["schema"] = schema
+        f.attrs["count"] = rows["f"].size
+        _write_arrays(f, rows)
+
+
+def read_rows(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray] | None:
+    """The rows of a journal file written by :func:`write_rows`, or None if absent or not that schema.
+
+    Journal files are only ever renamed into place complete, so anything unreadable is simply redone.
+    """
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("schema") != schema:
+                return None
+            rows = {k: np.asarray(f[k]) for k in keys}
+            rows["messages"] = _read_messages(f["messages"])
+            return rows
+    except (OSError, KeyError):
+        return None
 
 
 class SampleStore:
@@ -173,24 +204,11 @@ class SampleStore:
 
     def journal_chunk(self, index: int, count: int) -> dict[str, np.ndarray] | None:
         """The arrays of journal chunk ``index`` if it is complete with ``count`` rows, else None."""
-        path = self.chunk_path(index)
-        if not path.exists():
-            return None
-        try:
-            with h5py.File(path, "r") as f:
-                if f.attrs.get("schema") != CHUNK_SCHEMA or int(f.attrs["count"]) != count:
-                    return None
-                arrays = {k: np.asarray(f[k]) for k in ("id", *ARRAYS)}
-                arrays["messages"] = np.array([m.decode() if isinstance(m, bytes) else m for m in f["messages"][...]], dtype=object)
-                return arrays
-        except (OSError, KeyError):
-            return None  # a chunk file is only ever renamed into place complete; anything else is redone
+        rows = read_rows(self.chunk_path(index), CHUNK_SCHEMA, ("id", *ARRAYS))
+        return rows if rows is not None and rows["id"].size == count else None
 
     def write_chunk(self, index: int, arrays: dict[str, np.ndarray]) -> None:
-        with atomic_h5(self.chunk_path(index)) as f:
-            f.attrs["schema"] = CHUNK_SCHEMA
-            f.attrs["count"] = arrays["id"].size
-            _write_arrays(f, arrays)
+        write_rows(self.chunk_path(index), CHUNK_SCHEMA, arrays)
 
     def write_samples(self, identity: dict, arrays: dict[str, np.ndarray], budget: int) -> None:
         with atomic_h5(self.path) as f:
@@ -204,7 +222,7 @@ class SampleStore:
             f.attrs["upper"] = identity["upper"]
             f.attrs["budget"] = budget
             f.attrs["term_names"] = json.dumps(list(TERM_NAMES))
-            _write_arrays(f, arrays)
+            _write_arrays(f, {k: arrays[k] for k in ("id", *ARRAYS, "messages")})
 
 
 def run_sampling(
@@ -263,7 +281,7 @@ def run_sampling(
     with progress(params.budget, already) if progress else contextlib.nullcontext(None) as on_chunk:
         chunks = evaluate_chunks(todo, gait, oracle, jobs=params.jobs, backend=backend, scheduler=scheduler, robot=robot)
         for index, batch in chunks:
-            arrays = _batch_arrays(np.arange(index * c, index * c + len(batch)), batch)
+            arrays = batch_rows(batch, np.arange(index * c, index * c + len(batch)))
             store.write_chunk(index, arrays)
             done[index] = arrays
             evaluated += len(batch)

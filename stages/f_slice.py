@@ -7,12 +7,12 @@ Outputs data/f_slice.h5 (grid, f, terms, limiting term) and reports/f_slice.png.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from pipeline import params as params_mod
+from stages import main
 from pipeline.parallel import evaluate_parallel
 from pipeline.params import TERM_NAMES
 from pipeline.plots import plot_f_slice
@@ -56,10 +56,9 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     return {"feasible_share": float(np.mean(f > 0)), "steps": int(f.size), "outputs": [DATA, FIGURE]}
 
 
+def describe(result: dict) -> str:
+    return f"f slice: {result['steps']} steps, {result['feasible_share']:.1%} feasible"
+
+
 if __name__ == "__main__":
-    try:
-        result = run(sys.argv[1] if len(sys.argv) > 1 else params_mod.DEFAULT_PARAMS_PATH)
-    except ValueError as exc:
-        console.print(f"error: {exc}", markup=False)
-        sys.exit(2)
-    console.print(f"f slice: {result['steps']} steps, {result['feasible_share']:.1%} feasible", markup=False)
+    main(run, describe)

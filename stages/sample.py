@@ -5,11 +5,11 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from pipeline import params as params_mod
-from pipeline.progress import console, sample_progress
+from stages import main
+from pipeline.progress import sample_progress
 from pipeline.sampling import SamplingSummary, run_sampling
 
 
@@ -35,9 +35,4 @@ def describe(s: SamplingSummary) -> str:
 
 
 if __name__ == "__main__":
-    try:
-        summary = run(sys.argv[1] if len(sys.argv) > 1 else params_mod.DEFAULT_PARAMS_PATH)
-    except ValueError as exc:
-        console.print(f"error: {exc}", markup=False)
-        sys.exit(2)
-    console.print(describe(summary), markup=False)
+    main(run, describe)

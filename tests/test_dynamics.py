@@ -2,7 +2,6 @@
 
 import numpy as np
 import pinocchio as pin
-import pytest
 
 from pipeline import dynamics as D
 from pipeline.gait import walk_step

@@ -1,0 +1,57 @@
+"""Stage ``refine``: grow the box tree from data/samples.h5 with the real oracle into data/tree.h5 (resumable).
+
+Also draws reports/tree_slice.png: the leaves cutting the slice (x_s, y_s) = params [slice].start and the samples
+near it, like the paper's Fig. 2 and 3.
+
+    python -m stages.refine [params.yaml]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import params as params_mod
+from stages import main
+from pipeline.plots import plot_tree_slice
+from pipeline.progress import tree_progress
+from pipeline.refinement import RefineSummary, read_tree, run_refinement
+
+FIGURE = Path("reports/tree_slice.png")
+
+
+def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: str = "loky",
+        scheduler: str | None = None, jobs: int | None = None, **overrides) -> RefineSummary:
+    """Read params [refine] [gait] [oracle] [sample].jobs, refine, draw the slice figure; return the summary."""
+    cfg = params_mod.refine_params(params_path, **overrides)
+    gait = params_mod.gait_params(params_path)
+    oracle = params_mod.oracle_params(params_path)
+    jobs = jobs or params_mod.sample_params(params_path).jobs
+    summary = run_refinement(cfg, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler,
+                             progress=lambda total, already: tree_progress("refining f", total))
+    draw_slice(summary.path, (params_mod.load_yaml(params_path).get("slice") or {}).get("start", [0.0, 0.17]))
+    return summary
+
+
+def draw_slice(tree_path: Path, start) -> Path:
+    """reports/tree_slice.png from a tree file."""
+    _, nodes, samples = read_tree(tree_path)
+    leaves = np.flatnonzero(nodes["split_dim"] < 0)
+    width = 0.25 * (nodes["upper"][0] - nodes["lower"][0])[:2].min()
+    return plot_tree_slice(nodes["lower"], nodes["upper"], leaves, samples["x"], samples["f"], (2, 3),
+                           {0: float(start[0]), 1: float(start[1])}, width, ("x_e [m]", "y_e [m]"),
+                           f"real f: leaves cutting (x_s, y_s) = ({start[0]:+.2f}, {start[1]:+.2f}); samples with "
+                           f"x_s, y_s within {width:.2f} m of it", FIGURE)
+
+
+def describe(s: RefineSummary) -> str:
+    if s.evaluated == 0 and s.resumed_rounds == 0:
+        return f"{s.path}: {s.total} samples, {s.message}"
+    return (f"{s.path}: {s.total} samples ({s.initial} uniform + {s.total - s.initial} from the tree; {s.evaluated} "
+            f"evaluated now, {s.resumed_rounds} rounds resumed); {s.leaves} leaves, {s.frontier} frontier; "
+            f"feasible {s.feasible / s.total:.1%}, errors {s.errors}; {s.seconds:.1f} s, {s.rate:.1f} samples/s")
+
+
+if __name__ == "__main__":
+    main(run, describe)
