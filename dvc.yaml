@@ -81,3 +81,73 @@ stages:
     plots:
       - reports/tree_analytic.png:
           cache: false
+
+  fit:
+    cmd: python -m stages.fit
+    deps:
+      - pipeline/leaf_models.py
+      - stages/fit.py
+      - data/tree.h5
+    params:
+      - model.variant
+      - model.clip
+      - model.ridge
+      - model.min_samples
+      - model.holdout
+      - model.seed
+    outs:
+      - data/leaf_models.h5
+    metrics:
+      - reports/fit.json:
+          cache: false
+
+  export:
+    cmd: python -m stages.export
+    deps:
+      - pipeline/evaluator.py
+      - stages/export.py
+      - data/leaf_models.h5
+    params:
+      - model.name
+      - model.threshold
+    outs:
+      - models/talos_step.npz
+
+  evaluate:
+    cmd: python -m stages.evaluate
+    deps:
+      - pipeline/evaluation.py
+      - stages/evaluate.py
+      - models/talos_step.npz
+      - data/samples.h5
+    params:
+      - model.test_budget
+      - model.test_seed
+      - model.curve_points
+    outs:
+      - data/test_samples.h5:
+          persist: true
+      - data/baseline_samples.h5:
+          persist: true
+    metrics:
+      - reports/metrics.json:
+          cache: false
+    plots:
+      - reports/precision_recall.png:
+          cache: false
+
+  publish:
+    # A version is released once; rerunning with the same evaluator is a no-op, another model needs a new
+    # [model].version.
+    cmd: python -m stages.publish
+    deps:
+      - stages/publish.py
+      - models/talos_step.npz
+      - reports/metrics.json
+    params:
+      - model.version
+      - model.dvc_remote
+    outs:
+      - models/registry/talos_step:
+          persist: true
+          cache: false

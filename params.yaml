@@ -66,3 +66,19 @@ refine:
   seed: 1
   samples: data/samples.h5
   out: data/tree.h5
+
+# Leaf models, compact evaluator, honest evaluation, publishing (stages fit, export, evaluate, publish).
+model:
+  name: talos_step
+  variant: auto            # lsq | svr | auto (the better on held-out samples)
+  clip: 1.0                # leaf targets clip(f, -clip, clip)
+  ridge: 1.0e-3
+  min_samples: null        # per fitted leaf; null: 30 (twice the quadratic's coefficients)
+  holdout: 0.2
+  threshold: 0.0           # feasible iff f_hat > threshold
+  seed: 0
+  test_budget: 400         # fresh uniform test steps with their true f
+  test_seed: 1000          # never used for training (must differ from sample.seed)
+  curve_points: 4
+  version: 0.1.0
+  dvc_remote: null         # a DVC remote to push published models to

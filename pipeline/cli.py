@@ -176,31 +176,56 @@ def refine(
     typer.echo(stage.describe(summary))
 
 
-@app.command()
-def run(params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file.")) -> None:
-    """Run the main job on the embedded default: walk the default step, slice f, sample, refine with the tree."""
-    from stages import f_slice, gait_demo, tree_demo
-    from stages import refine as refine_stage
-    from stages import sample as sample_stage
+def _stage(name: str, params_file: Path, **kwargs) -> None:
+    """Run stages.<name> and print its summary; bad input exits 2 in one line."""
+    import importlib
 
+    from pipeline.evaluator import EvaluatorFileError
+
+    stage = importlib.import_module(f"stages.{name}")
     try:
-        result = gait_demo.run(params_file)
-        typer.echo(format_gait_summary(result["summary"]))
-        outputs = list(result["outputs"])
-        sliced = f_slice.run(params_file)
-        typer.echo(f"f slice: {sliced['steps']} landings, {sliced['feasible_share']:.1%} feasible")
-        outputs += sliced["outputs"]
-        summary = sample_stage.run(params_file)
-        typer.echo(sample_stage.describe(summary))
-        outputs.append(summary.path)
-        refined = refine_stage.run(params_file)
-        typer.echo(refine_stage.describe(refined))
-        outputs += [refined.path, refine_stage.FIGURE]
-        outputs += tree_demo.run(params_file)["outputs"]
-    except ValueError as exc:
+        result = stage.run(params_file, **kwargs)
+    except (ValueError, EvaluatorFileError) as exc:
         fail(str(exc))
-    for path in outputs:
-        typer.echo(f"wrote {path}")
+    typer.echo(stage.describe(result))
+
+
+PARAMS_OPTION = typer.Option(Path("params.yaml"), "--params", help="Parameters file.")
+
+
+@app.command()
+def fit(params_file: Path = PARAMS_OPTION) -> None:
+    """Fit the local models in the leaves of data/tree.h5 (variants compared on held-out samples)."""
+    _stage("fit", params_file)
+
+
+@app.command()
+def export(params_file: Path = PARAMS_OPTION) -> None:
+    """Write the compact evaluator models/<name>.npz (numpy + numba to load, checksummed)."""
+    _stage("export", params_file)
+
+
+@app.command("evaluate")
+def evaluate_model(params_file: Path = PARAMS_OPTION) -> None:
+    """Measure the evaluator on fresh uniform test steps against the true f, beside an RBF SVC baseline."""
+    _stage("evaluate", params_file)
+
+
+@app.command()
+def publish(
+    version: Optional[str] = typer.Option(None, "--version", help="Release version (default params [model].version)."),
+    params_file: Path = PARAMS_OPTION,
+) -> None:
+    """Release models/<name>.npz as models/registry/<name>/<version>/ (model card, SHA-256 sums; never overwrites)."""
+    _stage("publish", params_file, version=version)
+
+
+@app.command()
+def run(params_file: Path = PARAMS_OPTION) -> None:
+    """Run the whole pipeline on the embedded default: walk a step, slice f, sample, refine, fit, export,
+    evaluate, publish (the same stages as `dvc repro`)."""
+    for name in ("gait_demo", "f_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate", "publish"):
+        _stage(name, params_file)
 
 
 def main() -> None:

@@ -230,6 +230,60 @@ class RefineParams:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
 
 
+@dataclass(frozen=True)
+class ModelParams:
+    """Leaf models, export, evaluation and publishing (stages fit, export, evaluate, publish)."""
+
+    name: str = "talos_step"
+    """Model name: models/<name>.npz, models/registry/<name>/<version>/."""
+    variant: str = "auto"
+    """Leaf fit: lsq, svr, or auto (the better on held-out samples)."""
+    clip: float = 1.0
+    """Targets are clip(f, -clip, clip)."""
+    ridge: float = 1e-3
+    """Regularisation of the leaf fits."""
+    min_samples: int | None = None
+    """Training samples per fitted leaf at least (neighbours fill in); None: 2 x 15."""
+    holdout: float = 0.2
+    """Share of the samples held out to compare the variants."""
+    threshold: float = 0.0
+    """feasible iff f_hat > threshold."""
+    seed: int = 0
+    """Seed of the held-out split."""
+    test_budget: int = 400
+    """Fresh uniform test steps for `blink evaluate` (true f computed)."""
+    test_seed: int = 1000
+    """Seed of the test set: must differ from [sample].seed (never used for training)."""
+    curve_points: int = 4
+    """Points of the precision/recall-vs-samples curve."""
+    version: str = "0.1.0"
+    """Version published by `blink publish`."""
+    dvc_remote: str | None = None
+    """DVC remote to push published models to (None: no push)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name or any(c in self.name for c in "/\\ ") or self.name.startswith("."):
+            raise ValueError(f"name must be a plain file name, got {self.name!r}")
+        if self.variant not in ("auto", "lsq", "svr"):
+            raise ValueError(f"variant must be auto, lsq or svr, got {self.variant!r}")
+        validation.positive("clip", self.clip)
+        validation.positive("ridge", self.ridge)
+        if self.min_samples is not None:
+            validation.positive_int("min_samples", self.min_samples)
+        h = validation.finite("holdout", self.holdout)
+        if not 0.0 < h < 1.0:
+            raise ValueError(f"holdout must be in (0, 1), got {h}")
+        validation.finite("threshold", self.threshold)
+        validation.positive_int("test_budget", self.test_budget)
+        validation.positive_int("curve_points", self.curve_points)
+        for name in ("seed", "test_seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name} must be a non-negative integer, got {v!r}")
+        if not isinstance(self.version, str) or not self.version or "/" in self.version or self.version.startswith("."):
+            raise ValueError(f"version must be a plain string like 0.1.0, got {self.version!r}")
+
+
 def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str) -> T:
     """Build dataclass ``cls`` from ``data``, rejecting unknown keys with a one-line ``ValueError``."""
     data = dict(data or {})
@@ -283,6 +337,13 @@ def refine_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> R
     data = dict(load_yaml(path).get("refine") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(RefineParams, data, "refine")
+
+
+def model_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> ModelParams:
+    """The ``model`` section of ``path`` as :class:`ModelParams`, with non-None ``overrides`` applied."""
+    data = dict(load_yaml(path).get("model") or {})
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    return from_mapping(ModelParams, data, "model")
 
 
 def as_dict(params: Any) -> dict[str, Any]:

@@ -126,3 +126,21 @@ def plot_tree_slice(lower_nodes: np.ndarray, upper_nodes: np.ndarray, leaves: np
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_learning_curve(curve: list[dict], path: str | Path) -> Path:
+    """Precision and recall of "feasible" answers against the number of training samples, tree vs baseline."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    n = [row["samples"] for row in curve]
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for key, label, style in (("tree", "tree + leaf models", "-o"), ("svc_uniform", "RBF SVC, uniform samples", "--s")):
+        ax.plot(n, [row[key]["precision"] for row in curve], style, color="tab:blue", label=f"precision, {label}")
+        ax.plot(n, [row[key]["recall"] for row in curve], style, color="tab:orange", label=f"recall, {label}")
+    ax.set(xlabel="training samples (f evaluations)", ylabel="rate on the test steps", ylim=(0, 1.02),
+           title="feasible answers: precision (right when it says feasible) and recall")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

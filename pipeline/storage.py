@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -30,6 +31,24 @@ TRAJECTORY_DATASETS = (
 )
 
 
+def make_readable(path: str | Path) -> None:
+    """Give a file made by ``mkstemp`` (mode 0600) the usual mode of new files (0666 minus the umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, 0o666 & ~umask)
+
+
+def json_safe(value):
+    """``value`` with NaN and infinities replaced by None, so that it is valid JSON (DVC metrics)."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 @contextlib.contextmanager
 def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
     """Open a new HDF5 file that appears at ``path`` only once it is complete (write, fsync, rename)."""
@@ -42,6 +61,7 @@ def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
             yield f
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
+        make_readable(tmp)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

@@ -6,7 +6,6 @@ Outputs: data/gait/default_step.h5 (trajectory), reports/gait/summary.json (metr
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 from pipeline import params as params_mod
@@ -14,6 +13,7 @@ from pipeline.gait import walk_step
 from pipeline.plots import plot_step_trajectory
 from pipeline.robot import configuration_names, load_robot
 from pipeline.storage import save_trajectory
+from stages import main
 
 TRAJECTORY = Path("data/gait/default_step.h5")
 SUMMARY = Path("reports/gait/summary.json")
@@ -34,5 +34,11 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     return {"summary": summary, "outputs": [TRAJECTORY, SUMMARY, FIGURE]}
 
 
+def describe(result: dict) -> str:
+    from pipeline.cli import format_gait_summary
+
+    return format_gait_summary(result["summary"]) + "".join(f"\nwrote {p}" for p in result["outputs"])
+
+
 if __name__ == "__main__":
-    run(sys.argv[1] if len(sys.argv) > 1 else params_mod.DEFAULT_PARAMS_PATH)
+    main(run, describe)

@@ -5,7 +5,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,7 @@ from pipeline import analytic
 from pipeline import params as params_mod
 from pipeline.plots import plot_tree_slice
 from pipeline.tree import refine
+from stages import main
 
 FIGURE = Path("reports/tree_analytic.png")
 
@@ -30,5 +30,9 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     return {"outputs": [FIGURE]}
 
 
+def describe(result: dict) -> str:
+    return "".join(f"wrote {p}" for p in result["outputs"])
+
+
 if __name__ == "__main__":
-    run(sys.argv[1] if len(sys.argv) > 1 else params_mod.DEFAULT_PARAMS_PATH)
+    main(run, describe)

@@ -1,0 +1,207 @@
+"""The compact evaluator: a flattened tree and its leaf polynomials in one ``.npz``, answering in microseconds.
+
+Loading needs numpy only (and numba, already a dependency, for the compiled query); nothing of scikit-learn or
+Pinocchio. The file holds:
+
+* ``split_dim`` (m,) int32, ``split_value`` (m,), ``children`` (m, 2) int32 (-1 for leaves), ``leaf_row`` (m,)
+  int32 (row of a leaf in the coefficient tables, -1 for inner nodes);
+* ``center``, ``inv_half_width`` (L, d) and ``coef`` (L, P): f_hat(x) = coef[leaf] . phi((x - center) *
+  inv_half_width), phi = (1, u_i, u_i u_j for i <= j);
+* ``lower``, ``upper`` (d,): the step box, m;
+* ``header``: JSON (schema ``blink.evaluator``, ``schema_version``, dim, threshold, params, training data hash,
+  code version, date, ...);
+* ``checksum``: SHA-256 over the header and every array (name, dtype, shape, bytes), in a fixed order.
+
+``feasible(x)`` is ``predict(x) > threshold``. Queries outside [lower, upper] are infeasible: ``predict`` returns
+-inf there. Non-finite queries or a wrong width raise ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numba
+import numpy as np
+
+from pipeline.storage import make_readable
+
+SCHEMA = "blink.evaluator"
+SCHEMA_VERSION = 1
+ARRAYS = ("split_dim", "split_value", "children", "leaf_row", "center", "inv_half_width", "coef", "lower", "upper")
+OUTSIDE = -np.inf
+
+
+class EvaluatorFileError(ValueError):
+    """The file is not a valid evaluator (corrupted, truncated, foreign, wrong version or checksum)."""
+
+
+def _checksum(header: bytes, arrays: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha256()
+    h.update(header)
+    for name in ARRAYS:
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dict[str, Any]) -> str:
+    """Write an evaluator file atomically; returns its checksum."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = {**header, "schema": SCHEMA, "schema_version": SCHEMA_VERSION}
+    header_bytes = json.dumps(header, sort_keys=True).encode()
+    arrays = {
+        "split_dim": np.asarray(arrays["split_dim"], dtype=np.int32),
+        "split_value": np.asarray(arrays["split_value"], dtype=np.float64),
+        "children": np.asarray(arrays["children"], dtype=np.int32),
+        "leaf_row": np.asarray(arrays["leaf_row"], dtype=np.int32),
+        "center": np.asarray(arrays["center"], dtype=np.float64),
+        "inv_half_width": np.asarray(arrays["inv_half_width"], dtype=np.float64),
+        "coef": np.asarray(arrays["coef"], dtype=np.float64),
+        "lower": np.asarray(arrays["lower"], dtype=np.float64),
+        "upper": np.asarray(arrays["upper"], dtype=np.float64),
+    }
+    checksum = _checksum(header_bytes, arrays)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, header=np.frombuffer(header_bytes, dtype=np.uint8), checksum=np.array(checksum), **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        make_readable(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return checksum
+
+
+@numba.njit(cache=True)
+def _predict(points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, out):  # pragma: no cover
+    n, d = points.shape
+    u = np.empty(d)
+    bad = 0
+    for k in range(n):
+        inside = True
+        for i in range(d):
+            v = points[k, i]
+            if not np.isfinite(v):
+                bad += 1
+                inside = False
+                break
+            if not (lower[i] <= v <= upper[i]):
+                inside = False
+        if not inside:
+            out[k] = -np.inf
+            continue
+        node = 0
+        while children[node, 0] >= 0:
+            if points[k, split_dim[node]] >= split_value[node]:
+                node = children[node, 1]
+            else:
+                node = children[node, 0]
+        row = leaf_row[node]
+        for i in range(d):
+            u[i] = (points[k, i] - center[row, i]) * inv_hw[row, i]
+        c = coef[row]
+        acc = c[0]
+        p = 1
+        for i in range(d):
+            acc += c[p] * u[i]
+            p += 1
+        for i in range(d):
+            for j in range(i, d):
+                acc += c[p] * u[i] * u[j]
+                p += 1
+        out[k] = acc
+    return bad
+
+
+class Evaluator:
+    """A loaded evaluator. ``Evaluator.load(path)``, then ``predict(x)`` / ``feasible(x)`` for one step (4,) or a
+    batch (n, 4) of steps (x_s, y_s, x_e, y_e) in m."""
+
+    def __init__(self, arrays: dict[str, np.ndarray], header: dict[str, Any], checksum: str):
+        self._a = arrays
+        self.header = header
+        self.checksum = checksum
+        self.dim = int(header["dim"])
+        self.threshold = float(header.get("threshold", 0.0))
+        self.lower, self.upper = arrays["lower"], arrays["upper"]
+        self._args = tuple(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
+                                               "center", "inv_half_width", "coef"))
+        self._one_out = np.empty(1)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Evaluator":
+        """Load and verify (schema, version, checksum) an evaluator file; ``EvaluatorFileError`` says what is wrong."""
+        path = Path(path)
+        if not path.is_file():
+            raise EvaluatorFileError(f"{path}: no such evaluator file")
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                missing = [k for k in ("header", "checksum", *ARRAYS) if k not in npz.files]
+                if missing:
+                    raise EvaluatorFileError(f"{path}: not a blink evaluator (missing {', '.join(missing)})")
+                header_bytes = npz["header"].tobytes()
+                stored = str(npz["checksum"])
+                arrays = {k: npz[k] for k in ARRAYS}
+        except EvaluatorFileError:
+            raise
+        except (zipfile.BadZipFile, OSError, ValueError, EOFError, KeyError) as exc:
+            raise EvaluatorFileError(f"{path}: not a readable evaluator file (corrupted or truncated: {exc})") from None
+        try:
+            header = json.loads(header_bytes)
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            raise EvaluatorFileError(f"{path}: unreadable header (corrupted file)") from None
+        if header.get("schema") != SCHEMA:
+            raise EvaluatorFileError(f"{path}: not a blink evaluator (schema {header.get('schema')!r})")
+        if header.get("schema_version") != SCHEMA_VERSION:
+            raise EvaluatorFileError(
+                f"{path}: evaluator schema version {header.get('schema_version')}, this blink reads {SCHEMA_VERSION}")
+        actual = _checksum(header_bytes, arrays)
+        if actual != stored:
+            raise EvaluatorFileError(f"{path}: checksum mismatch (file {stored[:12]}..., content {actual[:12]}...): "
+                                     "the file was modified or damaged")
+        d = int(header["dim"])
+        if arrays["coef"].shape[1] != 1 + d + d * (d + 1) // 2 or arrays["center"].shape[1] != d:
+            raise EvaluatorFileError(f"{path}: inconsistent shapes for dimension {d}")
+        return cls(arrays, header, stored)
+
+    def predict(self, x):
+        """f_hat (float for one step, (n,) array for a batch); -inf outside the box.
+
+        Raises ``ValueError`` for a wrong number of coordinates or non-finite coordinates.
+        """
+        try:
+            arr = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
+        single = arr.ndim == 1
+        if single:
+            arr = arr.reshape(1, -1)
+        if arr.ndim != 2 or arr.shape[1] != self.dim:
+            raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
+        if not arr.flags.c_contiguous:
+            arr = np.ascontiguousarray(arr)
+        out = self._one_out if single else np.empty(arr.shape[0])
+        if _predict(arr, *self._args, out):
+            raise ValueError("queries must be finite numbers")
+        return float(out[0]) if single else out
+
+    def feasible(self, x):
+        """f_hat > threshold (bool for one step, (n,) bool array for a batch); False outside the box."""
+        f = self.predict(x)
+        return f > self.threshold
+
+    def __repr__(self) -> str:
+        return (f"Evaluator(dim={self.dim}, leaves={self._a['coef'].shape[0]}, threshold={self.threshold}, "
+                f"checksum={self.checksum[:12]}...)")

@@ -1,0 +1,113 @@
+"""Stage ``evaluate``: the exported evaluator against the true f on fresh uniform test steps, beside an RBF SVC
+trained on uniform samples at the same budget -> reports/metrics.json, reports/precision_recall.png.
+
+The test steps come from the sampling sequence of params [model].test_seed (refused if it equals [sample].seed),
+stored in data/test_samples.h5 (resumable like any sampling). The baseline's uniform samples are the first N of
+the [sample] sequence (data/baseline_samples.h5 starts as a copy of data/samples.h5 and is extended to N).
+
+    python -m stages.evaluate [params.yaml]
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import params as params_mod
+from pipeline.evaluation import classification_report, latency, learning_curve, svc_baseline
+from pipeline.evaluator import Evaluator
+from pipeline.feasibility import evaluate as evaluate_f
+from pipeline.plots import plot_learning_curve
+from pipeline.progress import sample_progress
+from pipeline.refinement import read_tree
+from pipeline.sampling import read_samples, run_sampling
+from pipeline.storage import json_safe
+from stages import main
+from stages.export import model_path
+from pipeline.tree import default_k_max
+
+TEST = Path("data/test_samples.h5")
+BASELINE = Path("data/baseline_samples.h5")
+METRICS = Path("reports/metrics.json")
+FIGURE = Path("reports/precision_recall.png")
+
+
+def _sample(params, gait, oracle, label: str):
+    return run_sampling(params, gait, oracle, progress=lambda total, already: sample_progress(label, total, already))
+
+
+def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+    cfg = params_mod.model_params(params_path)
+    sample = params_mod.sample_params(params_path)
+    gait, oracle = params_mod.gait_params(params_path), params_mod.oracle_params(params_path)
+    if cfg.test_seed == sample.seed:
+        raise ValueError(f"[model].test_seed {cfg.test_seed} is the training seed [sample].seed: pick another one")
+    evaluator = Evaluator.load(model_path(params_path))
+    tree_identity, nodes, train = read_tree(params_mod.refine_params(params_path).out)
+    n_train = int(train["f"].size)
+
+    _sample(replace(sample, budget=cfg.test_budget, seed=cfg.test_seed, out=str(TEST)), gait, oracle, "test set")
+    _, test = read_samples(TEST)
+    test_x, test_f = test["x"], test["f"]
+
+    if not BASELINE.exists():
+        shutil.copyfile(sample.out, BASELINE)
+    _sample(replace(sample, budget=max(n_train, read_samples(sample.out)[1]["f"].size), out=str(BASELINE)), gait, oracle,
+            "baseline samples")
+    _, uniform = read_samples(BASELINE)
+    ux, uy = uniform["x"][:n_train], uniform["f"][:n_train]
+
+    model_report = classification_report(test_f, evaluator.predict(test_x), evaluator.threshold)
+    base_report = classification_report(test_f, svc_baseline(ux, uy)(test_x))
+    evaluate_f(test_x[:1], gait, oracle)  # model loading and compiled caches, not timed
+    t0 = time.perf_counter()
+    evaluate_f(test_x[:5], gait, oracle)
+    oracle_ms = (time.perf_counter() - t0) / 5 * 1e3
+    lat = latency(evaluator, test_x)
+    lat["oracle_ms_per_step"] = oracle_ms
+    lat["speedup_vs_oracle"] = oracle_ms * 1e3 / lat["single_query_us"]
+
+    sizes = sorted({int(round(n_train * (k + 1) / cfg.curve_points)) for k in range(cfg.curve_points)})
+    k_max = tree_identity["refine"]["k_max"] or default_k_max(train["x"].shape[1])
+    curve = learning_curve(train["x"], train["f"], nodes["lower"][0], nodes["upper"][0], k_max, ux, uy, test_x,
+                           test_f, sizes, evaluator.threshold, variant=evaluator.header["variant"],
+                           min_samples=cfg.min_samples, clip=cfg.clip, ridge=cfg.ridge)
+    plot_learning_curve(curve, FIGURE)
+    metrics = {
+        "model": model_report,
+        "baseline_svc_uniform": base_report,
+        "training_samples": n_train,
+        "training_uniform_samples": int(np.count_nonzero(train["source"] == 0)),
+        "test_samples": int(test_f.size),
+        "test_feasible_share": float(np.mean(test_f > 0)),
+        "latency": lat,
+        "curve": curve,
+        "model_file": str(model_path(params_path)),
+        "model_checksum": evaluator.checksum,
+    }
+    METRICS.parent.mkdir(parents=True, exist_ok=True)
+    METRICS.write_text(json.dumps(json_safe(metrics), indent=2) + "\n")
+    return metrics
+
+
+def describe(m: dict) -> str:
+    a, b = m["model"], m["baseline_svc_uniform"]
+    near_a, near_b = a["near_frontier"], b["near_frontier"]
+    return (
+        f"test steps {m['test_samples']} ({m['test_feasible_share']:.1%} feasible), training samples {m['training_samples']}\n"
+        f"  tree model   accuracy {a['accuracy']:.4f} precision {a['precision']:.4f} npv {a['npv']:.4f} recall {a['recall']:.4f}"
+        f" | near frontier precision {near_a['precision']:.4f}\n"
+        f"  SVC uniform  accuracy {b['accuracy']:.4f} precision {b['precision']:.4f} npv {b['npv']:.4f} recall {b['recall']:.4f}"
+        f" | near frontier precision {near_b['precision']:.4f}\n"
+        f"  latency {m['latency']['single_query_us']:.2f} us per query, {m['latency']['batch_steps_per_s'] / 1e6:.1f} M steps/s,"
+        f" oracle {m['latency']['oracle_ms_per_step']:.1f} ms per step ({m['latency']['speedup_vs_oracle']:.0f}x)"
+    )
+
+
+if __name__ == "__main__":
+    main(run, describe)
