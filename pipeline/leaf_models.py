@@ -77,7 +77,7 @@ def _fit_quadratic(phi: np.ndarray, target: np.ndarray, variant: str, ridge: flo
     # Primal solver of the squared epsilon-insensitive loss: converges in a few iterations at this size (the
     # dual solver of the plain epsilon-insensitive loss did not within 20 000 iterations).
     svr = LinearSVR(epsilon=0.01, C=1.0 / max(ridge, 1e-12), fit_intercept=False, loss="squared_epsilon_insensitive",
-                    dual=False, max_iter=1000, random_state=seed, tol=1e-6)
+                    dual=False, max_iter=5000, random_state=seed, tol=1e-4)
     svr.fit(phi, target)
     return svr.coef_.copy()
 

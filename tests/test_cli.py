@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.storage import load_trajectory
+from tests.conftest import tiny_params
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -87,13 +88,12 @@ def test_bad_params_file_one_line_exit_2(tmp_path):
 
 @pytest.mark.slow
 def test_run_main_job(tmp_path):
-    params = (REPO / "params.yaml").read_text()
-    params = params.replace("resolution: [37, 31]", "resolution: [5, 4]").replace("budget: 512", "budget: 16")
-    (tmp_path / "params.yaml").write_text(params)
+    (tmp_path / "params.yaml").write_text(tiny_params((REPO / "params.yaml").read_text()))
     res = blink("run", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     for rel in ("data/gait/default_step.h5", "reports/gait/summary.json", "reports/gait/default_step.png",
-                "reports/f_slice.png", "data/f_slice.h5", "data/samples.h5"):
+                "reports/f_slice.png", "data/f_slice.h5", "data/samples.h5", "data/tree.h5", "models/talos_step.npz",
+                "reports/metrics.json", "models/registry/talos_step/0.1.0/model_card.json"):
         assert (tmp_path / rel).stat().st_size > 0, rel
     summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())
     assert summary["ik_converged"]
