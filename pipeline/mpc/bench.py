@@ -1,0 +1,162 @@
+"""The solver benchmark on recorded walks: PLDP (cold, warm, warm with 2 iterations, exact) against quadprog
+(plain and with the Hessian factor precomputed), DAQP, ProxQP (cold and warm-started) and OSQP, every solver on
+every QP of every walk, in one run, through their own Python APIs.
+
+Per solver: mean, median, p99 and max time per QP, the ratio to quadprog, the objective gap and the largest
+constraint violation against the exact solution, and the number of active constraints against the exact
+active set.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from pipeline.mpc.pldp import WalkSolver, solve_qp
+from pipeline.mpc.walks import active_sides, quadprog_solve
+
+SOLVERS = ("quadprog", "quadprog_factorized", "daqp", "proxqp", "proxqp_warm", "osqp",
+           "pldp_exact", "pldp_cold", "pldp_warm", "pldp_warm_2it")
+
+
+@dataclass
+class SolverRun:
+    name: str
+    times: np.ndarray  # (K,) s
+    solutions: np.ndarray  # (K, n)
+
+
+def _proxqp(warm: bool) -> Callable:
+    """ProxQP (dense, eps_abs 1e-6); warm: initialised with the previous QP's primal and dual (A changes every QP, so
+    each QP is set up anew; proxsuite's ``update`` is not used: it crashed here with partial arguments)."""
+    import proxsuite
+
+    previous: dict = {}
+
+    def solve(Q, p, A, lb, ub):
+        qp = proxsuite.proxqp.dense.QP(p.size, 0, lb.size)
+        # 1e-6: at 1e-9 ProxQP stops converging on the QPs right after a push (10^5-10^6 inner iterations).
+        qp.settings.eps_abs = 1e-6
+        qp.settings.max_iter = 10000
+        qp.settings.verbose = False
+        qp.init(Q, p, None, None, A, lb, ub)
+        if warm and previous:
+            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
+            qp.solve(previous["x"], np.zeros(0), previous["z"])
+        else:
+            qp.solve()
+        x = np.array(qp.results.x)
+        if warm:
+            previous["x"], previous["z"] = x, np.array(qp.results.z)
+        return x
+
+    return solve
+
+
+def _daqp(Q, p, A, lb, ub):
+    import daqp
+
+    x, _, exitflag, _ = daqp.solve(Q, p, A, ub, lb)
+    if exitflag < 0:
+        raise ValueError(f"daqp exit flag {exitflag}")
+    return np.asarray(x)
+
+
+def _osqp(Q, p, A, lb, ub):
+    import osqp
+    import scipy.sparse as sp
+
+    prob = osqp.OSQP()
+    prob.setup(sp.csc_matrix(np.triu(Q)), p, sp.csc_matrix(A), lb, ub, verbose=False, eps_abs=1e-7, eps_rel=1e-7,
+               polishing=False, max_iter=20000)
+    return np.asarray(prob.solve().x)
+
+
+def warm_up(Q: np.ndarray, G: np.ndarray | None) -> None:
+    """Compile and load every solver once on a throw-away QP, so that no solver pays that inside the timings."""
+    n = Q.shape[0]
+    A = G if G is not None else np.eye(n)
+    lb, ub, p = -np.ones(n), np.ones(n), np.ones(n)
+    quadprog_solve(Q, p, A, lb, ub)
+    _daqp(Q, p, A, lb, ub)
+    _osqp(Q, p, A, lb, ub)
+    _proxqp(False)(Q, p, A, lb, ub)
+    solve_qp(Q, p, A, lb, ub)
+    if G is not None:
+        rows = np.arange(n // 2)
+        d_index = np.concatenate([np.stack([rows, rows + n // 2], 1)] * 2).astype(np.int64)
+        d_coef = np.concatenate([np.tile([1.0, 0.0], (n // 2, 1)), np.tile([0.0, 1.0], (n // 2, 1))])
+        for kw in (dict(exact=True, warm=False), dict(exact=False, warm=True, max_iter=2)):
+            s = WalkSolver(Q, G, **kw)
+            s.solve(p, d_index, d_coef, lb, ub)
+            s.solve(p, d_index, d_coef, lb, ub)
+
+
+def solver_functions(walk: dict) -> dict[str, Callable]:
+    """Solvers for one walk: each takes the QP index k and returns u. Walk-aware PLDP needs the LMPC fields."""
+    Q = walk["Q"]
+    R_inv = np.linalg.inv(np.linalg.cholesky(Q).T)  # Q = R^T R with R = L^T
+    funcs: dict[str, Callable] = {
+        "quadprog": lambda k: quadprog_solve(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
+        "quadprog_factorized": lambda k: quadprog_solve(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], R_inv),
+        "daqp": lambda k: _daqp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
+        "osqp": lambda k: _osqp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
+    }
+    for name, warm in (("proxqp", False), ("proxqp_warm", True)):
+        f = _proxqp(warm)
+        funcs[name] = (lambda f: lambda k: f(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
+    if "D_index" in walk:
+        for name, kw in (("pldp_exact", dict(exact=True, warm=False)), ("pldp_cold", dict(exact=False, warm=False)),
+                         ("pldp_warm", dict(exact=False, warm=True)),
+                         ("pldp_warm_2it", dict(exact=False, warm=True, max_iter=2))):
+            s = WalkSolver(Q, walk["G"], **kw)
+            d_index = walk["D_index"].astype(np.int64)
+            funcs[name] = (lambda s: lambda k: s.solve(walk["p"][k], d_index[k], walk["D_coef"][k], walk["lb"][k], walk["ub"][k]).u)(s)
+    else:  # QPs from elsewhere: the general entry (change of variable per QP)
+        funcs["pldp_exact"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=True)
+        funcs["pldp_cold"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=False)
+    return funcs
+
+
+def run_solver(name: str, fn: Callable, K: int) -> SolverRun:
+    times = np.empty(K)
+    sols = []
+    for k in range(K):
+        t0 = time.perf_counter()
+        u = fn(k)
+        times[k] = time.perf_counter() - t0
+        sols.append(u)
+    return SolverRun(name, times, np.array(sols))
+
+
+def reference(walk: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Exact solutions and objectives: the file's reference if present, else quadprog's."""
+    if "reference_u" in walk:
+        return walk["reference_u"], walk["reference_objective"]
+    u = np.array([quadprog_solve(walk["Q"], walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]) for k in range(walk["K"])])
+    return u, 0.5 * np.einsum("kn,nm,km->k", u, walk["Q"], u) + np.einsum("kn,kn->k", walk["p"], u)
+
+
+def quality(walk: dict, run: SolverRun, ref_u: np.ndarray, ref_obj: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-QP relative objective gap, max constraint violation and active-set size difference to the exact one."""
+    Q, p = walk["Q"], walk["p"]
+    u = run.solutions
+    obj = 0.5 * np.einsum("kn,nm,km->k", u, Q, u) + np.einsum("kn,kn->k", p, u)
+    gap = (obj - ref_obj) / np.maximum(np.abs(ref_obj), 1e-12)
+    r = np.einsum("kmn,kn->km", walk["A"], u)
+    viol = np.maximum(np.maximum(walk["lb"] - r, r - walk["ub"]), 0.0).max(axis=1)
+    ref_active = walk.get("reference_active")
+    if ref_active is None:
+        ref_active = np.array([active_sides(walk["A"][k], walk["lb"][k], walk["ub"][k], ref_u[k]) for k in range(walk["K"])])
+    n_ref = np.count_nonzero(ref_active, axis=1)
+    n_run = np.array([np.count_nonzero(active_sides(walk["A"][k], walk["lb"][k], walk["ub"][k], u[k], 1e-6))
+                      for k in range(walk["K"])])
+    return {"gap": gap, "violation": viol, "active_diff": n_run - n_ref, "active_exact": n_ref}
+
+
+def summarize(times: np.ndarray) -> dict[str, float]:
+    return {"mean_us": 1e6 * times.mean(), "median_us": 1e6 * np.median(times), "p99_us": 1e6 * np.percentile(times, 99),
+            "max_us": 1e6 * times.max()}

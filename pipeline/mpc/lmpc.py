@@ -1,0 +1,196 @@
+"""Linear MPC of walking (Wieber 2006; Dimitrov et al. 2008, 2009) on the cart-table model.
+
+State per horizontal axis x_hat = (c, c_dot, c_ddot) (m, m/s, m/s^2), piecewise-constant jerk over T, N samples:
+
+    Z_{k+1} = P_zs x_hat_k + P_zu X_dddot_k      (ZMP, paper (8)-(10))
+    V_{k+1} = P_vs x_hat_k + P_vu X_dddot_k      (CoM velocity)
+
+Cost per axis, weights in :class:`LMPCParams`:
+    alpha/2 |U|^2 + beta/2 |V - V_ref|^2 + gamma/2 |Z - Z_ref|^2
+so Q' = alpha I + beta P_vu^T P_vu + gamma P_zu^T P_zu is constant and positive definite, and
+p_k = beta P_vu^T (P_vs x_hat - V_ref) + gamma P_zu^T (P_zs x_hat - Z_ref) is linear in the state and the
+references. u = (X_dddot, Y_dddot), Q = blockdiag(Q', Q'), n = 2N.
+
+Constraints (paper (11), (16)): at every preview sample the ZMP lies in the support rectangle, in the frame of the
+foot's yaw theta: two double-sided rows per sample,
+    cos(theta) z_x + sin(theta) z_y  in c_x' +- half_length,   -sin(theta) z_x + cos(theta) z_y in c_y' +- half_width
+(D_{k+1}: 2 non-zeros per row), m = 2N rows, A_k = D_{k+1} blockdiag(P_zu, P_zu), bounds minus D P_zs x_hat.
+
+Double support: each preview sample has one support rectangle. While walking, the support switches from one foot
+to the next in the middle of the double-support time (conservative: a subset of the true double-support
+polygon). Standing on both feet side by side (start, stop), the rectangle is the convex hull of both soles,
+which is a rectangle when they are aligned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline import validation
+
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class LMPCParams:
+    """Horizon, model and weights of the LMPC (SI units)."""
+
+    period: float = 0.02
+    """T, s."""
+    horizon: int = 75
+    """N samples (N T = 1.5 s)."""
+    com_height: float = 0.814
+    """h, m (HRP-2 sized; Talos: 0.8767, preset ``talos``)."""
+    jerk_weight: float = 1e-6
+    """alpha."""
+    velocity_weight: float = 1.0
+    """beta, on the CoM velocity error to the plan's reference velocity."""
+    zmp_weight: float = 4.0
+    """gamma, on the ZMP distance to the support-rectangle centre (ZMP centring). gamma / beta = 4 gives ~10-20
+    active constraints of 150 at steady state (the paper: at most m / 10), more under pushes."""
+    foot_length: float = 0.2
+    """m, length of the support rectangle (x in the foot frame)."""
+    foot_width: float = 0.1
+    """m, width of the support rectangle (y in the foot frame)."""
+
+    def __post_init__(self) -> None:
+        for name in ("period", "com_height", "jerk_weight", "foot_length", "foot_width"):
+            validation.positive(name, getattr(self, name))
+        for name in ("velocity_weight", "zmp_weight"):
+            validation.non_negative(name, getattr(self, name))
+        validation.positive_int("horizon", self.horizon)
+
+
+def prediction_matrices(period: float, horizon: int, com_height: float, gravity: float = GRAVITY):
+    """(P_zs (N,3), P_zu (N,N), P_vs (N,3), P_vu (N,N)) for samples k+1 .. k+N."""
+    t, n, h = period, horizon, com_height
+    i = np.arange(1, n + 1)
+    p_zs = np.stack([np.ones(n), i * t, i**2 * t**2 / 2 - h / gravity], axis=1)
+    p_vs = np.stack([np.zeros(n), np.ones(n), i * t], axis=1)
+    lag = i[:, None] - i[None, :]  # i - j
+    p_zu = np.where(lag >= 0, (1 + 3 * lag + 3 * lag**2) * t**3 / 6 - t * h / gravity, 0.0)
+    p_vu = np.where(lag >= 0, (1 + 2 * lag) * t**2 / 2, 0.0)
+    return p_zs, p_zu, p_vs, p_vu
+
+
+def integrate(state: np.ndarray, jerk: np.ndarray, period: float) -> np.ndarray:
+    """Advance (3, 2) states (c, c_dot, c_ddot per axis) by one period of constant jerk (2,)."""
+    t = period
+    a = np.array([[1.0, t, t * t / 2], [0.0, 1.0, t], [0.0, 0.0, 1.0]])
+    b = np.array([t**3 / 6, t * t / 2, t])
+    return a @ state + np.outer(b, jerk)
+
+
+@dataclass(frozen=True)
+class FootstepPlan:
+    """Support rectangles over time: interval i is [start[i], start[i+1]) (the last one never ends).
+
+    Attributes:
+        start: (K,) s; center: (K, 2) m; yaw: (K,) rad; half_size: (K, 2) m (half length, half width);
+        velocity: (K, 2) m/s, the CoM velocity reference during the interval.
+    """
+
+    start: np.ndarray
+    center: np.ndarray
+    yaw: np.ndarray
+    half_size: np.ndarray
+    velocity: np.ndarray
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """Interval index of every time (n,)."""
+        return np.clip(np.searchsorted(self.start, times, side="right") - 1, 0, self.start.size - 1)
+
+
+class LMPC:
+    """The QP of every control instant: constant Q, and p_k, A_k, lb_k, ub_k from the state and the plan."""
+
+    def __init__(self, params: LMPCParams):
+        self.params = params
+        n = params.horizon
+        self.p_zs, self.p_zu, self.p_vs, self.p_vu = prediction_matrices(params.period, n, params.com_height)
+        q1 = (params.jerk_weight * np.eye(n) + params.velocity_weight * self.p_vu.T @ self.p_vu
+              + params.zmp_weight * self.p_zu.T @ self.p_zu)
+        self.q_axis = 0.5 * (q1 + q1.T)
+        self.Q = np.kron(np.eye(2), self.q_axis)
+        self.G = np.kron(np.eye(2), self.p_zu)  # ZMP of both axes from u (state part aside)
+
+    def qp(self, state: np.ndarray, time: float, plan: FootstepPlan) -> dict[str, np.ndarray]:
+        """The QP at ``time`` for ``state`` (3, 2): p (n,), A (m, n), lb, ub (m,), and D as (index, coef) (m, 2)."""
+        prm, n = self.params, self.params.horizon
+        times = time + prm.period * np.arange(1, n + 1)
+        k = plan.at(times)
+        center, yaw, half = plan.center[k], plan.yaw[k], plan.half_size[k]
+        v_ref, z_ref = plan.velocity[k], center
+        zs = np.stack([self.p_zs @ state[:, 0], self.p_zs @ state[:, 1]], axis=1)  # (N, 2) ZMP from the state
+        vs = np.stack([self.p_vs @ state[:, 0], self.p_vs @ state[:, 1]], axis=1)
+        p = np.concatenate([
+            prm.velocity_weight * self.p_vu.T @ (vs[:, a] - v_ref[:, a]) + prm.zmp_weight * self.p_zu.T @ (zs[:, a] - z_ref[:, a])
+            for a in range(2)
+        ])
+        c, s = np.cos(yaw), np.sin(yaw)
+        # Row i: ( c z_x + s z_y ), row N + i: ( -s z_x + c z_y ) of sample i.
+        rows = np.arange(n)
+        d_index = np.concatenate([np.stack([rows, n + rows], 1), np.stack([rows, n + rows], 1)]).astype(np.int32)
+        d_coef = np.concatenate([np.stack([c, s], 1), np.stack([-s, c], 1)])
+        offset = np.concatenate([c * zs[:, 0] + s * zs[:, 1], -s * zs[:, 0] + c * zs[:, 1]])
+        mid = np.concatenate([c * center[:, 0] + s * center[:, 1], -s * center[:, 0] + c * center[:, 1]])
+        halfw = np.concatenate([half[:, 0], half[:, 1]])
+        A = d_coef[:, :1] * self.G[d_index[:, 0]] + d_coef[:, 1:] * self.G[d_index[:, 1]]
+        return {"p": p, "A": A, "lb": mid - halfw - offset, "ub": mid + halfw - offset,
+                "D_index": d_index, "D_coef": d_coef}
+
+    def zmp(self, state: np.ndarray) -> np.ndarray:
+        """(2,) cart-table ZMP of a state (3, 2)."""
+        return state[0] - self.params.com_height / GRAVITY * state[2]
+
+
+def walk_plan(kind: str, params: LMPCParams, duration: float = 10.0, step_length: float = 0.2,
+              step_width: float = 0.2, single_support: float = 0.7, double_support: float = 0.1,
+              turn: float = np.deg2rad(10.0), stand: float = 1.5) -> FootstepPlan:
+    """Footstep plans: ``straight``, ``turning``, ``lateral``, ``start_stop`` (standing - walking - standing).
+
+    Feet alternate (right first), step period = single + double support; the support switches in the middle of
+    the double support; every plan ends standing on both feet, and lasts beyond ``duration`` + the horizon.
+    """
+    if kind not in ("straight", "turning", "lateral", "start_stop"):
+        raise ValueError(f"unknown walk {kind!r}; choose straight, turning, lateral or start_stop")
+    period = single_support + double_support
+    half_foot = np.array([params.foot_length / 2, params.foot_width / 2])
+    end = duration + params.horizon * params.period + 1.0
+    walk_start = stand if kind == "start_stop" else 0.5
+    walk_end = duration - stand if kind == "start_stop" else end
+    starts, centers, yaws, halves, vels = [], [], [], [], []
+
+    def both_feet(x, y, theta, t0):
+        starts.append(t0)
+        centers.append([x, y])
+        yaws.append(theta)
+        halves.append([half_foot[0], half_foot[1] + step_width / 2])
+        vels.append([0.0, 0.0])
+
+    pos, theta = np.zeros(2), 0.0
+    both_feet(0.0, 0.0, 0.0, -1.0)  # standing, mid-feet at the origin
+    t, side = walk_start + double_support / 2, -1.0  # right foot support first
+    while t < walk_end:
+        if kind == "straight" or kind == "start_stop":
+            advance, lateral, dtheta = step_length, 0.0, 0.0
+        elif kind == "turning":
+            advance, lateral, dtheta = 0.75 * step_length, 0.0, turn
+        else:
+            advance, lateral, dtheta = 0.0, 0.5 * step_length if side > 0 else 0.0, 0.0
+        heading = np.array([np.cos(theta), np.sin(theta)])
+        normal = np.array([-np.sin(theta), np.cos(theta)])
+        foot = pos + side * (step_width / 2) * normal
+        starts.append(t)
+        centers.append(foot.tolist())
+        yaws.append(theta)
+        halves.append(half_foot.tolist())
+        vels.append(((advance * heading + lateral * normal) / period).tolist())
+        pos = pos + advance * heading + lateral * normal
+        theta += dtheta if side > 0 else 0.0
+        side = -side
+        t += period
+    both_feet(pos[0], pos[1], theta, t)
+    return FootstepPlan(np.array(starts), np.array(centers), np.array(yaws), np.array(halves), np.array(vels))
