@@ -151,3 +151,25 @@ stages:
       - models/registry/talos_step:
           persist: true
           cache: false
+
+  record_walks:
+    cmd: python -m stages.record_walks
+    deps:
+      - pipeline/mpc/lmpc.py
+      - pipeline/mpc/walks.py
+      - stages/record_walks.py
+    params:
+      - mpc
+    outs:
+      - data/walks
+
+  bench_mpc:
+    cmd: python -m stages.bench_mpc
+    deps:
+      - pipeline/mpc
+      - stages/bench_mpc.py
+      - data/walks
+    outs:
+      # summary.json, summary.md, fig5_time_per_qp_<walk>.png, fig6_active_<walk>.png
+      - reports/mpc:
+          cache: false

@@ -220,11 +220,28 @@ def publish(
     _stage("publish", params_file, version=version)
 
 
+@app.command("record-walks")
+def record_walks(params_file: Path = PARAMS_OPTION) -> None:
+    """Record the walks of params [mpc] (closed-loop LMPC, exact solver) into data/walks/*.h5."""
+    _stage("record_walks", params_file)
+
+
+@app.command("bench-mpc")
+def bench_mpc(
+    walks: Optional[list[Path]] = typer.Option(None, "--walks", help="Walk files (default data/walks/*.h5)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Report folder (default reports/mpc/)."),
+    params_file: Path = PARAMS_OPTION,
+) -> None:
+    """Benchmark PLDP against quadprog, DAQP, ProxQP and OSQP on every recorded QP."""
+    _stage("bench_mpc", params_file, walks=walks, out=out)
+
+
 @app.command()
 def run(params_file: Path = PARAMS_OPTION) -> None:
     """Run the whole pipeline on the embedded default: walk a step, slice f, sample, refine, fit, export,
-    evaluate, publish (the same stages as `dvc repro`)."""
-    for name in ("gait_demo", "f_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate", "publish"):
+    evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`)."""
+    for name in ("gait_demo", "f_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate", "publish",
+                 "record_walks", "bench_mpc"):
         _stage(name, params_file)
 
 

@@ -144,3 +144,35 @@ def plot_learning_curve(curve: list[dict], path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_time_per_qp(times: dict[str, np.ndarray], walk: str, path: str | Path) -> Path:
+    """Like the paper's Fig. 5: computation time of every QP along the walk, per solver (log scale)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(10, 4.5), constrained_layout=True)
+    for name, t in times.items():
+        ax.plot(np.arange(t.size) * 0.02, 1e3 * t, lw=0.8, label=name)
+    ax.set(yscale="log", xlabel="time along the walk [s]", ylabel="time per QP [ms]", title=f"{walk}: time per QP")
+    ax.legend(fontsize=7, ncol=3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_active_difference(exact: np.ndarray, diffs: dict[str, np.ndarray], walk: str, path: str | Path) -> Path:
+    """Like the paper's Fig. 6: active constraints of the exact solution, and each PLDP's difference to it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True, constrained_layout=True)
+    t = np.arange(exact.size) * 0.02
+    axes[0].plot(t, exact, "k", lw=1)
+    axes[0].set(ylabel="active (exact)", title=f"{walk}: active constraints")
+    for name, d in diffs.items():
+        if name.startswith("pldp"):
+            axes[1].plot(t, d, lw=0.8, label=name)
+    axes[1].set(xlabel="time along the walk [s]", ylabel="difference to exact")
+    axes[1].legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -25,6 +25,7 @@ def tiny_params(repo_params: str) -> str:
         "  curve_points: 4": "  curve_points: 2",
         "  initial_rest: 1.2 ": "  initial_rest: 0.4 ",
         "  final_rest: 1.2 ": "  final_rest: 0.4 ",
+        "  duration: 10.0           # s per walk (500 QPs)": "  duration: 0.4",
     }
     for old, new in replacements.items():
         assert old in repo_params, old

@@ -9,6 +9,7 @@ active set.
 
 from __future__ import annotations
 
+import gc
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -122,13 +123,19 @@ def solver_functions(walk: dict) -> dict[str, Callable]:
 
 
 def run_solver(name: str, fn: Callable, K: int) -> SolverRun:
+    """Time ``fn(k)`` on every QP in order (the garbage collector is paused while timing, for every solver)."""
     times = np.empty(K)
     sols = []
-    for k in range(K):
-        t0 = time.perf_counter()
-        u = fn(k)
-        times[k] = time.perf_counter() - t0
-        sols.append(u)
+    gc.collect()
+    gc.disable()
+    try:
+        for k in range(K):
+            t0 = time.perf_counter()
+            u = fn(k)
+            times[k] = time.perf_counter() - t0
+            sols.append(u)
+    finally:
+        gc.enable()
     return SolverRun(name, times, np.array(sols))
 
 

@@ -150,6 +150,7 @@ def read_walk(path: str | Path) -> dict:
         walk["name"] = str(f.attrs.get("name", path.stem))
         walk["lmpc"] = json.loads(f.attrs["lmpc"]) if "lmpc" in f.attrs else None
         walk["push"] = json.loads(f.attrs["push"]) if "push" in f.attrs else None
+        walk["plan_kind"] = str(f.attrs.get("plan_kind", ""))
     Q, p, A, lb, ub = (walk[k] for k in REQUIRED)
     n = Q.shape[0] if Q.ndim == 2 else -1
     if Q.ndim != 2 or Q.shape != (n, n):

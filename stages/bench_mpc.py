@@ -1,0 +1,126 @@
+"""Stage ``bench_mpc``: every recorded QP with every solver, in one run; closed-loop walks with PLDP (2
+iterations) in the loop against the exact walk -> reports/mpc/ (summary.json, summary.md, fig5_time_per_qp.png,
+fig6_active_constraints.png).
+
+    python -m stages.bench_mpc [params.yaml]
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import params as params_mod
+from pipeline.mpc.bench import quality, reference, run_solver, solver_functions, summarize, warm_up
+from pipeline.mpc.lmpc import LMPCParams
+from pipeline.mpc.pldp import WalkSolver
+from pipeline.mpc.walks import Push, WalkSpec, read_walk, run_walk
+from pipeline.plots import plot_active_difference, plot_time_per_qp
+from pipeline.progress import console
+from pipeline.storage import json_safe
+from stages import main
+from stages.record_walks import WALKS
+
+OUT = Path("reports/mpc")
+
+
+def closed_loop_drift(walk: dict) -> dict | None:
+    """Re-run the walk with PLDP warm + 2 iterations in the loop; max CoM and ZMP distance to the exact walk."""
+    if walk.get("lmpc") is None or "state" not in walk:
+        return None
+    lmpc = LMPCParams(**walk["lmpc"])
+    push = walk["push"]
+    spec = WalkSpec(walk["name"], walk["plan_kind"], None if push is None else Push(push["time"], tuple(push["velocity"])),
+                    walk["K"] * lmpc.period)
+    solver = None
+
+    def solve(qp):
+        nonlocal solver
+        if solver is None:
+            solver = WalkSolver(qp["Q"], walk["G"], exact=False, warm=True, max_iter=2)
+        return solver.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]).u
+
+    approx = run_walk(spec, lmpc, solve)
+    com = np.linalg.norm(approx["state"][:, 0, :] - walk["state"][:, 0, :], axis=1)
+    zmp = np.linalg.norm(approx["zmp"] - walk["zmp"], axis=1)
+    return {"max_com_m": float(com.max()), "max_zmp_m": float(zmp.max()), "mean_zmp_m": float(zmp.mean())}
+
+
+def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Path] | None = None,
+        out: Path | None = None) -> dict:
+    out = Path(out or OUT)
+    paths = [Path(p) for p in walks] if walks else sorted(WALKS.glob("*.h5"))
+    if not paths:
+        raise ValueError("no walk files (run `blink record-walks` or pass --walks)")
+    results: dict[str, dict] = {}
+    figures = {}
+    for path in paths:
+        walk = read_walk(path)
+        warm_up(walk["Q"], walk.get("G"))
+        ref_u, ref_obj = reference(walk)
+        per_solver = {}
+        times = {}
+        with console.status(f"benchmarking {walk['name']} ({walk['K']} QPs)"):
+            for name, fn in solver_functions(walk).items():
+                run_ = run_solver(name, fn, walk["K"])
+                q = quality(walk, run_, ref_u, ref_obj)
+                times[name] = run_.times
+                per_solver[name] = {**summarize(run_.times), "max_objective_gap": float(q["gap"].max()),
+                                    "max_violation": float(q["violation"].max()),
+                                    "active_diff_min": int(q["active_diff"].min()),
+                                    "active_diff_max": int(q["active_diff"].max()),
+                                    "active_diff_mean": float(q["active_diff"].mean())}
+                if name == "quadprog":
+                    active_exact = q["active_exact"]
+                figures.setdefault(walk["name"], {})[name] = q["active_diff"]
+            drift = closed_loop_drift(walk)
+        base = per_solver["quadprog"]["mean_us"]
+        for name, s in per_solver.items():
+            s["speedup_vs_quadprog_mean"] = base / s["mean_us"]
+        results[walk["name"]] = {"qps": walk["K"], "n": walk["n"], "m": walk["m"], "solvers": per_solver,
+                                 "active_exact_mean": float(active_exact.mean()),
+                                 "active_exact_max": int(active_exact.max()), "closed_loop_pldp_2it": drift}
+        plot_time_per_qp(times, walk["name"], out / f"fig5_time_per_qp_{walk['name']}.png")
+        plot_active_difference(active_exact, figures[walk["name"]], walk["name"], out / f"fig6_active_{walk['name']}.png")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(json_safe(results), indent=2) + "\n")
+    (out / "summary.md").write_text(markdown(results))
+    return results
+
+
+def markdown(results: dict) -> str:
+    lines = ["# Walking-MPC QP benchmark", "",
+             "Times per QP in microseconds, one run on one machine; speed-up = quadprog mean / solver mean; gap = "
+             "largest relative objective gap to the exact solution; violation = largest constraint violation; "
+             "active = active constraints minus the exact active set (min..max).", ""]
+    for walk, r in results.items():
+        lines += [f"## {walk}: {r['qps']} QPs, n = {r['n']}, m = {r['m']} double-sided, exact active set "
+                  f"{r['active_exact_mean']:.1f} on average (max {r['active_exact_max']})", "",
+                  "| solver | mean | median | p99 | max | speed-up | gap | violation | active |", "|---|---|---|---|---|---|---|---|---|"]
+        for name, s in r["solvers"].items():
+            lines.append(f"| {name} | {s['mean_us']:.1f} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['max_us']:.1f} | "
+                         f"{s['speedup_vs_quadprog_mean']:.1f}x | {s['max_objective_gap']:.1e} | {s['max_violation']:.1e} | "
+                         f"{s['active_diff_min']}..{s['active_diff_max']} |")
+        d = r["closed_loop_pldp_2it"]
+        if d:
+            lines += ["", f"Closed loop with PLDP (warm, 2 iterations) in the loop: CoM within {1e3 * d['max_com_m']:.3f} mm, "
+                      f"ZMP within {1e3 * d['max_zmp_m']:.3f} mm (mean {1e3 * d['mean_zmp_m']:.3f} mm) of the exact walk."]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def describe(results: dict) -> str:
+    rows = []
+    for walk, r in results.items():
+        s = r["solvers"]
+        d = r["closed_loop_pldp_2it"] or {}
+        rows.append(f"{walk}: quadprog {s['quadprog']['mean_us']:.0f} us; PLDP cold {s['pldp_cold']['speedup_vs_quadprog_mean']:.1f}x, "
+                    f"warm 2 it {s['pldp_warm_2it']['speedup_vs_quadprog_mean']:.1f}x (max {s['pldp_warm_2it']['max_us']:.0f} us); "
+                    f"closed-loop ZMP drift {1e3 * d.get('max_zmp_m', float('nan')):.3f} mm")
+    return "\n".join(rows) + f"\nwrote {OUT}/summary.md"
+
+
+if __name__ == "__main__":
+    main(run, describe)

@@ -1,0 +1,101 @@
+"""PLDP against an exact reference solver (quadprog), its modes, the general entry and bad input."""
+
+import numpy as np
+import pytest
+
+from pipeline.mpc.lmpc import LMPC, LMPCParams, integrate, walk_plan
+from pipeline.mpc.pldp import STATUS_ITERATION_LIMIT, InfeasibleQPError, WalkSolver, solve_qp
+from pipeline.mpc.walks import active_sides, quadprog_solve
+
+
+def _objective(Q, p, u):
+    return 0.5 * u @ Q @ u + p @ u
+
+
+@pytest.fixture(scope="module")
+def pushed_walk():
+    """QPs of a straight walk with a strong lateral push at 2 s (tens of active constraints)."""
+    prm = LMPCParams()
+    mpc = LMPC(prm)
+    plan = walk_plan("straight", prm)
+    state = np.zeros((3, 2))
+    qps = []
+    for k in range(200):
+        if k == 100:
+            state[1] += (0.0, 0.3)
+        qp = mpc.qp(state, k * prm.period, plan)
+        qp["ref"] = quadprog_solve(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"])
+        qps.append(qp)
+        state = integrate(state, np.array([qp["ref"][0], qp["ref"][75]]), prm.period)
+    return mpc, qps
+
+
+def _run(mpc, qps, **kw):
+    s = WalkSolver(mpc.Q, mpc.G, **kw)
+    return [s.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]) for qp in qps]
+
+
+def test_exact_mode_matches_the_reference_objective_on_every_qp(pushed_walk):
+    mpc, qps = pushed_walk
+    active_counts = []
+    for qp, sol in zip(qps, _run(mpc, qps, exact=True, warm=False)):
+        ref = _objective(mpc.Q, qp["p"], qp["ref"])
+        assert abs(_objective(mpc.Q, qp["p"], sol.u) - ref) <= 1e-8 * abs(ref)
+        assert np.array_equal(np.sort(sol.active), np.flatnonzero(active_sides(qp["A"], qp["lb"], qp["ub"], qp["ref"])))
+        active_counts.append(sol.active.size)
+    assert max(active_counts) > 20  # the push really activates many constraints
+
+
+@pytest.mark.parametrize("kw", [dict(exact=False, warm=False), dict(exact=False, warm=True),
+                                dict(exact=False, warm=True, max_iter=2), dict(exact=False, warm=False, max_iter=1)])
+def test_every_mode_returns_feasible_points(pushed_walk, kw):
+    mpc, qps = pushed_walk
+    for qp, sol in zip(qps, _run(mpc, qps, **kw)):
+        r = qp["A"] @ sol.u
+        scale = 1 + np.abs(qp["ub"]).max()
+        assert np.all(r >= qp["lb"] - 1e-6 * scale) and np.all(r <= qp["ub"] + 1e-6 * scale)
+        assert _objective(mpc.Q, qp["p"], sol.u) >= _objective(mpc.Q, qp["p"], qp["ref"]) - 1e-9 * (1 + abs(_objective(mpc.Q, qp["p"], qp["ref"])))
+
+
+def test_paper_mode_gap_is_small_and_iteration_limit_is_respected(pushed_walk):
+    mpc, qps = pushed_walk
+    paper = _run(mpc, qps, exact=False, warm=False)
+    gaps = [(_objective(mpc.Q, q["p"], s.u) - _objective(mpc.Q, q["p"], q["ref"])) / abs(_objective(mpc.Q, q["p"], q["ref"]))
+            for q, s in zip(qps, paper)]
+    assert max(gaps) < 1e-3  # no removal: slightly sub-optimal at worst
+    limited = _run(mpc, qps, exact=False, warm=True, max_iter=2)
+    assert all(s.iterations <= 2 for s in limited)
+    assert any(s.status == STATUS_ITERATION_LIMIT for s in limited)
+
+
+def test_general_entry_on_random_qps():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        n, m = 12, 18
+        R = rng.normal(size=(n, n))
+        Q = R @ R.T + n * np.eye(n)
+        p = rng.normal(size=n)
+        A = rng.normal(size=(m, n))
+        center = rng.normal(size=n)
+        r = A @ center
+        lb, ub = r - rng.uniform(0.1, 1.0, m), r + rng.uniform(0.1, 1.0, m)
+        ref = quadprog_solve(Q, p, A, lb, ub)
+        u = solve_qp(Q, p, A, lb, ub)
+        assert _objective(Q, p, u) == pytest.approx(_objective(Q, p, ref), rel=1e-8, abs=1e-10)
+        u_warm = solve_qp(Q, p, A, lb, ub, warm_start=center)
+        np.testing.assert_allclose(u_warm, u, atol=1e-7)
+
+
+def test_infeasible_and_bad_qps_are_reported():
+    Q, p = np.eye(2), np.zeros(2)
+    A = np.array([[1.0, 0.0], [1.0, 0.0]])
+    with pytest.raises(InfeasibleQPError):
+        solve_qp(Q, p, A, np.array([1.0, -3.0]), np.array([2.0, -2.0]))  # x >= 1 and x <= -2
+    with pytest.raises(InfeasibleQPError, match="lower bounds exceed"):
+        solve_qp(Q, p, np.eye(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]))
+    with pytest.raises(ValueError, match="shapes"):
+        solve_qp(Q, p, np.eye(3), np.zeros(3), np.ones(3))
+    with pytest.raises(ValueError, match="non-finite"):
+        solve_qp(Q, np.array([np.nan, 0.0]), np.eye(2), -np.ones(2), np.ones(2))
+    with pytest.raises(ValueError, match="positive definite"):
+        solve_qp(-np.eye(2), p, np.eye(2), -np.ones(2), np.ones(2))

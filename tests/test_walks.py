@@ -1,0 +1,65 @@
+"""Walk files: recording, reading, one clear error per bad field, and files made by other tools."""
+
+import h5py
+import numpy as np
+import pytest
+
+from pipeline.mpc.bench import quality, reference, run_solver, solver_functions
+from pipeline.mpc.lmpc import LMPCParams
+from pipeline.mpc.walks import Push, WalkSpec, read_walk, record_walk
+
+
+@pytest.fixture(scope="module")
+def walk_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("walks") / "w.h5"
+    return record_walk(WalkSpec("short_push", "straight", Push(0.5, (0.0, 0.2)), duration=1.0), LMPCParams(), path)
+
+
+def test_recorded_walk_has_every_field(walk_file):
+    w = read_walk(walk_file)
+    assert (w["K"], w["n"], w["m"]) == (50, 150, 150)
+    for k in ("G", "D_index", "D_coef", "state", "reference_u", "reference_active"):
+        assert k in w
+    assert w["push"] == {"time": 0.5, "velocity": [0.0, 0.2]} and w["plan_kind"] == "straight"
+    # the state after the push tick carries the push
+    assert w["state"][25, 1, 1] - w["state"][24, 1, 1] > 0.15
+
+
+def _copy_with(walk_file, tmp_path, **changes):
+    path = tmp_path / "bad.h5"
+    with h5py.File(walk_file) as src, h5py.File(path, "w") as dst:
+        for k in ("Q", "p", "A", "lb", "ub"):
+            if k in changes and changes[k] is None:
+                continue
+            dst[k] = changes.get(k, src[k][...])
+    return path
+
+
+@pytest.mark.parametrize("change, needle", [
+    (dict(A=None), "missing field 'A'"),
+    (dict(Q=np.zeros((150, 149))), "field 'Q' must be square"),
+    (dict(lb=np.zeros((50, 149))), "field 'lb' must be"),
+    (dict(p=np.full((50, 150), np.nan)), "field 'p' has non-finite"),
+])
+def test_bad_walk_files(walk_file, tmp_path, change, needle):
+    with pytest.raises(ValueError, match=needle):
+        read_walk(_copy_with(walk_file, tmp_path, **change))
+
+
+def test_not_hdf5(tmp_path):
+    bad = tmp_path / "x.h5"
+    bad.write_text("hello")
+    with pytest.raises(ValueError, match="not a readable HDF5"):
+        read_walk(bad)
+
+
+def test_a_file_with_only_the_required_fields_is_benchmarked(walk_file, tmp_path):
+    foreign = read_walk(_copy_with(walk_file, tmp_path))
+    assert "D_index" not in foreign
+    ref_u, ref_obj = reference(foreign)  # no stored reference: quadprog
+    funcs = solver_functions(foreign)
+    for name in ("pldp_exact", "daqp", "quadprog"):
+        run = run_solver(name, funcs[name], 5)
+        q = quality({**foreign, "K": 5, "p": foreign["p"][:5], "A": foreign["A"][:5], "lb": foreign["lb"][:5],
+                     "ub": foreign["ub"][:5]}, run, ref_u[:5], ref_obj[:5])
+        assert np.all(np.abs(q["gap"]) < 1e-6), name
