@@ -97,7 +97,7 @@ mpc:
   duration: 10.0           # s per walk (500 QPs)
   walks:                   # plan: straight | turning | lateral | start_stop; push: CoM velocity change (m/s) at time (s)
     - {name: straight, plan: straight}
-    - {name: straight_push, plan: straight, push: {time: 5.0, velocity: [0.0, 0.3]}}
+    - {name: straight_push, plan: straight, push: {time: 5.0, velocity: [0.0, 0.15]}}
     - {name: turning, plan: turning}
     - {name: turning_push, plan: turning, push: {time: 4.0, velocity: [0.3, 0.0]}}
     - {name: lateral, plan: lateral}

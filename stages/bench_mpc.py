@@ -50,7 +50,15 @@ def closed_loop_drift(walk: dict) -> dict | None:
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Path] | None = None,
         out: Path | None = None) -> dict:
-    out = Path(out or OUT)
+    """Benchmark on one core: BLAS and OpenMP pools are limited to one thread for every solver (idle worker
+    threads of one solver's library otherwise spin and slow down the next one)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return _run(walks, Path(out or OUT))
+
+
+def _run(walks: list[Path] | None, out: Path) -> dict:
     paths = [Path(p) for p in walks] if walks else sorted(WALKS.glob("*.h5"))
     if not paths:
         raise ValueError("no walk files (run `blink record-walks` or pass --walks)")
@@ -79,7 +87,11 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Pa
         base = per_solver["quadprog"]["mean_us"]
         for name, s in per_solver.items():
             s["speedup_vs_quadprog_mean"] = base / s["mean_us"]
+        final_support = None
+        if "state" in walk and "zmp" in walk:
+            final_support = float(np.linalg.norm(walk["state"][-1, 0, :] - walk["zmp"][-1]))
         results[walk["name"]] = {"qps": walk["K"], "n": walk["n"], "m": walk["m"], "solvers": per_solver,
+                                 "exact_walk_final_com_to_zmp_m": final_support,
                                  "active_exact_mean": float(active_exact.mean()),
                                  "active_exact_max": int(active_exact.max()), "closed_loop_pldp_2it": drift}
         plot_time_per_qp(times, walk["name"], out / f"fig5_time_per_qp_{walk['name']}.png")
@@ -103,6 +115,9 @@ def markdown(results: dict) -> str:
             lines.append(f"| {name} | {s['mean_us']:.1f} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['max_us']:.1f} | "
                          f"{s['speedup_vs_quadprog_mean']:.1f}x | {s['max_objective_gap']:.1e} | {s['max_violation']:.1e} | "
                          f"{s['active_diff_min']}..{s['active_diff_max']} |")
+        if r.get("exact_walk_final_com_to_zmp_m") is not None and r["exact_walk_final_com_to_zmp_m"] > 0.1:
+            lines += ["", f"The exact walk does not recover: its CoM ends {r['exact_walk_final_com_to_zmp_m']:.2f} m from its ZMP "
+                      "(a push too strong for fixed footsteps)."]
         d = r["closed_loop_pldp_2it"]
         if d:
             lines += ["", f"Closed loop with PLDP (warm, 2 iterations) in the loop: CoM within {1e3 * d['max_com_m']:.3f} mm, "
