@@ -92,6 +92,7 @@ def format_gait_summary(s: dict) -> str:
 def feasibility(
     coords: list[str] = typer.Argument(..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."),
     as_json: bool = typer.Option(False, "--json", help="Print f and all terms as JSON."),
+    robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
     params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file ([gait], [oracle])."),
 ) -> None:
     """Evaluate the feasibility f of one step transition (f > 0: feasible) and print its terms."""
@@ -100,7 +101,7 @@ def feasibility(
 
     step = _float_args(coords, ("xs", "ys", "xe", "ye"))
     try:
-        batch = evaluate([step], params_mod.gait_params(params_file), params_mod.oracle_params(params_file))
+        batch = evaluate([step], params_mod.gait_params(params_file), params_mod.oracle_params(params_file), robot)
     except ValueError as exc:
         fail(str(exc))
     row = batch.row(0)
@@ -130,6 +131,7 @@ def sample(
     backend: str = typer.Option("loky", "--backend", help="loky (local cores) or dask (a dask.distributed cluster)."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address, with --backend dask."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Continue an interrupted run (default). --no-resume refuses to touch an existing file."),
+    robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
     params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file."),
 ) -> None:
     """Sample the step box uniformly with the real oracle into data/samples.h5 (parallel, resumable)."""
@@ -144,8 +146,8 @@ def sample(
             store = SampleStore(p.out)
             if store.path.exists() or store.journal.exists():
                 fail(f"{store.path} (or its journal) exists and --no-resume was given; remove it or use --out")
-        summary = stage.run(params_file, backend=backend, scheduler=scheduler, budget=budget, seed=seed, jobs=jobs,
-                            out=str(out) if out else None, chunk_size=chunk_size)
+        summary = stage.run(params_file, backend=backend, scheduler=scheduler, robot=robot, budget=budget, seed=seed,
+                            jobs=jobs, out=str(out) if out else None, chunk_size=chunk_size)
     except ValueError as exc:
         fail(str(exc))
     typer.echo(stage.describe(summary))

@@ -14,12 +14,15 @@ from pipeline.sampling import SamplingSummary, run_sampling
 
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: str = "loky",
-        scheduler: str | None = None, **overrides) -> SamplingSummary:
+        scheduler: str | None = None, robot: str = "talos", **overrides) -> SamplingSummary:
     """Read params [sample] [gait] [oracle] (``overrides`` replace [sample] entries), sample, return the summary."""
     sample = params_mod.sample_params(params_path, **overrides)
     gait = params_mod.gait_params(params_path)
     oracle = params_mod.oracle_params(params_path)
-    return run_sampling(sample, gait, oracle, backend=backend, scheduler=scheduler,
+    from pipeline.robot import load_robot
+
+    load_robot(robot)  # an unknown robot is bad input: refused before anything is written
+    return run_sampling(sample, gait, oracle, robot=robot, backend=backend, scheduler=scheduler,
                         progress=lambda total, already: sample_progress("sampling f", total, already))
 
 

@@ -50,6 +50,8 @@ def test_f_json_and_text():
     (("sample", "--budget", "0"), "budget"),
     (("sample", "--budget", "4", "--backend", "dask"), "scheduler"),
     (("f", "0", "0.17", "inf", "0.17"), "non-finite"),
+    (("f", "0", "0.17", "0.2", "0.17", "--robot", "nao"), "unknown robot"),
+    (("sample", "--budget", "4", "--robot", "nao"), "unknown robot"),
 ])
 def test_sample_and_f_bad_input(tmp_path, args, needle):
     res = blink(*args, cwd=tmp_path)
