@@ -11,8 +11,10 @@ from __future__ import annotations
 import datetime as dt
 import hashlib
 import json
+import os
 import shutil
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -117,15 +119,22 @@ def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, 
     return target
 
 
+def dvc_command() -> str | None:
+    """The dvc executable: next to the running Python first (a venv not on PATH), then on PATH."""
+    here = str(Path(sys.executable).parent)
+    return shutil.which("dvc", path=os.pathsep.join([here, os.environ.get("PATH", "")]))
+
+
 def push_to_dvc(folder: Path, remote: str) -> None:
     """``dvc add`` the release folder and ``dvc push`` it to ``remote`` (a configured DVC remote)."""
-    if shutil.which("dvc") is None:
+    dvc = dvc_command()
+    if dvc is None:
         raise ValueError("dvc_remote is set but the dvc command is not installed: pip install 'blink[dvc]'")
-    for cmd in (["dvc", "add", str(folder)], ["dvc", "push", "-r", remote, f"{folder}.dvc"]):
+    for cmd in ([dvc, "add", str(folder)], [dvc, "push", "-r", remote, f"{folder}.dvc"]):
         res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
         if res.returncode != 0:
             last = (res.stderr or res.stdout).strip().splitlines()
-            raise ValueError(f"{' '.join(cmd[:2])} failed: {last[-1] if last else 'no output'}")
+            raise ValueError(f"dvc {cmd[1]} failed: {last[-1] if last else 'no output'}")
 
 
 def load_release(root: str | Path, name: str, version: str) -> Evaluator:

@@ -50,12 +50,22 @@ def closed_loop_drift(walk: dict) -> dict | None:
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Path] | None = None,
         out: Path | None = None) -> dict:
-    """Benchmark on one core: BLAS and OpenMP pools are limited to one thread for every solver (idle worker
-    threads of one solver's library otherwise spin and slow down the next one)."""
+    """Benchmark on one core: the process is pinned to one CPU (fewer migrations, less jitter) and BLAS and
+    OpenMP pools are limited to one thread for every solver (idle worker threads of one solver's library
+    otherwise spin and slow down the next one)."""
+    import os
+
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(1):
-        return _run(walks, Path(out or OUT))
+    affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    try:
+        if affinity:
+            os.sched_setaffinity(0, {max(affinity)})
+        with threadpool_limits(1):
+            return _run(walks, Path(out or OUT))
+    finally:
+        if affinity:
+            os.sched_setaffinity(0, affinity)
 
 
 def _run(walks: list[Path] | None, out: Path) -> dict:
@@ -63,13 +73,11 @@ def _run(walks: list[Path] | None, out: Path) -> dict:
     if not paths:
         raise ValueError("no walk files (run `blink record-walks` or pass --walks)")
     results: dict[str, dict] = {}
-    figures = {}
     for path in paths:
         walk = read_walk(path)
         warm_up(walk["Q"], walk.get("G"))
         ref_u, ref_obj = reference(walk)
-        per_solver = {}
-        times = {}
+        per_solver, times, diffs = {}, {}, {}
         with console.status(f"benchmarking {walk['name']} ({walk['K']} QPs)"):
             for name, fn in solver_functions(walk).items():
                 run_ = run_solver(name, fn, walk["K"])
@@ -80,9 +88,8 @@ def _run(walks: list[Path] | None, out: Path) -> dict:
                                     "active_diff_min": int(q["active_diff"].min()),
                                     "active_diff_max": int(q["active_diff"].max()),
                                     "active_diff_mean": float(q["active_diff"].mean())}
-                if name == "quadprog":
-                    active_exact = q["active_exact"]
-                figures.setdefault(walk["name"], {})[name] = q["active_diff"]
+                active_exact = q["active_exact"]  # the exact active set: the same for every solver
+                diffs[name] = q["active_diff"]
             drift = closed_loop_drift(walk)
         base = per_solver["quadprog"]["mean_us"]
         for name, s in per_solver.items():
@@ -95,7 +102,7 @@ def _run(walks: list[Path] | None, out: Path) -> dict:
                                  "active_exact_mean": float(active_exact.mean()),
                                  "active_exact_max": int(active_exact.max()), "closed_loop_pldp_2it": drift}
         plot_time_per_qp(times, walk["name"], out / f"fig5_time_per_qp_{walk['name']}.png")
-        plot_active_difference(active_exact, figures[walk["name"]], walk["name"], out / f"fig6_active_{walk['name']}.png")
+        plot_active_difference(active_exact, diffs, walk["name"], out / f"fig6_active_{walk['name']}.png")
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(json_safe(results), indent=2) + "\n")
     (out / "summary.md").write_text(markdown(results))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pipeline.evaluator import EvaluatorFileError, write_evaluator
-from pipeline.registry import load_release, publish
+from pipeline.registry import dvc_command, load_release, publish
 
 
 def _evaluator(path, shift=0.0):
@@ -67,11 +67,12 @@ def test_tampered_release_is_refused(tmp_path):
 
 
 def test_push_to_a_local_dvc_remote(tmp_path, monkeypatch):
-    if shutil.which("dvc") is None:
+    dvc = dvc_command()
+    if dvc is None:
         pytest.skip("dvc is not installed (it is in the test extra)")
     repo, remote = tmp_path / "repo", tmp_path / "remote"
     repo.mkdir()
-    for cmd in (["git", "init", "-q"], ["dvc", "init", "-q"], ["dvc", "remote", "add", "store", str(remote)]):
+    for cmd in (["git", "init", "-q"], [dvc, "init", "-q"], [dvc, "remote", "add", "store", str(remote)]):
         assert subprocess.run(cmd, cwd=repo, capture_output=True).returncode == 0, cmd
     monkeypatch.chdir(repo)
     folder = publish(_evaluator(repo / "m.npz"), None, "models/registry", "step", "1.0.0", dvc_remote="store")
