@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, ContextManager
 
-import h5py
 import numpy as np
 
 from pipeline import __version__
@@ -26,7 +25,7 @@ from pipeline.feasibility import STATUS_ERROR
 from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.parallel import check_backend, evaluate_parallel
 from pipeline.sampling import ARRAYS, _write_arrays, batch_rows, identity_hash, read_rows, read_samples, write_rows
-from pipeline.storage import atomic_h5
+from pipeline.storage import atomic_h5, open_h5
 from pipeline.tree import BoxTree, refine
 
 TREE_SCHEMA = "blink.tree"
@@ -58,11 +57,7 @@ class RefineSummary:
 def read_tree(path: str | Path) -> tuple[dict, dict[str, np.ndarray], dict[str, np.ndarray]]:
     """(identity, node arrays, sample arrays) of a tree file; ``ValueError`` if it is not one."""
     path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise ValueError(f"{path}: not a readable HDF5 file ({exc})") from None
-    with f:
+    with open_h5(path) as f:
         if f.attrs.get("schema") != TREE_SCHEMA:
             raise ValueError(f"{path}: not a blink tree file (schema {f.attrs.get('schema')!r})")
         if int(f.attrs.get("schema_version", -1)) != TREE_SCHEMA_VERSION:

@@ -9,7 +9,6 @@ folder and renamed into place, so a release is complete or absent; an existing v
 from __future__ import annotations
 
 import datetime as dt
-import hashlib
 import json
 import os
 import shutil
@@ -20,18 +19,10 @@ from pathlib import Path
 
 from pipeline import __version__
 from pipeline.evaluator import Evaluator, EvaluatorFileError
-from pipeline.storage import json_safe
+from pipeline.storage import json_safe, sha256_file
 
 CARD = "model_card.json"
 SUMS = "SHA256SUMS"
-
-
-def sha256_file(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _git_commit(cwd: Path) -> str | None:

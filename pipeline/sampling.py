@@ -35,7 +35,7 @@ from pipeline import __version__
 from pipeline.feasibility import STATUS_ERROR, FeasibilityBatch
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
 from pipeline.parallel import check_backend, evaluate_chunks
-from pipeline.storage import atomic_h5
+from pipeline.storage import atomic_h5, open_h5
 
 SAMPLES_SCHEMA = "blink.samples"
 SAMPLES_SCHEMA_VERSION = 1
@@ -102,11 +102,7 @@ class SamplingSummary:
 def read_samples(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
     """Identity and arrays (``id`` plus :data:`ARRAYS`, and ``messages``) of a samples file; ``ValueError`` if not one."""
     path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise ValueError(f"{path}: not a readable HDF5 file ({exc})") from None
-    with f:
+    with open_h5(path) as f:
         if f.attrs.get("schema") != SAMPLES_SCHEMA:
             raise ValueError(f"{path}: not a blink samples file (schema {f.attrs.get('schema')!r})")
         version = int(f.attrs.get("schema_version", -1))

@@ -7,6 +7,7 @@ leaves a half-written file under the final name. Layouts are documented in ``doc
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import math
 import os
@@ -47,6 +48,23 @@ def json_safe(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+def open_h5(path: str | Path) -> h5py.File:
+    """Open an HDF5 file for reading; ``ValueError`` in one line if it is missing or not HDF5."""
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        raise ValueError(f"{path}: not a readable HDF5 file ({exc})") from None
+
+
+def sha256_file(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, hex."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 @contextlib.contextmanager
@@ -92,11 +110,7 @@ def load_trajectory(path: str | Path):
     from pipeline.gait import StepTrajectory
 
     path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except (OSError, FileNotFoundError) as exc:
-        raise ValueError(f"{path}: not a readable HDF5 file ({exc})") from None
-    with f:
+    with open_h5(path) as f:
         if f.attrs.get("schema") != TRAJECTORY_SCHEMA:
             raise ValueError(f"{path}: not a blink step trajectory (schema {f.attrs.get('schema')!r})")
         version = int(f.attrs.get("schema_version", -1))

@@ -5,27 +5,18 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from pipeline import __version__
 from pipeline import params as params_mod
 from pipeline.evaluator import write_evaluator
 from pipeline.leaf_models import LeafModels, evaluator_arrays
+from pipeline.storage import open_h5, sha256_file
 from stages import main
 from stages.fit import MODELS
-
-
-def file_sha256(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def model_path(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> Path:
@@ -34,11 +25,9 @@ def model_path(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> Path
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     cfg = params_mod.model_params(params_path)
-    try:
-        f = h5py.File(MODELS, "r")
-    except OSError as exc:
-        raise ValueError(f"{MODELS}: cannot read the leaf models ({exc}); run `blink fit` first") from None
-    with f:
+    if not MODELS.exists():
+        raise ValueError(f"{MODELS} does not exist: run `blink fit` first")
+    with open_h5(MODELS) as f:
         if f.attrs.get("schema") != "blink.leaf_models":
             raise ValueError(f"{MODELS}: not a blink leaf-models file")
         nodes = {k: np.asarray(f["nodes"][k]) for k in f["nodes"]}
@@ -56,7 +45,7 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
         "units": "m, in the right (support) sole frame; left sole swings",
         "variant": models.variant,
         "leaves": int(models.leaves.size),
-        "training": {"tree_file": str(tree_path), "tree_sha256": file_sha256(tree_path), "tree_identity": tree_identity},
+        "training": {"tree_file": str(tree_path), "tree_sha256": sha256_file(tree_path), "tree_identity": tree_identity},
         "params": {k: all_params.get(k) for k in ("gait", "oracle", "sample", "refine", "model")},
         "blink_version": __version__,
     }  # no creation time: the same inputs give a byte-identical evaluator (the date is in the model card)

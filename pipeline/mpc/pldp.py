@@ -66,6 +66,21 @@ def _chol_append(lg, k, g_row, g_diag):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _gram_solve(lg, n_w, rhs, y, out):  # pragma: no cover - compiled
+    """Solve (L L^T) out = rhs with the Cholesky factor lg of the working set's Gram matrix (k^2 flops)."""
+    for i in range(n_w):
+        acc = rhs[i]
+        for j in range(i):
+            acc -= lg[i, j] * y[j]
+        y[i] = acc / lg[i, i]
+    for i in range(n_w - 1, -1, -1):
+        acc = y[i]
+        for j in range(i + 1, n_w):
+            acc -= lg[j, i] * out[j]
+        out[i] = acc / lg[i, i]
+
+
+@numba.njit(cache=True)
 def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, exact, tol, lg, cw):  # pragma: no cover
     """Primal active set for min 1/2|v - v0|^2, lb <= C v <= ub, C = D M (row r of C is
     d_coef[r, 0] M[d_index[r, 0]] + d_coef[r, 1] M[d_index[r, 1]]), from the feasible v and the working set W.
@@ -124,15 +139,8 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
         iterations += 1
         # Multipliers: (L L^T) lam = C_W v0 - b_W, then v* = v0 - C_W^T lam.
         for i in range(n_w):
-            acc = cwv0[i] - bw[i]
-            for j in range(i):
-                acc -= lg[i, j] * y[j]
-            y[i] = acc / lg[i, i]
-        for i in range(n_w - 1, -1, -1):
-            acc = y[i]
-            for j in range(i + 1, n_w):
-                acc -= lg[j, i] * lam[j]
-            lam[i] = acc / lg[i, i]
+            g_row[i] = cwv0[i] - bw[i]
+        _gram_solve(lg, n_w, g_row, y, lam)
         for j in range(n):
             vstar[j] = v0[j]
         for i in range(n_w):
@@ -207,14 +215,8 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
             acc = -bw[i]
             for j in range(n):
                 acc += cw[i, j] * v[j]
-            for j in range(i):
-                acc -= lg[i, j] * y[j]
-            y[i] = acc / lg[i, i]
-        for i in range(n_w - 1, -1, -1):
-            acc = y[i]
-            for j in range(i + 1, n_w):
-                acc -= lg[j, i] * lam[j]
-            lam[i] = acc / lg[i, i]
+            g_row[i] = acc
+        _gram_solve(lg, n_w, g_row, y, lam)
         for i in range(n_w):
             li = lam[i]
             for j in range(n):

@@ -20,11 +20,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable
 
-import h5py
 import numpy as np
 
 from pipeline.mpc.lmpc import LMPC, FootstepPlan, LMPCParams, integrate, walk_plan
-from pipeline.storage import atomic_h5
+from pipeline.storage import atomic_h5, open_h5
 
 SCHEMA = "blink.walk_qps"
 SCHEMA_VERSION = 1
@@ -132,11 +131,7 @@ def record_walk(spec: WalkSpec, params: LMPCParams, path: str | Path) -> Path:
 def read_walk(path: str | Path) -> dict:
     """Read and validate a walk file: one ``ValueError`` naming the field for missing, mismatched or non-finite data."""
     path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise ValueError(f"{path}: not a readable HDF5 file ({exc})") from None
-    with f:
+    with open_h5(path) as f:
         missing = [k for k in REQUIRED if k not in f]
         if missing:
             raise ValueError(f"{path}: missing field {missing[0]!r} (required: {', '.join(REQUIRED)})")
