@@ -1,4 +1,4 @@
-# The `full` preset: `blink run --params presets/full.yaml` (timing and accuracy in docs/results.md).
+# The `full` preset: `blink run --params presets/full.yaml` (7.4 min on 2 cores; results in docs/results.md).
 # Parameters of every stage (read by stages/*.py, the blink CLI and dvc repro). SI units.
 
 # Gait generator (pipeline.params.GaitParams; defaults from the HRP-2 experiments of this line of work).
@@ -83,3 +83,24 @@ model:
   curve_points: 5
   version: 0.1.0
   dvc_remote: null         # a DVC remote to push published models to
+
+# Walking LMPC and the solver benchmark (stages record_walks, bench_mpc; pipeline.mpc).
+mpc:
+  lmpc:
+    period: 0.02           # s
+    horizon: 75            # samples (1.5 s)
+    com_height: 0.814      # m (HRP-2 sized; Talos: 0.8767)
+    jerk_weight: 1.0e-6
+    velocity_weight: 1.0
+    zmp_weight: 4.0        # ZMP centring / velocity = 4: ~10-20 active constraints of 150 at steady state
+    foot_length: 0.2       # m
+    foot_width: 0.1        # m
+  duration: 10.0           # s per walk (500 QPs)
+  bench_repeats: 3         # every QP timed this many times from the same solver state; best kept beside the first
+  walks:                   # plan: straight | turning | lateral | start_stop; push: CoM velocity change (m/s) at time (s)
+    - {name: straight, plan: straight}
+    - {name: straight_push, plan: straight, push: {time: 5.0, velocity: [0.0, 0.15]}}
+    - {name: turning, plan: turning}
+    - {name: turning_push, plan: turning, push: {time: 4.0, velocity: [0.3, 0.0]}}
+    - {name: lateral, plan: lateral}
+    - {name: start_stop, plan: start_stop}

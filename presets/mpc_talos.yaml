@@ -1,4 +1,4 @@
-# LMPC with Talos's CoM height: `blink record-walks --params presets/mpc_talos.yaml && blink bench-mpc`
+# LMPC with Talos's CoM height: `blink record-walks --params presets/mpc_talos.yaml && blink bench-mpc --params presets/mpc_talos.yaml`
 # Parameters of every stage (read by stages/*.py, the blink CLI and dvc repro). SI units.
 
 # Gait generator (pipeline.params.GaitParams; defaults from the HRP-2 experiments of this line of work).
@@ -89,13 +89,14 @@ mpc:
   lmpc:
     period: 0.02           # s
     horizon: 75            # samples (1.5 s)
-    com_height: 0.8767     # m: Talos's CoM height (preset; the default params.yaml uses 0.814, HRP-2 sized)
+    com_height: 0.8767     # m: Talos's CoM height (the default params.yaml uses 0.814, HRP-2 sized)
     jerk_weight: 1.0e-6
     velocity_weight: 1.0
     zmp_weight: 4.0        # ZMP centring / velocity = 4: ~10-20 active constraints of 150 at steady state
     foot_length: 0.2       # m
     foot_width: 0.1        # m
   duration: 10.0           # s per walk (500 QPs)
+  bench_repeats: 3         # every QP timed this many times from the same solver state; best kept beside the first
   walks:                   # plan: straight | turning | lateral | start_stop; push: CoM velocity change (m/s) at time (s)
     - {name: straight, plan: straight}
     - {name: straight_push, plan: straight, push: {time: 5.0, velocity: [0.0, 0.15]}}

@@ -57,18 +57,23 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Pa
 
     from threadpoolctl import threadpool_limits
 
+    from pipeline import validation
+
+    repeats = validation.positive_int("mpc.bench_repeats",
+                                      (params_mod.load_yaml(params_path).get("mpc") or {}).get("bench_repeats", 3))
+
     affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     try:
         if affinity:
             os.sched_setaffinity(0, {max(affinity)})
         with threadpool_limits(1):
-            return _run(walks, Path(out or OUT))
+            return _run(walks, Path(out or OUT), repeats)
     finally:
         if affinity:
             os.sched_setaffinity(0, affinity)
 
 
-def _run(walks: list[Path] | None, out: Path) -> dict:
+def _run(walks: list[Path] | None, out: Path, repeats: int) -> dict:
     paths = [Path(p) for p in walks] if walks else sorted(WALKS.glob("*.h5"))
     if not paths:
         raise ValueError("no walk files (run `blink record-walks` or pass --walks)")
@@ -80,10 +85,12 @@ def _run(walks: list[Path] | None, out: Path) -> dict:
         per_solver, times, diffs = {}, {}, {}
         with console.status(f"benchmarking {walk['name']} ({walk['K']} QPs)"):
             for name, fn in solver_functions(walk).items():
-                run_ = run_solver(name, fn, walk["K"])
+                run_ = run_solver(name, fn, walk["K"], repeats)
                 q = quality(walk, run_, ref_u, ref_obj)
                 times[name] = run_.times
-                per_solver[name] = {**summarize(run_.times), "max_objective_gap": float(q["gap"].max()),
+                best = summarize(run_.best_times) if run_.best_times is not None else {}
+                per_solver[name] = {**summarize(run_.times), **{f"best_of_{repeats}_{k}": v for k, v in best.items()},
+                                    "max_objective_gap": float(q["gap"].max()),
                                     "max_violation": float(q["violation"].max()),
                                     "active_diff_min": int(q["active_diff"].min()),
                                     "active_diff_max": int(q["active_diff"].max()),
@@ -111,15 +118,19 @@ def _run(walks: list[Path] | None, out: Path) -> dict:
 
 def markdown(results: dict) -> str:
     lines = ["# Walking-MPC QP benchmark", "",
-             "Times per QP in microseconds, one run on one machine; speed-up = quadprog mean / solver mean; gap = "
+             "Times per QP in microseconds, one run on one machine, single pass (best-of-repeats: every QP re-solved "
+             "from the same solver state, fastest kept); speed-up = quadprog mean / solver mean; gap = "
              "largest relative objective gap to the exact solution; violation = largest constraint violation; "
              "active = active constraints minus the exact active set (min..max).", ""]
     for walk, r in results.items():
         lines += [f"## {walk}: {r['qps']} QPs, n = {r['n']}, m = {r['m']} double-sided, exact active set "
                   f"{r['active_exact_mean']:.1f} on average (max {r['active_exact_max']})", "",
-                  "| solver | mean | median | p99 | max | speed-up | gap | violation | active |", "|---|---|---|---|---|---|---|---|---|"]
+                  "| solver | mean | median | p99 | max | best-of-repeats p99 / max | speed-up | gap | violation | active |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for name, s in r["solvers"].items():
-            lines.append(f"| {name} | {s['mean_us']:.1f} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['max_us']:.1f} | "
+            rep = next((k[: -len("_p99_us")] for k in s if k.startswith("best_of_") and k.endswith("_p99_us")), None)
+            best = f"{s[rep + '_p99_us']:.1f} / {s[rep + '_max_us']:.1f}" if rep else "n/a"
+            lines.append(f"| {name} | {s['mean_us']:.1f} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['max_us']:.1f} | {best} | "
                          f"{s['speedup_vs_quadprog_mean']:.1f}x | {s['max_objective_gap']:.1e} | {s['max_violation']:.1e} | "
                          f"{s['active_diff_min']}..{s['active_diff_max']} |")
         if r.get("exact_walk_final_com_to_zmp_m") is not None and r["exact_walk_final_com_to_zmp_m"] > 0.1:

@@ -63,3 +63,15 @@ def test_a_file_with_only_the_required_fields_is_benchmarked(walk_file, tmp_path
         q = quality({**foreign, "K": 5, "p": foreign["p"][:5], "A": foreign["A"][:5], "lb": foreign["lb"][:5],
                      "ub": foreign["ub"][:5]}, run, ref_u[:5], ref_obj[:5])
         assert np.all(np.abs(q["gap"]) < 1e-6), name
+
+
+def test_repeated_timing_restores_the_warm_start_state(walk_file):
+    """Best-of-repeats timing re-solves every QP from the same state: warm-started results are unchanged."""
+    walk = read_walk(walk_file)
+    once = run_solver("pldp_warm_2it", solver_functions(walk)["pldp_warm_2it"], walk["K"], repeats=1)
+    thrice = run_solver("pldp_warm_2it", solver_functions(walk)["pldp_warm_2it"], walk["K"], repeats=3)
+    np.testing.assert_array_equal(once.solutions, thrice.solutions)
+    assert thrice.best_times is not None and np.all(thrice.best_times <= thrice.times)
+    warm = solver_functions(walk)["proxqp_warm"]
+    np.testing.assert_allclose(run_solver("proxqp_warm", warm, 10, repeats=2).solutions,
+                               run_solver("proxqp_warm", solver_functions(walk)["proxqp_warm"], 10).solutions, atol=1e-9)

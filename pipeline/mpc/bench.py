@@ -26,8 +26,20 @@ SOLVERS = ("quadprog", "quadprog_factorized", "daqp", "proxqp", "proxqp_warm", "
 @dataclass
 class SolverRun:
     name: str
-    times: np.ndarray  # (K,) s
+    times: np.ndarray  # (K,) s, the first (single-pass) solve of every QP
     solutions: np.ndarray  # (K, n)
+    best_times: np.ndarray | None = None  # (K,) s, the fastest of the repeats of every QP (from the same state)
+
+
+class Stateful:
+    """A warm-started solver's call ``fn(k)`` with ``snapshot()`` / ``restore(state)`` of what it carries from one
+    QP to the next, so that a QP can be re-solved from the same state when timing repeats."""
+
+    def __init__(self, fn: Callable, snapshot: Callable, restore: Callable):
+        self.fn, self.snapshot, self.restore = fn, snapshot, restore
+
+    def __call__(self, k: int):
+        return self.fn(k)
 
 
 def _proxqp(warm: bool) -> Callable:
@@ -37,7 +49,7 @@ def _proxqp(warm: bool) -> Callable:
 
     previous: dict = {}
 
-    def solve(Q, p, A, lb, ub):
+    def solve(Q, p, A, lb, ub):  # noqa: D401
         qp = proxsuite.proxqp.dense.QP(p.size, 0, lb.size)
         # 1e-6: at 1e-9 ProxQP stops converging on the QPs right after a push (10^5-10^6 inner iterations).
         qp.settings.eps_abs = 1e-6
@@ -54,6 +66,7 @@ def _proxqp(warm: bool) -> Callable:
             previous["x"], previous["z"] = x, np.array(qp.results.z)
         return x
 
+    solve.state = previous
     return solve
 
 
@@ -108,35 +121,52 @@ def solver_functions(walk: dict) -> dict[str, Callable]:
     }
     for name, warm in (("proxqp", False), ("proxqp_warm", True)):
         f = _proxqp(warm)
-        funcs[name] = (lambda f: lambda k: f(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
+        call = (lambda f: lambda k: f(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
+        funcs[name] = Stateful(call, (lambda st: lambda: dict(st))(f.state),
+                               (lambda st: lambda saved: (st.clear(), st.update(saved)))(f.state)) if warm else call
     if "D_index" in walk:
         for name, kw in (("pldp_exact", dict(exact=True, warm=False)), ("pldp_cold", dict(exact=False, warm=False)),
                          ("pldp_warm", dict(exact=False, warm=True)),
                          ("pldp_warm_2it", dict(exact=False, warm=True, max_iter=2))):
             s = WalkSolver(Q, walk["G"], **kw)
             d_index = walk["D_index"].astype(np.int64)
-            funcs[name] = (lambda s: lambda k: s.solve(walk["p"][k], d_index[k], walk["D_coef"][k], walk["lb"][k], walk["ub"][k]).u)(s)
+            call = (lambda s: lambda k: s.solve(walk["p"][k], d_index[k], walk["D_coef"][k], walk["lb"][k], walk["ub"][k]).u)(s)
+            funcs[name] = Stateful(call, s.snapshot, s.restore) if kw["warm"] else call
     else:  # QPs from elsewhere: the general entry (change of variable per QP)
         funcs["pldp_exact"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=True)
         funcs["pldp_cold"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=False)
     return funcs
 
 
-def run_solver(name: str, fn: Callable, K: int) -> SolverRun:
-    """Time ``fn(k)`` on every QP in order (the garbage collector is paused while timing, for every solver)."""
-    times = np.empty(K)
+def run_solver(name: str, fn: Callable, K: int, repeats: int = 1) -> SolverRun:
+    """Time ``fn(k)`` on every QP in order (the garbage collector is paused while timing, for every solver).
+
+    With ``repeats`` > 1 every QP is solved that many times from the same solver state (warm-started solvers are
+    restored before each repeat) and the fastest is kept in ``best_times`` (as ``timeit`` does: the minimum is
+    the solver's cost, the rest is the machine); ``times`` always holds the first, single-pass solve.
+    """
+    times, best = np.empty(K), np.empty(K)
     sols = []
     gc.collect()
     gc.disable()
     try:
         for k in range(K):
-            t0 = time.perf_counter()
-            u = fn(k)
-            times[k] = time.perf_counter() - t0
-            sols.append(u)
+            state = fn.snapshot() if isinstance(fn, Stateful) and repeats > 1 else None
+            for r in range(repeats):
+                if r and state is not None:
+                    fn.restore(state)
+                t0 = time.perf_counter()
+                u = fn(k)
+                dt = time.perf_counter() - t0
+                if r == 0:
+                    times[k] = best[k] = dt
+                    first = u
+                else:
+                    best[k] = min(best[k], dt)
+            sols.append(first)
     finally:
         gc.enable()
-    return SolverRun(name, times, np.array(sols))
+    return SolverRun(name, times, np.array(sols), best if repeats > 1 else None)
 
 
 def reference(walk: dict) -> tuple[np.ndarray, np.ndarray]:

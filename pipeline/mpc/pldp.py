@@ -339,6 +339,14 @@ class WalkSolver:
         self._cw = np.empty((n, n))
         self.reset()
 
+    def snapshot(self) -> tuple:
+        """What the warm start carries from one QP to the next (for re-solving a QP from the same state)."""
+        return self._v_prev.copy(), self._prev_idx.copy(), self._prev_side.copy(), self._has_prev
+
+    def restore(self, state: tuple) -> None:
+        self._v_prev, self._prev_idx, self._prev_side, self._has_prev = (
+            state[0].copy(), state[1].copy(), state[2].copy(), state[3])
+
     def reset(self) -> None:
         """Forget the previous solution (the next solve starts cold)."""
         self._v_prev = np.zeros(self.n)
