@@ -25,7 +25,7 @@ from pipeline.feasibility import STATUS_ERROR
 from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.parallel import check_backend, evaluate_parallel
 from pipeline.sampling import ARRAYS, _write_arrays, batch_rows, identity_hash, read_rows, read_samples, write_rows
-from pipeline.storage import atomic_h5, open_h5
+from pipeline.storage import atomic_h5, check_schema, open_h5
 from pipeline.tree import BoxTree, refine
 
 TREE_SCHEMA = "blink.tree"
@@ -58,10 +58,7 @@ def read_tree(path: str | Path) -> tuple[dict, dict[str, np.ndarray], dict[str, 
     """(identity, node arrays, sample arrays) of a tree file; ``ValueError`` if it is not one."""
     path = Path(path)
     with open_h5(path) as f:
-        if f.attrs.get("schema") != TREE_SCHEMA:
-            raise ValueError(f"{path}: not a blink tree file (schema {f.attrs.get('schema')!r})")
-        if int(f.attrs.get("schema_version", -1)) != TREE_SCHEMA_VERSION:
-            raise ValueError(f"{path}: tree schema version {f.attrs.get('schema_version')}, this blink reads {TREE_SCHEMA_VERSION}")
+        check_schema(f, path, TREE_SCHEMA, TREE_SCHEMA_VERSION, "tree")
         try:
             nodes = {k: np.asarray(f["nodes"][k]) for k in NODE_ARRAYS}
             samples = {k: np.asarray(f["samples"][k]) for k in ("id", "source", "round", *ARRAYS)}

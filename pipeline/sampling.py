@@ -35,7 +35,7 @@ from pipeline import __version__
 from pipeline.feasibility import STATUS_ERROR, FeasibilityBatch
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
 from pipeline.parallel import check_backend, evaluate_chunks
-from pipeline.storage import atomic_h5, open_h5
+from pipeline.storage import atomic_h5, check_schema, open_h5
 
 SAMPLES_SCHEMA = "blink.samples"
 SAMPLES_SCHEMA_VERSION = 1
@@ -103,11 +103,7 @@ def read_samples(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
     """Identity and arrays (``id`` plus :data:`ARRAYS`, and ``messages``) of a samples file; ``ValueError`` if not one."""
     path = Path(path)
     with open_h5(path) as f:
-        if f.attrs.get("schema") != SAMPLES_SCHEMA:
-            raise ValueError(f"{path}: not a blink samples file (schema {f.attrs.get('schema')!r})")
-        version = int(f.attrs.get("schema_version", -1))
-        if version != SAMPLES_SCHEMA_VERSION:
-            raise ValueError(f"{path}: samples schema version {version}, this blink reads {SAMPLES_SCHEMA_VERSION}")
+        check_schema(f, path, SAMPLES_SCHEMA, SAMPLES_SCHEMA_VERSION, "samples")
         missing = [k for k in ("id", *ARRAYS, "messages") if k not in f]
         if missing:
             raise ValueError(f"{path}: missing dataset(s) {', '.join(missing)}")

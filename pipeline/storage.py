@@ -58,6 +58,15 @@ def open_h5(path: str | Path) -> h5py.File:
         raise ValueError(f"{path}: not a readable HDF5 file ({exc})") from None
 
 
+def check_schema(f: h5py.File, path: str | Path, schema: str, version: int, what: str) -> None:
+    """``ValueError`` unless the open file ``f`` carries ``schema`` at ``version`` (``what``: e.g. "samples")."""
+    if f.attrs.get("schema") != schema:
+        raise ValueError(f"{path}: not a blink {what} file (schema {f.attrs.get('schema')!r})")
+    found = int(f.attrs.get("schema_version", -1))
+    if found != version:
+        raise ValueError(f"{path}: {what} schema version {found}, this blink reads {version}")
+
+
 def sha256_file(path: str | Path) -> str:
     """SHA-256 of a file's bytes, hex."""
     h = hashlib.sha256()
@@ -111,11 +120,7 @@ def load_trajectory(path: str | Path):
 
     path = Path(path)
     with open_h5(path) as f:
-        if f.attrs.get("schema") != TRAJECTORY_SCHEMA:
-            raise ValueError(f"{path}: not a blink step trajectory (schema {f.attrs.get('schema')!r})")
-        version = int(f.attrs.get("schema_version", -1))
-        if version != TRAJECTORY_SCHEMA_VERSION:
-            raise ValueError(f"{path}: trajectory schema version {version}, this blink reads {TRAJECTORY_SCHEMA_VERSION}")
+        check_schema(f, path, TRAJECTORY_SCHEMA, TRAJECTORY_SCHEMA_VERSION, "step trajectory")
         missing = [name for name in TRAJECTORY_DATASETS if name not in f]
         if missing:
             raise ValueError(f"{path}: missing dataset(s) {', '.join(missing)}")
