@@ -99,3 +99,21 @@ def test_infeasible_and_bad_qps_are_reported():
         solve_qp(Q, np.array([np.nan, 0.0]), np.eye(2), -np.ones(2), np.ones(2))
     with pytest.raises(ValueError, match="positive definite"):
         solve_qp(-np.eye(2), p, np.eye(2), -np.ones(2), np.ones(2))
+
+
+def test_walk_solver_agrees_with_the_general_entry_and_refuses_other_structures(pushed_walk):
+    """The walk kernel (per-axis blocks, Gram entries from K = M M^T) against the general one (full C, Gram entries
+    from the rows): two computations of the same exact QP solution."""
+    mpc, qps = pushed_walk
+    for qp, sol in zip(qps[95:110], _run(mpc, qps[95:110], exact=True, warm=False)):
+        u = solve_qp(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"], exact=True)
+        np.testing.assert_allclose(sol.u, u, atol=1e-8 * (1 + np.abs(u).max()))
+    n = mpc.Q.shape[0]
+    other = mpc.Q.copy()
+    other[n // 2:, n // 2:] *= 2.0  # different weights per axis
+    with pytest.raises(ValueError, match="same block for both axes"):
+        WalkSolver(other, mpc.G)
+    coupled = mpc.Q.copy()
+    coupled[0, n - 1] = coupled[n - 1, 0] = 1e-3
+    with pytest.raises(ValueError, match="solve_qp"):
+        WalkSolver(coupled, mpc.G)

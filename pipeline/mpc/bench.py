@@ -124,7 +124,7 @@ def solver_functions(walk: dict) -> dict[str, Callable]:
         call = (lambda f: lambda k: f(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
         funcs[name] = Stateful(call, (lambda st: lambda: dict(st))(f.state),
                                (lambda st: lambda saved: (st.clear(), st.update(saved)))(f.state)) if warm else call
-    if "D_index" in walk:
+    if "D_index" in walk and WalkSolver.accepts(Q, walk["G"]):
         for name, kw in (("pldp_exact", dict(exact=True, warm=False)), ("pldp_cold", dict(exact=False, warm=False)),
                          ("pldp_warm", dict(exact=False, warm=True)),
                          ("pldp_warm_2it", dict(exact=False, warm=True, max_iter=2))):
@@ -132,7 +132,7 @@ def solver_functions(walk: dict) -> dict[str, Callable]:
             d_index = walk["D_index"].astype(np.int64)
             call = (lambda s: lambda k: s.solve(walk["p"][k], d_index[k], walk["D_coef"][k], walk["lb"][k], walk["ub"][k]).u)(s)
             funcs[name] = Stateful(call, s.snapshot, s.restore) if kw["warm"] else call
-    else:  # QPs from elsewhere: the general entry (change of variable per QP)
+    else:  # QPs from elsewhere (or without the walk's per-axis structure): the general entry
         funcs["pldp_exact"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=True)
         funcs["pldp_cold"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=False)
     return funcs

@@ -3,21 +3,23 @@
 A QP  min 1/2 u^T Q u + p^T u  s.t.  lb <= A u <= ub  becomes, with Q = L L^T and v = L^T u (paper (17)-(20)),
 the least distance problem  min 1/2 |v - v0|^2  s.t.  lb <= C v <= ub,  v0 = -L^{-1} p,  C = A L^{-T}.
 For the walking LMPC, A_k = D_k G with G = blockdiag(P_zu, P_zu) constant and D_k two non-zeros per row, so
-M = G L^{-T} is computed once per walk (offline) and every row of C_k is a combination of two rows of M:
-forming C_k costs 2 m n flops instead of m n^2.
+M = G L^{-T} and K = M M^T are computed once per walk (offline) and every row of C_k is a combination of two rows
+of M: forming a row of C_k costs 2 n flops, and the Gram entry of two rows c_i c_j^T = D_i K D_j^T costs 4.
 
 Primal active set in the range space of the active constraints (compiled with numba):
 
 * the working set W holds active constraints with their side (upper or lower bound: double-sided rows are
   handled natively, never doubled); the Gram matrix C_W C_W^T has a Cholesky factor that is *updated* when a
-  constraint enters (a forward substitution, k^2/2 flops, plus k n for the new Gram row), never refactorised;
+  constraint enters (its Gram row from K: 4 k flops, a forward substitution: k^2/2), never refactorised;
 * one iteration: multipliers from (C_W C_W^T) lam = C_W v0 - b_W (k^2 flops), the working-set optimum
-  v* = v0 - C_W^T lam (k n), the direction d = v* - v, the ratio test over the other rows (C d = D (M d): n^2
-  + 2 m flops), a step to the first blocking constraint, which enters W (its Gram row: k n). About
-  n^2 + 2 k n + k^2 flops: ~26 kflop for n = m = 150 and k = 10, ~36 kflop for k = 40 (the counted flop: one
-  multiply-add, as in the paper). At the end, the iterate is projected onto the active equalities twice
-  (iterative refinement): with tens of active rows the Gram matrix is ill-conditioned and it would miss them by
-  ~1e-6;
+  v* = v0 - C_W^T lam (k n), the direction d = v* - v and its image M d = M v0 - sum_W lam_i K D_i^T - M v (k n:
+  M v0 and M v are kept), the ratio test over the other rows (C d = D (M d): 2 m), a step to the first blocking
+  constraint, which enters W (its rows of C and K D^T: 4 n). About 2 k n + k^2 + 4 n + 6 m flops (the counted
+  flop: one multiply-add, as in the paper): ~4.5 kflop for n = m = 150 and k = 10, ~15 kflop for k = 40.
+  Fixed cost per walk QP: v0 = -L^{-1} p, M v0, the start v and M v, and u = L^{-T} v, five products with
+  per-axis (N, N) blocks (Q and G are blockdiag over the two axes): 5 n^2 / 2 = 56 kflop. At the end, the
+  iterate is projected onto the active equalities twice (iterative refinement, 2 (2 k n + k^2)): with tens of
+  active rows the Gram matrix is ill-conditioned and it would miss them by ~1e-6;
 * paper mode (``exact=False``): no removal, multipliers are not checked; the iterate stays feasible, so an
   iteration limit returns a feasible, possibly sub-optimal point;
 * exact mode (``exact=True``): at a working-set optimum the multipliers are checked and the most negative one
@@ -42,6 +44,8 @@ import scipy.linalg
 STATUS_OPTIMAL = 0
 STATUS_ITERATION_LIMIT = 1
 FEASIBILITY_TOL = 1e-9
+# Per-axis blocks of the walk solver's offline matrices (stored transposed in WalkSolver.axis_t).
+_AXIS_LINV, _AXIS_M, _AXIS_S, _AXIS_H, _AXIS_LINV_T = range(5)
 
 
 class InfeasibleQPError(ValueError):
@@ -81,16 +85,22 @@ def _gram_solve(lg, n_w, rhs, y, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, exact, tol, lg, cw):  # pragma: no cover
+def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_iter, exact, tol, lg, cw,
+         kw):  # pragma: no cover - compiled
     """Primal active set for min 1/2|v - v0|^2, lb <= C v <= ub, C = D M (row r of C is
     d_coef[r, 0] M[d_index[r, 0]] + d_coef[r, 1] M[d_index[r, 1]]), from the feasible v and the working set W.
 
-    C is never formed: C x = D (M x); ``mv`` is M v. v, w_idx, w_side are updated in place. ``lg`` (cap, cap)
-    and ``cw`` (cap, n) are work arrays (the Gram factor and the working-set rows), allocated once by the caller:
-    at 180 kB each, allocating them per call costs page faults. Returns (status, iterations, n_w).
+    C is never formed: C x = D (M x). ``K`` = M M^T (offline; or shape (0, 0) to form Gram entries from the rows),
+    ``mv0`` = M v0, ``mv`` = M v. With K, a Gram entry c_i . c_j = D_i K D_j^T costs 4 flops instead of n, and
+    M d = M v0 - sum_W lam_i (K D_i^T) - M v costs k n instead of n^2. v, mv, w_idx, w_side are updated in place.
+    ``lg`` (cap, cap), ``cw`` (cap, n) and ``kw`` (cap, rows of M) are work arrays (the Gram factor, the working
+    set's rows c_i and K D_i^T) allocated once by the caller: at 180 kB each, allocating them per call costs page
+    faults. Returns (status, iterations, n_w).
     """
     m = d_index.shape[0]
     n = M.shape[1]
+    n_rows = M.shape[0]
+    use_k = K.shape[0] > 0
     cap = min(m, n)
     cwv0 = np.empty(cap)
     bw = np.empty(cap)
@@ -100,6 +110,7 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
     in_w = np.zeros(m, dtype=np.bool_)
     vstar = np.empty(n)
     d = np.empty(n)
+    md = np.empty(n_rows)
     cv = np.empty(m)
     for r in range(m):
         cv[r] = d_coef[r, 0] * mv[d_index[r, 0]] + d_coef[r, 1] * mv[d_index[r, 1]]
@@ -107,18 +118,21 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
     def add(row, side, k):
         a, b = d_index[row, 0], d_index[row, 1]
         ca, cb = d_coef[row, 0], d_coef[row, 1]
-        diag = 0.0
-        acc = 0.0
         for j in range(n):
-            x = ca * M[a, j] + cb * M[b, j]
-            cw[k, j] = x
-            diag += x * x
-            acc += x * v0[j]
-        for i in range(k):
-            g = 0.0
-            for j in range(n):
-                g += cw[i, j] * cw[k, j]
-            g_row[i] = g
+            cw[k, j] = ca * M[a, j] + cb * M[b, j]
+        if use_k:
+            for j in range(n_rows):
+                kw[k, j] = ca * K[a, j] + cb * K[b, j]
+            diag = ca * kw[k, a] + cb * kw[k, b]
+            for i in range(k):
+                ri = w_idx[i]
+                g_row[i] = d_coef[ri, 0] * kw[k, d_index[ri, 0]] + d_coef[ri, 1] * kw[k, d_index[ri, 1]]
+            acc = ca * mv0[a] + cb * mv0[b]
+        else:
+            diag = np.dot(cw[k], cw[k])
+            for i in range(k):
+                g_row[i] = np.dot(cw[i], cw[k])
+            acc = np.dot(cw[k], v0)
         if not _chol_append(lg, k, g_row, diag):
             return False
         cwv0[k] = acc
@@ -127,10 +141,10 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
 
     k = 0
     for i in range(n_w):
-        if add(w_idx[i], w_side[i], k):
-            w_idx[k] = w_idx[i]
-            w_side[k] = w_side[i]
-            in_w[w_idx[k]] = True
+        row, side = w_idx[i], w_side[i]
+        w_idx[k], w_side[k] = row, side  # add() reads the rows already in W from w_idx[:k]
+        if add(row, side, k):
+            in_w[row] = True
             k += 1
     n_w = k
     iterations = 0
@@ -141,19 +155,25 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
         for i in range(n_w):
             g_row[i] = cwv0[i] - bw[i]
         _gram_solve(lg, n_w, g_row, y, lam)
-        for j in range(n):
-            vstar[j] = v0[j]
+        vstar[:] = v0
         for i in range(n_w):
             li = lam[i]
             for j in range(n):
                 vstar[j] -= li * cw[i, j]
-        dn = 0.0
         for j in range(n):
             d[j] = vstar[j] - v[j]
-            dn += d[j] * d[j]
+        dn = np.dot(d, d)
         block = -1
         if dn > 1e-28:
-            md = M @ d
+            if use_k:  # M d = M v* - M v = M v0 - sum lam_i K D_i^T - M v
+                for j in range(n_rows):
+                    md[j] = mv0[j] - mv[j]
+                for i in range(n_w):
+                    li = lam[i]
+                    for j in range(n_rows):
+                        md[j] -= li * kw[i, j]
+            else:
+                md[:] = M @ d
             alpha = 1.0
             block_side = 0
             for r in range(m):
@@ -174,14 +194,16 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
                         block_side = -1
             for j in range(n):
                 v[j] += alpha * d[j]
+            for j in range(n_rows):
+                mv[j] += alpha * md[j]
             for r in range(m):
                 cv[r] += alpha * (d_coef[r, 0] * md[d_index[r, 0]] + d_coef[r, 1] * md[d_index[r, 1]])
         if block >= 0:
-            if n_w < cap and add(block, block_side, n_w):
-                w_idx[n_w] = block
-                w_side[n_w] = block_side
-                in_w[block] = True
-                n_w += 1
+            if n_w < cap:
+                w_idx[n_w], w_side[n_w] = block, block_side
+                if add(block, block_side, n_w):
+                    in_w[block] = True
+                    n_w += 1
             continue
         if not exact:  # the paper's mode: multipliers are not checked
             status = STATUS_OPTIMAL
@@ -203,19 +225,18 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
         old = n_w - 1
         k = 0
         for i in range(old):  # removal: rebuild the factor of the smaller working set
-            if add(w_idx[i], w_side[i], k):
-                w_idx[k] = w_idx[i]
-                w_side[k] = w_side[i]
+            row, side = w_idx[i], w_side[i]
+            w_idx[k], w_side[k] = row, side
+            if add(row, side, k):
                 k += 1
+            else:
+                in_w[row] = False
         n_w = k
     # Final projection onto the active equalities, twice (iterative refinement): with tens of active rows the
     # Gram matrix is ill-conditioned and the iterate misses them by ~1e-6 otherwise (2 (2 k n + k^2) flops).
     for _ in range(2):
         for i in range(n_w):
-            acc = -bw[i]
-            for j in range(n):
-                acc += cw[i, j] * v[j]
-            g_row[i] = acc
+            g_row[i] = np.dot(cw[i], v) - bw[i]
         _gram_solve(lg, n_w, g_row, y, lam)
         for i in range(n_w):
             li = lam[i]
@@ -225,18 +246,30 @@ def _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, ex
 
 
 @numba.njit(cache=True)
-def _walk_solve(M, Linv, LinvT, H, S, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev_side, n_prev, per_block,
-                use_warm, max_iter, exact, tol, lg, cw):  # pragma: no cover - compiled
-    """The whole online work of one walk QP: v0, a feasible start (warm or centre), the LDP, u."""
+def _axes(bt, x):  # pragma: no cover - compiled
+    """blockdiag(B, B) x for x (2 N,), given bt = B^T (N, N): both axes in one (2, N) x (N, N) product."""
+    return (x.reshape(2, bt.shape[0]) @ bt).ravel()
+
+
+@numba.njit(cache=True)
+def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev_side, n_prev, use_warm, max_iter,
+                exact, tol, lg, cw, kw):  # pragma: no cover - compiled
+    """The whole online work of one walk QP: v0, a feasible start (warm or centre), the LDP, u.
+
+    ``axis_t`` (5, N, N) holds the transposed per-axis blocks of L^{-1}, M, S, H, L^{-T} (see ``_AXIS_*``): every
+    n x n product of the walk is one (2, N) x (N, N) product, a quarter of the memory traffic of a 2N x 2N one.
+    """
     m, n = d_index.shape[0], M.shape[1]
-    v0 = -(Linv @ p)
+    per_block = n // 2
+    v0 = -_axes(axis_t[_AXIS_LINV], p)
+    mv0 = _axes(axis_t[_AXIS_M], v0)
     w_idx = np.empty(min(m, n), dtype=np.int64)
     w_side = np.empty(min(m, n), dtype=np.int64)
     n_w = 0
     started = False
     if use_warm:
-        v = S @ v_prev
-        mv = M @ v
+        v = _axes(axis_t[_AXIS_S], v_prev)
+        mv = _axes(axis_t[_AXIS_M], v)
         started = True
         for r in range(m):
             c = d_coef[r, 0] * mv[d_index[r, 0]] + d_coef[r, 1] * mv[d_index[r, 1]]
@@ -266,10 +299,10 @@ def _walk_solve(M, Linv, LinvT, H, S, p, d_index, d_coef, lb, ub, v_prev, prev_i
             det = d_coef[r, 0] * d_coef[r2, 1] - d_coef[r, 1] * d_coef[r2, 0]
             z[a] = (m1 * d_coef[r2, 1] - m2 * d_coef[r, 1]) / det
             z[b] = (d_coef[r, 0] * m2 - d_coef[r2, 0] * m1) / det
-        v_center = H @ z
+        v_center = _axes(axis_t[_AXIS_H], z)
         if use_warm:
             # The shift is infeasible: the point of [v_center, v_shift] closest to v_shift that is feasible.
-            mvc = M @ v_center
+            mvc = _axes(axis_t[_AXIS_M], v_center)
             t = 1.0
             for r in range(m):
                 ci = d_coef[r, 0] * mvc[d_index[r, 0]] + d_coef[r, 1] * mvc[d_index[r, 1]]
@@ -286,10 +319,10 @@ def _walk_solve(M, Linv, LinvT, H, S, p, d_index, d_coef, lb, ub, v_prev, prev_i
                 mv[j] = mvc[j] + t * (mv[j] - mvc[j])
         else:
             v = v_center
-            mv = M @ v
-    status, iterations, n_w = _ldp(M, d_index, d_coef, lb, ub, v0, v, mv, w_idx, w_side, n_w, max_iter, exact, tol,
-                                   lg, cw)
-    u = LinvT @ v
+            mv = _axes(axis_t[_AXIS_M], v)
+    status, iterations, n_w = _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_iter, exact,
+                                   tol, lg, cw, kw)
+    u = _axes(axis_t[_AXIS_LINV_T], v)
     return u, v, w_idx[:n_w].copy(), w_side[:n_w].copy(), status, iterations
 
 
@@ -307,11 +340,15 @@ class Solution:
 class WalkSolver:
     """PLDP for the sequence of QPs of one walk: constant Q and G (A_k = D_k G), warm start between instants.
 
-    Offline (once per walk): L = chol(Q), M = G L^{-T}, L^{-1}, L^{-T}, the centre map H = L^T G^{-1} and the
-    shift map S = L^T (shift by one sample) L^{-T}. Online: everything in one compiled call.
+    The walk's Q = blockdiag(Q', Q') and G = blockdiag(P_zu, P_zu) are the same for both axes (paper (12)-(15)).
+    Offline (once per walk), per axis: L' = chol(Q'), M' = P_zu L'^{-T}, L'^{-1}, L'^{-T}, the centre map
+    H' = L'^T P_zu^{-1} and the shift map S' = L'^T (shift by one sample) L'^{-T}; and the full M = G L^{-T} and
+    K = M M^T, whose rows the active set reads. Online: everything in one compiled call, each n x n product done
+    as one (2, N) x (N, N) product over both axes.
 
     Args:
-        Q: (n, n) constant Hessian; G: (n, n) the constant part of the constraint matrices (blockdiag(P_zu, P_zu)).
+        Q: (n, n) constant Hessian; G: (n, n) the constant part of the constraint matrices, both block diagonal
+            with the same (n/2, n/2) block for the two axes (other QPs: :func:`solve_qp`).
         exact: constraint removal with multiplier check (exact) or the paper's no-removal mode.
         max_iter: iteration limit per QP (None: 4 n, in practice never reached).
         warm: start from the previous solution shifted by one sample, with its active set.
@@ -319,25 +356,50 @@ class WalkSolver:
 
     def __init__(self, Q: np.ndarray, G: np.ndarray, *, exact: bool = False, max_iter: int | None = None,
                  warm: bool = True, tol: float = 1e-10):
+        Q, G = np.asarray(Q, dtype=np.float64), np.asarray(G, dtype=np.float64)
+        if not self.accepts(Q, G):
+            raise ValueError("WalkSolver needs Q = blockdiag(Q', Q') and G = blockdiag(P, P) with the same block for "
+                             "both axes; use pldp.solve_qp for other QPs")
         n = Q.shape[0]
-        self.L = np.linalg.cholesky(Q)
-        self.Linv = np.ascontiguousarray(scipy.linalg.solve_triangular(self.L, np.eye(n), lower=True))
-        self.LinvT = np.ascontiguousarray(self.Linv.T)
-        self.M = np.ascontiguousarray(G @ self.LinvT)
-        self.H = np.ascontiguousarray(self.L.T @ np.linalg.inv(G))
-        per_axis = n // 2
-        shift = np.zeros((n, n))
-        for a in range(2):
-            o = a * per_axis
-            shift[o + np.arange(per_axis - 1), o + np.arange(1, per_axis)] = 1.0
-            shift[o + per_axis - 1, o + per_axis - 1] = 1.0
-        self.S = np.ascontiguousarray(self.L.T @ shift @ self.LinvT)
-        self.n, self.per_block = n, per_axis
+        N = n // 2
+        try:
+            L = np.linalg.cholesky(Q[:N, :N])
+        except np.linalg.LinAlgError:
+            raise ValueError("Q must be symmetric positive definite") from None
+        Linv = scipy.linalg.solve_triangular(L, np.eye(N), lower=True)
+        M = G[:N, :N] @ Linv.T
+        shift = np.eye(N, k=1)
+        shift[N - 1, N - 1] = 1.0  # the last jerk is repeated
+        axis = np.empty((5, N, N))
+        axis[_AXIS_LINV], axis[_AXIS_M], axis[_AXIS_LINV_T] = Linv, M, Linv.T
+        axis[_AXIS_S] = L.T @ shift @ Linv.T
+        try:
+            axis[_AXIS_H] = L.T @ np.linalg.inv(G[:N, :N])
+        except np.linalg.LinAlgError:
+            raise ValueError("WalkSolver needs an invertible G (P_zu is: lower triangular, non-zero diagonal)") from None
+        self.axis_t = np.ascontiguousarray(axis.transpose(0, 2, 1))
+        two = np.eye(2)
+        self.M = np.ascontiguousarray(np.kron(two, M))
+        self.K = np.ascontiguousarray(np.kron(two, M @ M.T))  # Gram entries of any two rows of C = D M in 4 flops
+        self.n = n
         self.exact, self.warm, self.tol = exact, warm, tol
         self.max_iter = max_iter or 4 * n
         self._lg = np.empty((n, n))
         self._cw = np.empty((n, n))
+        self._kw = np.empty((n, n))
         self.reset()
+
+    @staticmethod
+    def accepts(Q: np.ndarray, G: np.ndarray) -> bool:
+        """Whether (Q, G) have the walk's structure: square, even size, blockdiag of one block per axis."""
+        n = Q.shape[0] if Q.ndim == 2 else 0
+        if n == 0 or n % 2 or Q.shape != (n, n) or G.shape != (n, n):
+            return False
+        N = n // 2
+        for X in (Q, G):
+            if np.any(X[:N, N:]) or np.any(X[N:, :N]) or not np.array_equal(X[:N, :N], X[N:, N:]):
+                return False
+        return True
 
     def snapshot(self) -> tuple:
         """What the warm start carries from one QP to the next (for re-solving a QP from the same state)."""
@@ -357,9 +419,9 @@ class WalkSolver:
     def solve(self, p: np.ndarray, d_index: np.ndarray, d_coef: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> Solution:
         """Solve the next QP of the walk (p (n,), D as (m, 2) index and coefficient arrays, bounds (m,))."""
         u, v, idx, side, status, iterations = _walk_solve(
-            self.M, self.Linv, self.LinvT, self.H, self.S, p, d_index, d_coef, lb, ub, self._v_prev, self._prev_idx,
-            self._prev_side, self._prev_idx.size, self.per_block, self.warm and self._has_prev, self.max_iter,
-            self.exact, self.tol, self._lg, self._cw)
+            self.M, self.K, self.axis_t, p, d_index, d_coef, lb, ub, self._v_prev, self._prev_idx, self._prev_side,
+            self._prev_idx.size, self.warm and self._has_prev, self.max_iter, self.exact, self.tol, self._lg,
+            self._cw, self._kw)
         self._v_prev, self._prev_idx, self._prev_side, self._has_prev = v, idx, side, True
         return Solution(u, idx, side, int(iterations), int(status))
 
@@ -436,9 +498,10 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
     d_index = np.stack([rows, rows], axis=1)
     d_coef = np.zeros((A.shape[0], 2))
     d_coef[:, 0] = 1.0  # C = I C: the generic case of the walk's C = D M
-    status, iterations, n_w = _ldp(C, d_index, d_coef, lb_c, ub_c, v0, v, C @ v, w_idx, w_side, 0,
+    none = np.empty((0, 0))  # no K = C C^T for a one-off QP: Gram entries come from the rows (n flops each)
+    status, iterations, n_w = _ldp(C, none, d_index, d_coef, lb_c, ub_c, v0, np.empty(0), v, C @ v, w_idx, w_side, 0,
                                    max_iter or 10 * (n + A.shape[0]), exact, 1e-10, np.empty((cap, cap)),
-                                   np.empty((cap, n)))
+                                   np.empty((cap, n)), none)
     u = scipy.linalg.solve_triangular(L.T, v, lower=False)
     if return_solution:
         return Solution(u, w_idx[:n_w].copy(), w_side[:n_w].copy(), int(iterations), int(status))
