@@ -97,6 +97,7 @@ mpc:
     foot_width: 0.1        # m
   duration: 10.0           # s per walk (500 QPs)
   bench_repeats: 3         # every QP timed this many times from the same solver state; best kept beside the first
+  drift_iterations: [2, 3, 5]  # closed loop with PLDP (warm, no removal) at these iteration limits against the exact walk
   walks:                   # plan: straight | turning | lateral | start_stop; push: CoM velocity change (m/s) at time (s)
     - {name: straight, plan: straight}
     - {name: straight_push, plan: straight, push: {time: 5.0, velocity: [0.0, 0.15]}}

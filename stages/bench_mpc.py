@@ -13,10 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.mpc.bench import quality, reference, run_solver, solver_functions, summarize, warm_up
-from pipeline.mpc.lmpc import LMPCParams
-from pipeline.mpc.pldp import WalkSolver
-from pipeline.mpc.walks import Push, WalkSpec, read_walk, run_walk
+from pipeline.mpc.bench import closed_loop_drift, fixed_work_times, quality, reference, run_solver, solver_functions, summarize, warm_up
+from pipeline.mpc.walks import read_walk
 from pipeline.plots import plot_active_difference, plot_time_per_qp
 from pipeline.progress import console
 from pipeline.storage import json_safe
@@ -24,28 +22,6 @@ from stages import main
 from stages.record_walks import WALKS
 
 OUT = Path("reports/mpc")
-
-
-def closed_loop_drift(walk: dict) -> dict | None:
-    """Re-run the walk with PLDP warm + 2 iterations in the loop; max CoM and ZMP distance to the exact walk."""
-    if walk.get("lmpc") is None or "state" not in walk:
-        return None
-    lmpc = LMPCParams(**walk["lmpc"])
-    push = walk["push"]
-    spec = WalkSpec(walk["name"], walk["plan_kind"], None if push is None else Push(push["time"], tuple(push["velocity"])),
-                    walk["K"] * lmpc.period)
-    solver = None
-
-    def solve(qp):
-        nonlocal solver
-        if solver is None:
-            solver = WalkSolver(qp["Q"], walk["G"], exact=False, warm=True, max_iter=2)
-        return solver.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]).u
-
-    approx = run_walk(spec, lmpc, solve)
-    com = np.linalg.norm(approx["state"][:, 0, :] - walk["state"][:, 0, :], axis=1)
-    zmp = np.linalg.norm(approx["zmp"] - walk["zmp"], axis=1)
-    return {"max_com_m": float(com.max()), "max_zmp_m": float(zmp.max()), "mean_zmp_m": float(zmp.mean())}
 
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Path] | None = None,
@@ -59,21 +35,25 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Pa
 
     from pipeline import validation
 
-    repeats = validation.positive_int("mpc.bench_repeats",
-                                      (params_mod.load_yaml(params_path).get("mpc") or {}).get("bench_repeats", 3))
+    mpc = params_mod.load_yaml(params_path).get("mpc") or {}
+    repeats = validation.positive_int("mpc.bench_repeats", mpc.get("bench_repeats", 3))
+    drift_iterations = mpc.get("drift_iterations", [2])
+    if not isinstance(drift_iterations, list) or not drift_iterations:
+        raise ValueError(f"mpc.drift_iterations must be a non-empty list of iteration limits, got {drift_iterations!r}")
+    drift_iterations = [validation.positive_int("mpc.drift_iterations", it) for it in drift_iterations]
 
     affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     try:
         if affinity:
             os.sched_setaffinity(0, {max(affinity)})
         with threadpool_limits(1):
-            return _run(walks, Path(out or OUT), repeats)
+            return _run(walks, Path(out or OUT), repeats, drift_iterations)
     finally:
         if affinity:
             os.sched_setaffinity(0, affinity)
 
 
-def _run(walks: list[Path] | None, out: Path, repeats: int) -> dict:
+def _run(walks: list[Path] | None, out: Path, repeats: int, drift_iterations: list[int]) -> dict:
     paths = [Path(p) for p in walks] if walks else sorted(WALKS.glob("*.h5"))
     if not paths:
         raise ValueError("no walk files (run `blink record-walks` or pass --walks)")
@@ -97,7 +77,8 @@ def _run(walks: list[Path] | None, out: Path, repeats: int) -> dict:
                                     "active_diff_mean": float(q["active_diff"].mean())}
                 active_exact = q["active_exact"]  # the exact active set: the same for every solver
                 diffs[name] = q["active_diff"]
-            drift = closed_loop_drift(walk)
+            jitter = summarize(fixed_work_times(walk, walk["K"]))
+            drifts = [closed_loop_drift(walk, it) for it in drift_iterations]
         base = per_solver["quadprog"]["mean_us"]
         for name, s in per_solver.items():
             s["speedup_vs_quadprog_mean"] = base / s["mean_us"]
@@ -107,7 +88,8 @@ def _run(walks: list[Path] | None, out: Path, repeats: int) -> dict:
         results[walk["name"]] = {"qps": walk["K"], "n": walk["n"], "m": walk["m"], "solvers": per_solver,
                                  "exact_walk_final_com_to_zmp_m": final_support,
                                  "active_exact_mean": float(active_exact.mean()),
-                                 "active_exact_max": int(active_exact.max()), "closed_loop_pldp_2it": drift}
+                                 "active_exact_max": int(active_exact.max()), "fixed_work_timing": jitter,
+                                 "closed_loop_pldp": [d for d in drifts if d is not None]}
         plot_time_per_qp(times, walk["name"], out / f"fig5_time_per_qp_{walk['name']}.png")
         plot_active_difference(active_exact, diffs, walk["name"], out / f"fig6_active_{walk['name']}.png")
     out.mkdir(parents=True, exist_ok=True)
@@ -136,10 +118,15 @@ def markdown(results: dict) -> str:
         if r.get("exact_walk_final_com_to_zmp_m") is not None and r["exact_walk_final_com_to_zmp_m"] > 0.1:
             lines += ["", f"The exact walk does not recover: its CoM ends {r['exact_walk_final_com_to_zmp_m']:.2f} m from its ZMP "
                       "(a push too strong for fixed footsteps)."]
-        d = r["closed_loop_pldp_2it"]
-        if d:
-            lines += ["", f"Closed loop with PLDP (warm, 2 iterations) in the loop: CoM within {1e3 * d['max_com_m']:.3f} mm, "
-                      f"ZMP within {1e3 * d['max_zmp_m']:.3f} mm (mean {1e3 * d['mean_zmp_m']:.3f} mm) of the exact walk."]
+        j = r["fixed_work_timing"]
+        lines += ["", f"Machine jitter in this run: one fixed QP (PLDP cold on QP 0) timed {r['qps']} times: median "
+                  f"{j['median_us']:.1f}, p99 {j['p99_us']:.1f}, max {j['max_us']:.1f} us."]
+        if r["closed_loop_pldp"]:
+            lines += ["", "Closed loop with PLDP (warm, no removal) in the loop against the exact walk, per iteration limit:",
+                      "", "| iterations | max CoM distance mm | final CoM distance mm | max ZMP distance mm | p95 ZMP mm | mean ZMP mm |",
+                      "|---|---|---|---|---|---|"]
+            lines += [f"| {d['max_iter']} | {1e3 * d['max_com_m']:.2f} | {1e3 * d['final_com_m']:.2f} | {1e3 * d['max_zmp_m']:.2f} | "
+                      f"{1e3 * d['p95_zmp_m']:.2f} | {1e3 * d['mean_zmp_m']:.2f} |" for d in r["closed_loop_pldp"]]
         lines.append("")
     return "\n".join(lines)
 
@@ -148,10 +135,11 @@ def describe(results: dict) -> str:
     rows = []
     for walk, r in results.items():
         s = r["solvers"]
-        d = r["closed_loop_pldp_2it"] or {}
+        d = r["closed_loop_pldp"][0] if r["closed_loop_pldp"] else {}
         rows.append(f"{walk}: quadprog {s['quadprog']['mean_us']:.0f} us; PLDP cold {s['pldp_cold']['speedup_vs_quadprog_mean']:.1f}x, "
                     f"warm 2 it {s['pldp_warm_2it']['speedup_vs_quadprog_mean']:.1f}x (max {s['pldp_warm_2it']['max_us']:.0f} us); "
-                    f"closed-loop ZMP drift {1e3 * d.get('max_zmp_m', float('nan')):.3f} mm")
+                    f"closed loop ({d.get('max_iter')} it): CoM {1e3 * d.get('max_com_m', float('nan')):.1f} mm, "
+                    f"ZMP {1e3 * d.get('max_zmp_m', float('nan')):.1f} mm from the exact walk")
     return "\n".join(rows) + f"\nwrote {OUT}/summary.md"
 
 

@@ -12,22 +12,26 @@ def _objective(Q, p, u):
     return 0.5 * u @ Q @ u + p @ u
 
 
-@pytest.fixture(scope="module")
-def pushed_walk():
-    """QPs of a straight walk with a strong lateral push at 2 s (tens of active constraints)."""
+def _walk_qps(kind: str, push: tuple[float, float], ticks: int):
     prm = LMPCParams()
     mpc = LMPC(prm)
-    plan = walk_plan("straight", prm)
+    plan = walk_plan(kind, prm)
     state = np.zeros((3, 2))
     qps = []
-    for k in range(200):
+    for k in range(ticks):
         if k == 100:
-            state[1] += (0.0, 0.3)
+            state[1] += push
         qp = mpc.qp(state, k * prm.period, plan)
         qp["ref"] = quadprog_solve(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"])
         qps.append(qp)
         state = integrate(state, np.array([qp["ref"][0], qp["ref"][75]]), prm.period)
     return mpc, qps
+
+
+@pytest.fixture(scope="module")
+def pushed_walk():
+    """QPs of a straight walk with a strong lateral push at 2 s (tens of active constraints)."""
+    return _walk_qps("straight", (0.0, 0.3), 200)
 
 
 def _run(mpc, qps, **kw):
@@ -117,3 +121,61 @@ def test_walk_solver_agrees_with_the_general_entry_and_refuses_other_structures(
     coupled[0, n - 1] = coupled[n - 1, 0] = 1e-3
     with pytest.raises(ValueError, match="solve_qp"):
         WalkSolver(coupled, mpc.G)
+
+
+def test_exact_mode_multipliers_are_quadprogs_and_the_carried_set_drops_wrong_signs(pushed_walk):
+    """KKT multipliers of the final working set against quadprog's Lagrangian (Goldfarb-Idnani, computed
+    independently), and the warm start's carried set: only constraints with multipliers >= 0."""
+    import quadprog
+
+    mpc, qps = pushed_walk
+    for qp, sol in zip(qps[100:130], _run(mpc, qps[100:130], exact=True, warm=False)):
+        A, m = qp["A"], qp["A"].shape[0]
+        lag = quadprog.solve_qp(mpc.Q, -qp["p"], np.vstack([-A, A]).T, np.concatenate([-qp["ub"], qp["lb"]]), 0)[4]
+        expected = np.where(sol.sides > 0, lag[sol.active], lag[m + sol.active])
+        assert sol.active.size > 0
+        np.testing.assert_allclose(sol.multipliers, expected, rtol=1e-6, atol=1e-9 * (1 + np.abs(lag).max()))
+    mpc, qps = _walk_qps("turning", (0.0, 0.15), 300)  # a walk where the no-removal mode keeps a few wrong signs
+    s = WalkSolver(mpc.Q, mpc.G, exact=False, warm=True)
+    wrong = 0
+    for qp in qps:
+        sol = s.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"])
+        carried = set(zip(s._prev_idx.tolist(), s._prev_side.tolist()))
+        kept = {(i, sd) for i, sd, mu in zip(sol.active.tolist(), sol.sides.tolist(), sol.multipliers) if mu >= -1e-10}
+        assert carried == kept
+        wrong += len(sol.active) - len(kept)
+    assert wrong > 0
+
+
+def test_an_infeasible_shift_is_repaired_from_its_first_violated_sample(pushed_walk):
+    """When the shifted previous solution leaves a rectangle (a new footstep entering the horizon), the warm start
+    keeps the shifted jerks before the first violated sample i0 and puts the ZMP at every rectangle's centre from
+    i0 on: feasible, equal to the shift before i0 (G is causal), centred after (checked on A u = (lb + ub) / 2)."""
+    from pipeline.mpc.pldp import _walk_solve
+
+    mpc, qps = pushed_walk
+    N = mpc.Q.shape[0] // 2
+    s = WalkSolver(mpc.Q, mpc.G, exact=False, warm=True, max_iter=2)
+    repaired = 0
+    prev_u = None
+    for qp in qps:
+        d_index = qp["D_index"].astype(np.int64)
+        if prev_u is not None:
+            shifted = np.concatenate([np.append(prev_u[o + 1:o + N], prev_u[o + N - 1]) for o in (0, N)])
+            r = qp["A"] @ shifted
+            bad = np.flatnonzero((r < qp["lb"] - 1e-10) | (r > qp["ub"] + 1e-10)) % N
+            if bad.size:
+                i0 = bad.min()
+                u0 = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev,
+                                 s._prev_idx, s._prev_side, s._prev_idx.size, True, 0, False, s.tol, s._lg, s._cw, s._kw,
+                                 s._mult)[0]
+                r0 = qp["A"] @ u0
+                scale = 1 + np.abs(qp["ub"]).max()
+                assert np.all(r0 >= qp["lb"] - 1e-9 * scale) and np.all(r0 <= qp["ub"] + 1e-9 * scale)
+                for o in (0, N):
+                    np.testing.assert_allclose(u0[o:o + i0], shifted[o:o + i0], atol=1e-8)
+                tail = np.r_[i0:N, N + i0:2 * N]
+                np.testing.assert_allclose(r0[tail], 0.5 * (qp["lb"] + qp["ub"])[tail], atol=1e-8 * scale)
+                repaired += 1
+        prev_u = s.solve(qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"]).u
+    assert repaired >= 3

@@ -75,3 +75,34 @@ def test_repeated_timing_restores_the_warm_start_state(walk_file):
     warm = solver_functions(walk)["proxqp_warm"]
     np.testing.assert_allclose(run_solver("proxqp_warm", warm, 10, repeats=2).solutions,
                                run_solver("proxqp_warm", solver_functions(walk)["proxqp_warm"], 10).solutions, atol=1e-9)
+
+
+def test_closed_loop_with_the_exact_mode_reproduces_the_recorded_walk(walk_file):
+    """The recorded walk was run with quadprog: PLDP's exact mode in the loop must retrace it (an independent
+    solver), while the paper's 1-iteration mode departs from it after the push."""
+    from pipeline.mpc.bench import closed_loop_drift
+
+    walk = read_walk(walk_file)
+    exact = closed_loop_drift(walk, max_iter=None, exact=True)
+    assert exact["max_com_m"] < 1e-9 and exact["max_zmp_m"] < 1e-8
+    one = closed_loop_drift(walk, max_iter=1)
+    assert one["max_iter"] == 1 and one["max_zmp_m"] > 1e-6
+    assert closed_loop_drift({k: v for k, v in walk.items() if k != "lmpc"}) is None
+
+
+def test_walks_with_another_row_layout_fall_back_to_the_general_entry(walk_file):
+    """The walk kernel assumes LMPC.qp's row layout; the same QPs with their rows permuted (a file from another
+    tool) are solved by the general entry, and still exactly."""
+    walk = read_walk(walk_file)
+    perm = np.random.default_rng(0).permutation(walk["m"])
+    other = {**walk, "K": 5}
+    for key in ("A", "lb", "ub", "D_index", "D_coef"):
+        other[key] = walk[key][:5, perm]
+    other["p"], other["reference_u"] = walk["p"][:5], walk["reference_u"][:5]
+    other["reference_objective"] = walk["reference_objective"][:5]
+    other["reference_active"] = walk["reference_active"][:5, perm]
+    funcs = solver_functions(other)
+    assert "pldp_warm" not in funcs  # no walk kernel: its warm start needs the layout
+    run = run_solver("pldp_exact", funcs["pldp_exact"], 5)
+    q = quality(other, run, other["reference_u"], other["reference_objective"])
+    assert np.all(np.abs(q["gap"]) < 1e-8) and np.all(q["active_diff"] == 0)

@@ -16,8 +16,9 @@ from typing import Callable
 
 import numpy as np
 
+from pipeline.mpc.lmpc import LMPCParams
 from pipeline.mpc.pldp import WalkSolver, solve_qp
-from pipeline.mpc.walks import active_sides, quadprog_solve
+from pipeline.mpc.walks import Push, WalkSpec, active_sides, quadprog_solve, run_walk
 
 SOLVERS = ("quadprog", "quadprog_factorized", "daqp", "proxqp", "proxqp_warm", "osqp",
            "pldp_exact", "pldp_cold", "pldp_warm", "pldp_warm_2it")
@@ -124,7 +125,8 @@ def solver_functions(walk: dict) -> dict[str, Callable]:
         call = (lambda f: lambda k: f(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
         funcs[name] = Stateful(call, (lambda st: lambda: dict(st))(f.state),
                                (lambda st: lambda saved: (st.clear(), st.update(saved)))(f.state)) if warm else call
-    if "D_index" in walk and WalkSolver.accepts(Q, walk["G"]):
+    if ("D_index" in walk and WalkSolver.accepts(Q, walk["G"]) and walk["D_index"].shape[1] == Q.shape[0]
+            and np.all(walk["D_index"] == WalkSolver.row_layout(Q.shape[0]))):
         for name, kw in (("pldp_exact", dict(exact=True, warm=False)), ("pldp_cold", dict(exact=False, warm=False)),
                          ("pldp_warm", dict(exact=False, warm=True)),
                          ("pldp_warm_2it", dict(exact=False, warm=True, max_iter=2))):
@@ -167,6 +169,40 @@ def run_solver(name: str, fn: Callable, K: int, repeats: int = 1) -> SolverRun:
     finally:
         gc.enable()
     return SolverRun(name, times, np.array(sols), best if repeats > 1 else None)
+
+
+def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False) -> dict | None:
+    """Re-run the walk with PLDP (warm, at most ``max_iter`` iterations) in the loop; CoM and ZMP distance to the
+    exact walk (max, and for the ZMP also p95 and mean: the ZMP jumps ~0.2 m in one sample at a change of support,
+    so a walk that is a few mm behind shows its largest ZMP distance at those instants). ``exact``: PLDP's exact
+    mode instead of the paper's no-removal one. None for walks without the LMPC fields."""
+    if walk.get("lmpc") is None or "state" not in walk:
+        return None
+    lmpc = LMPCParams(**walk["lmpc"])
+    push = walk["push"]
+    spec = WalkSpec(walk["name"], walk["plan_kind"], None if push is None else Push(push["time"], tuple(push["velocity"])),
+                    walk["K"] * lmpc.period)
+    solver = None
+
+    def solve(qp):
+        nonlocal solver
+        if solver is None:
+            solver = WalkSolver(qp["Q"], walk["G"], exact=exact, warm=True, max_iter=max_iter)
+        return solver.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]).u
+
+    approx = run_walk(spec, lmpc, solve)
+    com = np.linalg.norm(approx["state"][:, 0, :] - walk["state"][:, 0, :], axis=1)
+    zmp = np.linalg.norm(approx["zmp"] - walk["zmp"], axis=1)
+    return {"max_iter": max_iter, "max_com_m": float(com.max()), "final_com_m": float(com[-1]), "max_zmp_m": float(zmp.max()),
+            "p95_zmp_m": float(np.percentile(zmp, 95)), "mean_zmp_m": float(zmp.mean())}
+
+
+def fixed_work_times(walk: dict, K: int) -> np.ndarray:
+    """(K,) s: the machine's timing noise in this run. One fixed piece of work (PLDP cold on the walk's first QP:
+    the same arithmetic every time) timed K times as the solvers are; its spread (max against median) is jitter of
+    the machine, not of any solver."""
+    solve_first = solver_functions(walk)["pldp_cold"]
+    return run_solver("fixed_work", lambda k: solve_first(0), K).times
 
 
 def reference(walk: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -45,7 +45,7 @@ STATUS_OPTIMAL = 0
 STATUS_ITERATION_LIMIT = 1
 FEASIBILITY_TOL = 1e-9
 # Per-axis blocks of the walk solver's offline matrices (stored transposed in WalkSolver.axis_t).
-_AXIS_LINV, _AXIS_M, _AXIS_S, _AXIS_H, _AXIS_LINV_T = range(5)
+_AXIS_LINV, _AXIS_M, _AXIS_S, _AXIS_H, _AXIS_LINV_T, _AXIS_LT, _AXIS_G = range(7)
 
 
 class InfeasibleQPError(ValueError):
@@ -85,8 +85,8 @@ def _gram_solve(lg, n_w, rhs, y, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_iter, exact, tol, lg, cw,
-         kw):  # pragma: no cover - compiled
+def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_iter, exact, tol, lg, cw, kw,
+         mult):  # pragma: no cover - compiled
     """Primal active set for min 1/2|v - v0|^2, lb <= C v <= ub, C = D M (row r of C is
     d_coef[r, 0] M[d_index[r, 0]] + d_coef[r, 1] M[d_index[r, 1]]), from the feasible v and the working set W.
 
@@ -95,7 +95,8 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
     M d = M v0 - sum_W lam_i (K D_i^T) - M v costs k n instead of n^2. v, mv, w_idx, w_side are updated in place.
     ``lg`` (cap, cap), ``cw`` (cap, n) and ``kw`` (cap, rows of M) are work arrays (the Gram factor, the working
     set's rows c_i and K D_i^T) allocated once by the caller: at 180 kB each, allocating them per call costs page
-    faults. Returns (status, iterations, n_w).
+    faults. ``mult`` (cap,) receives the multipliers of the final working set, signed so that >= 0 is the
+    optimality condition (KKT multipliers of the bound each row sits on). Returns (status, iterations, n_w).
     """
     m = d_index.shape[0]
     n = M.shape[1]
@@ -242,6 +243,11 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
             li = lam[i]
             for j in range(n):
                 v[j] -= li * cw[i, j]
+    for i in range(n_w):  # multipliers of the final working set (k^2 flops)
+        g_row[i] = cwv0[i] - bw[i]
+    _gram_solve(lg, n_w, g_row, y, lam)
+    for i in range(n_w):
+        mult[i] = w_side[i] * lam[i]
     return status, iterations, n_w
 
 
@@ -252,12 +258,30 @@ def _axes(bt, x):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _centre_zmp(d_index, d_coef, lb, ub, n):  # pragma: no cover - compiled
+    """z (n,) with D z = (lb + ub) / 2: the u-dependent ZMP part at the centre of every rectangle. Rows r and
+    r + m/2 are the two directions of sample r and share its two columns: a 2 x 2 system per sample."""
+    half = d_index.shape[0] // 2
+    z = np.zeros(n)
+    for r in range(half):
+        r2 = r + half
+        a, b = d_index[r, 0], d_index[r, 1]
+        m1, m2 = 0.5 * (lb[r] + ub[r]), 0.5 * (lb[r2] + ub[r2])
+        det = d_coef[r, 0] * d_coef[r2, 1] - d_coef[r, 1] * d_coef[r2, 0]
+        z[a] = (m1 * d_coef[r2, 1] - m2 * d_coef[r, 1]) / det
+        z[b] = (d_coef[r, 0] * m2 - d_coef[r2, 0] * m1) / det
+    return z
+
+
+@numba.njit(cache=True)
 def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev_side, n_prev, use_warm, max_iter,
-                exact, tol, lg, cw, kw):  # pragma: no cover - compiled
+                exact, tol, lg, cw, kw, mult):  # pragma: no cover - compiled
     """The whole online work of one walk QP: v0, a feasible start (warm or centre), the LDP, u.
 
-    ``axis_t`` (5, N, N) holds the transposed per-axis blocks of L^{-1}, M, S, H, L^{-T} (see ``_AXIS_*``): every
-    n x n product of the walk is one (2, N) x (N, N) product, a quarter of the memory traffic of a 2N x 2N one.
+    ``axis_t`` (7, N, N) holds the per-axis blocks of L^{-1}, M, S, H, L^{-T}, L^T transposed (see ``_AXIS_*``),
+    and P_zu itself: every n x n product of the walk is one (2, N) x (N, N) product, a quarter of the memory
+    traffic of a 2N x 2N one. The rows of D follow the LMPC's layout: rows r and r + N are the two directions of
+    sample r, on columns r (x) and N + r (y).
     """
     m, n = d_index.shape[0], M.shape[1]
     per_block = n // 2
@@ -266,75 +290,63 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
     w_idx = np.empty(min(m, n), dtype=np.int64)
     w_side = np.empty(min(m, n), dtype=np.int64)
     n_w = 0
-    started = False
     if use_warm:
         v = _axes(axis_t[_AXIS_S], v_prev)
         mv = _axes(axis_t[_AXIS_M], v)
-        started = True
+        first_bad = per_block  # the first sample whose rows the shifted solution violates
         for r in range(m):
             c = d_coef[r, 0] * mv[d_index[r, 0]] + d_coef[r, 1] * mv[d_index[r, 1]]
             if c < lb[r] - tol or c > ub[r] + tol:
-                started = False
-                break
-        if started:  # the shifted previous solution is feasible: keep its active set, shifted too
-            for i in range(n_prev):
-                row = prev_idx[i]
-                if row % per_block == 0:
-                    continue  # its sample left the horizon
-                row -= 1
-                c = d_coef[row, 0] * mv[d_index[row, 0]] + d_coef[row, 1] * mv[d_index[row, 1]]
-                bound = ub[row] if prev_side[i] > 0 else lb[row]
-                if abs(c - bound) <= 1e-9 * (1.0 + abs(bound)):
-                    w_idx[n_w] = row
-                    w_side[n_w] = prev_side[i]
-                    n_w += 1
-    if not started:
-        # Centre point: D z = (lb + ub)/2; the two rows of a sample share two columns (a 2x2 system); v_c = H z.
-        half = m // 2
-        z = np.zeros(n)
-        for r in range(half):
-            r2 = r + half
-            a, b = d_index[r, 0], d_index[r, 1]
-            m1, m2 = 0.5 * (lb[r] + ub[r]), 0.5 * (lb[r2] + ub[r2])
-            det = d_coef[r, 0] * d_coef[r2, 1] - d_coef[r, 1] * d_coef[r2, 0]
-            z[a] = (m1 * d_coef[r2, 1] - m2 * d_coef[r, 1]) / det
-            z[b] = (d_coef[r, 0] * m2 - d_coef[r2, 0] * m1) / det
-        v_center = _axes(axis_t[_AXIS_H], z)
-        if use_warm:
-            # The shift is infeasible: the point of [v_center, v_shift] closest to v_shift that is feasible.
-            mvc = _axes(axis_t[_AXIS_M], v_center)
-            t = 1.0
-            for r in range(m):
-                ci = d_coef[r, 0] * mvc[d_index[r, 0]] + d_coef[r, 1] * mvc[d_index[r, 1]]
-                cs = d_coef[r, 0] * mv[d_index[r, 0]] + d_coef[r, 1] * mv[d_index[r, 1]]
-                dd = cs - ci
-                if dd > 1e-14:
-                    t = min(t, (ub[r] - ci) / dd)
-                elif dd < -1e-14:
-                    t = min(t, (lb[r] - ci) / dd)
-            t = max(t, 0.0)
-            for j in range(n):
-                v[j] = v_center[j] + t * (v[j] - v_center[j])
-            for j in range(mv.size):
-                mv[j] = mvc[j] + t * (mv[j] - mvc[j])
-        else:
-            v = v_center
-            mv = _axes(axis_t[_AXIS_M], v)
+                first_bad = min(first_bad, r % per_block)
+        if first_bad < per_block:
+            # Repair the tail (typically a new footstep entering the horizon): keep the shifted jerks before
+            # sample i0 and, from i0 on, put the ZMP at the centre of every rectangle: G is lower triangular per
+            # axis, so the jerks from i0 on follow by forward substitution and the samples before i0 keep their
+            # ZMP (N^2 / 2 flops per axis at most). The point is feasible and equals the shift up to sample i0.
+            z = _centre_zmp(d_index, d_coef, lb, ub, n)
+            u = _axes(axis_t[_AXIS_LINV_T], v)
+            g = axis_t[_AXIS_G]  # P_zu itself (stored as the transpose of its transpose)
+            for o in (0, per_block):
+                for i in range(first_bad, per_block):
+                    acc = z[o + i]
+                    for j in range(i):
+                        acc -= g[i, j] * u[o + j]
+                    u[o + i] = acc / g[i, i]
+                    mv[o + i] = z[o + i]
+            v = _axes(axis_t[_AXIS_LT], u)
+        for i in range(n_prev):  # the previous active set, shifted: the rows still on their bound
+            row = prev_idx[i]
+            if row % per_block == 0:
+                continue  # its sample left the horizon
+            row -= 1
+            c = d_coef[row, 0] * mv[d_index[row, 0]] + d_coef[row, 1] * mv[d_index[row, 1]]
+            bound = ub[row] if prev_side[i] > 0 else lb[row]
+            if abs(c - bound) <= 1e-9 * (1.0 + abs(bound)):
+                w_idx[n_w] = row
+                w_side[n_w] = prev_side[i]
+                n_w += 1
+    else:  # centre point: G u = z, so v = L^T G^{-1} z = H z and M v = G u = z
+        z = _centre_zmp(d_index, d_coef, lb, ub, n)
+        v = _axes(axis_t[_AXIS_H], z)
+        mv = z
     status, iterations, n_w = _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_iter, exact,
-                                   tol, lg, cw, kw)
+                                   tol, lg, cw, kw, mult)
     u = _axes(axis_t[_AXIS_LINV_T], v)
-    return u, v, w_idx[:n_w].copy(), w_side[:n_w].copy(), status, iterations
+    return u, v, w_idx[:n_w].copy(), w_side[:n_w].copy(), mult[:n_w].copy(), status, iterations
 
 
 @dataclass
 class Solution:
-    """A PLDP result: u, the active set (row indices and sides +1 upper / -1 lower), iterations, status."""
+    """A PLDP result: u (n,), the final working set (row indices ``active``, ``sides`` +1 upper / -1 lower bound),
+    its ``multipliers`` (KKT multipliers of those bounds: all >= 0 at an exact optimum; a negative one marks a
+    constraint the paper's no-removal mode kept unnecessarily), iterations and status."""
 
     u: np.ndarray
     active: np.ndarray
     sides: np.ndarray
     iterations: int
     status: int
+    multipliers: np.ndarray | None = None
 
 
 class WalkSolver:
@@ -352,14 +364,20 @@ class WalkSolver:
         exact: constraint removal with multiplier check (exact) or the paper's no-removal mode.
         max_iter: iteration limit per QP (None: 4 n, in practice never reached).
         warm: start from the previous solution shifted by one sample, with its active set.
+        carry_all: which of the previous working set is carried to the next QP's start. False (default): the
+            constraints whose multipliers are >= 0 at the end of the previous QP (the paper: "by observing the
+            Lagrangian multipliers we can guess which constraint will be activated"); within a QP nothing is
+            removed. True: the whole working set; in the no-removal mode a constraint then stays in W until its
+            sample leaves the horizon (1.5 s), which pins the ZMP to a foot edge the exact walk has left (see
+            docs/mpc.md for the closed-loop drift of both).
     """
 
     def __init__(self, Q: np.ndarray, G: np.ndarray, *, exact: bool = False, max_iter: int | None = None,
-                 warm: bool = True, tol: float = 1e-10):
+                 warm: bool = True, tol: float = 1e-10, carry_all: bool = False):
         Q, G = np.asarray(Q, dtype=np.float64), np.asarray(G, dtype=np.float64)
         if not self.accepts(Q, G):
             raise ValueError("WalkSolver needs Q = blockdiag(Q', Q') and G = blockdiag(P, P) with the same block for "
-                             "both axes; use pldp.solve_qp for other QPs")
+                             "both axes, P lower triangular; use pldp.solve_qp for other QPs")
         n = Q.shape[0]
         N = n // 2
         try:
@@ -370,8 +388,9 @@ class WalkSolver:
         M = G[:N, :N] @ Linv.T
         shift = np.eye(N, k=1)
         shift[N - 1, N - 1] = 1.0  # the last jerk is repeated
-        axis = np.empty((5, N, N))
-        axis[_AXIS_LINV], axis[_AXIS_M], axis[_AXIS_LINV_T] = Linv, M, Linv.T
+        axis = np.empty((7, N, N))
+        axis[_AXIS_LINV], axis[_AXIS_M], axis[_AXIS_LINV_T], axis[_AXIS_LT] = Linv, M, Linv.T, L.T
+        axis[_AXIS_G] = G[:N, :N].T  # stored transposed like the others: axis_t[_AXIS_G] is P_zu
         axis[_AXIS_S] = L.T @ shift @ Linv.T
         try:
             axis[_AXIS_H] = L.T @ np.linalg.inv(G[:N, :N])
@@ -382,8 +401,9 @@ class WalkSolver:
         self.M = np.ascontiguousarray(np.kron(two, M))
         self.K = np.ascontiguousarray(np.kron(two, M @ M.T))  # Gram entries of any two rows of C = D M in 4 flops
         self.n = n
-        self.exact, self.warm, self.tol = exact, warm, tol
+        self.exact, self.warm, self.tol, self.carry_all = exact, warm, tol, carry_all
         self.max_iter = max_iter or 4 * n
+        self._mult = np.empty(n)
         self._lg = np.empty((n, n))
         self._cw = np.empty((n, n))
         self._kw = np.empty((n, n))
@@ -399,7 +419,15 @@ class WalkSolver:
         for X in (Q, G):
             if np.any(X[:N, N:]) or np.any(X[N:, :N]) or not np.array_equal(X[:N, :N], X[N:, N:]):
                 return False
-        return True
+        return not np.any(np.triu(G[:N, :N], 1))  # causal: the ZMP of sample i depends on the jerks up to i
+
+    @staticmethod
+    def row_layout(n: int) -> np.ndarray:
+        """(n, 2) the D index layout the walk kernel expects for m = n rows: rows r and r + N (N = n / 2) are the
+        two directions of sample r, on columns r (x) and N + r (y), as ``LMPC.qp`` builds them."""
+        N = n // 2
+        rows = np.arange(N)
+        return np.tile(np.stack([rows, N + rows], axis=1), (2, 1))
 
     def snapshot(self) -> tuple:
         """What the warm start carries from one QP to the next (for re-solving a QP from the same state)."""
@@ -418,12 +446,17 @@ class WalkSolver:
 
     def solve(self, p: np.ndarray, d_index: np.ndarray, d_coef: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> Solution:
         """Solve the next QP of the walk (p (n,), D as (m, 2) index and coefficient arrays, bounds (m,))."""
-        u, v, idx, side, status, iterations = _walk_solve(
+        u, v, idx, side, mult, status, iterations = _walk_solve(
             self.M, self.K, self.axis_t, p, d_index, d_coef, lb, ub, self._v_prev, self._prev_idx, self._prev_side,
             self._prev_idx.size, self.warm and self._has_prev, self.max_iter, self.exact, self.tol, self._lg,
-            self._cw, self._kw)
-        self._v_prev, self._prev_idx, self._prev_side, self._has_prev = v, idx, side, True
-        return Solution(u, idx, side, int(iterations), int(status))
+            self._cw, self._kw, self._mult)
+        if self.carry_all:
+            self._prev_idx, self._prev_side = idx, side
+        else:
+            keep = mult >= -self.tol
+            self._prev_idx, self._prev_side = idx[keep], side[keep]
+        self._v_prev, self._has_prev = v, True
+        return Solution(u, idx, side, int(iterations), int(status), mult)
 
 
 # ---------------------------------------------------------------------------------------------- general entry
@@ -499,10 +532,11 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
     d_coef = np.zeros((A.shape[0], 2))
     d_coef[:, 0] = 1.0  # C = I C: the generic case of the walk's C = D M
     none = np.empty((0, 0))  # no K = C C^T for a one-off QP: Gram entries come from the rows (n flops each)
+    mult = np.empty(cap)
     status, iterations, n_w = _ldp(C, none, d_index, d_coef, lb_c, ub_c, v0, np.empty(0), v, C @ v, w_idx, w_side, 0,
                                    max_iter or 10 * (n + A.shape[0]), exact, 1e-10, np.empty((cap, cap)),
-                                   np.empty((cap, n)), none)
+                                   np.empty((cap, n)), none, mult)
     u = scipy.linalg.solve_triangular(L.T, v, lower=False)
     if return_solution:
-        return Solution(u, w_idx[:n_w].copy(), w_side[:n_w].copy(), int(iterations), int(status))
+        return Solution(u, w_idx[:n_w].copy(), w_side[:n_w].copy(), int(iterations), int(status), mult[:n_w].copy())
     return u
