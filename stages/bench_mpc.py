@@ -1,6 +1,6 @@
 """Stage ``bench_mpc``: every recorded QP with every solver, in one run; closed-loop walks with PLDP (2
-iterations) in the loop against the exact walk -> reports/mpc/ (summary.json, summary.md, fig5_time_per_qp.png,
-fig6_active_constraints.png).
+iterations) in the loop against the exact walk -> reports/mpc/ (summary.json, summary.md, per walk
+fig5_time_per_qp_<walk>.png, fig6_active_<walk>.png on the replayed QPs, fig6_closed_loop_<walk>.png in the loop).
 
     python -m stages.bench_mpc [params.yaml]
 """
@@ -78,7 +78,7 @@ def _run(walks: list[Path] | None, out: Path, repeats: int, drift_iterations: li
                 active_exact = q["active_exact"]  # the exact active set: the same for every solver
                 diffs[name] = q["active_diff"]
             jitter = summarize(fixed_work_times(walk, walk["K"]))
-            drifts = [closed_loop_drift(walk, it) for it in drift_iterations]
+            drifts = [d for d in (closed_loop_drift(walk, it) for it in drift_iterations) if d is not None]
         base = per_solver["quadprog"]["mean_us"]
         for name, s in per_solver.items():
             s["speedup_vs_quadprog_mean"] = base / s["mean_us"]
@@ -89,9 +89,14 @@ def _run(walks: list[Path] | None, out: Path, repeats: int, drift_iterations: li
                                  "exact_walk_final_com_to_zmp_m": final_support,
                                  "active_exact_mean": float(active_exact.mean()),
                                  "active_exact_max": int(active_exact.max()), "fixed_work_timing": jitter,
-                                 "closed_loop_pldp": [d for d in drifts if d is not None]}
+                                 "closed_loop_pldp": [{k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
+                                                      for d in drifts]}
         plot_time_per_qp(times, walk["name"], out / f"fig5_time_per_qp_{walk['name']}.png")
         plot_active_difference(active_exact, diffs, walk["name"], out / f"fig6_active_{walk['name']}.png")
+        if drifts:
+            plot_active_difference(drifts[0]["active_exact"],
+                                   {f"pldp_warm_{d['max_iter']}it": d["active_diff"] for d in drifts},
+                                   f"{walk['name']} closed loop", out / f"fig6_closed_loop_{walk['name']}.png")
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(json_safe(results), indent=2) + "\n")
     (out / "summary.md").write_text(markdown(results))
@@ -123,10 +128,11 @@ def markdown(results: dict) -> str:
                   f"{j['median_us']:.1f}, p99 {j['p99_us']:.1f}, max {j['max_us']:.1f} us."]
         if r["closed_loop_pldp"]:
             lines += ["", "Closed loop with PLDP (warm, no removal) in the loop against the exact walk, per iteration limit:",
-                      "", "| iterations | max CoM distance mm | final CoM distance mm | max ZMP distance mm | p95 ZMP mm | mean ZMP mm |",
-                      "|---|---|---|---|---|---|"]
+                      "", "| iterations | max CoM distance mm | final CoM distance mm | max ZMP distance mm | p95 ZMP mm | "
+                      "mean ZMP mm | active - exact (min..max) |", "|---|---|---|---|---|---|---|"]
             lines += [f"| {d['max_iter']} | {1e3 * d['max_com_m']:.2f} | {1e3 * d['final_com_m']:.2f} | {1e3 * d['max_zmp_m']:.2f} | "
-                      f"{1e3 * d['p95_zmp_m']:.2f} | {1e3 * d['mean_zmp_m']:.2f} |" for d in r["closed_loop_pldp"]]
+                      f"{1e3 * d['p95_zmp_m']:.2f} | {1e3 * d['mean_zmp_m']:.2f} | {d['active_diff_min']}..{d['active_diff_max']} |"
+                      for d in r["closed_loop_pldp"]]
         lines.append("")
     return "\n".join(lines)
 

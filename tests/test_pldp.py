@@ -167,8 +167,8 @@ def test_an_infeasible_shift_is_repaired_from_its_first_violated_sample(pushed_w
             if bad.size:
                 i0 = bad.min()
                 u0 = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev,
-                                 s._prev_idx, s._prev_side, s._prev_idx.size, True, 0, False, s.tol, s._lg, s._cw, s._kw,
-                                 s._mult)[0]
+                                 s._prev_idx, s._prev_side, 0, True, 0, False, s.tol, s._lg, s._cw, s._kw,
+                                 s._mult)[0]  # no carried rows: the start point itself
                 r0 = qp["A"] @ u0
                 scale = 1 + np.abs(qp["ub"]).max()
                 assert np.all(r0 >= qp["lb"] - 1e-9 * scale) and np.all(r0 <= qp["ub"] + 1e-9 * scale)

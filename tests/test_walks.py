@@ -85,6 +85,7 @@ def test_closed_loop_with_the_exact_mode_reproduces_the_recorded_walk(walk_file)
     walk = read_walk(walk_file)
     exact = closed_loop_drift(walk, max_iter=None, exact=True)
     assert exact["max_com_m"] < 1e-9 and exact["max_zmp_m"] < 1e-8
+    assert exact["active_exact"].max() > 0 and np.all(exact["active_diff"] == 0)  # quadprog's active sets, QP by QP
     one = closed_loop_drift(walk, max_iter=1)
     assert one["max_iter"] == 1 and one["max_zmp_m"] > 1e-6
     assert closed_loop_drift({k: v for k, v in walk.items() if k != "lmpc"}) is None

@@ -174,8 +174,12 @@ def run_solver(name: str, fn: Callable, K: int, repeats: int = 1) -> SolverRun:
 def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False) -> dict | None:
     """Re-run the walk with PLDP (warm, at most ``max_iter`` iterations) in the loop; CoM and ZMP distance to the
     exact walk (max, and for the ZMP also p95 and mean: the ZMP jumps ~0.2 m in one sample at a change of support,
-    so a walk that is a few mm behind shows its largest ZMP distance at those instants). ``exact``: PLDP's exact
-    mode instead of the paper's no-removal one. None for walks without the LMPC fields."""
+    so a walk that is a few mm behind shows its largest ZMP distance at those instants), and per QP of the loop the
+    number of active constraints against the exact solution of the same QP (quadprog): ``active_exact``,
+    ``active_diff`` (K,), the paper's Fig. 6 in its own setting, where every state follows from the solver's own
+    controls (the replayed QPs of the benchmark carry the exact walk's states, which the warm start did not
+    predict). ``exact``: PLDP's exact mode instead of the paper's no-removal one. None for walks without the LMPC
+    fields."""
     if walk.get("lmpc") is None or "state" not in walk:
         return None
     lmpc = LMPCParams(**walk["lmpc"])
@@ -183,18 +187,27 @@ def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False)
     spec = WalkSpec(walk["name"], walk["plan_kind"], None if push is None else Push(push["time"], tuple(push["velocity"])),
                     walk["K"] * lmpc.period)
     solver = None
+    active_exact, active_diff = [], []
 
     def solve(qp):
         nonlocal solver
         if solver is None:
             solver = WalkSolver(qp["Q"], walk["G"], exact=exact, warm=True, max_iter=max_iter)
-        return solver.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]).u
+        u = solver.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]).u
+        n_exact = np.count_nonzero(active_sides(qp["A"], qp["lb"], qp["ub"],
+                                                quadprog_solve(qp["Q"], qp["p"], qp["A"], qp["lb"], qp["ub"])))
+        active_exact.append(n_exact)
+        active_diff.append(np.count_nonzero(active_sides(qp["A"], qp["lb"], qp["ub"], u, 1e-6)) - n_exact)
+        return u
 
     approx = run_walk(spec, lmpc, solve)
     com = np.linalg.norm(approx["state"][:, 0, :] - walk["state"][:, 0, :], axis=1)
     zmp = np.linalg.norm(approx["zmp"] - walk["zmp"], axis=1)
+    diff = np.array(active_diff)
     return {"max_iter": max_iter, "max_com_m": float(com.max()), "final_com_m": float(com[-1]), "max_zmp_m": float(zmp.max()),
-            "p95_zmp_m": float(np.percentile(zmp, 95)), "mean_zmp_m": float(zmp.mean())}
+            "p95_zmp_m": float(np.percentile(zmp, 95)), "mean_zmp_m": float(zmp.mean()),
+            "active_diff_min": int(diff.min()), "active_diff_max": int(diff.max()),
+            "active_exact": np.array(active_exact), "active_diff": diff}
 
 
 def fixed_work_times(walk: dict, K: int) -> np.ndarray:
