@@ -11,7 +11,10 @@ nearest other samples (distance to the leaf box, in coordinates scaled to the ro
   - ``svr``: scikit-learn ``LinearSVR`` (squared epsilon-insensitive loss, epsilon = 0.01: the SVR of the paper
     without a kernel) on the same features and targets;
   with the targets clipped, both fit the sign frontier rather than the depth of the infeasible region.
-``compare_variants`` measures both on held-out samples; ``fit`` keeps the better (see the ``fit`` stage).
+``compare_settings`` measures settings (variant, clip, min_samples) on held-out samples and ``best_setting``
+picks one by F_beta (beta = 0.5 by default: precision weighs more than recall); the ``fit`` stage searches the grid of params.yaml. The clip matters most: feasible f tops out near
+0.125 on Talos (thigh clearance), so with clip = 1 the infeasible side dominates a least-squares fit and the fitted
+zero level sits inside the feasible region (recall 73 % on the full preset); with clip ~0.1 both sides weigh alike.
 """
 
 from __future__ import annotations
@@ -168,16 +171,45 @@ def sign_metrics(truth_f: np.ndarray, predicted_f: np.ndarray, threshold: float 
             "precision": ratio(tp, tp + fp), "npv": ratio(tn, tn + fn), "recall": ratio(tp, tp + fn)}
 
 
-def compare_variants(nodes: dict[str, np.ndarray], X: np.ndarray, y: np.ndarray, *, holdout: float = 0.2,
-                     seed: int = 0, **kwargs) -> dict[str, dict]:
-    """Held-out sign metrics of every variant: fit on (1 - holdout) of the samples, test on the rest."""
+def compare_settings(nodes: dict[str, np.ndarray], X: np.ndarray, y: np.ndarray, settings: list[dict], *,
+                     holdout: float = 0.2, seed: int = 0) -> list[dict]:
+    """Held-out sign metrics of every setting (keyword arguments of :func:`fit_leaf_models`): fit on
+    (1 - holdout) of the samples, test on the rest (the same split for all). Returns ``[{**setting, **metrics}]``."""
     rng = np.random.default_rng(seed)
     test = rng.random(X.shape[0]) < holdout
-    out = {}
-    for variant in VARIANTS:
-        models = fit_leaf_models(nodes, X[~test], y[~test], variant=variant, seed=seed, **kwargs)
-        out[variant] = sign_metrics(y[test], predict(models, nodes, X[test]))
+    out = []
+    for setting in settings:
+        models = fit_leaf_models(nodes, X[~test], y[~test], seed=seed, **setting)
+        out.append({**setting, **sign_metrics(y[test], predict(models, nodes, X[test]))})
     return out
+
+
+def f_beta(metrics: dict, beta: float) -> float:
+    """F_beta score of "feasible" answers: (1 + b^2) P R / (b^2 P + R); beta < 1 weighs precision more (a wrongly
+    accepted step can make the robot fall, a wrongly refused one costs a detour). 0 when P or R is undefined or 0."""
+    p, r = metrics["precision"], metrics["recall"]
+    if not (np.isfinite(p) and np.isfinite(r)) or p + r == 0:
+        return 0.0
+    b2 = beta * beta
+    return (1 + b2) * p * r / (b2 * p + r)
+
+
+def best_setting(table: list[dict], beta: float = 0.5) -> dict:
+    """The row of :func:`compare_settings` with the best held-out F_beta, then precision; ties go to the earlier
+    row (list the cheaper settings first)."""
+    def key(i: int) -> tuple[float, float, int]:
+        m = table[i]
+        prec = m["precision"] if np.isfinite(m["precision"]) else -1.0
+        return round(f_beta(m, beta), 6), round(prec, 6), -i
+
+    return table[max(range(len(table)), key=key)]
+
+
+def compare_variants(nodes: dict[str, np.ndarray], X: np.ndarray, y: np.ndarray, *, holdout: float = 0.2,
+                     seed: int = 0, **kwargs) -> dict[str, dict]:
+    """Held-out sign metrics of every variant at one setting of the other arguments."""
+    table = compare_settings(nodes, X, y, [dict(kwargs, variant=v) for v in VARIANTS], holdout=holdout, seed=seed)
+    return {row["variant"]: {k: v for k, v in row.items() if k not in kwargs and k != "variant"} for row in table}
 
 
 def evaluator_arrays(models: LeafModels, nodes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

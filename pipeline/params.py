@@ -238,14 +238,17 @@ class ModelParams:
     """Model name: models/<name>.npz, models/registry/<name>/<version>/."""
     variant: str = "auto"
     """Leaf fit: lsq, svr, or auto (the better on held-out samples)."""
-    clip: float = 1.0
-    """Targets are clip(f, -clip, clip)."""
+    clip: float | tuple[float, ...] = (1.0, 0.25, 0.1, 0.05)
+    """Targets are clip(f, -clip, clip); a list is a grid: every value is tried on held-out samples (with every
+    ``min_samples`` and, for ``auto``, both variants) and the best is kept."""
     ridge: float = 1e-3
     """Regularisation of the leaf fits."""
-    min_samples: int | None = None
-    """Training samples per fitted leaf at least (neighbours fill in); None: 2 x 15."""
+    min_samples: int | None | tuple[int | None, ...] = (None, 60)
+    """Training samples per fitted leaf at least (neighbours fill in); None: 2 x 15; a list is a grid (as clip)."""
     holdout: float = 0.2
-    """Share of the samples held out to compare the variants."""
+    """Share of the samples held out to compare the settings."""
+    selection_beta: float = 0.5
+    """The held-out comparison keeps the best F_beta of "feasible": beta < 1 weighs precision more than recall."""
     threshold: float = 0.0
     """feasible iff f_hat > threshold."""
     seed: int = 0
@@ -266,10 +269,17 @@ class ModelParams:
             raise ValueError(f"name must be a plain file name, got {self.name!r}")
         if self.variant not in ("auto", "lsq", "svr"):
             raise ValueError(f"variant must be auto, lsq or svr, got {self.variant!r}")
-        validation.positive("clip", self.clip)
+        clips = tuple(self.clip) if isinstance(self.clip, (list, tuple)) else (self.clip,)
+        if not clips:
+            raise ValueError("clip must be a positive number or a non-empty list of them")
+        object.__setattr__(self, "clip", tuple(validation.positive("clip", c) for c in clips))
         validation.positive("ridge", self.ridge)
-        if self.min_samples is not None:
-            validation.positive_int("min_samples", self.min_samples)
+        validation.positive("selection_beta", self.selection_beta)
+        mins = tuple(self.min_samples) if isinstance(self.min_samples, (list, tuple)) else (self.min_samples,)
+        if not mins:
+            raise ValueError("min_samples must be null, a positive integer or a non-empty list of them")
+        object.__setattr__(self, "min_samples",
+                           tuple(None if m is None else validation.positive_int("min_samples", m) for m in mins))
         h = validation.finite("holdout", self.holdout)
         if not 0.0 < h < 1.0:
             raise ValueError(f"holdout must be in (0, 1), got {h}")

@@ -72,16 +72,16 @@ refine:
 model:
   name: talos_step
   variant: auto            # lsq | svr | auto (the better on held-out samples)
-  clip: 1.0                # leaf targets clip(f, -clip, clip)
+  clip: [1.0, 0.25, 0.1, 0.05]  # leaf targets clip(f, -clip, clip); a list: the best on held-out samples is kept
   ridge: 1.0e-3
-  min_samples: null        # per fitted leaf; null: 30 (twice the quadratic's coefficients)
+  min_samples: [null, 60]  # per fitted leaf; null: 30 (twice the quadratic's coefficients); a list: a grid, as clip
   holdout: 0.2
   threshold: 0.0           # feasible iff f_hat > threshold
   seed: 0
   test_budget: 400         # fresh uniform test steps with their true f
   test_seed: 1000          # never used for training (must differ from sample.seed)
   curve_points: 4
-  version: 0.1.0
+  version: 0.2.0
   dvc_remote: null         # a DVC remote to push published models to
 
 # Walking LMPC and the solver benchmark (stages record_walks, bench_mpc; pipeline.mpc).

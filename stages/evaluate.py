@@ -72,11 +72,13 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     lat["oracle_ms_per_step"] = oracle_ms
     lat["speedup_vs_oracle"] = oracle_ms * 1e3 / lat["single_query_us"]
 
+    # the learning curve refits with the exported model's own setting (chosen on held-out samples by `fit`)
+    fit_setting = evaluator.header.get("fit_setting") or {"variant": evaluator.header["variant"], "clip": cfg.clip[0],
+                                                          "min_samples": cfg.min_samples[0], "ridge": cfg.ridge}
     sizes = sorted({int(round(n_train * (k + 1) / cfg.curve_points)) for k in range(cfg.curve_points)})
     k_max = tree_identity["refine"]["k_max"] or default_k_max(train["x"].shape[1])
     curve = learning_curve(train["x"], train["f"], nodes["lower"][0], nodes["upper"][0], k_max, ux, uy, test_x,
-                           test_f, sizes, evaluator.threshold, variant=evaluator.header["variant"],
-                           min_samples=cfg.min_samples, clip=cfg.clip, ridge=cfg.ridge)
+                           test_f, sizes, evaluator.threshold, **fit_setting)
     plot_learning_curve(curve, FIGURE)
     metrics = {
         "model": model_report,

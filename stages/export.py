@@ -33,6 +33,7 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
         nodes = {k: np.asarray(f["nodes"][k]) for k in f["nodes"]}
         models = LeafModels(**{k: np.asarray(f[k]) for k in ("leaves", "center", "inv_half_width", "coef", "constant")},
                             variant=str(f.attrs["variant"]))
+        fit_setting = json.loads(f.attrs["fit_setting"]) if "fit_setting" in f.attrs else {"variant": models.variant}
         tree_path = Path(f.attrs["tree"])
         tree_identity = json.loads(f.attrs["tree_identity"])
     all_params = params_mod.load_yaml(params_path)
@@ -44,6 +45,7 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
         "step_fields": ["x_s", "y_s", "x_e", "y_e"],
         "units": "m, in the right (support) sole frame; left sole swings",
         "variant": models.variant,
+        "fit_setting": fit_setting,
         "leaves": int(models.leaves.size),
         "training": {"tree_file": str(tree_path), "tree_sha256": sha256_file(tree_path), "tree_identity": tree_identity},
         "params": {k: all_params.get(k) for k in ("gait", "oracle", "sample", "refine", "model")},

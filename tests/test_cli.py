@@ -95,7 +95,7 @@ def test_run_main_job(tmp_path):
     assert res.returncode == 0, res.stderr
     for rel in ("data/gait/default_step.h5", "reports/gait/summary.json", "reports/gait/default_step.png",
                 "reports/f_slice.png", "data/f_slice.h5", "data/samples.h5", "data/tree.h5", "models/talos_step.npz",
-                "reports/metrics.json", "models/registry/talos_step/0.1.0/model_card.json"):
+                "reports/metrics.json", "models/registry/talos_step/0.2.0/model_card.json"):
         assert (tmp_path / rel).stat().st_size > 0, rel
     summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())
     assert summary["ik_converged"]

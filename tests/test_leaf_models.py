@@ -5,6 +5,8 @@ import pytest
 
 from pipeline import analytic
 from pipeline.leaf_models import (
+    best_setting,
+    compare_settings,
     compare_variants,
     fit_leaf_models,
     n_features,
@@ -86,3 +88,36 @@ def test_compare_variants_and_tree_beats_uniform_svc_on_an_analytic_frontier():
 def test_unknown_variant():
     with pytest.raises(ValueError, match="variant"):
         fit_leaf_models(BoxTree([0], [1]).node_arrays(), np.zeros((0, 1)), np.zeros(0), variant="rbf")
+
+
+def test_a_small_clip_recovers_the_recall_a_capped_feasible_side_loses():
+    """Talos's f tops out near 0.125 on the feasible side and falls to -20 on the other: with clip = 1 a
+    least-squares quadratic in a frontier leaf is pulled down by the infeasible side and its zero level moves
+    into the feasible region (lost recall). On a 4-D ball with f capped at 0.05 the same happens; with the clip at
+    the cap both sides weigh alike, and the held-out comparison finds it."""
+    d = 4
+    ball = analytic.ball(d)
+
+    def f(x):
+        return np.minimum(0.05, 20.0 * ball(x))
+
+    tree = refine(f, np.zeros(d), np.ones(d), 2400, batch=16, seed=1)
+    nodes = tree.node_arrays()
+    test = np.random.default_rng(9).random((20000, d))
+    truth = f(test)
+    wide, tight = (sign_metrics(truth, predict(fit_leaf_models(nodes, tree.X, tree.y, clip=c), nodes, test))
+                   for c in (1.0, 0.05))
+    assert tight["recall"] > wide["recall"] + 0.15 and tight["accuracy"] > wide["accuracy"]
+    table = compare_settings(nodes, tree.X, tree.y, [dict(clip=1.0), dict(clip=0.05)])
+    assert [row["clip"] for row in table] == [1.0, 0.05] and best_setting(table)["clip"] == 0.05
+
+
+def test_best_setting_ranks_by_f_beta_then_precision_then_order():
+    def row(clip, p, r):
+        return dict(clip=clip, precision=p, recall=r)
+
+    # F_0.5 = 1.25 P R / (0.25 P + R): (0.9, 0.9) -> 0.9; (0.98, 0.7) -> 0.9074; (0.7, 0.99) -> 0.7436
+    rows = [row(1.0, 0.9, 0.9), row(0.5, 0.98, 0.7), row(0.1, 0.7, 0.99), row(0.05, 0.98, 0.7)]
+    assert best_setting(rows)["clip"] == 0.5
+    assert best_setting(rows, beta=1.0)["clip"] == 1.0  # F_1: (0.9, 0.9) -> 0.9 beats 0.8167 and 0.8201
+    assert best_setting([row(1.0, float("nan"), 0.0), row(0.1, 0.5, 0.1)])["clip"] == 0.1

@@ -36,3 +36,15 @@ def test_params_file_errors(tmp_path):
     path.write_text("gait:\n  single_support: 0.6\n")
     assert gait_params(path).single_support == 0.6
     assert gait_params(tmp_path / "missing.yaml") == GaitParams()
+
+
+def test_model_grid_params():
+    from pipeline.params import ModelParams
+
+    assert ModelParams(clip=0.1, min_samples=None).clip == (0.1,)
+    p = ModelParams(clip=[1.0, 0.1], min_samples=[None, 60])
+    assert p.clip == (1.0, 0.1) and p.min_samples == (None, 60)
+    for kwargs, message in (({"clip": []}, "non-empty"), ({"clip": [0.1, -1.0]}, "clip must be > 0"),
+                            ({"min_samples": [0]}, "positive integer"), ({"min_samples": []}, "non-empty")):
+        with pytest.raises(ValueError, match=message):
+            ModelParams(**kwargs)

@@ -40,7 +40,7 @@ def test_dvc_repro_runs_the_chain_on_a_tiny_preset(tmp_path):
         assert key in metrics["model"] and key in metrics["baseline_svc_uniform"]
     assert metrics["latency"]["single_query_us"] > 0
     ev = Evaluator.load(work / "models/talos_step.npz")
-    assert load_release(work / "models/registry", "talos_step", "0.1.0").checksum == ev.checksum
+    assert load_release(work / "models/registry", "talos_step", "0.2.0").checksum == ev.checksum
     mpc = json.loads((work / "reports/mpc/summary.json").read_text())
     assert set(mpc) == {"straight", "straight_push", "turning", "turning_push", "lateral", "start_stop"}
     assert mpc["straight"]["solvers"]["pldp_exact"]["max_objective_gap"] < 1e-8
