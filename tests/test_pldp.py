@@ -179,3 +179,18 @@ def test_an_infeasible_shift_is_repaired_from_its_first_violated_sample(pushed_w
                 repaired += 1
         prev_u = s.solve(qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"]).u
     assert repaired >= 3
+
+
+def test_walk_solver_reports_an_empty_interval_and_keeps_its_state(pushed_walk):
+    mpc, qps = pushed_walk
+    s = WalkSolver(mpc.Q, mpc.G, exact=False, warm=True, max_iter=2)
+    qp = qps[0]
+    args = (qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"])
+    s.solve(*args, qp["lb"], qp["ub"])
+    state = s.snapshot()
+    lb = qp["lb"].copy()
+    lb[7] = qp["ub"][7] + 0.01
+    with pytest.raises(InfeasibleQPError, match="row 7"):
+        s.solve(*args, lb, qp["ub"])
+    after = s.snapshot()
+    assert np.array_equal(after[0], state[0]) and np.array_equal(after[1], state[1]) and after[3] == state[3]

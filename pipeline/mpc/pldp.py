@@ -47,6 +47,7 @@ import scipy.linalg
 
 STATUS_OPTIMAL = 0
 STATUS_ITERATION_LIMIT = 1
+STATUS_INFEASIBLE = 2
 FEASIBILITY_TOL = 1e-9
 # Per-axis blocks of the walk solver's offline matrices (stored transposed in WalkSolver.axis_t).
 _AXIS_LINV, _AXIS_M, _AXIS_S, _AXIS_H, _AXIS_LINV_T, _AXIS_LT, _AXIS_G = range(7)
@@ -289,6 +290,10 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
     """
     m, n = d_index.shape[0], M.shape[1]
     per_block = n // 2
+    for r in range(m):
+        if not lb[r] <= ub[r]:  # an empty interval (or NaN): no feasible point
+            return np.zeros(n), v_prev.copy(), prev_idx[:0].copy(), prev_side[:0].copy(), mult[:0].copy(), \
+                STATUS_INFEASIBLE, 0
     v0 = -_axes(axis_t[_AXIS_LINV], p)
     mv0 = _axes(axis_t[_AXIS_M], v0)
     w_idx = np.empty(min(m, n), dtype=np.int64)
@@ -454,6 +459,9 @@ class WalkSolver:
             self.M, self.K, self.axis_t, p, d_index, d_coef, lb, ub, self._v_prev, self._prev_idx, self._prev_side,
             self._prev_idx.size, self.warm and self._has_prev, self.max_iter, self.exact, self.tol, self._lg,
             self._cw, self._kw, self._mult)
+        if status == STATUS_INFEASIBLE:
+            bad = int(np.flatnonzero(~(lb <= ub))[0])
+            raise InfeasibleQPError(f"row {bad}: lower bound {lb[bad]} above upper bound {ub[bad]}: no feasible point")
         if self.carry_all:
             self._prev_idx, self._prev_side = idx, side
         else:
