@@ -24,6 +24,7 @@ def main() -> None:
     ap.add_argument("--budgets", type=int, nargs="+", default=[1000, 4000])
     ap.add_argument("--rhos", type=float, nargs="+", default=[0.2, 0.5, 0.8])
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--fps-margin", type=float, default=0.0)
     args = ap.parse_args()
     header = f"{'function':15s} {'d':>2s} {'budget':>6s} | {'uniform err':>11s} {'band':>5s} | " + " | ".join(
         f"rho={r:<4g} err  band" for r in args.rhos)
@@ -46,7 +47,8 @@ def main() -> None:
                 cells = []
                 for rho in args.rhos:
                     t0 = time.perf_counter()
-                    tree = refine(f, np.zeros(d), np.ones(d), budget, rho_boost=rho, batch=16, seed=args.seed)
+                    tree = refine(f, np.zeros(d), np.ones(d), budget, rho_boost=rho, batch=16, seed=args.seed,
+                                  fps_margin=args.fps_margin)
                     elapsed = time.perf_counter() - t0
                     err = np.mean(nearest_sample_sign(tree, test) != truth)
                     ratios.append((err_u / err if err > 0 else np.inf, budget / elapsed))

@@ -210,6 +210,9 @@ class RefineParams:
     """Points per round (evaluated in parallel)."""
     candidates: int = 40
     """Uniform candidates per farthest-point sampling."""
+    fps_margin: float = 0.5
+    """Farthest-point sampling keeps away from the samples in the leaf's box grown by this many box widths on each
+    side (0: the leaf's own samples only, which pushes new samples onto the box faces)."""
     seed: int = 1
     """Seed of the tree's random choices (independent of [sample].seed)."""
     samples: str = "data/samples.h5"
@@ -226,6 +229,7 @@ class RefineParams:
             validation.positive_int("k_max", self.k_max)
         validation.positive_int("batch", self.batch)
         validation.positive_int("candidates", self.candidates)
+        validation.non_negative("fps_margin", self.fps_margin)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
 

@@ -141,7 +141,7 @@ def run_refinement(
 
         tree = refine(oracle_f, lower, upper, params.budget, rho_boost=params.rho_boost, k_max=params.k_max,
                       batch=params.batch, seed=params.seed, initial=(initial["x"], initial["f"]),
-                      candidates=params.candidates, on_round=on_round)
+                      candidates=params.candidates, fps_margin=params.fps_margin, on_round=on_round)
 
     n0 = initial["id"].size
     new = {k: np.concatenate([r[k] for r in rounds]) for k in (*ARRAYS, "messages")}

@@ -307,11 +307,19 @@ class BoxTree:
                 position[which] = 1
         return chosen
 
-    def farthest_point(self, leaf: int, rng: np.random.Generator, candidates: int, extra: list[np.ndarray]) -> np.ndarray:
-        """A new point in ``leaf``: of ``candidates`` uniform draws, the farthest from the leaf's samples."""
+    def farthest_point(self, leaf: int, rng: np.random.Generator, candidates: int, extra: list[np.ndarray],
+                       margin: float = 0.0) -> np.ndarray:
+        """A new point in ``leaf``: of ``candidates`` uniform draws, the farthest from the samples in the leaf's box
+        grown by ``margin`` box widths on every side (0: the leaf's own samples only, which pushes new points onto
+        the faces, next to the neighbours' samples)."""
         lo, hi = self._nodes.lower[leaf], self._nodes.upper[leaf]
         cand = lo + (hi - lo) * rng.random((candidates, self.dim))
-        idx = self._leaf_samples[leaf]
+        if margin > 0.0:
+            grow = margin * (hi - lo)
+            X = self._X[: self._n]
+            idx = np.flatnonzero(np.all((X >= lo - grow) & (X <= hi + grow), axis=1)).tolist()
+        else:
+            idx = self._leaf_samples[leaf]
         if not idx and self._nodes.parent[leaf] >= 0:
             parent = int(self._nodes.parent[leaf])
             idx = [s for child in self._nodes.children[parent] for s in self._leaf_samples.get(int(child), [])]
@@ -325,13 +333,14 @@ class BoxTree:
         nearest = np.min(np.einsum("cpd,cpd->cp", diff, diff), axis=1)
         return cand[int(np.argmax(nearest))]
 
-    def propose(self, count: int, rho_boost: float, rng: np.random.Generator, candidates: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    def propose(self, count: int, rho_boost: float, rng: np.random.Generator, candidates: int = 40,
+                margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Points (count, d) for the next round and the leaves they were drawn for."""
         leaves = self.pick_leaves(count, rho_boost, rng)
         points: list[np.ndarray] = []
         per_leaf: dict[int, list[np.ndarray]] = {}
         for leaf in leaves:
-            p = self.farthest_point(leaf, rng, candidates, per_leaf.get(leaf, []))
+            p = self.farthest_point(leaf, rng, candidates, per_leaf.get(leaf, []), margin)
             per_leaf.setdefault(leaf, []).append(p)
             points.append(p)
         return np.array(points), np.array(leaves, dtype=np.int64)
@@ -370,6 +379,7 @@ def refine(
     seed: int = 0,
     initial=None,
     candidates: int = 40,
+    fps_margin: float = 0.0,
     confidence: str = "original",
     max_depth: int | None = None,
     on_round: Callable[[BoxTree, int, np.ndarray, np.ndarray], None] | None = None,
@@ -387,6 +397,8 @@ def refine(
         initial: None (``min(budget, 2 ** d + 1)`` uniform points first), an int (that many uniform points), or
             ``(X, y)`` samples already evaluated (inserted as they are).
         candidates: uniform candidates per farthest-point sampling.
+        fps_margin: the farthest-point sampling keeps away from the samples in the leaf's box grown by this many
+            box widths on every side (0: only the leaf's own samples).
         on_round: called after each round with (tree, round index, points, values).
 
     Raises:
@@ -398,6 +410,7 @@ def refine(
         raise ValueError(f"rho_boost must be in [0, 1], got {rho}")
     batch = validation.positive_int("batch", batch)
     candidates = validation.positive_int("candidates", candidates)
+    fps_margin = validation.non_negative("fps_margin", fps_margin)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     tree = BoxTree(lower, upper, k_max=k_max, max_depth=max_depth, confidence=confidence)
@@ -419,7 +432,7 @@ def refine(
         round_index += 1
     while used < budget:
         count = min(batch, budget - used)
-        points, _ = tree.propose(count, rho, rng, candidates)
+        points, _ = tree.propose(count, rho, rng, candidates, fps_margin)
         values = _checked_values(f, points)
         tree.insert(points, values)
         used += count
