@@ -64,7 +64,7 @@ refine:
   k_max: null              # split threshold; null: 2 d = 8
   batch: 16                # points per round, evaluated in parallel
   candidates: 40           # farthest-point sampling candidates
-  fps_margin: 0.5          # FPS keeps away from samples in the leaf box grown by this many widths (0: own samples only)
+  fps_margin: 0.0          # FPS keeps away from samples in the leaf box grown by this many widths (0: own samples only)
   seed: 1
   samples: data/samples.h5
   out: data/tree.h5

@@ -192,3 +192,18 @@ def test_bad_f_is_refused_and_nothing_inserted():
 
 def test_default_k_max():
     assert default_k_max(4) == 8 and default_k_max(2) == 4
+
+
+def test_farthest_point_keeps_away_from_the_neighbours_samples_with_a_margin():
+    """1-D, leaf [0, 0.5] holding 0.1, its neighbour [0.5, 1] holding 0.51 and more: the leaf's own samples only
+    put the new point at the face (0.5, next to 0.51); with the neighbours' samples in view the farthest point of
+    [0, 0.5] from {0.1, 0.51} is the midpoint 0.305."""
+    tree = BoxTree(np.zeros(1), np.ones(1), k_max=2)
+    tree.insert(np.array([[0.1], [0.51], [0.8], [0.9]]), np.array([1.0, 1.0, 1.0, 1.0]))
+    left = int(tree.locate(np.array([[0.1]]))[0])
+    lo, hi = tree.leaf_bounds(left)
+    assert (lo[0], hi[0]) == (0.0, 0.5) and tree.leaf_samples(left).size == 1
+    own = tree.farthest_point(left, np.random.default_rng(0), 2000, [], margin=0.0)
+    wide = tree.farthest_point(left, np.random.default_rng(0), 2000, [], margin=0.5)
+    assert own[0] == pytest.approx(0.5, abs=1e-3)
+    assert wide[0] == pytest.approx(0.305, abs=1e-3)
