@@ -1,6 +1,7 @@
-"""Stage ``bench_mpc``: every recorded QP with every solver, in one run; closed-loop walks with PLDP (2
-iterations) in the loop against the exact walk -> reports/mpc/ (summary.json, summary.md, per walk
-fig5_time_per_qp_<walk>.png, fig6_active_<walk>.png on the replayed QPs, fig6_closed_loop_<walk>.png in the loop).
+"""Stage ``bench_mpc``: every recorded QP with every solver, in one run; closed-loop walks with PLDP (at each
+iteration limit of [mpc].drift_iterations) in the loop against the exact walk -> reports/mpc/ (summary.json,
+summary.md, per walk fig5_time_per_qp_<walk>.png, fig6_active_<walk>.png on the replayed QPs,
+fig6_closed_loop_<walk>.png in the loop).
 
     python -m stages.bench_mpc [params.yaml]
 """
@@ -13,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.mpc.bench import closed_loop_drift, fixed_work_times, quality, reference, run_solver, solver_functions, summarize, warm_up
+from pipeline.mpc.bench import (closed_loop_drift, fixed_work_times, quality, reference, run_solver, solver_functions,
+                                 summarize, warm_up)
 from pipeline.mpc.walks import read_walk
 from pipeline.plots import plot_active_difference, plot_time_per_qp
 from pipeline.progress import console
