@@ -376,9 +376,9 @@ class WalkSolver:
         carry_all: which of the previous working set is carried to the next QP's start. False (default): the
             constraints whose multipliers are >= 0 at the end of the previous QP (the paper: "by observing the
             Lagrangian multipliers we can guess which constraint will be activated"); within a QP nothing is
-            removed. True: the whole working set; in the no-removal mode a constraint then stays in W until its
-            sample leaves the horizon (1.5 s), which pins the ZMP to a foot edge the exact walk has left (see
-            docs/mpc.md for the closed-loop drift of both).
+            removed. True: the whole working set, so in the no-removal mode a constraint kept in excess stays
+            until its sample leaves the horizon. On the recorded walks both give the same closed loop (wrong-sign
+            multipliers are rare, docs/mpc.md).
     """
 
     def __init__(self, Q: np.ndarray, G: np.ndarray, *, exact: bool = False, max_iter: int | None = None,
