@@ -168,7 +168,7 @@ def test_an_infeasible_shift_is_repaired_from_its_first_violated_sample(pushed_w
                 i0 = bad.min()
                 u0 = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev,
                                  s._prev_idx, s._prev_side, 0, True, 0, False, s.tol, s._lg, s._cw, s._kw,
-                                 s._mult)[0]  # no carried rows: the start point itself
+                                 s._mult, s.carry_band)[0]  # no carried rows: the start point itself
                 r0 = qp["A"] @ u0
                 scale = 1 + np.abs(qp["ub"]).max()
                 assert np.all(r0 >= qp["lb"] - 1e-9 * scale) and np.all(r0 <= qp["ub"] + 1e-9 * scale)
@@ -194,3 +194,37 @@ def test_walk_solver_reports_an_empty_interval_and_keeps_its_state(pushed_walk):
         s.solve(*args, lb, qp["ub"])
     after = s.snapshot()
     assert np.array_equal(after[0], state[0]) and np.array_equal(after[1], state[1]) and after[3] == state[3]
+
+
+def test_a_perturbed_state_keeps_the_carried_rows_on_their_bounds(pushed_walk):
+    """A state 0.1 mm / 1 mm/s off the prediction moves the shifted solution's active rows off their bounds; the
+    warm start projects it back onto them (carried, on the bound to 1e-9) and stays feasible."""
+    from pipeline.mpc.lmpc import integrate
+    from pipeline.mpc.pldp import _walk_solve
+
+    mpc, _ = pushed_walk
+    prm = mpc.params
+    s = WalkSolver(mpc.Q, mpc.G, exact=True, warm=True)
+    state = np.zeros((3, 2))
+    plan = walk_plan("turning", prm)
+    for k in range(75):  # the turning walk at 1.5 s: ~14 active constraints
+        qp = mpc.qp(state, k * prm.period, plan)
+        sol = s.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"])
+        state = integrate(state, np.array([sol.u[0], sol.u[75]]), prm.period)
+    assert s._prev_idx.size >= 5
+    noisy = state + np.array([[1e-4, -1e-4], [1e-3, 1e-3], [0.0, 0.0]])
+    qp = mpc.qp(noisy, 75 * prm.period, plan)
+    d_index = qp["D_index"].astype(np.int64)
+    out = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev, s._prev_idx,
+                      s._prev_side, s._prev_idx.size, True, 0, False, s.tol, s._lg, s._cw, s._kw, s._mult,
+                      s.carry_band)
+    u0, idx, side = out[0], out[2], out[3]
+    r = qp["A"] @ u0
+    scale = 1 + np.abs(qp["ub"]).max()
+    assert np.all(r >= qp["lb"] - 1e-9 * scale) and np.all(r <= qp["ub"] + 1e-9 * scale)
+    assert idx.size >= s._prev_idx.size - 1  # all carried (but a row whose sample left the horizon)
+    np.testing.assert_allclose(r[idx], np.where(side > 0, qp["ub"][idx], qp["lb"][idx]), atol=1e-9 * scale)
+    shifted = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev,
+                          s._prev_idx, s._prev_side, s._prev_idx.size, True, 0, False, s.tol, s._lg, s._cw, s._kw,
+                          s._mult, 0.0)
+    assert shifted[2].size < idx.size  # without the band the perturbed rows are not on their bounds: dropped

@@ -45,6 +45,8 @@ import numba
 import numpy as np
 import scipy.linalg
 
+from pipeline import validation
+
 STATUS_OPTIMAL = 0
 STATUS_ITERATION_LIMIT = 1
 STATUS_INFEASIBLE = 2
@@ -280,7 +282,7 @@ def _centre_zmp(d_index, d_coef, lb, ub, n):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev_side, n_prev, use_warm, max_iter,
-                exact, tol, lg, cw, kw, mult):  # pragma: no cover - compiled
+                exact, tol, lg, cw, kw, mult, carry_band):  # pragma: no cover - compiled
     """The whole online work of one walk QP: v0, a feasible start (warm or centre), the LDP, u.
 
     ``axis_t`` (7, N, N) holds the per-axis blocks of L^{-1}, M, S, H, L^{-T}, L^T transposed (see ``_AXIS_*``),
@@ -302,16 +304,60 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
     if use_warm:
         v = _axes(axis_t[_AXIS_S], v_prev)
         mv = _axes(axis_t[_AXIS_M], v)
-        first_bad = per_block  # the first sample whose rows the shifted solution violates
+        for i in range(n_prev):  # the previous active set, shifted: the rows near their bound
+            row = prev_idx[i]
+            if row % per_block == 0:
+                continue  # its sample left the horizon
+            row -= 1
+            c = d_coef[row, 0] * mv[d_index[row, 0]] + d_coef[row, 1] * mv[d_index[row, 1]]
+            bound = ub[row] if prev_side[i] > 0 else lb[row]
+            if abs(c - bound) <= carry_band * (ub[row] - lb[row]):
+                w_idx[n_w] = row
+                w_side[n_w] = prev_side[i]
+                n_w += 1
+        if n_w > 0:
+            # A state that differs from the prediction (noise, model error) moves the carried rows off their
+            # bounds: project the shift onto their equalities (Gram matrix from K, k^2 / 2 flops of Cholesky
+            # per row, k n for the step and its image M dv); dependent rows are dropped.
+            g_row = np.empty(n_w)
+            res = np.empty(n_w)
+            y = np.empty(n_w)
+            lam = np.empty(n_w)
+            k = 0
+            for i in range(n_w):
+                row = w_idx[i]
+                a, b = d_index[row, 0], d_index[row, 1]
+                ca, cb = d_coef[row, 0], d_coef[row, 1]
+                for j in range(k):
+                    rj = w_idx[j]
+                    aj, bj = d_index[rj, 0], d_index[rj, 1]
+                    g_row[j] = (ca * (d_coef[rj, 0] * K[a, aj] + d_coef[rj, 1] * K[a, bj])
+                                + cb * (d_coef[rj, 0] * K[b, aj] + d_coef[rj, 1] * K[b, bj]))
+                diag = ca * (ca * K[a, a] + cb * K[a, b]) + cb * (ca * K[b, a] + cb * K[b, b])
+                w_idx[k], w_side[k] = row, w_side[i]
+                if _chol_append(lg, k, g_row, diag):
+                    bound = ub[row] if w_side[k] > 0 else lb[row]
+                    res[k] = ca * mv[a] + cb * mv[b] - bound
+                    k += 1
+            n_w = k
+            _gram_solve(lg, n_w, res, y, lam)
+            for i in range(n_w):
+                row = w_idx[i]
+                a, b = d_index[row, 0], d_index[row, 1]
+                la, lb_ = lam[i] * d_coef[row, 0], lam[i] * d_coef[row, 1]
+                for j in range(n):
+                    v[j] -= la * M[a, j] + lb_ * M[b, j]
+                    mv[j] -= la * K[a, j] + lb_ * K[b, j]
+        first_bad = per_block  # the first sample whose rows the (projected) shift violates
         for r in range(m):
             c = d_coef[r, 0] * mv[d_index[r, 0]] + d_coef[r, 1] * mv[d_index[r, 1]]
             if c < lb[r] - tol or c > ub[r] + tol:
                 first_bad = min(first_bad, r % per_block)
         if first_bad < per_block:
-            # Repair the tail (typically a new footstep entering the horizon): keep the shifted jerks before
-            # sample i0 and, from i0 on, put the ZMP at the centre of every rectangle: G is lower triangular per
-            # axis, so the jerks from i0 on follow by forward substitution and the samples before i0 keep their
-            # ZMP (N^2 / 2 flops per axis at most). The point is feasible and equals the shift up to sample i0.
+            # Repair the tail (typically a new footstep entering the horizon): keep the jerks before sample i0
+            # and, from i0 on, put the ZMP at the centre of every rectangle: G is lower triangular per axis, so
+            # the jerks from i0 on follow by forward substitution and the samples before i0 keep their ZMP
+            # (N^2 / 2 flops per axis at most). The point is feasible and equals the shift up to sample i0.
             z = _centre_zmp(d_index, d_coef, lb, ub, n)
             u = _axes(axis_t[_AXIS_LINV_T], v)
             g = axis_t[_AXIS_G]  # P_zu itself (stored as the transpose of its transpose)
@@ -323,17 +369,12 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
                     u[o + i] = acc / g[i, i]
                     mv[o + i] = z[o + i]
             v = _axes(axis_t[_AXIS_LT], u)
-        for i in range(n_prev):  # the previous active set, shifted: the rows still on their bound
-            row = prev_idx[i]
-            if row % per_block == 0:
-                continue  # its sample left the horizon
-            row -= 1
-            c = d_coef[row, 0] * mv[d_index[row, 0]] + d_coef[row, 1] * mv[d_index[row, 1]]
-            bound = ub[row] if prev_side[i] > 0 else lb[row]
-            if abs(c - bound) <= 1e-9 * (1.0 + abs(bound)):
-                w_idx[n_w] = row
-                w_side[n_w] = prev_side[i]
-                n_w += 1
+            k = 0
+            for i in range(n_w):  # the carried rows of the repaired samples are at the centre now
+                if w_idx[i] % per_block < first_bad:
+                    w_idx[k], w_side[k] = w_idx[i], w_side[i]
+                    k += 1
+            n_w = k
     else:  # centre point: G u = z, so v = L^T G^{-1} z = H z and M v = G u = z
         z = _centre_zmp(d_index, d_coef, lb, ub, n)
         v = _axes(axis_t[_AXIS_H], z)
@@ -379,10 +420,15 @@ class WalkSolver:
             removed. True: the whole working set, so in the no-removal mode a constraint kept in excess stays
             until its sample leaves the horizon. On the recorded walks both give the same closed loop (wrong-sign
             multipliers are rare, docs/mpc.md).
+        carry_band: a carried row is kept if the shifted solution is within this fraction of the row's interval
+            width from its bound, and the start is projected onto the kept rows' equalities (a state that
+            differs from the prediction, by noise or a model error, moves them off their bounds). 0.01 (1-2 mm
+            on a 10 x 20 cm foot): with 0.1 mm / 1 mm/s state noise it halves the 2-iteration walk's distance
+            to the exact one on the straight walk; wider bands also keep rows a push has released (docs/mpc.md).
     """
 
     def __init__(self, Q: np.ndarray, G: np.ndarray, *, exact: bool = False, max_iter: int | None = None,
-                 warm: bool = True, tol: float = 1e-10, carry_all: bool = False):
+                 warm: bool = True, tol: float = 1e-10, carry_all: bool = False, carry_band: float = 0.01):
         Q, G = np.asarray(Q, dtype=np.float64), np.asarray(G, dtype=np.float64)
         if not self.accepts(Q, G):
             raise ValueError("WalkSolver needs Q = blockdiag(Q', Q') and G = blockdiag(P, P) with the same block for "
@@ -411,6 +457,7 @@ class WalkSolver:
         self.K = np.ascontiguousarray(np.kron(two, M @ M.T))  # Gram entries of any two rows of C = D M in 4 flops
         self.n = n
         self.exact, self.warm, self.tol, self.carry_all = exact, warm, tol, carry_all
+        self.carry_band = validation.non_negative("carry_band", carry_band)
         self.max_iter = max_iter or 4 * n
         self._mult = np.empty(n)
         self._lg = np.empty((n, n))
@@ -458,7 +505,7 @@ class WalkSolver:
         u, v, idx, side, mult, status, iterations = _walk_solve(
             self.M, self.K, self.axis_t, p, d_index, d_coef, lb, ub, self._v_prev, self._prev_idx, self._prev_side,
             self._prev_idx.size, self.warm and self._has_prev, self.max_iter, self.exact, self.tol, self._lg,
-            self._cw, self._kw, self._mult)
+            self._cw, self._kw, self._mult, self.carry_band)
         if status == STATUS_INFEASIBLE:
             bad = int(np.flatnonzero(~(lb <= ub))[0])
             raise InfeasibleQPError(f"row {bad}: lower bound {lb[bad]} above upper bound {ub[bad]}: no feasible point")
