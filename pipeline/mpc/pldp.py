@@ -24,14 +24,15 @@ Primal active set in the range space of the active constraints (compiled with nu
   iteration limit returns a feasible, possibly sub-optimal point;
 * exact mode (``exact=True``): at a working-set optimum the multipliers are checked and the most negative one
   leaves W (the Cholesky factor is then rebuilt from W: removals are rare);
-* feasible start for any state: A u = (lb + ub) / 2 (every row at the middle of its interval; for the LMPC, the
-  ZMP at the centre of every support rectangle), solved through P_zu, which is invertible (lower triangular with
-  a non-zero diagonal); warm start: the previous solution shifted by one sample with the previous active set
-  (the rows still on their bound whose multipliers were >= 0). When the shift leaves a rectangle (a new footstep
-  entering the horizon), its jerks are kept up to the first violated sample i0 and the ZMP is put at the centres
-  from i0 on (forward substitution through the causal P_zu): feasible, and the first samples, which the robot
-  applies, stay those of the previous plan. (Blending the whole shifted trajectory towards the centre point
-  instead gave 10-100x the closed-loop drift at 2 iterations.)
+* feasible start for any state: A u = (lb + ub) / 2 (every row at the middle of its interval; for the LMPC, the ZMP
+  at the centre of every support rectangle), solved through P_zu, which is invertible (lower triangular with a
+  non-zero diagonal); warm start: the previous solution shifted by one sample with the previous active set (the
+  rows whose multipliers were >= 0 and that are still within ``carry_band`` of their bound; the start is projected
+  onto them, k^3 / 6 + 2 k n flops, since a state off the prediction moves them off their bounds). When the shift
+  leaves a rectangle (a new footstep entering the horizon), its jerks are kept up to the first violated sample i0
+  and the ZMP is put at the centres from i0 on (forward substitution through the causal P_zu): feasible, and the
+  first samples, which the robot applies, stay those of the previous plan. (Blending the whole shifted trajectory
+  towards the centre point instead gave 10-100x the closed-loop drift at 2 iterations.)
 
 ``solve_qp`` is the general entry for one QP of that form (the factor of Q is cached per Q).
 """
