@@ -94,6 +94,7 @@ stages:
       - model.ridge
       - model.min_samples
       - model.holdout
+      - model.selection_beta
       - model.seed
     outs:
       - data/leaf_models.h5
@@ -169,7 +170,10 @@ stages:
       - pipeline/mpc
       - stages/bench_mpc.py
       - data/walks
+    params:
+      - mpc.bench_repeats
+      - mpc.drift_iterations
     outs:
-      # summary.json, summary.md, fig5_time_per_qp_<walk>.png, fig6_active_<walk>.png
+      # summary.json, summary.md, fig5_time_per_qp_<walk>.png, fig6_active_<walk>.png, fig6_closed_loop_<walk>.png
       - reports/mpc:
           cache: false

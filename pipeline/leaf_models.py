@@ -11,10 +11,11 @@ nearest other samples (distance to the leaf box, in coordinates scaled to the ro
   - ``svr``: scikit-learn ``LinearSVR`` (squared epsilon-insensitive loss, epsilon = 0.01: the SVR of the paper
     without a kernel) on the same features and targets;
   with the targets clipped, both fit the sign frontier rather than the depth of the infeasible region.
-``compare_settings`` measures settings (variant, clip, min_samples) on held-out samples and ``best_setting``
-picks one by F_beta (beta = 0.5 by default: precision weighs more than recall); the ``fit`` stage searches the grid of params.yaml. The clip matters most: feasible f tops out near
-0.125 on Talos (thigh clearance), so with clip = 1 the infeasible side dominates a least-squares fit and the fitted
-zero level sits inside the feasible region (recall 73 % on the full preset); with clip ~0.1 both sides weigh alike.
+``compare_settings`` measures settings (variant, clip, min_samples) on held-out samples and ``best_setting`` picks
+one by F_beta (beta = 0.5 by default: precision weighs more than recall); the ``fit`` stage searches the grid of
+params.yaml. The clip matters most: feasible f tops out near 0.125 on Talos (thigh clearance), so with clip = 1 the
+infeasible side dominates a least-squares fit and the fitted zero level sits inside the feasible region
+(recall 73 % on the full preset); with clip ~0.1 both sides weigh alike.
 """
 
 from __future__ import annotations
