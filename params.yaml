@@ -76,6 +76,7 @@ model:
   ridge: 1.0e-3
   min_samples: [null, 60]  # per fitted leaf; null: 30 (twice the quadratic's coefficients); a list: a grid, as clip
   holdout: 0.2
+  selection_beta: 0.5      # the grid's best held-out F_beta is kept: beta < 1 weighs precision more than recall
   threshold: 0.0           # feasible iff f_hat > threshold
   seed: 0
   test_budget: 400         # fresh uniform test steps with their true f
