@@ -213,7 +213,7 @@ class RefineParams:
     fps_margin: float = 0.0
     """Farthest-point sampling keeps away from the samples in the leaf's box grown by this many box widths on each
     side (0: the leaf's own samples only, which pushes new samples onto the box faces). 0.5 was better on the
-    analytic benchmark (bench_tree) but not on the full preset (precision 100 %, recall 73 % against 95.6 %, 88.5 %)."""
+    analytic benchmark (bench_tree) but worse on the full preset with two seeds (docs/results.md)."""
     seed: int = 1
     """Seed of the tree's random choices (independent of [sample].seed)."""
     samples: str = "data/samples.h5"
