@@ -417,26 +417,24 @@ def refine(
     rng = np.random.default_rng(seed)
     used = 0
     round_index = 0
+
+    def evaluate_round(points: np.ndarray) -> None:
+        nonlocal used, round_index
+        values = _checked_values(f, points)
+        tree.insert(points, values)
+        used += points.shape[0]
+        if on_round is not None:
+            on_round(tree, round_index, points, values)
+        round_index += 1
+
     if isinstance(initial, tuple):
         X0, y0 = initial
         tree.insert(X0, y0)
     else:
         n0 = min(budget, 2 ** tree.dim + 1) if initial is None else validation.positive_int("initial", initial)
         n0 = min(n0, budget)
-        X0 = tree.lower + (tree.upper - tree.lower) * rng.random((n0, tree.dim))
-        y0 = _checked_values(f, X0)
-        tree.insert(X0, y0)
-        used += n0
-        if on_round is not None:
-            on_round(tree, round_index, X0, y0)
-        round_index += 1
+        evaluate_round(tree.lower + (tree.upper - tree.lower) * rng.random((n0, tree.dim)))
     while used < budget:
-        count = min(batch, budget - used)
-        points, _ = tree.propose(count, rho, rng, candidates, fps_margin)
-        values = _checked_values(f, points)
-        tree.insert(points, values)
-        used += count
-        if on_round is not None:
-            on_round(tree, round_index, points, values)
-        round_index += 1
+        points, _ = tree.propose(min(batch, budget - used), rho, rng, candidates, fps_margin)
+        evaluate_round(points)
     return tree
