@@ -71,8 +71,8 @@ stages:
   tree_demo:
     cmd: python -m stages.tree_demo
     deps:
-      - pipeline/tree.py
-      - pipeline/analytic.py
+      - pipeline/sampling/tree.py
+      - pipeline/sampling/analytic.py
       - stages/tree_demo.py
     params:
       - refine.rho_boost
@@ -85,7 +85,7 @@ stages:
   fit:
     cmd: python -m stages.fit
     deps:
-      - pipeline/leaf_models.py
+      - pipeline/model/leaf_models.py
       - stages/fit.py
       - data/tree.h5
     params:
@@ -105,7 +105,7 @@ stages:
   export:
     cmd: python -m stages.export
     deps:
-      - pipeline/evaluator.py
+      - pipeline/model/evaluator.py
       - stages/export.py
       - data/leaf_models.h5
     params:
@@ -117,7 +117,7 @@ stages:
   evaluate:
     cmd: python -m stages.evaluate
     deps:
-      - pipeline/evaluation.py
+      - pipeline/model/evaluation.py
       - stages/evaluate.py
       - models/talos_step.npz
       - data/samples.h5

@@ -20,14 +20,14 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from pipeline.evaluator import Evaluator, write_evaluator  # noqa: E402
-from pipeline.feasibility import evaluate  # noqa: E402
+from pipeline.model.evaluator import Evaluator, write_evaluator  # noqa: E402
+from pipeline.oracle.feasibility import evaluate  # noqa: E402
 
 
 def _analytic_model(path: Path) -> Path:
-    from pipeline import analytic
-    from pipeline.leaf_models import evaluator_arrays, fit_leaf_models
-    from pipeline.tree import refine
+    from pipeline.model.leaf_models import evaluator_arrays, fit_leaf_models
+    from pipeline.sampling import analytic
+    from pipeline.sampling.tree import refine
 
     lo, hi = np.array([-0.45, -0.05, -0.45, -0.05]), np.array([0.45, 0.55, 0.45, 0.55])
     ball = analytic.ball(4)

@@ -16,14 +16,15 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from pipeline import dynamics, kinematics  # noqa: E402
-from pipeline.collision import collision_checker  # noqa: E402
-from pipeline.feasibility import evaluate, evaluate_trajectory, support_polygon_margin  # noqa: E402
-from pipeline.gait import walk_step  # noqa: E402
+from pipeline.gait.walk import walk_step  # noqa: E402
+from pipeline.oracle import dynamics
+from pipeline.oracle.collision import collision_checker  # noqa: E402
+from pipeline.oracle.feasibility import evaluate, evaluate_trajectory, support_polygon_margin  # noqa: E402
+from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
 from pipeline.params import GaitParams, OracleParams, SampleParams  # noqa: E402
-from pipeline.parallel import evaluate_parallel  # noqa: E402
-from pipeline.robot import load_robot  # noqa: E402
-from pipeline.sampling import chunk_steps  # noqa: E402
+from pipeline.robot import kinematics  # noqa: E402
+from pipeline.robot.model import load_robot  # noqa: E402
+from pipeline.sampling.uniform import chunk_steps  # noqa: E402
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """Time of one full step trajectory (all ticks, IK included) on one core, and where it goes.
 
 Baseline, measured in the same run on the same trajectories: the textbook route, a damped Gauss-Newton
-whole-body IK on Pinocchio Jacobians, tick by tick, warm-started (pipeline.ik_numeric), fed with the same plan.
+whole-body IK on Pinocchio Jacobians, tick by tick, warm-started (pipeline.robot.ik_numeric), fed with the same plan.
 
     python benchmarks/bench_gait.py [--repeats 30]
 """
@@ -18,9 +18,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from pipeline import ik_numeric  # noqa: E402
-from pipeline.gait import walk_step  # noqa: E402
-from pipeline.robot import load_robot  # noqa: E402
+from pipeline.gait.walk import walk_step  # noqa: E402
+from pipeline.robot import ik_numeric  # noqa: E402
+from pipeline.robot.model import load_robot  # noqa: E402
 
 STEPS = {
     "in place": [0.0, 0.17, 0.0, 0.17],

@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from pipeline import analytic
-from pipeline.tree import BoxTree, nearest_sample_sign, refine
+from pipeline.sampling import analytic
+from pipeline.sampling.tree import BoxTree, nearest_sample_sign, refine
 
 
 def main() -> None:

@@ -50,8 +50,8 @@ def gait(
 ) -> None:
     """Walk one step transition on Talos and print a summary."""
     from pipeline import params as params_mod
-    from pipeline.gait import walk_step
-    from pipeline.robot import configuration_names, load_robot
+    from pipeline.gait.walk import walk_step
+    from pipeline.robot.model import configuration_names, load_robot
     from pipeline.storage import save_trajectory
 
     step = _float_args(coords, ("xs", "ys", "xe", "ye"))
@@ -97,7 +97,7 @@ def feasibility(
 ) -> None:
     """Evaluate the feasibility f of one step transition (f > 0: feasible) and print its terms."""
     from pipeline import params as params_mod
-    from pipeline.feasibility import evaluate
+    from pipeline.oracle.feasibility import evaluate
 
     step = _float_args(coords, ("xs", "ys", "xe", "ye"))
     try:
@@ -140,7 +140,7 @@ def sample(
     try:
         if not resume:
             from pipeline import params as params_mod
-            from pipeline.sampling import SampleStore
+            from pipeline.sampling.uniform import SampleStore
 
             p = params_mod.sample_params(params_file, out=str(out) if out else None)
             store = SampleStore(p.out)
@@ -182,7 +182,7 @@ def _stage(name: str, params_file: Path, **kwargs) -> None:
     """Run stages.<name> and print its summary; bad input exits 2 in one line."""
     import importlib
 
-    from pipeline.evaluator import EvaluatorFileError
+    from pipeline.model.evaluator import EvaluatorFileError
 
     stage = importlib.import_module(f"stages.{name}")
     try:

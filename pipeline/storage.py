@@ -97,7 +97,7 @@ def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
 
 
 def save_trajectory(traj, path: str | Path, joint_names: list[str] | None = None) -> Path:
-    """Write a :class:`pipeline.gait.StepTrajectory` to ``path`` (layout ``blink.step_trajectory`` v1)."""
+    """Write a :class:`pipeline.gait.walk.StepTrajectory` to ``path`` (layout ``blink.step_trajectory`` v1)."""
     path = Path(path)
     with atomic_h5(path) as f:
         f.attrs["schema"] = TRAJECTORY_SCHEMA
@@ -116,7 +116,7 @@ def save_trajectory(traj, path: str | Path, joint_names: list[str] | None = None
 
 def load_trajectory(path: str | Path):
     """Read a trajectory written by :func:`save_trajectory`; ``ValueError`` for foreign or newer files."""
-    from pipeline.gait import StepTrajectory
+    from pipeline.gait.walk import StepTrajectory
 
     path = Path(path)
     with open_h5(path) as f:

@@ -14,8 +14,16 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.mpc.bench import (closed_loop_drift, fixed_work_times, quality, reference, run_solver, solver_functions,
-                                 summarize, warm_up)
+from pipeline.mpc.bench import (
+    closed_loop_drift,
+    fixed_work_times,
+    quality,
+    reference,
+    run_solver,
+    solver_functions,
+    summarize,
+    warm_up,
+)
 from pipeline.mpc.walks import read_walk
 from pipeline.plots import plot_active_difference, plot_time_per_qp
 from pipeline.progress import console
@@ -36,7 +44,6 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Pa
     from threadpoolctl import threadpool_limits
 
     from pipeline import validation
-
     mpc = params_mod.load_yaml(params_path).get("mpc") or {}
     repeats = validation.positive_int("mpc.bench_repeats", mpc.get("bench_repeats", 3))
     drift_iterations = mpc.get("drift_iterations", [2])

@@ -19,17 +19,17 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.evaluation import classification_report, latency, learning_curve, svc_baseline
-from pipeline.evaluator import Evaluator
-from pipeline.feasibility import evaluate as evaluate_f
+from pipeline.model.evaluation import classification_report, latency, learning_curve, svc_baseline
+from pipeline.model.evaluator import Evaluator
+from pipeline.oracle.feasibility import evaluate as evaluate_f
 from pipeline.plots import plot_learning_curve
 from pipeline.progress import sample_progress
-from pipeline.refinement import read_tree
-from pipeline.sampling import read_samples, run_sampling
+from pipeline.sampling.refinement import read_tree
+from pipeline.sampling.tree import default_k_max
+from pipeline.sampling.uniform import read_samples, run_sampling
 from pipeline.storage import json_safe
 from stages import main
 from stages.export import model_path
-from pipeline.tree import default_k_max
 
 TEST = Path("data/test_samples.h5")
 BASELINE = Path("data/baseline_samples.h5")

@@ -12,8 +12,8 @@ import numpy as np
 
 from pipeline import __version__
 from pipeline import params as params_mod
-from pipeline.evaluator import write_evaluator
-from pipeline.leaf_models import LeafModels, evaluator_arrays
+from pipeline.model.evaluator import write_evaluator
+from pipeline.model.leaf_models import LeafModels, evaluator_arrays
 from pipeline.storage import open_h5, sha256_file
 from stages import main
 from stages.fit import MODELS

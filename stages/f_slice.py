@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from stages import main
-from pipeline.parallel import evaluate_parallel
+from pipeline.oracle.parallel import evaluate_parallel
 from pipeline.params import TERM_NAMES
 from pipeline.plots import plot_f_slice
 from pipeline.progress import console
 from pipeline.storage import atomic_h5
+from stages import main
 
 DATA = Path("data/f_slice.h5")
 FIGURE = Path("reports/f_slice.png")

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.leaf_models import VARIANTS, best_setting, compare_settings, fit_leaf_models
-from pipeline.refinement import read_tree
+from pipeline.model.leaf_models import VARIANTS, best_setting, compare_settings, fit_leaf_models
+from pipeline.sampling.refinement import read_tree
 from pipeline.storage import atomic_h5, json_safe
 from stages import main
 

@@ -9,9 +9,9 @@ import json
 from pathlib import Path
 
 from pipeline import params as params_mod
-from pipeline.gait import walk_step
+from pipeline.gait.walk import walk_step
 from pipeline.plots import plot_step_trajectory
-from pipeline.robot import configuration_names, load_robot
+from pipeline.robot.model import configuration_names, load_robot
 from pipeline.storage import save_trajectory
 from stages import main
 

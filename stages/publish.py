@@ -9,7 +9,7 @@ import json
 from pathlib import Path
 
 from pipeline import params as params_mod
-from pipeline.registry import publish
+from pipeline.model.registry import publish
 from stages import main
 from stages.evaluate import METRICS
 from stages.export import model_path

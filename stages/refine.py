@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from stages import main
 from pipeline.plots import plot_tree_slice
 from pipeline.progress import tree_progress
-from pipeline.refinement import RefineSummary, read_tree, run_refinement
+from pipeline.sampling.refinement import RefineSummary, read_tree, run_refinement
+from stages import main
 
 FIGURE = Path("reports/tree_slice.png")
 

@@ -8,9 +8,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from pipeline import params as params_mod
-from stages import main
 from pipeline.progress import sample_progress
-from pipeline.sampling import SamplingSummary, run_sampling
+from pipeline.sampling.uniform import SamplingSummary, run_sampling
+from stages import main
 
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: str = "loky",
@@ -19,7 +19,7 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: st
     sample = params_mod.sample_params(params_path, **overrides)
     gait = params_mod.gait_params(params_path)
     oracle = params_mod.oracle_params(params_path)
-    from pipeline.robot import load_robot
+    from pipeline.robot.model import load_robot
 
     load_robot(robot)  # an unknown robot is bad input: refused before anything is written
     return run_sampling(sample, gait, oracle, robot=robot, backend=backend, scheduler=scheduler,

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import analytic
 from pipeline import params as params_mod
 from pipeline.plots import plot_tree_slice
-from pipeline.tree import refine
+from pipeline.sampling import analytic
+from pipeline.sampling.tree import refine
 from stages import main
 
 FIGURE = Path("reports/tree_analytic.png")

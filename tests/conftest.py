@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from pipeline.robot import load_robot
+from pipeline.robot.model import load_robot
 
 
 @pytest.fixture(scope="session")

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.evaluator import Evaluator
-from pipeline.registry import load_release
+from pipeline.model.evaluator import Evaluator
+from pipeline.model.registry import load_release
 from tests.conftest import tiny_params
 
 REPO = Path(__file__).resolve().parents[1]

@@ -2,7 +2,7 @@ import h5py
 import numpy as np
 import pytest
 
-from pipeline.gait import walk_step
+from pipeline.gait.walk import walk_step
 from pipeline.storage import TRAJECTORY_DATASETS, atomic_h5, load_trajectory, save_trajectory
 
 

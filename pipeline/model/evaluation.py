@@ -1,0 +1,84 @@
+"""Honest evaluation of an evaluator: fresh uniform test steps with their true f, a baseline at the same budget,
+latency, and precision/recall against the number of training samples.
+
+The baseline is an RBF support-vector classifier (scikit-learn SVC, standardised inputs) trained on the same
+number of uniformly drawn samples as the tree model used.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Callable
+
+import numpy as np
+
+from pipeline.model.evaluator import Evaluator
+from pipeline.model.leaf_models import fit_leaf_models, predict, sign_metrics
+from pipeline.sampling.tree import BoxTree
+
+NEAR_FRONTIER = 0.25
+"""Test steps with |true f| below this are "near the frontier" (f is normalised: 0.25 is e.g. 1.25 cm of ZMP
+margin or 2.5 deg of joint margin)."""
+
+
+def svc_baseline(X: np.ndarray, y: np.ndarray, C: float = 10.0) -> Callable[[np.ndarray], np.ndarray]:
+    """Fit the RBF SVC baseline on the sign of y; returns a function giving its decision value (> 0 feasible)."""
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    labels = y > 0
+    if labels.all() or not labels.any():
+        constant = 1.0 if labels.all() else -1.0
+        return lambda Q: np.full(len(Q), constant)
+    model = make_pipeline(StandardScaler(), SVC(C=C, kernel="rbf", gamma="scale"))
+    model.fit(X, labels)
+    return model.decision_function
+
+
+def classification_report(true_f: np.ndarray, predicted: np.ndarray, threshold: float = 0.0) -> dict:
+    """:func:`sign_metrics` on all test steps and on those near the frontier."""
+    out = sign_metrics(true_f, predicted, threshold)
+    near = np.abs(true_f) < NEAR_FRONTIER
+    out["near_frontier"] = sign_metrics(true_f[near], predicted[near], threshold)
+    return out
+
+
+def latency(evaluator: Evaluator, queries: np.ndarray, repeats: int = 20000, batch: int = 200_000) -> dict:
+    """Median single-query time (us) over ``repeats`` calls and batch throughput (steps/s) on one core."""
+    one = queries[0].copy()
+    evaluator.predict(one)
+    times = []
+    for i in range(repeats):
+        q = queries[i % len(queries)]
+        t0 = time.perf_counter()
+        evaluator.predict(q)
+        times.append(time.perf_counter() - t0)
+    big = queries[np.arange(batch) % len(queries)]
+    evaluator.predict(big[:10])
+    t0 = time.perf_counter()
+    evaluator.predict(big)
+    elapsed = time.perf_counter() - t0
+    return {"single_query_us": 1e6 * statistics.median(times), "batch_steps_per_s": batch / elapsed}
+
+
+def learning_curve(X: np.ndarray, y: np.ndarray, lower: np.ndarray, upper: np.ndarray, k_max: int,
+                   X_uniform: np.ndarray, y_uniform: np.ndarray, test_x: np.ndarray, test_f: np.ndarray,
+                   sizes: list[int], threshold: float = 0.0, **fit_kwargs) -> list[dict]:
+    """Precision and recall of the tree model on the first n samples (in the order the tree drew them) and of the
+    SVC baseline on the first n uniform samples, for every n in ``sizes``.
+
+    The tree of a prefix is the tree of those samples: a node splits iff it holds more than k_max samples, so the
+    structure depends only on the set of samples, not on the order they came in.
+    """
+    rows = []
+    for n in sizes:
+        tree = BoxTree(lower, upper, k_max=k_max)
+        tree.insert(X[:n], y[:n])
+        nodes = tree.node_arrays()
+        models = fit_leaf_models(nodes, X[:n], y[:n], **fit_kwargs)
+        ours = sign_metrics(test_f, predict(models, nodes, test_x), threshold)
+        base = sign_metrics(test_f, svc_baseline(X_uniform[:n], y_uniform[:n])(test_x))
+        rows.append({"samples": int(n), "tree": ours, "svc_uniform": base})
+    return rows

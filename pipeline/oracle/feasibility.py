@@ -1,0 +1,215 @@
+"""The feasibility oracle f: walk a step for real and measure how far the trajectory stays from its constraints.
+
+For a step x, ``walk_step`` gives gamma (every 5 ms tick); then, at every tick:
+
+* ``joint_position``: rad to the URDF position limits of the 12 leg joints;
+* ``joint_velocity``: rad/s to the URDF velocity limits (central finite differences of q);
+* ``collision``: signed distance, m, between the convex hulls of the leg links (and waist vs lower legs), coal;
+* ``zmp_support``: signed distance, m, of the multi-body ZMP (Pinocchio RNEA with q, qdot, qddot) to the edges of
+  the support polygon (right sole in single support, convex hull of both soles in double support);
+* ``zmp_max_deviation`` / ``zmp_rms_deviation``: allowed minus actual max / RMS distance, m, between the
+  multi-body ZMP and the ZMP reference, as in the 2010 HRP-2 study;
+* ``reach``: m by which every hip-ankle distance the IK was asked for stays within the leg's reach (negative
+  when the placement is unreachable; also negative, -residual, when the IK did not converge).
+
+Each term is normalised, t_i = (worst margin_i - safety_i) / scale_i (:class:`pipeline.params.OracleParams`),
+and f = min_i t_i: f > 0 feasible. Every term, its worst tick and the limiting term are kept.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline import validation
+from pipeline.gait.footsteps import Phase
+from pipeline.gait.walk import StepTrajectory, walk_step
+from pipeline.oracle import dynamics
+from pipeline.oracle.collision import collision_checker
+from pipeline.params import TERM_NAMES, GaitParams, OracleParams
+from pipeline.robot import kinematics
+from pipeline.robot.model import RobotModel, load_robot
+
+log = logging.getLogger(__name__)
+
+STATUS_OK = 0
+STATUS_ERROR = 1
+ERROR_F = -1.0
+"""f recorded for a step whose evaluation raised (status STATUS_ERROR): infeasible, and visibly so."""
+NO_TICK = -1
+
+
+@dataclass(frozen=True)
+class FeasibilityBatch:
+    """f and all its terms for n steps. Arrays are aligned on the steps.
+
+    Attributes:
+        x: (n, 4) steps, m.
+        f: (n,) feasibility value (> 0 feasible), dimensionless.
+        terms: (n, 7) normalised terms, in the order of :data:`TERM_NAMES`; f = terms.min(axis=1).
+        margins: (n, 7) worst raw margins (rad, rad/s, m, m, m, m, m).
+        ticks: (n, 7) control tick of each worst margin (-1 for the RMS term and on errors).
+        limiting: (n,) index of the smallest term.
+        ik_residual: (n,) largest IK residual (m or rad).
+        status: (n,) 0 evaluated, 1 the evaluation raised (f = -1, message in ``messages``).
+        messages: one string per step ('' when evaluated).
+    """
+
+    x: np.ndarray
+    f: np.ndarray
+    terms: np.ndarray
+    margins: np.ndarray
+    ticks: np.ndarray
+    limiting: np.ndarray
+    ik_residual: np.ndarray
+    status: np.ndarray
+    messages: list[str] = field(default_factory=list)
+
+    term_names = TERM_NAMES
+
+    def __len__(self) -> int:
+        return int(self.f.size)
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """(n,) bool, f > 0."""
+        return self.f > 0.0
+
+    def row(self, i: int) -> dict:
+        """Step ``i`` as a JSON-able dict (used by ``blink f --json``)."""
+        return {
+            "step": self.x[i].tolist(),
+            "f": float(self.f[i]),
+            "feasible": bool(self.f[i] > 0),
+            "limiting_term": TERM_NAMES[int(self.limiting[i])] if self.status[i] == STATUS_OK else "error",
+            "terms": {name: float(v) for name, v in zip(TERM_NAMES, self.terms[i])},
+            "margins": {name: float(v) for name, v in zip(TERM_NAMES, self.margins[i])},
+            "worst_ticks": {name: int(v) for name, v in zip(TERM_NAMES, self.ticks[i])},
+            "ik_residual": float(self.ik_residual[i]),
+            "status": "ok" if self.status[i] == STATUS_OK else "error",
+            "message": self.messages[i] if self.messages else "",
+        }
+
+    @staticmethod
+    def concatenate(batches: list["FeasibilityBatch"]) -> "FeasibilityBatch":
+        """One batch from several, in order."""
+        cat = {name: np.concatenate([getattr(b, name) for b in batches]) for name in
+               ("x", "f", "terms", "margins", "ticks", "limiting", "ik_residual", "status")}
+        return FeasibilityBatch(messages=[m for b in batches for m in b.messages], **cat)
+
+
+def _worst(values: np.ndarray) -> tuple[float, int]:
+    """Smallest value and its index, NaN counted as -inf."""
+    clean = np.where(np.isnan(values), -np.inf, values)
+    k = int(np.argmin(clean))
+    return float(clean[k]), k
+
+
+def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: OracleParams) -> np.ndarray:
+    """(n,) signed distance, m, of ``zmp`` (n, 2) to the support polygon of each tick (> 0 inside)."""
+    right = dynamics.sole_corners(np.zeros(2), oracle.sole_x, oracle.sole_y)
+    start = dynamics.sole_corners(traj.step[:2], oracle.sole_x, oracle.sole_y)
+    end = dynamics.sole_corners(traj.step[2:], oracle.sole_x, oracle.sole_y)
+    out = np.empty(zmp.shape[0])
+    groups = (
+        (traj.phase <= Phase.TRANSFER_IN, np.vstack([right, start])),
+        (traj.phase == Phase.SWING, right),
+        (traj.phase >= Phase.TRANSFER_OUT, np.vstack([right, end])),
+    )
+    for mask, corners in groups:
+        out[mask] = dynamics.signed_distance_to_polygon(zmp[mask], dynamics.convex_polygon(corners))
+    return out
+
+
+def reach_margin(traj: StepTrajectory, robot: RobotModel) -> np.ndarray:
+    """(n,) m by which both hip-ankle distances asked of the IK stay inside [|thigh - shank|, thigh + shank]."""
+    base_rot = kinematics.quat_to_rot(traj.q[:, 3:7])
+    out = np.full(traj.t.size, np.inf)
+    for leg, sole in ((robot.left, traj.left_sole_planned), (robot.right, traj.right_sole_planned)):
+        hip = traj.q[:, :3] + base_rot @ leg.hip
+        ankle = sole + np.array([0.0, 0.0, leg.ankle_to_sole])  # soles are flat
+        dist = np.linalg.norm(hip - ankle, axis=1)
+        margin = np.minimum(leg.thigh + leg.shank - dist, dist - abs(leg.thigh - leg.shank))
+        out = np.minimum(out, margin)
+    return out
+
+
+def evaluate_trajectory(traj: StepTrajectory, oracle: OracleParams, robot_name: str = "talos") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Raw worst margins (7,), their ticks (7,) and the normalised terms (7,) of one walked step."""
+    robot = load_robot(robot_name)
+    model = robot.model
+    dt = traj.params.control_period
+    margins = np.empty(len(TERM_NAMES))
+    ticks = np.full(len(TERM_NAMES), NO_TICK, dtype=np.int64)
+
+    legs = traj.q[:, 7:]
+    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    margins[0], ticks[0] = _worst(np.minimum(legs - lo, hi - legs).min(axis=1))
+
+    v, a = dynamics.finite_difference_derivatives(traj.q, dt)
+    margins[1], ticks[1] = _worst((model.velocityLimit[6:] - np.abs(v[:, 6:])).min(axis=1))
+
+    kin = kinematics.forward_kinematics(model, traj.q)
+    distance, tick, _, _ = collision_checker(robot_name).min_distance(kin, oracle.collision_tolerance)
+    margins[2], ticks[2] = distance, tick
+
+    zmp, _ = dynamics.multibody_zmp(model, traj.q, v, a)
+    margins[3], ticks[3] = _worst(support_polygon_margin(traj, zmp, oracle))
+    deviation = np.linalg.norm(zmp - traj.zmp_ref, axis=1)
+    deviation = np.where(np.isnan(deviation), np.inf, deviation)
+    worst_dev = int(np.argmax(deviation))
+    margins[4], ticks[4] = oracle.zmp_max_deviation - deviation[worst_dev], worst_dev
+    margins[5] = oracle.zmp_rms_deviation - float(np.sqrt(np.mean(deviation**2)))
+
+    reach = reach_margin(traj, robot)
+    margins[6], ticks[6] = _worst(reach)
+    if not traj.ik_converged:
+        residual_tick = int(np.argmax(traj.ik_residual))
+        if -traj.max_ik_residual < margins[6]:
+            margins[6], ticks[6] = -traj.max_ik_residual, residual_tick
+
+    safety, scale = oracle.safety_and_scale()
+    terms = (margins - safety) / scale
+    terms = np.where(np.isnan(terms), -np.inf, terms)
+    return margins, ticks, terms
+
+
+def evaluate(
+    steps,
+    gait: GaitParams | None = None,
+    oracle: OracleParams | None = None,
+    robot: str = "talos",
+) -> FeasibilityBatch:
+    """Evaluate f for steps (n, 4) = (x_s, y_s, x_e, y_e), m, in the support-sole frame.
+
+    An exception inside one evaluation (IK, NaN, coal) does not propagate: that step gets status 1, f = -1 and
+    the message, and is logged. Bad input (wrong shape, non-finite) raises ``ValueError``.
+    """
+    x = validation.as_steps(steps)
+    gait = gait or GaitParams()
+    oracle = oracle or OracleParams()
+    load_robot(robot)  # unknown robot: ValueError now, not one error per step
+    n, k = x.shape[0], len(TERM_NAMES)
+    out = dict(
+        f=np.empty(n), terms=np.empty((n, k)), margins=np.empty((n, k)), ticks=np.full((n, k), NO_TICK, dtype=np.int64),
+        limiting=np.zeros(n, dtype=np.int8), ik_residual=np.empty(n), status=np.zeros(n, dtype=np.int8),
+    )
+    messages = [""] * n
+    for i in range(n):
+        try:
+            traj = walk_step(x[i], gait, robot)
+            margins, ticks, terms = evaluate_trajectory(traj, oracle, robot)
+        except Exception as exc:  # noqa: BLE001 - one bad sample must never kill a sampling run
+            log.warning("f(%s) failed: %s: %s", x[i].tolist(), type(exc).__name__, exc)
+            out["f"][i], out["status"][i] = ERROR_F, STATUS_ERROR
+            out["terms"][i] = out["margins"][i] = np.nan
+            out["ik_residual"][i] = np.nan
+            messages[i] = f"{type(exc).__name__}: {exc}"
+            continue
+        out["margins"][i], out["ticks"][i], out["terms"][i] = margins, ticks, terms
+        out["limiting"][i] = int(np.argmin(terms))
+        out["f"][i] = float(terms.min())
+        out["ik_residual"][i] = traj.max_ik_residual
+    return FeasibilityBatch(x=x, messages=messages, **out)

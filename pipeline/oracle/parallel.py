@@ -1,0 +1,94 @@
+"""Parallel evaluation of f: joblib across local cores (loky), or a dask.distributed cluster.
+
+Work is split into chunks of steps; each task evaluates one chunk in a worker. Robot model, collision hulls and
+preview gains are built once per worker process (``lru_cache`` in the library), never shipped: only numpy arrays
+cross process boundaries. Results are returned per chunk, in completion order, with the chunk index, so callers
+can commit each finished chunk atomically (see :mod:`pipeline.sampling.uniform`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from typing import Iterable, Iterator
+
+import joblib
+import numpy as np
+
+from pipeline.oracle.feasibility import FeasibilityBatch, evaluate
+from pipeline.params import GaitParams, OracleParams
+
+BACKENDS = ("loky", "dask")
+
+
+def _evaluate_chunk(index: int, steps: np.ndarray, gait: GaitParams, oracle: OracleParams, robot: str):
+    # One BLAS thread per worker: the work is many small products, and workers already fill the cores.
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    return index, evaluate(steps, gait, oracle, robot)
+
+
+def check_backend(backend: str, scheduler: str | None) -> None:
+    """``ValueError`` unless ``backend`` can run here: loky, or dask with dask.distributed and a scheduler."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if backend == "dask":
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError:
+            raise ValueError("the dask backend needs dask.distributed: pip install 'blink[dask]'") from None
+        if not scheduler:
+            raise ValueError("the dask backend needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
+
+
+@contextlib.contextmanager
+def _backend(backend: str, scheduler: str | None) -> Iterator[None]:
+    check_backend(backend, scheduler)
+    if backend == "loky":
+        yield
+        return
+    from dask.distributed import Client
+
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"cannot reach the dask scheduler at {scheduler}: {exc}") from None
+    try:
+        with joblib.parallel_backend("dask"):
+            yield
+    finally:
+        client.close()
+
+
+def evaluate_chunks(
+    chunks: Iterable[tuple[int, np.ndarray]],
+    gait: GaitParams,
+    oracle: OracleParams,
+    *,
+    jobs: int = 1,
+    backend: str = "loky",
+    scheduler: str | None = None,
+    robot: str = "talos",
+) -> Iterator[tuple[int, FeasibilityBatch]]:
+    """Evaluate ``(index, steps (m, 4))`` chunks; yield ``(index, FeasibilityBatch)`` as chunks finish.
+
+    ``jobs`` workers on the local machine (loky), or the workers of the dask cluster at ``scheduler``. With
+    ``jobs == 1`` and the local backend everything runs in this process.
+    """
+    chunks = list(chunks)
+    check_backend(backend, scheduler)
+    if backend == "loky" and jobs == 1:
+        for index, steps in chunks:
+            yield _evaluate_chunk(index, steps, gait, oracle, robot)
+        return
+    with _backend(backend, scheduler):
+        n_jobs = jobs if backend == "loky" else -1
+        parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1)
+        yield from parallel(joblib.delayed(_evaluate_chunk)(i, s, gait, oracle, robot) for i, s in chunks)
+
+
+def evaluate_parallel(steps: np.ndarray, gait: GaitParams, oracle: OracleParams, *, jobs: int = 1,
+                      chunk_size: int = 16, backend: str = "loky", scheduler: str | None = None) -> FeasibilityBatch:
+    """f for all ``steps`` (n, 4), in order, evaluated in parallel chunks."""
+    chunks = [(i, steps[s: s + chunk_size]) for i, s in enumerate(range(0, steps.shape[0], chunk_size))]
+    results = dict(evaluate_chunks(chunks, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler))
+    return FeasibilityBatch.concatenate([results[i] for i in range(len(chunks))])

@@ -1,0 +1,1 @@
+"""Sampling the step space: uniform runs, the adaptive box tree and its refinement runs, their files."""

@@ -1,0 +1,180 @@
+"""``blink refine``: grow the box tree from data/samples.h5 with the real oracle, resumable like sampling.
+
+The tree's choices are a pure function of (initial samples, refine params, seed), and ``pipeline.sampling.tree.refine``
+consumes its random stream in a fixed order, so a run can be replayed: every finished round (its points and the
+full oracle output) is committed to ``<out>.journal/round_<r>.h5`` (temporary file, fsync, rename). A restarted
+run replays the tree from the start, takes the values of the rounds already in the journal (checking that the
+points are bit-identical) and evaluates only the rest. At the end ``<out>`` (tree + every sample) is written
+atomically and the journal removed. Killed at any moment, rerun, it ends with the file an uninterrupted run gives.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, ContextManager
+
+import numpy as np
+
+from pipeline import __version__
+from pipeline.oracle.feasibility import STATUS_ERROR
+from pipeline.oracle.parallel import check_backend, evaluate_parallel
+from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
+from pipeline.sampling.tree import BoxTree, refine
+from pipeline.sampling.uniform import (
+    ARRAYS,
+    _write_arrays,
+    batch_rows,
+    identity_hash,
+    read_rows,
+    read_samples,
+    write_rows,
+)
+from pipeline.storage import atomic_h5, check_schema, open_h5
+
+TREE_SCHEMA = "blink.tree"
+TREE_SCHEMA_VERSION = 1
+ROUND_SCHEMA = "blink.tree.round"
+NODE_ARRAYS = ("lower", "upper", "split_dim", "split_value", "children", "parent", "depth")
+SOURCE_UNIFORM, SOURCE_TREE = 0, 1
+
+
+@dataclass
+class RefineSummary:
+    path: Path
+    initial: int
+    total: int
+    evaluated: int
+    resumed_rounds: int
+    leaves: int
+    frontier: int
+    feasible: int
+    errors: int
+    seconds: float
+    message: str = ""
+
+    @property
+    def rate(self) -> float:
+        return self.evaluated / self.seconds if self.seconds > 0 else 0.0
+
+
+def read_tree(path: str | Path) -> tuple[dict, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(identity, node arrays, sample arrays) of a tree file; ``ValueError`` if it is not one."""
+    path = Path(path)
+    with open_h5(path) as f:
+        check_schema(f, path, TREE_SCHEMA, TREE_SCHEMA_VERSION, "tree")
+        try:
+            nodes = {k: np.asarray(f["nodes"][k]) for k in NODE_ARRAYS}
+            samples = {k: np.asarray(f["samples"][k]) for k in ("id", "source", "round", *ARRAYS)}
+        except KeyError as exc:
+            raise ValueError(f"{path}: missing dataset {exc}") from None
+        return json.loads(f.attrs["identity"]), nodes, samples
+
+
+def run_refinement(
+    params: RefineParams,
+    gait: GaitParams,
+    oracle: OracleParams,
+    *,
+    jobs: int = 1,
+    robot: str = "talos",
+    backend: str = "loky",
+    scheduler: str | None = None,
+    progress: Callable[[int, int], ContextManager[Callable]] | None = None,
+) -> RefineSummary:
+    """Grow the tree of ``params.samples`` by ``params.budget`` oracle evaluations into ``params.out``.
+
+    ``progress(total, already)`` yields a callback ``update(tree, n_new)`` called after every round.
+    Raises ``ValueError`` (data untouched) on a foreign samples file or settings that differ from an existing
+    tree file or journal.
+    """
+    start = time.perf_counter()
+    check_backend(backend, scheduler)
+    sample_identity, initial = read_samples(params.samples)
+    if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:
+        raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
+    identity = {
+        "samples_sha256": identity_hash(sample_identity),
+        "initial": int(initial["id"].size),
+        "refine": {k: v for k, v in as_dict(params).items() if k not in ("out", "samples")},
+        "oracle": {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()},
+    }
+    out = Path(params.out)
+    journal = out.with_name(out.name + ".journal")
+    if out.exists():
+        old, nodes, samples = read_tree(out)
+        if old == identity:
+            return RefineSummary(out, identity["initial"], int(samples["id"].size), 0, 0,
+                                 int(np.count_nonzero(nodes["split_dim"] < 0)), -1,
+                                 int(np.count_nonzero(samples["f"] > 0)),
+                                 int(np.count_nonzero(samples["status"] == STATUS_ERROR)),
+                                 time.perf_counter() - start, "already complete")
+        raise ValueError(f"{out} exists and was made with other settings or samples; use --out or remove it")
+    meta = journal / "identity.json"
+    if meta.exists() and json.loads(meta.read_text()) != identity:
+        raise ValueError(f"{journal} belongs to a run with other settings; remove it to start over")
+    journal.mkdir(parents=True, exist_ok=True)
+    if not meta.exists():
+        tmp = meta.with_suffix(".tmp")
+        tmp.write_text(json.dumps(identity, sort_keys=True))
+        tmp.replace(meta)
+
+    lower, upper = np.array(sample_identity["lower"]), np.array(sample_identity["upper"])
+    rounds: list[dict[str, np.ndarray]] = []
+    state = {"resumed": 0, "evaluated": 0}
+
+    def oracle_f(points: np.ndarray) -> np.ndarray:
+        r = len(rounds)
+        path = journal / f"round_{r:07d}.h5"
+        rows = read_rows(path, ROUND_SCHEMA)
+        if rows is not None and rows["x"].shape == points.shape and np.array_equal(rows["x"], points):
+            state["resumed"] += 1
+        else:
+            batch = evaluate_parallel(points, gait, oracle, jobs=jobs, chunk_size=max(1, -(-points.shape[0] // jobs)),
+                                      backend=backend, scheduler=scheduler)
+            rows = batch_rows(batch)
+            write_rows(path, ROUND_SCHEMA, rows)
+            state["evaluated"] += points.shape[0]
+        rounds.append(rows)
+        return rows["f"]
+
+    with progress(params.budget, 0) if progress else contextlib.nullcontext(None) as update:
+        def on_round(tree: BoxTree, index: int, points: np.ndarray, values: np.ndarray) -> None:
+            if update is not None:
+                update(tree, points.shape[0])
+
+        tree = refine(oracle_f, lower, upper, params.budget, rho_boost=params.rho_boost, k_max=params.k_max,
+                      batch=params.batch, seed=params.seed, initial=(initial["x"], initial["f"]),
+                      candidates=params.candidates, fps_margin=params.fps_margin, on_round=on_round)
+
+    n0 = initial["id"].size
+    new = {k: np.concatenate([r[k] for r in rounds]) for k in (*ARRAYS, "messages")}
+    samples = {k: np.concatenate([initial[k], new[k]]) for k in (*ARRAYS, "messages")}
+    samples["id"] = np.arange(samples["f"].size, dtype=np.int64)
+    samples["source"] = np.r_[np.full(n0, SOURCE_UNIFORM), np.full(new["f"].size, SOURCE_TREE)].astype(np.int8)
+    samples["round"] = np.r_[np.full(n0, -1), np.concatenate([np.full(r["f"].size, i) for i, r in enumerate(rounds)])].astype(np.int32)
+    np.testing.assert_array_equal(samples["x"], tree.X)  # the tree holds exactly these samples, in this order
+    nodes = tree.node_arrays()
+    with atomic_h5(out) as f:
+        f.attrs["schema"] = TREE_SCHEMA
+        f.attrs["schema_version"] = TREE_SCHEMA_VERSION
+        f.attrs["blink_version"] = __version__
+        f.attrs["identity"] = json.dumps(identity, sort_keys=True)
+        f.attrs["sample_identity"] = json.dumps(sample_identity, sort_keys=True)
+        f.attrs["lower"], f.attrs["upper"] = lower, upper
+        f.attrs["k_max"] = tree.k_max
+        g = f.create_group("nodes")
+        for k in NODE_ARRAYS:
+            g[k] = nodes[k]
+        _write_arrays(f.create_group("samples"), {k: samples[k] for k in ("id", "source", "round", *ARRAYS, "messages")})
+    shutil.rmtree(journal, ignore_errors=True)
+    return RefineSummary(
+        path=out, initial=int(n0), total=int(samples["id"].size), evaluated=state["evaluated"],
+        resumed_rounds=state["resumed"], leaves=len(tree.leaves()), frontier=len(tree.frontier_leaves()),
+        feasible=int(np.count_nonzero(samples["f"] > 0)), errors=int(np.count_nonzero(samples["status"] == STATUS_ERROR)),
+        seconds=time.perf_counter() - start,
+    )

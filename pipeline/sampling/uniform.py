@@ -1,0 +1,296 @@
+"""Uniform sampling of the step box into ``data/samples.h5``: deterministic, parallel, resumable, never corrupt.
+
+Determinism: sample ids are 0 .. budget-1; chunk i holds ids [i C, (i+1) C) and draws its steps from
+``numpy.random.SeedSequence([seed, i])``, so a sample's step depends only on (seed, id, chunk size, box), not on
+the number of workers, the backend, the order chunks finish in, or on interruptions.
+
+Crash safety (a run killed at any moment loses at most the chunks in flight):
+
+* each finished chunk is written to ``<out>.journal/chunk_<i>.h5`` (temporary file, fsync, rename);
+* when every chunk of the budget is done, ``<out>`` is rewritten from the journal (and the rows it already had)
+  the same way, then the journal is removed. ``<out>`` is therefore always either absent, the previous complete
+  file, or the new complete file; never half-written.
+
+Rerunning the same command resumes from the journal. Asking for a larger budget extends the file (same seed:
+same first samples); a different seed, box, chunk size, robot or gait/oracle parameters on an existing file is
+refused with a message naming what differs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, ContextManager
+
+import h5py
+import numpy as np
+
+from pipeline import __version__
+from pipeline.oracle.feasibility import STATUS_ERROR, FeasibilityBatch
+from pipeline.oracle.parallel import check_backend, evaluate_chunks
+from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
+from pipeline.storage import atomic_h5, check_schema, open_h5
+
+SAMPLES_SCHEMA = "blink.samples"
+SAMPLES_SCHEMA_VERSION = 1
+CHUNK_SCHEMA = "blink.samples.chunk"
+ARRAYS = ("x", "f", "terms", "margins", "ticks", "limiting", "ik_residual", "status")
+
+
+def chunk_steps(seed: int, index: int, chunk_size: int, lower: np.ndarray, upper: np.ndarray, count: int) -> np.ndarray:
+    """(count, 4) steps of chunk ``index``: the first ``count`` of its ``chunk_size`` uniform draws, m."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, index]))
+    u = rng.random((chunk_size, lower.size))[:count]
+    return lower + (upper - lower) * u
+
+
+def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, robot: str) -> dict:
+    """Everything that determines the sample values, except the budget."""
+    return {
+        "seed": params.seed,
+        "chunk_size": params.chunk_size,
+        "lower": list(params.lower),
+        "upper": list(params.upper),
+        "robot": robot,
+        "gait": as_dict(gait),
+        "oracle": {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()},
+        "terms": list(TERM_NAMES),
+    }
+
+
+def identity_hash(identity: dict) -> str:
+    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
+
+
+def _differences(old: dict, new: dict) -> str:
+    keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+    parts = []
+    for k in keys:
+        if isinstance(old.get(k), dict) and isinstance(new.get(k), dict):
+            sub = sorted(s for s in set(old[k]) | set(new[k]) if old[k].get(s) != new[k].get(s))
+            parts += [f"{k}.{s}: {old[k].get(s)!r} -> {new[k].get(s)!r}" for s in sub]
+        else:
+            parts.append(f"{k}: {old.get(k)!r} -> {new.get(k)!r}")
+    return "; ".join(parts)
+
+
+@dataclass
+class SamplingSummary:
+    """What a sampling run did."""
+
+    path: Path
+    budget: int
+    total: int
+    evaluated: int
+    resumed_chunks: int
+    feasible: int
+    errors: int
+    seconds: float
+    message: str = ""
+
+    @property
+    def rate(self) -> float:
+        return self.evaluated / self.seconds if self.seconds > 0 else 0.0
+
+
+def read_samples(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """Identity and arrays (``id`` plus :data:`ARRAYS`, and ``messages``) of a samples file; ``ValueError`` if not one."""
+    path = Path(path)
+    with open_h5(path) as f:
+        check_schema(f, path, SAMPLES_SCHEMA, SAMPLES_SCHEMA_VERSION, "samples")
+        missing = [k for k in ("id", *ARRAYS, "messages") if k not in f]
+        if missing:
+            raise ValueError(f"{path}: missing dataset(s) {', '.join(missing)}")
+        identity = json.loads(f.attrs["identity"])
+        arrays = {k: np.asarray(f[k]) for k in ("id", *ARRAYS)}
+        arrays["messages"] = _read_messages(f["messages"])
+    n = arrays["id"].size
+    if any(arrays[k].shape[0] != n for k in ARRAYS) or not np.array_equal(arrays["id"], np.arange(n)):
+        raise ValueError(f"{path}: inconsistent samples file (ids are not 0..{n - 1} or lengths differ)")
+    return identity, arrays
+
+
+def _write_arrays(f: h5py.File, arrays: dict[str, np.ndarray]) -> None:
+    for k, v in arrays.items():
+        if k == "messages":
+            f.create_dataset(k, data=np.asarray(v, dtype=object), dtype=h5py.string_dtype())
+        else:
+            f.create_dataset(k, data=v, compression="gzip" if v.size > 1024 else None)
+
+
+def _read_messages(dataset) -> np.ndarray:
+    return np.array([m.decode() if isinstance(m, bytes) else m for m in dataset[...]], dtype=object)
+
+
+def batch_rows(batch: FeasibilityBatch, ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The per-sample arrays of a batch as stored (``id`` first when given, :data:`ARRAYS`, ``messages``)."""
+    out = {} if ids is None else {"id": np.asarray(ids, dtype=np.int64)}
+    out.update({k: getattr(batch, k) for k in ARRAYS})
+    out["ticks"] = out["ticks"].astype(np.int32)
+    out["messages"] = np.array(batch.messages, dtype=object)
+    return out
+
+
+def write_rows(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
+    """A journal file: ``rows`` and the ``schema`` attribute, written atomically."""
+    with atomic_h5(path) as f:
+        f.attrs["schema"] = schema
+        f.attrs["count"] = rows["f"].size
+        _write_arrays(f, rows)
+
+
+def read_rows(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray] | None:
+    """The rows of a journal file written by :func:`write_rows`, or None if absent or not that schema.
+
+    Journal files are only ever renamed into place complete, so anything unreadable is simply redone.
+    """
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("schema") != schema:
+                return None
+            rows = {k: np.asarray(f[k]) for k in keys}
+            rows["messages"] = _read_messages(f["messages"])
+            return rows
+    except (OSError, KeyError):
+        return None
+
+
+class SampleStore:
+    """``<out>`` and its journal folder ``<out>.journal``."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.journal = self.path.with_name(self.path.name + ".journal")
+
+    def chunk_path(self, index: int) -> Path:
+        return self.journal / f"chunk_{index:07d}.h5"
+
+    def existing(self) -> tuple[dict | None, dict[str, np.ndarray] | None]:
+        """Identity and arrays of ``<out>`` if it exists (``ValueError`` if it is unreadable or foreign)."""
+        if not self.path.exists():
+            return None, None
+        return read_samples(self.path)
+
+    def journal_identity(self) -> dict | None:
+        meta = self.journal / "identity.json"
+        if not meta.exists():
+            return None
+        try:
+            return json.loads(meta.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValueError(f"{meta}: unreadable journal identity ({exc}); remove {self.journal} to restart") from None
+
+    def open_journal(self, identity: dict) -> None:
+        self.journal.mkdir(parents=True, exist_ok=True)
+        meta = self.journal / "identity.json"
+        if not meta.exists():
+            tmp = meta.with_suffix(".tmp")
+            tmp.write_text(json.dumps(identity, sort_keys=True))
+            tmp.replace(meta)
+
+    def journal_chunk(self, index: int, count: int) -> dict[str, np.ndarray] | None:
+        """The arrays of journal chunk ``index`` if it is complete with ``count`` rows, else None."""
+        rows = read_rows(self.chunk_path(index), CHUNK_SCHEMA, ("id", *ARRAYS))
+        return rows if rows is not None and rows["id"].size == count else None
+
+    def write_chunk(self, index: int, arrays: dict[str, np.ndarray]) -> None:
+        write_rows(self.chunk_path(index), CHUNK_SCHEMA, arrays)
+
+    def write_samples(self, identity: dict, arrays: dict[str, np.ndarray], budget: int) -> None:
+        with atomic_h5(self.path) as f:
+            f.attrs["schema"] = SAMPLES_SCHEMA
+            f.attrs["schema_version"] = SAMPLES_SCHEMA_VERSION
+            f.attrs["blink_version"] = __version__
+            f.attrs["identity"] = json.dumps(identity, sort_keys=True)
+            f.attrs["identity_sha256"] = identity_hash(identity)
+            f.attrs["seed"] = identity["seed"]
+            f.attrs["lower"] = identity["lower"]
+            f.attrs["upper"] = identity["upper"]
+            f.attrs["budget"] = budget
+            f.attrs["term_names"] = json.dumps(list(TERM_NAMES))
+            _write_arrays(f, {k: arrays[k] for k in ("id", *ARRAYS, "messages")})
+
+
+def run_sampling(
+    params: SampleParams,
+    gait: GaitParams,
+    oracle: OracleParams,
+    *,
+    robot: str = "talos",
+    backend: str = "loky",
+    scheduler: str | None = None,
+    progress: Callable[[int, int], ContextManager[Callable[[FeasibilityBatch], None]]] | None = None,
+) -> SamplingSummary:
+    """Bring ``params.out`` to ``params.budget`` samples (resuming, extending or doing nothing), see module doc.
+
+    ``progress(total, already)``, if given, is entered once there is work to do and yields a callback that
+    receives each finished chunk in the main process (see :func:`pipeline.progress.sample_progress`).
+    Raises ``ValueError`` (data untouched) when the existing file is foreign or was made with other settings.
+    """
+    start = time.perf_counter()
+    check_backend(backend, scheduler)
+    store = SampleStore(params.out)
+    identity = run_identity(params, gait, oracle, robot)
+    old_identity, old = store.existing()
+    for label, other in (("the existing file", old_identity), ("its journal", store.journal_identity())):
+        if other is not None and other != identity:
+            raise ValueError(
+                f"{store.path}: {label} was made with other settings ({_differences(other, identity)}); "
+                f"use --out for a new file or remove the old one"
+            )
+    have = 0 if old is None else old["id"].size
+    if have >= params.budget:
+        msg = "already complete" if have == params.budget else f"holds {have} samples, more than the budget: unchanged"
+        return SamplingSummary(store.path, params.budget, have, 0, 0, 0, 0, time.perf_counter() - start, msg)
+
+    c = params.chunk_size
+    lower, upper = np.array(params.lower), np.array(params.upper)
+    n_chunks = math.ceil(params.budget / c)
+    done: dict[int, dict[str, np.ndarray]] = {}
+    todo: list[tuple[int, np.ndarray]] = []
+    resumed = 0
+    for i in range(n_chunks):
+        count = min(c, params.budget - i * c)
+        if have >= i * c + count:  # fully in the existing file
+            done[i] = {k: v[i * c: i * c + count] for k, v in old.items()}
+            continue
+        arrays = store.journal_chunk(i, count)
+        if arrays is not None:
+            done[i] = arrays
+            resumed += 1
+        else:
+            todo.append((i, chunk_steps(params.seed, i, c, lower, upper, count)))
+
+    store.open_journal(identity)
+    evaluated = 0
+    already = sum(v["id"].size for v in done.values())
+    with progress(params.budget, already) if progress else contextlib.nullcontext(None) as on_chunk:
+        chunks = evaluate_chunks(todo, gait, oracle, jobs=params.jobs, backend=backend, scheduler=scheduler, robot=robot)
+        for index, batch in chunks:
+            arrays = batch_rows(batch, np.arange(index * c, index * c + len(batch)))
+            store.write_chunk(index, arrays)
+            done[index] = arrays
+            evaluated += len(batch)
+            if on_chunk is not None:
+                on_chunk(batch)
+
+    merged = {k: np.concatenate([done[i][k] for i in range(n_chunks)]) for k in ("id", *ARRAYS, "messages")}
+    store.write_samples(identity, merged, params.budget)
+    shutil.rmtree(store.journal, ignore_errors=True)
+    return SamplingSummary(
+        path=store.path,
+        budget=params.budget,
+        total=int(merged["id"].size),
+        evaluated=evaluated,
+        resumed_chunks=resumed,
+        feasible=int(np.count_nonzero(merged["f"] > 0)),
+        errors=int(np.count_nonzero(merged["status"] == STATUS_ERROR)),
+        seconds=time.perf_counter() - start,
+        message="extended" if have else "",
+    )

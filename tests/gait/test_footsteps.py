@@ -1,0 +1,55 @@
+"""Footstep timing, ZMP reference and the smoothness of the swing trajectory."""
+
+import numpy as np
+import pytest
+
+from pipeline.gait.footsteps import Phase, min_jerk, phase_boundaries, plan_step, swing_lift
+from pipeline.params import GaitParams
+
+
+def _derivatives(f, s, h=1e-4):
+    return (f(s + h) - f(s - h)) / (2 * h), (f(s + h) - 2 * f(s) + f(s - h)) / h**2
+
+
+@pytest.mark.parametrize("f", [min_jerk, swing_lift])
+def test_profiles_start_and_end_with_zero_velocity_and_acceleration(f):
+    # The profiles are held constant outside [0, 1]: central differences across the ends must vanish as
+    # O(h^2) for the velocity and O(h) for the acceleration (a jump in either would give O(1) values).
+    for s in (0.0, 1.0):
+        v, a = _derivatives(f, s, h=1e-4)
+        assert abs(v) < 1e-6 and abs(a) < 0.01
+    # Exact polynomial derivatives in the interior are continuous: compare with the analytic ones.
+    s = np.linspace(0.05, 0.95, 19)
+    v, a = _derivatives(f, s)
+    if f is min_jerk:
+        np.testing.assert_allclose(v, 30 * s**2 * (1 - s) ** 2, atol=1e-6)
+        np.testing.assert_allclose(a, 60 * s * (1 - s) * (1 - 2 * s), atol=1e-4)
+    else:
+        np.testing.assert_allclose(v, 192 * (s * (1 - s)) ** 2 * (1 - 2 * s), atol=1e-6)
+
+
+def test_profile_values():
+    assert min_jerk(np.array([0.0, 0.5, 1.0])).tolist() == [0.0, 0.5, 1.0]
+    assert swing_lift(np.array([0.0, 0.5, 1.0])).tolist() == [0.0, 1.0, 0.0]
+
+
+def test_phases_and_zmp_reference():
+    p = GaitParams()
+    plan = plan_step(np.array([0.05, 0.17, 0.25, 0.2]), p)
+    bounds = phase_boundaries(p)
+    assert plan.t[-1] == pytest.approx(p.duration)
+    dt = p.control_period
+    for ph, (t0, t1) in enumerate(zip(bounds[:-1], bounds[1:])):
+        count = np.count_nonzero(plan.phase == ph)
+        assert abs(count * dt - (t1 - t0)) <= dt + 1e-12, Phase(ph).name
+    # ZMP: middle of the start feet, then the support sole during the swing, then the middle of the end feet.
+    np.testing.assert_allclose(plan.zmp_ref[0], [0.025, 0.085])
+    np.testing.assert_allclose(plan.zmp_ref[plan.phase == Phase.SWING], 0.0, atol=1e-12)
+    np.testing.assert_allclose(plan.zmp_ref[-1], [0.125, 0.1])
+    assert np.max(np.abs(np.diff(plan.zmp_ref, axis=0))) <= 0.2 * dt / p.double_support + 1e-12  # continuous ramps
+    # Swing sole: still outside the swing, at the apex height mid-swing, lands where asked.
+    before = plan.left_sole[plan.phase < Phase.SWING]
+    np.testing.assert_allclose(before, np.broadcast_to([0.05, 0.17, 0.0], before.shape))
+    np.testing.assert_allclose(plan.left_sole[-1], [0.25, 0.2, 0.0])
+    assert plan.left_sole[:, 2].max() == pytest.approx(p.swing_height, abs=1e-4)
+    np.testing.assert_array_equal(plan.right_sole, 0.0)

@@ -1,0 +1,100 @@
+"""The compact evaluator: same answers as the reference, bad files and bad queries, each with one clear error."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from pipeline.model.evaluator import SCHEMA_VERSION, Evaluator, EvaluatorFileError, write_evaluator
+from pipeline.model.leaf_models import evaluator_arrays, fit_leaf_models, predict
+from pipeline.sampling import analytic
+from pipeline.sampling.tree import refine
+
+LOWER, UPPER = np.array([-0.4, 0.0, -0.4, 0.0]), np.array([0.4, 0.5, 0.4, 0.5])
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    ball = analytic.ball(4)
+
+    def f(x):
+        return ball((x - LOWER) / (UPPER - LOWER))
+
+    tree = refine(f, LOWER, UPPER, 1500, batch=16, seed=2)
+    nodes = tree.node_arrays()
+    models = fit_leaf_models(nodes, tree.X, tree.y)
+    path = tmp_path_factory.mktemp("model") / "m.npz"
+    write_evaluator(path, evaluator_arrays(models, nodes), {"dim": 4, "threshold": 0.0, "variant": "lsq"})
+    return path, models, nodes
+
+
+def test_same_answers_as_the_reference_implementation(fitted):
+    path, models, nodes = fitted
+    ev = Evaluator.load(path)
+    X = LOWER + (UPPER - LOWER) * np.random.default_rng(0).random((5000, 4))
+    np.testing.assert_allclose(ev.predict(X), predict(models, nodes, X), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(ev.feasible(X), predict(models, nodes, X) > 0)
+    one = X[7]
+    assert isinstance(ev.predict(one), float) and ev.predict(one) == pytest.approx(predict(models, nodes, X[7:8])[0])
+    assert isinstance(ev.feasible(list(one)), (bool, np.bool_))
+
+
+def test_outside_the_box_is_infeasible(fitted):
+    ev = Evaluator.load(fitted[0])
+    outside = np.array([[0.41, 0.2, 0.0, 0.2], [0.0, 0.2, 0.0, -0.01]])
+    assert np.all(ev.predict(outside) == -np.inf)
+    assert not ev.feasible(outside).any()
+
+
+@pytest.mark.parametrize("bad, needle", [
+    ([0.0, 0.2, 0.0], "4 coordinates"),
+    (np.zeros((3, 5)), "4 coordinates"),
+    ([0.0, np.nan, 0.0, 0.2], "finite"),
+    ([[0.0, 0.2, 0.0, 0.2], [np.inf, 0.2, 0.0, 0.2]], "finite"),
+    ("abcd", "numbers"),
+])
+def test_bad_queries(fitted, bad, needle):
+    with pytest.raises(ValueError, match=needle):
+        Evaluator.load(fitted[0]).predict(bad)
+
+
+def test_corrupted_truncated_foreign_and_tampered_files(fitted, tmp_path):
+    good = fitted[0].read_bytes()
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(good[: len(good) // 2])
+    garbage = tmp_path / "garbage.npz"
+    garbage.write_bytes(b"\x00" * 1000)
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, weights=np.zeros(3))
+    for path, needle in ((truncated, "corrupted or truncated"), (garbage, "corrupted or truncated"),
+                         (foreign, "not a blink evaluator"), (tmp_path / "missing.npz", "no such")):
+        with pytest.raises(EvaluatorFileError, match=needle):
+            Evaluator.load(path)
+
+    # Tampered coefficients: the checksum catches it.
+    with np.load(fitted[0]) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    arrays["coef"] = arrays["coef"].copy()
+    arrays["coef"][0, 0] += 1.0
+    tampered = tmp_path / "tampered.npz"
+    np.savez(tampered, **arrays)
+    with pytest.raises(EvaluatorFileError, match="checksum mismatch"):
+        Evaluator.load(tampered)
+
+    # A newer schema version: refused by name, before the checksum.
+    header = json.loads(arrays["header"].tobytes())
+    header["schema_version"] = SCHEMA_VERSION + 1
+    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    newer = tmp_path / "newer.npz"
+    np.savez(newer, **arrays)
+    with pytest.raises(EvaluatorFileError, match=f"schema version {SCHEMA_VERSION + 1}"):
+        Evaluator.load(newer)
+    assert zipfile.is_zipfile(fitted[0])
+
+
+def test_write_is_deterministic(fitted, tmp_path):
+    path, models, nodes = fitted
+    again = tmp_path / "again.npz"
+    write_evaluator(again, evaluator_arrays(models, nodes), {"dim": 4, "threshold": 0.0, "variant": "lsq"})
+    assert Evaluator.load(again).checksum == Evaluator.load(path).checksum

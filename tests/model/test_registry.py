@@ -1,0 +1,83 @@
+"""Publishing: complete releases, never overwritten, verified when loaded, pushed to a DVC remote."""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from pipeline.model.evaluator import EvaluatorFileError, write_evaluator
+from pipeline.model.registry import dvc_command, load_release, publish
+
+
+def _evaluator(path, shift=0.0):
+    arrays = {
+        "split_dim": np.array([0]), "split_value": np.array([0.0]), "children": np.array([[-1, -1]]),
+        "leaf_row": np.array([0]), "center": np.zeros((1, 4)), "inv_half_width": np.ones((1, 4)),
+        "coef": np.r_[0.5 + shift, np.zeros(14)][None, :], "lower": -np.ones(4), "upper": np.ones(4),
+    }
+    header = {"dim": 4, "threshold": 0.0, "robot": "talos", "training": {"tree_sha256": "ab" * 32}, "variant": "lsq"}
+    write_evaluator(path, arrays, header)
+    return path
+
+
+def test_publish_then_load(tmp_path):
+    model = _evaluator(tmp_path / "m.npz")
+    metrics = {"model": {"precision": 0.99, "npv": 0.98, "recall": 0.9, "accuracy": 0.97, "n": 10},
+               "latency": {"single_query_us": 2.0, "batch_steps_per_s": 1e7}, "training_samples": 123}
+    folder = publish(model, metrics, tmp_path / "registry", "step", "1.0.0", params={"a": 1})
+    assert sorted(p.name for p in folder.iterdir()) == ["README.md", "SHA256SUMS", "model_card.json", "step.npz"]
+    card = json.loads((folder / "model_card.json").read_text())
+    assert card["version"] == "1.0.0" and card["training"]["samples"] == 123 and card["params"] == {"a": 1}
+    assert "99.00 %" in (folder / "README.md").read_text()
+    ev = load_release(tmp_path / "registry", "step", "1.0.0")
+    assert ev.feasible([0.1, 0.1, 0.1, 0.1])
+    if shutil.which("sha256sum"):
+        assert subprocess.run(["sha256sum", "-c", "SHA256SUMS"], cwd=folder, capture_output=True).returncode == 0
+
+
+def test_never_overwrites_but_republishing_the_same_model_is_a_no_op(tmp_path):
+    model = _evaluator(tmp_path / "m.npz")
+    first = publish(model, None, tmp_path / "reg", "step", "1.0.0")
+    before = (first / "model_card.json").read_text()
+    assert publish(model, None, tmp_path / "reg", "step", "1.0.0") == first
+    assert (first / "model_card.json").read_text() == before
+    other = _evaluator(tmp_path / "other.npz", shift=0.1)
+    with pytest.raises(ValueError, match="already exists with another model"):
+        publish(other, None, tmp_path / "reg", "step", "1.0.0")
+    newer = publish(other, None, tmp_path / "reg", "step", "1.0.1")
+    assert load_release(tmp_path / "reg", "step", "1.0.1").checksum != load_release(tmp_path / "reg", "step", "1.0.0").checksum
+    assert newer.name == "1.0.1"
+
+
+def test_tampered_release_is_refused(tmp_path):
+    folder = publish(_evaluator(tmp_path / "m.npz"), None, tmp_path / "reg", "step", "1.0.0")
+    card = folder / "model_card.json"
+    original = card.read_text()
+    card.write_text(original.replace('"1.0.0"', '"9.9.9"'))
+    with pytest.raises(EvaluatorFileError, match="model_card.json does not match its SHA-256"):
+        load_release(tmp_path / "reg", "step", "1.0.0")
+    card.write_text(original)
+    (folder / "step.npz").unlink()
+    with pytest.raises(EvaluatorFileError, match="missing"):
+        load_release(tmp_path / "reg", "step", "1.0.0")
+    with pytest.raises(EvaluatorFileError, match="not a release"):
+        load_release(tmp_path / "reg", "step", "2.0.0")
+
+
+def test_push_to_a_local_dvc_remote(tmp_path, monkeypatch):
+    dvc = dvc_command()
+    if dvc is None:
+        pytest.skip("dvc is not installed (it is in the test extra)")
+    repo, remote = tmp_path / "repo", tmp_path / "remote"
+    repo.mkdir()
+    for cmd in (["git", "init", "-q"], [dvc, "init", "-q"], [dvc, "remote", "add", "store", str(remote)]):
+        assert subprocess.run(cmd, cwd=repo, capture_output=True).returncode == 0, cmd
+    monkeypatch.chdir(repo)
+    folder = publish(_evaluator(repo / "m.npz"), None, "models/registry", "step", "1.0.0", dvc_remote="store")
+    assert (folder.parent / "1.0.0.dvc").exists()
+    pushed = [p for p in remote.rglob("*") if p.is_file()]
+    assert len(pushed) >= 4  # the release's files are in the remote's cache
+    with pytest.raises(ValueError, match="dvc push failed"):
+        publish(_evaluator(repo / "n.npz", 0.2), None, "models/registry", "step", "1.0.1", dvc_remote="nope")

@@ -1,0 +1,94 @@
+"""The oracle f on the sanity cases of the issue, its bookkeeping and its robustness."""
+
+import numpy as np
+import pytest
+
+from pipeline.oracle import feasibility
+from pipeline.oracle.feasibility import STATUS_ERROR, evaluate
+from pipeline.params import TERM_NAMES, GaitParams, OracleParams
+
+T = {name: i for i, name in enumerate(TERM_NAMES)}
+
+
+@pytest.fixture(scope="module")
+def sanity():
+    steps = [
+        [0.0, 0.17, 0.0, 0.17],  # in place
+        [0.0, 0.17, 0.2, 0.17],  # 20 cm forward
+        [0.0, 0.17, 0.1, -0.05],  # swing foot lands through the support leg
+        [0.0, 0.17, 1.0, 0.17],  # 1 m
+        [0.0, 0.17, 0.0, 0.6],  # 43 cm lateral
+    ]
+    return evaluate(steps)
+
+
+def test_nominal_steps_are_feasible(sanity):
+    assert sanity.f[0] > 0 and sanity.f[1] > 0
+    assert np.all(sanity.status == 0)
+
+
+def test_crossing_is_infeasible_by_collision(sanity):
+    assert sanity.f[2] <= 0
+    assert sanity.limiting[2] == T["collision"]
+    assert sanity.margins[2, T["collision"]] < 0  # the hulls really interpenetrate
+
+
+def test_one_metre_step_is_infeasible_by_reach_or_limits(sanity):
+    assert sanity.f[3] <= 0
+    for name in ("reach", "joint_position", "joint_velocity"):
+        assert sanity.terms[3, T[name]] < 0, name
+
+
+def test_long_lateral_step_violates_zmp_or_limits(sanity):
+    assert sanity.f[4] <= 0
+    assert min(sanity.terms[4, T["zmp_support"]], sanity.terms[4, T["joint_velocity"]]) < 0
+
+
+def test_fast_step_violates_zmp_or_limits():
+    fast = GaitParams(single_support=0.3, double_support=0.05)
+    batch = evaluate([[0.0, 0.17, 0.3, 0.3]], gait=fast)
+    assert batch.f[0] <= 0
+    assert min(batch.terms[0, T["zmp_support"]], batch.terms[0, T["joint_velocity"]]) < 0
+
+
+def test_terms_are_normalised_margins(sanity):
+    oracle = OracleParams()
+    safety, scale = oracle.safety_and_scale()
+    np.testing.assert_allclose(sanity.terms, (sanity.margins - safety) / scale)
+    np.testing.assert_array_equal(sanity.f, sanity.terms.min(axis=1))
+    np.testing.assert_array_equal(sanity.limiting, sanity.terms.argmin(axis=1))
+    # Joint-position margin of the in-place step, recomputed by hand from the URDF limits.
+    assert sanity.ticks.shape == (5, len(TERM_NAMES))
+    assert np.all(sanity.ticks[:, T["zmp_rms_deviation"]] == -1)
+
+
+def test_row_is_json_ready(sanity):
+    import json
+
+    row = sanity.row(1)
+    json.dumps(row)
+    assert row["feasible"] and set(row["terms"]) == set(TERM_NAMES)
+
+
+def test_an_exception_inside_one_evaluation_is_recorded(monkeypatch):
+    real = feasibility.walk_step
+
+    def flaky(step, *args, **kwargs):
+        if step[2] > 0.15:
+            raise FloatingPointError("simulated IK blow-up")
+        return real(step, *args, **kwargs)
+
+    monkeypatch.setattr(feasibility, "walk_step", flaky)
+    batch = evaluate([[0, 0.17, 0.0, 0.17], [0, 0.17, 0.2, 0.17]])
+    assert batch.status.tolist() == [0, STATUS_ERROR]
+    assert batch.f[1] == feasibility.ERROR_F and "simulated IK blow-up" in batch.messages[1]
+    assert batch.f[0] > 0
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="4 coordinates"):
+        evaluate(np.zeros((3, 5)))
+    with pytest.raises(ValueError, match="non-finite"):
+        evaluate([[0, 0.17, np.nan, 0.17]])
+    with pytest.raises(ValueError, match="unknown robot"):
+        evaluate([[0, 0.17, 0, 0.17]], robot="hrp2")

@@ -1,0 +1,125 @@
+"""blink refine: the tree grown from samples with the real oracle, resumable bit for bit."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.params import GaitParams, OracleParams, RefineParams, SampleParams
+from pipeline.sampling import refinement
+from pipeline.sampling.refinement import read_tree, run_refinement
+from pipeline.sampling.uniform import ARRAYS, run_sampling
+
+REPO = Path(__file__).resolve().parents[2]
+QUICK_GAIT = GaitParams(initial_rest=0.4, final_rest=0.4, single_support=0.6)
+
+
+@pytest.fixture(scope="module")
+def samples(tmp_path_factory):
+    path = tmp_path_factory.mktemp("samples") / "samples.h5"
+    run_sampling(SampleParams(budget=24, seed=3, chunk_size=8, jobs=1, out=str(path)), QUICK_GAIT, OracleParams())
+    return path
+
+
+def _refine_params(samples, out, **kw):
+    base = dict(budget=20, batch=4, seed=2, samples=str(samples), out=str(out))
+    base.update(kw)
+    return RefineParams(**base)
+
+
+def _same_tree(a, b):
+    ia, na, sa = read_tree(a)
+    ib, nb, sb = read_tree(b)
+    assert ia == ib
+    for k in na:
+        np.testing.assert_array_equal(na[k], nb[k], err_msg=k)
+    for k in ("id", "source", "round", *ARRAYS):
+        np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
+
+
+def test_refine_keeps_the_initial_samples_and_adds_the_budget(samples, tmp_path):
+    summary = run_refinement(_refine_params(samples, tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
+    identity, nodes, s = read_tree(tmp_path / "t.h5")
+    assert summary.total == 44 and s["x"].shape == (44, 4)
+    assert s["source"].tolist() == [0] * 24 + [1] * 20
+    assert s["round"][24:].tolist() == [r for r in range(5) for _ in range(4)]
+    leaves = np.flatnonzero(nodes["split_dim"] < 0)
+    vol = np.prod(nodes["upper"][leaves] - nodes["lower"][leaves], axis=1).sum()
+    assert vol == pytest.approx(np.prod(nodes["upper"][0] - nodes["lower"][0]))
+    assert not (tmp_path / "t.h5.journal").exists()
+
+
+def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monkeypatch):
+    run_refinement(_refine_params(samples, tmp_path / "clean.h5"), QUICK_GAIT, OracleParams())
+    real = refinement.evaluate_parallel
+    calls = {"n": 0}
+
+    def dies_on_third_round(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt("power loss")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(refinement, "evaluate_parallel", dies_on_third_round)
+    with pytest.raises(KeyboardInterrupt):
+        run_refinement(_refine_params(samples, tmp_path / "crashed.h5"), QUICK_GAIT, OracleParams())
+    assert not (tmp_path / "crashed.h5").exists()
+    assert len(list((tmp_path / "crashed.h5.journal").glob("round_*.h5"))) == 2
+    monkeypatch.setattr(refinement, "evaluate_parallel", real)
+    summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5"), QUICK_GAIT, OracleParams())
+    assert summary.resumed_rounds == 2 and summary.evaluated == 12
+    _same_tree(tmp_path / "clean.h5", tmp_path / "crashed.h5")
+
+
+def test_refuses_other_settings(samples, tmp_path):
+    run_refinement(_refine_params(samples, tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
+    before = (tmp_path / "t.h5").read_bytes()
+    with pytest.raises(ValueError, match="other settings"):
+        run_refinement(_refine_params(samples, tmp_path / "t.h5", seed=9), QUICK_GAIT, OracleParams())
+    with pytest.raises(ValueError, match="other gait"):
+        run_refinement(_refine_params(samples, tmp_path / "u.h5"), GaitParams(), OracleParams())
+    assert (tmp_path / "t.h5").read_bytes() == before
+    assert run_refinement(_refine_params(samples, tmp_path / "t.h5"), QUICK_GAIT, OracleParams()).message == "already complete"
+
+
+def test_bad_refine_params(samples, tmp_path):
+    for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch")):
+        with pytest.raises(ValueError, match=needle):
+            _refine_params(samples, tmp_path / "t.h5", **kw)
+    with pytest.raises(ValueError, match="not a readable HDF5"):
+        run_refinement(_refine_params(tmp_path / "missing.h5", tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
+
+
+@pytest.mark.slow
+def test_sigkill_mid_refine_then_resume(samples, tmp_path):
+    params = tmp_path / "params.yaml"
+
+    def write(out):
+        params.write_text(
+            "gait: {initial_rest: 0.4, final_rest: 0.4, single_support: 0.6}\n"
+            f"sample: {{jobs: 2}}\nrefine: {{budget: 40, batch: 4, seed: 2, samples: {samples}, out: {out}}}\n"
+        )
+        return [sys.executable, "-m", "pipeline.cli", "refine", "--params", str(params)]
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    killed = tmp_path / "killed.h5"
+    proc = subprocess.Popen(write(killed), cwd=tmp_path, env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    journal = tmp_path / "killed.h5.journal"
+    deadline = time.time() + 240
+    while time.time() < deadline and len(list(journal.glob("round_*.h5"))) < 3:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert 3 <= len(list(journal.glob("round_*.h5"))) < 10
+    res = subprocess.run(write(killed), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    clean = tmp_path / "clean.h5"
+    res = subprocess.run(write(clean), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    _same_tree(killed, clean)
