@@ -1,86 +1,143 @@
-"""Time of one f evaluation on one core, where it goes, and samples/s with all cores.
+"""Cost of one f evaluation on one core against the previous implementation, on the same steps, in one run.
 
-Baseline, in the same run: brute-force collision (coal on every tick x pair) instead of the bounded search.
+The previous implementation is a git revision of this repository (default: the last commit before the compiled
+oracle), checked out in a temporary worktree and run in a subprocess that evaluates the same steps, chunk by chunk,
+interleaved with the current code so that both see the same machine load. Printed: median time per f for both and
+the ratio, where the current time goes, and how far the two f are apart (max |difference|, sign flips) on uniform
+steps of the box and on steps near f = 0 (found by bisection between feasible and infeasible uniform steps).
 
-    python benchmarks/bench_f.py [--samples 40] [--jobs 2]
+    python benchmarks/bench_f.py [--uniform 1000] [--frontier 300] [--baseline REV] [--jobs 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from pipeline.gait.walk import walk_step  # noqa: E402
-from pipeline.oracle import dynamics
-from pipeline.oracle.collision import collision_checker  # noqa: E402
-from pipeline.oracle.feasibility import evaluate, evaluate_trajectory, support_polygon_margin  # noqa: E402
+from pipeline.oracle.feasibility import evaluate  # noqa: E402
 from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
 from pipeline.params import GaitParams, OracleParams, SampleParams  # noqa: E402
-from pipeline.robot import kinematics  # noqa: E402
-from pipeline.robot.model import load_robot  # noqa: E402
 from pipeline.sampling.uniform import chunk_steps  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+BASELINE = "682ee10"  # the layout commit: the oracle of the 2010-rule model, before it was compiled
+CHUNK = 20
+
+# Runs inside the baseline worktree: reads a .npy path per line, answers with f and seconds per step as JSON.
+SERVER = """
+import json, sys, time
+import numpy as np
+from pipeline.oracle.feasibility import evaluate
+evaluate(np.array([[0.0, 0.17, 0.2, 0.17]]))
+print("ready", flush=True)
+for line in sys.stdin:
+    steps = np.load(line.strip())
+    f, t = [], []
+    for s in steps:
+        t0 = time.perf_counter()
+        f.append(float(evaluate(s[None]).f[0]))
+        t.append(time.perf_counter() - t0)
+    print(json.dumps({"f": f, "t": t}), flush=True)
+"""
+
+
+def frontier_steps(uniform: np.ndarray, f: np.ndarray, count: int, iterations: int = 7) -> np.ndarray:
+    """Steps near f = 0: bisection (with the current f) between feasible and infeasible uniform steps."""
+    rng = np.random.default_rng(7)
+    good, bad = uniform[f > 0], uniform[f <= 0]
+    a = good[rng.integers(0, len(good), count)]
+    b = bad[rng.integers(0, len(bad), count)]
+    for _ in range(iterations):
+        mid = 0.5 * (a + b)
+        feasible = evaluate(mid).f > 0
+        a = np.where(feasible[:, None], mid, a)
+        b = np.where(feasible[:, None], b, mid)
+    return 0.5 * (a + b)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=40)
+    ap.add_argument("--uniform", type=int, default=1000, help="uniform steps of the box")
+    ap.add_argument("--frontier", type=int, default=300, help="steps near f = 0")
+    ap.add_argument("--baseline", default=BASELINE, help="git revision of the previous implementation")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()
     box = SampleParams()
-    steps = chunk_steps(123, 0, args.samples, np.array(box.lower), np.array(box.upper), args.samples)
-    gait, oracle = GaitParams(), OracleParams()
-    robot = load_robot()
-    checker = collision_checker()
-    evaluate(steps[:2])  # JIT and caches
+    uniform = chunk_steps(123, 0, args.uniform, np.array(box.lower), np.array(box.upper), args.uniform)
+    evaluate(uniform[:2])  # JIT and caches
+    f_uniform = evaluate(uniform).f
+    steps = np.vstack([uniform, frontier_steps(uniform, f_uniform, args.frontier)])
+    kinds = np.array(["uniform"] * len(uniform) + ["frontier"] * (len(steps) - len(uniform)))
 
-    parts = {"gait (preview + IK)": 0.0, "collision": 0.0, "dynamics (RNEA ZMP)": 0.0, "limits + rest": 0.0}
-    per_sample, brute = [], []
-    for step in steps:
-        t0 = time.perf_counter()
-        traj = walk_step(step, gait)
-        t1 = time.perf_counter()
-        kin = kinematics.forward_kinematics(robot.model, traj.q)
-        checker.min_distance(kin, oracle.collision_tolerance)
-        t2 = time.perf_counter()
-        v, a = dynamics.finite_difference_derivatives(traj.q, gait.control_period)
-        zmp, _ = dynamics.multibody_zmp(robot.model, traj.q, v, a)
-        support_polygon_margin(traj, zmp, oracle)
-        t3 = time.perf_counter()
-        evaluate_trajectory(traj, oracle)  # the whole oracle once more, for the total
-        t4 = time.perf_counter()
-        parts["gait (preview + IK)"] += t1 - t0
-        parts["collision"] += t2 - t1
-        parts["dynamics (RNEA ZMP)"] += t3 - t2
-        parts["limits + rest"] += max((t4 - t3) - (t3 - t1), 0.0)
-        per_sample.append((t1 - t0) + (t4 - t3))
-        if len(brute) < 5:
-            b0 = time.perf_counter()
-            checker.all_distances(kin)
-            brute.append(time.perf_counter() - b0)
-    med = statistics.median(per_sample)
-    coll = parts["collision"] / len(steps)
-    print(f"one core: median {med * 1e3:.1f} ms per f evaluation ({1 / med:.1f} samples/s), {traj.t.size} ticks, every tick checked")
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "baseline"
+        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), args.baseline],
+                       check=True, capture_output=True)
+        try:
+            server = subprocess.Popen([sys.executable, "-c", SERVER], cwd=tree, stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, text=True)
+            assert server.stdout.readline().strip() == "ready"
+            f_new, t_new, f_old, t_old = [], [], [], []
+            parts: dict[str, float] = {}
+            for start in range(0, len(steps), CHUNK):
+                chunk = steps[start:start + CHUNK]
+                path = Path(tmp) / f"chunk{start}.npy"
+                np.save(path, chunk)
+                server.stdin.write(f"{path}\n")
+                server.stdin.flush()
+                answer = json.loads(server.stdout.readline())
+                f_old += answer["f"]
+                t_old += answer["t"]
+                for s in chunk:
+                    t0 = time.perf_counter()
+                    f_new.append(float(evaluate(s[None], timings=parts).f[0]))
+                    t_new.append(time.perf_counter() - t0)
+            server.stdin.close()
+            server.wait()
+        finally:
+            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=False,
+                           capture_output=True)
+
+    f_new, f_old = np.array(f_new), np.array(f_old)
+    med_new, med_old = statistics.median(t_new), statistics.median(t_old)
+    print(f"{len(steps)} steps ({args.uniform} uniform, {len(steps) - args.uniform} near f = 0), every 5 ms tick "
+          f"checked, one core, interleaved chunks of {CHUNK}")
+    print(f"  baseline {args.baseline}: median {med_old * 1e3:6.2f} ms per f, mean {np.mean(t_old) * 1e3:6.2f} ms")
+    print(f"  current:          median {med_new * 1e3:6.2f} ms per f, mean {np.mean(t_new) * 1e3:6.2f} ms"
+          f"  -> {med_old / med_new:.2f}x (median), {np.mean(t_old) / np.mean(t_new):.2f}x (mean)")
     total = sum(parts.values())
-    for k, v in parts.items():
-        print(f"  {k:22s} {100 * v / total:5.1f} %")
-    print(f"collision: bounded search {coll * 1e3:.2f} ms vs brute force {statistics.median(brute) * 1e3:.1f} ms "
-          f"({statistics.median(brute) / coll:.1f}x), same minimum")
+    print("  where the current time goes:")
+    for name, seconds in sorted(parts.items(), key=lambda kv: -kv[1]):
+        print(f"    {name:22s} {100 * seconds / total:5.1f} %  {seconds / len(steps) * 1e3:6.3f} ms")
+    for kind in ("uniform", "frontier"):
+        m = kinds == kind
+        diff = np.abs(f_new[m] - f_old[m])
+        flips = int(np.sum((f_new[m] > 0) != (f_old[m] > 0)))
+        print(f"  same f, {kind:8s}: max |f - f_baseline| {diff.max():.2e}, median {np.median(diff):.1e}, "
+              f"sign flips {flips} of {m.sum()}, median |f| {np.median(np.abs(f_old[m])):.2e}")
 
+    gait, oracle = GaitParams(), OracleParams()
+    some = uniform[: 40 * args.jobs]
     t0 = time.perf_counter()
-    evaluate_parallel(steps, gait, oracle, jobs=1, chunk_size=8)
+    evaluate_parallel(some, gait, oracle, jobs=1, chunk_size=8)
     serial = time.perf_counter() - t0
-    evaluate_parallel(steps[: 2 * args.jobs], gait, oracle, jobs=args.jobs, chunk_size=1)  # start the workers
+    evaluate_parallel(some[: 2 * args.jobs], gait, oracle, jobs=args.jobs, chunk_size=1)  # start the workers
     t0 = time.perf_counter()
-    evaluate_parallel(steps, gait, oracle, jobs=args.jobs, chunk_size=8)
+    evaluate_parallel(some, gait, oracle, jobs=args.jobs, chunk_size=8)
     par = time.perf_counter() - t0
-    print(f"{args.jobs} warm workers: {len(steps) / par:.1f} samples/s vs in-process {len(steps) / serial:.1f} samples/s "
-          f"-> {serial / par:.2f}x on {os.cpu_count()} cores")
+    print(f"{args.jobs} warm workers: {len(some) / par:.1f} samples/s vs in-process {len(some) / serial:.1f} "
+          f"samples/s -> {serial / par:.2f}x on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":

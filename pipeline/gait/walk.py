@@ -19,11 +19,8 @@ its per-tick IK residual says how far the sole misses its target.
 
 from __future__ import annotations
 
-import contextlib
 import functools
-import time
-from dataclasses import dataclass
-from typing import Iterator
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,6 +30,7 @@ from pipeline.gait.preview_control import PreviewGains, preview_control_gains, s
 from pipeline.params import GaitParams
 from pipeline.robot import kinematics
 from pipeline.robot.model import RobotModel, load_robot
+from pipeline.timing import timed
 
 
 @dataclass(frozen=True)
@@ -84,6 +82,8 @@ class StepTrajectory:
     ik_residual: np.ndarray
     ik_iterations: int
     params: GaitParams
+    kinematics: kinematics.BatchKinematics | None = field(default=None, repr=False, compare=False)
+    """Joint placements of ``q`` computed on the way (not stored in files; None: compute them again)."""
 
     @property
     def duration(self) -> float:
@@ -150,28 +150,23 @@ def _com_base_jacobian(robot_name: str) -> np.ndarray:
     return jac
 
 
+def _leg_solver(robot: RobotModel) -> kinematics.LegSolver:
+    """Both-leg IK + CoM of ``robot`` with an upright base at the template quaternion (new buffers each call)."""
+    template = np.zeros(robot.nq)
+    template[3:7] = (0.0, 0.0, 0.0, 1.0)
+    return kinematics.LegSolver(robot.model, robot.left, robot.right, template)
+
+
+def _upright(n: int) -> np.ndarray:
+    """(n, 3, 3) identity rotations: upright waist, flat soles."""
+    return np.ascontiguousarray(np.broadcast_to(np.eye(3), (n, 3, 3)))
+
+
 def _solve_legs(robot: RobotModel, base: np.ndarray, left_sole: np.ndarray, right_sole: np.ndarray):
     """Configurations (n, nq) with an upright base at ``base`` (n, 3) and both soles flat at the targets."""
-    n = base.shape[0]
-    eye = np.broadcast_to(np.eye(3), (n, 3, 3))
-    q = np.empty((n, robot.nq))
-    q[:, :3] = base
-    q[:, 3:7] = (0.0, 0.0, 0.0, 1.0)
-    overreach = np.empty((n, 2))
-    for col, (leg, sole) in enumerate(((robot.left, left_sole), (robot.right, right_sole))):
-        q[:, leg.q_index], overreach[:, col] = kinematics.leg_ik(leg, base, eye, sole, eye)
-    return q, overreach
-
-
-@contextlib.contextmanager
-def _timed(timings: dict[str, float] | None, part: str) -> Iterator[None]:
-    """Add the wall time of the block to ``timings[part]`` (s) when a dict is given."""
-    if timings is None:
-        yield
-        return
-    start = time.perf_counter()
-    yield
-    timings[part] = timings.get(part, 0.0) + time.perf_counter() - start
+    flat = _upright(base.shape[0])
+    sol = _leg_solver(robot).solve(base, flat, left_sole, flat, right_sole, flat)
+    return sol.q, sol.overreach
 
 
 def walk_step(
@@ -200,9 +195,9 @@ def walk_step(
     params = params or GaitParams()
     model = load_robot(robot)
     height = params.com_height if params.com_height is not None else model.com_height
-    with _timed(timings, "plan"):
+    with timed(timings, "plan"):
         plan: StepPlan = plan_step(step_arr, params)
-    with _timed(timings, "preview_control"):
+    with timed(timings, "preview_control"):
         gains = _gains(params.control_period, height, params.preview_q, params.preview_r, params.preview_horizon)
         cart = simulate_preview_control(gains, plan.zmp_ref)
     n = plan.t.size
@@ -217,12 +212,11 @@ def walk_step(
     base = com_plan - model.base_to_com
     iterations = 0
     jac_inv = np.linalg.inv(_com_base_jacobian(robot)) if params.com_tracking == "com" else None
+    solver, flat = _leg_solver(model), _upright(n)
     while True:
-        with _timed(timings, "leg_ik"):
-            q, overreach = _solve_legs(model, base, plan.left_sole, plan.right_sole)
-        with _timed(timings, "kinematics"):
-            kin = kinematics.forward_kinematics(model.model, q)
-            com = kinematics.center_of_mass(model.model, kin)
+        with timed(timings, "leg IK + CoM"):
+            sol = solver.solve(base, flat, plan.left_sole, flat, plan.right_sole, flat)
+        q, overreach, kin, com = sol.q, sol.overreach, sol.kinematics, sol.com
         com_err_vec = com_plan - com
         com_error = np.linalg.norm(com_err_vec, axis=1)
         if jac_inv is None or iterations >= params.ik_max_iterations:
@@ -232,15 +226,13 @@ def walk_step(
         base = base + com_err_vec @ jac_inv.T
         iterations += 1
 
-    with _timed(timings, "residuals"):
+    with timed(timings, "residuals"):
         sole_pos_err = np.empty((n, 2))
         sole_rot_err = np.empty((n, 2))
         reached = []
         for col, (frame, target) in enumerate(((model.left_sole_frame, plan.left_sole), (model.right_sole_frame, plan.right_sole))):
-            rot, pos = kinematics.frame_placement(model.model, kin, frame)
+            pos, sole_pos_err[:, col], sole_rot_err[:, col] = kinematics.frame_errors(model.model, kin, frame, target)
             reached.append(pos)
-            sole_pos_err[:, col] = np.linalg.norm(pos - target, axis=1)
-            sole_rot_err[:, col] = kinematics.rotation_angle(rot)
         residual = np.maximum(sole_pos_err.max(axis=1), sole_rot_err.max(axis=1))
         if params.com_tracking == "com":
             residual = np.maximum(residual, com_error)
@@ -266,4 +258,5 @@ def walk_step(
         ik_residual=residual,
         ik_iterations=iterations,
         params=params,
+        kinematics=kin,
     )

@@ -55,7 +55,8 @@ class CollisionChecker:
         pairs: names of the geometry pairs.
         joints: (p, 2) parent joint of each geometry of each pair.
         rotations: (p, 2, 3, 3), translations: (p, 2, 3): geometry placement in its joint frame.
-        centers: (p, 2, 3) bounding-sphere centres in the joint frames, m; radii: (p, 2), m.
+        centers: (p, 2, 3) bounding-sphere centres in the geometry frames, m; radii: (p, 2), m.
+        hulls, vertices: coal hulls of each pair and their vertices (v, 3) in the geometry frames, m.
     """
 
     pairs: list[tuple[str, str]]
@@ -65,6 +66,7 @@ class CollisionChecker:
     centers: np.ndarray
     radii: np.ndarray
     hulls: list[tuple[coal.ConvexBase, coal.ConvexBase]]
+    vertices: list[tuple[np.ndarray, np.ndarray]]
     meshes: list[tuple[coal.CollisionGeometry, coal.CollisionGeometry]]
 
     def placements(self, kin: BatchKinematics) -> tuple[np.ndarray, np.ndarray]:
@@ -80,37 +82,52 @@ class CollisionChecker:
         tb = coal.Transform3s(rot[tick, pair, 1], pos[tick, pair, 1])
         return float(coal.distance(a, ta, b, tb, request, result))
 
-    def lower_bounds(self, rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    def lower_bounds(self, kin: BatchKinematics) -> np.ndarray:
         """(n, p) bounding-sphere lower bounds of the signed hull distances, m."""
-        return _sphere_bounds(rot, pos, self.centers, self.radii)
+        joint_centers = np.einsum("psab,psb->psa", self.rotations, self.centers) + self.translations
+        return _sphere_bounds(kin.rotation, kin.translation, self.joints, joint_centers, self.radii)
 
-    def relative_motion(self, rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    def pair_frames(self, kin: BatchKinematics, pair: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Placement of geometry b in the frame of geometry a for every tick (rotations (n, 3, 3), positions (n, 3),
+        m), and the cumulated motion bound D(k) (n,), m, of b in that frame since tick 0."""
+        return _pair_frame(kin.rotation, kin.translation, self.joints[pair], self.rotations[pair],
+                           self.translations[pair], self.centers[pair, 1], float(self.radii[pair, 1]))
+
+    def relative_motion(self, kin: BatchKinematics) -> np.ndarray:
         """(n, p) cumulated motion bound D_p(k) of body b in the frame of body a since tick 0, m."""
-        return _relative_motion(rot, pos, self.centers, self.radii)
+        return np.stack([self.pair_frames(kin, i)[2] for i in range(len(self.pairs))], axis=1)
 
     def min_distance(self, kin: BatchKinematics, tolerance: float = 1e-5) -> tuple[float, int, int, int]:
         """Smallest signed hull distance over all ticks and pairs: (distance m, tick, pair, coal calls).
 
         Exact to ``tolerance`` m: no (tick, pair) is closer than the returned distance minus ``tolerance``.
         """
-        rot, pos = self.placements(kin)
-        bounds = self.lower_bounds(rot, pos)
-        motion = self.relative_motion(rot, pos)
+        bounds = self.lower_bounds(kin)
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
+        request.enable_signed_distance = True
+        identity = coal.Transform3s()
         best, best_tick, best_pair, calls = np.inf, -1, -1, 0
         for pair in np.argsort(bounds.min(axis=0), kind="stable"):
             pair = int(pair)
             lb = bounds[:, pair].copy()
-            cum = motion[:, pair]
-            while True:
-                tick = int(np.argmin(lb))
-                if lb[tick] >= best - tolerance:
-                    break
-                d = self.distance_at(rot, pos, tick, pair)
+            tick = int(np.argmin(lb))
+            if lb[tick] >= best - tolerance:
+                continue
+            rel_rot, rel_pos, cum = self.pair_frames(kin, pair)
+            hull_a, hull_b = self.hulls[pair]
+            verts_a, verts_b = self.vertices[pair]
+            while lb[tick] < best - tolerance:
+                result.clear()
+                d = float(coal.distance(hull_a, identity, hull_b, coal.Transform3s(rel_rot[tick], rel_pos[tick]),
+                                        request, result))
                 calls += 1
                 if d < best:
                     best, best_tick, best_pair = d, tick, pair
-                np.maximum(lb, d - np.abs(cum - cum[tick]), out=lb)
-                lb[tick] = np.inf  # known exactly
+                gap = result.getNearestPoint2() - result.getNearestPoint1()
+                norm = float(np.linalg.norm(gap))
+                direction = gap / norm if norm > 1e-9 else np.asarray(result.normal, dtype=np.float64)
+                tick = _tighten(lb, cum, tick, d, best - tolerance, direction, verts_a, verts_b, self.centers[pair, 1],
+                                float(self.radii[pair, 1]), rel_rot, rel_pos, GAP_CONE)
         return best, best_tick, best_pair, calls
 
     def all_distances(self, kin: BatchKinematics, mesh: bool = False) -> np.ndarray:
@@ -132,7 +149,7 @@ def collision_checker(robot_name: str = "talos", pairs: tuple[tuple[str, str], .
     robot = load_robot(robot_name)
     geom_model = robot.collision_model
     pairs = list(pairs) if pairs is not None else default_pairs()
-    hull_of: dict[str, tuple] = {}
+    body: dict[str, dict] = {}
     for name in {n for pair in pairs for n in pair}:
         gid = geom_model.getGeometryId(name)
         if gid >= len(geom_model.geometryObjects):
@@ -142,24 +159,97 @@ def collision_checker(robot_name: str = "talos", pairs: tuple[tuple[str, str], .
         mesh.buildConvexRepresentation(False)
         hull = mesh.convex
         verts = np.array(hull.points()) if hasattr(hull, "points") else np.array([hull.point(i) for i in range(hull.num_points)])
-        # Sphere in the joint frame: the geometry placement maps mesh coordinates to the joint frame.
-        center_local, radius = _bounding_sphere(verts)
-        center = obj.placement.rotation @ center_local + obj.placement.translation
-        hull_of[name] = (obj.parentJoint, obj.placement.rotation.copy(), obj.placement.translation.copy(), center, radius, hull, mesh)
-    table = [[hull_of[a], hull_of[b]] for a, b in pairs]
+        center, radius = _bounding_sphere(verts)  # in the geometry frame, like the hull's vertices
+        body[name] = dict(joint=obj.parentJoint, rotation=obj.placement.rotation.copy(),
+                          translation=obj.placement.translation.copy(), center=center, radius=radius, hull=hull,
+                          mesh=mesh, vertices=np.ascontiguousarray(verts, dtype=np.float64))
+
+    def column(key: str) -> list:
+        return [[body[a][key], body[b][key]] for a, b in pairs]
+
     return CollisionChecker(
         pairs=pairs,
-        joints=np.array([[s[0] for s in row] for row in table], dtype=np.int64),
-        rotations=np.array([[s[1] for s in row] for row in table]),
-        translations=np.array([[s[2] for s in row] for row in table]),
-        centers=np.array([[s[3] for s in row] for row in table]),
-        radii=np.array([[s[4] for s in row] for row in table]),
-        hulls=[(row[0][5], row[1][5]) for row in table],
-        meshes=[(row[0][6], row[1][6]) for row in table],
+        joints=np.array(column("joint"), dtype=np.int64),
+        rotations=np.array(column("rotation")),
+        translations=np.array(column("translation")),
+        centers=np.array(column("center")),
+        radii=np.array(column("radius")),
+        hulls=[tuple(x) for x in column("hull")],
+        vertices=[tuple(x) for x in column("vertices")],
+        meshes=[tuple(x) for x in column("mesh")],
     )
 
 
 # Compiled kernels: small 3x3 algebra over (ticks x pairs); einsum on these shapes costs milliseconds.
+
+
+GAP_CONE = 0.1
+"""Directions within this distance (unit vectors, ~rad) of the one of an exact evaluation reuse its support."""
+
+
+@numba.njit(cache=True)
+def _tighten(lb, cum, tick, distance, threshold, u, verts_a, verts_b, center_b, radius_b, rel_rot, rel_pos,
+             cone):  # pragma: no cover - compiled
+    """Raise the lower bounds ``lb`` (n,) of one pair's distance after its exact ``distance`` at ``tick``; mark
+    ``tick`` known (inf); return the tick of the smallest bound.
+
+    Two bounds, both valid for signed distances of convex sets:
+
+    * motion: ``distance - |cum[k] - cum[tick]|``;
+    * gap along a fixed unit direction ``u`` (frame of a): min over b's vertices of u . y minus max over a's
+      vertices of u . x. A signed distance is the largest such gap over all directions, so any one is a lower
+      bound, and ``u`` from the closest points at ``tick`` makes it tight while the pair moves little. It is
+      computed where the motion bound leaves ``lb[k]`` below ``threshold`` and u seen from b, w_k = R_k^T u, is
+      within ``cone`` of w_tick. Then only the vertices y with w_tick . y <= min + 2 cone radius_b can be the
+      minimiser (``radius_b``: sphere of b's vertices around ``center_b``), so only those are scanned.
+    """
+    support_a = -np.inf
+    for v in range(verts_a.shape[0]):
+        s = u[0] * verts_a[v, 0] + u[1] * verts_a[v, 1] + u[2] * verts_a[v, 2]
+        if s > support_a:
+            support_a = s
+    we = np.empty(3)
+    for c in range(3):
+        we[c] = rel_rot[tick, 0, c] * u[0] + rel_rot[tick, 1, c] * u[1] + rel_rot[tick, 2, c] * u[2]
+    nv = verts_b.shape[0]
+    proj = np.empty(nv)
+    low_e = np.inf
+    for v in range(nv):
+        proj[v] = we[0] * verts_b[v, 0] + we[1] * verts_b[v, 1] + we[2] * verts_b[v, 2]
+        if proj[v] < low_e:
+            low_e = proj[v]
+    keep = np.empty(nv, dtype=np.int64)
+    m = 0
+    for v in range(nv):
+        if proj[v] <= low_e + 2.0 * cone * radius_b:
+            keep[m] = v
+            m += 1
+    best_k, best_v = 0, np.inf
+    for k in range(lb.size):
+        bound = distance - abs(cum[k] - cum[tick])
+        if bound > lb[k]:
+            lb[k] = bound
+        if k == tick:
+            lb[k] = np.inf
+        elif lb[k] < threshold:
+            w0 = rel_rot[k, 0, 0] * u[0] + rel_rot[k, 1, 0] * u[1] + rel_rot[k, 2, 0] * u[2]
+            w1 = rel_rot[k, 0, 1] * u[0] + rel_rot[k, 1, 1] * u[1] + rel_rot[k, 2, 1] * u[2]
+            w2 = rel_rot[k, 0, 2] * u[0] + rel_rot[k, 1, 2] * u[1] + rel_rot[k, 2, 2] * u[2]
+            if (w0 - we[0]) ** 2 + (w1 - we[1]) ** 2 + (w2 - we[2]) ** 2 <= cone * cone:
+                low = np.inf
+                for i in range(m):
+                    v = keep[i]
+                    s = w0 * (verts_b[v, 0] - center_b[0]) + w1 * (verts_b[v, 1] - center_b[1]) \
+                        + w2 * (verts_b[v, 2] - center_b[2])
+                    if s < low:
+                        low = s
+                low += w0 * center_b[0] + w1 * center_b[1] + w2 * center_b[2]
+                gap = low + u[0] * rel_pos[k, 0] + u[1] * rel_pos[k, 1] + u[2] * rel_pos[k, 2] - support_a
+                if gap > lb[k]:
+                    lb[k] = gap
+        if lb[k] < best_v:
+            best_k, best_v = k, lb[k]
+    return best_k
 
 
 @numba.njit(cache=True)
@@ -184,53 +274,89 @@ def _placements(joint_rot, joint_pos, joints, geom_rot, geom_pos):  # pragma: no
 
 
 @numba.njit(cache=True)
-def _sphere_bounds(rot, pos, centers, radii):  # pragma: no cover - compiled
-    n, p = rot.shape[0], rot.shape[1]
+def _geometry_placement(joint_rot, joint_pos, k, joint, geom_rot, geom_pos, rot, pos):  # pragma: no cover
+    """World placement (rot (3, 3), pos (3,)) at tick k of a geometry on ``joint`` placed at (geom_rot, geom_pos)."""
+    for a in range(3):
+        v = joint_pos[k, joint, a]
+        for b in range(3):
+            v += joint_rot[k, joint, a, b] * geom_pos[b]
+            r = 0.0
+            for c in range(3):
+                r += joint_rot[k, joint, a, c] * geom_rot[c, b]
+            rot[a, b] = r
+        pos[a] = v
+
+
+@numba.njit(cache=True)
+def _sphere_bounds(joint_rot, joint_pos, joints, joint_centers, radii):  # pragma: no cover - compiled
+    """(n, p) |c_a - c_b| - r_a - r_b, the bounding-sphere centres (given in their joint frames) in the world."""
+    n, p = joint_rot.shape[0], joints.shape[0]
     out = np.empty((n, p))
     for k in range(n):
         for i in range(p):
+            ja, jb = joints[i, 0], joints[i, 1]
             sq = 0.0
             for a in range(3):
-                ca = pos[k, i, 0, a]
-                cb = pos[k, i, 1, a]
+                ca = joint_pos[k, ja, a]
+                cb = joint_pos[k, jb, a]
                 for b in range(3):
-                    ca += rot[k, i, 0, a, b] * centers[i, 0, b]
-                    cb += rot[k, i, 1, a, b] * centers[i, 1, b]
+                    ca += joint_rot[k, ja, a, b] * joint_centers[i, 0, b]
+                    cb += joint_rot[k, jb, a, b] * joint_centers[i, 1, b]
                 sq += (ca - cb) ** 2
             out[k, i] = np.sqrt(sq) - radii[i, 0] - radii[i, 1]
     return out
 
 
 @numba.njit(cache=True)
-def _relative_motion(rot, pos, centers, radii):  # pragma: no cover - compiled
-    n, p = rot.shape[0], rot.shape[1]
-    out = np.zeros((n, p))
-    rel = np.empty((n, 3, 3))
-    ctr = np.empty((n, 3))
-    for i in range(p):
-        for k in range(n):
-            # rel = R_a^T R_b ; ctr = R_a^T (p_b - p_a) + rel c_b
-            for a in range(3):
-                for b in range(3):
-                    v = 0.0
-                    for c in range(3):
-                        v += rot[k, i, 0, c, a] * rot[k, i, 1, c, b]
-                    rel[k, a, b] = v
-            for a in range(3):
-                v = 0.0
-                for c in range(3):
-                    v += rot[k, i, 0, c, a] * (pos[k, i, 1, c] - pos[k, i, 0, c])
-                for b in range(3):
-                    v += rel[k, a, b] * centers[i, 1, b]
-                ctr[k, a] = v
-        for k in range(1, n):
+def _pair_frame(joint_rot, joint_pos, joints, geom_rot, geom_pos, center_b, radius_b):  # pragma: no cover
+    """Placement of geometry b in the frame of geometry a at every tick (rel_rot (n, 3, 3), rel_pos (n, 3)), and
+    the cumulated motion bound (n,), m: the centre's displacement plus the rotation angle times b's radius.
+
+    With G the geometry placements in their joints: rel = G_a^-1 (J_a^-1 J_b) G_b."""
+    n = joint_rot.shape[0]
+    ja, jb = joints[0], joints[1]
+    ga_rot, gb_rot, ga_pos, gb_pos = geom_rot[0], geom_rot[1], geom_pos[0], geom_pos[1]
+    rel_rot = np.empty((n, 3, 3))
+    rel_pos = np.empty((n, 3))
+    motion = np.zeros(n)
+    jr = np.empty((3, 3))
+    jp = np.empty(3)
+    tmp = np.empty((3, 3))
+    prev = np.empty(3)
+    ctr = np.empty(3)
+    for k in range(n):
+        # joint b in joint a: jr = Ja^T Jb, jp = Ja^T (pb - pa)
+        for a in range(3):
+            for b in range(3):
+                jr[a, b] = joint_rot[k, ja, 0, a] * joint_rot[k, jb, 0, b] + joint_rot[k, ja, 1, a] \
+                    * joint_rot[k, jb, 1, b] + joint_rot[k, ja, 2, a] * joint_rot[k, jb, 2, b]
+            jp[a] = joint_rot[k, ja, 0, a] * (joint_pos[k, jb, 0] - joint_pos[k, ja, 0]) \
+                + joint_rot[k, ja, 1, a] * (joint_pos[k, jb, 1] - joint_pos[k, ja, 1]) \
+                + joint_rot[k, ja, 2, a] * (joint_pos[k, jb, 2] - joint_pos[k, ja, 2])
+        # geometry b in geometry a: Ga^T (jr Gb), Ga^T (jr gb + jp - ga)
+        for a in range(3):
+            v = jp[a] - ga_pos[a]
+            for b in range(3):
+                tmp[a, b] = jr[a, 0] * gb_rot[0, b] + jr[a, 1] * gb_rot[1, b] + jr[a, 2] * gb_rot[2, b]
+                v += jr[a, b] * gb_pos[b]
+            jp[a] = v
+        for a in range(3):
+            for b in range(3):
+                rel_rot[k, a, b] = ga_rot[0, a] * tmp[0, b] + ga_rot[1, a] * tmp[1, b] + ga_rot[2, a] * tmp[2, b]
+            rel_pos[k, a] = ga_rot[0, a] * jp[0] + ga_rot[1, a] * jp[1] + ga_rot[2, a] * jp[2]
+        for a in range(3):
+            ctr[a] = rel_pos[k, a] + rel_rot[k, a, 0] * center_b[0] + rel_rot[k, a, 1] * center_b[1] \
+                + rel_rot[k, a, 2] * center_b[2]
+        if k > 0:
             d = 0.0
             tr = 0.0
             for a in range(3):
-                d += (ctr[k, a] - ctr[k - 1, a]) ** 2
+                d += (ctr[a] - prev[a]) ** 2
                 for c in range(3):
-                    tr += rel[k - 1, c, a] * rel[k, c, a]
+                    tr += rel_rot[k - 1, c, a] * rel_rot[k, c, a]
             cos = min(1.0, max(-1.0, 0.5 * (tr - 1.0)))
             # arccos is inaccurate near 0 by ~1e-8 rad: add that, both terms must be upper bounds.
-            out[k, i] = out[k - 1, i] + np.sqrt(d) + (np.arccos(cos) + 1e-8) * radii[i, 1]
-    return out
+            motion[k] = motion[k - 1] + np.sqrt(d) + (np.arccos(cos) + 1e-8) * radius_b
+        for a in range(3):
+            prev[a] = ctr[a]
+    return rel_rot, rel_pos, motion

@@ -7,41 +7,209 @@ world origin, its moment gives the centre of pressure on the ground plane z = 0 
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pinocchio as pin
-import scipy.spatial
 
-from pipeline.robot.kinematics import quat_to_rot
+from pipeline.robot.kinematics import chain_arrays, inertia_arrays, quat_to_rot
 
 
 def finite_difference_derivatives(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Velocities v (n, nv) and accelerations a (n, nv) of a free-flyer trajectory q (n, nq) sampled every dt s.
 
-    Second-order central differences (one-sided at the ends), in Pinocchio's convention: the free-flyer's linear
-    and angular velocities are expressed in the base frame. Joint velocities in rad/s, accelerations in rad/s^2.
+    Central differences inside, one-sided at the ends (``numpy.gradient``'s rule), in Pinocchio's convention: the
+    free-flyer's linear and angular velocities are expressed in the base frame (omega = vee(R^T dR/dt)). Joint
+    velocities in rad/s, accelerations in rad/s^2. Needs n >= 2.
     """
-    n = q.shape[0]
-    nv = q.shape[1] - 1
+    q = np.ascontiguousarray(np.atleast_2d(q), dtype=np.float64)
+    if q.shape[0] < 2:
+        raise ValueError("finite_difference_derivatives: need at least 2 configurations")
+    return _finite_differences(q, quat_to_rot(q[:, 3:7]), float(dt))
+
+
+@numba.njit(cache=True)
+def _gradient(f, dt):  # pragma: no cover - compiled
+    """numpy.gradient(f, dt, axis=0) for (n, m) samples: central inside, one-sided at the ends."""
+    n = f.shape[0]
+    out = np.empty_like(f)
+    out[0] = (f[1] - f[0]) / dt
+    out[n - 1] = (f[n - 1] - f[n - 2]) / dt
+    for k in range(1, n - 1):
+        out[k] = (f[k + 1] - f[k - 1]) / (2.0 * dt)
+    return out
+
+
+@numba.njit(cache=True)
+def _finite_differences(q, rot, dt):  # pragma: no cover - compiled
+    n, nv = q.shape[0], q.shape[1] - 1
     v = np.empty((n, nv))
-    rot = quat_to_rot(q[:, 3:7])
-    lin_world = np.gradient(q[:, :3], dt, axis=0)
-    v[:, :3] = np.einsum("nba,nb->na", rot, lin_world)
-    # omega_body = vee(R^T R_dot).
-    rdot = np.gradient(rot, dt, axis=0)
-    skew = np.einsum("nba,nbc->nac", rot, rdot)
-    v[:, 3:6] = 0.5 * np.stack([skew[:, 2, 1] - skew[:, 1, 2], skew[:, 0, 2] - skew[:, 2, 0], skew[:, 1, 0] - skew[:, 0, 1]], 1)
-    v[:, 6:] = np.gradient(q[:, 7:], dt, axis=0)
-    a = np.gradient(v, dt, axis=0)
-    return v, a
+    lin_world = _gradient(q[:, :3].copy(), dt)
+    rdot = _gradient(rot.reshape(n, 9), dt).reshape(n, 3, 3)
+    skew = np.empty((3, 3))
+    for k in range(n):
+        for a in range(3):
+            s = 0.0
+            for b in range(3):
+                s += rot[k, b, a] * lin_world[k, b]
+            v[k, a] = s
+            for c in range(3):
+                s = 0.0
+                for b in range(3):
+                    s += rot[k, b, a] * rdot[k, b, c]
+                skew[a, c] = s
+        v[k, 3] = 0.5 * (skew[2, 1] - skew[1, 2])
+        v[k, 4] = 0.5 * (skew[0, 2] - skew[2, 0])
+        v[k, 5] = 0.5 * (skew[1, 0] - skew[0, 1])
+    v[:, 6:] = _gradient(q[:, 7:].copy(), dt)
+    return v, _gradient(v, dt)
 
 
 def base_wrenches(model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """(n, 6) RNEA free-flyer wrench (force N, moment N m) in the base frame at the base origin, per tick."""
-    data = model.createData()
-    out = np.empty((q.shape[0], 6))
-    rnea = pin.rnea
-    for k in range(q.shape[0]):
-        out[k] = rnea(model, data, q[k], v[k], a[k])[:6]
+    """(n, 6) RNEA free-flyer wrench (force N, moment N m) in the base frame at the base origin, per tick.
+
+    The recursive Newton-Euler algorithm of a free-flyer + revolute tree, compiled over all ticks: equal to
+    ``pinocchio.rnea(model, data, q[k], v[k], a[k])[:6]`` to rounding (tests/oracle/test_dynamics.py).
+    """
+    q = np.ascontiguousarray(np.atleast_2d(q), dtype=np.float64)
+    v = np.ascontiguousarray(np.atleast_2d(v), dtype=np.float64)
+    a = np.ascontiguousarray(np.atleast_2d(a), dtype=np.float64)
+    kinds, parents, idx_q, idx_v, place_rot, place_pos = chain_arrays(model)
+    mass, lever, inertia = inertia_arrays(model)
+    return _rnea_base_wrench(q, v, a, kinds, parents, idx_q, idx_v, place_rot, place_pos, mass, lever, inertia,
+                             -np.asarray(model.gravity.linear, dtype=np.float64))
+
+
+@numba.njit(cache=True)
+def _rnea_base_wrench(q, v, a, kinds, parents, idx_q, idx_v, place_rot, place_pos, mass, lever, inertia,
+                      gravity_acc):  # pragma: no cover - compiled
+    """Featherstone's RNEA in Pinocchio's conventions: motions (linear, angular) in each joint's frame."""
+    n, nj = q.shape[0], kinds.size
+    out = np.empty((n, 6))
+    rot = np.empty((nj, 3, 3))  # parent <- joint rotation
+    pos = np.empty((nj, 3))  # joint origin in the parent frame
+    vel = np.zeros((nj, 6))
+    acc = np.zeros((nj, 6))
+    force = np.zeros((nj, 6))
+    local = np.empty((3, 3))
+    for k in range(n):
+        acc[0, 0], acc[0, 1], acc[0, 2] = gravity_acc[0], gravity_acc[1], gravity_acc[2]
+        for j in range(1, nj):
+            p = parents[j]
+            iq, iv, kind = idx_q[j], idx_v[j], kinds[j]
+            if kind == 1:
+                x, y, z, w = q[k, iq + 3], q[k, iq + 4], q[k, iq + 5], q[k, iq + 6]
+                local[0, 0] = 1 - 2 * (y * y + z * z)
+                local[0, 1] = 2 * (x * y - z * w)
+                local[0, 2] = 2 * (x * z + y * w)
+                local[1, 0] = 2 * (x * y + z * w)
+                local[1, 1] = 1 - 2 * (x * x + z * z)
+                local[1, 2] = 2 * (y * z - x * w)
+                local[2, 0] = 2 * (x * z - y * w)
+                local[2, 1] = 2 * (y * z + x * w)
+                local[2, 2] = 1 - 2 * (x * x + y * y)
+            else:
+                c, s = np.cos(q[k, iq]), np.sin(q[k, iq])
+                for r in range(3):
+                    for col in range(3):
+                        local[r, col] = 0.0
+                if kind == 2:
+                    local[0, 0] = 1.0
+                    local[1, 1], local[1, 2], local[2, 1], local[2, 2] = c, -s, s, c
+                elif kind == 3:
+                    local[1, 1] = 1.0
+                    local[0, 0], local[0, 2], local[2, 0], local[2, 2] = c, s, -s, c
+                else:
+                    local[2, 2] = 1.0
+                    local[0, 0], local[0, 1], local[1, 0], local[1, 1] = c, -s, s, c
+            for r in range(3):
+                pos[j, r] = place_pos[j, r]
+                for col in range(3):
+                    rot[j, r, col] = place_rot[j, r, 0] * local[0, col] + place_rot[j, r, 1] * local[1, col] \
+                        + place_rot[j, r, 2] * local[2, col]
+            if kind == 1:
+                for r in range(3):
+                    pos[j, r] += place_rot[j, r, 0] * q[k, iq] + place_rot[j, r, 1] * q[k, iq + 1] \
+                        + place_rot[j, r, 2] * q[k, iq + 2]
+            px, py, pz = pos[j, 0], pos[j, 1], pos[j, 2]
+            # X^-1 (l, w) = (R^T (l - p x w), R^T w), for the parent's velocity and acceleration.
+            for src in (vel, acc):
+                wx, wy, wz = src[p, 3], src[p, 4], src[p, 5]
+                lx = src[p, 0] - (py * wz - pz * wy)
+                ly = src[p, 1] - (pz * wx - px * wz)
+                lz = src[p, 2] - (px * wy - py * wx)
+                for r in range(3):
+                    src[j, r] = rot[j, 0, r] * lx + rot[j, 1, r] * ly + rot[j, 2, r] * lz
+                    src[j, 3 + r] = rot[j, 0, r] * wx + rot[j, 1, r] * wy + rot[j, 2, r] * wz
+            if kind == 1:
+                for r in range(6):
+                    vel[j, r] = v[k, iv + r]  # the free flyer's velocity is given in its own frame
+                    acc[j, r] += a[k, iv + r]
+            else:
+                axis = kind - 2
+                qd = v[k, iv]
+                vel[j, 3 + axis] += qd
+                # bias v_j x (0, e qd) = (v_lin x e qd, w x e qd); e x-, y- or z-axis
+                for part in range(2):
+                    o = 3 * part
+                    ux, uy, uz = vel[j, o], vel[j, o + 1], vel[j, o + 2]
+                    if axis == 0:
+                        acc[j, o + 1] += uz * qd
+                        acc[j, o + 2] -= uy * qd
+                    elif axis == 1:
+                        acc[j, o] -= uz * qd
+                        acc[j, o + 2] += ux * qd
+                    else:
+                        acc[j, o] += uy * qd
+                        acc[j, o + 1] -= ux * qd
+                acc[j, 3 + axis] += a[k, iv]
+            # f_j = I a_j + v_j x* (I v_j), with I (l, w) = (m (l - c x w), I_c w + c x m (l - c x w)).
+            m = mass[j]
+            cx, cy, cz = lever[j, 0], lever[j, 1], lever[j, 2]
+            for part in range(2):
+                src = vel if part == 0 else acc
+                lx, ly, lz, wx, wy, wz = src[j, 0], src[j, 1], src[j, 2], src[j, 3], src[j, 4], src[j, 5]
+                hx = m * (lx - (cy * wz - cz * wy))
+                hy = m * (ly - (cz * wx - cx * wz))
+                hz = m * (lz - (cx * wy - cy * wx))
+                ax_ = inertia[j, 0, 0] * wx + inertia[j, 0, 1] * wy + inertia[j, 0, 2] * wz + (cy * hz - cz * hy)
+                ay_ = inertia[j, 1, 0] * wx + inertia[j, 1, 1] * wy + inertia[j, 1, 2] * wz + (cz * hx - cx * hz)
+                az_ = inertia[j, 2, 0] * wx + inertia[j, 2, 1] * wy + inertia[j, 2, 2] * wz + (cx * hy - cy * hx)
+                if part == 0:
+                    # v x* h = (w x h_lin, w x h_ang + l x h_lin)
+                    force[j, 0] = wy * hz - wz * hy
+                    force[j, 1] = wz * hx - wx * hz
+                    force[j, 2] = wx * hy - wy * hx
+                    force[j, 3] = wy * az_ - wz * ay_ + (ly * hz - lz * hy)
+                    force[j, 4] = wz * ax_ - wx * az_ + (lz * hx - lx * hz)
+                    force[j, 5] = wx * ay_ - wy * ax_ + (lx * hy - ly * hx)
+                else:
+                    force[j, 0] += hx
+                    force[j, 1] += hy
+                    force[j, 2] += hz
+                    force[j, 3] += ax_
+                    force[j, 4] += ay_
+                    force[j, 5] += az_
+        # Backward pass: f_p += X f_j = (R f, R n + p x R f).
+        for j in range(nj - 1, 0, -1):
+            p = parents[j]
+            if p == 0:
+                continue
+            fx = rot[j, 0, 0] * force[j, 0] + rot[j, 0, 1] * force[j, 1] + rot[j, 0, 2] * force[j, 2]
+            fy = rot[j, 1, 0] * force[j, 0] + rot[j, 1, 1] * force[j, 1] + rot[j, 1, 2] * force[j, 2]
+            fz = rot[j, 2, 0] * force[j, 0] + rot[j, 2, 1] * force[j, 1] + rot[j, 2, 2] * force[j, 2]
+            nx = rot[j, 0, 0] * force[j, 3] + rot[j, 0, 1] * force[j, 4] + rot[j, 0, 2] * force[j, 5]
+            ny = rot[j, 1, 0] * force[j, 3] + rot[j, 1, 1] * force[j, 4] + rot[j, 1, 2] * force[j, 5]
+            nz = rot[j, 2, 0] * force[j, 3] + rot[j, 2, 1] * force[j, 4] + rot[j, 2, 2] * force[j, 5]
+            px, py, pz = pos[j, 0], pos[j, 1], pos[j, 2]
+            force[p, 0] += fx
+            force[p, 1] += fy
+            force[p, 2] += fz
+            force[p, 3] += nx + (py * fz - pz * fy)
+            force[p, 4] += ny + (pz * fx - px * fz)
+            force[p, 5] += nz + (px * fy - py * fx)
+        for j in range(1, nj):
+            if kinds[j] == 1:
+                out[k] = force[j]
     return out
 
 
@@ -51,15 +219,34 @@ def multibody_zmp(model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.ndarray)
     Where the vertical force is not positive (the robot would have to be pulled down) the ZMP is undefined
     and returned as NaN.
     """
-    wrench = base_wrenches(model, q, v, a)
-    rot = quat_to_rot(q[:, 3:7])
-    force = np.einsum("nab,nb->na", rot, wrench[:, :3])
-    moment = np.einsum("nab,nb->na", rot, wrench[:, 3:]) + np.cross(q[:, :3], force)
-    fz = force[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        zmp = np.stack([-moment[:, 1] / fz, moment[:, 0] / fz], axis=1)
-    zmp[fz <= 0] = np.nan
-    return zmp, fz
+    q = np.ascontiguousarray(np.atleast_2d(q), dtype=np.float64)
+    return _zmp_of_wrenches(q, quat_to_rot(q[:, 3:7]), base_wrenches(model, q, v, a))
+
+
+@numba.njit(cache=True)
+def _zmp_of_wrenches(q, rot, wrench):  # pragma: no cover - compiled
+    """Base-frame wrenches at the base origin moved to the world origin: force f = R f_b, moment
+    n = R n_b + p x f; the centre of pressure on z = 0 is (-n_y / f_z, n_x / f_z)."""
+    n = q.shape[0]
+    zmp = np.empty((n, 2))
+    fz_out = np.empty(n)
+    for k in range(n):
+        f = np.zeros(3)
+        m = np.zeros(3)
+        for a in range(3):
+            for b in range(3):
+                f[a] += rot[k, a, b] * wrench[k, b]
+                m[a] += rot[k, a, b] * wrench[k, 3 + b]
+        px, py, pz = q[k, 0], q[k, 1], q[k, 2]
+        mx = m[0] + (py * f[2] - pz * f[1])
+        my = m[1] + (pz * f[0] - px * f[2])
+        fz_out[k] = f[2]
+        if f[2] > 0:
+            zmp[k, 0] = -my / f[2]
+            zmp[k, 1] = mx / f[2]
+        else:
+            zmp[k, 0] = zmp[k, 1] = np.nan
+    return zmp, fz_out
 
 
 def sole_corners(center: np.ndarray, sole_x: tuple[float, float], sole_y: tuple[float, float]) -> np.ndarray:
@@ -70,8 +257,22 @@ def sole_corners(center: np.ndarray, sole_x: tuple[float, float], sole_y: tuple[
 
 def convex_polygon(points: np.ndarray) -> np.ndarray:
     """(m, 2) counter-clockwise convex hull of ``points`` (k, 2)."""
-    hull = scipy.spatial.ConvexHull(points)
-    return points[hull.vertices]  # qhull gives 2-D hull vertices counter-clockwise
+    pts = sorted(map(tuple, np.asarray(points, dtype=np.float64)))  # Andrew's monotone chain: a few points here
+
+    def half(seq):
+        chain: list = []
+        for pt in seq:
+            while len(chain) >= 2 and ((chain[-1][0] - chain[-2][0]) * (pt[1] - chain[-2][1])
+                                       - (chain[-1][1] - chain[-2][1]) * (pt[0] - chain[-2][0])) <= 0.0:
+                chain.pop()
+            chain.append(pt)
+        return chain
+
+    lower, upper = half(pts), half(reversed(pts))
+    hull = np.array(lower[:-1] + upper[:-1])
+    if hull.shape[0] < 3:
+        raise ValueError("convex_polygon: the points span no area")
+    return hull
 
 
 def signed_distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
@@ -79,15 +280,32 @@ def signed_distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.nd
 
     NaN points give NaN.
     """
-    a = polygon
-    b = np.roll(polygon, -1, axis=0)
-    edge = b - a  # (m, 2)
-    rel = points[:, None, :] - a[None]  # (n, m, 2)
-    t = np.clip(np.einsum("nmk,mk->nm", rel, edge) / np.einsum("mk,mk->m", edge, edge), 0.0, 1.0)
-    closest = a[None] + t[..., None] * edge[None]
-    dist = np.linalg.norm(points[:, None, :] - closest, axis=-1).min(axis=1)
-    cross = edge[None, :, 0] * rel[..., 1] - edge[None, :, 1] * rel[..., 0]
-    inside = np.all(cross >= 0.0, axis=1)
-    out = np.where(inside, dist, -dist)
-    out[np.isnan(points).any(axis=1)] = np.nan
+    return _signed_distance_to_polygon(np.ascontiguousarray(points, dtype=np.float64),
+                                       np.ascontiguousarray(polygon, dtype=np.float64))
+
+
+@numba.njit(cache=True)
+def _signed_distance_to_polygon(points, polygon):  # pragma: no cover - compiled
+    n, m = points.shape[0], polygon.shape[0]
+    out = np.empty(n)
+    for k in range(n):
+        px, py = points[k, 0], points[k, 1]
+        if np.isnan(px) or np.isnan(py):
+            out[k] = np.nan
+            continue
+        best = np.inf
+        inside = True
+        for i in range(m):
+            ax, ay = polygon[i, 0], polygon[i, 1]
+            j = i + 1 if i + 1 < m else 0
+            ex, ey = polygon[j, 0] - ax, polygon[j, 1] - ay
+            rx, ry = px - ax, py - ay
+            s = min(max((rx * ex + ry * ey) / (ex * ex + ey * ey), 0.0), 1.0)
+            dx, dy = rx - s * ex, ry - s * ey
+            d = np.sqrt(dx * dx + dy * dy)
+            if d < best:
+                best = d
+            if ex * ry - ey * rx < 0.0:
+                inside = False
+        out[k] = best if inside else -best
     return out

@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from pipeline import validation
@@ -31,6 +32,7 @@ from pipeline.oracle.collision import collision_checker
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams
 from pipeline.robot import kinematics
 from pipeline.robot.model import RobotModel, load_robot
+from pipeline.timing import timed
 
 log = logging.getLogger(__name__)
 
@@ -125,46 +127,68 @@ def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: Oracle
 
 def reach_margin(traj: StepTrajectory, robot: RobotModel) -> np.ndarray:
     """(n,) m by which both hip-ankle distances asked of the IK stay inside [|thigh - shank|, thigh + shank]."""
-    base_rot = kinematics.quat_to_rot(traj.q[:, 3:7])
+    q = np.ascontiguousarray(traj.q)
+    base_rot = kinematics.quat_to_rot(q[:, 3:7])
     out = np.full(traj.t.size, np.inf)
     for leg, sole in ((robot.left, traj.left_sole_planned), (robot.right, traj.right_sole_planned)):
-        hip = traj.q[:, :3] + base_rot @ leg.hip
-        ankle = sole + np.array([0.0, 0.0, leg.ankle_to_sole])  # soles are flat
-        dist = np.linalg.norm(hip - ankle, axis=1)
-        margin = np.minimum(leg.thigh + leg.shank - dist, dist - abs(leg.thigh - leg.shank))
-        out = np.minimum(out, margin)
+        _reach_margin(q, base_rot, np.ascontiguousarray(sole, dtype=np.float64), np.asarray(leg.hip, np.float64),
+                      float(leg.ankle_to_sole), float(leg.thigh), float(leg.shank), out)
     return out
 
 
-def evaluate_trajectory(traj: StepTrajectory, oracle: OracleParams, robot_name: str = "talos") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Raw worst margins (7,), their ticks (7,) and the normalised terms (7,) of one walked step."""
+@numba.njit(cache=True)
+def _reach_margin(q, base_rot, sole, hip_offset, ankle_to_sole, thigh, shank, out):  # pragma: no cover - compiled
+    """out = min(out, reach margin of one leg): hip = p_base + R_base hip_offset, ankle = sole + (0, 0, offset)
+    (flat soles)."""
+    for k in range(q.shape[0]):
+        sq = 0.0
+        for a in range(3):
+            hip = q[k, a] + base_rot[k, a, 0] * hip_offset[0] + base_rot[k, a, 1] * hip_offset[1] \
+                + base_rot[k, a, 2] * hip_offset[2]
+            ankle = sole[k, a] + (ankle_to_sole if a == 2 else 0.0)
+            sq += (hip - ankle) ** 2
+        dist = np.sqrt(sq)
+        margin = min(thigh + shank - dist, dist - abs(thigh - shank))
+        if margin < out[k]:
+            out[k] = margin
+
+
+def evaluate_trajectory(traj: StepTrajectory, oracle: OracleParams, robot_name: str = "talos",
+                        timings: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Raw worst margins (7,), their ticks (7,) and the normalised terms (7,) of one walked step.
+
+    ``timings``: if a dict is given, wall time per part is added to it, s (``benchmarks/bench_f.py``).
+    """
     robot = load_robot(robot_name)
     model = robot.model
     dt = traj.params.control_period
     margins = np.empty(len(TERM_NAMES))
     ticks = np.full(len(TERM_NAMES), NO_TICK, dtype=np.int64)
 
-    legs = traj.q[:, 7:]
-    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
-    margins[0], ticks[0] = _worst(np.minimum(legs - lo, hi - legs).min(axis=1))
+    with timed(timings, "joint limits"):
+        legs = traj.q[:, 7:]
+        lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+        margins[0], ticks[0] = _worst(np.minimum(legs - lo, hi - legs).min(axis=1))
+        v, a = dynamics.finite_difference_derivatives(traj.q, dt)
+        margins[1], ticks[1] = _worst((model.velocityLimit[6:] - np.abs(v[:, 6:])).min(axis=1))
 
-    v, a = dynamics.finite_difference_derivatives(traj.q, dt)
-    margins[1], ticks[1] = _worst((model.velocityLimit[6:] - np.abs(v[:, 6:])).min(axis=1))
+    with timed(timings, "collision"):
+        kin = traj.kinematics if traj.kinematics is not None else kinematics.forward_kinematics(model, traj.q)
+        distance, tick, _, _ = collision_checker(robot_name).min_distance(kin, oracle.collision_tolerance)
+        margins[2], ticks[2] = distance, tick
 
-    kin = kinematics.forward_kinematics(model, traj.q)
-    distance, tick, _, _ = collision_checker(robot_name).min_distance(kin, oracle.collision_tolerance)
-    margins[2], ticks[2] = distance, tick
+    with timed(timings, "multi-body ZMP"):
+        zmp, _ = dynamics.multibody_zmp(model, traj.q, v, a)
+        margins[3], ticks[3] = _worst(support_polygon_margin(traj, zmp, oracle))
+        deviation = np.linalg.norm(zmp - traj.zmp_ref, axis=1)
+        deviation = np.where(np.isnan(deviation), np.inf, deviation)
+        worst_dev = int(np.argmax(deviation))
+        margins[4], ticks[4] = oracle.zmp_max_deviation - deviation[worst_dev], worst_dev
+        margins[5] = oracle.zmp_rms_deviation - float(np.sqrt(np.mean(deviation**2)))
 
-    zmp, _ = dynamics.multibody_zmp(model, traj.q, v, a)
-    margins[3], ticks[3] = _worst(support_polygon_margin(traj, zmp, oracle))
-    deviation = np.linalg.norm(zmp - traj.zmp_ref, axis=1)
-    deviation = np.where(np.isnan(deviation), np.inf, deviation)
-    worst_dev = int(np.argmax(deviation))
-    margins[4], ticks[4] = oracle.zmp_max_deviation - deviation[worst_dev], worst_dev
-    margins[5] = oracle.zmp_rms_deviation - float(np.sqrt(np.mean(deviation**2)))
-
-    reach = reach_margin(traj, robot)
-    margins[6], ticks[6] = _worst(reach)
+    with timed(timings, "reach"):
+        reach = reach_margin(traj, robot)
+        margins[6], ticks[6] = _worst(reach)
     if not traj.ik_converged:
         residual_tick = int(np.argmax(traj.ik_residual))
         if -traj.max_ik_residual < margins[6]:
@@ -181,11 +205,13 @@ def evaluate(
     gait: GaitParams | None = None,
     oracle: OracleParams | None = None,
     robot: str = "talos",
+    timings: dict[str, float] | None = None,
 ) -> FeasibilityBatch:
     """Evaluate f for steps (n, 4) = (x_s, y_s, x_e, y_e), m, in the support-sole frame.
 
     An exception inside one evaluation (IK, NaN, coal) does not propagate: that step gets status 1, f = -1 and
-    the message, and is logged. Bad input (wrong shape, non-finite) raises ``ValueError``.
+    the message, and is logged. Bad input (wrong shape, non-finite) raises ``ValueError``. ``timings``: if a dict
+    is given, wall time per part of the gait and of the oracle is added to it, s.
     """
     x = validation.as_steps(steps)
     gait = gait or GaitParams()
@@ -199,8 +225,8 @@ def evaluate(
     messages = [""] * n
     for i in range(n):
         try:
-            traj = walk_step(x[i], gait, robot)
-            margins, ticks, terms = evaluate_trajectory(traj, oracle, robot)
+            traj = walk_step(x[i], gait, robot, timings=timings)  # parts of the gait and of the oracle
+            margins, ticks, terms = evaluate_trajectory(traj, oracle, robot, timings)
         except Exception as exc:  # noqa: BLE001 - one bad sample must never kill a sampling run
             log.warning("f(%s) failed: %s: %s", x[i].tolist(), type(exc).__name__, exc)
             out["f"][i], out["status"][i] = ERROR_F, STATUS_ERROR

@@ -85,49 +85,83 @@ class BatchKinematics:
 
 
 _KIND_CODE = {"JointModelFreeFlyer": 1, "JointModelRX": 2, "JointModelRY": 3, "JointModelRZ": 4}
-_CHAINS: dict[int, tuple] = {}
+_MODEL_ARRAYS: dict[tuple[int, str], tuple] = {}
 
 
-def _chain_arrays(model: pin.Model) -> tuple:
-    """Joint kinds, parents, q indices and fixed placements of ``model`` as arrays (cached per model)."""
-    key = id(model)
-    cached = _CHAINS.get(key)
-    if cached is not None and cached[0] is model:
-        return cached[1]
+def cached_model_arrays(model: pin.Model, name: str, build) -> tuple:
+    """``build(model)``, computed once per (model, name): arrays read from a Pinocchio model for compiled kernels."""
+    key = (id(model), name)
+    hit = _MODEL_ARRAYS.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    arrays = build(model)
+    _MODEL_ARRAYS[key] = (model, arrays)
+    return arrays
+
+
+def chain_arrays(model: pin.Model) -> tuple:
+    """Joint kinds, parents, q indices, v indices and fixed placements (rotations, translations) of ``model``."""
+    return cached_model_arrays(model, "chain", _build_chain_arrays)
+
+
+def _build_chain_arrays(model: pin.Model) -> tuple:
     kinds = np.zeros(model.njoints, dtype=np.int64)
     for j in range(1, model.njoints):
         kind = model.joints[j].shortname()
         if kind not in _KIND_CODE:
             raise ValueError(f"forward_kinematics: unsupported joint type {kind}")
         kinds[j] = _KIND_CODE[kind]
-    arrays = (
+    return (
         kinds,
         np.array(model.parents, dtype=np.int64),
         np.array([max(model.joints[j].idx_q, 0) for j in range(model.njoints)], dtype=np.int64),
+        np.array([max(model.joints[j].idx_v, 0) for j in range(model.njoints)], dtype=np.int64),
         np.array([model.jointPlacements[j].rotation for j in range(model.njoints)]),
         np.array([model.jointPlacements[j].translation for j in range(model.njoints)]),
     )
-    _CHAINS[key] = (model, arrays)
-    return arrays
+
+
+def inertia_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(njoints,) body masses, kg; (njoints, 3) CoM levers, m, and (njoints, 3, 3) rotational inertias about the
+    CoM, kg m^2, all in the joint frames."""
+    return cached_model_arrays(model, "inertia", lambda m: (
+        np.array([i.mass for i in m.inertias]), np.array([i.lever for i in m.inertias]),
+        np.array([i.inertia for i in m.inertias])))
 
 
 def forward_kinematics(model: pin.Model, q: np.ndarray) -> BatchKinematics:
     """World placement of every joint for the configurations ``q`` (n, nq) of a free-flyer + revolute model."""
     q = np.ascontiguousarray(np.atleast_2d(q), dtype=np.float64)
-    rot, pos = _forward_kinematics(q, *_chain_arrays(model))
+    kinds, parents, idx_q, _, place_rot, place_pos = chain_arrays(model)
+    rot, pos = _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos)
     return BatchKinematics(rot, pos)
 
 
 @numba.njit(cache=True)
 def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos):  # pragma: no cover - compiled
     n, nj = q.shape[0], kinds.size
-    rot = np.zeros((n, nj, 3, 3))
-    pos = np.zeros((n, nj, 3))
-    local = np.zeros((3, 3))
-    fixed = np.zeros((3, 3))
+    rot = np.empty((n, nj, 3, 3))
+    pos = np.empty((n, nj, 3))
+    _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
+    return rot, pos
+
+
+@numba.njit(cache=True)
+def _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot, pos):  # pragma: no cover
+    n, nj = q.shape[0], kinds.size
+    identity = np.empty(nj, dtype=np.bool_)
+    for j in range(nj):
+        identity[j] = True
+        for a in range(3):
+            for b in range(3):
+                if place_rot[j, a, b] != (1.0 if a == b else 0.0):
+                    identity[j] = False
+    fixed = np.empty((3, 3))
     for k in range(n):
         for a in range(3):
-            rot[k, 0, a, a] = 1.0
+            pos[k, 0, a] = 0.0
+            for b in range(3):
+                rot[k, 0, a, b] = 1.0 if a == b else 0.0
         for j in range(1, nj):
             p = parents[j]
             # fixed = R_parent @ R_placement ; pos_j = p_parent + R_parent @ t_placement
@@ -135,56 +169,74 @@ def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos):  # prag
                 acc = pos[k, p, a]
                 for b in range(3):
                     acc += rot[k, p, a, b] * place_pos[j, b]
-                    v = 0.0
-                    for c in range(3):
-                        v += rot[k, p, a, c] * place_rot[j, c, b]
-                    fixed[a, b] = v
+                    if identity[j]:
+                        fixed[a, b] = rot[k, p, a, b]
+                    else:
+                        v = 0.0
+                        for c in range(3):
+                            v += rot[k, p, a, c] * place_rot[j, c, b]
+                        fixed[a, b] = v
                 pos[k, j, a] = acc
             i = idx_q[j]
             kind = kinds[j]
             if kind == 1:
                 x, y, z, w = q[k, i + 3], q[k, i + 4], q[k, i + 5], q[k, i + 6]
-                local[0, 0] = 1 - 2 * (y * y + z * z)
-                local[0, 1] = 2 * (x * y - z * w)
-                local[0, 2] = 2 * (x * z + y * w)
-                local[1, 0] = 2 * (x * y + z * w)
-                local[1, 1] = 1 - 2 * (x * x + z * z)
-                local[1, 2] = 2 * (y * z - x * w)
-                local[2, 0] = 2 * (x * z - y * w)
-                local[2, 1] = 2 * (y * z + x * w)
-                local[2, 2] = 1 - 2 * (x * x + y * y)
+                l00 = 1 - 2 * (y * y + z * z)
+                l01 = 2 * (x * y - z * w)
+                l02 = 2 * (x * z + y * w)
+                l10 = 2 * (x * y + z * w)
+                l11 = 1 - 2 * (x * x + z * z)
+                l12 = 2 * (y * z - x * w)
+                l20 = 2 * (x * z - y * w)
+                l21 = 2 * (y * z + x * w)
+                l22 = 1 - 2 * (x * x + y * y)
                 for a in range(3):
-                    for b in range(3):
-                        pos[k, j, a] += fixed[a, b] * q[k, i + b]
+                    pos[k, j, a] += fixed[a, 0] * q[k, i] + fixed[a, 1] * q[k, i + 1] + fixed[a, 2] * q[k, i + 2]
+                    f0, f1, f2 = fixed[a, 0], fixed[a, 1], fixed[a, 2]
+                    rot[k, j, a, 0] = f0 * l00 + f1 * l10 + f2 * l20
+                    rot[k, j, a, 1] = f0 * l01 + f1 * l11 + f2 * l21
+                    rot[k, j, a, 2] = f0 * l02 + f1 * l12 + f2 * l22
             else:
                 c, s = np.cos(q[k, i]), np.sin(q[k, i])
                 for a in range(3):
-                    for b in range(3):
-                        local[a, b] = 0.0
-                if kind == 2:
-                    local[0, 0] = 1.0
-                    local[1, 1], local[1, 2], local[2, 1], local[2, 2] = c, -s, s, c
-                elif kind == 3:
-                    local[1, 1] = 1.0
-                    local[0, 0], local[0, 2], local[2, 0], local[2, 2] = c, s, -s, c
-                else:
-                    local[2, 2] = 1.0
-                    local[0, 0], local[0, 1], local[1, 0], local[1, 1] = c, -s, s, c
-            for a in range(3):
-                for b in range(3):
-                    v = 0.0
-                    for c in range(3):
-                        v += fixed[a, c] * local[c, b]
-                    rot[k, j, a, b] = v
-    return rot, pos
+                    f0, f1, f2 = fixed[a, 0], fixed[a, 1], fixed[a, 2]
+                    if kind == 2:  # Rx: columns (e0, (0, c, s), (0, -s, c))
+                        rot[k, j, a, 0] = f0
+                        rot[k, j, a, 1] = f1 * c + f2 * s
+                        rot[k, j, a, 2] = -f1 * s + f2 * c
+                    elif kind == 3:  # Ry: columns ((c, 0, -s), e1, (s, 0, c))
+                        rot[k, j, a, 0] = f0 * c - f2 * s
+                        rot[k, j, a, 1] = f1
+                        rot[k, j, a, 2] = f0 * s + f2 * c
+                    else:  # Rz: columns ((c, s, 0), (-s, c, 0), e2)
+                        rot[k, j, a, 0] = f0 * c + f1 * s
+                        rot[k, j, a, 1] = -f0 * s + f1 * c
+                        rot[k, j, a, 2] = f2
 
 
 def center_of_mass(model: pin.Model, kin: BatchKinematics) -> np.ndarray:
     """(n, 3) whole-body CoM, m, from batched joint placements."""
-    masses = np.array([inertia.mass for inertia in model.inertias])
-    levers = np.array([inertia.lever for inertia in model.inertias])  # (njoints, 3) in joint frames
-    world_com = kin.translation + np.einsum("njab,jb->nja", kin.rotation, levers)
-    return np.einsum("j,nja->na", masses, world_com) / masses.sum()
+    masses, levers, _ = inertia_arrays(model)
+    return _center_of_mass(kin.rotation, kin.translation, masses, levers)
+
+
+@numba.njit(cache=True)
+def _center_of_mass(rot, pos, masses, levers):  # pragma: no cover - compiled
+    n, nj = rot.shape[0], rot.shape[1]
+    total = 0.0
+    for j in range(nj):
+        total += masses[j]
+    out = np.zeros((n, 3))
+    for k in range(n):
+        for j in range(nj):
+            for a in range(3):
+                v = pos[k, j, a]
+                for b in range(3):
+                    v += rot[k, j, a, b] * levers[j, b]
+                out[k, a] += masses[j] * v
+        for a in range(3):
+            out[k, a] /= total
+    return out
 
 
 def frame_placement(model: pin.Model, kin: BatchKinematics, frame_id: int) -> tuple[np.ndarray, np.ndarray]:
@@ -192,6 +244,39 @@ def frame_placement(model: pin.Model, kin: BatchKinematics, frame_id: int) -> tu
     frame = model.frames[frame_id]
     r_joint, p_joint = kin.rotation[:, frame.parentJoint], kin.translation[:, frame.parentJoint]
     return r_joint @ frame.placement.rotation, p_joint + r_joint @ frame.placement.translation
+
+
+def frame_errors(model: pin.Model, kin: BatchKinematics, frame_id: int,
+                 target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World position (n, 3), m, of frame ``frame_id``, its distance (n,) to ``target`` (n, 3), m, and its rotation
+    angle (n,) from the world axes, rad (flat targets): :func:`frame_placement` and :func:`rotation_angle` fused."""
+    frame = model.frames[frame_id]
+    return _frame_errors(kin.rotation, kin.translation, frame.parentJoint, np.asarray(frame.placement.rotation),
+                         np.asarray(frame.placement.translation), np.ascontiguousarray(target, dtype=np.float64))
+
+
+@numba.njit(cache=True)
+def _frame_errors(rot, pos, joint, frame_rot, frame_pos, target):  # pragma: no cover - compiled
+    n = rot.shape[0]
+    position = np.empty((n, 3))
+    distance = np.empty(n)
+    angle = np.empty(n)
+    r = np.empty((3, 3))
+    for k in range(n):
+        sq = 0.0
+        for a in range(3):
+            v = pos[k, joint, a]
+            for b in range(3):
+                v += rot[k, joint, a, b] * frame_pos[b]
+                r[a, b] = rot[k, joint, a, 0] * frame_rot[0, b] + rot[k, joint, a, 1] * frame_rot[1, b] \
+                    + rot[k, joint, a, 2] * frame_rot[2, b]
+            position[k, a] = v
+            sq += (v - target[k, a]) ** 2
+        distance[k] = np.sqrt(sq)
+        cos = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
+        vx, vy, vz = r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]
+        angle[k] = np.arctan2(0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), cos)
+    return position, distance, angle
 
 
 def leg_ik(
@@ -216,24 +301,130 @@ def leg_ik(
             0 when the placement is reachable. Where it is > 0 the knee is clamped (straight or folded) and
             the sole misses its target by about that distance.
     """
-    a, b = leg.thigh, leg.shank
-    hip = base_position + base_rotation @ leg.hip
-    ankle = sole_position + sole_rotation[..., :, 2] * leg.ankle_to_sole
-    # Hip centre seen from the ankle, in the sole frame.
-    r = np.einsum("nba,nb->na", sole_rotation, hip - ankle)
-    dist = np.linalg.norm(r, axis=1)
-    reach = np.clip(dist, abs(a - b), a + b)
-    overreach = np.abs(dist - reach)
-    knee = np.arccos(np.clip((reach * reach - a * a - b * b) / (2 * a * b), -1.0, 1.0))
-    ankle_roll = np.arctan2(r[:, 1], r[:, 2])
-    beta = np.arctan2(r[:, 0], np.hypot(r[:, 1], r[:, 2]))
-    gamma = np.arctan2(-a * np.sin(knee), a * np.cos(knee) + b)
-    ankle_pitch = gamma - beta
-    # Hip rotation Rz(q1) Rx(q2) Ry(q3) = R_base^T R_sole Rx(-q6) Ry(-(q4 + q5)).
-    m = np.swapaxes(base_rotation, 1, 2) @ sole_rotation @ rot_x(-ankle_roll) @ rot_y(-(knee + ankle_pitch))
-    hip_yaw = np.arctan2(-m[:, 0, 1], m[:, 1, 1])
-    hip_roll = np.arctan2(m[:, 2, 1], np.hypot(m[:, 0, 1], m[:, 1, 1]))
-    hip_pitch = np.arctan2(-m[:, 2, 0], m[:, 2, 2])
-    joints = np.stack([hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll], axis=1)
-    return joints, overreach
+    f64 = np.float64
+    n = np.shape(base_position)[0]
+    joints, overreach = np.empty((n, 6)), np.empty((n, 1))
+    _leg_ik_into(np.ascontiguousarray(base_position, f64), np.ascontiguousarray(base_rotation, f64),
+                 np.ascontiguousarray(sole_position, f64), np.ascontiguousarray(sole_rotation, f64),
+                 np.ascontiguousarray(leg.hip, f64), float(leg.thigh), float(leg.shank), float(leg.ankle_to_sole),
+                 np.arange(6), joints, 0, overreach)
+    return joints, overreach[:, 0]
 
+
+@numba.njit(cache=True)
+def _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hip_offset, a, b, ankle_to_sole, columns, joints, side,
+                 overreach):  # pragma: no cover - compiled
+    """Leg IK for every tick: angles into ``joints[:, columns]`` (6 columns), overreach into ``overreach[:, side]``."""
+    n = base_pos.shape[0]
+    lo, hi = abs(a - b), a + b
+    hip = np.empty(3)
+    d = np.empty(3)
+    r = np.empty(3)
+    w = np.empty((3, 3))
+    m = np.empty((3, 3))
+    for k in range(n):
+        for i in range(3):
+            v = base_pos[k, i]
+            for j in range(3):
+                v += base_rot[k, i, j] * hip_offset[j]
+            hip[i] = v
+        for i in range(3):
+            d[i] = hip[i] - (sole_pos[k, i] + sole_rot[k, i, 2] * ankle_to_sole)
+        # Hip centre seen from the ankle, in the sole frame.
+        for i in range(3):
+            r[i] = sole_rot[k, 0, i] * d[0] + sole_rot[k, 1, i] * d[1] + sole_rot[k, 2, i] * d[2]
+        dist = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+        reach = min(max(dist, lo), hi)
+        overreach[k, side] = abs(dist - reach)
+        knee = np.arccos(min(max((reach * reach - a * a - b * b) / (2 * a * b), -1.0), 1.0))
+        ankle_roll = np.arctan2(r[1], r[2])
+        beta = np.arctan2(r[0], np.hypot(r[1], r[2]))
+        gamma = np.arctan2(-a * np.sin(knee), a * np.cos(knee) + b)
+        ankle_pitch = gamma - beta
+        # Hip rotation Rz(q1) Rx(q2) Ry(q3) = R_base^T R_sole Rx(-q6) Ry(-(q4 + q5)).
+        for i in range(3):
+            for j in range(3):
+                w[i, j] = base_rot[k, 0, i] * sole_rot[k, 0, j] + base_rot[k, 1, i] * sole_rot[k, 1, j] \
+                    + base_rot[k, 2, i] * sole_rot[k, 2, j]
+        cx, sx = np.cos(-ankle_roll), np.sin(-ankle_roll)
+        cy, sy = np.cos(-(knee + ankle_pitch)), np.sin(-(knee + ankle_pitch))
+        for i in range(3):
+            # (w Rx)[i] = (w0, w1 c + w2 s, -w1 s + w2 c); then times Ry.
+            x0, x1, x2 = w[i, 0], w[i, 1] * cx + w[i, 2] * sx, -w[i, 1] * sx + w[i, 2] * cx
+            m[i, 0] = x0 * cy - x2 * sy
+            m[i, 1] = x1
+            m[i, 2] = x0 * sy + x2 * cy
+        joints[k, columns[0]] = np.arctan2(-m[0, 1], m[1, 1])
+        joints[k, columns[1]] = np.arctan2(m[2, 1], np.hypot(m[0, 1], m[1, 1]))
+        joints[k, columns[2]] = np.arctan2(-m[2, 0], m[2, 2])
+        joints[k, columns[3]] = knee
+        joints[k, columns[4]] = ankle_pitch
+        joints[k, columns[5]] = ankle_roll
+
+
+@dataclass
+class LegsAndCom:
+    """Both legs solved for given base and sole placements, with the joint placements and the whole-body CoM.
+
+    Attributes: q (n, nq) configurations; overreach (n, 2) m (left, right, as :func:`leg_ik`); kinematics the
+    joint placements of q; com (n, 3) whole-body CoM, m.
+    """
+
+    q: np.ndarray
+    overreach: np.ndarray
+    kinematics: BatchKinematics
+    com: np.ndarray
+
+
+class LegSolver:
+    """Closed-form IK of both legs and the CoM of the result, for whole trajectories, in one compiled call.
+
+    The buffers of the joint placements are allocated once per trajectory length and reused by every call
+    (``solve`` returns views of them: copy what must outlive the next call).
+    """
+
+    def __init__(self, model: pin.Model, left: LegGeometry, right: LegGeometry, q_template: np.ndarray):
+        self.model = model
+        self.chain = chain_arrays(model)
+        self.masses, self.levers, _ = inertia_arrays(model)
+        self.hips = np.array([left.hip, right.hip], dtype=np.float64)
+        self.lengths = np.array([[leg.thigh, leg.shank, leg.ankle_to_sole] for leg in (left, right)])
+        self.columns = np.array([left.q_index, right.q_index], dtype=np.int64)
+        self.q_template = np.asarray(q_template, dtype=np.float64)
+        self._buffers: tuple | None = None
+
+    def solve(self, base_position: np.ndarray, base_rotation: np.ndarray, left_sole: np.ndarray,
+              left_rotation: np.ndarray, right_sole: np.ndarray, right_rotation: np.ndarray) -> LegsAndCom:
+        """Legs for (n, 3) base positions, (n, 3, 3) base rotations and the sole targets (n, 3), (n, 3, 3), m.
+
+        The base quaternion of q is the template's (the gait keeps the waist upright); joints outside the legs keep
+        the template's values.
+        """
+        n = base_position.shape[0]
+        nj = self.chain[0].size
+        if self._buffers is None or self._buffers[0].shape[0] != n:
+            self._buffers = (np.empty((n, self.q_template.size)), np.empty((n, 2)), np.empty((n, nj, 3, 3)),
+                             np.empty((n, nj, 3)))
+        q, overreach, rot, pos = self._buffers
+        q[:] = self.q_template
+        q[:, :3] = base_position
+        kinds, parents, idx_q, _, place_rot, place_pos = self.chain
+        com = _legs_and_com(np.ascontiguousarray(base_position), np.ascontiguousarray(base_rotation),
+                            np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
+                            np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips,
+                            self.lengths, self.columns, q, overreach, kinds, parents, idx_q, place_rot, place_pos,
+                            self.masses, self.levers, rot, pos)
+        return LegsAndCom(q, overreach, BatchKinematics(rot, pos), com)
+
+
+@numba.njit(cache=True)
+def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q,
+                  overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot,
+                  pos):  # pragma: no cover - compiled
+    for side in range(2):
+        sole_pos = left_pos if side == 0 else right_pos
+        sole_rot = left_rot if side == 0 else right_rot
+        _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hips[side], lengths[side, 0], lengths[side, 1],
+                     lengths[side, 2], columns[side], q, side, overreach)
+    _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
+    return _center_of_mass(rot, pos, masses, levers)

@@ -25,10 +25,9 @@ def test_trajectory_minimum_equals_brute_force(checker, robot, step):
 
 def test_bounds_are_lower_bounds(checker, robot):
     kin = K.forward_kinematics(robot.model, walk_step([0.05, 0.2, 0.25, 0.15]).q)
-    rot, pos = checker.placements(kin)
     exact = checker.all_distances(kin)
-    assert np.all(checker.lower_bounds(rot, pos) <= exact + 1e-12)
-    motion = checker.relative_motion(rot, pos)
+    assert np.all(checker.lower_bounds(kin) <= exact + 1e-12)
+    motion = checker.relative_motion(kin)
     # Lipschitz in time: |d(k) - d(e)| <= |D(k) - D(e)| for all ticks, here e = 0 and consecutive ticks.
     assert np.all(np.abs(exact - exact[0]) <= np.abs(motion - motion[0]) + 1e-9)
     assert np.all(np.abs(np.diff(exact, axis=0)) <= np.diff(motion, axis=0) + 1e-9)
