@@ -7,9 +7,7 @@ leaves a half-written file under the final name. Layouts are documented in ``doc
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
-import math
 import os
 import tempfile
 from pathlib import Path
@@ -19,6 +17,7 @@ import h5py
 import numpy as np
 
 from pipeline import __version__
+from pipeline.fileio import make_readable
 from pipeline.params import GaitParams, as_dict
 
 TRAJECTORY_SCHEMA = "blink.step_trajectory"
@@ -30,24 +29,6 @@ TRAJECTORY_DATASETS = (
     "com_acceleration_planned", "com", "left_sole_planned", "right_sole_planned", "left_sole", "right_sole",
     "sole_position_error", "sole_orientation_error", "com_error", "overreach", "ik_residual",
 )
-
-
-def make_readable(path: str | Path) -> None:
-    """Give a file made by ``mkstemp`` (mode 0600) the usual mode of new files (0666 minus the umask)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(path, 0o666 & ~umask)
-
-
-def json_safe(value):
-    """``value`` with NaN and infinities replaced by None, so that it is valid JSON (DVC metrics)."""
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def open_h5(path: str | Path) -> h5py.File:
@@ -65,15 +46,6 @@ def check_schema(f: h5py.File, path: str | Path, schema: str, version: int, what
     found = int(f.attrs.get("schema_version", -1))
     if found != version:
         raise ValueError(f"{path}: {what} schema version {found}, this blink reads {version}")
-
-
-def sha256_file(path: str | Path) -> str:
-    """SHA-256 of a file's bytes, hex."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 @contextlib.contextmanager

@@ -27,7 +27,7 @@ from pipeline.mpc.bench import (
 from pipeline.mpc.walks import read_walk
 from pipeline.plots import plot_active_difference, plot_time_per_qp
 from pipeline.progress import console
-from pipeline.storage import json_safe
+from pipeline.fileio import json_safe
 from stages import main
 from stages.record_walks import WALKS
 

@@ -27,7 +27,7 @@ from pipeline.progress import sample_progress
 from pipeline.sampling.refinement import read_tree
 from pipeline.sampling.tree import default_k_max
 from pipeline.sampling.uniform import read_samples, run_sampling
-from pipeline.storage import json_safe
+from pipeline.fileio import json_safe
 from stages import main
 from stages.export import model_path
 

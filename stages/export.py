@@ -14,7 +14,8 @@ from pipeline import __version__
 from pipeline import params as params_mod
 from pipeline.model.evaluator import write_evaluator
 from pipeline.model.leaf_models import LeafModels, evaluator_arrays
-from pipeline.storage import open_h5, sha256_file
+from pipeline.fileio import sha256_file
+from pipeline.storage import open_h5
 from stages import main
 from stages.fit import MODELS
 

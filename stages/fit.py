@@ -18,7 +18,8 @@ import numpy as np
 from pipeline import params as params_mod
 from pipeline.model.leaf_models import VARIANTS, best_setting, compare_settings, fit_leaf_models
 from pipeline.sampling.refinement import read_tree
-from pipeline.storage import atomic_h5, json_safe
+from pipeline.fileio import json_safe
+from pipeline.storage import atomic_h5
 from stages import main
 
 MODELS = Path("data/leaf_models.h5")

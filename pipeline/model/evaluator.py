@@ -29,7 +29,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from pipeline.storage import make_readable
+from pipeline.fileio import make_readable
 
 SCHEMA = "blink.evaluator"
 SCHEMA_VERSION = 1

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from pipeline import __version__
 from pipeline.model.evaluator import Evaluator, EvaluatorFileError
-from pipeline.storage import json_safe, sha256_file
+from pipeline.fileio import json_safe, sha256_file
 
 CARD = "model_card.json"
 SUMS = "SHA256SUMS"

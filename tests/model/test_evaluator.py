@@ -98,3 +98,31 @@ def test_write_is_deterministic(fitted, tmp_path):
     again = tmp_path / "again.npz"
     write_evaluator(again, evaluator_arrays(models, nodes), {"dim": 4, "threshold": 0.0, "variant": "lsq"})
     assert Evaluator.load(again).checksum == Evaluator.load(path).checksum
+
+
+def test_loading_a_model_needs_numpy_and_numba_only(fitted):
+    """The README's promise: a fresh interpreter that loads an evaluator and queries it imports nothing but numpy,
+    numba (and what numba itself imports to compile: its optional YAML config, scipy and cffi when installed),
+    the standard library and ``pipeline``."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[2]
+    code = (
+        "import sys\n"
+        "import numba, numpy\n"
+        "numba.njit(lambda a: a.sum())(numpy.ones(2))  # what numba imports when it compiles\n"
+        "before = set(sys.modules)\n"
+        "from pipeline.model.evaluator import Evaluator\n"
+        f"Evaluator.load({str(fitted[0])!r}).predict([0.0, 0.2, 0.1, 0.2])\n"
+        "new = {m.split('.')[0] for m in set(sys.modules) - before}\n"
+        "print('new:' + ','.join(sorted(new - set(sys.stdlib_module_names) - {'pipeline'})))\n"
+        "print('heavy:' + ','.join(sorted({m.split('.')[0] for m in sys.modules}\n"
+        "                                 & {'h5py', 'pinocchio', 'coal', 'sklearn', 'matplotlib'})))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "PYTHONPATH": str(repo)})
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["new:", "heavy:"]
