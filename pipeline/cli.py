@@ -52,7 +52,7 @@ def gait(
     from pipeline import params as params_mod
     from pipeline.gait.walk import walk_step
     from pipeline.robot.model import configuration_names, load_robot
-    from pipeline.storage import save_trajectory
+    from pipeline.gait.trajectory_file import save_trajectory
 
     step = _float_args(coords, ("xs", "ys", "xe", "ye"))
     try:

@@ -12,7 +12,7 @@ from pipeline import params as params_mod
 from pipeline.gait.walk import walk_step
 from pipeline.plots import plot_step_trajectory
 from pipeline.robot.model import configuration_names, load_robot
-from pipeline.storage import save_trajectory
+from pipeline.gait.trajectory_file import save_trajectory
 from stages import main
 
 TRAJECTORY = Path("data/gait/default_step.h5")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.storage import load_trajectory
+from pipeline.gait.trajectory_file import load_trajectory
 from tests.conftest import tiny_params
 
 REPO = Path(__file__).resolve().parents[1]

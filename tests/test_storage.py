@@ -2,20 +2,7 @@ import h5py
 import numpy as np
 import pytest
 
-from pipeline.gait.walk import walk_step
-from pipeline.storage import TRAJECTORY_DATASETS, atomic_h5, load_trajectory, save_trajectory
-
-
-def test_trajectory_round_trip(tmp_path):
-    traj = walk_step([0.0, 0.17, 0.1, 0.2])
-    path = save_trajectory(traj, tmp_path / "t.h5", ["a"] * 19)
-    back = load_trajectory(path)
-    for name in TRAJECTORY_DATASETS:
-        np.testing.assert_array_equal(getattr(back, name), getattr(traj, name))
-    assert back.params == traj.params
-    np.testing.assert_array_equal(back.step, traj.step)
-    with h5py.File(path) as f:
-        assert f["q"].shape == (traj.t.size, 19)
+from pipeline.storage import atomic_h5, check_schema, open_h5
 
 
 def test_atomic_write_leaves_nothing_on_failure(tmp_path):
@@ -27,13 +14,18 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_foreign_and_broken_files_are_rejected(tmp_path):
-    foreign = tmp_path / "foreign.h5"
-    with h5py.File(foreign, "w") as f:
-        f["t"] = np.arange(3)
-    with pytest.raises(ValueError, match="not a blink step trajectory"):
-        load_trajectory(foreign)
-    broken = tmp_path / "broken.h5"
-    broken.write_bytes(b"not hdf5 at all")
-    with pytest.raises(ValueError, match="not a readable HDF5 file"):
-        load_trajectory(broken)
+def test_open_h5_and_check_schema(tmp_path):
+    path = tmp_path / "x.h5"
+    with atomic_h5(path) as f:
+        f.attrs["schema"], f.attrs["schema_version"] = "blink.thing", 2
+    with open_h5(path) as f:
+        check_schema(f, path, "blink.thing", 2, "thing")
+        with pytest.raises(ValueError, match="not a blink other file"):
+            check_schema(f, path, "blink.other", 2, "other")
+        with pytest.raises(ValueError, match="thing schema version 2, this blink reads 1"):
+            check_schema(f, path, "blink.thing", 1, "thing")
+    (tmp_path / "broken.h5").write_bytes(b"not hdf5 at all")
+    for bad in (tmp_path / "broken.h5", tmp_path / "missing.h5"):
+        with pytest.raises(ValueError, match="not a readable HDF5 file"):
+            open_h5(bad)
+    assert h5py.is_hdf5(path)

@@ -1,0 +1,30 @@
+import h5py
+import numpy as np
+import pytest
+
+from pipeline.gait.trajectory_file import TRAJECTORY_DATASETS, load_trajectory, save_trajectory
+from pipeline.gait.walk import walk_step
+
+
+def test_trajectory_round_trip(tmp_path):
+    traj = walk_step([0.0, 0.17, 0.1, 0.2])
+    path = save_trajectory(traj, tmp_path / "t.h5", ["a"] * 19)
+    back = load_trajectory(path)
+    for name in TRAJECTORY_DATASETS:
+        np.testing.assert_array_equal(getattr(back, name), getattr(traj, name))
+    assert back.params == traj.params
+    np.testing.assert_array_equal(back.step, traj.step)
+    with h5py.File(path) as f:
+        assert f["q"].shape == (traj.t.size, 19)
+
+
+def test_foreign_and_broken_files_are_rejected(tmp_path):
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as f:
+        f["t"] = np.arange(3)
+    with pytest.raises(ValueError, match="not a blink step trajectory"):
+        load_trajectory(foreign)
+    broken = tmp_path / "broken.h5"
+    broken.write_bytes(b"not hdf5 at all")
+    with pytest.raises(ValueError, match="not a readable HDF5 file"):
+        load_trajectory(broken)
