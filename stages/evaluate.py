@@ -24,9 +24,10 @@ from pipeline.model.evaluator import Evaluator
 from pipeline.oracle.feasibility import evaluate as evaluate_f
 from pipeline.plots import plot_learning_curve
 from pipeline.progress import sample_progress
-from pipeline.sampling.refinement import read_tree
+from pipeline.sampling.tree_file import read_tree
 from pipeline.sampling.tree import default_k_max
-from pipeline.sampling.uniform import read_samples, run_sampling
+from pipeline.sampling.samples_file import read_samples
+from pipeline.sampling.uniform import run_sampling
 from pipeline.fileio import json_safe
 from stages import main
 from stages.export import model_path

@@ -17,7 +17,7 @@ import numpy as np
 
 from pipeline import params as params_mod
 from pipeline.model.leaf_models import VARIANTS, best_setting, compare_settings, fit_leaf_models
-from pipeline.sampling.refinement import read_tree
+from pipeline.sampling.tree_file import read_tree
 from pipeline.fileio import json_safe
 from pipeline.storage import atomic_h5
 from stages import main

@@ -15,7 +15,8 @@ import numpy as np
 from pipeline import params as params_mod
 from pipeline.plots import plot_tree_slice
 from pipeline.progress import tree_progress
-from pipeline.sampling.refinement import RefineSummary, read_tree, run_refinement
+from pipeline.sampling.refinement import RefineSummary, run_refinement
+from pipeline.sampling.tree_file import read_tree
 from stages import main
 
 FIGURE = Path("reports/tree_slice.png")

@@ -20,27 +20,12 @@ from typing import Callable, ContextManager
 
 import numpy as np
 
-from pipeline import __version__
 from pipeline.oracle.feasibility import STATUS_ERROR
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
+from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_rows, read_samples, write_rows
 from pipeline.sampling.tree import BoxTree, refine
-from pipeline.sampling.uniform import (
-    ARRAYS,
-    _write_arrays,
-    batch_rows,
-    identity_hash,
-    read_rows,
-    read_samples,
-    write_rows,
-)
-from pipeline.storage import atomic_h5, check_schema, open_h5
-
-TREE_SCHEMA = "blink.tree"
-TREE_SCHEMA_VERSION = 1
-ROUND_SCHEMA = "blink.tree.round"
-NODE_ARRAYS = ("lower", "upper", "split_dim", "split_value", "children", "parent", "depth")
-SOURCE_UNIFORM, SOURCE_TREE = 0, 1
+from pipeline.sampling.tree_file import ROUND_SCHEMA, SOURCE_TREE, SOURCE_UNIFORM, read_tree, write_tree
 
 
 @dataclass
@@ -60,19 +45,6 @@ class RefineSummary:
     @property
     def rate(self) -> float:
         return self.evaluated / self.seconds if self.seconds > 0 else 0.0
-
-
-def read_tree(path: str | Path) -> tuple[dict, dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """(identity, node arrays, sample arrays) of a tree file; ``ValueError`` if it is not one."""
-    path = Path(path)
-    with open_h5(path) as f:
-        check_schema(f, path, TREE_SCHEMA, TREE_SCHEMA_VERSION, "tree")
-        try:
-            nodes = {k: np.asarray(f["nodes"][k]) for k in NODE_ARRAYS}
-            samples = {k: np.asarray(f["samples"][k]) for k in ("id", "source", "round", *ARRAYS)}
-        except KeyError as exc:
-            raise ValueError(f"{path}: missing dataset {exc}") from None
-        return json.loads(f.attrs["identity"]), nodes, samples
 
 
 def run_refinement(
@@ -159,18 +131,7 @@ def run_refinement(
     samples["round"] = np.r_[np.full(n0, -1), np.concatenate([np.full(r["f"].size, i) for i, r in enumerate(rounds)])].astype(np.int32)
     np.testing.assert_array_equal(samples["x"], tree.X)  # the tree holds exactly these samples, in this order
     nodes = tree.node_arrays()
-    with atomic_h5(out) as f:
-        f.attrs["schema"] = TREE_SCHEMA
-        f.attrs["schema_version"] = TREE_SCHEMA_VERSION
-        f.attrs["blink_version"] = __version__
-        f.attrs["identity"] = json.dumps(identity, sort_keys=True)
-        f.attrs["sample_identity"] = json.dumps(sample_identity, sort_keys=True)
-        f.attrs["lower"], f.attrs["upper"] = lower, upper
-        f.attrs["k_max"] = tree.k_max
-        g = f.create_group("nodes")
-        for k in NODE_ARRAYS:
-            g[k] = nodes[k]
-        _write_arrays(f.create_group("samples"), {k: samples[k] for k in ("id", "source", "round", *ARRAYS, "messages")})
+    write_tree(out, identity, sample_identity, lower, upper, tree.k_max, nodes, samples)
     shutil.rmtree(journal, ignore_errors=True)
     return RefineSummary(
         path=out, initial=int(n0), total=int(samples["id"].size), evaluated=state["evaluated"],

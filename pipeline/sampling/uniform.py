@@ -19,7 +19,6 @@ refused with a message naming what differs.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import math
 import shutil
@@ -28,19 +27,20 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, ContextManager
 
-import h5py
 import numpy as np
 
-from pipeline import __version__
 from pipeline.oracle.feasibility import STATUS_ERROR, FeasibilityBatch
 from pipeline.oracle.parallel import check_backend, evaluate_chunks
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
-from pipeline.storage import atomic_h5, check_schema, open_h5
-
-SAMPLES_SCHEMA = "blink.samples"
-SAMPLES_SCHEMA_VERSION = 1
-CHUNK_SCHEMA = "blink.samples.chunk"
-ARRAYS = ("x", "f", "terms", "margins", "ticks", "limiting", "ik_residual", "status")
+from pipeline.sampling.samples_file import (
+    ARRAYS,
+    CHUNK_SCHEMA,
+    batch_rows,
+    read_rows,
+    read_samples,
+    write_rows,
+    write_samples,
+)
 
 
 def chunk_steps(seed: int, index: int, chunk_size: int, lower: np.ndarray, upper: np.ndarray, count: int) -> np.ndarray:
@@ -62,10 +62,6 @@ def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, r
         "oracle": {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()},
         "terms": list(TERM_NAMES),
     }
-
-
-def identity_hash(identity: dict) -> str:
-    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
 
 
 def _differences(old: dict, new: dict) -> str:
@@ -97,68 +93,6 @@ class SamplingSummary:
     @property
     def rate(self) -> float:
         return self.evaluated / self.seconds if self.seconds > 0 else 0.0
-
-
-def read_samples(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
-    """Identity and arrays (``id`` plus :data:`ARRAYS`, and ``messages``) of a samples file; ``ValueError`` if not one."""
-    path = Path(path)
-    with open_h5(path) as f:
-        check_schema(f, path, SAMPLES_SCHEMA, SAMPLES_SCHEMA_VERSION, "samples")
-        missing = [k for k in ("id", *ARRAYS, "messages") if k not in f]
-        if missing:
-            raise ValueError(f"{path}: missing dataset(s) {', '.join(missing)}")
-        identity = json.loads(f.attrs["identity"])
-        arrays = {k: np.asarray(f[k]) for k in ("id", *ARRAYS)}
-        arrays["messages"] = _read_messages(f["messages"])
-    n = arrays["id"].size
-    if any(arrays[k].shape[0] != n for k in ARRAYS) or not np.array_equal(arrays["id"], np.arange(n)):
-        raise ValueError(f"{path}: inconsistent samples file (ids are not 0..{n - 1} or lengths differ)")
-    return identity, arrays
-
-
-def _write_arrays(f: h5py.File, arrays: dict[str, np.ndarray]) -> None:
-    for k, v in arrays.items():
-        if k == "messages":
-            f.create_dataset(k, data=np.asarray(v, dtype=object), dtype=h5py.string_dtype())
-        else:
-            f.create_dataset(k, data=v, compression="gzip" if v.size > 1024 else None)
-
-
-def _read_messages(dataset) -> np.ndarray:
-    return np.array([m.decode() if isinstance(m, bytes) else m for m in dataset[...]], dtype=object)
-
-
-def batch_rows(batch: FeasibilityBatch, ids: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """The per-sample arrays of a batch as stored (``id`` first when given, :data:`ARRAYS`, ``messages``)."""
-    out = {} if ids is None else {"id": np.asarray(ids, dtype=np.int64)}
-    out.update({k: getattr(batch, k) for k in ARRAYS})
-    out["ticks"] = out["ticks"].astype(np.int32)
-    out["messages"] = np.array(batch.messages, dtype=object)
-    return out
-
-
-def write_rows(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
-    """A journal file: ``rows`` and the ``schema`` attribute, written atomically."""
-    with atomic_h5(path) as f:
-        f.attrs["schema"] = schema
-        f.attrs["count"] = rows["f"].size
-        _write_arrays(f, rows)
-
-
-def read_rows(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray] | None:
-    """The rows of a journal file written by :func:`write_rows`, or None if absent or not that schema.
-
-    Journal files are only ever renamed into place complete, so anything unreadable is simply redone.
-    """
-    try:
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("schema") != schema:
-                return None
-            rows = {k: np.asarray(f[k]) for k in keys}
-            rows["messages"] = _read_messages(f["messages"])
-            return rows
-    except (OSError, KeyError):
-        return None
 
 
 class SampleStore:
@@ -203,18 +137,7 @@ class SampleStore:
         write_rows(self.chunk_path(index), CHUNK_SCHEMA, arrays)
 
     def write_samples(self, identity: dict, arrays: dict[str, np.ndarray], budget: int) -> None:
-        with atomic_h5(self.path) as f:
-            f.attrs["schema"] = SAMPLES_SCHEMA
-            f.attrs["schema_version"] = SAMPLES_SCHEMA_VERSION
-            f.attrs["blink_version"] = __version__
-            f.attrs["identity"] = json.dumps(identity, sort_keys=True)
-            f.attrs["identity_sha256"] = identity_hash(identity)
-            f.attrs["seed"] = identity["seed"]
-            f.attrs["lower"] = identity["lower"]
-            f.attrs["upper"] = identity["upper"]
-            f.attrs["budget"] = budget
-            f.attrs["term_names"] = json.dumps(list(TERM_NAMES))
-            _write_arrays(f, {k: arrays[k] for k in ("id", *ARRAYS, "messages")})
+        write_samples(self.path, identity, arrays, budget)
 
 
 def run_sampling(

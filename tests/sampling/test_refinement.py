@@ -12,8 +12,10 @@ import pytest
 
 from pipeline.params import GaitParams, OracleParams, RefineParams, SampleParams
 from pipeline.sampling import refinement
-from pipeline.sampling.refinement import read_tree, run_refinement
-from pipeline.sampling.uniform import ARRAYS, run_sampling
+from pipeline.sampling.refinement import run_refinement
+from pipeline.sampling.samples_file import ARRAYS
+from pipeline.sampling.tree_file import read_tree
+from pipeline.sampling.uniform import run_sampling
 
 REPO = Path(__file__).resolve().parents[2]
 QUICK_GAIT = GaitParams(initial_rest=0.4, final_rest=0.4, single_support=0.6)

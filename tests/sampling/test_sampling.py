@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from pipeline.params import GaitParams, OracleParams, SampleParams
-from pipeline.sampling.uniform import ARRAYS, SampleStore, chunk_steps, read_samples, run_sampling
+from pipeline.sampling.samples_file import ARRAYS, read_samples
+from pipeline.sampling.uniform import SampleStore, chunk_steps, run_sampling
 
 REPO = Path(__file__).resolve().parents[2]
 # A short gait keeps these tests fast; the oracle is the real one.

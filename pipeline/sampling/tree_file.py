@@ -1,0 +1,57 @@
+"""Tree files (``blink.tree`` version 1, ``data/tree.h5``): schema, reader and writer; no oracle code.
+
+A tree file holds the node arrays of the box tree (:data:`NODE_ARRAYS`, group ``nodes``) and every sample
+(group ``samples``: ``id``, ``source`` (:data:`SOURCE_UNIFORM` or :data:`SOURCE_TREE`), ``round`` and the arrays
+of :mod:`pipeline.sampling.samples_file`). The journal rounds of a refinement run are row files
+(:func:`pipeline.sampling.samples_file.write_rows`) with schema :data:`ROUND_SCHEMA`. Layout in
+``docs/data_formats.md``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import __version__
+from pipeline.sampling.samples_file import ARRAYS, write_arrays
+from pipeline.storage import atomic_h5, check_schema, open_h5
+
+TREE_SCHEMA = "blink.tree"
+TREE_SCHEMA_VERSION = 1
+ROUND_SCHEMA = "blink.tree.round"
+NODE_ARRAYS = ("lower", "upper", "split_dim", "split_value", "children", "parent", "depth")
+SAMPLE_ARRAYS = ("id", "source", "round", *ARRAYS)
+SOURCE_UNIFORM, SOURCE_TREE = 0, 1
+
+
+def read_tree(path: str | Path) -> tuple[dict, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """(identity, node arrays, sample arrays) of a tree file; ``ValueError`` if it is not one."""
+    path = Path(path)
+    with open_h5(path) as f:
+        check_schema(f, path, TREE_SCHEMA, TREE_SCHEMA_VERSION, "tree")
+        try:
+            nodes = {k: np.asarray(f["nodes"][k]) for k in NODE_ARRAYS}
+            samples = {k: np.asarray(f["samples"][k]) for k in SAMPLE_ARRAYS}
+        except KeyError as exc:
+            raise ValueError(f"{path}: missing dataset {exc}") from None
+        return json.loads(f.attrs["identity"]), nodes, samples
+
+
+def write_tree(path: str | Path, identity: dict, sample_identity: dict, lower: np.ndarray, upper: np.ndarray,
+               k_max: int, nodes: dict[str, np.ndarray], samples: dict[str, np.ndarray]) -> None:
+    """Write a tree file atomically: ``identity`` of the refinement run, ``sample_identity`` of its initial
+    samples, the step box, the split threshold, the node arrays and the samples (with ``messages``)."""
+    with atomic_h5(path) as f:
+        f.attrs["schema"] = TREE_SCHEMA
+        f.attrs["schema_version"] = TREE_SCHEMA_VERSION
+        f.attrs["blink_version"] = __version__
+        f.attrs["identity"] = json.dumps(identity, sort_keys=True)
+        f.attrs["sample_identity"] = json.dumps(sample_identity, sort_keys=True)
+        f.attrs["lower"], f.attrs["upper"] = lower, upper
+        f.attrs["k_max"] = k_max
+        g = f.create_group("nodes")
+        for k in NODE_ARRAYS:
+            g[k] = nodes[k]
+        write_arrays(f.create_group("samples"), {k: samples[k] for k in (*SAMPLE_ARRAYS, "messages")})
