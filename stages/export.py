@@ -5,17 +5,14 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-
-import numpy as np
 
 from pipeline import __version__
 from pipeline import params as params_mod
-from pipeline.model.evaluator import write_evaluator
-from pipeline.model.leaf_models import LeafModels, evaluator_arrays
 from pipeline.fileio import sha256_file
-from pipeline.storage import open_h5
+from pipeline.model.evaluator import write_evaluator
+from pipeline.model.leaf_file import read_leaf_models
+from pipeline.model.leaf_models import evaluator_arrays
 from stages import main
 from stages.fit import MODELS
 
@@ -28,15 +25,8 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     cfg = params_mod.model_params(params_path)
     if not MODELS.exists():
         raise ValueError(f"{MODELS} does not exist: run `blink fit` first")
-    with open_h5(MODELS) as f:
-        if f.attrs.get("schema") != "blink.leaf_models":
-            raise ValueError(f"{MODELS}: not a blink leaf-models file")
-        nodes = {k: np.asarray(f["nodes"][k]) for k in f["nodes"]}
-        models = LeafModels(**{k: np.asarray(f[k]) for k in ("leaves", "center", "inv_half_width", "coef", "constant")},
-                            variant=str(f.attrs["variant"]))
-        fit_setting = json.loads(f.attrs["fit_setting"]) if "fit_setting" in f.attrs else {"variant": models.variant}
-        tree_path = Path(f.attrs["tree"])
-        tree_identity = json.loads(f.attrs["tree_identity"])
+    leaf = read_leaf_models(MODELS)
+    models = leaf.models
     all_params = params_mod.load_yaml(params_path)
     header = {
         "dim": int(models.center.shape[1]),
@@ -46,14 +36,15 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
         "step_fields": ["x_s", "y_s", "x_e", "y_e"],
         "units": "m, in the right (support) sole frame; left sole swings",
         "variant": models.variant,
-        "fit_setting": fit_setting,
+        "fit_setting": leaf.fit_setting,
         "leaves": int(models.leaves.size),
-        "training": {"tree_file": str(tree_path), "tree_sha256": sha256_file(tree_path), "tree_identity": tree_identity},
+        "training": {"tree_file": str(leaf.tree_path), "tree_sha256": sha256_file(leaf.tree_path),
+                     "tree_identity": leaf.tree_identity},
         "params": {k: all_params.get(k) for k in ("gait", "oracle", "sample", "refine", "model")},
         "blink_version": __version__,
     }  # no creation time: the same inputs give a byte-identical evaluator (the date is in the model card)
     out = model_path(params_path)
-    checksum = write_evaluator(out, evaluator_arrays(models, nodes), header)
+    checksum = write_evaluator(out, evaluator_arrays(models, leaf.nodes), header)
     return {"path": out, "checksum": checksum, "leaves": header["leaves"]}
 
 

@@ -13,13 +13,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
-
 from pipeline import params as params_mod
+from pipeline.fileio import json_safe
+from pipeline.model.leaf_file import write_leaf_models
 from pipeline.model.leaf_models import VARIANTS, best_setting, compare_settings, fit_leaf_models
 from pipeline.sampling.tree_file import read_tree
-from pipeline.fileio import json_safe
-from pipeline.storage import atomic_h5
 from stages import main
 
 MODELS = Path("data/leaf_models.h5")
@@ -39,18 +37,7 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     chosen = {k: best[k] for k in ("variant", "clip", "min_samples", "ridge")}
     variant = chosen["variant"]
     models = fit_leaf_models(nodes, X, y, seed=cfg.seed, **chosen)
-    with atomic_h5(MODELS) as f:
-        f.attrs["schema"] = "blink.leaf_models"
-        f.attrs["schema_version"] = 1
-        f.attrs["variant"] = variant
-        f.attrs["fit_setting"] = json.dumps(chosen)
-        f.attrs["tree"] = str(tree_path)
-        f.attrs["tree_identity"] = json.dumps(identity, sort_keys=True)
-        g = f.create_group("nodes")
-        for k, v in nodes.items():
-            g[k] = v
-        for k in ("leaves", "center", "inv_half_width", "coef", "constant"):
-            f[k] = getattr(models, k)
+    write_leaf_models(MODELS, models, nodes, chosen, tree_path, identity)
     report = {"variant": variant, "setting": chosen, "held_out": table, "leaves": int(models.leaves.size),
               "constant_leaves": int(models.constant.sum()), "samples": int(y.size)}
     REPORT.parent.mkdir(parents=True, exist_ok=True)
