@@ -9,10 +9,11 @@ import json
 from pathlib import Path
 
 from pipeline import params as params_mod
+from pipeline.gait.summary import format_gait_summary
+from pipeline.gait.trajectory_file import save_trajectory
 from pipeline.gait.walk import walk_step
 from pipeline.plots import plot_step_trajectory
 from pipeline.robot.model import configuration_names, load_robot
-from pipeline.gait.trajectory_file import save_trajectory
 from stages import main
 
 TRAJECTORY = Path("data/gait/default_step.h5")
@@ -35,8 +36,6 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
 
 
 def describe(result: dict) -> str:
-    from pipeline.cli import format_gait_summary
-
     return format_gait_summary(result["summary"]) + "".join(f"\nwrote {p}" for p in result["outputs"])
 
 
