@@ -21,6 +21,19 @@ T = TypeVar("T")
 DEFAULT_PARAMS_PATH = Path("params.yaml")
 
 
+def _sequence(name: str, value: Any, length: int | None = None) -> tuple:
+    """``value`` as a tuple (from a list or tuple) of ``length`` items if given, or ``ValueError``."""
+    if not isinstance(value, (list, tuple)) or (length is not None and len(value) != length):
+        size = f" of {length}" if length is not None else ""
+        raise ValueError(f"{name} must be a list{size}, got {value!r}")
+    return tuple(value)
+
+
+def _floats(name: str, value: Any, length: int) -> tuple[float, ...]:
+    """``value`` as a tuple of ``length`` finite floats, or ``ValueError``."""
+    return tuple(validation.finite(name, v) for v in _sequence(name, value, length))
+
+
 @dataclass(frozen=True)
 class GaitParams:
     """Timing, swing shape and controller settings of the gait generator (SI units).
@@ -80,6 +93,40 @@ class GaitParams:
     def duration(self) -> float:
         """Total duration of one step trajectory, s."""
         return self.initial_rest + 2 * self.double_support + self.single_support + self.final_rest
+
+
+@dataclass(frozen=True)
+class DemoParams:
+    """The step walked by the ``gait`` stage (``blink run`` / ``dvc repro``)."""
+
+    step: tuple[float, float, float, float] = (0.0, 0.17, 0.2, 0.17)
+    """m, swing (left) sole start and landing (x_s, y_s, x_e, y_e) in the support (right) sole frame."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "step", _floats("step", self.step, 4))
+
+
+@dataclass(frozen=True)
+class SliceParams:
+    """f over a grid of landing positions for a fixed swing start (stage ``f_slice``; ``refine`` draws its leaves)."""
+
+    start: tuple[float, float] = (0.0, 0.17)
+    """m, swing start (x_s, y_s)."""
+    x_e: tuple[float, float] = (-0.45, 0.45)
+    """m, range of the landing x_e."""
+    y_e: tuple[float, float] = (-0.05, 0.55)
+    """m, range of the landing y_e."""
+    resolution: tuple[int, int] = (37, 31)
+    """Grid points along x_e, y_e (at least 2 each)."""
+
+    def __post_init__(self) -> None:
+        for name in ("start", "x_e", "y_e"):
+            object.__setattr__(self, name, _floats(name, getattr(self, name), 2))
+        res = _sequence("resolution", self.resolution, 2)
+        res = tuple(validation.positive_int("resolution", v) for v in res)
+        if min(res) < 2:
+            raise ValueError("resolution needs at least 2 x 2 points")
+        object.__setattr__(self, "resolution", res)
 
 
 TERM_NAMES = (
@@ -299,19 +346,144 @@ class ModelParams:
             raise ValueError(f"version must be a plain string like 0.1.0, got {self.version!r}")
 
 
-def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str) -> T:
-    """Build dataclass ``cls`` from ``data``, rejecting unknown keys with a one-line ``ValueError``."""
-    data = dict(data or {})
+WALK_PLANS = ("straight", "turning", "lateral", "start_stop")
+"""Footstep plans of the walking MPC (:func:`pipeline.mpc.lmpc.walk_plan`)."""
+
+
+@dataclass(frozen=True)
+class LMPCParams:
+    """Horizon, model and weights of the LMPC (SI units)."""
+
+    period: float = 0.02
+    """T, s."""
+    horizon: int = 75
+    """N samples (N T = 1.5 s)."""
+    com_height: float = 0.814
+    """h, m (HRP-2 sized; Talos: 0.8767, preset ``mpc_talos``)."""
+    jerk_weight: float = 1e-6
+    """alpha."""
+    velocity_weight: float = 1.0
+    """beta, on the CoM velocity error to the plan's reference velocity."""
+    zmp_weight: float = 4.0
+    """gamma, on the ZMP distance to the support-rectangle centre (ZMP centring). gamma / beta = 4 gives ~10-20
+    active constraints of 150 at steady state (the paper: at most m / 10), more under pushes."""
+    foot_length: float = 0.2
+    """m, length of the support rectangle (x in the foot frame)."""
+    foot_width: float = 0.1
+    """m, width of the support rectangle (y in the foot frame)."""
+
+    def __post_init__(self) -> None:
+        for name in ("period", "com_height", "jerk_weight", "foot_length", "foot_width"):
+            validation.positive(name, getattr(self, name))
+        for name in ("velocity_weight", "zmp_weight"):
+            validation.non_negative(name, getattr(self, name))
+        validation.positive_int("horizon", self.horizon)
+
+
+@dataclass(frozen=True)
+class PushParams:
+    """A sudden change of the CoM velocity during a walk."""
+
+    time: float
+    """s after the start of the walk."""
+    velocity: tuple[float, float]
+    """m/s, the change of the CoM velocity (x, y)."""
+
+    def __post_init__(self) -> None:
+        validation.non_negative("time", self.time)
+        object.__setattr__(self, "time", float(self.time))
+        object.__setattr__(self, "velocity", _floats("velocity", self.velocity, 2))
+
+
+@dataclass(frozen=True)
+class WalkParams:
+    """One recorded walk: ``data/walks/<name>.h5``."""
+
+    name: str
+    """File name of the walk (data/walks/<name>.h5)."""
+    plan: str
+    """Footstep plan: one of :data:`WALK_PLANS`."""
+    push: PushParams | None = None
+    """Push during the walk, or None."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name or any(c in self.name for c in "/\\ ") or self.name.startswith("."):
+            raise ValueError(f"name must be a plain file name, got {self.name!r}")
+        if self.plan not in WALK_PLANS:
+            raise ValueError(f"plan must be one of {', '.join(WALK_PLANS)}, got {self.plan!r}")
+        if isinstance(self.push, Mapping):
+            object.__setattr__(self, "push", from_mapping(PushParams, self.push, "push", nested=True))
+        elif self.push is not None and not isinstance(self.push, PushParams):
+            raise ValueError(f"push must be a mapping with time and velocity, got {self.push!r}")
+
+
+@dataclass(frozen=True)
+class MPCParams:
+    """The walking LMPC, its recorded walks and the solver benchmark (stages ``record_walks``, ``bench_mpc``)."""
+
+    lmpc: LMPCParams = LMPCParams()
+    """The LMPC of every walk."""
+    duration: float = 10.0
+    """s per walk (duration / period QPs)."""
+    bench_repeats: int = 3
+    """Every QP is timed this many times from the same solver state; the best is kept beside the first."""
+    drift_iterations: tuple[int, ...] = (2,)
+    """Iteration limits of PLDP (warm, no removal) in the closed loop against the exact walk."""
+    walks: tuple[WalkParams, ...] = (WalkParams("straight", "straight"),)
+    """The recorded walks (names unique)."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.lmpc, Mapping):
+            object.__setattr__(self, "lmpc", from_mapping(LMPCParams, self.lmpc, "lmpc", nested=True))
+        elif not isinstance(self.lmpc, LMPCParams):
+            raise ValueError(f"lmpc must be a mapping of LMPC parameters, got {self.lmpc!r}")
+        validation.positive("duration", self.duration)
+        object.__setattr__(self, "duration", float(self.duration))
+        validation.positive_int("bench_repeats", self.bench_repeats)
+        iterations = self.drift_iterations
+        if not isinstance(iterations, (list, tuple)) or not iterations:
+            raise ValueError(f"drift_iterations must be a non-empty list of iteration limits, got {iterations!r}")
+        object.__setattr__(self, "drift_iterations",
+                           tuple(validation.positive_int("drift_iterations", it) for it in iterations))
+        walks = _sequence("walks", self.walks)
+        if not walks:
+            raise ValueError("walks must be a non-empty list of walks")
+        walks = tuple(from_mapping(WalkParams, w, f"walks[{i}]", nested=True) if isinstance(w, Mapping) else w
+                      for i, w in enumerate(walks))
+        for i, w in enumerate(walks):
+            if not isinstance(w, WalkParams):
+                raise ValueError(f"walks[{i}] must be a mapping with name, plan and push, got {w!r}")
+        names = [w.name for w in walks]
+        if len(set(names)) != len(names):
+            raise ValueError(f"walk names must be unique, got {', '.join(names)}")
+        object.__setattr__(self, "walks", walks)
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str, *, nested: bool = False) -> T:
+    """Build dataclass ``cls`` from ``data``, rejecting unknown and missing keys with a one-line ``ValueError``.
+
+    ``nested``: ``data`` is part of a section, the error names ``section`` without the ``params.yaml [...]`` prefix
+    (the enclosing section adds it).
+    """
+    where = section if nested else f"params.yaml [{section}]"
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{where}: expected a mapping of keys, got {data!r}")
+    data = dict(data)
     known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - known)
     if unknown:
-        raise ValueError(f"params.yaml [{section}]: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+        raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+    required = [f.name for f in fields(cls)  # type: ignore[arg-type]
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise ValueError(f"{where}: missing key(s) {', '.join(missing)}")
     try:
         return cls(**data)
-    except TypeError as exc:
-        raise ValueError(f"params.yaml [{section}]: {exc}") from None
-    except ValueError as exc:
-        raise ValueError(f"params.yaml [{section}]: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
 
 
 def load_yaml(path: str | Path = DEFAULT_PARAMS_PATH) -> dict[str, Any]:
@@ -359,6 +531,21 @@ def model_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> Mo
     data = dict(load_yaml(path).get("model") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(ModelParams, data, "model")
+
+
+def demo_params(path: str | Path = DEFAULT_PARAMS_PATH) -> DemoParams:
+    """The ``demo`` section of ``path`` as :class:`DemoParams`."""
+    return from_mapping(DemoParams, load_yaml(path).get("demo"), "demo")
+
+
+def slice_params(path: str | Path = DEFAULT_PARAMS_PATH) -> SliceParams:
+    """The ``slice`` section of ``path`` as :class:`SliceParams`."""
+    return from_mapping(SliceParams, load_yaml(path).get("slice"), "slice")
+
+
+def mpc_params(path: str | Path = DEFAULT_PARAMS_PATH) -> MPCParams:
+    """The ``mpc`` section of ``path`` as :class:`MPCParams` (``lmpc``, ``walks`` and their pushes typed too)."""
+    return from_mapping(MPCParams, load_yaml(path).get("mpc"), "mpc")
 
 
 def as_dict(params: Any) -> dict[str, Any]:

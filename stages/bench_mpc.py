@@ -43,13 +43,8 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Pa
 
     from threadpoolctl import threadpool_limits
 
-    from pipeline import validation
-    mpc = params_mod.load_yaml(params_path).get("mpc") or {}
-    repeats = validation.positive_int("mpc.bench_repeats", mpc.get("bench_repeats", 3))
-    drift_iterations = mpc.get("drift_iterations", [2])
-    if not isinstance(drift_iterations, list) or not drift_iterations:
-        raise ValueError(f"mpc.drift_iterations must be a non-empty list of iteration limits, got {drift_iterations!r}")
-    drift_iterations = [validation.positive_int("mpc.drift_iterations", it) for it in drift_iterations]
+    cfg = params_mod.mpc_params(params_path)
+    repeats, drift_iterations = cfg.bench_repeats, list(cfg.drift_iterations)
 
     affinity = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
     try:

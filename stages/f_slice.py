@@ -21,26 +21,19 @@ from stages import main
 
 DATA = Path("data/f_slice.h5")
 FIGURE = Path("reports/f_slice.png")
-DEFAULTS = {"start": [0.0, 0.17], "x_e": [-0.45, 0.45], "y_e": [-0.05, 0.55], "resolution": [37, 31]}
 
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     """Evaluate the grid of params [slice] with params [gait] [oracle] and [sample].jobs; write data and figure."""
-    all_params = params_mod.load_yaml(params_path)
-    cfg = {**DEFAULTS, **(all_params.get("slice") or {})}
-    unknown = sorted(set(cfg) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"params.yaml [slice]: unknown key(s) {', '.join(unknown)}")
+    cfg = params_mod.slice_params(params_path)
     gait = params_mod.gait_params(params_path)
     oracle = params_mod.oracle_params(params_path)
     jobs = params_mod.sample_params(params_path).jobs
-    nx, ny = (int(v) for v in cfg["resolution"])
-    if nx < 2 or ny < 2:
-        raise ValueError("params.yaml [slice]: resolution needs at least 2 x 2 points")
-    x_e = np.linspace(*cfg["x_e"], nx)
-    y_e = np.linspace(*cfg["y_e"], ny)
+    nx, ny = cfg.resolution
+    x_e = np.linspace(*cfg.x_e, nx)
+    y_e = np.linspace(*cfg.y_e, ny)
     gx, gy = np.meshgrid(x_e, y_e)
-    steps = np.column_stack([np.full(gx.size, cfg["start"][0]), np.full(gx.size, cfg["start"][1]), gx.ravel(), gy.ravel()])
+    steps = np.column_stack([np.full(gx.size, cfg.start[0]), np.full(gx.size, cfg.start[1]), gx.ravel(), gy.ravel()])
     with console.status(f"f slice: {steps.shape[0]} steps on {jobs} workers"):
         batch = evaluate_parallel(steps, gait, oracle, jobs=jobs)
     f = batch.f.reshape(ny, nx)
@@ -48,11 +41,11 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     with atomic_h5(DATA) as h5:
         h5.attrs["schema"] = "blink.f_slice"
         h5.attrs["schema_version"] = 1
-        h5.attrs["start"] = cfg["start"]
+        h5.attrs["start"] = cfg.start
         h5["x_e"], h5["y_e"], h5["f"], h5["limiting"] = x_e, y_e, f, limiting
         h5["terms"] = batch.terms.reshape(ny, nx, -1)
         h5.attrs["term_names"] = list(TERM_NAMES)
-    plot_f_slice(x_e, y_e, f, limiting, cfg["start"], TERM_NAMES, oracle, FIGURE)
+    plot_f_slice(x_e, y_e, f, limiting, cfg.start, TERM_NAMES, oracle, FIGURE)
     return {"feasible_share": float(np.mean(f > 0)), "steps": int(f.size), "outputs": [DATA, FIGURE]}
 
 

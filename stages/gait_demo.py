@@ -23,9 +23,8 @@ FIGURE = Path("reports/gait/default_step.png")
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
     """Walk params [demo].step with params [gait]; write the trajectory, the summary and the figure."""
-    all_params = params_mod.load_yaml(params_path)
-    gait = params_mod.from_mapping(params_mod.GaitParams, all_params.get("gait"), "gait")
-    step = (all_params.get("demo") or {}).get("step", [0.0, 0.17, 0.2, 0.17])
+    gait = params_mod.gait_params(params_path)
+    step = params_mod.demo_params(params_path).step
     traj = walk_step(step, gait)
     save_trajectory(traj, TRAJECTORY, configuration_names(load_robot().model))
     summary = traj.summary()

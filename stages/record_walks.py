@@ -9,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from pipeline import params as params_mod
-from pipeline.mpc.lmpc import LMPCParams
 from pipeline.mpc.walks import Push, WalkSpec, record_walk
+from pipeline.params import LMPCParams
 from pipeline.progress import console
 from stages import main
 
@@ -19,21 +19,10 @@ WALKS = Path("data/walks")
 
 def walk_specs(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> tuple[LMPCParams, list[WalkSpec]]:
     """The LMPC parameters and the walks of params [mpc]."""
-    cfg = params_mod.load_yaml(params_path).get("mpc") or {}
-    lmpc = params_mod.from_mapping(LMPCParams, cfg.get("lmpc"), "mpc.lmpc")
-    duration = float(cfg.get("duration", 10.0))
-    specs = []
-    for i, w in enumerate(cfg.get("walks") or [{"name": "straight", "plan": "straight"}]):
-        if not isinstance(w, dict) or "name" not in w or "plan" not in w:
-            raise ValueError(f"params.yaml [mpc].walks[{i}] needs a name and a plan")
-        push = w.get("push")
-        if push is not None:
-            try:
-                push = Push(float(push["time"]), (float(push["velocity"][0]), float(push["velocity"][1])))
-            except (KeyError, TypeError, IndexError, ValueError):
-                raise ValueError(f"params.yaml [mpc].walks[{i}].push needs time (s) and velocity [vx, vy] (m/s)") from None
-        specs.append(WalkSpec(str(w["name"]), str(w["plan"]), push, duration))
-    return lmpc, specs
+    cfg = params_mod.mpc_params(params_path)
+    specs = [WalkSpec(w.name, w.plan, None if w.push is None else Push(w.push.time, w.push.velocity), cfg.duration)
+             for w in cfg.walks]
+    return cfg.lmpc, specs
 
 
 def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> list[Path]:

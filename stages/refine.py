@@ -31,7 +31,7 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: st
     jobs = jobs or params_mod.sample_params(params_path).jobs
     summary = run_refinement(cfg, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler,
                              progress=lambda total, already: tree_progress("refining f", total))
-    draw_slice(summary.path, (params_mod.load_yaml(params_path).get("slice") or {}).get("start", [0.0, 0.17]))
+    draw_slice(summary.path, params_mod.slice_params(params_path).start)
     return summary
 
 

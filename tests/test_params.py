@@ -48,3 +48,49 @@ def test_model_grid_params():
                             ({"min_samples": [0]}, "positive integer"), ({"min_samples": []}, "non-empty")):
         with pytest.raises(ValueError, match=message):
             ModelParams(**kwargs)
+
+
+def test_demo_slice_and_mpc_sections(tmp_path):
+    from pipeline.params import MPCParams, PushParams, demo_params, mpc_params, slice_params
+
+    path = tmp_path / "params.yaml"
+    path.write_text("demo:\n  step: [0, 0.17, 0.3, 0.2]\nslice:\n  resolution: [5, 4]\n"
+                    "mpc:\n  lmpc:\n    horizon: 50\n  duration: 2\n  drift_iterations: [2, 3]\n"
+                    "  walks:\n    - {name: a, plan: turning, push: {time: 1, velocity: [0, 0.1]}}\n    - {name: b, plan: lateral}\n")
+    assert demo_params(path).step == (0.0, 0.17, 0.3, 0.2)
+    s = slice_params(path)
+    assert s.resolution == (5, 4) and s.start == (0.0, 0.17) and s.x_e == (-0.45, 0.45)
+    m = mpc_params(path)
+    assert m.lmpc.horizon == 50 and m.lmpc.period == 0.02 and m.duration == 2.0 and m.bench_repeats == 3
+    assert m.drift_iterations == (2, 3)
+    assert [(w.name, w.plan) for w in m.walks] == [("a", "turning"), ("b", "lateral")]
+    assert m.walks[0].push == PushParams(1.0, (0.0, 0.1)) and m.walks[1].push is None
+    assert [w.name for w in MPCParams().walks] == ["straight"]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("demo:\n  stp: [0, 0.17, 0.2, 0.17]\n", r"\[demo\]: unknown key\(s\) stp"),
+    ("demo:\n  step: [0, 0.17, 0.2]\n", r"\[demo\]: step must be a list of 4"),
+    ("slice:\n  resolution: [1, 5]\n", r"\[slice\]: resolution needs at least 2 x 2 points"),
+    ("slice:\n  strat: [0, 0.17]\n", r"\[slice\]: unknown key\(s\) strat"),
+    ("mpc:\n  duraton: 3\n", r"\[mpc\]: unknown key\(s\) duraton"),
+    ("mpc:\n  lmpc:\n    horizn: 10\n", r"\[mpc\]: lmpc: unknown key\(s\) horizn"),
+    ("mpc:\n  drift_iterations: []\n", r"\[mpc\]: drift_iterations must be a non-empty list"),
+    ("mpc:\n  bench_repeats: 0\n", r"\[mpc\]: bench_repeats must be a positive integer"),
+    ("mpc:\n  walks:\n    - {name: a}\n", r"\[mpc\]: walks\[0\]: missing key\(s\) plan"),
+    ("mpc:\n  walks:\n    - {name: a, plan: moonwalk}\n", r"walks\[0\]: plan must be one of straight, turning"),
+    ("mpc:\n  walks:\n    - {name: a, plan: straight, push: {tme: 1, velocity: [0, 1]}}\n",
+     r"walks\[0\]: push: unknown key\(s\) tme"),
+    ("mpc:\n  walks:\n    - {name: a, plan: straight, push: {time: 1, velocity: [0]}}\n",
+     r"walks\[0\]: push: velocity must be a list of 2"),
+    ("mpc:\n  walks:\n    - {name: a, plan: straight}\n    - {name: a, plan: turning}\n", "walk names must be unique"),
+])
+def test_demo_slice_and_mpc_errors(tmp_path, text, message):
+    from pipeline.params import demo_params, mpc_params, slice_params
+
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    read = {"demo": demo_params, "slice": slice_params, "mpc": mpc_params}[text.split(":")[0]]
+    with pytest.raises(ValueError, match=message) as info:
+        read(path)
+    assert "\n" not in str(info.value)

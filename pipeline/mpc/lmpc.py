@@ -5,7 +5,7 @@ State per horizontal axis x_hat = (c, c_dot, c_ddot) (m, m/s, m/s^2), piecewise-
     Z_{k+1} = P_zs x_hat_k + P_zu X_dddot_k      (ZMP, paper (8)-(10))
     V_{k+1} = P_vs x_hat_k + P_vu X_dddot_k      (CoM velocity)
 
-Cost per axis, weights in :class:`LMPCParams`:
+Cost per axis, weights in :class:`LMPCParams` (:mod:`pipeline.params`, section ``mpc.lmpc``):
     alpha/2 |U|^2 + beta/2 |V - V_ref|^2 + gamma/2 |Z - Z_ref|^2
 so Q' = alpha I + beta P_vu^T P_vu + gamma P_zu^T P_zu is constant and positive definite, and
 p_k = beta P_vu^T (P_vs x_hat - V_ref) + gamma P_zu^T (P_zs x_hat - Z_ref) is linear in the state and the
@@ -28,39 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline import validation
+from pipeline.params import WALK_PLANS, LMPCParams
 
 GRAVITY = 9.81
-
-
-@dataclass(frozen=True)
-class LMPCParams:
-    """Horizon, model and weights of the LMPC (SI units)."""
-
-    period: float = 0.02
-    """T, s."""
-    horizon: int = 75
-    """N samples (N T = 1.5 s)."""
-    com_height: float = 0.814
-    """h, m (HRP-2 sized; Talos: 0.8767, preset ``talos``)."""
-    jerk_weight: float = 1e-6
-    """alpha."""
-    velocity_weight: float = 1.0
-    """beta, on the CoM velocity error to the plan's reference velocity."""
-    zmp_weight: float = 4.0
-    """gamma, on the ZMP distance to the support-rectangle centre (ZMP centring). gamma / beta = 4 gives ~10-20
-    active constraints of 150 at steady state (the paper: at most m / 10), more under pushes."""
-    foot_length: float = 0.2
-    """m, length of the support rectangle (x in the foot frame)."""
-    foot_width: float = 0.1
-    """m, width of the support rectangle (y in the foot frame)."""
-
-    def __post_init__(self) -> None:
-        for name in ("period", "com_height", "jerk_weight", "foot_length", "foot_width"):
-            validation.positive(name, getattr(self, name))
-        for name in ("velocity_weight", "zmp_weight"):
-            validation.non_negative(name, getattr(self, name))
-        validation.positive_int("horizon", self.horizon)
 
 
 def prediction_matrices(period: float, horizon: int, com_height: float, gravity: float = GRAVITY):
@@ -154,8 +124,8 @@ def walk_plan(kind: str, params: LMPCParams, duration: float = 10.0, step_length
     Feet alternate (right first), step period = single + double support; the support switches in the middle of
     the double support; every plan ends standing on both feet, and lasts beyond ``duration`` + the horizon.
     """
-    if kind not in ("straight", "turning", "lateral", "start_stop"):
-        raise ValueError(f"unknown walk {kind!r}; choose straight, turning, lateral or start_stop")
+    if kind not in WALK_PLANS:
+        raise ValueError(f"unknown walk {kind!r}; choose {', '.join(WALK_PLANS[:-1])} or {WALK_PLANS[-1]}")
     period = single_support + double_support
     half_foot = np.array([params.foot_length / 2, params.foot_width / 2])
     end = duration + params.horizon * params.period + 1.0
