@@ -21,6 +21,7 @@ app = typer.Typer(
 
 # Steps often have negative coordinates (e.g. a swing foot landing at y < 0); let them through as arguments.
 NUMERIC_ARGS = {"ignore_unknown_options": True}
+PARAMS_DEFAULT = "default: ./params.yaml if present, else the built-in defaults"
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -46,7 +47,7 @@ def gait(
     coords: list[str] = typer.Argument(..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."),
     out: Optional[Path] = typer.Option(None, "--out", help="Save the trajectory to this HDF5 file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
-    params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file ([gait] section)."),
+    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ([gait] section; {PARAMS_DEFAULT})."),
 ) -> None:
     """Walk one step transition on Talos and print a summary."""
     from pipeline import params as params_mod
@@ -76,7 +77,7 @@ def feasibility(
     coords: list[str] = typer.Argument(..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."),
     as_json: bool = typer.Option(False, "--json", help="Print f and all terms as JSON."),
     robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
-    params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file ([gait], [oracle])."),
+    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ([gait], [oracle]; {PARAMS_DEFAULT})."),
 ) -> None:
     """Evaluate the feasibility f of one step transition (f > 0: feasible) and print its terms."""
     from pipeline import params as params_mod
@@ -115,7 +116,7 @@ def sample(
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address, with --backend dask."),
     resume: bool = typer.Option(True, "--resume/--no-resume", help="Continue an interrupted run (default). --no-resume refuses to touch an existing file."),
     robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
-    params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file."),
+    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
 ) -> None:
     """Sample the step box uniformly with the real oracle into data/samples.h5 (parallel, resumable)."""
     from stages import sample as stage
@@ -147,7 +148,7 @@ def refine(
     out: Optional[Path] = typer.Option(None, "--out", help="Tree file (default data/tree.h5)."),
     backend: str = typer.Option("loky", "--backend", help="loky (local cores) or dask."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address."),
-    params_file: Path = typer.Option(Path("params.yaml"), "--params", help="Parameters file."),
+    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
 ) -> None:
     """Grow the adaptive box tree from the samples with the real oracle (parallel, resumable)."""
     from stages import refine as stage
@@ -161,7 +162,7 @@ def refine(
     typer.echo(stage.describe(summary))
 
 
-def _stage(name: str, params_file: Path, **kwargs) -> None:
+def _stage(name: str, params_file: Optional[Path], **kwargs) -> None:
     """Run stages.<name> and print its summary; bad input exits 2 in one line."""
     import importlib
 
@@ -175,23 +176,23 @@ def _stage(name: str, params_file: Path, **kwargs) -> None:
     typer.echo(stage.describe(result))
 
 
-PARAMS_OPTION = typer.Option(Path("params.yaml"), "--params", help="Parameters file.")
+PARAMS_OPTION = typer.Option(None, "--params", help=f"Parameters file or preset ({PARAMS_DEFAULT}).")
 
 
 @app.command()
-def fit(params_file: Path = PARAMS_OPTION) -> None:
+def fit(params_file: Optional[Path] = PARAMS_OPTION) -> None:
     """Fit the local models in the leaves of data/tree.h5 (variants compared on held-out samples)."""
     _stage("fit", params_file)
 
 
 @app.command()
-def export(params_file: Path = PARAMS_OPTION) -> None:
+def export(params_file: Optional[Path] = PARAMS_OPTION) -> None:
     """Write the compact evaluator models/<name>.npz (numpy + numba to load, checksummed)."""
     _stage("export", params_file)
 
 
 @app.command("evaluate")
-def evaluate_model(params_file: Path = PARAMS_OPTION) -> None:
+def evaluate_model(params_file: Optional[Path] = PARAMS_OPTION) -> None:
     """Measure the evaluator on fresh uniform test steps against the true f, beside an RBF SVC baseline."""
     _stage("evaluate", params_file)
 
@@ -199,14 +200,14 @@ def evaluate_model(params_file: Path = PARAMS_OPTION) -> None:
 @app.command()
 def publish(
     version: Optional[str] = typer.Option(None, "--version", help="Release version (default params [model].version)."),
-    params_file: Path = PARAMS_OPTION,
+    params_file: Optional[Path] = PARAMS_OPTION,
 ) -> None:
     """Release models/<name>.npz as models/registry/<name>/<version>/ (model card, SHA-256 sums; never overwrites)."""
     _stage("publish", params_file, version=version)
 
 
 @app.command("record-walks")
-def record_walks(params_file: Path = PARAMS_OPTION) -> None:
+def record_walks(params_file: Optional[Path] = PARAMS_OPTION) -> None:
     """Record the walks of params [mpc] (closed-loop LMPC, exact solver) into data/walks/*.h5."""
     _stage("record_walks", params_file)
 
@@ -215,14 +216,14 @@ def record_walks(params_file: Path = PARAMS_OPTION) -> None:
 def bench_mpc(
     walks: Optional[list[Path]] = typer.Option(None, "--walks", help="Walk files (default data/walks/*.h5)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Report folder (default reports/mpc/)."),
-    params_file: Path = PARAMS_OPTION,
+    params_file: Optional[Path] = PARAMS_OPTION,
 ) -> None:
     """Benchmark PLDP against quadprog, DAQP, ProxQP and OSQP on every recorded QP."""
     _stage("bench_mpc", params_file, walks=walks, out=out)
 
 
 @app.command()
-def run(params_file: Path = PARAMS_OPTION) -> None:
+def run(params_file: Optional[Path] = PARAMS_OPTION) -> None:
     """Run the whole pipeline on the embedded default: walk a step, slice f, sample, refine, fit, export,
     evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`)."""
     for name in ("gait_demo", "f_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate", "publish",

@@ -1,7 +1,11 @@
-"""Typed, validated parameters, read from ``params.yaml``.
+"""Typed, validated parameters, read from ``params.yaml`` (or a preset, or any file given with ``--params``).
 
-Each section of ``params.yaml`` maps to one frozen dataclass. ``from_mapping`` validates every field and rejects
-unknown keys, so a typo in ``params.yaml`` is a one-line error rather than a silently ignored setting.
+Each section of a params file maps to one frozen dataclass (:data:`SECTIONS`: gait, demo, oracle, sample, slice,
+refine, model, mpc). ``from_mapping`` validates every field and rejects unknown or missing keys, and
+:func:`load_yaml` refuses unknown sections and checks every section of the file whichever one a stage reads, so a
+typo is a one-line error rather than a silently ignored setting. A missing file given by path is an error; without
+a path, ``./params.yaml`` is read if it exists (else every default applies). Presets hold only their differences,
+on top of ``base: ../params.yaml`` (:func:`load_yaml`).
 """
 
 from __future__ import annotations
@@ -459,13 +463,19 @@ class MPCParams:
         object.__setattr__(self, "walks", walks)
 
 
-def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str, *, nested: bool = False) -> T:
+SECTIONS: dict[str, type] = {"gait": GaitParams, "demo": DemoParams, "oracle": OracleParams, "sample": SampleParams,
+                             "slice": SliceParams, "refine": RefineParams, "model": ModelParams, "mpc": MPCParams}
+"""The sections of a params file and their dataclasses."""
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str, *, nested: bool = False,
+                 source: str = "params.yaml") -> T:
     """Build dataclass ``cls`` from ``data``, rejecting unknown and missing keys with a one-line ``ValueError``.
 
-    ``nested``: ``data`` is part of a section, the error names ``section`` without the ``params.yaml [...]`` prefix
-    (the enclosing section adds it).
+    The error starts with ``<source> [<section>]``; ``nested``: ``data`` is part of a section, the error names
+    ``section`` alone (the enclosing section adds the rest).
     """
-    where = section if nested else f"params.yaml [{section}]"
+    where = section if nested else f"{source} [{section}]"
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
@@ -486,11 +496,40 @@ def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str, *, 
         raise ValueError(f"{where}: {exc}") from None
 
 
-def load_yaml(path: str | Path = DEFAULT_PARAMS_PATH) -> dict[str, Any]:
-    """Read a params file as a dict; a missing file gives an empty dict (all defaults)."""
-    path = Path(path)
-    if not path.exists():
-        return {}
+def load_yaml(path: str | Path | None = None) -> dict[str, Any]:
+    """The parameters of a params file as a plain dict (the view DVC and the model card record), every section
+    validated: an unknown section or key is a one-line ``ValueError`` whichever stage reads the file.
+
+    ``path`` None: ``./params.yaml`` if it exists, else no parameters (every default). A given path that does not
+    exist is an error. A file may start from another, ``base: <path relative to the file>``: its sections are
+    deep-merged onto the base's (mappings key by key, any other value replaces the base's); presets are written so.
+    """
+    if path is None:
+        if not DEFAULT_PARAMS_PATH.exists():
+            return {}
+        path = DEFAULT_PARAMS_PATH
+    data = _read_merged(Path(path), ())
+    _validate(data, str(path))
+    return data
+
+
+def _read_merged(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    """``path``'s sections merged onto those of its ``base`` chain (each file validated on its own)."""
+    resolved = path.resolve()
+    if resolved in seen:
+        raise ValueError(f"{path}: circular base ({' -> '.join(str(p) for p in (*seen, resolved))})")
+    data = _read_file(path)
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str) or not base:
+        raise ValueError(f"{path}: base must be the path of a params file, got {base!r}")
+    return deep_merge(_read_merged(path.parent / base, (*seen, resolved)), data)
+
+
+def _read_file(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise ValueError(f"{path}: no such params file")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -499,51 +538,72 @@ def load_yaml(path: str | Path = DEFAULT_PARAMS_PATH) -> dict[str, Any]:
         return {}
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping of sections, got {type(data).__name__}")
+    unknown = sorted(str(k) for k in set(data) - set(SECTIONS) - {"base"})
+    if unknown:
+        raise ValueError(f"{path}: unknown section(s) {', '.join(unknown)}; known: {', '.join(SECTIONS)}, base")
+    _validate({k: v for k, v in data.items() if k != "base"}, str(path))
     return data
 
 
-def gait_params(path: str | Path = DEFAULT_PARAMS_PATH) -> GaitParams:
+def _validate(data: Mapping[str, Any], source: str) -> None:
+    for name, cls in SECTIONS.items():
+        if name in data:
+            from_mapping(cls, data[name], name, source=source)
+
+
+def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` updated by ``override``: mappings merged key by key (recursively), any other value replaced."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def gait_params(path: str | Path | None = None) -> GaitParams:
     """The ``gait`` section of ``path`` as :class:`GaitParams`."""
     return from_mapping(GaitParams, load_yaml(path).get("gait"), "gait")
 
 
-def oracle_params(path: str | Path = DEFAULT_PARAMS_PATH) -> OracleParams:
+def oracle_params(path: str | Path | None = None) -> OracleParams:
     """The ``oracle`` section of ``path`` as :class:`OracleParams`."""
     return from_mapping(OracleParams, load_yaml(path).get("oracle"), "oracle")
 
 
-def sample_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> SampleParams:
+def sample_params(path: str | Path | None = None, **overrides: Any) -> SampleParams:
     """The ``sample`` section of ``path`` as :class:`SampleParams`, with non-None ``overrides`` applied."""
     data = dict(load_yaml(path).get("sample") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(SampleParams, data, "sample")
 
 
-def refine_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> RefineParams:
+def refine_params(path: str | Path | None = None, **overrides: Any) -> RefineParams:
     """The ``refine`` section of ``path`` as :class:`RefineParams`, with non-None ``overrides`` applied."""
     data = dict(load_yaml(path).get("refine") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(RefineParams, data, "refine")
 
 
-def model_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> ModelParams:
+def model_params(path: str | Path | None = None, **overrides: Any) -> ModelParams:
     """The ``model`` section of ``path`` as :class:`ModelParams`, with non-None ``overrides`` applied."""
     data = dict(load_yaml(path).get("model") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(ModelParams, data, "model")
 
 
-def demo_params(path: str | Path = DEFAULT_PARAMS_PATH) -> DemoParams:
+def demo_params(path: str | Path | None = None) -> DemoParams:
     """The ``demo`` section of ``path`` as :class:`DemoParams`."""
     return from_mapping(DemoParams, load_yaml(path).get("demo"), "demo")
 
 
-def slice_params(path: str | Path = DEFAULT_PARAMS_PATH) -> SliceParams:
+def slice_params(path: str | Path | None = None) -> SliceParams:
     """The ``slice`` section of ``path`` as :class:`SliceParams`."""
     return from_mapping(SliceParams, load_yaml(path).get("slice"), "slice")
 
 
-def mpc_params(path: str | Path = DEFAULT_PARAMS_PATH) -> MPCParams:
+def mpc_params(path: str | Path | None = None) -> MPCParams:
     """The ``mpc`` section of ``path`` as :class:`MPCParams` (``lmpc``, ``walks`` and their pushes typed too)."""
     return from_mapping(MPCParams, load_yaml(path).get("mpc"), "mpc")
 

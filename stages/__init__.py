@@ -12,11 +12,10 @@ from typing import Any, Callable
 
 def main(run: Callable[..., Any], describe: Callable[[Any], str]) -> None:
     """``__main__`` of a stage module: ``python -m stages.<name> [params.yaml]``; bad input exits 2 in one line."""
-    from pipeline.params import DEFAULT_PARAMS_PATH
     from pipeline.progress import console
 
     try:
-        result = run(sys.argv[1] if len(sys.argv) > 1 else DEFAULT_PARAMS_PATH)
+        result = run(sys.argv[1] if len(sys.argv) > 1 else None)
     except ValueError as exc:
         console.print(f"error: {exc}", markup=False)
         sys.exit(2)

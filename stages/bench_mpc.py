@@ -34,7 +34,7 @@ from stages.record_walks import WALKS
 OUT = Path("reports/mpc")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, walks: list[Path] | None = None,
+def run(params_path: str | Path | None = None, walks: list[Path] | None = None,
         out: Path | None = None) -> dict:
     """Benchmark on one core: the process is pinned to one CPU (fewer migrations, less jitter) and BLAS and
     OpenMP pools are limited to one thread for every solver (idle worker threads of one solver's library

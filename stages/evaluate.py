@@ -42,7 +42,7 @@ def _sample(params, gait, oracle, label: str):
     return run_sampling(params, gait, oracle, progress=lambda total, already: sample_progress(label, total, already))
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+def run(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
     sample = params_mod.sample_params(params_path)
     gait, oracle = params_mod.gait_params(params_path), params_mod.oracle_params(params_path)

@@ -17,11 +17,11 @@ from stages import main
 from stages.fit import MODELS
 
 
-def model_path(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> Path:
+def model_path(params_path: str | Path | None = None) -> Path:
     return Path("models") / f"{params_mod.model_params(params_path).name}.npz"
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+def run(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
     if not MODELS.exists():
         raise ValueError(f"{MODELS} does not exist: run `blink fit` first")

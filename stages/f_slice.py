@@ -23,7 +23,7 @@ DATA = Path("data/f_slice.h5")
 FIGURE = Path("reports/f_slice.png")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+def run(params_path: str | Path | None = None) -> dict:
     """Evaluate the grid of params [slice] with params [gait] [oracle] and [sample].jobs; write data and figure."""
     cfg = params_mod.slice_params(params_path)
     gait = params_mod.gait_params(params_path)

@@ -24,7 +24,7 @@ MODELS = Path("data/leaf_models.h5")
 REPORT = Path("reports/fit.json")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+def run(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
     tree_path = Path(params_mod.refine_params(params_path).out)
     identity, nodes, samples = read_tree(tree_path)

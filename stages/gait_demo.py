@@ -21,7 +21,7 @@ SUMMARY = Path("reports/gait/summary.json")
 FIGURE = Path("reports/gait/default_step.png")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+def run(params_path: str | Path | None = None) -> dict:
     """Walk params [demo].step with params [gait]; write the trajectory, the summary and the figure."""
     gait = params_mod.gait_params(params_path)
     step = params_mod.demo_params(params_path).step

@@ -17,7 +17,7 @@ from stages.export import model_path
 REGISTRY = Path("models/registry")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, version: str | None = None) -> Path:
+def run(params_path: str | Path | None = None, version: str | None = None) -> Path:
     cfg = params_mod.model_params(params_path, version=version)
     metrics = json.loads(METRICS.read_text()) if METRICS.exists() else None
     return publish(model_path(params_path), metrics, REGISTRY, cfg.name, cfg.version,

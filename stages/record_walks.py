@@ -17,7 +17,7 @@ from stages import main
 WALKS = Path("data/walks")
 
 
-def walk_specs(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> tuple[LMPCParams, list[WalkSpec]]:
+def walk_specs(params_path: str | Path | None = None) -> tuple[LMPCParams, list[WalkSpec]]:
     """The LMPC parameters and the walks of params [mpc]."""
     cfg = params_mod.mpc_params(params_path)
     specs = [WalkSpec(w.name, w.plan, None if w.push is None else Push(w.push.time, w.push.velocity), cfg.duration)
@@ -25,7 +25,7 @@ def walk_specs(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> tupl
     return cfg.lmpc, specs
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> list[Path]:
+def run(params_path: str | Path | None = None) -> list[Path]:
     lmpc, specs = walk_specs(params_path)
     paths = []
     with console.status("recording walks"):

@@ -22,7 +22,7 @@ from stages import main
 FIGURE = Path("reports/tree_slice.png")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: str = "loky",
+def run(params_path: str | Path | None = None, *, backend: str = "loky",
         scheduler: str | None = None, jobs: int | None = None, **overrides) -> RefineSummary:
     """Read params [refine] [gait] [oracle] [sample].jobs, refine, draw the slice figure; return the summary."""
     cfg = params_mod.refine_params(params_path, **overrides)

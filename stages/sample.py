@@ -13,7 +13,7 @@ from pipeline.sampling.uniform import SamplingSummary, run_sampling
 from stages import main
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: str = "loky",
+def run(params_path: str | Path | None = None, *, backend: str = "loky",
         scheduler: str | None = None, robot: str = "talos", **overrides) -> SamplingSummary:
     """Read params [sample] [gait] [oracle] (``overrides`` replace [sample] entries), sample, return the summary."""
     sample = params_mod.sample_params(params_path, **overrides)

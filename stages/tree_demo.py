@@ -18,7 +18,7 @@ from stages import main
 FIGURE = Path("reports/tree_analytic.png")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+def run(params_path: str | Path | None = None) -> dict:
     """Refine the 2-D thin shell with params [refine] (rho_boost, seed, batch) and 3000 samples; draw it."""
     cfg = params_mod.refine_params(params_path)
     f = analytic.thin_shell(2)

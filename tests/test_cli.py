@@ -88,6 +88,15 @@ def test_bad_params_file_one_line_exit_2(tmp_path):
     assert "Traceback" not in res.stderr
 
 
+@pytest.mark.parametrize("text, needle", [(None, "no such params file"), ("gaitt:\n  swing_height: 0.05\n", "unknown section(s) gaitt")])
+def test_missing_params_file_or_unknown_section_one_line_exit_2(tmp_path, text, needle):
+    path = tmp_path / "params.yaml"
+    if text is not None:
+        path.write_text(text)
+    res = blink("gait", "0", "0.17", "0.2", "0.17", "--params", str(path))
+    assert res.returncode == 2 and needle in res.stderr and res.stderr.strip().count("\n") == 0, res.stderr
+
+
 @pytest.mark.slow
 def test_run_main_job(tmp_path):
     (tmp_path / "params.yaml").write_text(tiny_params((REPO / "params.yaml").read_text()))

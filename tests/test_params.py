@@ -35,7 +35,29 @@ def test_params_file_errors(tmp_path):
         gait_params(path)
     path.write_text("gait:\n  single_support: 0.6\n")
     assert gait_params(path).single_support == 0.6
-    assert gait_params(tmp_path / "missing.yaml") == GaitParams()
+    with pytest.raises(ValueError, match="missing.yaml: no such params file"):
+        gait_params(tmp_path / "missing.yaml")
+
+
+def test_without_a_path_the_local_params_yaml_or_the_defaults(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert gait_params() == GaitParams()
+    (tmp_path / "params.yaml").write_text("gait:\n  swing_height: 0.05\n")
+    assert gait_params().swing_height == 0.05
+
+
+@pytest.mark.parametrize("text, message", [
+    ("gait:\n  swing_height: 0.05\nmodle:\n  name: x\n", r"unknown section\(s\) modle; known: gait, demo"),
+    ("model:\n  nmae: x\n", r"\[model\]: unknown key\(s\) nmae"),  # read by gait_params: every section is checked
+    ("mpc:\n  lmpc: 3\n", r"\[mpc\]: lmpc must be a mapping"),
+    ("- gait\n", "expected a mapping of sections"),
+])
+def test_every_section_is_checked_whichever_is_read(tmp_path, text, message):
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message) as info:
+        gait_params(path)
+    assert "\n" not in str(info.value) and str(path) in str(info.value)
 
 
 def test_model_grid_params():
