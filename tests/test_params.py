@@ -116,3 +116,62 @@ def test_demo_slice_and_mpc_errors(tmp_path, text, message):
     with pytest.raises(ValueError, match=message) as info:
         read(path)
     assert "\n" not in str(info.value)
+
+
+def test_base_files_are_deep_merged(tmp_path):
+    from pipeline.params import load_yaml, mpc_params
+
+    (tmp_path / "base.yaml").write_text("gait:\n  swing_height: 0.05\n  single_support: 0.7\n"
+                                       "mpc:\n  lmpc:\n    horizon: 40\n    period: 0.03\n  drift_iterations: [2, 3]\n")
+    (tmp_path / "presets").mkdir()
+    preset = tmp_path / "presets" / "p.yaml"
+    preset.write_text("base: ../base.yaml\ngait:\n  swing_height: 0.06\nmpc:\n  lmpc:\n    horizon: 50\n"
+                      "  drift_iterations: [5]\n")
+    data = load_yaml(preset)
+    assert "base" not in data
+    assert data["gait"] == {"swing_height": 0.06, "single_support": 0.7}
+    assert data["mpc"] == {"lmpc": {"horizon": 50, "period": 0.03}, "drift_iterations": [5]}  # lists replaced
+    assert mpc_params(preset).lmpc.period == 0.03
+
+
+@pytest.mark.parametrize("base, message", [
+    ("missing.yaml", "missing.yaml: no such params file"),
+    ("p.yaml", "circular base"),
+    ("[1]", "base must be the path of a params file"),
+])
+def test_bad_base(tmp_path, base, message):
+    from pipeline.params import load_yaml
+
+    (tmp_path / "p.yaml").write_text(f"base: {base}\n")
+    with pytest.raises(ValueError, match=message):
+        load_yaml(tmp_path / "p.yaml")
+
+
+def test_presets_hold_only_their_differences_from_params_yaml():
+    from pathlib import Path
+
+    import yaml
+
+    from pipeline.params import load_yaml
+
+    repo = Path(__file__).resolve().parents[1]
+    full = yaml.safe_load((repo / "params.yaml").read_text())
+
+    def leaves(d, prefix=()):
+        for k, v in d.items():
+            yield from leaves(v, (*prefix, k)) if isinstance(v, dict) else [((*prefix, k), v)]
+
+    def get(d, keys):
+        for k in keys:
+            d = d[k]
+        return d
+
+    presets = sorted((repo / "presets").glob("*.yaml"))
+    assert presets
+    for path in presets:
+        raw = yaml.safe_load(path.read_text())
+        assert raw.pop("base") == "../params.yaml", path
+        merged = load_yaml(path)
+        for keys, value in leaves(raw):
+            assert get(full, keys) != value, (path.name, keys)  # a copy of params.yaml's value would drift
+            assert get(merged, keys) == value
