@@ -85,7 +85,8 @@ def feasibility(
 
     step = _float_args(coords, ("xs", "ys", "xe", "ye"))
     try:
-        batch = evaluate([step], params_mod.gait_params(params_file), params_mod.oracle_params(params_file), robot)
+        gait_params = params_mod.gait_params(params_file)
+        batch = evaluate([step], gait_params, params_mod.oracle_params(params_file), robot)
     except ValueError as exc:
         fail(str(exc))
     row = batch.row(0)
@@ -97,7 +98,7 @@ def feasibility(
     if row["status"] != "ok":
         typer.echo(f"evaluation error: {row['message']}")
         return
-    dt = 0.005
+    dt = gait_params.control_period  # worst ticks count control periods
     for name in batch.term_names:
         tick = row["worst_ticks"][name]
         when = f"t = {tick * dt:.3f} s" if tick >= 0 else "whole trajectory"

@@ -46,6 +46,18 @@ def test_f_json_and_text():
     assert res.returncode == 0 and "FEASIBLE" in res.stdout and "collision" in res.stdout
 
 
+def test_f_times_use_the_control_period(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("gait:\n  control_period: 0.01\n")
+    args = ("f", "0.0", "0.17", "0.2", "0.17", "--params", str(params))
+    text, as_json = blink(*args), blink(*args, "--json")
+    assert text.returncode == 0 and as_json.returncode == 0, text.stderr + as_json.stderr
+    tick = json.loads(as_json.stdout)["worst_ticks"]["collision"]
+    assert tick > 0
+    line = next(li for li in text.stdout.splitlines() if li.strip().startswith("collision"))
+    assert f"(t = {tick * 0.01:.3f} s)" in line
+
+
 @pytest.mark.parametrize("args, needle", [
     (("sample", "--budget", "0"), "budget"),
     (("sample", "--budget", "4", "--backend", "dask"), "scheduler"),
