@@ -34,7 +34,6 @@ from pipeline.fileio import make_readable
 SCHEMA = "blink.evaluator"
 SCHEMA_VERSION = 1
 ARRAYS = ("split_dim", "split_value", "children", "leaf_row", "center", "inv_half_width", "coef", "lower", "upper")
-OUTSIDE = -np.inf
 
 
 class EvaluatorFileError(ValueError):

@@ -20,9 +20,6 @@ from pipeline.mpc.lmpc import LMPCParams
 from pipeline.mpc.pldp import WalkSolver, solve_qp
 from pipeline.mpc.walks import Push, WalkSpec, active_sides, quadprog_solve, run_walk
 
-SOLVERS = ("quadprog", "quadprog_factorized", "daqp", "proxqp", "proxqp_warm", "osqp",
-           "pldp_exact", "pldp_cold", "pldp_warm", "pldp_warm_2it")
-
 
 @dataclass
 class SolverRun:

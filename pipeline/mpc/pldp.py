@@ -51,7 +51,6 @@ from pipeline import validation
 STATUS_OPTIMAL = 0
 STATUS_ITERATION_LIMIT = 1
 STATUS_INFEASIBLE = 2
-FEASIBILITY_TOL = 1e-9
 # Per-axis blocks of the walk solver's offline matrices (stored transposed in WalkSolver.axis_t).
 _AXIS_LINV, _AXIS_M, _AXIS_S, _AXIS_H, _AXIS_LINV_T, _AXIS_LT, _AXIS_G = range(7)
 

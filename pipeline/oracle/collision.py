@@ -1,6 +1,7 @@
 """Self-collision distances between the legs (and the waist against the legs) with coal, on convex hulls.
 
-Approximation (stated, measured in ``benchmarks/bench_collision.py``): each link's collision mesh is replaced by
+Approximation (stated; hulls against meshes in ``tests/oracle/test_collision.py``, timings in
+``benchmarks/bench_f.py``): each link's collision mesh is replaced by
 its convex hull (coal ``buildConvexRepresentation``). A hull contains its mesh, so the hull distance is never
 larger than the mesh distance: the approximation is conservative (it can only call a step infeasible too early).
 Mesh-to-mesh distance costs ~16 ms per configuration for the leg pairs; hulls cost ~3 us per pair.
