@@ -1,9 +1,21 @@
 # One stage = one `blink` command = one module of stages/. Run with `dvc repro` (pip install dvc).
+# Code deps: whole subpackages and the shared modules (pipeline/__init__, fileio, params, plots, progress, storage,
+# validation), `pipeline` for the stages that run the oracle, and the stage modules imported; tests/test_dvc_deps.py
+# checks that they cover every pipeline/ and stages/ file each stage imports.
 stages:
   gait:
     cmd: python -m stages.gait_demo
     deps:
-      - pipeline
+      - pipeline/robot
+      - pipeline/gait
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/storage.py
+      - pipeline/validation.py
+      - stages/__init__.py
       - stages/gait_demo.py
     params:
       - gait
@@ -21,6 +33,7 @@ stages:
     cmd: python -m stages.f_slice
     deps:
       - pipeline
+      - stages/__init__.py
       - stages/f_slice.py
     params:
       - gait
@@ -39,6 +52,7 @@ stages:
     cmd: python -m stages.sample
     deps:
       - pipeline
+      - stages/__init__.py
       - stages/sample.py
     params:
       - gait
@@ -53,6 +67,7 @@ stages:
     cmd: python -m stages.refine
     deps:
       - pipeline
+      - stages/__init__.py
       - stages/refine.py
       - data/samples.h5
     params:
@@ -71,8 +86,15 @@ stages:
   tree_demo:
     cmd: python -m stages.tree_demo
     deps:
-      - pipeline/sampling/tree.py
-      - pipeline/sampling/analytic.py
+      - pipeline/sampling
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/storage.py
+      - pipeline/validation.py
+      - stages/__init__.py
       - stages/tree_demo.py
     params:
       - refine.rho_boost
@@ -85,7 +107,16 @@ stages:
   fit:
     cmd: python -m stages.fit
     deps:
-      - pipeline/model/leaf_models.py
+      - pipeline/sampling
+      - pipeline/model
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/storage.py
+      - pipeline/validation.py
+      - stages/__init__.py
       - stages/fit.py
       - data/tree.h5
     params:
@@ -105,7 +136,17 @@ stages:
   export:
     cmd: python -m stages.export
     deps:
-      - pipeline/model/evaluator.py
+      - pipeline/sampling
+      - pipeline/model
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/storage.py
+      - pipeline/validation.py
+      - stages/__init__.py
+      - stages/fit.py
       - stages/export.py
       - data/leaf_models.h5
     params:
@@ -117,7 +158,10 @@ stages:
   evaluate:
     cmd: python -m stages.evaluate
     deps:
-      - pipeline/model/evaluation.py
+      - pipeline
+      - stages/__init__.py
+      - stages/fit.py
+      - stages/export.py
       - stages/evaluate.py
       - models/talos_step.npz
       - data/samples.h5
@@ -142,6 +186,11 @@ stages:
     # [model].version.
     cmd: python -m stages.publish
     deps:
+      - pipeline
+      - stages/__init__.py
+      - stages/fit.py
+      - stages/export.py
+      - stages/evaluate.py
       - stages/publish.py
       - models/talos_step.npz
       - reports/metrics.json
@@ -156,8 +205,15 @@ stages:
   record_walks:
     cmd: python -m stages.record_walks
     deps:
-      - pipeline/mpc/lmpc.py
-      - pipeline/mpc/walks.py
+      - pipeline/mpc
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/storage.py
+      - pipeline/validation.py
+      - stages/__init__.py
       - stages/record_walks.py
     params:
       - mpc
@@ -168,6 +224,15 @@ stages:
     cmd: python -m stages.bench_mpc
     deps:
       - pipeline/mpc
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/storage.py
+      - pipeline/validation.py
+      - stages/__init__.py
+      - stages/record_walks.py
       - stages/bench_mpc.py
       - data/walks
     params:

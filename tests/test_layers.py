@@ -25,12 +25,22 @@ def module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def imported_modules(module: str, source: str, is_package: bool = False) -> list[str]:
-    """Every module an import statement of ``source`` names (anywhere in the file, lazy imports included);
-    ``from a import b`` counts as ``a.b`` (b may be a module)."""
+def imported_modules(module: str, source: str, is_package: bool = False, runtime_only: bool = False) -> list[str]:
+    """Every module an import statement of ``source`` names (anywhere in the file, lazy imports included;
+    ``runtime_only``: not those under ``if TYPE_CHECKING:``); ``from a import b`` counts as ``a.b`` (b may be a
+    module)."""
     package = module if is_package else module.rpartition(".")[0]
+    tree = ast.parse(source)
+    skipped = set()
+    if runtime_only:
+        for node in ast.walk(tree):
+            test = getattr(node, "test", None)
+            if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(test):
+                skipped |= {id(n) for stmt in node.body for n in ast.walk(stmt)}
     out = []
-    for node in ast.walk(ast.parse(source)):
+    for node in ast.walk(tree):
+        if id(node) in skipped:
+            continue
         if isinstance(node, ast.Import):
             out += [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):

@@ -1,0 +1,84 @@
+"""dvc.yaml deps cover the code of every stage: each pipeline/ and stages/ file a stage imports (at import time, in a
+fresh interpreter, plus the lazy imports inside functions of those files, read with ast; not those under
+``if TYPE_CHECKING:``) is a dep of that stage or inside a dep folder."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.test_layers import imported_modules
+
+REPO = Path(__file__).resolve().parents[1]
+STAGES = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+
+PROBE = """
+import importlib, json, os, sys
+importlib.import_module(sys.argv[1])
+root = os.getcwd()
+print(json.dumps(sorted(os.path.relpath(m.__file__, root) for m in list(sys.modules.values())
+                        if getattr(m, "__file__", None) and os.path.abspath(m.__file__).startswith(root + os.sep))))
+"""
+
+
+def module_file(name: str) -> str | None:
+    """The repository file of module ``name`` (or of its parent, for ``from package import name``), if any."""
+    for candidate in (name, name.rpartition(".")[0]):
+        if not candidate:
+            continue
+        base = REPO.joinpath(*candidate.split("."))
+        for path in (base.with_suffix(".py"), base / "__init__.py"):
+            if path.is_file():
+                return str(path.relative_to(REPO))
+    return None
+
+
+def with_lazy_imports(files: set[str]) -> set[str]:
+    """``files`` and, transitively, the repository modules their import statements name (function bodies too)."""
+    todo, seen = list(files), set(files)
+    while todo:
+        rel = todo.pop()
+        parts = list(Path(rel).with_suffix("").parts)
+        is_package = parts[-1] == "__init__"
+        module = ".".join(parts[:-1] if is_package else parts)
+        for name in imported_modules(module, (REPO / rel).read_text(), is_package, runtime_only=True):
+            found = module_file(name)
+            if found and found.split("/")[0] in ("pipeline", "stages") and found not in seen:
+                seen.add(found)
+                todo.append(found)
+    return seen
+
+
+def covered(path: str, deps: list[str]) -> bool:
+    return any(path == d or path.startswith(d.rstrip("/") + "/") for d in deps)
+
+
+def dep_paths(stage: dict) -> list[str]:
+    return [d if isinstance(d, str) else next(iter(d)) for d in stage.get("deps", [])]
+
+
+def test_checker_itself():
+    assert covered("pipeline/mpc/pldp.py", ["pipeline/mpc"]) and covered("pipeline/mpc/pldp.py", ["pipeline"])
+    assert not covered("pipeline/mpc_extra.py", ["pipeline/mpc"]) and not covered("pipeline/params.py", ["stages"])
+    lazy = with_lazy_imports({"stages/sample.py"})  # imports pipeline.robot.model inside run()
+    assert "pipeline/robot/model.py" in lazy and "pipeline/sampling/uniform.py" in lazy
+
+
+@pytest.mark.parametrize("name", sorted(STAGES))
+def test_stage_deps_cover_its_code(name):
+    stage = STAGES[name]
+    cmd = stage["cmd"].split()
+    assert cmd[:3] == ["python", "-m", cmd[2]] and cmd[2].startswith("stages."), stage["cmd"]
+    res = subprocess.run([sys.executable, "-c", PROBE, cmd[2]], cwd=REPO, capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert res.returncode == 0, res.stderr
+    files = with_lazy_imports({f for f in json.loads(res.stdout) if f.split(os.sep)[0] in ("pipeline", "stages")})
+    assert f"stages/{cmd[2].split('.')[1]}.py" in files
+    missing = sorted(f for f in files if not covered(f, dep_paths(stage)))
+    assert missing == [], f"dvc.yaml stage {name}: add deps covering {missing}"
