@@ -65,7 +65,10 @@ def main() -> None:
             brute.append(time.perf_counter() - b0)
     med = statistics.median(per_sample)
     coll = parts["collision"] / len(steps)
-    print(f"one core: median {med * 1e3:.1f} ms per f evaluation ({1 / med:.1f} samples/s), {traj.t.size} ticks, every tick checked")
+    print(
+        f"one core: median {med * 1e3:.1f} ms per f evaluation ({1 / med:.1f} samples/s), {traj.t.size} ticks, "
+        "every tick checked"
+    )
     total = sum(parts.values())
     for k, v in parts.items():
         print(f"  {k:22s} {100 * v / total:5.1f} %")
@@ -79,8 +82,10 @@ def main() -> None:
     t0 = time.perf_counter()
     evaluate_parallel(steps, gait, oracle, jobs=args.jobs, chunk_size=8)
     par = time.perf_counter() - t0
-    print(f"{args.jobs} warm workers: {len(steps) / par:.1f} samples/s vs in-process {len(steps) / serial:.1f} samples/s "
-          f"-> {serial / par:.2f}x on {os.cpu_count()} cores")
+    print(
+        f"{args.jobs} warm workers: {len(steps) / par:.1f} samples/s vs in-process {len(steps) / serial:.1f} samples/s "
+        f"-> {serial / par:.2f}x on {os.cpu_count()} cores"
+    )
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ def digest(data: bytes) -> str:
 
 def dataset_bytes(value) -> bytes:
     """Bytes of a dataset's content (strings joined: object arrays' own bytes are pointers)."""
-    if getattr(value, "dtype", None) == object:
+    if getattr(value, "dtype", None) == object:  # noqa: E721 (numpy dtype equality, not a type comparison)
         return "\x00".join(map(str, value.tolist())).encode()
     return np.ascontiguousarray(value).tobytes()
 

@@ -48,7 +48,9 @@ def main() -> None:
     args = ap.parse_args()
     prm = LMPCParams()
     mpc = LMPC(prm)
-    print(f"{'plan':9s} {'sigma m':>8s} | band 1e-8: max CoM mm, min active diff | band 0.01: max CoM mm, min active diff")
+    print(
+        f"{'plan':9s} {'sigma m':>8s} | band 1e-8: max CoM mm, min active diff | band 0.01: max CoM mm, min active diff"
+    )
     for kind in args.plans:
         plan = walk_plan(kind, prm)
         for sigma in args.sigmas:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -44,10 +43,14 @@ def _float_args(values: list[str], names: tuple[str, ...]) -> list[float]:
 
 @app.command(context_settings=NUMERIC_ARGS)
 def gait(
-    coords: list[str] = typer.Argument(..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Save the trajectory to this HDF5 file."),
+    coords: list[str] = typer.Argument(
+        ..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."
+    ),
+    out: Path | None = typer.Option(None, "--out", help="Save the trajectory to this HDF5 file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
-    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ([gait] section; {PARAMS_DEFAULT})."),
+    params_file: Path | None = typer.Option(
+        None, "--params", help=f"Parameters file ([gait] section; {PARAMS_DEFAULT})."
+    ),
 ) -> None:
     """Walk one step transition on Talos and print a summary."""
     from pipeline import params as params_mod
@@ -74,10 +77,14 @@ def gait(
 
 @app.command("f", context_settings=NUMERIC_ARGS)
 def feasibility(
-    coords: list[str] = typer.Argument(..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."),
+    coords: list[str] = typer.Argument(
+        ..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."
+    ),
     as_json: bool = typer.Option(False, "--json", help="Print f and all terms as JSON."),
     robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
-    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ([gait], [oracle]; {PARAMS_DEFAULT})."),
+    params_file: Path | None = typer.Option(
+        None, "--params", help=f"Parameters file ([gait], [oracle]; {PARAMS_DEFAULT})."
+    ),
 ) -> None:
     """Evaluate the feasibility f of one step transition (f > 0: feasible) and print its terms."""
     from pipeline import params as params_mod
@@ -108,16 +115,20 @@ def feasibility(
 
 @app.command()
 def sample(
-    budget: Optional[int] = typer.Option(None, "--budget", help="Number of samples (default: params.yaml [sample])."),
-    seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the sample sequence."),
-    jobs: Optional[int] = typer.Option(None, "--jobs", help="Local worker processes."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Samples file (default data/samples.h5)."),
-    chunk_size: Optional[int] = typer.Option(None, "--chunk-size", help="Samples per atomic chunk."),
+    budget: int | None = typer.Option(None, "--budget", help="Number of samples (default: params.yaml [sample])."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of the sample sequence."),
+    jobs: int | None = typer.Option(None, "--jobs", help="Local worker processes."),
+    out: Path | None = typer.Option(None, "--out", help="Samples file (default data/samples.h5)."),
+    chunk_size: int | None = typer.Option(None, "--chunk-size", help="Samples per atomic chunk."),
     backend: str = typer.Option("loky", "--backend", help="loky (local cores) or dask (a dask.distributed cluster)."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address, with --backend dask."),
-    resume: bool = typer.Option(True, "--resume/--no-resume", help="Continue an interrupted run (default). --no-resume refuses to touch an existing file."),
+    scheduler: str | None = typer.Option(None, "--scheduler", help="dask scheduler address, with --backend dask."),
+    resume: bool = typer.Option(
+        True,
+        "--resume/--no-resume",
+        help="Continue an interrupted run (default). --no-resume refuses to touch an existing file.",
+    ),
     robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
-    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
+    params_file: Path | None = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
 ) -> None:
     """Sample the step box uniformly with the real oracle into data/samples.h5 (parallel, resumable)."""
     from stages import sample as stage
@@ -140,16 +151,16 @@ def sample(
 
 @app.command()
 def refine(
-    budget: Optional[int] = typer.Option(None, "--budget", help="New f evaluations chosen by the tree."),
-    rho_boost: Optional[float] = typer.Option(None, "--rho-boost", help="Probability of sampling the frontier boxes."),
-    seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the tree's choices."),
-    batch: Optional[int] = typer.Option(None, "--batch", help="Points per round."),
-    jobs: Optional[int] = typer.Option(None, "--jobs", help="Local worker processes."),
-    samples: Optional[Path] = typer.Option(None, "--samples", help="Initial samples (default data/samples.h5)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Tree file (default data/tree.h5)."),
+    budget: int | None = typer.Option(None, "--budget", help="New f evaluations chosen by the tree."),
+    rho_boost: float | None = typer.Option(None, "--rho-boost", help="Probability of sampling the frontier boxes."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of the tree's choices."),
+    batch: int | None = typer.Option(None, "--batch", help="Points per round."),
+    jobs: int | None = typer.Option(None, "--jobs", help="Local worker processes."),
+    samples: Path | None = typer.Option(None, "--samples", help="Initial samples (default data/samples.h5)."),
+    out: Path | None = typer.Option(None, "--out", help="Tree file (default data/tree.h5)."),
     backend: str = typer.Option("loky", "--backend", help="loky (local cores) or dask."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="dask scheduler address."),
-    params_file: Optional[Path] = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
+    scheduler: str | None = typer.Option(None, "--scheduler", help="dask scheduler address."),
+    params_file: Path | None = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
 ) -> None:
     """Grow the adaptive box tree from the samples with the real oracle (parallel, resumable)."""
     from stages import refine as stage
@@ -163,7 +174,7 @@ def refine(
     typer.echo(stage.describe(summary))
 
 
-def _stage(name: str, params_file: Optional[Path], **kwargs) -> None:
+def _stage(name: str, params_file: Path | None, **kwargs) -> None:
     """Run stages.<name> and print its summary; bad input exits 2 in one line."""
     import importlib
 
@@ -181,50 +192,50 @@ PARAMS_OPTION = typer.Option(None, "--params", help=f"Parameters file or preset 
 
 
 @app.command()
-def fit(params_file: Optional[Path] = PARAMS_OPTION) -> None:
+def fit(params_file: Path | None = PARAMS_OPTION) -> None:
     """Fit the local models in the leaves of data/tree.h5 (variants compared on held-out samples)."""
     _stage("fit", params_file)
 
 
 @app.command()
-def export(params_file: Optional[Path] = PARAMS_OPTION) -> None:
+def export(params_file: Path | None = PARAMS_OPTION) -> None:
     """Write the compact evaluator models/<name>.npz (numpy + numba to load, checksummed)."""
     _stage("export", params_file)
 
 
 @app.command("evaluate")
-def evaluate_model(params_file: Optional[Path] = PARAMS_OPTION) -> None:
+def evaluate_model(params_file: Path | None = PARAMS_OPTION) -> None:
     """Measure the evaluator on fresh uniform test steps against the true f, beside an RBF SVC baseline."""
     _stage("evaluate", params_file)
 
 
 @app.command()
 def publish(
-    version: Optional[str] = typer.Option(None, "--version", help="Release version (default params [model].version)."),
-    params_file: Optional[Path] = PARAMS_OPTION,
+    version: str | None = typer.Option(None, "--version", help="Release version (default params [model].version)."),
+    params_file: Path | None = PARAMS_OPTION,
 ) -> None:
     """Release models/<name>.npz as models/registry/<name>/<version>/ (model card, SHA-256 sums; never overwrites)."""
     _stage("publish", params_file, version=version)
 
 
 @app.command("record-walks")
-def record_walks(params_file: Optional[Path] = PARAMS_OPTION) -> None:
+def record_walks(params_file: Path | None = PARAMS_OPTION) -> None:
     """Record the walks of params [mpc] (closed-loop LMPC, exact solver) into data/walks/*.h5."""
     _stage("record_walks", params_file)
 
 
 @app.command("bench-mpc")
 def bench_mpc(
-    walks: Optional[list[Path]] = typer.Option(None, "--walks", help="Walk files (default data/walks/*.h5)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Report folder (default reports/mpc/)."),
-    params_file: Optional[Path] = PARAMS_OPTION,
+    walks: list[Path] | None = typer.Option(None, "--walks", help="Walk files (default data/walks/*.h5)."),
+    out: Path | None = typer.Option(None, "--out", help="Report folder (default reports/mpc/)."),
+    params_file: Path | None = PARAMS_OPTION,
 ) -> None:
     """Benchmark PLDP against quadprog, DAQP, ProxQP and OSQP on every recorded QP."""
     _stage("bench_mpc", params_file, walks=walks, out=out)
 
 
 @app.command()
-def run(params_file: Optional[Path] = PARAMS_OPTION) -> None:
+def run(params_file: Path | None = PARAMS_OPTION) -> None:
     """Run the whole pipeline on the embedded default: walk a step, slice f, sample, refine, fit, export,
     evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`)."""
     for name in ("gait_demo", "f_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate", "publish",

@@ -11,9 +11,10 @@ on top of ``base: ../params.yaml`` (:func:`load_yaml`).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 import yaml
@@ -321,7 +322,12 @@ class ModelParams:
     """DVC remote to push published models to (None: no push)."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name or any(c in self.name for c in "/\\ ") or self.name.startswith("."):
+        if (
+            not isinstance(self.name, str)
+            or not self.name
+            or any(c in self.name for c in "/\\ ")
+            or self.name.startswith(".")
+        ):
             raise ValueError(f"name must be a plain file name, got {self.name!r}")
         if self.variant not in ("auto", "lsq", "svr"):
             raise ValueError(f"variant must be auto, lsq or svr, got {self.variant!r}")
@@ -411,7 +417,12 @@ class WalkParams:
     """Push during the walk, or None."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name or any(c in self.name for c in "/\\ ") or self.name.startswith("."):
+        if (
+            not isinstance(self.name, str)
+            or not self.name
+            or any(c in self.name for c in "/\\ ")
+            or self.name.startswith(".")
+        ):
             raise ValueError(f"name must be a plain file name, got {self.name!r}")
         if self.plan not in WALK_PLANS:
             raise ValueError(f"plan must be one of {', '.join(WALK_PLANS)}, got {self.plan!r}")

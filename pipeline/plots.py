@@ -27,7 +27,11 @@ def plot_step_trajectory(traj, path: str | Path) -> Path:
 
     ax = axes[0, 1]
     foot_l, foot_w = 0.2, 0.11  # drawing only; approximate Talos sole outline
-    for (x, y), label in (((0.0, 0.0), "support (right)"), (tuple(traj.step[:2]), "swing start"), (tuple(traj.step[2:]), "swing landing")):
+    for (x, y), label in (
+        ((0.0, 0.0), "support (right)"),
+        (tuple(traj.step[:2]), "swing start"),
+        (tuple(traj.step[2:]), "swing landing"),
+    ):
         ax.add_patch(plt.Rectangle((x - foot_l / 2, y - foot_w / 2), foot_l, foot_w, fill=False, lw=1.5))
         ax.annotate(label, (x, y), fontsize=7, ha="center")
     ax.plot(traj.zmp_ref[:, 0], traj.zmp_ref[:, 1], "k--", lw=1, label="ZMP ref")
@@ -79,8 +83,14 @@ def plot_f_slice(x_e: np.ndarray, y_e: np.ndarray, f: np.ndarray, limiting: np.n
     ax = axes[1]
     colors = plt.get_cmap("tab10").colors[: len(term_names)]
     cmap = ListedColormap(colors)
-    ax.pcolormesh(x_e, y_e, limiting, cmap=cmap, norm=BoundaryNorm(np.arange(len(term_names) + 1) - 0.5, len(term_names)),
-                  shading="nearest")
+    ax.pcolormesh(
+        x_e,
+        y_e,
+        limiting,
+        cmap=cmap,
+        norm=BoundaryNorm(np.arange(len(term_names) + 1) - 0.5, len(term_names)),
+        shading="nearest",
+    )
     ax.contour(x_e, y_e, finite, levels=[0.0], colors="k", linewidths=1.5)
     ax.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=c) for c in colors], labels=list(term_names), fontsize=7,
               loc="upper right", framealpha=0.9)
@@ -113,7 +123,10 @@ def plot_tree_slice(lower_nodes: np.ndarray, upper_nodes: np.ndarray, leaves: np
         cut &= (lower_nodes[leaves, k] <= v) & (v < upper_nodes[leaves, k])
         near &= np.abs(X[:, k] - v) <= window
     fig, axes = plt.subplots(1, 2, figsize=(13, 6), constrained_layout=True)
-    for ax, sign, color, what in ((axes[0], False, "tab:red", "negative (infeasible)"), (axes[1], True, "tab:green", "positive (feasible)")):
+    for ax, sign, color, what in (
+        (axes[0], False, "tab:red", "negative (infeasible)"),
+        (axes[1], True, "tab:green", "positive (feasible)"),
+    ):
         for leaf in leaves[cut]:
             lo, hi = lower_nodes[leaf], upper_nodes[leaf]
             ax.add_patch(plt.Rectangle((lo[a], lo[b]), hi[a] - lo[a], hi[b] - lo[b], fill=False, lw=0.4, color="0.4"))

@@ -7,7 +7,8 @@ Each module has ``run(params_path) -> dict`` (used by the ``blink`` CLI) and a `
 from __future__ import annotations
 
 import sys
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 
 def main(run: Callable[..., Any], describe: Callable[[Any], str]) -> None:

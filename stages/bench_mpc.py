@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
+from pipeline.fileio import json_safe
 from pipeline.mpc.bench import (
     closed_loop_drift,
     fixed_work_times,
@@ -27,7 +28,6 @@ from pipeline.mpc.bench import (
 from pipeline.mpc.walks import read_walk
 from pipeline.plots import plot_active_difference, plot_time_per_qp
 from pipeline.progress import console
-from pipeline.fileio import json_safe
 from stages import main
 from stages.record_walks import WALKS
 
@@ -84,7 +84,7 @@ def _run(walks: list[Path] | None, out: Path, repeats: int, drift_iterations: li
             jitter = summarize(fixed_work_times(walk, walk["K"]))
             drifts = [d for d in (closed_loop_drift(walk, it) for it in drift_iterations) if d is not None]
         base = per_solver["quadprog"]["mean_us"]
-        for name, s in per_solver.items():
+        for s in per_solver.values():
             s["speedup_vs_quadprog_mean"] = base / s["mean_us"]
         final_support = None
         if "state" in walk and "zmp" in walk:
@@ -114,29 +114,48 @@ def markdown(results: dict) -> str:
              "largest relative objective gap to the exact solution; violation = largest constraint violation; "
              "active = active constraints minus the exact active set (min..max).", ""]
     for walk, r in results.items():
-        lines += [f"## {walk}: {r['qps']} QPs, n = {r['n']}, m = {r['m']} double-sided, exact active set "
-                  f"{r['active_exact_mean']:.1f} on average (max {r['active_exact_max']})", "",
-                  "| solver | mean | median | p99 | max | best-of-repeats p99 / max | speed-up | gap | violation | active |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"## {walk}: {r['qps']} QPs, n = {r['n']}, m = {r['m']} double-sided, exact active set "
+            f"{r['active_exact_mean']:.1f} on average (max {r['active_exact_max']})",
+            "",
+            "| solver | mean | median | p99 | max | best-of-repeats p99 / max | speed-up | gap | violation | active |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for name, s in r["solvers"].items():
             rep = next((k[: -len("_p99_us")] for k in s if k.startswith("best_of_") and k.endswith("_p99_us")), None)
             best = f"{s[rep + '_p99_us']:.1f} / {s[rep + '_max_us']:.1f}" if rep else "n/a"
-            lines.append(f"| {name} | {s['mean_us']:.1f} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['max_us']:.1f} | {best} | "
-                         f"{s['speedup_vs_quadprog_mean']:.1f}x | {s['max_objective_gap']:.1e} | {s['max_violation']:.1e} | "
-                         f"{s['active_diff_min']}..{s['active_diff_max']} |")
+            lines.append(
+                f"| {name} | {s['mean_us']:.1f} | {s['median_us']:.1f} | {s['p99_us']:.1f} | {s['max_us']:.1f} | "
+                f"{best} | "
+                f"{s['speedup_vs_quadprog_mean']:.1f}x | {s['max_objective_gap']:.1e} | {s['max_violation']:.1e} | "
+                f"{s['active_diff_min']}..{s['active_diff_max']} |"
+            )
         if r.get("exact_walk_final_com_to_zmp_m") is not None and r["exact_walk_final_com_to_zmp_m"] > 0.1:
-            lines += ["", f"The exact walk does not recover: its CoM ends {r['exact_walk_final_com_to_zmp_m']:.2f} m from its ZMP "
-                      "(a push too strong for fixed footsteps)."]
+            lines += [
+                "",
+                f"The exact walk does not recover: its CoM ends {r['exact_walk_final_com_to_zmp_m']:.2f} m from its "
+                "ZMP "
+                "(a push too strong for fixed footsteps).",
+            ]
         j = r["fixed_work_timing"]
         lines += ["", f"Machine jitter in this run: one fixed QP (PLDP cold on QP 0) timed {r['qps']} times: median "
                   f"{j['median_us']:.1f}, p99 {j['p99_us']:.1f}, max {j['max_us']:.1f} us."]
         if r["closed_loop_pldp"]:
-            lines += ["", "Closed loop with PLDP (warm, no removal) in the loop against the exact walk, per iteration limit:",
-                      "", "| iterations | max CoM distance mm | final CoM distance mm | max ZMP distance mm | p95 ZMP mm | "
-                      "mean ZMP mm | active - exact (min..max) |", "|---|---|---|---|---|---|---|"]
-            lines += [f"| {d['max_iter']} | {1e3 * d['max_com_m']:.2f} | {1e3 * d['final_com_m']:.2f} | {1e3 * d['max_zmp_m']:.2f} | "
-                      f"{1e3 * d['p95_zmp_m']:.2f} | {1e3 * d['mean_zmp_m']:.2f} | {d['active_diff_min']}..{d['active_diff_max']} |"
-                      for d in r["closed_loop_pldp"]]
+            lines += [
+                "",
+                "Closed loop with PLDP (warm, no removal) in the loop against the exact walk, per iteration limit:",
+                "",
+                "| iterations | max CoM distance mm | final CoM distance mm | max ZMP distance mm | p95 ZMP mm | "
+                "mean ZMP mm | active - exact (min..max) |",
+                "|---|---|---|---|---|---|---|",
+            ]
+            lines += [
+                f"| {d['max_iter']} | {1e3 * d['max_com_m']:.2f} | {1e3 * d['final_com_m']:.2f} | "
+                f"{1e3 * d['max_zmp_m']:.2f} | "
+                f"{1e3 * d['p95_zmp_m']:.2f} | {1e3 * d['mean_zmp_m']:.2f} | "
+                f"{d['active_diff_min']}..{d['active_diff_max']} |"
+                for d in r["closed_loop_pldp"]
+            ]
         lines.append("")
     return "\n".join(lines)
 
@@ -146,10 +165,14 @@ def describe(results: dict) -> str:
     for walk, r in results.items():
         s = r["solvers"]
         d = r["closed_loop_pldp"][0] if r["closed_loop_pldp"] else {}
-        rows.append(f"{walk}: quadprog {s['quadprog']['mean_us']:.0f} us; PLDP cold {s['pldp_cold']['speedup_vs_quadprog_mean']:.1f}x, "
-                    f"warm 2 it {s['pldp_warm_2it']['speedup_vs_quadprog_mean']:.1f}x (max {s['pldp_warm_2it']['max_us']:.0f} us); "
-                    f"closed loop ({d.get('max_iter')} it): CoM {1e3 * d.get('max_com_m', float('nan')):.1f} mm, "
-                    f"ZMP {1e3 * d.get('max_zmp_m', float('nan')):.1f} mm from the exact walk")
+        rows.append(
+            f"{walk}: quadprog {s['quadprog']['mean_us']:.0f} us; PLDP cold "
+            f"{s['pldp_cold']['speedup_vs_quadprog_mean']:.1f}x, "
+            f"warm 2 it {s['pldp_warm_2it']['speedup_vs_quadprog_mean']:.1f}x (max "
+            f"{s['pldp_warm_2it']['max_us']:.0f} us); "
+            f"closed loop ({d.get('max_iter')} it): CoM {1e3 * d.get('max_com_m', float('nan')):.1f} mm, "
+            f"ZMP {1e3 * d.get('max_zmp_m', float('nan')):.1f} mm from the exact walk"
+        )
     return "\n".join(rows) + f"\nwrote {OUT}/summary.md"
 
 

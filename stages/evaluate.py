@@ -19,16 +19,16 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
+from pipeline.fileio import json_safe
 from pipeline.model.evaluation import classification_report, latency, learning_curve, svc_baseline
 from pipeline.model.evaluator import Evaluator
 from pipeline.oracle.feasibility import evaluate as evaluate_f
 from pipeline.plots import plot_learning_curve
 from pipeline.progress import sample_progress
-from pipeline.sampling.tree_file import read_tree
-from pipeline.sampling.tree import default_k_max
 from pipeline.sampling.samples_file import read_samples
+from pipeline.sampling.tree import default_k_max
+from pipeline.sampling.tree_file import read_tree
 from pipeline.sampling.uniform import run_sampling
-from pipeline.fileio import json_safe
 from stages import main
 from stages.export import model_path
 
@@ -58,8 +58,12 @@ def run(params_path: str | Path | None = None) -> dict:
 
     if not BASELINE.exists():
         shutil.copyfile(sample.out, BASELINE)
-    _sample(replace(sample, budget=max(n_train, read_samples(sample.out)[1]["f"].size), out=str(BASELINE)), gait, oracle,
-            "baseline samples")
+    _sample(
+        replace(sample, budget=max(n_train, read_samples(sample.out)[1]["f"].size), out=str(BASELINE)),
+        gait,
+        oracle,
+        "baseline samples",
+    )
     _, uniform = read_samples(BASELINE)
     ux, uy = uniform["x"][:n_train], uniform["f"][:n_train]
 
@@ -102,12 +106,16 @@ def describe(m: dict) -> str:
     a, b = m["model"], m["baseline_svc_uniform"]
     near_a, near_b = a["near_frontier"], b["near_frontier"]
     return (
-        f"test steps {m['test_samples']} ({m['test_feasible_share']:.1%} feasible), training samples {m['training_samples']}\n"
-        f"  tree model   accuracy {a['accuracy']:.4f} precision {a['precision']:.4f} npv {a['npv']:.4f} recall {a['recall']:.4f}"
+        f"test steps {m['test_samples']} ({m['test_feasible_share']:.1%} feasible), training samples "
+        f"{m['training_samples']}\n"
+        f"  tree model   accuracy {a['accuracy']:.4f} precision {a['precision']:.4f} npv {a['npv']:.4f} recall "
+        f"{a['recall']:.4f}"
         f" | near frontier precision {near_a['precision']:.4f}\n"
-        f"  SVC uniform  accuracy {b['accuracy']:.4f} precision {b['precision']:.4f} npv {b['npv']:.4f} recall {b['recall']:.4f}"
+        f"  SVC uniform  accuracy {b['accuracy']:.4f} precision {b['precision']:.4f} npv {b['npv']:.4f} recall "
+        f"{b['recall']:.4f}"
         f" | near frontier precision {near_b['precision']:.4f}\n"
-        f"  latency {m['latency']['single_query_us']:.2f} us per query, {m['latency']['batch_steps_per_s'] / 1e6:.1f} M steps/s,"
+        f"  latency {m['latency']['single_query_us']:.2f} us per query, "
+        f"{m['latency']['batch_steps_per_s'] / 1e6:.1f} M steps/s,"
         f" oracle {m['latency']['oracle_ms_per_step']:.1f} ms per step ({m['latency']['speedup_vs_oracle']:.0f}x)"
     )
 

@@ -52,7 +52,9 @@ def describe(r: dict) -> str:
         best = next(m for m in r["held_out"] if all(m[k] == v for k, v in s.items()))
         kept += (f" (best F_beta of {len(r['held_out'])} settings on held-out samples: precision "
                  f"{best['precision']:.4f}, recall {best['recall']:.4f}, accuracy {best['accuracy']:.4f})")
-    return f"leaf models: {r['leaves']} leaves ({r['constant_leaves']} constant) from {r['samples']} samples; kept {kept}"
+    return (
+        f"leaf models: {r['leaves']} leaves ({r['constant_leaves']} constant) from {r['samples']} samples; kept {kept}"
+    )
 
 
 if __name__ == "__main__":

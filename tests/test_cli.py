@@ -100,7 +100,9 @@ def test_bad_params_file_one_line_exit_2(tmp_path):
     assert "Traceback" not in res.stderr
 
 
-@pytest.mark.parametrize("text, needle", [(None, "no such params file"), ("gaitt:\n  swing_height: 0.05\n", "unknown section(s) gaitt")])
+@pytest.mark.parametrize(
+    "text, needle", [(None, "no such params file"), ("gaitt:\n  swing_height: 0.05\n", "unknown section(s) gaitt")]
+)
 def test_missing_params_file_or_unknown_section_one_line_exit_2(tmp_path, text, needle):
     path = tmp_path / "params.yaml"
     if text is not None:

@@ -76,7 +76,11 @@ def violation(importer: str, imported: str) -> str | None:
     if src not in PARTS or dst not in PARTS:
         return f"unknown part of the library: {src if src not in PARTS else dst!r} (add it to tests/test_layers.py)"
     if src == "mpc" or dst == "mpc":
-        return None if src == "mpc" and RANK.get(dst) == 0 else "mpc imports only the shared modules and is imported by none"
+        return (
+            None
+            if src == "mpc" and RANK.get(dst) == 0
+            else "mpc imports only the shared modules and is imported by none"
+        )
     if RANK[dst] > RANK[src]:
         return f"{src or 'pipeline'} (layer {RANK[src]}) imports the higher layer {dst} ({RANK[dst]})"
     return None
@@ -103,23 +107,30 @@ def test_no_module_imports_a_higher_layer():
     assert found == []
 
 
-@pytest.mark.parametrize("module, source, bad", [
-    ("pipeline.robot.model", "from pipeline.model.evaluator import Evaluator", True),
-    ("pipeline.gait.walk", "def f():\n    from pipeline.oracle import collision\n", True),
-    ("pipeline.sampling.tree", "import pipeline.cli", True),
-    ("pipeline.model.registry", "from stages import fit", True),
-    ("stages.gait_demo", "from pipeline.cli import format_gait_summary", True),
-    ("pipeline.mpc.pldp", "from pipeline.robot import model", True),
-    ("pipeline.model.evaluation", "from pipeline.mpc.walks import read_walk", True),
-    ("pipeline.storage", "from pipeline.gait.walk import StepTrajectory", True),
-    ("pipeline.viewer", "import numpy", False),
-    ("pipeline.viewer", "from pipeline import params", True),
-    ("pipeline.gait.trajectory_file", "from .walk import StepTrajectory\nfrom ..oracle import feasibility", True),
-    ("pipeline.gait.trajectory_file", "from .walk import StepTrajectory\nfrom ..robot import model", False),
-    ("pipeline.mpc.lmpc", "from pipeline import params, validation, __version__", False),
-    ("pipeline.model.evaluation", "from pipeline.sampling.tree import BoxTree\nfrom pipeline.fileio import json_safe", False),
-    ("pipeline.cli", "from stages import fit\nfrom pipeline.mpc import bench", False),
-    ("stages.fit", "from pipeline.model.leaf_file import read_leaf_models\nfrom stages import main", False),
-])
+@pytest.mark.parametrize(
+    "module, source, bad",
+    [
+        ("pipeline.robot.model", "from pipeline.model.evaluator import Evaluator", True),
+        ("pipeline.gait.walk", "def f():\n    from pipeline.oracle import collision\n", True),
+        ("pipeline.sampling.tree", "import pipeline.cli", True),
+        ("pipeline.model.registry", "from stages import fit", True),
+        ("stages.gait_demo", "from pipeline.cli import format_gait_summary", True),
+        ("pipeline.mpc.pldp", "from pipeline.robot import model", True),
+        ("pipeline.model.evaluation", "from pipeline.mpc.walks import read_walk", True),
+        ("pipeline.storage", "from pipeline.gait.walk import StepTrajectory", True),
+        ("pipeline.viewer", "import numpy", False),
+        ("pipeline.viewer", "from pipeline import params", True),
+        ("pipeline.gait.trajectory_file", "from .walk import StepTrajectory\nfrom ..oracle import feasibility", True),
+        ("pipeline.gait.trajectory_file", "from .walk import StepTrajectory\nfrom ..robot import model", False),
+        ("pipeline.mpc.lmpc", "from pipeline import params, validation, __version__", False),
+        (
+            "pipeline.model.evaluation",
+            "from pipeline.sampling.tree import BoxTree\nfrom pipeline.fileio import json_safe",
+            False,
+        ),
+        ("pipeline.cli", "from stages import fit\nfrom pipeline.mpc import bench", False),
+        ("stages.fit", "from pipeline.model.leaf_file import read_leaf_models\nfrom stages import main", False),
+    ],
+)
 def test_the_checker_itself(module, source, bad):
     assert bool(violations(module, source)) is bad

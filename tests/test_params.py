@@ -76,9 +76,12 @@ def test_demo_slice_and_mpc_sections(tmp_path):
     from pipeline.params import MPCParams, PushParams, demo_params, mpc_params, slice_params
 
     path = tmp_path / "params.yaml"
-    path.write_text("demo:\n  step: [0, 0.17, 0.3, 0.2]\nslice:\n  resolution: [5, 4]\n"
-                    "mpc:\n  lmpc:\n    horizon: 50\n  duration: 2\n  drift_iterations: [2, 3]\n"
-                    "  walks:\n    - {name: a, plan: turning, push: {time: 1, velocity: [0, 0.1]}}\n    - {name: b, plan: lateral}\n")
+    path.write_text(
+        "demo:\n  step: [0, 0.17, 0.3, 0.2]\nslice:\n  resolution: [5, 4]\n"
+        "mpc:\n  lmpc:\n    horizon: 50\n  duration: 2\n  drift_iterations: [2, 3]\n"
+        "  walks:\n    - {name: a, plan: turning, push: {time: 1, velocity: [0, 0.1]}}\n    - "
+        "{name: b, plan: lateral}\n"
+    )
     assert demo_params(path).step == (0.0, 0.17, 0.3, 0.2)
     s = slice_params(path)
     assert s.resolution == (5, 4) and s.start == (0.0, 0.17) and s.x_e == (-0.45, 0.45)

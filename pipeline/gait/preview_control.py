@@ -133,7 +133,9 @@ def future_reference_term(gains: PreviewGains, zmp_ref: np.ndarray) -> np.ndarra
     return windows @ gains.preview_gains
 
 
-def simulate_preview_control(gains: PreviewGains, zmp_ref: np.ndarray, com0: np.ndarray | None = None) -> CartTableTrajectory:
+def simulate_preview_control(
+    gains: PreviewGains, zmp_ref: np.ndarray, com0: np.ndarray | None = None
+) -> CartTableTrajectory:
     """Run the preview controller on a ZMP reference from a state at rest.
 
     The law is applied in its incremental (velocity) form, summed from the rest state x_0 with u_{-1} = 0:

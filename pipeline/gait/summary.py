@@ -9,12 +9,15 @@ def format_gait_summary(s: dict) -> str:
         f"step (xs, ys, xe, ye) = ({', '.join(f'{v:+.3f}' for v in s['step'])}) m",
         f"duration            {s['duration_s']:.3f} s ({s['ticks']} ticks)",
         f"max ZMP tracking    {s['max_zmp_tracking_error_m'] * 1e3:.3f} mm (cart-table ZMP vs reference)",
-        f"max IK residual     {s['max_ik_residual']:.2e} ({'converged' if s['ik_converged'] else 'NOT reached: placement unreachable'}, {s['ik_iterations']} CoM iterations)",
+        f"max IK residual     {s['max_ik_residual']:.2e} "
+        f"({'converged' if s['ik_converged'] else 'NOT reached: placement unreachable'}, "
+        f"{s['ik_iterations']} CoM iterations)",
         f"max CoM error       {s['max_com_error_m'] * 1e3:.4f} mm",
         f"max leg overreach   {s['max_overreach_m'] * 1e3:.2f} mm",
         f"final left sole     ({', '.join(f'{v:+.4f}' for v in s['final_left_sole_m'])}) m",
         f"final right sole    ({', '.join(f'{v:+.4f}' for v in s['final_right_sole_m'])}) m",
-        f"final CoM           ({', '.join(f'{v:+.4f}' for v in s['final_com_m'])}) m, speed {s['final_com_speed_m_s'] * 1e3:.2f} mm/s",
+        f"final CoM           ({', '.join(f'{v:+.4f}' for v in s['final_com_m'])}) m, speed "
+        f"{s['final_com_speed_m_s'] * 1e3:.2f} mm/s",
     ]
     if "saved_to" in s:
         lines.append(f"saved to            {s['saved_to']}")

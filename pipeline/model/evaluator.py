@@ -84,7 +84,9 @@ def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dic
 
 
 @numba.njit(cache=True)
-def _predict(points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, out):  # pragma: no cover
+def _predict(
+    points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, out
+):  # pragma: no cover
     n, d = points.shape
     u = np.empty(d)
     bad = 0
@@ -140,7 +142,7 @@ class Evaluator:
         self._one_out = np.empty(1)
 
     @classmethod
-    def load(cls, path: str | Path) -> "Evaluator":
+    def load(cls, path: str | Path) -> Evaluator:
         """Load and verify (schema, version, checksum) an evaluator file; ``EvaluatorFileError`` says what is wrong."""
         path = Path(path)
         if not path.is_file():

@@ -140,7 +140,9 @@ def fit_leaf_models(
             train = np.argsort(dist, kind="stable")[:min_samples]
         u = (X[train] - center[i]) * inv_half[i]
         coef[i] = _fit_quadratic(quadratic_features(u), target[train], variant, ridge, seed)
-    return LeafModels(leaves=leaves, center=center, inv_half_width=inv_half, coef=coef, constant=constant, variant=variant)
+    return LeafModels(
+        leaves=leaves, center=center, inv_half_width=inv_half, coef=coef, constant=constant, variant=variant
+    )
 
 
 def predict(models: LeafModels, nodes: dict[str, np.ndarray], points: np.ndarray) -> np.ndarray:

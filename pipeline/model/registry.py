@@ -18,8 +18,8 @@ import tempfile
 from pathlib import Path
 
 from pipeline import __version__
-from pipeline.model.evaluator import Evaluator, EvaluatorFileError
 from pipeline.fileio import json_safe, sha256_file
+from pipeline.model.evaluator import Evaluator, EvaluatorFileError
 
 CARD = "model_card.json"
 SUMS = "SHA256SUMS"
@@ -40,6 +40,8 @@ def _readme(card: dict) -> str:
     def pct(v):
         return "n/a" if v is None else f"{100 * v:.2f} %"
 
+    latency = (f"{lat.get('single_query_us', float('nan')):.2f} us per query, "
+               f"{lat.get('batch_steps_per_s', 0) / 1e6:.1f} M steps/s")
     return f"""# {card['name']} {card['version']}
 
 Footstep feasibility model of {card['robot']}: `Evaluator.load("{card['evaluator']}")`, then `feasible(x)` for
@@ -49,7 +51,7 @@ x = (x_s, y_s, x_e, y_e) in m (left sole start and landing in the right sole fra
 * trained on {card['training']['samples']} walked steps (data sha256 {card['training']['data_sha256'][:16]}...)
 * test on {m.get('n', 'n/a')} fresh uniform steps: precision of "feasible" {pct(m.get('precision'))}, NPV
   {pct(m.get('npv'))}, recall {pct(m.get('recall'))}, accuracy {pct(m.get('accuracy'))}
-* latency: {lat.get('single_query_us', float('nan')):.2f} us per query, {lat.get('batch_steps_per_s', 0) / 1e6:.1f} M steps/s
+* latency: {latency}
 * code: blink {card['code']['blink_version']} (commit {card['code']['git_commit']}), {card['date']}
 
 Verify: `sha256sum -c SHA256SUMS`.
@@ -91,7 +93,7 @@ def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, 
                      "samples": (metrics or {}).get("training_samples")},
         "metrics": metrics or {},
         "code": {"blink_version": __version__, "git_commit": _git_commit(Path.cwd())},
-        "date": dt.datetime.now(dt.timezone.utc).replace(microsecond=0).isoformat(),
+        "date": dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat(),
     }
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{version}.", dir=target.parent))

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import gc
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -113,27 +113,36 @@ def solver_functions(walk: dict) -> dict[str, Callable]:
     R_inv = np.linalg.inv(np.linalg.cholesky(Q).T)  # Q = R^T R with R = L^T
     funcs: dict[str, Callable] = {
         "quadprog": lambda k: quadprog_solve(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
-        "quadprog_factorized": lambda k: quadprog_solve(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], R_inv),
+        "quadprog_factorized": lambda k: quadprog_solve(
+            Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], R_inv
+        ),
         "daqp": lambda k: _daqp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
         "osqp": lambda k: _osqp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
     }
     for name, warm in (("proxqp", False), ("proxqp_warm", True)):
         f = _proxqp(warm)
-        call = (lambda f: lambda k: f(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
+        call = (lambda fn: lambda k: fn(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
         funcs[name] = Stateful(call, (lambda st: lambda: dict(st))(f.state),
                                (lambda st: lambda saved: (st.clear(), st.update(saved)))(f.state)) if warm else call
     if ("D_index" in walk and WalkSolver.accepts(Q, walk["G"]) and walk["D_index"].shape[1] == Q.shape[0]
             and np.all(walk["D_index"] == WalkSolver.row_layout(Q.shape[0]))):
+        d_index = walk["D_index"].astype(np.int64)
         for name, kw in (("pldp_exact", dict(exact=True, warm=False)), ("pldp_cold", dict(exact=False, warm=False)),
                          ("pldp_warm", dict(exact=False, warm=True)),
                          ("pldp_warm_2it", dict(exact=False, warm=True, max_iter=2))):
             s = WalkSolver(Q, walk["G"], **kw)
-            d_index = walk["D_index"].astype(np.int64)
-            call = (lambda s: lambda k: s.solve(walk["p"][k], d_index[k], walk["D_coef"][k], walk["lb"][k], walk["ub"][k]).u)(s)
+            call = (
+                lambda solver: lambda k: solver.solve(walk["p"][k], d_index[k], walk["D_coef"][k], walk["lb"][k],
+                                                      walk["ub"][k]).u
+            )(s)
             funcs[name] = Stateful(call, s.snapshot, s.restore) if kw["warm"] else call
     else:  # QPs from elsewhere (or without the walk's per-axis structure): the general entry
-        funcs["pldp_exact"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=True)
-        funcs["pldp_cold"] = lambda k: solve_qp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=False)
+        funcs["pldp_exact"] = lambda k: solve_qp(
+            Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=True
+        )
+        funcs["pldp_cold"] = lambda k: solve_qp(
+            Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=False
+        )
     return funcs
 
 
@@ -181,8 +190,12 @@ def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False)
         return None
     lmpc = LMPCParams(**walk["lmpc"])
     push = walk["push"]
-    spec = WalkSpec(walk["name"], walk["plan_kind"], None if push is None else Push(push["time"], tuple(push["velocity"])),
-                    walk["K"] * lmpc.period)
+    spec = WalkSpec(
+        walk["name"],
+        walk["plan_kind"],
+        None if push is None else Push(push["time"], tuple(push["velocity"])),
+        walk["K"] * lmpc.period,
+    )
     solver = None
     active_exact, active_diff = [], []
 
@@ -201,10 +214,18 @@ def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False)
     com = np.linalg.norm(approx["state"][:, 0, :] - walk["state"][:, 0, :], axis=1)
     zmp = np.linalg.norm(approx["zmp"] - walk["zmp"], axis=1)
     diff = np.array(active_diff)
-    return {"max_iter": max_iter, "max_com_m": float(com.max()), "final_com_m": float(com[-1]), "max_zmp_m": float(zmp.max()),
-            "p95_zmp_m": float(np.percentile(zmp, 95)), "mean_zmp_m": float(zmp.mean()),
-            "active_diff_min": int(diff.min()), "active_diff_max": int(diff.max()),
-            "active_exact": np.array(active_exact), "active_diff": diff}
+    return {
+        "max_iter": max_iter,
+        "max_com_m": float(com.max()),
+        "final_com_m": float(com[-1]),
+        "max_zmp_m": float(zmp.max()),
+        "p95_zmp_m": float(np.percentile(zmp, 95)),
+        "mean_zmp_m": float(zmp.mean()),
+        "active_diff_min": int(diff.min()),
+        "active_diff_max": int(diff.max()),
+        "active_exact": np.array(active_exact),
+        "active_diff": diff,
+    }
 
 
 def fixed_work_times(walk: dict, K: int) -> np.ndarray:
@@ -219,7 +240,9 @@ def reference(walk: dict) -> tuple[np.ndarray, np.ndarray]:
     """Exact solutions and objectives: the file's reference if present, else quadprog's."""
     if "reference_u" in walk:
         return walk["reference_u"], walk["reference_objective"]
-    u = np.array([quadprog_solve(walk["Q"], walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]) for k in range(walk["K"])])
+    u = np.array(
+        [quadprog_solve(walk["Q"], walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]) for k in range(walk["K"])]
+    )
     return u, 0.5 * np.einsum("kn,nm,km->k", u, walk["Q"], u) + np.einsum("kn,kn->k", walk["p"], u)
 
 
@@ -233,7 +256,9 @@ def quality(walk: dict, run: SolverRun, ref_u: np.ndarray, ref_obj: np.ndarray) 
     viol = np.maximum(np.maximum(walk["lb"] - r, r - walk["ub"]), 0.0).max(axis=1)
     ref_active = walk.get("reference_active")
     if ref_active is None:
-        ref_active = np.array([active_sides(walk["A"][k], walk["lb"][k], walk["ub"][k], ref_u[k]) for k in range(walk["K"])])
+        ref_active = np.array(
+            [active_sides(walk["A"][k], walk["lb"][k], walk["ub"][k], ref_u[k]) for k in range(walk["K"])]
+        )
     n_ref = np.count_nonzero(ref_active, axis=1)
     n_run = np.array([np.count_nonzero(active_sides(walk["A"][k], walk["lb"][k], walk["ub"][k], u[k], 1e-6))
                       for k in range(walk["K"])])
@@ -241,5 +266,9 @@ def quality(walk: dict, run: SolverRun, ref_u: np.ndarray, ref_obj: np.ndarray) 
 
 
 def summarize(times: np.ndarray) -> dict[str, float]:
-    return {"mean_us": 1e6 * times.mean(), "median_us": 1e6 * np.median(times), "p99_us": 1e6 * np.percentile(times, 99),
-            "max_us": 1e6 * times.max()}
+    return {
+        "mean_us": 1e6 * times.mean(),
+        "median_us": 1e6 * np.median(times),
+        "p99_us": 1e6 * np.percentile(times, 99),
+        "max_us": 1e6 * times.max(),
+    }

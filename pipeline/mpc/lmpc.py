@@ -95,10 +95,13 @@ class LMPC:
         v_ref, z_ref = plan.velocity[k], center
         zs = np.stack([self.p_zs @ state[:, 0], self.p_zs @ state[:, 1]], axis=1)  # (N, 2) ZMP from the state
         vs = np.stack([self.p_vs @ state[:, 0], self.p_vs @ state[:, 1]], axis=1)
-        p = np.concatenate([
-            prm.velocity_weight * self.p_vu.T @ (vs[:, a] - v_ref[:, a]) + prm.zmp_weight * self.p_zu.T @ (zs[:, a] - z_ref[:, a])
-            for a in range(2)
-        ])
+        p = np.concatenate(
+            [
+                prm.velocity_weight * self.p_vu.T @ (vs[:, a] - v_ref[:, a])
+                + prm.zmp_weight * self.p_zu.T @ (zs[:, a] - z_ref[:, a])
+                for a in range(2)
+            ]
+        )
         c, s = np.cos(yaw), np.sin(yaw)
         # Row i: ( c z_x + s z_y ), row N + i: ( -s z_x + c z_y ) of sample i.
         rows = np.arange(n)

@@ -450,7 +450,9 @@ class WalkSolver:
         try:
             axis[_AXIS_H] = L.T @ np.linalg.inv(G[:N, :N])
         except np.linalg.LinAlgError:
-            raise ValueError("WalkSolver needs an invertible G (P_zu is: lower triangular, non-zero diagonal)") from None
+            raise ValueError(
+                "WalkSolver needs an invertible G (P_zu is: lower triangular, non-zero diagonal)"
+            ) from None
         self.axis_t = np.ascontiguousarray(axis.transpose(0, 2, 1))
         two = np.eye(2)
         self.M = np.ascontiguousarray(np.kron(two, M))

@@ -16,9 +16,9 @@ benchmarked too):
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -109,7 +109,8 @@ def record_walk(spec: WalkSpec, params: LMPCParams, path: str | Path) -> Path:
     walk = run_walk(spec, params, lambda qp: quadprog_solve(qp["Q"], qp["p"], qp["A"], qp["lb"], qp["ub"]))
     Q = walk["Q"]
     objective = 0.5 * np.einsum("kn,nm,km->k", walk["u"], Q, walk["u"]) + np.einsum("kn,kn->k", walk["p"], walk["u"])
-    active = np.array([active_sides(a, l, h, u) for a, l, h, u in zip(walk["A"], walk["lb"], walk["ub"], walk["u"])])
+    active = np.array([active_sides(a, lo, hi, u)
+                       for a, lo, hi, u in zip(walk["A"], walk["lb"], walk["ub"], walk["u"])])
     path = Path(path)
     with atomic_h5(path) as f:
         f.attrs.update({"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "name": spec.name, "plan_kind": spec.plan,

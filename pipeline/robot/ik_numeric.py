@@ -30,7 +30,10 @@ def solve_tick(
     """
     model, data = robot.model, robot.model.createData()
     base = model.getFrameId("base_link")
-    targets = [(robot.left_sole_frame, pin.SE3(np.eye(3), left_sole)), (robot.right_sole_frame, pin.SE3(np.eye(3), right_sole))]
+    targets = [
+        (robot.left_sole_frame, pin.SE3(np.eye(3), left_sole)),
+        (robot.right_sole_frame, pin.SE3(np.eye(3), right_sole)),
+    ]
     q = q_init.copy()
     residual = np.inf
     for it in range(max_iterations + 1):

@@ -84,7 +84,9 @@ def _leg_geometry(model: pin.Model, side: str) -> LegGeometry:
     for j, axis in zip(ids, LEG_AXES):
         kind = model.joints[j].shortname()
         if kind != f"JointModelR{axis.upper()}":
-            raise ValueError(f"leg_{side} joint {model.names[j]} is {kind}; the closed-form leg IK needs R{axis.upper()}")
+            raise ValueError(
+                f"leg_{side} joint {model.names[j]} is {kind}; the closed-form leg IK needs R{axis.upper()}"
+            )
     place = [model.jointPlacements[j] for j in ids]
     for p in place:
         if not np.allclose(p.rotation, np.eye(3)):
@@ -132,7 +134,9 @@ def load_robot(name: str = "talos") -> RobotModel:
     for j in range(1, model.njoints):
         jf = full.model.getJointId(model.names[j])
         nq_j = model.joints[j].nq
-        q_ref[model.joints[j].idx_q: model.joints[j].idx_q + nq_j] = q0[full.model.joints[jf].idx_q: full.model.joints[jf].idx_q + nq_j]
+        q_ref[model.joints[j].idx_q : model.joints[j].idx_q + nq_j] = q0[
+            full.model.joints[jf].idx_q : full.model.joints[jf].idx_q + nq_j
+        ]
     data = model.createData()
     pin.framesForwardKinematics(model, data, q_ref)
     com = pin.centerOfMass(model, data, q_ref)

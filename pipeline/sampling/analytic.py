@@ -6,7 +6,7 @@ to the frontier: points with |f| > delta are at least delta away from it. All li
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -32,7 +32,10 @@ def ball(d: int, radius: float | None = None) -> Callable[[np.ndarray], np.ndarr
 
 def union_of_boxes(d: int) -> Callable[[np.ndarray], np.ndarray]:
     """Positive inside the union of two overlapping axis-aligned boxes (an L-shaped region in 2-D)."""
-    boxes = [(np.full(d, 0.15), np.r_[0.55, np.full(d - 1, 0.85)]), (np.full(d, 0.15), np.r_[0.85, np.full(d - 1, 0.45)])]
+    boxes = [
+        (np.full(d, 0.15), np.r_[0.55, np.full(d - 1, 0.85)]),
+        (np.full(d, 0.15), np.r_[0.85, np.full(d - 1, 0.45)]),
+    ]
     return lambda x: np.max([-_box_sdf(x, lo, hi) for lo, hi in boxes], axis=0)
 
 

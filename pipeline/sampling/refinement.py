@@ -14,9 +14,9 @@ import contextlib
 import json
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, ContextManager
 
 import numpy as np
 
@@ -56,7 +56,7 @@ def run_refinement(
     robot: str = "talos",
     backend: str = "loky",
     scheduler: str | None = None,
-    progress: Callable[[int, int], ContextManager[Callable]] | None = None,
+    progress: Callable[[int, int], contextlib.AbstractContextManager[Callable]] | None = None,
 ) -> RefineSummary:
     """Grow the tree of ``params.samples`` by ``params.budget`` oracle evaluations into ``params.out``.
 
@@ -128,14 +128,22 @@ def run_refinement(
     samples = {k: np.concatenate([initial[k], new[k]]) for k in (*ARRAYS, "messages")}
     samples["id"] = np.arange(samples["f"].size, dtype=np.int64)
     samples["source"] = np.r_[np.full(n0, SOURCE_UNIFORM), np.full(new["f"].size, SOURCE_TREE)].astype(np.int8)
-    samples["round"] = np.r_[np.full(n0, -1), np.concatenate([np.full(r["f"].size, i) for i, r in enumerate(rounds)])].astype(np.int32)
+    samples["round"] = np.r_[
+        np.full(n0, -1), np.concatenate([np.full(r["f"].size, i) for i, r in enumerate(rounds)])
+    ].astype(np.int32)
     np.testing.assert_array_equal(samples["x"], tree.X)  # the tree holds exactly these samples, in this order
     nodes = tree.node_arrays()
     write_tree(out, identity, sample_identity, lower, upper, tree.k_max, nodes, samples)
     shutil.rmtree(journal, ignore_errors=True)
     return RefineSummary(
-        path=out, initial=int(n0), total=int(samples["id"].size), evaluated=state["evaluated"],
-        resumed_rounds=state["resumed"], leaves=len(tree.leaves()), frontier=len(tree.frontier_leaves()),
-        feasible=int(np.count_nonzero(samples["f"] > 0)), errors=int(np.count_nonzero(samples["status"] == STATUS_ERROR)),
+        path=out,
+        initial=int(n0),
+        total=int(samples["id"].size),
+        evaluated=state["evaluated"],
+        resumed_rounds=state["resumed"],
+        leaves=len(tree.leaves()),
+        frontier=len(tree.frontier_leaves()),
+        feasible=int(np.count_nonzero(samples["f"] > 0)),
+        errors=int(np.count_nonzero(samples["status"] == STATUS_ERROR)),
         seconds=time.perf_counter() - start,
     )

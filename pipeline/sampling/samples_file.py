@@ -35,7 +35,8 @@ def identity_hash(identity: dict) -> str:
 
 
 def read_samples(path: str | Path) -> tuple[dict, dict[str, np.ndarray]]:
-    """Identity and arrays (``id`` plus :data:`ARRAYS`, and ``messages``) of a samples file; ``ValueError`` if not one."""
+    """Identity and arrays (``id`` plus :data:`ARRAYS`, and ``messages``) of a samples file; ``ValueError`` if not
+    one."""
     path = Path(path)
     with open_h5(path) as f:
         check_schema(f, path, SAMPLES_SCHEMA, SAMPLES_SCHEMA_VERSION, "samples")

@@ -23,9 +23,9 @@ import json
 import math
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, ContextManager
 
 import numpy as np
 
@@ -148,7 +148,7 @@ def run_sampling(
     robot: str = "talos",
     backend: str = "loky",
     scheduler: str | None = None,
-    progress: Callable[[int, int], ContextManager[Callable[[FeasibilityBatch], None]]] | None = None,
+    progress: Callable[[int, int], contextlib.AbstractContextManager[Callable[[FeasibilityBatch], None]]] | None = None,
 ) -> SamplingSummary:
     """Bring ``params.out`` to ``params.budget`` samples (resuming, extending or doing nothing), see module doc.
 
@@ -194,7 +194,9 @@ def run_sampling(
     evaluated = 0
     already = sum(v["id"].size for v in done.values())
     with progress(params.budget, already) if progress else contextlib.nullcontext(None) as on_chunk:
-        chunks = evaluate_chunks(todo, gait, oracle, jobs=params.jobs, backend=backend, scheduler=scheduler, robot=robot)
+        chunks = evaluate_chunks(
+            todo, gait, oracle, jobs=params.jobs, backend=backend, scheduler=scheduler, robot=robot
+        )
         for index, batch in chunks:
             arrays = batch_rows(batch, np.arange(index * c, index * c + len(batch)))
             store.write_chunk(index, arrays)

@@ -32,7 +32,10 @@ def test_constraints_hold_at_every_tick_checked_with_pinocchio(forward_step, rob
     for k in range(traj.t.size):
         q = traj.q[k]
         pin.framesForwardKinematics(model, data, q)
-        for frame, target in ((robot.left_sole_frame, traj.left_sole_planned[k]), (robot.right_sole_frame, traj.right_sole_planned[k])):
+        for frame, target in (
+            (robot.left_sole_frame, traj.left_sole_planned[k]),
+            (robot.right_sole_frame, traj.right_sole_planned[k]),
+        ):
             np.testing.assert_allclose(data.oMf[frame].translation, target, atol=1e-9)
             np.testing.assert_allclose(data.oMf[frame].rotation, np.eye(3), atol=1e-9)
         np.testing.assert_allclose(data.oMf[base].rotation, np.eye(3), atol=1e-12)

@@ -15,7 +15,11 @@ def _models(rng):
 
 def test_round_trip(tmp_path, rng):
     models = _models(rng)
-    nodes = {"lower": rng.random((3, 4)), "split_dim": np.array([0, -1, -1]), "children": np.array([[1, 2], [-1, -1], [-1, -1]])}
+    nodes = {
+        "lower": rng.random((3, 4)),
+        "split_dim": np.array([0, -1, -1]),
+        "children": np.array([[1, 2], [-1, -1], [-1, -1]]),
+    }
     setting = {"variant": "svr", "clip": 0.1, "min_samples": None, "ridge": 1e-3}
     path = write_leaf_models(tmp_path / "leaf.h5", models, nodes, setting, "data/tree.h5", {"initial": 3})
     back = read_leaf_models(path)

@@ -47,7 +47,10 @@ def test_never_overwrites_but_republishing_the_same_model_is_a_no_op(tmp_path):
     with pytest.raises(ValueError, match="already exists with another model"):
         publish(other, None, tmp_path / "reg", "step", "1.0.0")
     newer = publish(other, None, tmp_path / "reg", "step", "1.0.1")
-    assert load_release(tmp_path / "reg", "step", "1.0.1").checksum != load_release(tmp_path / "reg", "step", "1.0.0").checksum
+    assert (
+        load_release(tmp_path / "reg", "step", "1.0.1").checksum
+        != load_release(tmp_path / "reg", "step", "1.0.0").checksum
+    )
     assert newer.name == "1.0.1"
 
 

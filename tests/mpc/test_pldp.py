@@ -58,14 +58,19 @@ def test_every_mode_returns_feasible_points(pushed_walk, kw):
         r = qp["A"] @ sol.u
         scale = 1 + np.abs(qp["ub"]).max()
         assert np.all(r >= qp["lb"] - 1e-6 * scale) and np.all(r <= qp["ub"] + 1e-6 * scale)
-        assert _objective(mpc.Q, qp["p"], sol.u) >= _objective(mpc.Q, qp["p"], qp["ref"]) - 1e-9 * (1 + abs(_objective(mpc.Q, qp["p"], qp["ref"])))
+        assert _objective(mpc.Q, qp["p"], sol.u) >= _objective(mpc.Q, qp["p"], qp["ref"]) - 1e-9 * (
+            1 + abs(_objective(mpc.Q, qp["p"], qp["ref"]))
+        )
 
 
 def test_paper_mode_gap_is_small_and_iteration_limit_is_respected(pushed_walk):
     mpc, qps = pushed_walk
     paper = _run(mpc, qps, exact=False, warm=False)
-    gaps = [(_objective(mpc.Q, q["p"], s.u) - _objective(mpc.Q, q["p"], q["ref"])) / abs(_objective(mpc.Q, q["p"], q["ref"]))
-            for q, s in zip(qps, paper)]
+    gaps = [
+        (_objective(mpc.Q, q["p"], s.u) - _objective(mpc.Q, q["p"], q["ref"]))
+        / abs(_objective(mpc.Q, q["p"], q["ref"]))
+        for q, s in zip(qps, paper)
+    ]
     assert max(gaps) < 1e-3  # no removal: slightly sub-optimal at worst
     limited = _run(mpc, qps, exact=False, warm=True, max_iter=2)
     assert all(s.iterations <= 2 for s in limited)

@@ -73,8 +73,11 @@ def test_repeated_timing_restores_the_warm_start_state(walk_file):
     np.testing.assert_array_equal(once.solutions, thrice.solutions)
     assert thrice.best_times is not None and np.all(thrice.best_times <= thrice.times)
     warm = solver_functions(walk)["proxqp_warm"]
-    np.testing.assert_allclose(run_solver("proxqp_warm", warm, 10, repeats=2).solutions,
-                               run_solver("proxqp_warm", solver_functions(walk)["proxqp_warm"], 10).solutions, atol=1e-9)
+    np.testing.assert_allclose(
+        run_solver("proxqp_warm", warm, 10, repeats=2).solutions,
+        run_solver("proxqp_warm", solver_functions(walk)["proxqp_warm"], 10).solutions,
+        atol=1e-9,
+    )
 
 
 def test_closed_loop_with_the_exact_mode_reproduces_the_recorded_walk(walk_file):

@@ -16,7 +16,8 @@ def test_static_zmp_is_the_com_projection(robot):
 
 
 def test_multibody_zmp_matches_centroidal_dynamics(robot):
-    """ZMP = c - z_c c_ddot / (g + z_c_ddot) - (ez x L_dot) / (m (g + z_c_ddot)), from Pinocchio's centroidal momentum."""
+    """ZMP = c - z_c c_ddot / (g + z_c_ddot) - (ez x L_dot) / (m (g + z_c_ddot)), from Pinocchio's centroidal
+    momentum."""
     traj = walk_step([0.0, 0.17, 0.2, 0.25])
     dt = traj.params.control_period
     v, a = D.finite_difference_derivatives(traj.q, dt)

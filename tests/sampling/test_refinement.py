@@ -86,7 +86,10 @@ def test_refuses_other_settings(samples, tmp_path):
     with pytest.raises(ValueError, match="other gait"):
         run_refinement(_refine_params(samples, tmp_path / "u.h5"), GaitParams(), OracleParams())
     assert (tmp_path / "t.h5").read_bytes() == before
-    assert run_refinement(_refine_params(samples, tmp_path / "t.h5"), QUICK_GAIT, OracleParams()).message == "already complete"
+    assert (
+        run_refinement(_refine_params(samples, tmp_path / "t.h5"), QUICK_GAIT, OracleParams()).message
+        == "already complete"
+    )
 
 
 def test_bad_refine_params(samples, tmp_path):

@@ -117,12 +117,16 @@ def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_dataset(tmp_path):
     done_before = len(list(store.journal.glob("chunk_*.h5")))
     assert 3 <= done_before < 12, "the kill must land mid-run"
     assert not killed_out.exists()
-    rerun = subprocess.run(_sample_cmd(tmp_path, killed_out), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    rerun = subprocess.run(
+        _sample_cmd(tmp_path, killed_out), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+    )
     assert rerun.returncode == 0, rerun.stderr
     assert "chunks resumed" in rerun.stdout
 
     clean_out = tmp_path / "clean.h5"
-    clean = subprocess.run(_sample_cmd(tmp_path, clean_out), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    clean = subprocess.run(
+        _sample_cmd(tmp_path, clean_out), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+    )
     assert clean.returncode == 0, clean.stderr
     _, a = read_samples(killed_out)
     _, b = read_samples(clean_out)
