@@ -1,15 +1,20 @@
-"""Typed, validated parameters, read from ``params.yaml``.
+"""Typed, validated parameters, read from ``params.yaml`` (or a preset, or any file given with ``--params``).
 
-Each section of ``params.yaml`` maps to one frozen dataclass. ``from_mapping`` validates every field and rejects
-unknown keys, so a typo in ``params.yaml`` is a one-line error rather than a silently ignored setting.
+Each section of a params file maps to one frozen dataclass (:data:`SECTIONS`: gait, demo, oracle, sample, slice,
+refine, model, mpc). ``from_mapping`` validates every field and rejects unknown or missing keys, and
+:func:`load_yaml` refuses unknown sections and checks every section of the file whichever one a stage reads, so a
+typo is a one-line error rather than a silently ignored setting. A missing file given by path is an error; without
+a path, ``./params.yaml`` is read if it exists (else every default applies). Presets hold only their differences,
+on top of ``base: ../params.yaml`` (:func:`load_yaml`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Mapping, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 import yaml
@@ -19,6 +24,19 @@ from pipeline import validation
 T = TypeVar("T")
 
 DEFAULT_PARAMS_PATH = Path("params.yaml")
+
+
+def _sequence(name: str, value: Any, length: int | None = None) -> tuple:
+    """``value`` as a tuple (from a list or tuple) of ``length`` items if given, or ``ValueError``."""
+    if not isinstance(value, (list, tuple)) or (length is not None and len(value) != length):
+        size = f" of {length}" if length is not None else ""
+        raise ValueError(f"{name} must be a list{size}, got {value!r}")
+    return tuple(value)
+
+
+def _floats(name: str, value: Any, length: int) -> tuple[float, ...]:
+    """``value`` as a tuple of ``length`` finite floats, or ``ValueError``."""
+    return tuple(validation.finite(name, v) for v in _sequence(name, value, length))
 
 
 @dataclass(frozen=True)
@@ -80,6 +98,40 @@ class GaitParams:
     def duration(self) -> float:
         """Total duration of one step trajectory, s."""
         return self.initial_rest + 2 * self.double_support + self.single_support + self.final_rest
+
+
+@dataclass(frozen=True)
+class DemoParams:
+    """The step walked by the ``gait`` stage (``blink run`` / ``dvc repro``)."""
+
+    step: tuple[float, float, float, float] = (0.0, 0.17, 0.2, 0.17)
+    """m, swing (left) sole start and landing (x_s, y_s, x_e, y_e) in the support (right) sole frame."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "step", _floats("step", self.step, 4))
+
+
+@dataclass(frozen=True)
+class SliceParams:
+    """f over a grid of landing positions for a fixed swing start (stage ``f_slice``; ``refine`` draws its leaves)."""
+
+    start: tuple[float, float] = (0.0, 0.17)
+    """m, swing start (x_s, y_s)."""
+    x_e: tuple[float, float] = (-0.45, 0.45)
+    """m, range of the landing x_e."""
+    y_e: tuple[float, float] = (-0.05, 0.55)
+    """m, range of the landing y_e."""
+    resolution: tuple[int, int] = (37, 31)
+    """Grid points along x_e, y_e (at least 2 each)."""
+
+    def __post_init__(self) -> None:
+        for name in ("start", "x_e", "y_e"):
+            object.__setattr__(self, name, _floats(name, getattr(self, name), 2))
+        res = _sequence("resolution", self.resolution, 2)
+        res = tuple(validation.positive_int("resolution", v) for v in res)
+        if min(res) < 2:
+            raise ValueError("resolution needs at least 2 x 2 points")
+        object.__setattr__(self, "resolution", res)
 
 
 TERM_NAMES = (
@@ -270,7 +322,12 @@ class ModelParams:
     """DVC remote to push published models to (None: no push)."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name or any(c in self.name for c in "/\\ ") or self.name.startswith("."):
+        if (
+            not isinstance(self.name, str)
+            or not self.name
+            or any(c in self.name for c in "/\\ ")
+            or self.name.startswith(".")
+        ):
             raise ValueError(f"name must be a plain file name, got {self.name!r}")
         if self.variant not in ("auto", "lsq", "svr"):
             raise ValueError(f"variant must be auto, lsq or svr, got {self.variant!r}")
@@ -299,26 +356,191 @@ class ModelParams:
             raise ValueError(f"version must be a plain string like 0.1.0, got {self.version!r}")
 
 
-def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str) -> T:
-    """Build dataclass ``cls`` from ``data``, rejecting unknown keys with a one-line ``ValueError``."""
-    data = dict(data or {})
+WALK_PLANS = ("straight", "turning", "lateral", "start_stop")
+"""Footstep plans of the walking MPC (:func:`pipeline.mpc.lmpc.walk_plan`)."""
+
+
+@dataclass(frozen=True)
+class LMPCParams:
+    """Horizon, model and weights of the LMPC (SI units)."""
+
+    period: float = 0.02
+    """T, s."""
+    horizon: int = 75
+    """N samples (N T = 1.5 s)."""
+    com_height: float = 0.814
+    """h, m (HRP-2 sized; Talos: 0.8767, preset ``mpc_talos``)."""
+    jerk_weight: float = 1e-6
+    """alpha."""
+    velocity_weight: float = 1.0
+    """beta, on the CoM velocity error to the plan's reference velocity."""
+    zmp_weight: float = 4.0
+    """gamma, on the ZMP distance to the support-rectangle centre (ZMP centring). gamma / beta = 4 gives ~10-20
+    active constraints of 150 at steady state (the paper: at most m / 10), more under pushes."""
+    foot_length: float = 0.2
+    """m, length of the support rectangle (x in the foot frame)."""
+    foot_width: float = 0.1
+    """m, width of the support rectangle (y in the foot frame)."""
+
+    def __post_init__(self) -> None:
+        for name in ("period", "com_height", "jerk_weight", "foot_length", "foot_width"):
+            validation.positive(name, getattr(self, name))
+        for name in ("velocity_weight", "zmp_weight"):
+            validation.non_negative(name, getattr(self, name))
+        validation.positive_int("horizon", self.horizon)
+
+
+@dataclass(frozen=True)
+class PushParams:
+    """A sudden change of the CoM velocity during a walk."""
+
+    time: float
+    """s after the start of the walk."""
+    velocity: tuple[float, float]
+    """m/s, the change of the CoM velocity (x, y)."""
+
+    def __post_init__(self) -> None:
+        validation.non_negative("time", self.time)
+        object.__setattr__(self, "time", float(self.time))
+        object.__setattr__(self, "velocity", _floats("velocity", self.velocity, 2))
+
+
+@dataclass(frozen=True)
+class WalkParams:
+    """One recorded walk: ``data/walks/<name>.h5``."""
+
+    name: str
+    """File name of the walk (data/walks/<name>.h5)."""
+    plan: str
+    """Footstep plan: one of :data:`WALK_PLANS`."""
+    push: PushParams | None = None
+    """Push during the walk, or None."""
+
+    def __post_init__(self) -> None:
+        if (
+            not isinstance(self.name, str)
+            or not self.name
+            or any(c in self.name for c in "/\\ ")
+            or self.name.startswith(".")
+        ):
+            raise ValueError(f"name must be a plain file name, got {self.name!r}")
+        if self.plan not in WALK_PLANS:
+            raise ValueError(f"plan must be one of {', '.join(WALK_PLANS)}, got {self.plan!r}")
+        if isinstance(self.push, Mapping):
+            object.__setattr__(self, "push", from_mapping(PushParams, self.push, "push", nested=True))
+        elif self.push is not None and not isinstance(self.push, PushParams):
+            raise ValueError(f"push must be a mapping with time and velocity, got {self.push!r}")
+
+
+@dataclass(frozen=True)
+class MPCParams:
+    """The walking LMPC, its recorded walks and the solver benchmark (stages ``record_walks``, ``bench_mpc``)."""
+
+    lmpc: LMPCParams = LMPCParams()
+    """The LMPC of every walk."""
+    duration: float = 10.0
+    """s per walk (duration / period QPs)."""
+    bench_repeats: int = 3
+    """Every QP is timed this many times from the same solver state; the best is kept beside the first."""
+    drift_iterations: tuple[int, ...] = (2,)
+    """Iteration limits of PLDP (warm, no removal) in the closed loop against the exact walk."""
+    walks: tuple[WalkParams, ...] = (WalkParams("straight", "straight"),)
+    """The recorded walks (names unique)."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.lmpc, Mapping):
+            object.__setattr__(self, "lmpc", from_mapping(LMPCParams, self.lmpc, "lmpc", nested=True))
+        elif not isinstance(self.lmpc, LMPCParams):
+            raise ValueError(f"lmpc must be a mapping of LMPC parameters, got {self.lmpc!r}")
+        validation.positive("duration", self.duration)
+        object.__setattr__(self, "duration", float(self.duration))
+        validation.positive_int("bench_repeats", self.bench_repeats)
+        iterations = self.drift_iterations
+        if not isinstance(iterations, (list, tuple)) or not iterations:
+            raise ValueError(f"drift_iterations must be a non-empty list of iteration limits, got {iterations!r}")
+        object.__setattr__(self, "drift_iterations",
+                           tuple(validation.positive_int("drift_iterations", it) for it in iterations))
+        walks = _sequence("walks", self.walks)
+        if not walks:
+            raise ValueError("walks must be a non-empty list of walks")
+        walks = tuple(from_mapping(WalkParams, w, f"walks[{i}]", nested=True) if isinstance(w, Mapping) else w
+                      for i, w in enumerate(walks))
+        for i, w in enumerate(walks):
+            if not isinstance(w, WalkParams):
+                raise ValueError(f"walks[{i}] must be a mapping with name, plan and push, got {w!r}")
+        names = [w.name for w in walks]
+        if len(set(names)) != len(names):
+            raise ValueError(f"walk names must be unique, got {', '.join(names)}")
+        object.__setattr__(self, "walks", walks)
+
+
+SECTIONS: dict[str, type] = {"gait": GaitParams, "demo": DemoParams, "oracle": OracleParams, "sample": SampleParams,
+                             "slice": SliceParams, "refine": RefineParams, "model": ModelParams, "mpc": MPCParams}
+"""The sections of a params file and their dataclasses."""
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any] | None, section: str, *, nested: bool = False,
+                 source: str = "params.yaml") -> T:
+    """Build dataclass ``cls`` from ``data``, rejecting unknown and missing keys with a one-line ``ValueError``.
+
+    The error starts with ``<source> [<section>]``; ``nested``: ``data`` is part of a section, the error names
+    ``section`` alone (the enclosing section adds the rest).
+    """
+    where = section if nested else f"{source} [{section}]"
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{where}: expected a mapping of keys, got {data!r}")
+    data = dict(data)
     known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - known)
     if unknown:
-        raise ValueError(f"params.yaml [{section}]: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+        raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+    required = [f.name for f in fields(cls)  # type: ignore[arg-type]
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise ValueError(f"{where}: missing key(s) {', '.join(missing)}")
     try:
         return cls(**data)
-    except TypeError as exc:
-        raise ValueError(f"params.yaml [{section}]: {exc}") from None
-    except ValueError as exc:
-        raise ValueError(f"params.yaml [{section}]: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
 
 
-def load_yaml(path: str | Path = DEFAULT_PARAMS_PATH) -> dict[str, Any]:
-    """Read a params file as a dict; a missing file gives an empty dict (all defaults)."""
-    path = Path(path)
-    if not path.exists():
-        return {}
+def load_yaml(path: str | Path | None = None) -> dict[str, Any]:
+    """The parameters of a params file as a plain dict (the view DVC and the model card record), every section
+    validated: an unknown section or key is a one-line ``ValueError`` whichever stage reads the file.
+
+    ``path`` None: ``./params.yaml`` if it exists, else no parameters (every default). A given path that does not
+    exist is an error. A file may start from another, ``base: <path relative to the file>``: its sections are
+    deep-merged onto the base's (mappings key by key, any other value replaces the base's); presets are written so.
+    """
+    if path is None:
+        if not DEFAULT_PARAMS_PATH.exists():
+            return {}
+        path = DEFAULT_PARAMS_PATH
+    data = _read_merged(Path(path), ())
+    _validate(data, str(path))
+    return data
+
+
+def _read_merged(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    """``path``'s sections merged onto those of its ``base`` chain (each file validated on its own)."""
+    resolved = path.resolve()
+    if resolved in seen:
+        raise ValueError(f"{path}: circular base ({' -> '.join(str(p) for p in (*seen, resolved))})")
+    data = _read_file(path)
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str) or not base:
+        raise ValueError(f"{path}: base must be the path of a params file, got {base!r}")
+    return deep_merge(_read_merged(path.parent / base, (*seen, resolved)), data)
+
+
+def _read_file(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise ValueError(f"{path}: no such params file")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
@@ -327,38 +549,74 @@ def load_yaml(path: str | Path = DEFAULT_PARAMS_PATH) -> dict[str, Any]:
         return {}
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping of sections, got {type(data).__name__}")
+    unknown = sorted(str(k) for k in set(data) - set(SECTIONS) - {"base"})
+    if unknown:
+        raise ValueError(f"{path}: unknown section(s) {', '.join(unknown)}; known: {', '.join(SECTIONS)}, base")
+    _validate({k: v for k, v in data.items() if k != "base"}, str(path))
     return data
 
 
-def gait_params(path: str | Path = DEFAULT_PARAMS_PATH) -> GaitParams:
+def _validate(data: Mapping[str, Any], source: str) -> None:
+    for name, cls in SECTIONS.items():
+        if name in data:
+            from_mapping(cls, data[name], name, source=source)
+
+
+def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` updated by ``override``: mappings merged key by key (recursively), any other value replaced."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def gait_params(path: str | Path | None = None) -> GaitParams:
     """The ``gait`` section of ``path`` as :class:`GaitParams`."""
     return from_mapping(GaitParams, load_yaml(path).get("gait"), "gait")
 
 
-def oracle_params(path: str | Path = DEFAULT_PARAMS_PATH) -> OracleParams:
+def oracle_params(path: str | Path | None = None) -> OracleParams:
     """The ``oracle`` section of ``path`` as :class:`OracleParams`."""
     return from_mapping(OracleParams, load_yaml(path).get("oracle"), "oracle")
 
 
-def sample_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> SampleParams:
+def sample_params(path: str | Path | None = None, **overrides: Any) -> SampleParams:
     """The ``sample`` section of ``path`` as :class:`SampleParams`, with non-None ``overrides`` applied."""
     data = dict(load_yaml(path).get("sample") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(SampleParams, data, "sample")
 
 
-def refine_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> RefineParams:
+def refine_params(path: str | Path | None = None, **overrides: Any) -> RefineParams:
     """The ``refine`` section of ``path`` as :class:`RefineParams`, with non-None ``overrides`` applied."""
     data = dict(load_yaml(path).get("refine") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(RefineParams, data, "refine")
 
 
-def model_params(path: str | Path = DEFAULT_PARAMS_PATH, **overrides: Any) -> ModelParams:
+def model_params(path: str | Path | None = None, **overrides: Any) -> ModelParams:
     """The ``model`` section of ``path`` as :class:`ModelParams`, with non-None ``overrides`` applied."""
     data = dict(load_yaml(path).get("model") or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
     return from_mapping(ModelParams, data, "model")
+
+
+def demo_params(path: str | Path | None = None) -> DemoParams:
+    """The ``demo`` section of ``path`` as :class:`DemoParams`."""
+    return from_mapping(DemoParams, load_yaml(path).get("demo"), "demo")
+
+
+def slice_params(path: str | Path | None = None) -> SliceParams:
+    """The ``slice`` section of ``path`` as :class:`SliceParams`."""
+    return from_mapping(SliceParams, load_yaml(path).get("slice"), "slice")
+
+
+def mpc_params(path: str | Path | None = None) -> MPCParams:
+    """The ``mpc`` section of ``path`` as :class:`MPCParams` (``lmpc``, ``walks`` and their pushes typed too)."""
+    return from_mapping(MPCParams, load_yaml(path).get("mpc"), "mpc")
 
 
 def as_dict(params: Any) -> dict[str, Any]:

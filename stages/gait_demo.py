@@ -9,10 +9,11 @@ import json
 from pathlib import Path
 
 from pipeline import params as params_mod
+from pipeline.gait.summary import format_gait_summary
+from pipeline.gait.trajectory_file import save_trajectory
 from pipeline.gait.walk import walk_step
 from pipeline.plots import plot_step_trajectory
 from pipeline.robot.model import configuration_names, load_robot
-from pipeline.storage import save_trajectory
 from stages import main
 
 TRAJECTORY = Path("data/gait/default_step.h5")
@@ -20,11 +21,10 @@ SUMMARY = Path("reports/gait/summary.json")
 FIGURE = Path("reports/gait/default_step.png")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
+def run(params_path: str | Path | None = None) -> dict:
     """Walk params [demo].step with params [gait]; write the trajectory, the summary and the figure."""
-    all_params = params_mod.load_yaml(params_path)
-    gait = params_mod.from_mapping(params_mod.GaitParams, all_params.get("gait"), "gait")
-    step = (all_params.get("demo") or {}).get("step", [0.0, 0.17, 0.2, 0.17])
+    gait = params_mod.gait_params(params_path)
+    step = params_mod.demo_params(params_path).step
     traj = walk_step(step, gait)
     save_trajectory(traj, TRAJECTORY, configuration_names(load_robot().model))
     summary = traj.summary()
@@ -35,8 +35,6 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH) -> dict:
 
 
 def describe(result: dict) -> str:
-    from pipeline.cli import format_gait_summary
-
     return format_gait_summary(result["summary"]) + "".join(f"\nwrote {p}" for p in result["outputs"])
 
 

@@ -15,13 +15,14 @@ import numpy as np
 from pipeline import params as params_mod
 from pipeline.plots import plot_tree_slice
 from pipeline.progress import tree_progress
-from pipeline.sampling.refinement import RefineSummary, read_tree, run_refinement
+from pipeline.sampling.refinement import RefineSummary, run_refinement
+from pipeline.sampling.tree_file import read_tree
 from stages import main
 
 FIGURE = Path("reports/tree_slice.png")
 
 
-def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: str = "loky",
+def run(params_path: str | Path | None = None, *, backend: str = "loky",
         scheduler: str | None = None, jobs: int | None = None, **overrides) -> RefineSummary:
     """Read params [refine] [gait] [oracle] [sample].jobs, refine, draw the slice figure; return the summary."""
     cfg = params_mod.refine_params(params_path, **overrides)
@@ -30,7 +31,7 @@ def run(params_path: str | Path = params_mod.DEFAULT_PARAMS_PATH, *, backend: st
     jobs = jobs or params_mod.sample_params(params_path).jobs
     summary = run_refinement(cfg, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler,
                              progress=lambda total, already: tree_progress("refining f", total))
-    draw_slice(summary.path, (params_mod.load_yaml(params_path).get("slice") or {}).get("start", [0.0, 0.17]))
+    draw_slice(summary.path, params_mod.slice_params(params_path).start)
     return summary
 
 

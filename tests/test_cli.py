@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.storage import load_trajectory
+from pipeline.gait.trajectory_file import load_trajectory
 from tests.conftest import tiny_params
 
 REPO = Path(__file__).resolve().parents[1]
@@ -44,6 +44,18 @@ def test_f_json_and_text():
     assert row["feasible"] is False and row["limiting_term"] == "collision"
     res = blink("f", "0.0", "0.17", "0.2", "0.17")
     assert res.returncode == 0 and "FEASIBLE" in res.stdout and "collision" in res.stdout
+
+
+def test_f_times_use_the_control_period(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("gait:\n  control_period: 0.01\n")
+    args = ("f", "0.0", "0.17", "0.2", "0.17", "--params", str(params))
+    text, as_json = blink(*args), blink(*args, "--json")
+    assert text.returncode == 0 and as_json.returncode == 0, text.stderr + as_json.stderr
+    tick = json.loads(as_json.stdout)["worst_ticks"]["collision"]
+    assert tick > 0
+    line = next(li for li in text.stdout.splitlines() if li.strip().startswith("collision"))
+    assert f"(t = {tick * 0.01:.3f} s)" in line
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -86,6 +98,17 @@ def test_bad_params_file_one_line_exit_2(tmp_path):
     res = blink("gait", "0", "0.17", "0.2", "0.17", "--params", str(bad))
     assert res.returncode == 2 and "single_support must be > 0" in res.stderr
     assert "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize(
+    "text, needle", [(None, "no such params file"), ("gaitt:\n  swing_height: 0.05\n", "unknown section(s) gaitt")]
+)
+def test_missing_params_file_or_unknown_section_one_line_exit_2(tmp_path, text, needle):
+    path = tmp_path / "params.yaml"
+    if text is not None:
+        path.write_text(text)
+    res = blink("gait", "0", "0.17", "0.2", "0.17", "--params", str(path))
+    assert res.returncode == 2 and needle in res.stderr and res.stderr.strip().count("\n") == 0, res.stderr
 
 
 @pytest.mark.slow

@@ -230,7 +230,8 @@ def walk_step(
         sole_pos_err = np.empty((n, 2))
         sole_rot_err = np.empty((n, 2))
         reached = []
-        for col, (frame, target) in enumerate(((model.left_sole_frame, plan.left_sole), (model.right_sole_frame, plan.right_sole))):
+        soles = ((model.left_sole_frame, plan.left_sole), (model.right_sole_frame, plan.right_sole))
+        for col, (frame, target) in enumerate(soles):
             pos, sole_pos_err[:, col], sole_rot_err[:, col] = kinematics.frame_errors(model.model, kin, frame, target)
             reached.append(pos)
         residual = np.maximum(sole_pos_err.max(axis=1), sole_rot_err.max(axis=1))

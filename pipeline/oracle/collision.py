@@ -1,6 +1,7 @@
 """Self-collision distances between the legs (and the waist against the legs) with coal, on convex hulls.
 
-Approximation (stated, measured in ``benchmarks/bench_collision.py``): each link's collision mesh is replaced by
+Approximation (stated; hulls against meshes in ``tests/oracle/test_collision.py``, timings in
+``benchmarks/bench_f.py``): each link's collision mesh is replaced by
 its convex hull (coal ``buildConvexRepresentation``). A hull contains its mesh, so the hull distance is never
 larger than the mesh distance: the approximation is conservative (it can only call a step infeasible too early).
 Mesh-to-mesh distance costs ~16 ms per configuration for the leg pairs; hulls cost ~3 us per pair.
@@ -158,7 +159,10 @@ def collision_checker(robot_name: str = "talos", pairs: tuple[tuple[str, str], .
         mesh = obj.geometry
         mesh.buildConvexRepresentation(False)
         hull = mesh.convex
-        verts = np.array(hull.points()) if hasattr(hull, "points") else np.array([hull.point(i) for i in range(hull.num_points)])
+        if hasattr(hull, "points"):
+            verts = np.array(hull.points())
+        else:
+            verts = np.array([hull.point(i) for i in range(hull.num_points)])
         center, radius = _bounding_sphere(verts)  # in the geometry frame, like the hull's vertices
         body[name] = dict(joint=obj.parentJoint, rotation=obj.placement.rotation.copy(),
                           translation=obj.placement.translation.copy(), center=center, radius=radius, hull=hull,

@@ -95,7 +95,7 @@ class FeasibilityBatch:
         }
 
     @staticmethod
-    def concatenate(batches: list["FeasibilityBatch"]) -> "FeasibilityBatch":
+    def concatenate(batches: list[FeasibilityBatch]) -> FeasibilityBatch:
         """One batch from several, in order."""
         cat = {name: np.concatenate([getattr(b, name) for b in batches]) for name in
                ("x", "f", "terms", "margins", "ticks", "limiting", "ik_residual", "status")}

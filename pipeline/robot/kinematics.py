@@ -3,7 +3,7 @@
 Every function here works on a batch of n configurations at once (n = number of control ticks), with numpy
 only, so a 600-tick trajectory costs a few hundred microseconds instead of 600 Python-level Pinocchio calls.
 The forward kinematics reads joint placements, axes and inertias from the Pinocchio model, and is checked
-against ``pinocchio.forwardKinematics`` / ``centerOfMass`` in ``tests/test_kinematics.py``.
+against ``pinocchio.forwardKinematics`` / ``centerOfMass`` in ``tests/robot/test_kinematics.py``.
 """
 
 from __future__ import annotations
@@ -69,7 +69,8 @@ def rotation_angle(rot: np.ndarray) -> np.ndarray:
     Uses atan2(|axis part|, cos part), accurate near 0 where arccos((tr - 1) / 2) bottoms out at ~1e-8 rad.
     """
     cos = 0.5 * (np.trace(rot, axis1=-2, axis2=-1) - 1.0)
-    vee = np.stack([rot[..., 2, 1] - rot[..., 1, 2], rot[..., 0, 2] - rot[..., 2, 0], rot[..., 1, 0] - rot[..., 0, 1]], -1)
+    vee = np.stack([rot[..., 2, 1] - rot[..., 1, 2], rot[..., 0, 2] - rot[..., 2, 0],
+                    rot[..., 1, 0] - rot[..., 0, 1]], -1)
     return np.arctan2(0.5 * np.linalg.norm(vee, axis=-1), cos)
 
 
