@@ -165,8 +165,9 @@ def _upright(n: int) -> np.ndarray:
 def _solve_legs(robot: RobotModel, base: np.ndarray, left_sole: np.ndarray, right_sole: np.ndarray):
     """Configurations (n, nq) with an upright base at ``base`` (n, 3) and both soles flat at the targets."""
     flat = _upright(base.shape[0])
-    sol = _leg_solver(robot).solve(base, flat, left_sole, flat, right_sole, flat)
-    return sol.q, sol.overreach
+    solver = _leg_solver(robot)
+    sol = solver.solve(base, flat, left_sole, flat, right_sole, flat)
+    return solver.configurations(), sol.overreach
 
 
 def walk_step(
@@ -216,7 +217,7 @@ def walk_step(
     while True:
         with timed(timings, "leg IK + CoM"):
             sol = solver.solve(base, flat, plan.left_sole, flat, plan.right_sole, flat)
-        q, overreach, kin, com = sol.q, sol.overreach, sol.kinematics, sol.com
+        overreach, kin, com = sol.overreach, sol.kinematics, sol.com
         com_err_vec = com_plan - com
         com_error = np.linalg.norm(com_err_vec, axis=1)
         if jac_inv is None or iterations >= params.ik_max_iterations:
@@ -225,6 +226,7 @@ def walk_step(
             break
         base = base + com_err_vec @ jac_inv.T
         iterations += 1
+    q = solver.configurations()
 
     with timed(timings, "residuals"):
         sole_pos_err = np.empty((n, 2))

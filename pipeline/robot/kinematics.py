@@ -143,21 +143,19 @@ def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos):  # prag
     n, nj = q.shape[0], kinds.size
     rot = np.empty((n, nj, 3, 3))
     pos = np.empty((n, nj, 3))
-    _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
+    cs = np.empty((n, q.shape[1], 2))
+    for k in range(n):
+        for i in range(q.shape[1]):
+            cs[k, i, 0] = np.cos(q[k, i])
+            cs[k, i, 1] = np.sin(q[k, i])
+    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
     return rot, pos
 
 
 @numba.njit(cache=True)
-def _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot, pos):  # pragma: no cover
+def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos):  # pragma: no cover
+    """FK into (n, nj, 3, 3), (n, nj, 3); revolute joint i turns by the angle whose (cos, sin) is cs[k, i]."""
     n, nj = q.shape[0], kinds.size
-    identity = np.empty(nj, dtype=np.bool_)
-    for j in range(nj):
-        identity[j] = True
-        for a in range(3):
-            for b in range(3):
-                if place_rot[j, a, b] != (1.0 if a == b else 0.0):
-                    identity[j] = False
-    fixed = np.empty((3, 3))
     for k in range(n):
         for a in range(3):
             pos[k, 0, a] = 0.0
@@ -165,19 +163,24 @@ def _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot
                 rot[k, 0, a, b] = 1.0 if a == b else 0.0
         for j in range(1, nj):
             p = parents[j]
-            # fixed = R_parent @ R_placement ; pos_j = p_parent + R_parent @ t_placement
-            for a in range(3):
-                acc = pos[k, p, a]
-                for b in range(3):
-                    acc += rot[k, p, a, b] * place_pos[j, b]
-                    if identity[j]:
-                        fixed[a, b] = rot[k, p, a, b]
-                    else:
-                        v = 0.0
-                        for c in range(3):
-                            v += rot[k, p, a, c] * place_rot[j, c, b]
-                        fixed[a, b] = v
-                pos[k, j, a] = acc
+            # F = R_parent @ R_placement ; pos_j = p_parent + R_parent @ t_placement
+            r00, r01, r02 = rot[k, p, 0, 0], rot[k, p, 0, 1], rot[k, p, 0, 2]
+            r10, r11, r12 = rot[k, p, 1, 0], rot[k, p, 1, 1], rot[k, p, 1, 2]
+            r20, r21, r22 = rot[k, p, 2, 0], rot[k, p, 2, 1], rot[k, p, 2, 2]
+            t0, t1, t2 = place_pos[j, 0], place_pos[j, 1], place_pos[j, 2]
+            px = pos[k, p, 0] + r00 * t0 + r01 * t1 + r02 * t2
+            py = pos[k, p, 1] + r10 * t0 + r11 * t1 + r12 * t2
+            pz = pos[k, p, 2] + r20 * t0 + r21 * t1 + r22 * t2
+            g = place_rot[j]
+            f00 = r00 * g[0, 0] + r01 * g[1, 0] + r02 * g[2, 0]
+            f01 = r00 * g[0, 1] + r01 * g[1, 1] + r02 * g[2, 1]
+            f02 = r00 * g[0, 2] + r01 * g[1, 2] + r02 * g[2, 2]
+            f10 = r10 * g[0, 0] + r11 * g[1, 0] + r12 * g[2, 0]
+            f11 = r10 * g[0, 1] + r11 * g[1, 1] + r12 * g[2, 1]
+            f12 = r10 * g[0, 2] + r11 * g[1, 2] + r12 * g[2, 2]
+            f20 = r20 * g[0, 0] + r21 * g[1, 0] + r22 * g[2, 0]
+            f21 = r20 * g[0, 1] + r21 * g[1, 1] + r22 * g[2, 1]
+            f22 = r20 * g[0, 2] + r21 * g[1, 2] + r22 * g[2, 2]
             i = idx_q[j]
             kind = kinds[j]
             if kind == 1:
@@ -191,28 +194,27 @@ def _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot
                 l20 = 2 * (x * z - y * w)
                 l21 = 2 * (y * z + x * w)
                 l22 = 1 - 2 * (x * x + y * y)
-                for a in range(3):
-                    pos[k, j, a] += fixed[a, 0] * q[k, i] + fixed[a, 1] * q[k, i + 1] + fixed[a, 2] * q[k, i + 2]
-                    f0, f1, f2 = fixed[a, 0], fixed[a, 1], fixed[a, 2]
-                    rot[k, j, a, 0] = f0 * l00 + f1 * l10 + f2 * l20
-                    rot[k, j, a, 1] = f0 * l01 + f1 * l11 + f2 * l21
-                    rot[k, j, a, 2] = f0 * l02 + f1 * l12 + f2 * l22
+                px += f00 * q[k, i] + f01 * q[k, i + 1] + f02 * q[k, i + 2]
+                py += f10 * q[k, i] + f11 * q[k, i + 1] + f12 * q[k, i + 2]
+                pz += f20 * q[k, i] + f21 * q[k, i + 1] + f22 * q[k, i + 2]
             else:
-                c, s = np.cos(q[k, i]), np.sin(q[k, i])
-                for a in range(3):
-                    f0, f1, f2 = fixed[a, 0], fixed[a, 1], fixed[a, 2]
-                    if kind == 2:  # Rx: columns (e0, (0, c, s), (0, -s, c))
-                        rot[k, j, a, 0] = f0
-                        rot[k, j, a, 1] = f1 * c + f2 * s
-                        rot[k, j, a, 2] = -f1 * s + f2 * c
-                    elif kind == 3:  # Ry: columns ((c, 0, -s), e1, (s, 0, c))
-                        rot[k, j, a, 0] = f0 * c - f2 * s
-                        rot[k, j, a, 1] = f1
-                        rot[k, j, a, 2] = f0 * s + f2 * c
-                    else:  # Rz: columns ((c, s, 0), (-s, c, 0), e2)
-                        rot[k, j, a, 0] = f0 * c + f1 * s
-                        rot[k, j, a, 1] = -f0 * s + f1 * c
-                        rot[k, j, a, 2] = f2
+                c, s = cs[k, i, 0], cs[k, i, 1]
+                if kind == 2:  # Rx
+                    l00, l01, l02, l10, l11, l12, l20, l21, l22 = 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c
+                elif kind == 3:  # Ry
+                    l00, l01, l02, l10, l11, l12, l20, l21, l22 = c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c
+                else:  # Rz
+                    l00, l01, l02, l10, l11, l12, l20, l21, l22 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
+            pos[k, j, 0], pos[k, j, 1], pos[k, j, 2] = px, py, pz
+            rot[k, j, 0, 0] = f00 * l00 + f01 * l10 + f02 * l20
+            rot[k, j, 0, 1] = f00 * l01 + f01 * l11 + f02 * l21
+            rot[k, j, 0, 2] = f00 * l02 + f01 * l12 + f02 * l22
+            rot[k, j, 1, 0] = f10 * l00 + f11 * l10 + f12 * l20
+            rot[k, j, 1, 1] = f10 * l01 + f11 * l11 + f12 * l21
+            rot[k, j, 1, 2] = f10 * l02 + f11 * l12 + f12 * l22
+            rot[k, j, 2, 0] = f20 * l00 + f21 * l10 + f22 * l20
+            rot[k, j, 2, 1] = f20 * l01 + f21 * l11 + f22 * l21
+            rot[k, j, 2, 2] = f20 * l02 + f21 * l12 + f22 * l22
 
 
 def center_of_mass(model: pin.Model, kin: BatchKinematics) -> np.ndarray:
@@ -304,18 +306,34 @@ def leg_ik(
     """
     f64 = np.float64
     n = np.shape(base_position)[0]
-    joints, overreach = np.empty((n, 6)), np.empty((n, 1))
+    cs, overreach = np.empty((n, 6, 2)), np.empty((n, 1))
     _leg_ik_into(np.ascontiguousarray(base_position, f64), np.ascontiguousarray(base_rotation, f64),
                  np.ascontiguousarray(sole_position, f64), np.ascontiguousarray(sole_rotation, f64),
                  np.ascontiguousarray(leg.hip, f64), float(leg.thigh), float(leg.shank), float(leg.ankle_to_sole),
-                 np.arange(6), joints, 0, overreach)
-    return joints, overreach[:, 0]
+                 np.arange(6), cs, 0, overreach)
+    return np.arctan2(cs[..., 1], cs[..., 0]), overreach[:, 0]
 
 
 @numba.njit(cache=True)
-def _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hip_offset, a, b, ankle_to_sole, columns, joints, side,
+def _unit(c, s):  # pragma: no cover - compiled
+    """(cos, sin) of atan2(s, c): (c, s) / |(c, s)|, and (1, 0) for atan2(0, 0) = 0."""
+    h = np.sqrt(c * c + s * s)
+    if h == 0.0:
+        return 1.0, 0.0
+    return c / h, s / h
+
+
+@numba.njit(cache=True)
+def _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hip_offset, a, b, ankle_to_sole, columns, cs, side,
                  overreach):  # pragma: no cover - compiled
-    """Leg IK for every tick: angles into ``joints[:, columns]`` (6 columns), overreach into ``overreach[:, side]``."""
+    """Leg IK for every tick, written as (cos, sin) of each joint angle into ``cs[:, columns]`` (the angle is
+    atan2(sin, cos)) and the overreach into ``overreach[:, side]``.
+
+    No trigonometric call: every angle of the closed form is an atan2 (or an arccos) of known quantities, so its
+    cosine and sine are those quantities normalised, and sums of angles follow from the addition formulas. The
+    forward kinematics then uses the same (cos, sin), which is why the gait's IK + CoM loop costs a few square roots
+    per joint.
+    """
     n = base_pos.shape[0]
     lo, hi = abs(a - b), a + b
     hip = np.empty(3)
@@ -337,41 +355,48 @@ def _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hip_offset, a, b, ankle
         dist = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
         reach = min(max(dist, lo), hi)
         overreach[k, side] = abs(dist - reach)
-        knee = np.arccos(min(max((reach * reach - a * a - b * b) / (2 * a * b), -1.0), 1.0))
-        ankle_roll = np.arctan2(r[1], r[2])
-        beta = np.arctan2(r[0], np.hypot(r[1], r[2]))
-        gamma = np.arctan2(-a * np.sin(knee), a * np.cos(knee) + b)
-        ankle_pitch = gamma - beta
+        # knee = arccos(ck) in [0, pi]
+        ck = min(max((reach * reach - a * a - b * b) / (2 * a * b), -1.0), 1.0)
+        sk = np.sqrt(max(1.0 - ck * ck, 0.0))
+        # ankle roll = atan2(r1, r2); beta = atan2(r0, |(r1, r2)|); gamma = atan2(-a sk, a ck + b)
+        cr, sr = _unit(r[2], r[1])
+        h12 = np.sqrt(r[1] * r[1] + r[2] * r[2])
+        cb, sb = _unit(h12, r[0])
+        cg, sg = _unit(a * ck + b, -a * sk)
+        # ankle pitch = gamma - beta
+        cp, sp = cg * cb + sg * sb, sg * cb - cg * sb
         # Hip rotation Rz(q1) Rx(q2) Ry(q3) = R_base^T R_sole Rx(-q6) Ry(-(q4 + q5)).
         for i in range(3):
             for j in range(3):
                 w[i, j] = base_rot[k, 0, i] * sole_rot[k, 0, j] + base_rot[k, 1, i] * sole_rot[k, 1, j] \
                     + base_rot[k, 2, i] * sole_rot[k, 2, j]
-        cx, sx = np.cos(-ankle_roll), np.sin(-ankle_roll)
-        cy, sy = np.cos(-(knee + ankle_pitch)), np.sin(-(knee + ankle_pitch))
+        cx, sx = cr, -sr
+        cy, sy = ck * cp - sk * sp, -(sk * cp + ck * sp)
         for i in range(3):
             # (w Rx)[i] = (w0, w1 c + w2 s, -w1 s + w2 c); then times Ry.
             x0, x1, x2 = w[i, 0], w[i, 1] * cx + w[i, 2] * sx, -w[i, 1] * sx + w[i, 2] * cx
             m[i, 0] = x0 * cy - x2 * sy
             m[i, 1] = x1
             m[i, 2] = x0 * sy + x2 * cy
-        joints[k, columns[0]] = np.arctan2(-m[0, 1], m[1, 1])
-        joints[k, columns[1]] = np.arctan2(m[2, 1], np.hypot(m[0, 1], m[1, 1]))
-        joints[k, columns[2]] = np.arctan2(-m[2, 0], m[2, 2])
-        joints[k, columns[3]] = knee
-        joints[k, columns[4]] = ankle_pitch
-        joints[k, columns[5]] = ankle_roll
+        c0, s0 = _unit(m[1, 1], -m[0, 1])
+        c1, s1 = _unit(np.sqrt(m[0, 1] * m[0, 1] + m[1, 1] * m[1, 1]), m[2, 1])
+        c2, s2 = _unit(m[2, 2], -m[2, 0])
+        cs[k, columns[0], 0], cs[k, columns[0], 1] = c0, s0
+        cs[k, columns[1], 0], cs[k, columns[1], 1] = c1, s1
+        cs[k, columns[2], 0], cs[k, columns[2], 1] = c2, s2
+        cs[k, columns[3], 0], cs[k, columns[3], 1] = ck, sk
+        cs[k, columns[4], 0], cs[k, columns[4], 1] = cp, sp
+        cs[k, columns[5], 0], cs[k, columns[5], 1] = cr, sr
 
 
 @dataclass
 class LegsAndCom:
     """Both legs solved for given base and sole placements, with the joint placements and the whole-body CoM.
 
-    Attributes: q (n, nq) configurations; overreach (n, 2) m (left, right, as :func:`leg_ik`); kinematics the
-    joint placements of q; com (n, 3) whole-body CoM, m.
+    Attributes: overreach (n, 2) m (left, right, as :func:`leg_ik`); kinematics the joint placements; com (n, 3)
+    whole-body CoM, m. The configurations themselves come from :meth:`LegSolver.configurations`.
     """
 
-    q: np.ndarray
     overreach: np.ndarray
     kinematics: BatchKinematics
     com: np.ndarray
@@ -402,30 +427,38 @@ class LegSolver:
         the template's values.
         """
         n = base_position.shape[0]
-        nj = self.chain[0].size
+        nj, nq = self.chain[0].size, self.q_template.size
         if self._buffers is None or self._buffers[0].shape[0] != n:
-            self._buffers = (np.empty((n, self.q_template.size)), np.empty((n, 2)), np.empty((n, nj, 3, 3)),
-                             np.empty((n, nj, 3)))
-        q, overreach, rot, pos = self._buffers
+            cs = np.empty((n, nq, 2))
+            cs[..., 0], cs[..., 1] = np.cos(self.q_template), np.sin(self.q_template)  # joints outside the legs
+            self._buffers = (np.empty((n, nq)), cs, np.empty((n, 2)), np.empty((n, nj, 3, 3)), np.empty((n, nj, 3)))
+        q, cs, overreach, rot, pos = self._buffers
         q[:] = self.q_template
         q[:, :3] = base_position
         kinds, parents, idx_q, _, place_rot, place_pos = self.chain
         com = _legs_and_com(np.ascontiguousarray(base_position), np.ascontiguousarray(base_rotation),
                             np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
                             np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips,
-                            self.lengths, self.columns, q, overreach, kinds, parents, idx_q, place_rot, place_pos,
-                            self.masses, self.levers, rot, pos)
-        return LegsAndCom(q, overreach, BatchKinematics(rot, pos), com)
+                            self.lengths, self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot,
+                            place_pos, self.masses, self.levers, rot, pos)
+        return LegsAndCom(overreach, BatchKinematics(rot, pos), com)
+
+    def configurations(self) -> np.ndarray:
+        """(n, nq) configurations of the last :meth:`solve`: leg angles atan2(sin, cos) of its joint (cos, sin)."""
+        q, cs = self._buffers[0], self._buffers[1]
+        cols = self.columns.ravel()
+        q[:, cols] = np.arctan2(cs[:, cols, 1], cs[:, cols, 0])
+        return q
 
 
 @numba.njit(cache=True)
-def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q,
+def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                   overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot,
                   pos):  # pragma: no cover - compiled
     for side in range(2):
         sole_pos = left_pos if side == 0 else right_pos
         sole_rot = left_rot if side == 0 else right_rot
         _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hips[side], lengths[side, 0], lengths[side, 1],
-                     lengths[side, 2], columns[side], q, side, overreach)
-    _forward_kinematics_into(q, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
+                     lengths[side, 2], columns[side], cs, side, overreach)
+    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
     return _center_of_mass(rot, pos, masses, levers)
