@@ -1,0 +1,114 @@
+"""The compiled oracle against the same terms recomputed here with Pinocchio and coal directly, tick by tick.
+
+Independent of the code under test: joint limits and velocities with numpy on q, the multi-body ZMP from
+``pinocchio.rnea`` and ``pinocchio.forwardKinematics`` at every tick, the self-collision minimum by coal on every
+(tick, pair) with world placements from ``pinocchio.updateGeometryPlacements``, the support polygons with scipy's
+convex hull, the reach from Pinocchio's joint placements. Only the walked trajectory and the free-flyer finite
+differences (tested in test_dynamics.py) are shared.
+"""
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+import scipy.spatial
+
+from pipeline.gait.footsteps import Phase
+from pipeline.gait.walk import walk_step
+from pipeline.oracle import dynamics
+from pipeline.oracle.collision import default_pairs
+from pipeline.oracle.feasibility import evaluate_trajectory
+from pipeline.params import TERM_NAMES, OracleParams
+
+T = {name: i for i, name in enumerate(TERM_NAMES)}
+STEPS = [[0.0, 0.17, 0.2, 0.17], [0.0, 0.17, 0.1, -0.05], [-0.1, 0.2, 0.15, 0.3]]
+
+
+def polygon_distance(points, corners):
+    """Signed distance to the convex hull of corners (> 0 inside), edge by edge."""
+    hull = corners[scipy.spatial.ConvexHull(corners).vertices]
+    out = []
+    for p in points:
+        d, inside = [], True
+        for a, b in zip(hull, np.roll(hull, -1, axis=0)):
+            e = b - a
+            t = np.clip(np.dot(p - a, e) / np.dot(e, e), 0, 1)
+            d.append(np.linalg.norm(p - a - t * e))
+            inside &= e[0] * (p - a)[1] - e[1] * (p - a)[0] >= 0
+        out.append(min(d) if inside else -min(d))
+    return np.array(out)
+
+
+def independent_margins(robot, traj, oracle):
+    model, data = robot.model, robot.model.createData()
+    q, dt = traj.q, traj.params.control_period
+    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    margins = {"joint_position": np.minimum(q[:, 7:] - lo, hi - q[:, 7:]).min()}
+    qdot = np.gradient(q[:, 7:], dt, axis=0)
+    margins["joint_velocity"] = (model.velocityLimit[6:] - np.abs(qdot)).min()
+
+    v, a = dynamics.finite_difference_derivatives(q, dt)
+    zmp = np.empty((q.shape[0], 2))
+    for k in range(q.shape[0]):
+        tau = pin.rnea(model, data, q[k], v[k], a[k])
+        pin.forwardKinematics(model, data, q[k])
+        world = data.oMi[1].act(pin.Force(tau[:6]))  # base wrench moved to the world origin
+        zmp[k] = (-world.angular[1] / world.linear[2], world.angular[0] / world.linear[2])
+
+    def corners(center):
+        (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
+        return np.asarray(center) + np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+
+    support = np.empty(q.shape[0])
+    for mask, pts in ((traj.phase <= Phase.TRANSFER_IN, np.vstack([corners([0, 0]), corners(traj.step[:2])])),
+                      (traj.phase == Phase.SWING, corners([0, 0])),
+                      (traj.phase >= Phase.TRANSFER_OUT, np.vstack([corners([0, 0]), corners(traj.step[2:])]))):
+        support[mask] = polygon_distance(zmp[mask], pts)
+    margins["zmp_support"] = support.min()
+    deviation = np.linalg.norm(zmp - traj.zmp_ref, axis=1)
+    margins["zmp_max_deviation"] = oracle.zmp_max_deviation - deviation.max()
+    margins["zmp_rms_deviation"] = oracle.zmp_rms_deviation - np.sqrt(np.mean(deviation**2))
+
+    geom = robot.collision_model
+    geom_data = pin.GeometryData(geom)
+    ids = [(geom.getGeometryId(x), geom.getGeometryId(y)) for x, y in default_pairs()]
+    hulls = {}
+    for i in {i for pair in ids for i in pair}:
+        mesh = geom.geometryObjects[i].geometry
+        mesh.buildConvexRepresentation(False)
+        hulls[i] = mesh.convex
+    request = coal.DistanceRequest()
+    request.enable_signed_distance = True
+    best = np.inf
+    for k in range(q.shape[0]):
+        pin.updateGeometryPlacements(model, data, geom, geom_data, q[k])
+        for i, j in ids:
+            ti = coal.Transform3s(geom_data.oMg[i].rotation, geom_data.oMg[i].translation)
+            tj = coal.Transform3s(geom_data.oMg[j].rotation, geom_data.oMg[j].translation)
+            best = min(best, coal.distance(hulls[i], ti, hulls[j], tj, request, coal.DistanceResult()))
+    margins["collision"] = best
+
+    reach = np.inf
+    for side in ("left", "right"):
+        hip, knee, ankle = (model.getJointId(f"leg_{side}_{i}_joint") for i in (1, 4, 5))
+        for k in range(q.shape[0]):
+            pin.forwardKinematics(model, data, q[k])
+            thigh = np.linalg.norm(data.oMi[knee].translation - data.oMi[hip].translation)
+            shank = np.linalg.norm(data.oMi[ankle].translation - data.oMi[knee].translation)
+            dist = np.linalg.norm(data.oMi[ankle].translation - data.oMi[hip].translation)
+            reach = min(reach, thigh + shank - dist, dist - abs(thigh - shank))
+    margins["reach"] = reach
+    return margins
+
+
+@pytest.mark.parametrize("step", STEPS)
+def test_terms_equal_an_independent_computation(robot, step):
+    oracle = OracleParams()
+    traj = walk_step(step)
+    assert traj.ik_converged
+    margins, _, _ = evaluate_trajectory(traj, oracle)
+    expected = independent_margins(robot, traj, oracle)
+    for name, value in expected.items():
+        # collision: the trajectory search is exact to its tolerance
+        tol = oracle.collision_tolerance if name == "collision" else 1e-9
+        assert margins[T[name]] == pytest.approx(value, abs=tol), name
