@@ -8,12 +8,15 @@ can commit each finished chunk atomically (see :mod:`pipeline.sampling.uniform`)
 
 from __future__ import annotations
 
+import atexit
+import concurrent.futures
 import contextlib
 import os
 from collections.abc import Iterable, Iterator
 
 import joblib
 import numpy as np
+from joblib.externals.loky import ProcessPoolExecutor
 
 from pipeline.oracle.feasibility import FeasibilityBatch, evaluate
 from pipeline.params import GaitParams, OracleParams
@@ -25,6 +28,18 @@ def _evaluate_chunk(index: int, steps: np.ndarray, gait: GaitParams, oracle: Ora
     # One BLAS thread per worker: the work is many small products, and workers already fill the cores.
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     return index, evaluate(steps, gait, oracle, robot)
+
+
+_POOLS: dict[int, ProcessPoolExecutor] = {}
+
+
+def _pool(workers: int) -> ProcessPoolExecutor:
+    """A process pool of ``workers`` local workers, started once per process and reused by every call."""
+    pool = _POOLS.get(workers)
+    if pool is None or getattr(pool, "_broken", False):
+        pool = _POOLS[workers] = ProcessPoolExecutor(max_workers=workers)
+        atexit.register(pool.shutdown, wait=False)
+    return pool
 
 
 def check_backend(backend: str, scheduler: str | None) -> None:
@@ -80,9 +95,21 @@ def evaluate_chunks(
         for index, steps in chunks:
             yield _evaluate_chunk(index, steps, gait, oracle, robot)
         return
+    if backend == "loky":
+        # A loky process pool of our own, kept warm across calls: futures complete without joblib's 10 ms polling
+        # of its results, which cost a refinement round (a few tens of ms of work per worker) up to a fifth of its
+        # time. Not loky's reusable singleton: joblib's own loky backend shares it and breaks when it is used raw.
+        executor = _pool(jobs)
+        futures = [executor.submit(_evaluate_chunk, i, s, gait, oracle, robot) for i, s in chunks]
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+        return
     with _backend(backend, scheduler):
-        n_jobs = jobs if backend == "loky" else -1
-        parallel = joblib.Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=1)
+        parallel = joblib.Parallel(n_jobs=-1, return_as="generator_unordered", batch_size=1)
         yield from parallel(joblib.delayed(_evaluate_chunk)(i, s, gait, oracle, robot) for i, s in chunks)
 
 
