@@ -71,7 +71,7 @@ refine:
 # Leaf models, compact evaluator, honest evaluation, publishing (stages fit, export, evaluate, publish).
 model:
   name: talos_step
-  variant: auto            # lsq | svr | auto (the better on held-out samples)
+  variant: auto            # lsq | svr | logit | auto (the best on held-out samples)
   clip: [1.0, 0.25, 0.1, 0.05]  # leaf targets clip(f, -clip, clip); a list: the best on held-out samples is kept
   ridge: 1.0e-3
   min_samples: [null, 60]  # per fitted leaf; null: 30 (twice the quadratic's coefficients); a list: a grid, as clip

@@ -294,10 +294,10 @@ class ModelParams:
     name: str = "talos_step"
     """Model name: models/<name>.npz, models/registry/<name>/<version>/."""
     variant: str = "auto"
-    """Leaf fit: lsq, svr, or auto (the better on held-out samples)."""
+    """Leaf fit: lsq, svr, logit, or auto (the best on held-out samples)."""
     clip: float | tuple[float, ...] = (1.0, 0.25, 0.1, 0.05)
     """Targets are clip(f, -clip, clip); a list is a grid: every value is tried on held-out samples (with every
-    ``min_samples`` and, for ``auto``, both variants) and the best is kept."""
+    ``min_samples`` and, for ``auto``, every variant) and the best is kept."""
     ridge: float = 1e-3
     """Regularisation of the leaf fits."""
     min_samples: int | None | tuple[int | None, ...] = (None, 60)
@@ -329,8 +329,8 @@ class ModelParams:
             or self.name.startswith(".")
         ):
             raise ValueError(f"name must be a plain file name, got {self.name!r}")
-        if self.variant not in ("auto", "lsq", "svr"):
-            raise ValueError(f"variant must be auto, lsq or svr, got {self.variant!r}")
+        if self.variant not in ("auto", "lsq", "svr", "logit"):
+            raise ValueError(f"variant must be auto, lsq, svr or logit, got {self.variant!r}")
         clips = tuple(self.clip) if isinstance(self.clip, (list, tuple)) else (self.clip,)
         if not clips:
             raise ValueError("clip must be a positive number or a non-empty list of them")

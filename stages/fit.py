@@ -1,6 +1,6 @@
 """Stage ``fit``: local models in the leaves of data/tree.h5 -> data/leaf_models.h5 and reports/fit.json.
 
-Every setting of the params grid (clip x min_samples, and both variants lsq, svr with ``variant: auto``) is
+Every setting of the params grid (clip x min_samples, and every variant lsq, svr, logit with ``variant: auto``) is
 compared on held-out samples; the best (F_beta with [model].selection_beta, then precision, then the earlier in the
 grid) is refitted on all samples and recorded (data/leaf_models.h5 ``fit_setting``, the evaluator's header,
 reports/fit.json).

@@ -10,7 +10,11 @@ nearest other samples (distance to the leaf box, in coordinates scaled to the ro
   - ``lsq``: ridge least squares on f clipped to [-clip, clip] (large negative f far outside would dominate);
   - ``svr``: scikit-learn ``LinearSVR`` (squared epsilon-insensitive loss, epsilon = 0.01: the SVR of the paper
     without a kernel) on the same features and targets;
-  with the targets clipped, both fit the sign frontier rather than the depth of the infeasible region.
+  - ``logit``: scikit-learn ``LogisticRegression`` (C = 0.01 / ridge) of the sign of f on the same features: the
+    leaf's decision value is its log-odds, a quadratic in u as well (scaled, see ``LOGIT_AT_CLIP``). Near the
+    cliffs of f (a feasible step beside one with f = -14) a regression puts its zero level half-way between
+    clipped values, a classifier where the labels change.
+  with the targets clipped, all fit the sign frontier rather than the depth of the infeasible region.
 ``compare_settings`` measures settings (variant, clip, min_samples) on held-out samples and ``best_setting`` picks
 one by F_beta (beta = 0.5 by default: precision weighs more than recall); the ``fit`` stage searches the grid of
 params.yaml. The clip matters most: feasible f tops out near 0.125 on Talos (thigh clearance), so with clip = 1 the
@@ -24,7 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-VARIANTS = ("lsq", "svr")
+VARIANTS = ("lsq", "svr", "logit")
+
+LOGIT_AT_CLIP = 5.0
+"""A ``logit`` leaf's log-odds are scaled so that this value (p = 0.993) maps to the clip level of f, which keeps
+them comparable with the constant leaves (means of clipped f) for a threshold above 0."""
 
 
 def n_features(dim: int) -> int:
@@ -72,6 +80,15 @@ class LeafModels:
 
 
 def _fit_quadratic(phi: np.ndarray, target: np.ndarray, variant: str, ridge: float, seed: int) -> np.ndarray:
+    if variant == "logit":
+        from sklearn.linear_model import LogisticRegression
+
+        labels = target > 0
+        if labels.all() or not labels.any():  # neighbours of one sign only: a constant of that sign
+            return np.r_[target.mean(), np.zeros(phi.shape[1] - 1)]
+        fit = LogisticRegression(C=0.01 / ridge, max_iter=500, random_state=seed).fit(phi[:, 1:], labels)
+        scale = np.abs(target).max() / LOGIT_AT_CLIP
+        return scale * np.r_[fit.intercept_, fit.coef_[0]]
     if variant == "lsq":
         reg = ridge * np.eye(phi.shape[1])
         reg[0, 0] = 0.0  # do not shrink the intercept

@@ -75,7 +75,7 @@ def test_compare_variants_and_tree_beats_uniform_svc_on_an_analytic_frontier():
     tree = refine(f, np.zeros(3), np.ones(3), 3000, batch=16, seed=1)
     nodes = tree.node_arrays()
     comparison = compare_variants(nodes, tree.X, tree.y)
-    assert set(comparison) == {"lsq", "svr"} and all(m["accuracy"] > 0.8 for m in comparison.values())
+    assert set(comparison) == {"lsq", "svr", "logit"} and all(m["accuracy"] > 0.8 for m in comparison.values())
     test = np.random.default_rng(9).random((20000, 3))
     truth = f(test)
     ours = sign_metrics(truth, predict(fit_leaf_models(nodes, tree.X, tree.y), nodes, test))
@@ -83,6 +83,27 @@ def test_compare_variants_and_tree_beats_uniform_svc_on_an_analytic_frontier():
     theirs = sign_metrics(truth, svc_baseline(U, f(U))(test))
     assert ours["precision"] > theirs["precision"] and ours["accuracy"] > theirs["accuracy"]
     assert ours["accuracy"] > 0.97
+
+
+def test_logit_leaves_find_the_frontier_of_a_cliff():
+    """f = +0.06 inside a ball and -14 outside (the shape of Talos's ZMP cliffs at the reach limit): a least-squares
+    fit on f clipped at 1 puts its zero where the clipped mean changes sign, deep inside the ball; the classifier
+    leaves put it where the labels change."""
+    ball = analytic.ball(3)
+
+    def cliff(x):
+        return np.where(ball(x) > 0, 0.06, -14.0)
+
+    X = np.random.default_rng(2).random((4000, 3))
+    tree = BoxTree(np.zeros(3), np.ones(3), k_max=24)
+    tree.insert(X, cliff(X))
+    nodes = tree.node_arrays()
+    test = np.random.default_rng(8).random((20000, 3))
+    truth = cliff(test)
+    got = {v: sign_metrics(truth, predict(fit_leaf_models(nodes, X, cliff(X), variant=v, clip=1.0, min_samples=60),
+                                          nodes, test)) for v in ("lsq", "logit")}
+    assert got["logit"]["recall"] > got["lsq"]["recall"] + 0.1
+    assert got["logit"]["precision"] > 0.9 and got["logit"]["accuracy"] > got["lsq"]["accuracy"]
 
 
 def test_unknown_variant():
