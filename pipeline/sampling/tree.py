@@ -61,6 +61,7 @@ class _Nodes:
     count: np.ndarray
     n_pos: np.ndarray
     min_abs: np.ndarray
+    volume: np.ndarray
 
 
 class BoxTree:
@@ -102,7 +103,7 @@ class BoxTree:
             children=np.full((capacity, 2), -1, dtype=np.int64), parent=np.full(capacity, -1, dtype=np.int64),
             depth=np.zeros(capacity, dtype=np.int64), inherited=np.zeros(capacity),
             count=np.zeros(capacity, dtype=np.int64), n_pos=np.zeros(capacity, dtype=np.int64),
-            min_abs=np.full(capacity, np.inf),
+            min_abs=np.full(capacity, np.inf), volume=np.zeros(capacity),
         )
 
     def _new_node(self, lo, hi, parent: int, depth: int, inherited: float) -> int:
@@ -115,6 +116,7 @@ class BoxTree:
         nd = self._nodes
         nd.lower[i], nd.upper[i] = lo, hi
         nd.parent[i], nd.depth[i], nd.inherited[i] = parent, depth, inherited
+        nd.volume[i] = np.prod((nd.upper[i] - nd.lower[i]) / (self.upper - self.lower))
         self._n_nodes += 1
         self._leaf_samples[i] = []
         return i
@@ -162,8 +164,7 @@ class BoxTree:
 
     def volume(self, nodes: np.ndarray) -> np.ndarray:
         """Volumes of ``nodes`` relative to the root box."""
-        nd = self._nodes
-        return np.prod((nd.upper[nodes] - nd.lower[nodes]) / (self.upper - self.lower), axis=1)
+        return self._nodes.volume[nodes]
 
     def confidence(self, nodes: np.ndarray) -> np.ndarray:
         """Confidence of the leaves ``nodes`` (see the module docstring)."""
@@ -286,11 +287,10 @@ class BoxTree:
         leaves = self.leaves()
         conf = self.confidence(leaves)
         frontier = self._is_frontier(leaves)
-        # Lowest confidence first; ties broken by node id (leaves are sorted by id, the sort is stable).
-        order = {
-            True: leaves[frontier][np.argsort(conf[frontier], kind="stable")].tolist(),
-            False: leaves[~frontier][np.argsort(conf[~frontier], kind="stable")].tolist(),
-        }
+        # Lowest confidence first; ties broken by node id (leaves are sorted by id). A round takes at most ``count``
+        # from each set, so only their ``count`` lowest are ordered (the same as the head of a stable full sort).
+        order = {True: _lowest(leaves[frontier], conf[frontier], count),
+                 False: _lowest(leaves[~frontier], conf[~frontier], count)}
         position = {True: 0, False: 0}
         chosen: list[int] = []
         for _ in range(count):
@@ -344,6 +344,15 @@ class BoxTree:
             per_leaf.setdefault(leaf, []).append(p)
             points.append(p)
         return np.array(points), np.array(leaves, dtype=np.int64)
+
+
+def _lowest(ids: np.ndarray, values: np.ndarray, count: int) -> list[int]:
+    """The ``count`` ids of lowest value in increasing value, ties by position: the head of a stable argsort."""
+    if ids.size > count:
+        kth = np.partition(values, count - 1)[count - 1]
+        keep = np.flatnonzero(values <= kth)  # in position order; the stable sort keeps ties in it
+        ids, values = ids[keep], values[keep]
+    return ids[np.argsort(values, kind="stable")][:count].tolist()
 
 
 def nearest_sample_sign(tree: BoxTree, points: np.ndarray) -> np.ndarray:
