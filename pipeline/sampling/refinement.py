@@ -10,6 +10,7 @@ atomically and the journal removed. Killed at any moment, rerun, it ends with th
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import json
 import shutil
@@ -98,6 +99,10 @@ def run_refinement(
     lower, upper = np.array(sample_identity["lower"]), np.array(sample_identity["upper"])
     rounds: list[dict[str, np.ndarray]] = []
     state = {"resumed": 0, "evaluated": 0}
+    # A round's journal file is written by a thread while the tree picks and the workers evaluate the next round;
+    # at most one write is pending, so a crash loses at most that round and the one in flight.
+    writer = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+    pending: list[concurrent.futures.Future] = []
 
     def oracle_f(points: np.ndarray) -> np.ndarray:
         r = len(rounds)
@@ -109,7 +114,9 @@ def run_refinement(
             batch = evaluate_parallel(points, gait, oracle, jobs=jobs, chunk_size=max(1, -(-points.shape[0] // jobs)),
                                       backend=backend, scheduler=scheduler)
             rows = batch_rows(batch)
-            write_rows(path, ROUND_SCHEMA, rows)
+            while pending:
+                pending.pop().result()  # a failed write (disk full...) stops the run here
+            pending.append(writer.submit(write_rows, path, ROUND_SCHEMA, rows))
             state["evaluated"] += points.shape[0]
         rounds.append(rows)
         return rows["f"]
@@ -119,9 +126,14 @@ def run_refinement(
             if update is not None:
                 update(tree, points.shape[0])
 
-        tree = refine(oracle_f, lower, upper, params.budget, rho_boost=params.rho_boost, k_max=params.k_max,
-                      batch=params.batch, seed=params.seed, initial=(initial["x"], initial["f"]),
-                      candidates=params.candidates, fps_margin=params.fps_margin, on_round=on_round)
+        try:
+            tree = refine(oracle_f, lower, upper, params.budget, rho_boost=params.rho_boost, k_max=params.k_max,
+                          batch=params.batch, seed=params.seed, initial=(initial["x"], initial["f"]),
+                          candidates=params.candidates, fps_margin=params.fps_margin, on_round=on_round)
+            while pending:
+                pending.pop().result()
+        finally:
+            writer.shutdown(wait=True)
 
     n0 = initial["id"].size
     new = {k: np.concatenate([r[k] for r in rounds]) for k in (*ARRAYS, "messages")}
