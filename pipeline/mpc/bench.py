@@ -18,7 +18,8 @@ import numpy as np
 
 from pipeline.mpc.lmpc import LMPCParams
 from pipeline.mpc.pldp import WalkSolver, solve_qp
-from pipeline.mpc.walks import Push, WalkSpec, active_sides, quadprog_solve, run_walk
+from pipeline.mpc.qp import active_sides, objective, violation
+from pipeline.mpc.walks import Push, WalkSpec, quadprog_solve, run_walk
 
 
 @dataclass
@@ -243,17 +244,14 @@ def reference(walk: dict) -> tuple[np.ndarray, np.ndarray]:
     u = np.array(
         [quadprog_solve(walk["Q"], walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]) for k in range(walk["K"])]
     )
-    return u, 0.5 * np.einsum("kn,nm,km->k", u, walk["Q"], u) + np.einsum("kn,kn->k", walk["p"], u)
+    return u, objective(walk["Q"], walk["p"], u)
 
 
 def quality(walk: dict, run: SolverRun, ref_u: np.ndarray, ref_obj: np.ndarray) -> dict[str, np.ndarray]:
     """Per-QP relative objective gap, max constraint violation and active-set size difference to the exact one."""
-    Q, p = walk["Q"], walk["p"]
     u = run.solutions
-    obj = 0.5 * np.einsum("kn,nm,km->k", u, Q, u) + np.einsum("kn,kn->k", p, u)
-    gap = (obj - ref_obj) / np.maximum(np.abs(ref_obj), 1e-12)
-    r = np.einsum("kmn,kn->km", walk["A"], u)
-    viol = np.maximum(np.maximum(walk["lb"] - r, r - walk["ub"]), 0.0).max(axis=1)
+    gap = (objective(walk["Q"], walk["p"], u) - ref_obj) / np.maximum(np.abs(ref_obj), 1e-12)
+    viol = violation(walk["A"], walk["lb"], walk["ub"], u)
     ref_active = walk.get("reference_active")
     if ref_active is None:
         ref_active = np.array(

@@ -23,12 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.mpc.lmpc import LMPC, FootstepPlan, LMPCParams, integrate, walk_plan
+from pipeline.mpc.qp import active_sides, objective
 from pipeline.storage import atomic_h5, open_h5
 
 SCHEMA = "blink.walk_qps"
 SCHEMA_VERSION = 1
 REQUIRED = ("Q", "p", "A", "lb", "ub")
-ACTIVE_TOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -63,13 +63,6 @@ def quadprog_solve(Q: np.ndarray, p: np.ndarray, A: np.ndarray, lb: np.ndarray, 
         return quadprog.solve_qp(Q, -p, C, b, 0)[0]
     except ValueError as exc:
         raise ValueError(f"QP infeasible for quadprog: {exc}") from None
-
-
-def active_sides(A: np.ndarray, lb: np.ndarray, ub: np.ndarray, u: np.ndarray, tol: float = ACTIVE_TOL) -> np.ndarray:
-    """(m,) +1 where A u is at its upper bound, -1 at its lower bound, 0 otherwise (relative tolerance)."""
-    r = A @ u
-    scale = 1.0 + np.maximum(np.abs(lb), np.abs(ub))
-    return np.where(np.abs(r - ub) <= tol * scale, 1, np.where(np.abs(r - lb) <= tol * scale, -1, 0)).astype(np.int8)
 
 
 def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[dict], np.ndarray],
@@ -108,7 +101,7 @@ def record_walk(spec: WalkSpec, params: LMPCParams, path: str | Path) -> Path:
     """Run ``spec`` closed loop with the exact reference solver (quadprog) and store every QP."""
     walk = run_walk(spec, params, lambda qp: quadprog_solve(qp["Q"], qp["p"], qp["A"], qp["lb"], qp["ub"]))
     Q = walk["Q"]
-    objective = 0.5 * np.einsum("kn,nm,km->k", walk["u"], Q, walk["u"]) + np.einsum("kn,kn->k", walk["p"], walk["u"])
+    reference_objective = objective(Q, walk["p"], walk["u"])
     active = np.array([active_sides(a, lo, hi, u)
                        for a, lo, hi, u in zip(walk["A"], walk["lb"], walk["ub"], walk["u"])])
     path = Path(path)
@@ -121,7 +114,7 @@ def record_walk(spec: WalkSpec, params: LMPCParams, path: str | Path) -> Path:
             f[key] = walk[key]
         f.create_dataset("A", data=walk["A"], chunks=(1,) + walk["A"].shape[1:], compression="gzip",
                          compression_opts=1, shuffle=True)
-        f["reference_u"], f["reference_objective"], f["reference_active"] = walk["u"], objective, active
+        f["reference_u"], f["reference_objective"], f["reference_active"] = walk["u"], reference_objective, active
         g = f.create_group("plan")
         plan: FootstepPlan = walk["plan"]
         for key in ("start", "center", "yaw", "half_size", "velocity"):
