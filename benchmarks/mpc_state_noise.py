@@ -29,12 +29,12 @@ def noisy_walk(mpc: LMPC, plan, sigma: float, solver: WalkSolver | None, steps: 
     scale = np.array([[1.0], [10.0], [0.0]])
     for k in range(steps):
         qp = mpc.qp(state + sigma * scale * rng.standard_normal((3, 2)), k * prm.period, plan)
-        ref = quadprog_solve(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"])
+        ref = quadprog_solve(mpc.Q, qp.p, qp.A, qp.lb, qp.ub)
         u = ref
         if solver is not None:
-            u = solver.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]).u
-            missing.append(np.count_nonzero(active_sides(qp["A"], qp["lb"], qp["ub"], u, 1e-6))
-                           - np.count_nonzero(active_sides(qp["A"], qp["lb"], qp["ub"], ref)))
+            u = solver.solve(qp.p, qp.D_index.astype(np.int64), qp.D_coef, qp.lb, qp.ub).u
+            missing.append(np.count_nonzero(active_sides(qp.A, qp.lb, qp.ub, u, 1e-6))
+                           - np.count_nonzero(active_sides(qp.A, qp.lb, qp.ub, ref)))
         state = integrate(state, np.array([u[0], u[prm.horizon]]), prm.period)
         com.append(state[0].copy())
     return np.array(com), np.array(missing or [0])

@@ -18,7 +18,7 @@ import numpy as np
 
 from pipeline.mpc.lmpc import LMPCParams
 from pipeline.mpc.pldp import WalkSolver, solve_qp
-from pipeline.mpc.qp import active_sides, objective, violation
+from pipeline.mpc.qp import QP, active_sides, objective, violation
 from pipeline.mpc.walks import Push, WalkSpec, quadprog_solve, run_walk
 
 
@@ -200,15 +200,14 @@ def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False)
     solver = None
     active_exact, active_diff = [], []
 
-    def solve(qp):
+    def solve(qp: QP) -> np.ndarray:
         nonlocal solver
         if solver is None:
-            solver = WalkSolver(qp["Q"], walk["G"], exact=exact, warm=True, max_iter=max_iter)
-        u = solver.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]).u
-        n_exact = np.count_nonzero(active_sides(qp["A"], qp["lb"], qp["ub"],
-                                                quadprog_solve(qp["Q"], qp["p"], qp["A"], qp["lb"], qp["ub"])))
+            solver = WalkSolver(qp.Q, walk["G"], exact=exact, warm=True, max_iter=max_iter)
+        u = solver.solve(qp.p, qp.D_index.astype(np.int64), qp.D_coef, qp.lb, qp.ub).u
+        n_exact = np.count_nonzero(active_sides(qp.A, qp.lb, qp.ub, quadprog_solve(qp.Q, qp.p, qp.A, qp.lb, qp.ub)))
         active_exact.append(n_exact)
-        active_diff.append(np.count_nonzero(active_sides(qp["A"], qp["lb"], qp["ub"], u, 1e-6)) - n_exact)
+        active_diff.append(np.count_nonzero(active_sides(qp.A, qp.lb, qp.ub, u, 1e-6)) - n_exact)
         return u
 
     approx = run_walk(spec, lmpc, solve)

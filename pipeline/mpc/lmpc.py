@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.mpc.qp import QP
 from pipeline.params import WALK_PLANS, LMPCParams
 
 GRAVITY = 9.81
@@ -86,8 +87,9 @@ class LMPC:
         self.Q = np.kron(np.eye(2), self.q_axis)
         self.G = np.kron(np.eye(2), self.p_zu)  # ZMP of both axes from u (state part aside)
 
-    def qp(self, state: np.ndarray, time: float, plan: FootstepPlan) -> dict[str, np.ndarray]:
-        """The QP at ``time`` for ``state`` (3, 2): p (n,), A (m, n), lb, ub (m,), and D as (index, coef) (m, 2)."""
+    def qp(self, state: np.ndarray, time: float, plan: FootstepPlan) -> QP:
+        """The QP at ``time`` for ``state`` (3, 2): the constant Q (this object's, not a copy), p (n,), A (m, n),
+        lb, ub (m,), and D as (index, coef) (m, 2)."""
         prm, n = self.params, self.params.horizon
         times = time + prm.period * np.arange(1, n + 1)
         k = plan.at(times)
@@ -111,8 +113,7 @@ class LMPC:
         mid = np.concatenate([c * center[:, 0] + s * center[:, 1], -s * center[:, 0] + c * center[:, 1]])
         halfw = np.concatenate([half[:, 0], half[:, 1]])
         A = d_coef[:, :1] * self.G[d_index[:, 0]] + d_coef[:, 1:] * self.G[d_index[:, 1]]
-        return {"p": p, "A": A, "lb": mid - halfw - offset, "ub": mid + halfw - offset,
-                "D_index": d_index, "D_coef": d_coef}
+        return QP(self.Q, p, A, mid - halfw - offset, mid + halfw - offset, d_index, d_coef)
 
     def zmp(self, state: np.ndarray) -> np.ndarray:
         """(2,) cart-table ZMP of a state (3, 2)."""

@@ -2,16 +2,36 @@
 
     minimise 0.5 u^T Q u + p^T u   subject to   lb <= A u <= ub
 
-(u (n,), m double-sided rows). :func:`objective`, :func:`active_sides` and :func:`violation` are the formulas
-every solver's result is measured with (vectorised over the K QPs of a walk where it helps).
+(u (n,), m double-sided rows). :class:`QP` is one instance; :func:`objective`, :func:`active_sides` and
+:func:`violation` are the formulas every solver's result is measured with (vectorised over the K QPs of a walk
+where it helps).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 ACTIVE_TOL = 1e-7
 """Relative tolerance of :func:`active_sides` for an exact solution."""
+
+
+@dataclass(frozen=True, eq=False)
+class QP:
+    """One QP: ``Q`` (n, n) Hessian, ``p`` (n,) linear term, ``A`` (m, n), ``lb``, ``ub`` (m,) bounds of A u.
+
+    ``D_index`` (m, 2) int32 and ``D_coef`` (m, 2): the two non-zeros of every row of D with A = D G (the LMPC's
+    constraint rows, :meth:`pipeline.mpc.lmpc.LMPC.qp`; None for QPs without that structure).
+    """
+
+    Q: np.ndarray
+    p: np.ndarray
+    A: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    D_index: np.ndarray | None = None
+    D_coef: np.ndarray | None = None
 
 
 def objective(Q: np.ndarray, p: np.ndarray, u: np.ndarray) -> np.ndarray | float:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.mpc.lmpc import LMPC, FootstepPlan, LMPCParams, integrate, walk_plan
-from pipeline.mpc.qp import active_sides, objective
+from pipeline.mpc.qp import QP, active_sides, objective
 from pipeline.storage import atomic_h5, open_h5
 
 SCHEMA = "blink.walk_qps"
@@ -65,8 +65,8 @@ def quadprog_solve(Q: np.ndarray, p: np.ndarray, A: np.ndarray, lb: np.ndarray, 
         raise ValueError(f"QP infeasible for quadprog: {exc}") from None
 
 
-def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[dict], np.ndarray],
-             on_qp: Callable[[int, dict, np.ndarray], None] | None = None) -> dict[str, np.ndarray]:
+def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[QP], np.ndarray],
+             on_qp: Callable[[int, QP, np.ndarray], None] | None = None) -> dict[str, np.ndarray]:
     """Closed loop: at every instant build the QP, solve it with ``solve(qp) -> u``, apply the first jerk of each
     axis, integrate, shift. Returns the trajectory (time, state, zmp) and every QP."""
     mpc = LMPC(params)
@@ -81,14 +81,13 @@ def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[dict], np.ndar
             state = state.copy()
             state[1] += np.asarray(spec.push.velocity)
         qp = mpc.qp(state, k * params.period, plan)
-        qp["Q"] = mpc.Q
         u = solve(qp)
         if on_qp is not None:
             on_qp(k, qp, u)
         out["time"].append(k * params.period)
         out["state"].append(state.copy())
         for key in ("p", "A", "lb", "ub", "D_index", "D_coef"):
-            out[key].append(qp[key])
+            out[key].append(getattr(qp, key))
         out["u"].append(u)
         state = integrate(state, np.array([u[0], u[n]]), params.period)
         out["zmp"].append(mpc.zmp(state))
@@ -99,7 +98,7 @@ def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[dict], np.ndar
 
 def record_walk(spec: WalkSpec, params: LMPCParams, path: str | Path) -> Path:
     """Run ``spec`` closed loop with the exact reference solver (quadprog) and store every QP."""
-    walk = run_walk(spec, params, lambda qp: quadprog_solve(qp["Q"], qp["p"], qp["A"], qp["lb"], qp["ub"]))
+    walk = run_walk(spec, params, lambda qp: quadprog_solve(qp.Q, qp.p, qp.A, qp.lb, qp.ub))
     Q = walk["Q"]
     reference_objective = objective(Q, walk["p"], walk["u"])
     active = np.array([active_sides(a, lo, hi, u)

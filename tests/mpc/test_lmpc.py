@@ -33,14 +33,14 @@ def test_qp_structure_and_constraints_mean_zmp_in_the_rotated_rectangle():
     state[1] = (0.1, 0.05)
     qp = mpc.qp(state, 3.0, plan)
     n = 2 * prm.horizon
-    assert qp["A"].shape == (n, n) and qp["lb"].shape == (n,)
+    assert qp.A.shape == (n, n) and qp.lb.shape == (n,)
     # A = D G with two non-zeros per row of D.
     D = np.zeros((n, n))
     for r in range(n):
-        D[r, qp["D_index"][r]] = qp["D_coef"][r]
-    np.testing.assert_allclose(qp["A"], D @ mpc.G, atol=1e-14)
+        D[r, qp.D_index[r]] = qp.D_coef[r]
+    np.testing.assert_allclose(qp.A, D @ mpc.G, atol=1e-14)
     # Any u: the predicted ZMPs satisfy the rows iff they lie in the rectangles (checked in the foot frames).
-    u = quadprog_solve(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"])
+    u = quadprog_solve(mpc.Q, qp.p, qp.A, qp.lb, qp.ub)
     zx = mpc.p_zs @ state[:, 0] + mpc.p_zu @ u[:75]
     zy = mpc.p_zs @ state[:, 1] + mpc.p_zu @ u[75:]
     k = plan.at(3.0 + prm.period * np.arange(1, 76))
@@ -58,7 +58,7 @@ def test_closed_loop_walks_follow_the_plan(kind):
     state = np.zeros((3, 2))
     for k in range(500):
         qp = mpc.qp(state, k * prm.period, plan)
-        u = quadprog_solve(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"])
+        u = quadprog_solve(mpc.Q, qp.p, qp.A, qp.lb, qp.ub)
         state = integrate(state, np.array([u[0], u[75]]), prm.period)
     final = plan.center[plan.at(np.array([10.0]))[0]]
     if kind == "start_stop":

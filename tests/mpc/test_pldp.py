@@ -1,16 +1,25 @@
 """PLDP against an exact reference solver (quadprog), its modes, the general entry and bad input."""
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
 from pipeline.mpc.lmpc import LMPC, LMPCParams, integrate, walk_plan
 from pipeline.mpc.pldp import STATUS_ITERATION_LIMIT, InfeasibleQPError, WalkSolver, solve_qp
-from pipeline.mpc.qp import active_sides
+from pipeline.mpc.qp import QP, active_sides
 from pipeline.mpc.walks import quadprog_solve
 
 
 def _objective(Q, p, u):
     return 0.5 * u @ Q @ u + p @ u
+
+
+@dataclass(frozen=True, eq=False)
+class _RefQP(QP):
+    """A walk's QP with its exact solution (quadprog)."""
+
+    ref: np.ndarray | None = None
 
 
 def _walk_qps(kind: str, push: tuple[float, float], ticks: int):
@@ -23,9 +32,9 @@ def _walk_qps(kind: str, push: tuple[float, float], ticks: int):
         if k == 100:
             state[1] += push
         qp = mpc.qp(state, k * prm.period, plan)
-        qp["ref"] = quadprog_solve(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"])
+        qp = _RefQP(**vars(qp), ref=quadprog_solve(mpc.Q, qp.p, qp.A, qp.lb, qp.ub))
         qps.append(qp)
-        state = integrate(state, np.array([qp["ref"][0], qp["ref"][75]]), prm.period)
+        state = integrate(state, np.array([qp.ref[0], qp.ref[75]]), prm.period)
     return mpc, qps
 
 
@@ -37,16 +46,16 @@ def pushed_walk():
 
 def _run(mpc, qps, **kw):
     s = WalkSolver(mpc.Q, mpc.G, **kw)
-    return [s.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"]) for qp in qps]
+    return [s.solve(qp.p, qp.D_index.astype(np.int64), qp.D_coef, qp.lb, qp.ub) for qp in qps]
 
 
 def test_exact_mode_matches_the_reference_objective_on_every_qp(pushed_walk):
     mpc, qps = pushed_walk
     active_counts = []
     for qp, sol in zip(qps, _run(mpc, qps, exact=True, warm=False)):
-        ref = _objective(mpc.Q, qp["p"], qp["ref"])
-        assert abs(_objective(mpc.Q, qp["p"], sol.u) - ref) <= 1e-8 * abs(ref)
-        assert np.array_equal(np.sort(sol.active), np.flatnonzero(active_sides(qp["A"], qp["lb"], qp["ub"], qp["ref"])))
+        ref = _objective(mpc.Q, qp.p, qp.ref)
+        assert abs(_objective(mpc.Q, qp.p, sol.u) - ref) <= 1e-8 * abs(ref)
+        assert np.array_equal(np.sort(sol.active), np.flatnonzero(active_sides(qp.A, qp.lb, qp.ub, qp.ref)))
         active_counts.append(sol.active.size)
     assert max(active_counts) > 20  # the push really activates many constraints
 
@@ -56,11 +65,11 @@ def test_exact_mode_matches_the_reference_objective_on_every_qp(pushed_walk):
 def test_every_mode_returns_feasible_points(pushed_walk, kw):
     mpc, qps = pushed_walk
     for qp, sol in zip(qps, _run(mpc, qps, **kw)):
-        r = qp["A"] @ sol.u
-        scale = 1 + np.abs(qp["ub"]).max()
-        assert np.all(r >= qp["lb"] - 1e-6 * scale) and np.all(r <= qp["ub"] + 1e-6 * scale)
-        assert _objective(mpc.Q, qp["p"], sol.u) >= _objective(mpc.Q, qp["p"], qp["ref"]) - 1e-9 * (
-            1 + abs(_objective(mpc.Q, qp["p"], qp["ref"]))
+        r = qp.A @ sol.u
+        scale = 1 + np.abs(qp.ub).max()
+        assert np.all(r >= qp.lb - 1e-6 * scale) and np.all(r <= qp.ub + 1e-6 * scale)
+        assert _objective(mpc.Q, qp.p, sol.u) >= _objective(mpc.Q, qp.p, qp.ref) - 1e-9 * (
+            1 + abs(_objective(mpc.Q, qp.p, qp.ref))
         )
 
 
@@ -68,8 +77,8 @@ def test_paper_mode_gap_is_small_and_iteration_limit_is_respected(pushed_walk):
     mpc, qps = pushed_walk
     paper = _run(mpc, qps, exact=False, warm=False)
     gaps = [
-        (_objective(mpc.Q, q["p"], s.u) - _objective(mpc.Q, q["p"], q["ref"]))
-        / abs(_objective(mpc.Q, q["p"], q["ref"]))
+        (_objective(mpc.Q, q.p, s.u) - _objective(mpc.Q, q.p, q.ref))
+        / abs(_objective(mpc.Q, q.p, q.ref))
         for q, s in zip(qps, paper)
     ]
     assert max(gaps) < 1e-3  # no removal: slightly sub-optimal at worst
@@ -116,7 +125,7 @@ def test_walk_solver_agrees_with_the_general_entry_and_refuses_other_structures(
     from the rows): two computations of the same exact QP solution."""
     mpc, qps = pushed_walk
     for qp, sol in zip(qps[95:110], _run(mpc, qps[95:110], exact=True, warm=False)):
-        u = solve_qp(mpc.Q, qp["p"], qp["A"], qp["lb"], qp["ub"], exact=True)
+        u = solve_qp(mpc.Q, qp.p, qp.A, qp.lb, qp.ub, exact=True)
         np.testing.assert_allclose(sol.u, u, atol=1e-8 * (1 + np.abs(u).max()))
     n = mpc.Q.shape[0]
     other = mpc.Q.copy()
@@ -136,8 +145,8 @@ def test_exact_mode_multipliers_are_quadprogs_and_the_carried_set_drops_wrong_si
 
     mpc, qps = pushed_walk
     for qp, sol in zip(qps[100:130], _run(mpc, qps[100:130], exact=True, warm=False)):
-        A, m = qp["A"], qp["A"].shape[0]
-        lag = quadprog.solve_qp(mpc.Q, -qp["p"], np.vstack([-A, A]).T, np.concatenate([-qp["ub"], qp["lb"]]), 0)[4]
+        A, m = qp.A, qp.A.shape[0]
+        lag = quadprog.solve_qp(mpc.Q, -qp.p, np.vstack([-A, A]).T, np.concatenate([-qp.ub, qp.lb]), 0)[4]
         expected = np.where(sol.sides > 0, lag[sol.active], lag[m + sol.active])
         assert sol.active.size > 0
         np.testing.assert_allclose(sol.multipliers, expected, rtol=1e-6, atol=1e-9 * (1 + np.abs(lag).max()))
@@ -145,7 +154,7 @@ def test_exact_mode_multipliers_are_quadprogs_and_the_carried_set_drops_wrong_si
     s = WalkSolver(mpc.Q, mpc.G, exact=False, warm=True)
     wrong = 0
     for qp in qps:
-        sol = s.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"])
+        sol = s.solve(qp.p, qp.D_index.astype(np.int64), qp.D_coef, qp.lb, qp.ub)
         carried = set(zip(s._prev_idx.tolist(), s._prev_side.tolist()))
         kept = {(i, sd) for i, sd, mu in zip(sol.active.tolist(), sol.sides.tolist(), sol.multipliers) if mu >= -1e-10}
         assert carried == kept
@@ -165,25 +174,25 @@ def test_an_infeasible_shift_is_repaired_from_its_first_violated_sample(pushed_w
     repaired = 0
     prev_u = None
     for qp in qps:
-        d_index = qp["D_index"].astype(np.int64)
+        d_index = qp.D_index.astype(np.int64)
         if prev_u is not None:
             shifted = np.concatenate([np.append(prev_u[o + 1:o + N], prev_u[o + N - 1]) for o in (0, N)])
-            r = qp["A"] @ shifted
-            bad = np.flatnonzero((r < qp["lb"] - 1e-10) | (r > qp["ub"] + 1e-10)) % N
+            r = qp.A @ shifted
+            bad = np.flatnonzero((r < qp.lb - 1e-10) | (r > qp.ub + 1e-10)) % N
             if bad.size:
                 i0 = bad.min()
-                u0 = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev,
+                u0 = _walk_solve(s.M, s.K, s.axis_t, qp.p, d_index, qp.D_coef, qp.lb, qp.ub, s._v_prev,
                                  s._prev_idx, s._prev_side, 0, True, 0, False, s.tol, s._lg, s._cw, s._kw,
                                  s._mult, s.carry_band)[0]  # no carried rows: the start point itself
-                r0 = qp["A"] @ u0
-                scale = 1 + np.abs(qp["ub"]).max()
-                assert np.all(r0 >= qp["lb"] - 1e-9 * scale) and np.all(r0 <= qp["ub"] + 1e-9 * scale)
+                r0 = qp.A @ u0
+                scale = 1 + np.abs(qp.ub).max()
+                assert np.all(r0 >= qp.lb - 1e-9 * scale) and np.all(r0 <= qp.ub + 1e-9 * scale)
                 for o in (0, N):
                     np.testing.assert_allclose(u0[o:o + i0], shifted[o:o + i0], atol=1e-8)
                 tail = np.r_[i0:N, N + i0:2 * N]
-                np.testing.assert_allclose(r0[tail], 0.5 * (qp["lb"] + qp["ub"])[tail], atol=1e-8 * scale)
+                np.testing.assert_allclose(r0[tail], 0.5 * (qp.lb + qp.ub)[tail], atol=1e-8 * scale)
                 repaired += 1
-        prev_u = s.solve(qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"]).u
+        prev_u = s.solve(qp.p, d_index, qp.D_coef, qp.lb, qp.ub).u
     assert repaired >= 3
 
 
@@ -191,13 +200,13 @@ def test_walk_solver_reports_an_empty_interval_and_keeps_its_state(pushed_walk):
     mpc, qps = pushed_walk
     s = WalkSolver(mpc.Q, mpc.G, exact=False, warm=True, max_iter=2)
     qp = qps[0]
-    args = (qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"])
-    s.solve(*args, qp["lb"], qp["ub"])
+    args = (qp.p, qp.D_index.astype(np.int64), qp.D_coef)
+    s.solve(*args, qp.lb, qp.ub)
     state = s.snapshot()
-    lb = qp["lb"].copy()
-    lb[7] = qp["ub"][7] + 0.01
+    lb = qp.lb.copy()
+    lb[7] = qp.ub[7] + 0.01
     with pytest.raises(InfeasibleQPError, match="row 7"):
-        s.solve(*args, lb, qp["ub"])
+        s.solve(*args, lb, qp.ub)
     after = s.snapshot()
     assert np.array_equal(after[0], state[0]) and np.array_equal(after[1], state[1]) and after[3] == state[3]
 
@@ -215,22 +224,22 @@ def test_a_perturbed_state_keeps_the_carried_rows_on_their_bounds(pushed_walk):
     plan = walk_plan("turning", prm)
     for k in range(75):  # the turning walk at 1.5 s: ~14 active constraints
         qp = mpc.qp(state, k * prm.period, plan)
-        sol = s.solve(qp["p"], qp["D_index"].astype(np.int64), qp["D_coef"], qp["lb"], qp["ub"])
+        sol = s.solve(qp.p, qp.D_index.astype(np.int64), qp.D_coef, qp.lb, qp.ub)
         state = integrate(state, np.array([sol.u[0], sol.u[75]]), prm.period)
     assert s._prev_idx.size >= 5
     noisy = state + np.array([[1e-4, -1e-4], [1e-3, 1e-3], [0.0, 0.0]])
     qp = mpc.qp(noisy, 75 * prm.period, plan)
-    d_index = qp["D_index"].astype(np.int64)
-    out = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev, s._prev_idx,
+    d_index = qp.D_index.astype(np.int64)
+    out = _walk_solve(s.M, s.K, s.axis_t, qp.p, d_index, qp.D_coef, qp.lb, qp.ub, s._v_prev, s._prev_idx,
                       s._prev_side, s._prev_idx.size, True, 0, False, s.tol, s._lg, s._cw, s._kw, s._mult,
                       s.carry_band)
     u0, idx, side = out[0], out[2], out[3]
-    r = qp["A"] @ u0
-    scale = 1 + np.abs(qp["ub"]).max()
-    assert np.all(r >= qp["lb"] - 1e-9 * scale) and np.all(r <= qp["ub"] + 1e-9 * scale)
+    r = qp.A @ u0
+    scale = 1 + np.abs(qp.ub).max()
+    assert np.all(r >= qp.lb - 1e-9 * scale) and np.all(r <= qp.ub + 1e-9 * scale)
     assert idx.size >= s._prev_idx.size - 1  # all carried (but a row whose sample left the horizon)
-    np.testing.assert_allclose(r[idx], np.where(side > 0, qp["ub"][idx], qp["lb"][idx]), atol=1e-9 * scale)
-    shifted = _walk_solve(s.M, s.K, s.axis_t, qp["p"], d_index, qp["D_coef"], qp["lb"], qp["ub"], s._v_prev,
+    np.testing.assert_allclose(r[idx], np.where(side > 0, qp.ub[idx], qp.lb[idx]), atol=1e-9 * scale)
+    shifted = _walk_solve(s.M, s.K, s.axis_t, qp.p, d_index, qp.D_coef, qp.lb, qp.ub, s._v_prev,
                           s._prev_idx, s._prev_side, s._prev_idx.size, True, 0, False, s.tol, s._lg, s._cw, s._kw,
                           s._mult, 0.0)
     assert shifted[2].size < idx.size  # without the band the perturbed rows are not on their bounds: dropped
