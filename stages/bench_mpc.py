@@ -64,43 +64,41 @@ def _run(walks: list[Path] | None, out: Path, repeats: int, drift_iterations: li
     results: dict[str, dict] = {}
     for path in paths:
         walk = read_walk(path)
-        warm_up(walk["Q"], walk.get("G"))
+        warm_up(walk.Q, walk.G)
         ref_u, ref_obj = reference(walk)
         per_solver, times, diffs = {}, {}, {}
-        with console.status(f"benchmarking {walk['name']} ({walk['K']} QPs)"):
+        with console.status(f"benchmarking {walk.name} ({walk.K} QPs)"):
             for name, fn in solver_functions(walk).items():
-                run_ = run_solver(name, fn, walk["K"], repeats)
+                run_ = run_solver(name, fn, walk.K, repeats)
                 q = quality(walk, run_, ref_u, ref_obj)
                 times[name] = run_.times
                 best = summarize(run_.best_times) if run_.best_times is not None else {}
                 per_solver[name] = {**summarize(run_.times), **{f"best_of_{repeats}_{k}": v for k, v in best.items()},
-                                    "max_objective_gap": float(q["gap"].max()),
-                                    "max_violation": float(q["violation"].max()),
-                                    "active_diff_min": int(q["active_diff"].min()),
-                                    "active_diff_max": int(q["active_diff"].max()),
-                                    "active_diff_mean": float(q["active_diff"].mean())}
-                active_exact = q["active_exact"]  # the exact active set: the same for every solver
-                diffs[name] = q["active_diff"]
-            jitter = summarize(fixed_work_times(walk, walk["K"]))
+                                    "max_objective_gap": float(q.gap.max()),
+                                    "max_violation": float(q.violation.max()),
+                                    "active_diff_min": int(q.active_diff.min()),
+                                    "active_diff_max": int(q.active_diff.max()),
+                                    "active_diff_mean": float(q.active_diff.mean())}
+                active_exact = q.active_exact  # the exact active set: the same for every solver
+                diffs[name] = q.active_diff
+            jitter = summarize(fixed_work_times(walk, walk.K))
             drifts = [d for d in (closed_loop_drift(walk, it) for it in drift_iterations) if d is not None]
         base = per_solver["quadprog"]["mean_us"]
         for s in per_solver.values():
             s["speedup_vs_quadprog_mean"] = base / s["mean_us"]
         final_support = None
-        if "state" in walk and "zmp" in walk:
-            final_support = float(np.linalg.norm(walk["state"][-1, 0, :] - walk["zmp"][-1]))
-        results[walk["name"]] = {"qps": walk["K"], "n": walk["n"], "m": walk["m"], "solvers": per_solver,
-                                 "exact_walk_final_com_to_zmp_m": final_support,
-                                 "active_exact_mean": float(active_exact.mean()),
-                                 "active_exact_max": int(active_exact.max()), "fixed_work_timing": jitter,
-                                 "closed_loop_pldp": [{k: v for k, v in d.items() if not isinstance(v, np.ndarray)}
-                                                      for d in drifts]}
-        plot_time_per_qp(times, walk["name"], out / f"fig5_time_per_qp_{walk['name']}.png")
-        plot_active_difference(active_exact, diffs, walk["name"], out / f"fig6_active_{walk['name']}.png")
+        if walk.state is not None and walk.zmp is not None:
+            final_support = float(np.linalg.norm(walk.state[-1, 0, :] - walk.zmp[-1]))
+        results[walk.name] = {"qps": walk.K, "n": walk.n, "m": walk.m, "solvers": per_solver,
+                              "exact_walk_final_com_to_zmp_m": final_support,
+                              "active_exact_mean": float(active_exact.mean()),
+                              "active_exact_max": int(active_exact.max()), "fixed_work_timing": jitter,
+                              "closed_loop_pldp": [d.summary() for d in drifts]}
+        plot_time_per_qp(times, walk.name, out / f"fig5_time_per_qp_{walk.name}.png")
+        plot_active_difference(active_exact, diffs, walk.name, out / f"fig6_active_{walk.name}.png")
         if drifts:
-            plot_active_difference(drifts[0]["active_exact"],
-                                   {f"pldp_warm_{d['max_iter']}it": d["active_diff"] for d in drifts},
-                                   f"{walk['name']} closed loop", out / f"fig6_closed_loop_{walk['name']}.png")
+            plot_active_difference(drifts[0].active_exact, {f"pldp_warm_{d.max_iter}it": d.active_diff for d in drifts},
+                                   f"{walk.name} closed loop", out / f"fig6_closed_loop_{walk.name}.png")
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(json_safe(results), indent=2) + "\n")
     (out / "summary.md").write_text(markdown(results))

@@ -12,14 +12,13 @@ from __future__ import annotations
 import gc
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from pipeline.mpc.lmpc import LMPCParams
 from pipeline.mpc.pldp import WalkSolver, solve_qp
 from pipeline.mpc.qp import QP, active_sides, objective, violation
-from pipeline.mpc.walks import Push, WalkSpec, quadprog_solve, run_walk
+from pipeline.mpc.walks import RecordedWalk, WalkSpec, quadprog_solve, run_walk
 
 
 @dataclass
@@ -28,6 +27,40 @@ class SolverRun:
     times: np.ndarray  # (K,) s, the first (single-pass) solve of every QP
     solutions: np.ndarray  # (K, n)
     best_times: np.ndarray | None = None  # (K,) s, the fastest of the repeats of every QP (from the same state)
+
+
+@dataclass(frozen=True, eq=False)
+class Quality:
+    """Per QP (K,) of one solver's run against the exact solution: ``gap`` the relative objective gap,
+    ``violation`` the largest constraint violation, ``active_diff`` the number of active constraints (tolerance
+    1e-6) minus the exact one, ``active_exact`` the exact number."""
+
+    gap: np.ndarray
+    violation: np.ndarray
+    active_diff: np.ndarray
+    active_exact: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopDrift:
+    """A walk re-run with PLDP in the loop against the exact walk (:func:`closed_loop_drift`): distances in m,
+    per QP of the loop (K,) the exact number of active constraints and PLDP's minus it."""
+
+    max_iter: int | None
+    max_com_m: float
+    final_com_m: float
+    max_zmp_m: float
+    p95_zmp_m: float
+    mean_zmp_m: float
+    active_diff_min: int
+    active_diff_max: int
+    active_exact: np.ndarray
+    active_diff: np.ndarray
+
+    def summary(self) -> dict:
+        """The scalar fields, in field order (the report's row)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if not isinstance(getattr(self, f.name), np.ndarray)}
 
 
 class Stateful:
@@ -108,41 +141,41 @@ def warm_up(Q: np.ndarray, G: np.ndarray | None) -> None:
             s.solve(p, d_index, d_coef, lb, ub)
 
 
-def solver_functions(walk: dict) -> dict[str, Callable]:
+def solver_functions(walk: RecordedWalk) -> dict[str, Callable]:
     """Solvers for one walk: each takes the QP index k and returns u. Walk-aware PLDP needs the LMPC fields."""
-    Q = walk["Q"]
+    Q = walk.Q
     R_inv = np.linalg.inv(np.linalg.cholesky(Q).T)  # Q = R^T R with R = L^T
     funcs: dict[str, Callable] = {
-        "quadprog": lambda k: quadprog_solve(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
+        "quadprog": lambda k: quadprog_solve(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]),
         "quadprog_factorized": lambda k: quadprog_solve(
-            Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], R_inv
+            Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k], R_inv
         ),
-        "daqp": lambda k: _daqp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
-        "osqp": lambda k: _osqp(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]),
+        "daqp": lambda k: _daqp(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]),
+        "osqp": lambda k: _osqp(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]),
     }
     for name, warm in (("proxqp", False), ("proxqp_warm", True)):
         f = _proxqp(warm)
-        call = (lambda fn: lambda k: fn(Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]))(f)
+        call = (lambda fn: lambda k: fn(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]))(f)
         funcs[name] = Stateful(call, (lambda st: lambda: dict(st))(f.state),
                                (lambda st: lambda saved: (st.clear(), st.update(saved)))(f.state)) if warm else call
-    if ("D_index" in walk and WalkSolver.accepts(Q, walk["G"]) and walk["D_index"].shape[1] == Q.shape[0]
-            and np.all(walk["D_index"] == WalkSolver.row_layout(Q.shape[0]))):
-        d_index = walk["D_index"].astype(np.int64)
+    if (walk.D_index is not None and walk.G is not None and WalkSolver.accepts(Q, walk.G)
+            and walk.D_index.shape[1] == Q.shape[0] and np.all(walk.D_index == WalkSolver.row_layout(Q.shape[0]))):
+        d_index = walk.D_index.astype(np.int64)
         for name, kw in (("pldp_exact", dict(exact=True, warm=False)), ("pldp_cold", dict(exact=False, warm=False)),
                          ("pldp_warm", dict(exact=False, warm=True)),
                          ("pldp_warm_2it", dict(exact=False, warm=True, max_iter=2))):
-            s = WalkSolver(Q, walk["G"], **kw)
+            s = WalkSolver(Q, walk.G, **kw)
             call = (
-                lambda solver: lambda k: solver.solve(walk["p"][k], d_index[k], walk["D_coef"][k], walk["lb"][k],
-                                                      walk["ub"][k]).u
+                lambda solver: lambda k: solver.solve(walk.p[k], d_index[k], walk.D_coef[k], walk.lb[k],
+                                                      walk.ub[k]).u
             )(s)
             funcs[name] = Stateful(call, s.snapshot, s.restore) if kw["warm"] else call
     else:  # QPs from elsewhere (or without the walk's per-axis structure): the general entry
         funcs["pldp_exact"] = lambda k: solve_qp(
-            Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=True
+            Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k], exact=True
         )
         funcs["pldp_cold"] = lambda k: solve_qp(
-            Q, walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k], exact=False
+            Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k], exact=False
         )
     return funcs
 
@@ -178,7 +211,7 @@ def run_solver(name: str, fn: Callable, K: int, repeats: int = 1) -> SolverRun:
     return SolverRun(name, times, np.array(sols), best if repeats > 1 else None)
 
 
-def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False) -> dict | None:
+def closed_loop_drift(walk: RecordedWalk, max_iter: int | None = 2, exact: bool = False) -> ClosedLoopDrift | None:
     """Re-run the walk with PLDP (warm, at most ``max_iter`` iterations) in the loop; CoM and ZMP distance to the
     exact walk (max, and for the ZMP also p95 and mean: the ZMP jumps ~0.2 m in one sample at a change of support,
     so a walk that is a few mm behind shows its largest ZMP distance at those instants), and per QP of the loop the
@@ -187,48 +220,42 @@ def closed_loop_drift(walk: dict, max_iter: int | None = 2, exact: bool = False)
     controls (the replayed QPs of the benchmark carry the exact walk's states, which the warm start did not
     predict). ``exact``: PLDP's exact mode instead of the paper's no-removal one. None for walks without the LMPC
     fields."""
-    if walk.get("lmpc") is None or "state" not in walk:
+    if walk.lmpc is None or walk.state is None:
         return None
-    lmpc = LMPCParams(**walk["lmpc"])
-    push = walk["push"]
-    spec = WalkSpec(
-        walk["name"],
-        walk["plan_kind"],
-        None if push is None else Push(push["time"], tuple(push["velocity"])),
-        walk["K"] * lmpc.period,
-    )
+    lmpc = walk.lmpc
+    spec = WalkSpec(walk.name, walk.plan_kind, walk.push, walk.K * lmpc.period)
     solver = None
     active_exact, active_diff = [], []
 
     def solve(qp: QP) -> np.ndarray:
         nonlocal solver
         if solver is None:
-            solver = WalkSolver(qp.Q, walk["G"], exact=exact, warm=True, max_iter=max_iter)
+            solver = WalkSolver(qp.Q, walk.G, exact=exact, warm=True, max_iter=max_iter)
         u = solver.solve(qp.p, qp.D_index.astype(np.int64), qp.D_coef, qp.lb, qp.ub).u
         n_exact = np.count_nonzero(active_sides(qp.A, qp.lb, qp.ub, quadprog_solve(qp.Q, qp.p, qp.A, qp.lb, qp.ub)))
         active_exact.append(n_exact)
         active_diff.append(np.count_nonzero(active_sides(qp.A, qp.lb, qp.ub, u, 1e-6)) - n_exact)
         return u
 
-    approx = run_walk(spec, lmpc, solve)
-    com = np.linalg.norm(approx["state"][:, 0, :] - walk["state"][:, 0, :], axis=1)
-    zmp = np.linalg.norm(approx["zmp"] - walk["zmp"], axis=1)
+    approx, _ = run_walk(spec, lmpc, solve)
+    com = np.linalg.norm(approx.state[:, 0, :] - walk.state[:, 0, :], axis=1)
+    zmp = np.linalg.norm(approx.zmp - walk.zmp, axis=1)
     diff = np.array(active_diff)
-    return {
-        "max_iter": max_iter,
-        "max_com_m": float(com.max()),
-        "final_com_m": float(com[-1]),
-        "max_zmp_m": float(zmp.max()),
-        "p95_zmp_m": float(np.percentile(zmp, 95)),
-        "mean_zmp_m": float(zmp.mean()),
-        "active_diff_min": int(diff.min()),
-        "active_diff_max": int(diff.max()),
-        "active_exact": np.array(active_exact),
-        "active_diff": diff,
-    }
+    return ClosedLoopDrift(
+        max_iter=max_iter,
+        max_com_m=float(com.max()),
+        final_com_m=float(com[-1]),
+        max_zmp_m=float(zmp.max()),
+        p95_zmp_m=float(np.percentile(zmp, 95)),
+        mean_zmp_m=float(zmp.mean()),
+        active_diff_min=int(diff.min()),
+        active_diff_max=int(diff.max()),
+        active_exact=np.array(active_exact),
+        active_diff=diff,
+    )
 
 
-def fixed_work_times(walk: dict, K: int) -> np.ndarray:
+def fixed_work_times(walk: RecordedWalk, K: int) -> np.ndarray:
     """(K,) s: the machine's timing noise in this run. One fixed piece of work (PLDP cold on the walk's first QP:
     the same arithmetic every time) timed K times as the solvers are; its spread (max against median) is jitter of
     the machine, not of any solver."""
@@ -236,30 +263,30 @@ def fixed_work_times(walk: dict, K: int) -> np.ndarray:
     return run_solver("fixed_work", lambda k: solve_first(0), K).times
 
 
-def reference(walk: dict) -> tuple[np.ndarray, np.ndarray]:
+def reference(walk: RecordedWalk) -> tuple[np.ndarray, np.ndarray]:
     """Exact solutions and objectives: the file's reference if present, else quadprog's."""
-    if "reference_u" in walk:
-        return walk["reference_u"], walk["reference_objective"]
+    if walk.reference_u is not None and walk.reference_objective is not None:
+        return walk.reference_u, walk.reference_objective
     u = np.array(
-        [quadprog_solve(walk["Q"], walk["p"][k], walk["A"][k], walk["lb"][k], walk["ub"][k]) for k in range(walk["K"])]
+        [quadprog_solve(walk.Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]) for k in range(walk.K)]
     )
-    return u, objective(walk["Q"], walk["p"], u)
+    return u, objective(walk.Q, walk.p, u)
 
 
-def quality(walk: dict, run: SolverRun, ref_u: np.ndarray, ref_obj: np.ndarray) -> dict[str, np.ndarray]:
+def quality(walk: RecordedWalk, run: SolverRun, ref_u: np.ndarray, ref_obj: np.ndarray) -> Quality:
     """Per-QP relative objective gap, max constraint violation and active-set size difference to the exact one."""
     u = run.solutions
-    gap = (objective(walk["Q"], walk["p"], u) - ref_obj) / np.maximum(np.abs(ref_obj), 1e-12)
-    viol = violation(walk["A"], walk["lb"], walk["ub"], u)
-    ref_active = walk.get("reference_active")
+    gap = (objective(walk.Q, walk.p, u) - ref_obj) / np.maximum(np.abs(ref_obj), 1e-12)
+    viol = violation(walk.A, walk.lb, walk.ub, u)
+    ref_active = walk.reference_active
     if ref_active is None:
         ref_active = np.array(
-            [active_sides(walk["A"][k], walk["lb"][k], walk["ub"][k], ref_u[k]) for k in range(walk["K"])]
+            [active_sides(walk.A[k], walk.lb[k], walk.ub[k], ref_u[k]) for k in range(walk.K)]
         )
     n_ref = np.count_nonzero(ref_active, axis=1)
-    n_run = np.array([np.count_nonzero(active_sides(walk["A"][k], walk["lb"][k], walk["ub"][k], u[k], 1e-6))
-                      for k in range(walk["K"])])
-    return {"gap": gap, "violation": viol, "active_diff": n_run - n_ref, "active_exact": n_ref}
+    n_run = np.array([np.count_nonzero(active_sides(walk.A[k], walk.lb[k], walk.ub[k], u[k], 1e-6))
+                      for k in range(walk.K)])
+    return Quality(gap=gap, violation=viol, active_diff=n_run - n_ref, active_exact=n_ref)
 
 
 def summarize(times: np.ndarray) -> dict[str, float]:

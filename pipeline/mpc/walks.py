@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +29,7 @@ from pipeline.storage import atomic_h5, open_h5
 SCHEMA = "blink.walk_qps"
 SCHEMA_VERSION = 1
 REQUIRED = ("Q", "p", "A", "lb", "ub")
+PLAN_FIELDS = ("start", "center", "yaw", "half_size", "velocity")
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,64 @@ class WalkSpec:
     plan: str
     push: Push | None = None
     duration: float = 10.0
+
+
+@dataclass(frozen=True, eq=False)
+class RecordedWalk:
+    """The QPs of a walk, K instances k of: minimise 0.5 u^T Q u + p_k^T u subject to lb_k <= A_k u <= ub_k (n
+    controls, m double-sided rows), and for a walk run by the LMPC its structure and trajectory; the content of a
+    walk file (:func:`read_walk`, :func:`write_walk`), field for field.
+
+    Required (any walk file): ``Q`` (n, n) the constant Hessian; ``p`` (K, n); ``A`` (K, m, n); ``lb``, ``ub``
+    (K, m) float (infinite bounds allowed).
+
+    LMPC fields (None in files made by other tools): ``G`` (n, n) with A_k = D_k G; ``D_index`` (K, m, 2) int32
+    and ``D_coef`` (K, m, 2), the two non-zeros of every row of D_k; ``state`` (K, 3, 2) (c m, c_dot m/s,
+    c_ddot m/s^2 per axis x, y, before the QP); ``time`` (K,) s; ``zmp`` (K, 2) m, the cart-table ZMP after the
+    applied jerk; ``plan`` the footstep plan.
+
+    Reference (None if not stored): ``reference_u`` (K, n), ``reference_objective`` (K,), ``reference_active``
+    (K, m) int8 (+1 upper bound active, -1 lower, 0 inactive), from the exact solver ``reference_solver``.
+
+    ``name`` (the file's stem if not stored), ``plan_kind`` ("" if unknown), ``lmpc`` the LMPC parameters (None if
+    unknown), ``push`` (None: no push).
+    """
+
+    name: str
+    Q: np.ndarray
+    p: np.ndarray
+    A: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    G: np.ndarray | None = None
+    D_index: np.ndarray | None = None
+    D_coef: np.ndarray | None = None
+    state: np.ndarray | None = None
+    time: np.ndarray | None = None
+    zmp: np.ndarray | None = None
+    plan: FootstepPlan | None = None
+    reference_u: np.ndarray | None = None
+    reference_objective: np.ndarray | None = None
+    reference_active: np.ndarray | None = None
+    reference_solver: str = ""
+    plan_kind: str = ""
+    lmpc: LMPCParams | None = None
+    push: Push | None = None
+
+    @property
+    def K(self) -> int:
+        """Number of QPs."""
+        return self.p.shape[0]
+
+    @property
+    def n(self) -> int:
+        """Number of controls (u (n,))."""
+        return self.Q.shape[0]
+
+    @property
+    def m(self) -> int:
+        """Number of double-sided constraint rows."""
+        return self.A.shape[1]
 
 
 def quadprog_solve(Q: np.ndarray, p: np.ndarray, A: np.ndarray, lb: np.ndarray, ub: np.ndarray,
@@ -66,9 +125,10 @@ def quadprog_solve(Q: np.ndarray, p: np.ndarray, A: np.ndarray, lb: np.ndarray, 
 
 
 def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[QP], np.ndarray],
-             on_qp: Callable[[int, QP, np.ndarray], None] | None = None) -> dict[str, np.ndarray]:
+             on_qp: Callable[[int, QP, np.ndarray], None] | None = None) -> tuple[RecordedWalk, np.ndarray]:
     """Closed loop: at every instant build the QP, solve it with ``solve(qp) -> u``, apply the first jerk of each
-    axis, integrate, shift. Returns the trajectory (time, state, zmp) and every QP."""
+    axis, integrate, shift. Returns the walk (every QP, the trajectory, no reference fields) and the controls u
+    (K, n) that ``solve`` returned."""
     mpc = LMPC(params)
     plan = walk_plan(spec.plan, params, duration=spec.duration)
     steps = int(round(spec.duration / params.period))
@@ -92,54 +152,72 @@ def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[QP], np.ndarra
         state = integrate(state, np.array([u[0], u[n]]), params.period)
         out["zmp"].append(mpc.zmp(state))
     arrays = {k: np.array(v) for k, v in out.items()}
-    arrays["Q"], arrays["G"], arrays["plan"] = mpc.Q, mpc.G, plan
-    return arrays
+    controls = arrays.pop("u")
+    walk = RecordedWalk(name=spec.name, Q=mpc.Q, G=mpc.G, plan=plan, plan_kind=spec.plan, lmpc=params,
+                        push=spec.push, **arrays)
+    return walk, controls
 
 
 def record_walk(spec: WalkSpec, params: LMPCParams, path: str | Path) -> Path:
     """Run ``spec`` closed loop with the exact reference solver (quadprog) and store every QP."""
-    walk = run_walk(spec, params, lambda qp: quadprog_solve(qp.Q, qp.p, qp.A, qp.lb, qp.ub))
-    Q = walk["Q"]
-    reference_objective = objective(Q, walk["p"], walk["u"])
-    active = np.array([active_sides(a, lo, hi, u)
-                       for a, lo, hi, u in zip(walk["A"], walk["lb"], walk["ub"], walk["u"])])
+    walk, u = run_walk(spec, params, lambda qp: quadprog_solve(qp.Q, qp.p, qp.A, qp.lb, qp.ub))
+    active = np.array([active_sides(a, lo, hi, x) for a, lo, hi, x in zip(walk.A, walk.lb, walk.ub, u)])
+    walk = replace(walk, reference_u=u, reference_objective=objective(walk.Q, walk.p, u), reference_active=active,
+                   reference_solver="quadprog")
+    return write_walk(walk, path)
+
+
+def write_walk(walk: RecordedWalk, path: str | Path) -> Path:
+    """Write a walk file atomically (the reader is :func:`read_walk`). The writer of walks run by the LMPC: every
+    field is needed (``ValueError`` naming the first missing one)."""
+    missing = [k for k in ("G", "D_index", "D_coef", "state", "time", "zmp", "plan", "reference_u",
+                           "reference_objective", "reference_active", "lmpc") if getattr(walk, k) is None]
+    if missing:
+        raise ValueError(f"write_walk: walk {walk.name!r} has no field {missing[0]!r} (a walk run by the LMPC has all)")
     path = Path(path)
     with atomic_h5(path) as f:
-        f.attrs.update({"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "name": spec.name, "plan_kind": spec.plan,
-                        "lmpc": json.dumps(asdict(params)), "reference_solver": "quadprog",
-                        "push": json.dumps(None if spec.push is None else asdict(spec.push))})
-        f["Q"], f["G"] = Q, walk["G"]
+        f.attrs.update({"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "name": walk.name,
+                        "plan_kind": walk.plan_kind, "lmpc": json.dumps(asdict(walk.lmpc)),
+                        "reference_solver": walk.reference_solver,
+                        "push": json.dumps(None if walk.push is None else asdict(walk.push))})
+        f["Q"], f["G"] = walk.Q, walk.G
         for key in ("p", "lb", "ub", "D_index", "D_coef", "state", "time", "zmp"):
-            f[key] = walk[key]
-        f.create_dataset("A", data=walk["A"], chunks=(1,) + walk["A"].shape[1:], compression="gzip",
+            f[key] = getattr(walk, key)
+        f.create_dataset("A", data=walk.A, chunks=(1,) + walk.A.shape[1:], compression="gzip",
                          compression_opts=1, shuffle=True)
-        f["reference_u"], f["reference_objective"], f["reference_active"] = walk["u"], reference_objective, active
+        f["reference_u"], f["reference_objective"], f["reference_active"] = (
+            walk.reference_u, walk.reference_objective, walk.reference_active)
         g = f.create_group("plan")
-        plan: FootstepPlan = walk["plan"]
-        for key in ("start", "center", "yaw", "half_size", "velocity"):
-            g[key] = getattr(plan, key)
+        for key in PLAN_FIELDS:
+            g[key] = getattr(walk.plan, key)
     return path
 
 
-def read_walk(path: str | Path) -> dict:
+def read_walk(path: str | Path) -> RecordedWalk:
     """Read and validate a walk file: one ``ValueError`` naming the field for missing, mismatched or non-finite data."""
     path = Path(path)
     with open_h5(path) as f:
         missing = [k for k in REQUIRED if k not in f]
         if missing:
             raise ValueError(f"{path}: missing field {missing[0]!r} (required: {', '.join(REQUIRED)})")
-        walk = {k: np.asarray(f[k], dtype=np.float64) for k in REQUIRED}
+        arrays = {k: np.asarray(f[k], dtype=np.float64) for k in REQUIRED}
         for k in ("G", "D_coef", "state", "time", "zmp", "reference_u", "reference_objective"):
             if k in f:
-                walk[k] = np.asarray(f[k], dtype=np.float64)
+                arrays[k] = np.asarray(f[k], dtype=np.float64)
         for k in ("D_index", "reference_active"):
             if k in f:
-                walk[k] = np.asarray(f[k])
-        walk["name"] = str(f.attrs.get("name", path.stem))
-        walk["lmpc"] = json.loads(f.attrs["lmpc"]) if "lmpc" in f.attrs else None
-        walk["push"] = json.loads(f.attrs["push"]) if "push" in f.attrs else None
-        walk["plan_kind"] = str(f.attrs.get("plan_kind", ""))
-    Q, p, A, lb, ub = (walk[k] for k in REQUIRED)
+                arrays[k] = np.asarray(f[k])
+        plan = None
+        if "plan" in f:
+            absent = [k for k in PLAN_FIELDS if k not in f["plan"]]
+            if absent:
+                raise ValueError(f"{path}: group 'plan' has no field {absent[0]!r} (needs {', '.join(PLAN_FIELDS)})")
+            plan = FootstepPlan(**{k: np.asarray(f["plan"][k]) for k in PLAN_FIELDS})
+        attrs = {"name": str(f.attrs.get("name", path.stem)), "plan_kind": str(f.attrs.get("plan_kind", "")),
+                 "reference_solver": str(f.attrs.get("reference_solver", ""))}
+        lmpc = json.loads(f.attrs["lmpc"]) if "lmpc" in f.attrs else None
+        push = json.loads(f.attrs["push"]) if "push" in f.attrs else None
+    Q, p, A, lb, ub = (arrays[k] for k in REQUIRED)
     n = Q.shape[0] if Q.ndim == 2 else -1
     if Q.ndim != 2 or Q.shape != (n, n):
         raise ValueError(f"{path}: field 'Q' must be square (n, n), got {Q.shape}")
@@ -150,16 +228,21 @@ def read_walk(path: str | Path) -> dict:
         raise ValueError(f"{path}: field 'A' must be (K={K}, m, n={n}), got {A.shape}")
     m = A.shape[1]
     for key in ("lb", "ub"):
-        if walk[key].shape != (K, m):
-            raise ValueError(f"{path}: field {key!r} must be (K={K}, m={m}), got {walk[key].shape}")
+        if arrays[key].shape != (K, m):
+            raise ValueError(f"{path}: field {key!r} must be (K={K}, m={m}), got {arrays[key].shape}")
     for key in ("Q", "p", "A"):
-        if not np.all(np.isfinite(walk[key])):
+        if not np.all(np.isfinite(arrays[key])):
             raise ValueError(f"{path}: field {key!r} has non-finite values")
     for key in ("lb", "ub"):
-        if np.any(np.isnan(walk[key])):
+        if np.any(np.isnan(arrays[key])):
             raise ValueError(f"{path}: field {key!r} has NaN values")
-    if "D_index" in walk:
-        if walk["D_index"].shape != (K, m, 2) or walk.get("D_coef", np.zeros(0)).shape != (K, m, 2) or "G" not in walk:
+    if "D_index" in arrays:
+        if (arrays["D_index"].shape != (K, m, 2) or arrays.get("D_coef", np.zeros(0)).shape != (K, m, 2)
+                or "G" not in arrays):
             raise ValueError(f"{path}: fields 'D_index', 'D_coef' must be (K, m, 2) and come with 'G' (n, n)")
-    walk["K"], walk["n"], walk["m"] = K, n, m
-    return walk
+    try:
+        lmpc = None if lmpc is None else LMPCParams(**lmpc)
+        push = None if push is None else Push(float(push["time"]), tuple(push["velocity"]))
+    except (TypeError, KeyError, ValueError) as exc:
+        raise ValueError(f"{path}: attribute 'lmpc' or 'push' is not valid: {exc}") from None
+    return RecordedWalk(**arrays, **attrs, plan=plan, lmpc=lmpc, push=push)

@@ -1,12 +1,14 @@
 """Walk files: recording, reading, one clear error per bad field, and files made by other tools."""
 
+from dataclasses import fields, replace
+
 import h5py
 import numpy as np
 import pytest
 
 from pipeline.mpc.bench import quality, reference, run_solver, solver_functions
 from pipeline.mpc.lmpc import LMPCParams
-from pipeline.mpc.walks import Push, WalkSpec, read_walk, record_walk
+from pipeline.mpc.walks import Push, WalkSpec, read_walk, record_walk, write_walk
 
 
 @pytest.fixture(scope="module")
@@ -17,12 +19,40 @@ def walk_file(tmp_path_factory):
 
 def test_recorded_walk_has_every_field(walk_file):
     w = read_walk(walk_file)
-    assert (w["K"], w["n"], w["m"]) == (50, 150, 150)
-    for k in ("G", "D_index", "D_coef", "state", "reference_u", "reference_active"):
-        assert k in w
-    assert w["push"] == {"time": 0.5, "velocity": [0.0, 0.2]} and w["plan_kind"] == "straight"
+    assert (w.K, w.n, w.m) == (50, 150, 150)
+    for k in ("G", "D_index", "D_coef", "state", "time", "zmp", "plan", "reference_u", "reference_active"):
+        assert getattr(w, k) is not None, k
+    assert w.push == Push(0.5, (0.0, 0.2)) and w.plan_kind == "straight" and w.name == "short_push"
+    assert w.lmpc == LMPCParams() and w.reference_solver == "quadprog"
+    assert w.state.shape == (50, 3, 2) and w.D_index.shape == (50, 150, 2) and w.reference_active.dtype == np.int8
     # the state after the push tick carries the push
-    assert w["state"][25, 1, 1] - w["state"][24, 1, 1] > 0.15
+    assert w.state[25, 1, 1] - w.state[24, 1, 1] > 0.15
+
+
+def test_written_walk_reads_back_field_for_field(walk_file, tmp_path):
+    w = read_walk(walk_file)
+    again = read_walk(write_walk(w, tmp_path / "again.h5"))
+    for f in fields(w):
+        a, b = getattr(w, f.name), getattr(again, f.name)
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b, err_msg=f.name)
+            assert a.dtype == b.dtype, f.name
+        elif f.name == "plan":
+            for k in ("start", "center", "yaw", "half_size", "velocity"):
+                np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
+        else:
+            assert a == b, f.name
+    with pytest.raises(ValueError, match="has no field 'G'"):
+        write_walk(replace(w, G=None), tmp_path / "partial.h5")
+
+
+def test_bad_lmpc_or_push_attribute(walk_file, tmp_path):
+    bad = tmp_path / "attrs.h5"
+    bad.write_bytes(walk_file.read_bytes())
+    with h5py.File(bad, "a") as f:
+        f.attrs["lmpc"] = '{"horizon": 75, "typo": 1}'
+    with pytest.raises(ValueError, match="attribute 'lmpc' or 'push' is not valid"):
+        read_walk(bad)
 
 
 def _copy_with(walk_file, tmp_path, **changes):
@@ -55,21 +85,21 @@ def test_not_hdf5(tmp_path):
 
 def test_a_file_with_only_the_required_fields_is_benchmarked(walk_file, tmp_path):
     foreign = read_walk(_copy_with(walk_file, tmp_path))
-    assert "D_index" not in foreign
+    assert foreign.D_index is None and foreign.lmpc is None and foreign.name == "bad" and foreign.plan_kind == ""
     ref_u, ref_obj = reference(foreign)  # no stored reference: quadprog
     funcs = solver_functions(foreign)
+    first = replace(foreign, p=foreign.p[:5], A=foreign.A[:5], lb=foreign.lb[:5], ub=foreign.ub[:5])
     for name in ("pldp_exact", "daqp", "quadprog"):
         run = run_solver(name, funcs[name], 5)
-        q = quality({**foreign, "K": 5, "p": foreign["p"][:5], "A": foreign["A"][:5], "lb": foreign["lb"][:5],
-                     "ub": foreign["ub"][:5]}, run, ref_u[:5], ref_obj[:5])
-        assert np.all(np.abs(q["gap"]) < 1e-6), name
+        q = quality(first, run, ref_u[:5], ref_obj[:5])
+        assert np.all(np.abs(q.gap) < 1e-6), name
 
 
 def test_repeated_timing_restores_the_warm_start_state(walk_file):
     """Best-of-repeats timing re-solves every QP from the same state: warm-started results are unchanged."""
     walk = read_walk(walk_file)
-    once = run_solver("pldp_warm_2it", solver_functions(walk)["pldp_warm_2it"], walk["K"], repeats=1)
-    thrice = run_solver("pldp_warm_2it", solver_functions(walk)["pldp_warm_2it"], walk["K"], repeats=3)
+    once = run_solver("pldp_warm_2it", solver_functions(walk)["pldp_warm_2it"], walk.K, repeats=1)
+    thrice = run_solver("pldp_warm_2it", solver_functions(walk)["pldp_warm_2it"], walk.K, repeats=3)
     np.testing.assert_array_equal(once.solutions, thrice.solutions)
     assert thrice.best_times is not None and np.all(thrice.best_times <= thrice.times)
     warm = solver_functions(walk)["proxqp_warm"]
@@ -87,26 +117,26 @@ def test_closed_loop_with_the_exact_mode_reproduces_the_recorded_walk(walk_file)
 
     walk = read_walk(walk_file)
     exact = closed_loop_drift(walk, max_iter=None, exact=True)
-    assert exact["max_com_m"] < 1e-9 and exact["max_zmp_m"] < 1e-8
-    assert exact["active_exact"].max() > 0 and np.all(exact["active_diff"] == 0)  # quadprog's active sets, QP by QP
+    assert exact.max_com_m < 1e-9 and exact.max_zmp_m < 1e-8
+    assert exact.active_exact.max() > 0 and np.all(exact.active_diff == 0)  # quadprog's active sets, QP by QP
     one = closed_loop_drift(walk, max_iter=1)
-    assert one["max_iter"] == 1 and one["max_zmp_m"] > 1e-6
-    assert closed_loop_drift({k: v for k, v in walk.items() if k != "lmpc"}) is None
+    assert one.max_iter == 1 and one.max_zmp_m > 1e-6
+    assert list(one.summary()) == ["max_iter", "max_com_m", "final_com_m", "max_zmp_m", "p95_zmp_m", "mean_zmp_m",
+                                   "active_diff_min", "active_diff_max"]
+    assert closed_loop_drift(replace(walk, lmpc=None)) is None
 
 
 def test_walks_with_another_row_layout_fall_back_to_the_general_entry(walk_file):
     """The walk kernel assumes LMPC.qp's row layout; the same QPs with their rows permuted (a file from another
     tool) are solved by the general entry, and still exactly."""
     walk = read_walk(walk_file)
-    perm = np.random.default_rng(0).permutation(walk["m"])
-    other = {**walk, "K": 5}
-    for key in ("A", "lb", "ub", "D_index", "D_coef"):
-        other[key] = walk[key][:5, perm]
-    other["p"], other["reference_u"] = walk["p"][:5], walk["reference_u"][:5]
-    other["reference_objective"] = walk["reference_objective"][:5]
-    other["reference_active"] = walk["reference_active"][:5, perm]
+    perm = np.random.default_rng(0).permutation(walk.m)
+    permuted = {key: getattr(walk, key)[:5, perm] for key in ("A", "lb", "ub", "D_index", "D_coef", "reference_active")}
+    other = replace(walk, p=walk.p[:5], reference_u=walk.reference_u[:5],
+                    reference_objective=walk.reference_objective[:5], **permuted)
+    assert other.K == 5
     funcs = solver_functions(other)
     assert "pldp_warm" not in funcs  # no walk kernel: its warm start needs the layout
     run = run_solver("pldp_exact", funcs["pldp_exact"], 5)
-    q = quality(other, run, other["reference_u"], other["reference_objective"])
-    assert np.all(np.abs(q["gap"]) < 1e-8) and np.all(q["active_diff"] == 0)
+    q = quality(other, run, other.reference_u, other.reference_objective)
+    assert np.all(np.abs(q.gap) < 1e-8) and np.all(q.active_diff == 0)
