@@ -18,7 +18,7 @@ import numpy as np
 from pipeline.mpc.lmpc import LMPC, LMPCParams, integrate, walk_plan
 from pipeline.mpc.pldp import WalkSolver
 from pipeline.mpc.qp import active_sides
-from pipeline.mpc.walks import quadprog_solve
+from pipeline.mpc.solvers.quadprog import quadprog_solve
 
 
 def noisy_walk(mpc: LMPC, plan, sigma: float, solver: WalkSolver | None, steps: int, seed: int):

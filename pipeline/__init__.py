@@ -10,7 +10,8 @@ modules; ``tests/test_layers.py`` checks it, ``docs/architecture.md`` names ever
 * :mod:`pipeline.oracle`: the feasibility f (collision, dynamics, constraints), parallel evaluation
 * :mod:`pipeline.sampling`: uniform sampling, the box tree, refinement, samples and tree files
 * :mod:`pipeline.model`: leaf models and their file, the compact evaluator, evaluation, the registry
-* :mod:`pipeline.mpc` (on the shared modules only): LMPC, PLDP, recorded walks, the solver benchmark
+* :mod:`pipeline.mpc` (on the shared modules only): LMPC, the QP and its formulas, PLDP, recorded walks,
+  one adapter module per baseline solver, the solver benchmark
 * entry point: :mod:`pipeline.cli` (the only importer of the thin stage scripts in ``stages/``; imported by none)
 """
 

@@ -18,7 +18,11 @@ import numpy as np
 
 from pipeline.mpc.pldp import WalkSolver, solve_qp
 from pipeline.mpc.qp import QP, active_sides, objective, violation
-from pipeline.mpc.walks import RecordedWalk, WalkSpec, quadprog_solve, run_walk
+from pipeline.mpc.solvers.daqp import daqp_solve
+from pipeline.mpc.solvers.osqp import osqp_solve
+from pipeline.mpc.solvers.proxqp import proxqp_solver
+from pipeline.mpc.solvers.quadprog import quadprog_solve
+from pipeline.mpc.walks import RecordedWalk, WalkSpec, run_walk
 
 
 @dataclass
@@ -74,62 +78,15 @@ class Stateful:
         return self.fn(k)
 
 
-def _proxqp(warm: bool) -> Callable:
-    """ProxQP (dense, eps_abs 1e-6); warm: initialised with the previous QP's primal and dual (A changes every QP, so
-    each QP is set up anew; proxsuite's ``update`` is not used: it crashed here with partial arguments)."""
-    import proxsuite
-
-    previous: dict = {}
-
-    def solve(Q, p, A, lb, ub):  # noqa: D401
-        qp = proxsuite.proxqp.dense.QP(p.size, 0, lb.size)
-        # 1e-6: at 1e-9 ProxQP stops converging on the QPs right after a push (10^5-10^6 inner iterations).
-        qp.settings.eps_abs = 1e-6
-        qp.settings.max_iter = 10000
-        qp.settings.verbose = False
-        qp.init(Q, p, None, None, A, lb, ub)
-        if warm and previous:
-            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
-            qp.solve(previous["x"], np.zeros(0), previous["z"])
-        else:
-            qp.solve()
-        x = np.array(qp.results.x)
-        if warm:
-            previous["x"], previous["z"] = x, np.array(qp.results.z)
-        return x
-
-    solve.state = previous
-    return solve
-
-
-def _daqp(Q, p, A, lb, ub):
-    import daqp
-
-    x, _, exitflag, _ = daqp.solve(Q, p, A, ub, lb)
-    if exitflag < 0:
-        raise ValueError(f"daqp exit flag {exitflag}")
-    return np.asarray(x)
-
-
-def _osqp(Q, p, A, lb, ub):
-    import osqp
-    import scipy.sparse as sp
-
-    prob = osqp.OSQP()
-    prob.setup(sp.csc_matrix(np.triu(Q)), p, sp.csc_matrix(A), lb, ub, verbose=False, eps_abs=1e-7, eps_rel=1e-7,
-               polishing=False, max_iter=20000)
-    return np.asarray(prob.solve().x)
-
-
 def warm_up(Q: np.ndarray, G: np.ndarray | None) -> None:
     """Compile and load every solver once on a throw-away QP, so that no solver pays that inside the timings."""
     n = Q.shape[0]
     A = G if G is not None else np.eye(n)
     lb, ub, p = -np.ones(n), np.ones(n), np.ones(n)
     quadprog_solve(Q, p, A, lb, ub)
-    _daqp(Q, p, A, lb, ub)
-    _osqp(Q, p, A, lb, ub)
-    _proxqp(False)(Q, p, A, lb, ub)
+    daqp_solve(Q, p, A, lb, ub)
+    osqp_solve(Q, p, A, lb, ub)
+    proxqp_solver(False)(Q, p, A, lb, ub)
     solve_qp(Q, p, A, lb, ub)
     if G is not None:
         rows = np.arange(n // 2)
@@ -150,11 +107,11 @@ def solver_functions(walk: RecordedWalk) -> dict[str, Callable]:
         "quadprog_factorized": lambda k: quadprog_solve(
             Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k], R_inv
         ),
-        "daqp": lambda k: _daqp(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]),
-        "osqp": lambda k: _osqp(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]),
+        "daqp": lambda k: daqp_solve(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]),
+        "osqp": lambda k: osqp_solve(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]),
     }
     for name, warm in (("proxqp", False), ("proxqp_warm", True)):
-        f = _proxqp(warm)
+        f = proxqp_solver(warm)
         call = (lambda fn: lambda k: fn(Q, walk.p[k], walk.A[k], walk.lb[k], walk.ub[k]))(f)
         funcs[name] = Stateful(call, (lambda st: lambda: dict(st))(f.state),
                                (lambda st: lambda saved: (st.clear(), st.update(saved)))(f.state)) if warm else call

@@ -24,6 +24,7 @@ import numpy as np
 
 from pipeline.mpc.lmpc import LMPC, FootstepPlan, LMPCParams, integrate, walk_plan
 from pipeline.mpc.qp import QP, active_sides, objective
+from pipeline.mpc.solvers.quadprog import quadprog_solve
 from pipeline.storage import atomic_h5, open_h5
 
 SCHEMA = "blink.walk_qps"
@@ -104,24 +105,6 @@ class RecordedWalk:
     def m(self) -> int:
         """Number of double-sided constraint rows."""
         return self.A.shape[1]
-
-
-def quadprog_solve(Q: np.ndarray, p: np.ndarray, A: np.ndarray, lb: np.ndarray, ub: np.ndarray,
-                   factor: np.ndarray | None = None) -> np.ndarray:
-    """The exact reference: quadprog (Goldfarb-Idnani dual active set) on the doubled one-sided constraints.
-
-    ``factor``: R^{-1} with Q = R^T R (quadprog's ``factorized=True``). Raises ``ValueError`` if infeasible.
-    """
-    import quadprog
-
-    C = np.vstack([A, -A]).T
-    b = np.concatenate([lb, -ub])
-    try:
-        if factor is not None:
-            return quadprog.solve_qp(factor, -p, C, b, 0, True)[0]
-        return quadprog.solve_qp(Q, -p, C, b, 0)[0]
-    except ValueError as exc:
-        raise ValueError(f"QP infeasible for quadprog: {exc}") from None
 
 
 def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[QP], np.ndarray],

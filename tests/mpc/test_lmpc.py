@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pipeline.mpc.lmpc import LMPC, LMPCParams, integrate, prediction_matrices, walk_plan
-from pipeline.mpc.walks import quadprog_solve
+from pipeline.mpc.solvers.quadprog import quadprog_solve
 
 
 def test_prediction_matrices_match_integration():

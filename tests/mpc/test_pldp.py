@@ -8,7 +8,7 @@ import pytest
 from pipeline.mpc.lmpc import LMPC, LMPCParams, integrate, walk_plan
 from pipeline.mpc.pldp import STATUS_ITERATION_LIMIT, InfeasibleQPError, WalkSolver, solve_qp
 from pipeline.mpc.qp import QP, active_sides
-from pipeline.mpc.walks import quadprog_solve
+from pipeline.mpc.solvers.quadprog import quadprog_solve
 
 
 def _objective(Q, p, u):
