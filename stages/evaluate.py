@@ -82,7 +82,7 @@ def run(params_path: str | Path | None = None) -> dict:
                                                           "min_samples": cfg.min_samples[0], "ridge": cfg.ridge}
     sizes = sorted({int(round(n_train * (k + 1) / cfg.curve_points)) for k in range(cfg.curve_points)})
     k_max = tree_identity["refine"]["k_max"] or default_k_max(train["x"].shape[1])
-    curve = learning_curve(train["x"], train["f"], nodes["lower"][0], nodes["upper"][0], k_max, ux, uy, test_x,
+    curve = learning_curve(train["x"], train["f"], nodes.lower[0], nodes.upper[0], k_max, ux, uy, test_x,
                            test_f, sizes, evaluator.threshold, **fit_setting)
     plot_learning_curve(curve, FIGURE)
     metrics = {

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from pipeline import params as params_mod
 from pipeline.plots import plot_tree_slice
 from pipeline.progress import tree_progress
@@ -38,9 +36,8 @@ def run(params_path: str | Path | None = None, *, backend: str = "loky",
 def draw_slice(tree_path: Path, start) -> Path:
     """reports/tree_slice.png from a tree file."""
     _, nodes, samples = read_tree(tree_path)
-    leaves = np.flatnonzero(nodes["split_dim"] < 0)
-    width = 0.25 * (nodes["upper"][0] - nodes["lower"][0])[:2].min()
-    return plot_tree_slice(nodes["lower"], nodes["upper"], leaves, samples["x"], samples["f"], (2, 3),
+    width = 0.25 * (nodes.upper[0] - nodes.lower[0])[:2].min()
+    return plot_tree_slice(nodes.lower, nodes.upper, nodes.leaves, samples["x"], samples["f"], (2, 3),
                            {0: float(start[0]), 1: float(start[1])}, width, ("x_e [m]", "y_e [m]"),
                            f"real f: leaves cutting (x_s, y_s) = ({start[0]:+.2f}, {start[1]:+.2f}); samples with "
                            f"x_s, y_s within {width:.2f} m of it", FIGURE)

@@ -24,7 +24,7 @@ def run(params_path: str | Path | None = None) -> dict:
     f = analytic.thin_shell(2)
     tree = refine(f, np.zeros(2), np.ones(2), 3000, rho_boost=cfg.rho_boost, batch=cfg.batch, seed=cfg.seed)
     nodes = tree.node_arrays()
-    plot_tree_slice(nodes["lower"], nodes["upper"], tree.leaves(), tree.X, tree.y, (0, 1), {}, 0.0, ("u_0", "u_1"),
+    plot_tree_slice(nodes.lower, nodes.upper, tree.leaves(), tree.X, tree.y, (0, 1), {}, 0.0, ("u_0", "u_1"),
                     f"thin shell, 3000 samples, rho_boost {cfg.rho_boost}: {len(tree.frontier_leaves())} frontier and "
                     f"{len(tree.regular_leaves())} regular leaves", FIGURE)
     return {"outputs": [FIGURE]}

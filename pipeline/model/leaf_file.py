@@ -1,6 +1,7 @@
 """Leaf-model files (``blink.leaf_models`` version 1, ``data/leaf_models.h5``): schema, reader and writer.
 
-Written by the ``fit`` stage, read by the ``export`` stage. The file holds the tree's node arrays (group ``nodes``),
+Written by the ``fit`` stage, read by the ``export`` stage. The file holds the tree's nodes (group ``nodes``, as in
+the tree file: :func:`pipeline.sampling.tree_file.write_nodes`),
 the :class:`~pipeline.model.leaf_models.LeafModels` arrays, and as attributes the variant, the fit setting chosen on
 held-out samples (JSON), the tree file and its identity (JSON). Layout in ``docs/data_formats.md``.
 """
@@ -14,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.model.leaf_models import LeafModels
+from pipeline.sampling.tree import TreeNodes
+from pipeline.sampling.tree_file import read_nodes, write_nodes
 from pipeline.storage import atomic_h5, check_schema, open_h5
 
 LEAF_MODELS_SCHEMA = "blink.leaf_models"
@@ -26,15 +29,15 @@ class LeafModelsFile:
     """The content of a leaf-models file."""
 
     models: LeafModels
-    nodes: dict[str, np.ndarray]
-    """Node arrays of the tree the models were fitted in (as in ``data/tree.h5``)."""
+    nodes: TreeNodes
+    """The nodes of the tree the models were fitted in (as in ``data/tree.h5``)."""
     fit_setting: dict
     """variant, clip, min_samples, ridge of the fit."""
     tree_path: Path
     tree_identity: dict
 
 
-def write_leaf_models(path: str | Path, models: LeafModels, nodes: dict[str, np.ndarray], fit_setting: dict,
+def write_leaf_models(path: str | Path, models: LeafModels, nodes: TreeNodes, fit_setting: dict,
                       tree_path: str | Path, tree_identity: dict) -> Path:
     """Write a leaf-models file atomically (the reader is :func:`read_leaf_models`)."""
     path = Path(path)
@@ -45,9 +48,7 @@ def write_leaf_models(path: str | Path, models: LeafModels, nodes: dict[str, np.
         f.attrs["fit_setting"] = json.dumps(fit_setting)
         f.attrs["tree"] = str(tree_path)
         f.attrs["tree_identity"] = json.dumps(tree_identity, sort_keys=True)
-        g = f.create_group("nodes")
-        for k, v in nodes.items():
-            g[k] = v
+        write_nodes(f.create_group("nodes"), nodes)
         for k in MODEL_ARRAYS:
             f[k] = getattr(models, k)
     return path
@@ -63,7 +64,7 @@ def read_leaf_models(path: str | Path) -> LeafModelsFile:
         missing += [k for k in ("variant", "tree", "tree_identity") if k not in f.attrs]
         if missing:
             raise ValueError(f"{path}: missing dataset(s) or attribute(s) {', '.join(missing)}")
-        nodes = {k: np.asarray(f["nodes"][k]) for k in f["nodes"]}
+        nodes = read_nodes(f["nodes"], path)
         models = LeafModels(**{k: np.asarray(f[k]) for k in MODEL_ARRAYS}, variant=str(f.attrs["variant"]))
         fit_setting = json.loads(f.attrs["fit_setting"]) if "fit_setting" in f.attrs else {"variant": models.variant}
         return LeafModelsFile(models, nodes, fit_setting, Path(f.attrs["tree"]), json.loads(f.attrs["tree_identity"]))

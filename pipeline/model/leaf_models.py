@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.sampling.tree import TreeNodes
+
 VARIANTS = ("lsq", "svr")
 
 
@@ -87,7 +89,7 @@ def _fit_quadratic(phi: np.ndarray, target: np.ndarray, variant: str, ridge: flo
 
 
 def fit_leaf_models(
-    nodes: dict[str, np.ndarray],
+    nodes: TreeNodes,
     X: np.ndarray,
     y: np.ndarray,
     *,
@@ -100,7 +102,7 @@ def fit_leaf_models(
     """Fit a model in every leaf of the tree ``nodes`` from samples X (n, d), y (n,).
 
     Args:
-        nodes: node arrays (lower, upper, split_dim, split_value, children) of the tree.
+        nodes: the tree's nodes (boxes, splits and children are read).
         variant: ``lsq`` or ``svr`` for the quadratic leaves.
         min_samples: training samples per quadratic leaf at least (default 2 P); neighbours fill in.
         clip: targets are clip(f, -clip, clip).
@@ -111,12 +113,12 @@ def fit_leaf_models(
     d = X.shape[1]
     p = n_features(d)
     min_samples = min_samples or 2 * p
-    leaves = np.flatnonzero(nodes["children"][:, 0] < 0)
-    lower, upper = nodes["lower"][leaves], nodes["upper"][leaves]
+    leaves = nodes.leaves
+    lower, upper = nodes.lower[leaves], nodes.upper[leaves]
     center = 0.5 * (lower + upper)
     inv_half = 2.0 / (upper - lower)
-    root_scale = nodes["upper"][0] - nodes["lower"][0]
-    owner = locate(nodes["split_dim"], nodes["split_value"], nodes["children"], X)
+    root_scale = nodes.upper[0] - nodes.lower[0]
+    owner = locate(nodes.split_dim, nodes.split_value, nodes.children, X)
     target = np.clip(y, -clip, clip)
     row_of = {int(leaf): i for i, leaf in enumerate(leaves)}
     members: list[list[int]] = [[] for _ in leaves]
@@ -145,9 +147,9 @@ def fit_leaf_models(
     )
 
 
-def predict(models: LeafModels, nodes: dict[str, np.ndarray], points: np.ndarray) -> np.ndarray:
+def predict(models: LeafModels, nodes: TreeNodes, points: np.ndarray) -> np.ndarray:
     """f_hat at points (n, d) (numpy reference implementation; the exported evaluator is compiled)."""
-    leaf = locate(nodes["split_dim"], nodes["split_value"], nodes["children"], points)
+    leaf = locate(nodes.split_dim, nodes.split_value, nodes.children, points)
     row = np.searchsorted(models.leaves, leaf)
     u = (points - models.center[row]) * models.inv_half_width[row]
     return np.einsum("np,np->n", quadratic_features(u), models.coef[row])
@@ -174,7 +176,7 @@ def sign_metrics(truth_f: np.ndarray, predicted_f: np.ndarray, threshold: float 
             "precision": ratio(tp, tp + fp), "npv": ratio(tn, tn + fn), "recall": ratio(tp, tp + fn)}
 
 
-def compare_settings(nodes: dict[str, np.ndarray], X: np.ndarray, y: np.ndarray, settings: list[dict], *,
+def compare_settings(nodes: TreeNodes, X: np.ndarray, y: np.ndarray, settings: list[dict], *,
                      holdout: float = 0.2, seed: int = 0) -> list[dict]:
     """Held-out sign metrics of every setting (keyword arguments of :func:`fit_leaf_models`): fit on
     (1 - holdout) of the samples, test on the rest (the same split for all). Returns ``[{**setting, **metrics}]``."""
@@ -208,25 +210,25 @@ def best_setting(table: list[dict], beta: float = 0.5) -> dict:
     return table[max(range(len(table)), key=key)]
 
 
-def compare_variants(nodes: dict[str, np.ndarray], X: np.ndarray, y: np.ndarray, *, holdout: float = 0.2,
+def compare_variants(nodes: TreeNodes, X: np.ndarray, y: np.ndarray, *, holdout: float = 0.2,
                      seed: int = 0, **kwargs) -> dict[str, dict]:
     """Held-out sign metrics of every variant at one setting of the other arguments."""
     table = compare_settings(nodes, X, y, [dict(kwargs, variant=v) for v in VARIANTS], holdout=holdout, seed=seed)
     return {row["variant"]: {k: v for k, v in row.items() if k not in kwargs and k != "variant"} for row in table}
 
 
-def evaluator_arrays(models: LeafModels, nodes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+def evaluator_arrays(models: LeafModels, nodes: TreeNodes) -> dict[str, np.ndarray]:
     """The flattened tree and coefficient tables of :mod:`pipeline.model.evaluator`."""
-    leaf_row = np.full(nodes["split_dim"].size, -1, dtype=np.int32)
+    leaf_row = np.full(nodes.split_dim.size, -1, dtype=np.int32)
     leaf_row[models.leaves] = np.arange(models.leaves.size, dtype=np.int32)
     return {
-        "split_dim": np.maximum(nodes["split_dim"], 0),
-        "split_value": np.nan_to_num(nodes["split_value"], nan=0.0),
-        "children": nodes["children"],
+        "split_dim": np.maximum(nodes.split_dim, 0),
+        "split_value": np.nan_to_num(nodes.split_value, nan=0.0),
+        "children": nodes.children,
         "leaf_row": leaf_row,
         "center": models.center,
         "inv_half_width": models.inv_half_width,
         "coef": models.coef,
-        "lower": nodes["lower"][0],
-        "upper": nodes["upper"][0],
+        "lower": nodes.lower[0],
+        "upper": nodes.upper[0],
     }

@@ -81,7 +81,7 @@ def run_refinement(
         old, nodes, samples = read_tree(out)
         if old == identity:
             return RefineSummary(out, identity["initial"], int(samples["id"].size), 0, 0,
-                                 int(np.count_nonzero(nodes["split_dim"] < 0)), -1,
+                                 int(nodes.leaves.size), -1,
                                  int(np.count_nonzero(samples["f"] > 0)),
                                  int(np.count_nonzero(samples["status"] == STATUS_ERROR)),
                                  time.perf_counter() - start, "already complete")
@@ -132,8 +132,7 @@ def run_refinement(
         np.full(n0, -1), np.concatenate([np.full(r["f"].size, i) for i, r in enumerate(rounds)])
     ].astype(np.int32)
     np.testing.assert_array_equal(samples["x"], tree.X)  # the tree holds exactly these samples, in this order
-    nodes = tree.node_arrays()
-    write_tree(out, identity, sample_identity, lower, upper, tree.k_max, nodes, samples)
+    write_tree(out, identity, sample_identity, lower, upper, tree.k_max, tree.node_arrays(), samples)
     shutil.rmtree(journal, ignore_errors=True)
     return RefineSummary(
         path=out,

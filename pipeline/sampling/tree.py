@@ -29,7 +29,7 @@ inputs: the random stream is consumed in a fixed order.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -44,6 +44,55 @@ def default_k_max(dim: int) -> int:
     4000 samples, 23 % of the samples within 0.04 of the frontier with k_max = 4, 10 % with k_max = 30, 15 % for
     uniform sampling); leaf models borrow their neighbours' samples where a leaf has too few."""
     return 2 * dim
+
+
+@dataclass(frozen=True, eq=False)
+class TreeNodes:
+    """The nodes of a box tree, as a structure of arrays: m nodes in creation order (node 0 the root), d dimensions.
+
+    Attributes:
+        lower, upper: (m, d) float64, the node boxes (in the units of the tree's input box).
+        split_dim: (m,) int64, the dimension an inner node halves; -1 at leaves.
+        split_value: (m,) float64, where it halves it (points with x[split_dim] >= split_value go right); NaN at
+            leaves.
+        children: (m, 2) int64, the (left, right) child ids of an inner node; (-1, -1) at leaves.
+        parent: (m,) int64, the parent id; -1 at the root.
+        depth: (m,) int64, 0 at the root.
+
+    The content of a tree file's group ``nodes`` (:mod:`pipeline.sampling.tree_file`), in field order. ``ValueError``
+    for arrays whose shapes do not fit together or whose leaves disagree (split_dim -1 exactly where children are).
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    split_dim: np.ndarray
+    split_value: np.ndarray
+    children: np.ndarray
+    parent: np.ndarray
+    depth: np.ndarray
+
+    def __post_init__(self) -> None:
+        m = self.split_dim.shape[0] if self.split_dim.ndim == 1 else -1
+        d = self.lower.shape[1] if self.lower.ndim == 2 else -1
+        shapes = {"split_dim": ((m,), "(m,)"), "lower": ((m, d), "(m, d)"), "upper": ((m, d), "(m, d)"),
+                  "split_value": ((m,), "(m,)"), "children": ((m, 2), "(m, 2)"), "parent": ((m,), "(m,)"),
+                  "depth": ((m,), "(m,)")}
+        for name, (shape, text) in shapes.items():
+            if getattr(self, name).shape != shape or m < 1 or d < 1:
+                raise ValueError(f"tree nodes: {name!r} must be {text} for m >= 1 nodes in d >= 1 dimensions, got "
+                                 f"{getattr(self, name).shape} (split_dim {self.split_dim.shape}, lower "
+                                 f"{self.lower.shape})")
+        if not np.array_equal(self.split_dim < 0, self.children[:, 0] < 0):
+            raise ValueError("tree nodes: the leaves of 'split_dim' (-1) and of 'children' (-1) differ")
+
+    @property
+    def leaves(self) -> np.ndarray:
+        """Node ids of the leaves, increasing."""
+        return np.flatnonzero(self.children[:, 0] < 0)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The arrays by name, in field order (the order a file stores them in)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass
@@ -133,11 +182,10 @@ class BoxTree:
     def n_nodes(self) -> int:
         return self._n_nodes
 
-    def node_arrays(self) -> dict[str, np.ndarray]:
-        """Copies of the node arrays (lower, upper, split_dim, split_value, children, parent, depth, inherited)."""
+    def node_arrays(self) -> TreeNodes:
+        """The tree's nodes as they are now (copies of the arrays)."""
         nd, m = self._nodes, self._n_nodes
-        return {name: getattr(nd, name)[:m].copy() for name in
-                ("lower", "upper", "split_dim", "split_value", "children", "parent", "depth", "inherited")}
+        return TreeNodes(**{f.name: getattr(nd, f.name)[:m].copy() for f in fields(TreeNodes)})
 
     # ----------------------------------------------------------------------------------------- sets
     def leaves(self) -> np.ndarray:
@@ -164,6 +212,11 @@ class BoxTree:
         """Volumes of ``nodes`` relative to the root box."""
         nd = self._nodes
         return np.prod((nd.upper[nodes] - nd.lower[nodes]) / (self.upper - self.lower), axis=1)
+
+    def inherited(self, nodes: np.ndarray) -> np.ndarray:
+        """The confidence each of ``nodes`` inherited when its parent split (half the parent's; 0 for the root):
+        an empty leaf's confidence."""
+        return self._nodes.inherited[np.asarray(nodes, dtype=np.int64)].copy()
 
     def confidence(self, nodes: np.ndarray) -> np.ndarray:
         """Confidence of the leaves ``nodes`` (see the module docstring)."""

@@ -1,6 +1,7 @@
 """Tree files (``blink.tree`` version 1, ``data/tree.h5``): schema, reader and writer; no oracle code.
 
-A tree file holds the node arrays of the box tree (:data:`NODE_ARRAYS`, group ``nodes``) and every sample
+A tree file holds the nodes of the box tree (:class:`~pipeline.sampling.tree.TreeNodes`, group ``nodes``: the
+datasets :data:`NODE_ARRAYS`, read by :func:`read_nodes`, written by :func:`write_nodes`) and every sample
 (group ``samples``: ``id``, ``source`` (:data:`SOURCE_UNIFORM` or :data:`SOURCE_TREE`), ``round`` and the arrays
 of :mod:`pipeline.sampling.samples_file`). The journal rounds of a refinement run are row files
 (:func:`pipeline.sampling.samples_file.write_rows`) with schema :data:`ROUND_SCHEMA`. Layout in
@@ -16,6 +17,7 @@ import numpy as np
 
 from pipeline import __version__
 from pipeline.sampling.samples_file import ARRAYS, write_arrays
+from pipeline.sampling.tree import TreeNodes
 from pipeline.storage import atomic_h5, check_schema, open_h5
 
 TREE_SCHEMA = "blink.tree"
@@ -26,13 +28,34 @@ SAMPLE_ARRAYS = ("id", "source", "round", *ARRAYS)
 SOURCE_UNIFORM, SOURCE_TREE = 0, 1
 
 
-def read_tree(path: str | Path) -> tuple[dict, dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """(identity, node arrays, sample arrays) of a tree file; ``ValueError`` if it is not one."""
+def read_nodes(group, path: str | Path) -> TreeNodes:
+    """The :class:`TreeNodes` of an HDF5 group ``nodes`` (of a tree or leaf-models file at ``path``, named in the
+    errors); ``ValueError`` for a missing dataset or arrays that do not fit together."""
+    missing = [k for k in NODE_ARRAYS if k not in group]
+    if missing:
+        raise ValueError(f"{path}: missing dataset {missing[0]!r} in group 'nodes' (needs {', '.join(NODE_ARRAYS)})")
+    try:
+        return TreeNodes(**{k: np.asarray(group[k]) for k in NODE_ARRAYS})
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def write_nodes(group, nodes: TreeNodes) -> None:
+    """Write ``nodes`` into the HDF5 group ``group``: the datasets :data:`NODE_ARRAYS`, in that order."""
+    arrays = nodes.arrays()
+    for k in NODE_ARRAYS:
+        group[k] = arrays[k]
+
+
+def read_tree(path: str | Path) -> tuple[dict, TreeNodes, dict[str, np.ndarray]]:
+    """(identity, nodes, sample arrays) of a tree file; ``ValueError`` if it is not one."""
     path = Path(path)
     with open_h5(path) as f:
         check_schema(f, path, TREE_SCHEMA, TREE_SCHEMA_VERSION, "tree")
+        if "nodes" not in f:
+            raise ValueError(f"{path}: missing group 'nodes'")
+        nodes = read_nodes(f["nodes"], path)
         try:
-            nodes = {k: np.asarray(f["nodes"][k]) for k in NODE_ARRAYS}
             samples = {k: np.asarray(f["samples"][k]) for k in SAMPLE_ARRAYS}
         except KeyError as exc:
             raise ValueError(f"{path}: missing dataset {exc}") from None
@@ -40,9 +63,9 @@ def read_tree(path: str | Path) -> tuple[dict, dict[str, np.ndarray], dict[str, 
 
 
 def write_tree(path: str | Path, identity: dict, sample_identity: dict, lower: np.ndarray, upper: np.ndarray,
-               k_max: int, nodes: dict[str, np.ndarray], samples: dict[str, np.ndarray]) -> None:
+               k_max: int, nodes: TreeNodes, samples: dict[str, np.ndarray]) -> None:
     """Write a tree file atomically: ``identity`` of the refinement run, ``sample_identity`` of its initial
-    samples, the step box, the split threshold, the node arrays and the samples (with ``messages``)."""
+    samples, the step box, the split threshold, the nodes and the samples (with ``messages``)."""
     with atomic_h5(path) as f:
         f.attrs["schema"] = TREE_SCHEMA
         f.attrs["schema_version"] = TREE_SCHEMA_VERSION
@@ -51,7 +74,5 @@ def write_tree(path: str | Path, identity: dict, sample_identity: dict, lower: n
         f.attrs["sample_identity"] = json.dumps(sample_identity, sort_keys=True)
         f.attrs["lower"], f.attrs["upper"] = lower, upper
         f.attrs["k_max"] = k_max
-        g = f.create_group("nodes")
-        for k in NODE_ARRAYS:
-            g[k] = nodes[k]
+        write_nodes(f.create_group("nodes"), nodes)
         write_arrays(f.create_group("samples"), {k: samples[k] for k in (*SAMPLE_ARRAYS, "messages")})

@@ -38,8 +38,8 @@ def _same_tree(a, b):
     ia, na, sa = read_tree(a)
     ib, nb, sb = read_tree(b)
     assert ia == ib
-    for k in na:
-        np.testing.assert_array_equal(na[k], nb[k], err_msg=k)
+    for k, a in na.arrays().items():
+        np.testing.assert_array_equal(a, getattr(nb, k), err_msg=k)
     for k in ("id", "source", "round", *ARRAYS):
         np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
 
@@ -50,9 +50,9 @@ def test_refine_keeps_the_initial_samples_and_adds_the_budget(samples, tmp_path)
     assert summary.total == 44 and s["x"].shape == (44, 4)
     assert s["source"].tolist() == [0] * 24 + [1] * 20
     assert s["round"][24:].tolist() == [r for r in range(5) for _ in range(4)]
-    leaves = np.flatnonzero(nodes["split_dim"] < 0)
-    vol = np.prod(nodes["upper"][leaves] - nodes["lower"][leaves], axis=1).sum()
-    assert vol == pytest.approx(np.prod(nodes["upper"][0] - nodes["lower"][0]))
+    leaves = np.flatnonzero(nodes.split_dim < 0)
+    vol = np.prod(nodes.upper[leaves] - nodes.lower[leaves], axis=1).sum()
+    assert vol == pytest.approx(np.prod(nodes.upper[0] - nodes.lower[0]))
     assert not (tmp_path / "t.h5.journal").exists()
 
 

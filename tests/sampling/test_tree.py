@@ -1,10 +1,12 @@
 """The box tree: structure invariants, the paper's definitions, determinism, and learning analytic frontiers."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from pipeline.sampling import analytic
-from pipeline.sampling.tree import BoxTree, default_k_max, nearest_sample_sign, refine
+from pipeline.sampling.tree import BoxTree, TreeNodes, default_k_max, nearest_sample_sign, refine
 
 
 def _grown_tree(d=2, n=400, seed=0, k_max=6):
@@ -26,15 +28,15 @@ def test_leaves_partition_the_box_and_hold_their_samples():
     for leaf in leaves:
         idx = tree.leaf_samples(leaf)
         seen += idx.tolist()
-        lo, hi = nodes["lower"][leaf], nodes["upper"][leaf]
+        lo, hi = nodes.lower[leaf], nodes.upper[leaf]
         assert np.all((tree.X[idx] >= lo) & (tree.X[idx] <= hi))
         assert idx.size <= tree.k_max
     assert sorted(seen) == list(range(tree.X.shape[0]))
     # Halving, cycling through the dimensions: a node at depth k splits dimension k mod d at its middle.
-    inner = np.flatnonzero(nodes["split_dim"] >= 0)
-    assert np.all(nodes["split_dim"][inner] == nodes["depth"][inner] % 2)
-    mid = 0.5 * (nodes["lower"][inner, nodes["split_dim"][inner]] + nodes["upper"][inner, nodes["split_dim"][inner]])
-    np.testing.assert_allclose(nodes["split_value"][inner], mid)
+    inner = np.flatnonzero(nodes.split_dim >= 0)
+    assert np.all(nodes.split_dim[inner] == nodes.depth[inner] % 2)
+    mid = 0.5 * (nodes.lower[inner, nodes.split_dim[inner]] + nodes.upper[inner, nodes.split_dim[inner]])
+    np.testing.assert_allclose(nodes.split_value[inner], mid)
     located = tree.locate(tree.X)
     for leaf in leaves:
         assert set(np.flatnonzero(located == leaf).tolist()) == set(tree.leaf_samples(leaf).tolist())
@@ -47,14 +49,14 @@ def test_frontier_regular_and_confidence_follow_the_definitions():
     nodes = tree.node_arrays()
     for leaf in tree.leaves():
         y = tree.y[tree.leaf_samples(leaf)]
-        vol = np.prod(nodes["upper"][leaf] - nodes["lower"][leaf])  # root is the unit cube
+        vol = np.prod(nodes.upper[leaf] - nodes.lower[leaf])  # root is the unit cube
         both = y.size == 0 or (np.any(y > 0) and np.any(y <= 0))
         assert (leaf in frontier) == both
         conf = tree.confidence([leaf])[0]
         if y.size == 0:
-            parent = nodes["parent"][leaf]
-            assert conf == pytest.approx(nodes["inherited"][leaf])
-            assert nodes["inherited"][leaf] >= 0 and parent >= 0
+            parent = nodes.parent[leaf]
+            assert conf == pytest.approx(tree.inherited([leaf])[0])
+            assert tree.inherited([leaf])[0] >= 0 and parent >= 0
         elif both:
             assert conf == pytest.approx(y.size / vol)
         else:
@@ -65,7 +67,7 @@ def test_empty_child_inherits_half_its_parent_confidence():
     tree = BoxTree([0, 0], [1, 1], k_max=2)
     # Three samples on the left half, mixed signs: the root splits along x; the right child is empty.
     tree.insert([[0.1, 0.1], [0.2, 0.5], [0.3, 0.9]], [1.0, -1.0, 1.0])
-    left, right = tree.node_arrays()["children"][0]
+    left, right = tree.node_arrays().children[0]
     root_conf = 3 / 1.0  # frontier: samples / volume
     assert tree.confidence([right])[0] == pytest.approx(root_conf / 2)
     assert right in tree.frontier_leaves()
@@ -207,3 +209,29 @@ def test_farthest_point_keeps_away_from_the_neighbours_samples_with_a_margin():
     wide = tree.farthest_point(left, np.random.default_rng(0), 2000, [], margin=0.5)
     assert own[0] == pytest.approx(0.5, abs=1e-3)
     assert wide[0] == pytest.approx(0.305, abs=1e-3)
+
+
+def test_node_arrays_are_tree_nodes_with_the_documented_shapes():
+    tree = _grown_tree(d=3)
+    nodes = tree.node_arrays()
+    m = tree.n_nodes
+    assert isinstance(nodes, TreeNodes)
+    assert nodes.lower.shape == nodes.upper.shape == (m, 3) and nodes.children.shape == (m, 2)
+    assert nodes.split_dim.dtype == nodes.children.dtype == nodes.parent.dtype == nodes.depth.dtype == np.int64
+    np.testing.assert_array_equal(nodes.leaves, tree.leaves())
+    assert np.all(np.isnan(nodes.split_value[nodes.leaves])) and nodes.parent[0] == -1 and nodes.depth[0] == 0
+    assert list(nodes.arrays()) == ["lower", "upper", "split_dim", "split_value", "children", "parent", "depth"]
+    nodes.lower[0] = 7.0  # a copy: the tree is not changed
+    assert tree.node_arrays().lower[0, 0] == 0.0
+
+
+def test_tree_nodes_refuse_arrays_that_do_not_fit():
+    nodes = _grown_tree().node_arrays()
+    with pytest.raises(ValueError, match="'children' must be \\(m, 2\\)"):
+        replace(nodes, children=nodes.children[:, :1])
+    with pytest.raises(ValueError, match="'upper' must be \\(m, d\\)"):
+        replace(nodes, upper=nodes.upper[:-1])
+    split_dim = nodes.split_dim.copy()
+    split_dim[nodes.leaves[0]] = 0
+    with pytest.raises(ValueError, match="leaves of 'split_dim'"):
+        replace(nodes, split_dim=split_dim)
