@@ -213,11 +213,6 @@ class BoxTree:
         nd = self._nodes
         return np.prod((nd.upper[nodes] - nd.lower[nodes]) / (self.upper - self.lower), axis=1)
 
-    def inherited(self, nodes: np.ndarray) -> np.ndarray:
-        """The confidence each of ``nodes`` inherited when its parent split (half the parent's; 0 for the root):
-        an empty leaf's confidence."""
-        return self._nodes.inherited[np.asarray(nodes, dtype=np.int64)].copy()
-
     def confidence(self, nodes: np.ndarray) -> np.ndarray:
         """Confidence of the leaves ``nodes`` (see the module docstring)."""
         nodes = np.asarray(nodes, dtype=np.int64)
@@ -227,6 +222,11 @@ class BoxTree:
         regular = ~self._is_frontier(nodes)
         out = np.where(regular, density * np.where(regular, nd.min_abs[nodes], 0.0), density)
         return np.where(count == 0, nd.inherited[nodes], out)
+
+    def inherited(self, nodes: np.ndarray) -> np.ndarray:
+        """The confidence each of ``nodes`` inherited when its parent split (half the parent's; 0 for the root):
+        an empty leaf's confidence."""
+        return self._nodes.inherited[np.asarray(nodes, dtype=np.int64)].copy()
 
     def leaf_samples(self, leaf: int) -> np.ndarray:
         """Indices into X / y of the samples in ``leaf``."""
