@@ -13,10 +13,10 @@ import numpy as np
 
 from pipeline import params as params_mod
 from pipeline.oracle.parallel import evaluate_parallel
+from pipeline.oracle.slice_file import FSlice, write_f_slice
 from pipeline.params import TERM_NAMES
 from pipeline.plots import plot_f_slice
 from pipeline.progress import console
-from pipeline.storage import atomic_h5
 from stages import main
 
 DATA = Path("data/f_slice.h5")
@@ -38,13 +38,7 @@ def run(params_path: str | Path | None = None) -> dict:
         batch = evaluate_parallel(steps, gait, oracle, jobs=jobs)
     f = batch.f.reshape(ny, nx)
     limiting = batch.limiting.reshape(ny, nx)
-    with atomic_h5(DATA) as h5:
-        h5.attrs["schema"] = "blink.f_slice"
-        h5.attrs["schema_version"] = 1
-        h5.attrs["start"] = cfg.start
-        h5["x_e"], h5["y_e"], h5["f"], h5["limiting"] = x_e, y_e, f, limiting
-        h5["terms"] = batch.terms.reshape(ny, nx, -1)
-        h5.attrs["term_names"] = list(TERM_NAMES)
+    write_f_slice(DATA, FSlice(np.asarray(cfg.start), x_e, y_e, f, limiting, batch.terms.reshape(ny, nx, -1)))
     plot_f_slice(x_e, y_e, f, limiting, cfg.start, TERM_NAMES, oracle, FIGURE)
     return {"feasible_share": float(np.mean(f > 0)), "steps": int(f.size), "outputs": [DATA, FIGURE]}
 

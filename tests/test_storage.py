@@ -29,3 +29,20 @@ def test_open_h5_and_check_schema(tmp_path):
         with pytest.raises(ValueError, match="not a readable HDF5 file"):
             open_h5(bad)
     assert h5py.is_hdf5(path)
+
+
+def test_f_slice_round_trip_and_refusals(tmp_path):
+    import h5py
+
+    from pipeline.oracle.slice_file import FSlice, read_f_slice, write_f_slice
+
+    s = FSlice(np.array([0.0, 0.17]), np.linspace(-0.4, 0.4, 3), np.linspace(0.0, 0.5, 2), np.arange(6.0).reshape(2, 3),
+               np.zeros((2, 3), dtype=np.int8), np.ones((2, 3, 7)))
+    write_f_slice(tmp_path / "s.h5", s)
+    back = read_f_slice(tmp_path / "s.h5")
+    for name in ("start", "x_e", "y_e", "f", "limiting", "terms"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(s, name))
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f.attrs["schema"] = "something.else"
+    with pytest.raises(ValueError, match="f slice"):
+        read_f_slice(tmp_path / "other.h5")
