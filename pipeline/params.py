@@ -322,13 +322,7 @@ class ModelParams:
     """DVC remote to push published models to (None: no push)."""
 
     def __post_init__(self) -> None:
-        if (
-            not isinstance(self.name, str)
-            or not self.name
-            or any(c in self.name for c in "/\\ ")
-            or self.name.startswith(".")
-        ):
-            raise ValueError(f"name must be a plain file name, got {self.name!r}")
+        validation.plain_file_name("name", self.name)
         if self.variant not in ("auto", "lsq", "svr", "logit"):
             raise ValueError(f"variant must be auto, lsq, svr or logit, got {self.variant!r}")
         clips = tuple(self.clip) if isinstance(self.clip, (list, tuple)) else (self.clip,)
@@ -417,13 +411,7 @@ class WalkParams:
     """Push during the walk, or None."""
 
     def __post_init__(self) -> None:
-        if (
-            not isinstance(self.name, str)
-            or not self.name
-            or any(c in self.name for c in "/\\ ")
-            or self.name.startswith(".")
-        ):
-            raise ValueError(f"name must be a plain file name, got {self.name!r}")
+        validation.plain_file_name("name", self.name)
         if self.plan not in WALK_PLANS:
             raise ValueError(f"plan must be one of {', '.join(WALK_PLANS)}, got {self.plan!r}")
         if isinstance(self.push, Mapping):

@@ -69,6 +69,13 @@ def finite(name: str, value: Any) -> float:
     return v
 
 
+def plain_file_name(name: str, value: Any) -> str:
+    """``value`` if it is a non-empty file name without separators, spaces or a leading dot, else ``ValueError``."""
+    if not isinstance(value, str) or not value or any(c in value for c in "/\\ ") or value.startswith("."):
+        raise ValueError(f"{name} must be a plain file name, got {value!r}")
+    return value
+
+
 def positive_int(name: str, value: Any) -> int:
     """Return ``value`` as an int >= 1 (integral floats accepted) or raise ``ValueError``."""
     if isinstance(value, bool):
