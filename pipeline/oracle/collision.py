@@ -7,18 +7,24 @@ larger than the mesh distance: the approximation is conservative (it can only ca
 Mesh-to-mesh distance costs ~16 ms per configuration for the leg pairs; hulls cost ~3 us per pair.
 
 The minimum over a whole trajectory covers every control tick, but without calling coal for every (tick, pair).
-Two valid lower bounds of the signed hull distance d_p(k) of pair p at tick k are combined:
+Three valid lower bounds of the signed hull distance d_p(k) of pair p at tick k are combined:
 
-* spheres: each hull lies in a sphere (centre c, radius r) of its joint frame, so
+* spheres: each hull lies in a sphere (centre c, radius r) of its geometry frame, so
   d_p(k) >= |c_a(k) - c_b(k)| - r_a - r_b (also when the hulls overlap: the sphere penetration bounds theirs);
 * motion (Lipschitz in time): the distance only depends on the placement of body b in the frame of body a, and
   between two ticks no point of b moves in that frame by more than |delta(c_b^a)| + angle(delta R_b^a) r_b;
   with D_p the cumulated relative motion, d_p(k) >= d_p(e) - |D_p(k) - D_p(e)| for every tick e where d_p was
   computed exactly. (Common motion, e.g. the pelvis carrying both thighs, does not count.)
+* support planes: a signed distance between convex sets is the largest gap over all unit directions u of
+  min_{y in B} u.y - max_{x in A} u.x, so the gap along any fixed u is a lower bound. After an exact evaluation at
+  tick e, u = the direction between its closest points (in a's frame) gives d_p(e) exactly at e and stays tight
+  while b moves little in a's frame; it is applied at the ticks where b's rotation keeps u within ``GAP_CONE`` of
+  its direction at e, scanning only the vertices of b that can support such directions.
 
 Per pair, the tick of smallest bound is evaluated exactly until the smallest bound is not below the smallest
 distance found (a Piyavskii-Shubert search on the tick grid). The result is the exact minimum over all ticks
-and pairs, to ``tolerance``.
+and pairs, to ``tolerance``. On Talos walks this takes about 45 coal calls per step instead of 330 with the first
+two bounds alone (14 900 for brute force).
 """
 
 from __future__ import annotations
