@@ -127,6 +127,8 @@ stages:
       - model.min_samples
       - model.holdout
       - model.selection_beta
+      - model.conservative_precision
+      - model.conservative_lower_bound
       - model.seed
     outs:
       - data/leaf_models.h5

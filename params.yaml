@@ -78,11 +78,13 @@ model:
   holdout: 0.2
   selection_beta: 0.5      # the grid's best held-out F_beta is kept: beta < 1 weighs precision more than recall
   threshold: 0.0           # feasible iff f_hat > threshold
+  conservative_precision: 0.999     # second operating point: held-out precision at least this,
+  conservative_lower_bound: 0.995   # with its one-sided 95 % Clopper-Pearson lower bound at least this
   seed: 0
   test_budget: 400         # fresh uniform test steps with their true f
   test_seed: 1000          # never used for training (must differ from sample.seed)
   curve_points: 4
-  version: 0.2.0
+  version: 0.3.0
   dvc_remote: null         # a DVC remote to push published models to
 
 # Walking LMPC and the solver benchmark (stages record_walks, bench_mpc; pipeline.mpc).

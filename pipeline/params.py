@@ -308,6 +308,10 @@ class ModelParams:
     """The held-out comparison keeps the best F_beta of "feasible": beta < 1 weighs precision more than recall."""
     threshold: float = 0.0
     """feasible iff f_hat > threshold."""
+    conservative_precision: float = 0.999
+    """The conservative operating point: the lowest threshold whose held-out precision reaches this..."""
+    conservative_lower_bound: float = 0.995
+    """...with a one-sided 95 % Clopper-Pearson lower bound at least this (pipeline.model.metrics)."""
     seed: int = 0
     """Seed of the held-out split."""
     test_budget: int = 400
@@ -340,6 +344,10 @@ class ModelParams:
         if not 0.0 < h < 1.0:
             raise ValueError(f"holdout must be in (0, 1), got {h}")
         validation.finite("threshold", self.threshold)
+        for name in ("conservative_precision", "conservative_lower_bound"):
+            v = validation.finite(name, getattr(self, name))
+            if not 0.0 < v < 1.0:
+                raise ValueError(f"{name} must be in (0, 1), got {v}")
         validation.positive_int("test_budget", self.test_budget)
         validation.positive_int("curve_points", self.curve_points)
         for name in ("seed", "test_seed"):

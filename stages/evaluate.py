@@ -22,6 +22,7 @@ from pipeline import params as params_mod
 from pipeline.fileio import json_safe
 from pipeline.model.evaluation import classification_report, latency, learning_curve, svc_baseline
 from pipeline.model.evaluator import Evaluator
+from pipeline.model.metrics import confusion
 from pipeline.oracle.feasibility import evaluate as evaluate_f
 from pipeline.plots import plot_learning_curve
 from pipeline.progress import sample_progress
@@ -67,7 +68,10 @@ def run(params_path: str | Path | None = None) -> dict:
     _, uniform = read_samples(BASELINE)
     ux, uy = uniform["x"][:n_train], uniform["f"][:n_train]
 
-    model_report = classification_report(test_f, evaluator.predict(test_x), evaluator.threshold)
+    predicted = evaluator.predict(test_x)
+    model_report = classification_report(test_f, predicted, evaluator.threshold)
+    operating_points = {"default": confusion(test_f, predicted, evaluator.threshold).as_dict(),
+                        "conservative": confusion(test_f, predicted, evaluator.conservative_threshold).as_dict()}
     base_report = classification_report(test_f, svc_baseline(ux, uy)(test_x))
     evaluate_f(test_x[:1], gait, oracle)  # model loading and compiled caches, not timed
     t0 = time.perf_counter()
@@ -87,6 +91,7 @@ def run(params_path: str | Path | None = None) -> dict:
     plot_learning_curve(curve, FIGURE)
     metrics = {
         "model": model_report,
+        "operating_points": operating_points,
         "baseline_svc_uniform": base_report,
         "training_samples": n_train,
         "training_uniform_samples": int(np.count_nonzero(train["source"] == 0)),
@@ -102,6 +107,14 @@ def run(params_path: str | Path | None = None) -> dict:
     return metrics
 
 
+def _operating_point(c: dict) -> str:
+    """One line for a confusion dict of pipeline.model.metrics (after json_safe: inf and nan are None)."""
+    if c["threshold"] is None or not c["tp"] + c["fp"]:
+        return "none (no threshold reached the held-out precision target)"
+    return (f"f_hat > {c['threshold']:.4g}: precision {c['precision']['value']:.4f} (one-sided 95 % lower bound "
+            f"{c['precision_lower']:.4f}), recall {c['recall']['value']:.4f}")
+
+
 def describe(m: dict) -> str:
     a, b = m["model"], m["baseline_svc_uniform"]
     near_a, near_b = a["near_frontier"], b["near_frontier"]
@@ -114,6 +127,7 @@ def describe(m: dict) -> str:
         f"  SVC uniform  accuracy {b['accuracy']:.4f} precision {b['precision']:.4f} npv {b['npv']:.4f} recall "
         f"{b['recall']:.4f}"
         f" | near frontier precision {near_b['precision']:.4f}\n"
+        f"  conservative: {_operating_point(m['operating_points']['conservative'])}\n"
         f"  latency {m['latency']['single_query_us']:.2f} us per query, "
         f"{m['latency']['batch_steps_per_s'] / 1e6:.1f} M steps/s,"
         f" oracle {m['latency']['oracle_ms_per_step']:.1f} ms per step ({m['latency']['speedup_vs_oracle']:.0f}x)"

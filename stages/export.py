@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from pipeline import __version__
 from pipeline import params as params_mod
 from pipeline.fileio import sha256_file
@@ -31,6 +33,7 @@ def run(params_path: str | Path | None = None) -> dict:
     header = {
         "dim": int(models.center.shape[1]),
         "threshold": cfg.threshold,
+        "conservative_threshold": leaf.conservative_threshold if np.isfinite(leaf.conservative_threshold) else None,
         "name": cfg.name,
         "robot": "talos",
         "step_fields": ["x_s", "y_s", "x_e", "y_e"],

@@ -16,7 +16,14 @@ from pathlib import Path
 from pipeline import params as params_mod
 from pipeline.fileio import json_safe
 from pipeline.model.leaf_file import write_leaf_models
-from pipeline.model.leaf_models import VARIANTS, best_setting, compare_settings, fit_leaf_models
+from pipeline.model.leaf_models import (
+    VARIANTS,
+    best_setting,
+    compare_settings,
+    fit_leaf_models,
+    held_out_predictions,
+)
+from pipeline.model.metrics import confusion, conservative_threshold
 from pipeline.sampling.tree_file import read_tree
 from stages import main
 
@@ -37,9 +44,13 @@ def run(params_path: str | Path | None = None) -> dict:
     chosen = {k: best[k] for k in ("variant", "clip", "min_samples", "ridge")}
     variant = chosen["variant"]
     models = fit_leaf_models(nodes, X, y, seed=cfg.seed, **chosen)
-    write_leaf_models(MODELS, models, nodes, chosen, tree_path, identity)
+    truth, predicted = held_out_predictions(nodes, X, y, chosen, holdout=cfg.holdout, seed=cfg.seed)
+    conservative = conservative_threshold(truth, predicted, cfg.conservative_precision, cfg.conservative_lower_bound)
+    write_leaf_models(MODELS, models, nodes, chosen, tree_path, identity, conservative)
     report = {"variant": variant, "setting": chosen, "held_out": table, "leaves": int(models.leaves.size),
-              "constant_leaves": int(models.constant.sum()), "samples": int(y.size)}
+              "constant_leaves": int(models.constant.sum()), "samples": int(y.size),
+              "conservative_threshold": conservative,
+              "held_out_conservative": confusion(truth, predicted, conservative).as_dict()}
     REPORT.parent.mkdir(parents=True, exist_ok=True)
     REPORT.write_text(json.dumps(json_safe(report), indent=2) + "\n")
     return report
@@ -53,7 +64,8 @@ def describe(r: dict) -> str:
         kept += (f" (best F_beta of {len(r['held_out'])} settings on held-out samples: precision "
                  f"{best['precision']:.4f}, recall {best['recall']:.4f}, accuracy {best['accuracy']:.4f})")
     return (
-        f"leaf models: {r['leaves']} leaves ({r['constant_leaves']} constant) from {r['samples']} samples; kept {kept}"
+        f"leaf models: {r['leaves']} leaves ({r['constant_leaves']} constant) from {r['samples']} samples; "
+        f"kept {kept}; conservative threshold {r['conservative_threshold']:.4g} (chosen on held-out samples)"
     )
 
 

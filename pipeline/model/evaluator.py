@@ -136,6 +136,8 @@ class Evaluator:
         self.checksum = checksum
         self.dim = int(header["dim"])
         self.threshold = float(header.get("threshold", 0.0))
+        conservative = header.get("conservative_threshold")
+        self.conservative_threshold = float("inf") if conservative is None else float(conservative)
         self.lower, self.upper = arrays["lower"], arrays["upper"]
         self._args = tuple(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
                                                "center", "inv_half_width", "coef"))
@@ -198,10 +200,15 @@ class Evaluator:
             raise ValueError("queries must be finite numbers")
         return float(out[0]) if single else out
 
-    def feasible(self, x):
-        """f_hat > threshold (bool for one step, (n,) bool array for a batch); False outside the box."""
+    def feasible(self, x, conservative: bool = False):
+        """f_hat > threshold (bool for one step, (n,) bool array for a batch); False outside the box.
+
+        ``conservative=True`` uses the model's second operating point (``conservative_threshold``, chosen on held-out
+        samples for a precision of 99.9 % with a one-sided 95 % lower bound of 99.5 %): fewer steps accepted, fewer
+        wrongly. A model without one accepts nothing conservatively.
+        """
         f = self.predict(x)
-        return f > self.threshold
+        return f > (self.conservative_threshold if conservative else self.threshold)
 
     def __repr__(self) -> str:
         return (f"Evaluator(dim={self.dim}, leaves={self._a['coef'].shape[0]}, threshold={self.threshold}, "

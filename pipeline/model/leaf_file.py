@@ -35,10 +35,13 @@ class LeafModelsFile:
     """variant, clip, min_samples, ridge of the fit."""
     tree_path: Path
     tree_identity: dict
+    conservative_threshold: float = float("inf")
+    """Second operating point chosen on held-out samples (inf: none qualifies; see pipeline.model.metrics)."""
 
 
 def write_leaf_models(path: str | Path, models: LeafModels, nodes: TreeNodes, fit_setting: dict,
-                      tree_path: str | Path, tree_identity: dict) -> Path:
+                      tree_path: str | Path, tree_identity: dict,
+                      conservative_threshold: float = float("inf")) -> Path:
     """Write a leaf-models file atomically (the reader is :func:`read_leaf_models`)."""
     path = Path(path)
     with atomic_h5(path) as f:
@@ -48,6 +51,7 @@ def write_leaf_models(path: str | Path, models: LeafModels, nodes: TreeNodes, fi
         f.attrs["fit_setting"] = json.dumps(fit_setting)
         f.attrs["tree"] = str(tree_path)
         f.attrs["tree_identity"] = json.dumps(tree_identity, sort_keys=True)
+        f.attrs["conservative_threshold"] = float(conservative_threshold)
         write_nodes(f.create_group("nodes"), nodes)
         for k in MODEL_ARRAYS:
             f[k] = getattr(models, k)
@@ -67,4 +71,5 @@ def read_leaf_models(path: str | Path) -> LeafModelsFile:
         nodes = read_nodes(f["nodes"], path)
         models = LeafModels(**{k: np.asarray(f[k]) for k in MODEL_ARRAYS}, variant=str(f.attrs["variant"]))
         fit_setting = json.loads(f.attrs["fit_setting"]) if "fit_setting" in f.attrs else {"variant": models.variant}
-        return LeafModelsFile(models, nodes, fit_setting, Path(f.attrs["tree"]), json.loads(f.attrs["tree_identity"]))
+        return LeafModelsFile(models, nodes, fit_setting, Path(f.attrs["tree"]), json.loads(f.attrs["tree_identity"]),
+                              float(f.attrs.get("conservative_threshold", np.inf)))

@@ -193,12 +193,25 @@ def sign_metrics(truth_f: np.ndarray, predicted_f: np.ndarray, threshold: float 
             "precision": ratio(tp, tp + fp), "npv": ratio(tn, tn + fn), "recall": ratio(tp, tp + fn)}
 
 
+def holdout_mask(n: int, holdout: float, seed: int) -> np.ndarray:
+    """(n,) True for the samples held out (each with probability ``holdout``, drawn from ``seed``)."""
+    return np.random.default_rng(seed).random(n) < holdout
+
+
+def held_out_predictions(nodes: TreeNodes, X: np.ndarray, y: np.ndarray, setting: dict, *, holdout: float = 0.2,
+                         seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(true f, f_hat) of the held-out samples, the models fitted with ``setting`` on the others (the split of
+    :func:`compare_settings`)."""
+    test = holdout_mask(X.shape[0], holdout, seed)
+    models = fit_leaf_models(nodes, X[~test], y[~test], seed=seed, **setting)
+    return y[test], predict(models, nodes, X[test])
+
+
 def compare_settings(nodes: TreeNodes, X: np.ndarray, y: np.ndarray, settings: list[dict], *,
                      holdout: float = 0.2, seed: int = 0) -> list[dict]:
     """Held-out sign metrics of every setting (keyword arguments of :func:`fit_leaf_models`): fit on
     (1 - holdout) of the samples, test on the rest (the same split for all). Returns ``[{**setting, **metrics}]``."""
-    rng = np.random.default_rng(seed)
-    test = rng.random(X.shape[0]) < holdout
+    test = holdout_mask(X.shape[0], holdout, seed)
     out = []
     for setting in settings:
         models = fit_leaf_models(nodes, X[~test], y[~test], seed=seed, **setting)

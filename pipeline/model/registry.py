@@ -40,6 +40,10 @@ def _readme(card: dict) -> str:
     def pct(v):
         return "n/a" if v is None else f"{100 * v:.2f} %"
 
+    cons = card.get("metrics", {}).get("operating_points", {}).get("conservative")
+    conservative = "none" if cons is None or cons.get("threshold") is None else (
+        f"f_hat > {cons['threshold']:.4g}: precision {pct(cons['precision']['value'])} (one-sided 95 % lower bound "
+        f"{pct(cons['precision_lower'])}), recall {pct(cons['recall']['value'])}")
     latency = (f"{lat.get('single_query_us', float('nan')):.2f} us per query, "
                f"{lat.get('batch_steps_per_s', 0) / 1e6:.1f} M steps/s")
     return f"""# {card['name']} {card['version']}
@@ -51,6 +55,7 @@ x = (x_s, y_s, x_e, y_e) in m (left sole start and landing in the right sole fra
 * trained on {card['training']['samples']} walked steps (data sha256 {card['training']['data_sha256'][:16]}...)
 * test on {m.get('n', 'n/a')} fresh uniform steps: precision of "feasible" {pct(m.get('precision'))}, NPV
   {pct(m.get('npv'))}, recall {pct(m.get('recall'))}, accuracy {pct(m.get('accuracy'))}
+* conservative operating point (`feasible(x, conservative=True)`): {conservative}
 * latency: {latency}
 * code: blink {card['code']['blink_version']} (commit {card['code']['git_commit']}), {card['date']}
 

@@ -126,3 +126,18 @@ def test_loading_a_model_needs_numpy_and_numba_only(fitted):
                          env={**os.environ, "PYTHONPATH": str(repo)})
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["new:", "heavy:"]
+
+
+def test_conservative_operating_point(fitted, tmp_path):
+    """feasible(x, conservative=True) is f_hat > the header's conservative threshold; none: nothing accepted."""
+    _, models, nodes = fitted
+    X = LOWER + (UPPER - LOWER) * np.random.default_rng(4).random((5000, 4))
+    reference = predict(models, nodes, X)
+    path = tmp_path / "c.npz"
+    write_evaluator(path, evaluator_arrays(models, nodes),
+                    {"dim": 4, "threshold": 0.0, "conservative_threshold": 0.05, "variant": "lsq"})
+    ev = Evaluator.load(path)
+    np.testing.assert_array_equal(ev.feasible(X, conservative=True), reference > 0.05)
+    assert 0 < ev.feasible(X, conservative=True).sum() < ev.feasible(X).sum()
+    without = Evaluator.load(fitted[0])  # a model file without the field
+    assert without.conservative_threshold == np.inf and not without.feasible(X, conservative=True).any()
