@@ -130,9 +130,7 @@ class CollisionChecker:
                 calls += 1
                 if d < best:
                     best, best_tick, best_pair = d, tick, pair
-                gap = result.getNearestPoint2() - result.getNearestPoint1()
-                norm = float(np.linalg.norm(gap))
-                direction = gap / norm if norm > 1e-9 else np.asarray(result.normal, dtype=np.float64)
+                direction = _unit_direction(result)
                 tick = _tighten(lb, cum, tick, d, best - tolerance, direction, verts_a, verts_b, self.centers[pair, 1],
                                 float(self.radii[pair, 1]), rel_rot, rel_pos, GAP_CONE)
         return best, best_tick, best_pair, calls
@@ -193,6 +191,17 @@ def collision_checker(robot_name: str = "talos", pairs: tuple[tuple[str, str], .
 # Compiled kernels: small 3x3 algebra over (ticks x pairs); einsum on these shapes costs milliseconds.
 
 
+def _unit_direction(result: coal.DistanceResult) -> np.ndarray:
+    """(3,) unit direction from a's closest point to b's (coal's normal when they coincide), or zeros if neither
+    is defined: the gap bound is then not used."""
+    gap = result.getNearestPoint2() - result.getNearestPoint1()
+    norm = float(np.linalg.norm(gap))
+    if norm <= 1e-9:
+        gap = np.asarray(result.normal, dtype=np.float64)
+        norm = float(np.linalg.norm(gap))
+    return gap / norm if np.isfinite(norm) and norm > 1e-9 else np.zeros(3)
+
+
 GAP_CONE = 0.1
 """Directions within this distance (unit vectors, ~rad) of the one of an exact evaluation reuse its support."""
 
@@ -213,6 +222,7 @@ def _tighten(lb, cum, tick, distance, threshold, u, verts_a, verts_b, center_b, 
       within ``cone`` of w_tick. Then only the vertices y with w_tick . y <= min + 2 cone radius_b can be the
       minimiser (``radius_b``: sphere of b's vertices around ``center_b``), so only those are scanned.
     """
+    use_gap = u[0] * u[0] + u[1] * u[1] + u[2] * u[2] > 0.5  # a zero u (no direction known) bounds nothing
     support_a = -np.inf
     for v in range(verts_a.shape[0]):
         s = u[0] * verts_a[v, 0] + u[1] * verts_a[v, 1] + u[2] * verts_a[v, 2]
@@ -241,7 +251,7 @@ def _tighten(lb, cum, tick, distance, threshold, u, verts_a, verts_b, center_b, 
             lb[k] = bound
         if k == tick:
             lb[k] = np.inf
-        elif lb[k] < threshold:
+        elif use_gap and lb[k] < threshold:
             w0 = rel_rot[k, 0, 0] * u[0] + rel_rot[k, 1, 0] * u[1] + rel_rot[k, 2, 0] * u[2]
             w1 = rel_rot[k, 0, 1] * u[0] + rel_rot[k, 1, 1] * u[1] + rel_rot[k, 2, 1] * u[2]
             w2 = rel_rot[k, 0, 2] * u[0] + rel_rot[k, 1, 2] * u[1] + rel_rot[k, 2, 2] * u[2]

@@ -52,3 +52,18 @@ def test_feet_crossing_penetrate(checker, robot):
 def test_pairs():
     pairs = default_pairs()
     assert len(pairs) == 22 and len(set(pairs)) == 22
+
+
+def test_gap_bound_needs_a_direction(checker, robot):
+    """With no direction known (u = 0) only the motion bound applies: a zero "gap" would bound nothing."""
+    from pipeline.oracle import collision as C
+
+    kin = K.forward_kinematics(robot.model, walk_step([0.0, 0.17, 0.2, 0.17]).q)
+    rel_rot, rel_pos, cum = checker.pair_frames(kin, 0)
+    lb = np.full(cum.size, -1.0)
+    verts_a, verts_b = checker.vertices[0]
+    C._tighten(lb, cum, 10, 0.011, np.inf, np.zeros(3), verts_a, verts_b, checker.centers[0, 1],
+               float(checker.radii[0, 1]), rel_rot, rel_pos, C.GAP_CONE)
+    expected = np.maximum(-1.0, 0.011 - np.abs(cum - cum[10]))
+    expected[10] = np.inf
+    np.testing.assert_array_equal(lb, expected)
