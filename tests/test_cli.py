@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.gait.trajectory_file import load_trajectory
+from pipeline.params import model_params
 from tests.conftest import tiny_params
 
 REPO = Path(__file__).resolve().parents[1]
@@ -116,9 +117,10 @@ def test_run_main_job(tmp_path):
     (tmp_path / "params.yaml").write_text(tiny_params((REPO / "params.yaml").read_text()))
     res = blink("run", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
+    version = model_params(tmp_path / "params.yaml").version
     for rel in ("data/gait/default_step.h5", "reports/gait/summary.json", "reports/gait/default_step.png",
                 "reports/f_slice.png", "data/f_slice.h5", "data/samples.h5", "data/tree.h5", "models/talos_step.npz",
-                "reports/metrics.json", "models/registry/talos_step/0.2.0/model_card.json"):
+                "reports/metrics.json", f"models/registry/talos_step/{version}/model_card.json"):
         assert (tmp_path / rel).stat().st_size > 0, rel
     summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())
     assert summary["ik_converged"]

@@ -11,6 +11,7 @@ import pytest
 
 from pipeline.model.evaluator import Evaluator
 from pipeline.model.registry import load_release
+from pipeline.params import model_params
 from tests.conftest import tiny_params
 
 REPO = Path(__file__).resolve().parents[1]
@@ -40,7 +41,8 @@ def test_dvc_repro_runs_the_chain_on_a_tiny_preset(tmp_path):
         assert key in metrics["model"] and key in metrics["baseline_svc_uniform"]
     assert metrics["latency"]["single_query_us"] > 0
     ev = Evaluator.load(work / "models/talos_step.npz")
-    assert load_release(work / "models/registry", "talos_step", "0.2.0").checksum == ev.checksum
+    version = model_params(work / "params.yaml").version
+    assert load_release(work / "models/registry", "talos_step", version).checksum == ev.checksum
     mpc = json.loads((work / "reports/mpc/summary.json").read_text())
     assert set(mpc) == {"straight", "straight_push", "turning", "turning_push", "lateral", "start_stop"}
     assert mpc["straight"]["solvers"]["pldp_exact"]["max_objective_gap"] < 1e-8
