@@ -174,6 +174,10 @@ class Evaluator:
         if actual != stored:
             raise EvaluatorFileError(f"{path}: checksum mismatch (file {stored[:12]}..., content {actual[:12]}...): "
                                      "the file was modified or damaged")
+        for key in ("threshold", "conservative_threshold"):
+            value = header.get(key)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                raise EvaluatorFileError(f"{path}: header {key} is not a number ({value!r})")
         d = int(header["dim"])
         if arrays["coef"].shape[1] != 1 + d + d * (d + 1) // 2 or arrays["center"].shape[1] != d:
             raise EvaluatorFileError(f"{path}: inconsistent shapes for dimension {d}")

@@ -141,3 +141,12 @@ def test_conservative_operating_point(fitted, tmp_path):
     assert 0 < ev.feasible(X, conservative=True).sum() < ev.feasible(X).sum()
     without = Evaluator.load(fitted[0])  # a model file without the field
     assert without.conservative_threshold == np.inf and not without.feasible(X, conservative=True).any()
+
+
+def test_a_threshold_that_is_not_a_number_is_refused(fitted, tmp_path):
+    _, models, nodes = fitted
+    path = tmp_path / "bad.npz"
+    write_evaluator(path, evaluator_arrays(models, nodes),
+                    {"dim": 4, "threshold": 0.0, "conservative_threshold": "high", "variant": "lsq"})
+    with pytest.raises(EvaluatorFileError, match="conservative_threshold"):
+        Evaluator.load(path)
