@@ -294,20 +294,6 @@ def _placements(joint_rot, joint_pos, joints, geom_rot, geom_pos):  # pragma: no
 
 
 @numba.njit(cache=True)
-def _geometry_placement(joint_rot, joint_pos, k, joint, geom_rot, geom_pos, rot, pos):  # pragma: no cover
-    """World placement (rot (3, 3), pos (3,)) at tick k of a geometry on ``joint`` placed at (geom_rot, geom_pos)."""
-    for a in range(3):
-        v = joint_pos[k, joint, a]
-        for b in range(3):
-            v += joint_rot[k, joint, a, b] * geom_pos[b]
-            r = 0.0
-            for c in range(3):
-                r += joint_rot[k, joint, a, c] * geom_rot[c, b]
-            rot[a, b] = r
-        pos[a] = v
-
-
-@numba.njit(cache=True)
 def _sphere_bounds(joint_rot, joint_pos, joints, joint_centers, radii):  # pragma: no cover - compiled
     """(n, p) |c_a - c_b| - r_a - r_b, the bounding-sphere centres (given in their joint frames) in the world."""
     n, p = joint_rot.shape[0], joints.shape[0]
