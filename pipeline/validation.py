@@ -87,6 +87,16 @@ def positive_int(name: str, value: Any) -> int:
     return int(value)
 
 
+def non_negative_int(name: str, value: Any) -> int:
+    """Return ``value`` as an int >= 0 (integral floats accepted) or raise ``ValueError``."""
+    if isinstance(value, (int, np.integer, float)) and not isinstance(value, bool) and value == 0:
+        return 0
+    try:
+        return positive_int(name, value)
+    except ValueError:
+        raise ValueError(f"{name} must be a non-negative integer, got {value!r}") from None
+
+
 def as_bounds(lower: Any, upper: Any, dim: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Validate box bounds: two finite vectors of the same length (``dim`` if given) with lower < upper."""
     try:

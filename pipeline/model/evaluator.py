@@ -8,6 +8,10 @@ Pinocchio. The file holds:
 * ``center``, ``inv_half_width`` (L, d) and ``coef`` (L, P): f_hat(x) = coef[leaf] . phi((x - center) *
   inv_half_width), phi = (1, u_i, u_i u_j for i <= j);
 * ``lower``, ``upper`` (d,): the step box, m;
+* ``leaf_exact`` (L,) uint8 and the trees of a boosted classifier (``ens_feature``, ``ens_threshold``, ``ens_left``,
+  ``ens_right``, ``ens_value``, ``ens_roots``: :mod:`pipeline.model.ensemble`; header ``ensemble_baseline``,
+  ``hip_offset``, ``clip``): an exact leaf answers clip(classifier log-odds of the step's features, -clip, clip)
+  instead of its polynomial (:mod:`pipeline.model.gate`). Leaf-model files have no exact leaf and no trees;
 * ``header``: JSON (schema ``blink.evaluator``, ``schema_version``, dim, threshold, params, training data hash,
   code version, date, ...);
 * ``checksum``: SHA-256 over the header and every array (name, dtype, shape, bytes), in a fixed order.
@@ -30,10 +34,15 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
+from pipeline.model.ensemble import decision_one
+from pipeline.model.features import N_FEATURES, features_into
 
 SCHEMA = "blink.evaluator"
-SCHEMA_VERSION = 1
-ARRAYS = ("split_dim", "split_value", "children", "leaf_row", "center", "inv_half_width", "coef", "lower", "upper")
+SCHEMA_VERSION = 2
+ARRAYS = ("split_dim", "split_value", "children", "leaf_row", "center", "inv_half_width", "coef", "lower", "upper",
+          "leaf_exact", "ens_feature", "ens_threshold", "ens_left", "ens_right", "ens_value", "ens_roots")
+_DTYPES = {"split_dim": np.int32, "children": np.int32, "leaf_row": np.int32, "leaf_exact": np.uint8,
+           "ens_feature": np.int32, "ens_left": np.int32, "ens_right": np.int32, "ens_roots": np.int32}
 
 
 class EvaluatorFileError(ValueError):
@@ -54,19 +63,14 @@ def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dic
     """Write an evaluator file atomically; returns its checksum."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = dict(arrays)
+    if "leaf_exact" not in arrays:  # leaf models: no exact leaf, no classifier
+        arrays["leaf_exact"] = np.zeros(np.shape(arrays["coef"])[0])
+        arrays |= {k: np.zeros(0) for k in ARRAYS if k.startswith("ens_")}
+        header = {**header, "ensemble_baseline": 0.0, "hip_offset": 1.0, "clip": 1.0}
+    arrays = {k: np.ascontiguousarray(arrays[k], dtype=_DTYPES.get(k, np.float64)) for k in ARRAYS}
     header = {**header, "schema": SCHEMA, "schema_version": SCHEMA_VERSION}
     header_bytes = json.dumps(header, sort_keys=True).encode()
-    arrays = {
-        "split_dim": np.asarray(arrays["split_dim"], dtype=np.int32),
-        "split_value": np.asarray(arrays["split_value"], dtype=np.float64),
-        "children": np.asarray(arrays["children"], dtype=np.int32),
-        "leaf_row": np.asarray(arrays["leaf_row"], dtype=np.int32),
-        "center": np.asarray(arrays["center"], dtype=np.float64),
-        "inv_half_width": np.asarray(arrays["inv_half_width"], dtype=np.float64),
-        "coef": np.asarray(arrays["coef"], dtype=np.float64),
-        "lower": np.asarray(arrays["lower"], dtype=np.float64),
-        "upper": np.asarray(arrays["upper"], dtype=np.float64),
-    }
     checksum = _checksum(header_bytes, arrays)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -85,10 +89,12 @@ def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dic
 
 @numba.njit(cache=True)
 def _predict(
-    points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, out
+    points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, leaf_exact,
+    ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots, baseline, hip_offset, clip, out
 ):  # pragma: no cover
     n, d = points.shape
     u = np.empty(d)
+    features = np.empty(N_FEATURES)
     bad = 0
     for k in range(n):
         inside = True
@@ -110,6 +116,12 @@ def _predict(
             else:
                 node = children[node, 0]
         row = leaf_row[node]
+        if leaf_exact[row]:
+            features_into(points[k], hip_offset, features)
+            v = decision_one(features, ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots,
+                             baseline)
+            out[k] = min(clip, max(-clip, v))
+            continue
         for i in range(d):
             u[i] = (points[k, i] - center[row, i]) * inv_hw[row, i]
         c = coef[row]
@@ -139,8 +151,10 @@ class Evaluator:
         conservative = header.get("conservative_threshold")
         self.conservative_threshold = float("inf") if conservative is None else float(conservative)
         self.lower, self.upper = arrays["lower"], arrays["upper"]
-        self._args = tuple(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
-                                               "center", "inv_half_width", "coef"))
+        self._args = (*(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
+                                            "center", "inv_half_width", "coef", "leaf_exact", "ens_feature",
+                                            "ens_threshold", "ens_left", "ens_right", "ens_value", "ens_roots")),
+                      float(header["ensemble_baseline"]), float(header["hip_offset"]), float(header["clip"]))
         self._one_out = np.empty(1)
 
     @classmethod
@@ -181,7 +195,25 @@ class Evaluator:
         d = int(header["dim"])
         if arrays["coef"].shape[1] != 1 + d + d * (d + 1) // 2 or arrays["center"].shape[1] != d:
             raise EvaluatorFileError(f"{path}: inconsistent shapes for dimension {d}")
+        if arrays["leaf_exact"].shape != (arrays["coef"].shape[0],):
+            raise EvaluatorFileError(f"{path}: leaf_exact must have one entry per leaf")
+        for key in ("ensemble_baseline", "hip_offset", "clip"):
+            value = header.get(key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+                raise EvaluatorFileError(f"{path}: header {key} is not a finite number ({value!r})")
+        if arrays["leaf_exact"].any():
+            from pipeline.model.ensemble import Ensemble
+
+            try:
+                Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right", "ens_value",
+                                               "ens_roots")), float(header["ensemble_baseline"]), N_FEATURES).check()
+            except ValueError as exc:
+                raise EvaluatorFileError(f"{path}: {exc}") from None
         return cls(arrays, header, stored)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Copies of the file's arrays by name (the order of ``ARRAYS``)."""
+        return {k: self._a[k].copy() for k in ARRAYS}
 
     def predict(self, x):
         """f_hat (float for one step, (n,) array for a batch); -inf outside the box.

@@ -1,0 +1,116 @@
+"""A fitted gradient-boosted classifier as flat arrays, and its compiled decision function (no scikit-learn).
+
+scikit-learn's ``HistGradientBoostingClassifier`` (binary) predicts the log-odds
+``baseline + sum over trees of the value of the leaf reached``, a node sending x left when
+``x[feature] <= threshold``. :func:`from_sklearn` copies every tree's nodes (from the estimator's ``_predictors``
+and ``_baseline_prediction``, scikit-learn internals: ``tests/model/test_ensemble.py`` checks the copy against
+scikit-learn's own ``decision_function``, so a change in them fails there and not silently) into one table:
+
+* ``feature`` (N,) int32, ``threshold`` (N,) float64, ``left``, ``right`` (N,) int32 (-1 at leaves, indices into the
+  table), ``value`` (N,) float64 (the leaf value; 0 at inner nodes);
+* ``roots`` (T,) int32, the first node of every tree; ``baseline``, the constant log-odds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """Trees of a boosted binary classifier over ``n_features`` features (see the module docstring)."""
+
+    feature: np.ndarray
+    threshold: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    value: np.ndarray
+    roots: np.ndarray
+    baseline: float
+    n_features: int
+
+    def check(self) -> None:
+        """``ValueError`` unless the table is a forest of valid trees (indices in range, children after parents)."""
+        n = self.feature.shape[0]
+        for name in ("threshold", "left", "right", "value"):
+            if getattr(self, name).shape != (n,):
+                raise ValueError(f"ensemble: {name} must have shape ({n},)")
+        inner = self.left >= 0
+        if not np.array_equal(inner, self.right >= 0):
+            raise ValueError("ensemble: a node has one child")
+        idx = np.arange(n)
+        if np.any(self.left[inner] <= idx[inner]) or np.any(self.right[inner] <= idx[inner]) or \
+                np.any(self.left[inner] >= n) or np.any(self.right[inner] >= n):
+            raise ValueError("ensemble: child indices must point forward inside the table")
+        if np.any((self.feature[inner] < 0) | (self.feature[inner] >= self.n_features)):
+            raise ValueError("ensemble: feature index out of range")
+        if self.roots.size == 0 or np.any((self.roots < 0) | (self.roots >= n)):
+            raise ValueError("ensemble: root indices out of range")
+        if not (np.all(np.isfinite(self.threshold[inner])) and np.all(np.isfinite(self.value))
+                and np.isfinite(self.baseline)):
+            raise ValueError("ensemble: non-finite thresholds or values")
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"ens_feature": self.feature, "ens_threshold": self.threshold, "ens_left": self.left,
+                "ens_right": self.right, "ens_value": self.value, "ens_roots": self.roots}
+
+
+def from_sklearn(estimator) -> Ensemble:
+    """Copy a fitted binary ``HistGradientBoostingClassifier`` (numeric features, no missing values)."""
+    predictors = estimator._predictors
+    if any(len(per_iteration) != 1 for per_iteration in predictors):
+        raise ValueError("from_sklearn: only binary classifiers (one tree per iteration)")
+    feature, threshold, left, right, value, roots = [], [], [], [], [], []
+    offset = 0
+    for (tree,) in predictors:
+        nodes = tree.nodes
+        if np.any(nodes["is_categorical"]):
+            raise ValueError("from_sklearn: categorical splits are not supported")
+        leaf = nodes["is_leaf"].astype(bool)
+        roots.append(offset)
+        feature.append(np.where(leaf, 0, nodes["feature_idx"]).astype(np.int32))
+        threshold.append(np.where(leaf, 0.0, nodes["num_threshold"]))
+        left.append(np.where(leaf, -1, nodes["left"].astype(np.int64) + offset).astype(np.int32))
+        right.append(np.where(leaf, -1, nodes["right"].astype(np.int64) + offset).astype(np.int32))
+        value.append(np.where(leaf, nodes["value"], 0.0))
+        offset += nodes.shape[0]
+    ens = Ensemble(np.concatenate(feature), np.concatenate(threshold), np.concatenate(left), np.concatenate(right),
+                   np.concatenate(value), np.array(roots, dtype=np.int32),
+                   float(np.ravel(estimator._baseline_prediction)[0]), int(estimator.n_features_in_))
+    ens.check()
+    return ens
+
+
+@numba.njit(cache=True)
+def decision_one(features, feature, threshold, left, right, value, roots, baseline):  # pragma: no cover - compiled
+    """Log-odds of one feature vector (n_features,)."""
+    acc = baseline
+    for t in range(roots.shape[0]):
+        node = roots[t]
+        while left[node] >= 0:
+            if features[feature[node]] <= threshold[node]:
+                node = left[node]
+            else:
+                node = right[node]
+        acc += value[node]
+    return acc
+
+
+@numba.njit(cache=True)
+def _decision(features, feature, threshold, left, right, value, roots, baseline, out):  # pragma: no cover
+    for i in range(features.shape[0]):
+        out[i] = decision_one(features[i], feature, threshold, left, right, value, roots, baseline)
+
+
+def decision_function(ensemble: Ensemble, features: np.ndarray) -> np.ndarray:
+    """(n,) log-odds of feature vectors (n, n_features)."""
+    features = np.ascontiguousarray(features, dtype=np.float64)
+    if features.ndim != 2 or features.shape[1] != ensemble.n_features:
+        raise ValueError(f"features must be (n, {ensemble.n_features}), got {features.shape}")
+    out = np.empty(features.shape[0])
+    e = ensemble
+    _decision(features, e.feature, e.threshold, e.left, e.right, e.value, e.roots, e.baseline, out)
+    return out

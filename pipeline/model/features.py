@@ -1,0 +1,70 @@
+"""Step features for the classifier: the step x and the distances a leg sees.
+
+A step x = (x_s, y_s, x_e, y_e) (m) is the swing sole's start and landing in the support-sole frame. Whether it can
+be walked depends on distances more than on coordinates: how far the landing is from the swing hip (the knee
+straightens at the reach limit, where f falls off a cliff), how close the swing path passes to the support foot
+(collision), how long the step is. Axis-aligned classifiers (tree ensembles) see such round or oblique frontiers
+only as staircases; given the distances as features they cut along them. Measured on the real f
+(docs/results.md): the same gradient-boosted classifier on the same 25 000 samples accepts 2.4 times fewer
+infeasible steps at equal recall with these features than with x alone.
+
+During single support the pelvis stands over the support sole, so the swing hip is near (0, hip_offset) in the
+support-sole frame, hip_offset being the lateral distance from the pelvis to a hip joint centre (Talos: 0.085 m).
+The features use three such centres, at 0.5, 1 and 1.5 times hip_offset, rather than one guessed point.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+HIP_FACTORS = (0.5, 1.0, 1.5)
+NAMES = ("x_s", "y_s", "x_e", "y_e", "dx", "dy", "mid_x", "mid_y", "landing_radius", "start_radius", "length",
+         *(f"{end}_to_hip{factor:g}" for factor in HIP_FACTORS for end in ("landing", "start")),
+         "path_to_support", "min_y")
+N_FEATURES = len(NAMES)
+
+
+@numba.njit(cache=True)
+def features_into(step, hip_offset, out):  # pragma: no cover - compiled
+    """The features of one step (4,) into out (N_FEATURES,), in the order of ``NAMES`` (the evaluator's kernel)."""
+    xs, ys, xe, ye = step[0], step[1], step[2], step[3]
+    out[0], out[1], out[2], out[3] = xs, ys, xe, ye
+    dx, dy = xe - xs, ye - ys
+    out[4], out[5], out[6], out[7] = dx, dy, 0.5 * (xe + xs), 0.5 * (ye + ys)
+    out[8], out[9], out[10] = math.hypot(xe, ye), math.hypot(xs, ys), math.hypot(dx, dy)
+    k = 11
+    for factor in (0.5, 1.0, 1.5):
+        h = factor * hip_offset
+        out[k], out[k + 1] = math.hypot(xe, ye - h), math.hypot(xs, ys - h)
+        k += 2
+    # distance from the support-sole origin to the swing path (the segment start -> landing)
+    dd = dx * dx + dy * dy
+    t = 0.0
+    if dd > 0.0:
+        t = min(1.0, max(0.0, -(xs * dx + ys * dy) / dd))
+    out[k] = math.hypot(xs + t * dx, ys + t * dy)
+    out[k + 1] = min(ys, ye)
+
+
+@numba.njit(cache=True)
+def _features(x, hip_offset, out):  # pragma: no cover - compiled
+    for i in range(x.shape[0]):
+        features_into(x[i], hip_offset, out[i])
+
+
+def step_features(x, hip_offset: float) -> np.ndarray:
+    """Features (n, N_FEATURES) of steps x (n, 4) (m), in the order of ``NAMES``; every feature is in m.
+
+    ``hip_offset`` (m, > 0): lateral distance from the pelvis to a hip joint centre.
+    """
+    x = np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=np.float64)))
+    if x.ndim != 2 or x.shape[1] != 4:
+        raise ValueError(f"steps must be (n, 4) (x_s, y_s, x_e, y_e), got shape {x.shape}")
+    if not (np.isfinite(hip_offset) and hip_offset > 0):
+        raise ValueError(f"hip_offset must be a positive length in m, got {hip_offset!r}")
+    out = np.empty((x.shape[0], N_FEATURES))
+    _features(x, float(hip_offset), out)
+    return out

@@ -1,0 +1,52 @@
+"""The compiled boosted trees answer what scikit-learn answers (the independent reference), and bad tables fail."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pipeline.model.classifier import StepClassifier
+from pipeline.model.ensemble import decision_function
+from pipeline.model.features import step_features
+
+LOWER, UPPER = np.array([-0.45, -0.05, -0.45, -0.05]), np.array([0.45, 0.55, 0.45, 0.55])
+
+
+def _disc(x):  # feasible inside a disc of landings around the swing hip, minus a collision band near y = 0
+    return np.minimum(0.3 - np.hypot(x[:, 2], x[:, 3] - 0.1), x[:, 3] - 0.05)
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    x = np.random.default_rng(0).uniform(LOWER, UPPER, (3000, 4))
+    return StepClassifier(0.085, max_iter=40, max_leaf_nodes=15).fit(x, _disc(x))
+
+
+def test_compiled_trees_equal_scikit_learn(fitted):
+    x = np.random.default_rng(1).uniform(LOWER, UPPER, (5000, 4))
+    ours = decision_function(fitted.ensemble(), step_features(x, 0.085))
+    np.testing.assert_allclose(ours, fitted.decision_function(x), rtol=0, atol=1e-12)
+
+
+def test_the_classifier_learns_the_frontier(fitted):
+    x = np.random.default_rng(2).uniform(LOWER, UPPER, (5000, 4))
+    assert np.mean((fitted.decision_function(x) > 0) == (_disc(x) > 0)) > 0.97
+
+
+def test_a_table_with_a_backward_child_is_refused(fitted):
+    ens = fitted.ensemble()
+    left = ens.left.copy()
+    inner = np.flatnonzero(left >= 0)
+    left[inner[3]] = 0
+    with pytest.raises(ValueError, match="child indices"):
+        dataclasses.replace(ens, left=left).check()
+
+
+def test_fit_needs_both_classes_and_valid_parameters():
+    x = np.zeros((10, 4))
+    with pytest.raises(ValueError, match="feasible and infeasible"):
+        StepClassifier(0.085).fit(x, np.ones(10))
+    with pytest.raises(ValueError, match="learning_rate"):
+        StepClassifier(0.085, learning_rate=2.0)
+    with pytest.raises(RuntimeError, match="fit first"):
+        StepClassifier(0.085).decision_function(x)

@@ -1,0 +1,51 @@
+"""Step features: each value from its geometric definition, computed here independently."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.model.features import N_FEATURES, NAMES, step_features
+
+
+def test_features_of_a_hand_made_step():
+    # start (0.1, 0.2), landing (-0.2, 0.3), hip offset 0.1
+    row = dict(zip(NAMES, step_features([0.1, 0.2, -0.2, 0.3], 0.1)[0]))
+    assert row["dx"] == pytest.approx(-0.3) and row["dy"] == pytest.approx(0.1)
+    assert row["mid_x"] == pytest.approx(-0.05) and row["mid_y"] == pytest.approx(0.25)
+    assert row["landing_radius"] == pytest.approx(math.sqrt(0.04 + 0.09))
+    assert row["length"] == pytest.approx(math.sqrt(0.09 + 0.01))
+    assert row["landing_to_hip1"] == pytest.approx(math.sqrt(0.04 + 0.04))  # (-0.2, 0.3) to (0, 0.1)
+    assert row["start_to_hip1.5"] == pytest.approx(math.sqrt(0.01 + 0.05 ** 2))  # (0.1, 0.2) to (0, 0.15)
+    assert row["min_y"] == pytest.approx(0.2)
+    # the path from (0.1, 0.2) to (-0.2, 0.3): closest point to the origin from the line's normal direction
+    d = np.array([-0.3, 0.1])
+    t = np.clip(-np.dot([0.1, 0.2], d) / np.dot(d, d), 0, 1)
+    assert row["path_to_support"] == pytest.approx(np.linalg.norm(np.array([0.1, 0.2]) + t * d))
+
+
+def test_a_path_through_the_support_foot_is_at_distance_zero_and_a_point_step_at_its_radius():
+    f = step_features([[-0.2, 0.0, 0.2, 0.0], [0.3, 0.4, 0.3, 0.4]], 0.085)
+    assert f.shape == (2, N_FEATURES) and len(NAMES) == N_FEATURES
+    assert f[0, NAMES.index("path_to_support")] == pytest.approx(0.0, abs=1e-15)
+    assert f[1, NAMES.index("path_to_support")] == pytest.approx(0.5)  # zero-length step: the point's radius
+
+
+@pytest.mark.parametrize("bad", [np.zeros((3, 3)), np.zeros(5)])
+def test_wrong_shapes_are_refused(bad):
+    with pytest.raises(ValueError, match="steps must be"):
+        step_features(bad, 0.085)
+
+
+def test_hip_offset_must_be_a_positive_length():
+    with pytest.raises(ValueError, match="hip_offset"):
+        step_features(np.zeros((1, 4)), 0.0)
+
+
+def test_the_default_hip_offset_is_talos_pelvis_to_hip_distance():
+    from pipeline.params import ModelParams
+    from pipeline.robot.model import load_robot
+
+    robot = load_robot("talos")
+    assert ModelParams().hip_offset == pytest.approx(robot.left.hip[1], abs=1e-4)
+    assert ModelParams().hip_offset == pytest.approx(-robot.right.hip[1], abs=1e-4)
