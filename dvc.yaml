@@ -121,6 +121,13 @@ stages:
       - stages/fit.py
       - data/tree.h5
     params:
+      - model.kind
+      - model.hip_offset
+      - model.learning_rate
+      - model.max_leaf_nodes
+      - model.gate_probes
+      - model.gate_exact_volume
+      - model.gate_max_leaves
       - model.variant
       - model.clip
       - model.ridge
@@ -131,7 +138,7 @@ stages:
       - model.conservative_lower_bound
       - model.seed
     outs:
-      - data/leaf_models.h5
+      - data/fit
     metrics:
       - reports/fit.json:
           cache: false
@@ -151,9 +158,10 @@ stages:
       - stages/__init__.py
       - stages/fit.py
       - stages/export.py
-      - data/leaf_models.h5
+      - data/fit
     params:
       - model.name
+      - model.kind
       - model.threshold
     outs:
       - models/talos_step.npz

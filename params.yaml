@@ -71,7 +71,14 @@ refine:
 # Leaf models, compact evaluator, honest evaluation, publishing (stages fit, export, evaluate, publish).
 model:
   name: talos_step
-  variant: auto            # lsq | svr | logit | auto (the best on held-out samples)
+  kind: steps              # steps: boosted trees on step features behind a box-tree gate | leaves: the paper's leaf models
+  hip_offset: 0.085        # m, Talos's pelvis-to-hip-joint distance (features of kind steps)
+  learning_rate: [0.1, 0.2]    # kind steps: grid, 3-fold cross-validation on the samples (best F1)
+  max_leaf_nodes: [31, 63]     # kind steps: leaves per boosted tree, grid
+  gate_probes: 256         # kind steps: classifier queries per gate box
+  gate_exact_volume: 0.02  # kind steps: split the gate until its uncertain boxes cover at most this share of the box
+  gate_max_leaves: 100000  # kind steps: ... or until it has this many leaves
+  variant: auto            # kind leaves: lsq | svr | logit | auto (the best on held-out samples)
   clip: [1.0, 0.25, 0.1, 0.05]  # leaf targets clip(f, -clip, clip); a list: the best on held-out samples is kept
   ridge: 1.0e-3
   min_samples: [null, 60]  # per fitted leaf; null: 30 (twice the quadratic's coefficients); a list: a grid, as clip

@@ -3,18 +3,24 @@
 For every training file (a samples file of `blink sample` or a tree file of `blink refine`, optionally cut to its
 first N samples) and every model, fits on the training samples and reports precision, NPV and recall on the test
 set with 95 % Wilson intervals, the one-sided Clopper-Pearson lower bound of precision, F1 and the gross false
-accepts (true f < -0.1). Models, each tuned on its training samples only:
+accepts (true f < -0.1), and the precision at 96 % recall (the threshold set on the test set itself: a measure of
+how well the model ranks steps, for comparison only). Models, each tuned on its training samples only:
 
 * ``leaves``: the box tree (k_max 8) with leaf models, the setting chosen on held-out samples as ``blink fit`` does
   (variant lsq / svr / logit x clip x min_samples, best F_0.5);
 * ``hgb``: scikit-learn HistGradientBoostingClassifier, learning rate and leaf count by 3-fold CV (F1);
 * ``svc``: RBF SVC on standardised inputs, C and gamma by 3-fold CV (F1) on at most 6 000 of the samples, then
-  refitted on all.
+  refitted on all (skipped above ``--svc-max`` samples: its fit grows with the square of n);
+* ``steps``: the published model's recipe: :class:`pipeline.model.classifier.StepClassifier` (boosted trees on step
+  features; learning rate and leaf count by 3-fold CV, F1) behind its gate (:func:`pipeline.model.gate.gate`),
+  written as an evaluator file and queried through :class:`pipeline.model.evaluator.Evaluator`; the line also gives
+  the evaluator's leaves, the share of exact leaves, its disagreement with the classifier on the test steps and its
+  query speed (one core: a batch of 10^6 uniform steps, and the median of 20 000 single queries).
 
-    python benchmarks/bench_models.py TEST.h5 NAME=TRAIN.h5[:N] [NAME=TRAIN.h5[:N] ...] [--models leaves,hgb,svc]
-        [--json OUT.json]
+    python benchmarks/bench_models.py --test NAME=TEST.h5 [--test NAME=TEST.h5 ...] NAME=TRAIN.h5[:N] ...
+        [--models leaves,hgb,svc,steps] [--json OUT.json]
 
-The test file must come from a seed and distribution never used for training or selection (e.g. `blink sample
+The test files must come from a seed and distribution never used for training or selection (e.g. `blink sample
 --seed 777001 --budget 20000 --out test.h5`).
 """
 
@@ -22,10 +28,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+from pipeline.model.classifier import StepClassifier
+from pipeline.model.evaluator import Evaluator, write_evaluator
+from pipeline.model.gate import gate
 from pipeline.model.leaf_models import best_setting, compare_settings, fit_leaf_models, predict
 from pipeline.model.metrics import confusion
 from pipeline.sampling.samples_file import read_samples
@@ -49,7 +60,7 @@ def load(spec: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return samples["x"][:n], samples["f"][:n], lower, upper
 
 
-def leaves(X, y, lower, upper, test_x):
+def leaves(X, y, lower, upper):
     tree = BoxTree(lower, upper, k_max=8)
     tree.insert(X, y)
     nodes = tree.node_arrays()
@@ -57,20 +68,21 @@ def leaves(X, y, lower, upper, test_x):
             for v in ("lsq", "svr", "logit")]
     best = best_setting(compare_settings(nodes, X, y, grid), 0.5)
     setting = {k: best[k] for k in ("variant", "clip", "min_samples")}
-    return predict(fit_leaf_models(nodes, X, y, **setting), nodes, test_x), setting
+    models = fit_leaf_models(nodes, X, y, **setting)
+    return (lambda x: predict(models, nodes, x)), setting
 
 
-def hgb(X, y, lower, upper, test_x):
+def hgb(X, y, lower, upper):
     from sklearn.ensemble import HistGradientBoostingClassifier
     from sklearn.model_selection import GridSearchCV
 
     search = GridSearchCV(HistGradientBoostingClassifier(random_state=0, max_iter=300),
                           {"learning_rate": [0.05, 0.1, 0.2], "max_leaf_nodes": [31, 63]}, cv=3, scoring="f1")
     search.fit(X, y > 0)
-    return search.best_estimator_.decision_function(test_x), search.best_params_
+    return search.best_estimator_.decision_function, search.best_params_
 
 
-def svc(X, y, lower, upper, test_x):
+def svc(X, y, lower, upper):
     from sklearn.model_selection import GridSearchCV
     from sklearn.preprocessing import StandardScaler
     from sklearn.svm import SVC
@@ -81,34 +93,105 @@ def svc(X, y, lower, upper, test_x):
     search = GridSearchCV(SVC(), {"C": [1, 10, 100, 1000], "gamma": [0.5, 1, 2, 4]}, cv=3, scoring="f1")
     search.fit(Z[sub], y[sub] > 0)
     model = SVC(**search.best_params_).fit(Z, y > 0)
-    return model.decision_function(scaler.transform(test_x)), search.best_params_
+    return (lambda x: model.decision_function(scaler.transform(x))), search.best_params_
 
 
-MODELS = {"leaves": leaves, "hgb": hgb, "svc": svc}
+HIP_OFFSET = 0.085  # m, Talos (tests/model/test_features.py checks it against the robot model)
+
+
+def steps(X, y, lower, upper):
+    from sklearn.model_selection import StratifiedKFold
+
+    labels = y > 0
+    best = None
+    for lr in (0.1, 0.2):
+        for leaf_nodes in (31, 63):
+            hits = 0.0
+            for train, held in StratifiedKFold(3, shuffle=True, random_state=0).split(X, labels):
+                clf = StepClassifier(HIP_OFFSET, learning_rate=lr, max_leaf_nodes=leaf_nodes).fit(X[train], y[train])
+                c = confusion(y[held], clf.decision_function(X[held]))
+                hits += c.f1 / 3
+            if best is None or hits > best[0]:
+                best = (hits, lr, leaf_nodes)
+    _, lr, leaf_nodes = best
+    clf = StepClassifier(HIP_OFFSET, learning_rate=lr, max_leaf_nodes=leaf_nodes).fit(X, y)
+    t0 = time.perf_counter()
+    tree = gate(clf.decision_function, lower, upper, anchors=X)
+    ens = clf.ensemble()
+    path = Path(tempfile.mkdtemp()) / "steps.npz"
+    write_evaluator(path, tree.arrays() | ens.arrays() | {"lower": lower, "upper": upper},
+                    {"dim": 4, "threshold": 0.0, "ensemble_baseline": ens.baseline, "hip_offset": HIP_OFFSET,
+                     "clip": 3.0})
+    ev = Evaluator.load(path)
+    uniform = lower + (upper - lower) * np.random.default_rng(12345).random((1_000_000, 4))
+    ev.predict(uniform[:10])
+    t1 = time.perf_counter()
+    ev.predict(uniform)
+    batch = uniform.shape[0] / (time.perf_counter() - t1)
+    single = []
+    for i in range(20000):
+        t2 = time.perf_counter()
+        ev.predict(uniform[i])
+        single.append(time.perf_counter() - t2)
+    setting = {"learning_rate": lr, "max_leaf_nodes": leaf_nodes, "leaves": int(tree.coef.shape[0]),
+               "exact_volume": round(tree.exact_volume, 4), "gate_seconds": round(t1 - t0, 1),
+               "batch_per_s": round(batch), "single_us": round(1e6 * float(np.median(single)), 2),
+               "classifier": clf.decision_function}
+    return ev.predict, setting
+
+
+MODELS = {"leaves": leaves, "hgb": hgb, "svc": svc, "steps": steps}
+
+
+def precision_at_recall(f, score, recall: float = 0.96) -> float:
+    """Precision when the threshold is set so that the share ``recall`` of the feasible test steps is accepted."""
+    positive = np.asarray(f) > 0
+    order = np.argsort(-np.asarray(score), kind="stable")
+    hits = np.cumsum(positive[order])
+    k = int(np.searchsorted(hits, recall * positive.sum()))
+    return float(hits[k] / (k + 1))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("test")
+    ap.add_argument("--test", action="append", required=True, help="NAME=PATH, repeatable")
     ap.add_argument("train", nargs="+", help="NAME=PATH[:N]")
-    ap.add_argument("--models", default="leaves,hgb,svc")
+    ap.add_argument("--models", default="leaves,hgb,svc,steps")
+    ap.add_argument("--svc-max", type=int, default=20000, help="skip svc above this many samples")
+    ap.add_argument("--leaves-max", type=int, default=20000, help="skip leaves above this many samples")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
-    _, test = read_samples(args.test)
-    test_x, test_f = test["x"], test["f"]
-    print(f"test set {args.test}: {test_f.size} steps, {np.mean(test_f > 0):.1%} feasible")
+    tests = {}
+    for spec in args.test:
+        name, _, path = spec.partition("=")
+        _, t = read_samples(path)
+        tests[name] = (t["x"], t["f"])
+        print(f"test set {name} ({path}): {t['f'].size} steps, {np.mean(t['f'] > 0):.1%} feasible")
     rows = []
+    limits = {"svc": args.svc_max, "leaves": args.leaves_max}
     for spec in args.train:
         name, _, path = spec.partition("=")
         X, y, lower, upper = load(path)
         for model in args.models.split(","):
+            if y.size > limits.get(model, np.inf):
+                print(f"{name:10s} n={y.size:6d} {model:7s} skipped (more than {limits[model]} samples)")
+                continue
             t0 = time.perf_counter()
-            predicted, setting = MODELS[model](X, y, lower, upper, test_x)
-            c = confusion(test_f, predicted)
-            print(f"{name:10s} n={y.size:6d} {model:7s} {c.summary()}, F1 {c.f1:.4f} [{setting}] "
-                  f"({time.perf_counter() - t0:.0f} s)", flush=True)
-            rows.append({"train": name, "samples": int(y.size), "model": model, "setting": str(setting),
-                         **c.as_dict()})
+            scorer, setting = MODELS[model](X, y, lower, upper)
+            seconds = time.perf_counter() - t0
+            classifier = setting.pop("classifier", None) if isinstance(setting, dict) else None
+            for test_name, (test_x, test_f) in tests.items():
+                score = scorer(test_x)
+                c = confusion(test_f, score)
+                p96 = precision_at_recall(test_f, score)
+                extra = ""
+                if classifier is not None:
+                    differ = np.count_nonzero((score > 0) != (classifier(test_x) > 0))
+                    extra = f", disagrees with its classifier on {differ}"
+                print(f"{name:10s} n={y.size:6d} {model:7s} on {test_name:8s} {c.summary()}, F1 {c.f1:.4f}, "
+                      f"precision at 96 % recall {100 * p96:.2f} %{extra} [{setting}] ({seconds:.0f} s)", flush=True)
+                rows.append({"train": name, "samples": int(y.size), "model": model, "test": test_name,
+                             "setting": str(setting), "precision_at_recall_96": p96, **c.as_dict()})
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1, default=float)

@@ -18,7 +18,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-FILES = ("data/samples.h5", "data/tree.h5", "data/test_samples.h5", "data/leaf_models.h5", "data/f_slice.h5")
+FILES = ("data/samples.h5", "data/tree.h5", "data/test_samples.h5", "data/fit/leaf_models.h5", "data/f_slice.h5")
 TIMING_WORDS = ("second", "latency", "_us", "time")
 
 
@@ -44,6 +44,8 @@ def fingerprint(root: Path) -> dict[str, str]:
 
     out: dict[str, str] = {}
     for name in FILES:
+        if not (root / name).exists():  # data/fit holds the leaf models only with model.kind leaves
+            continue
         with h5py.File(root / name, "r") as f:
             f.visititems(lambda key, obj, name=name: out.__setitem__(f"{name}:{key}", digest(dataset_bytes(obj[()])))
                          if isinstance(obj, h5py.Dataset) else None)

@@ -293,6 +293,21 @@ class ModelParams:
 
     name: str = "talos_step"
     """Model name: models/<name>.npz, models/registry/<name>/<version>/."""
+    kind: str = "steps"
+    """steps: boosted trees on step features behind a box-tree gate (pipeline.model.step_model); leaves: the
+    paper's leaf models in the refinement tree (pipeline.model.leaf_models)."""
+    hip_offset: float = 0.085
+    """m, lateral pelvis-to-hip-joint distance (Talos; features of kind steps)."""
+    learning_rate: float | tuple[float, ...] = (0.1, 0.2)
+    """kind steps: boosting learning rate; a list is a grid (3-fold cross-validation on the samples, best F1)."""
+    max_leaf_nodes: int | tuple[int, ...] = (31, 63)
+    """kind steps: leaves per boosted tree; a list is a grid (as learning_rate)."""
+    gate_probes: int = 256
+    """kind steps: classifier queries per gate box."""
+    gate_exact_volume: float = 0.02
+    """kind steps: the gate stops splitting when its uncertain boxes cover at most this share of the step box."""
+    gate_max_leaves: int = 100_000
+    """kind steps: ... or at this many leaves."""
     variant: str = "auto"
     """Leaf fit: lsq, svr, logit, or auto (the best on held-out samples)."""
     clip: float | tuple[float, ...] = (1.0, 0.25, 0.1, 0.05)
@@ -327,6 +342,22 @@ class ModelParams:
 
     def __post_init__(self) -> None:
         validation.plain_file_name("name", self.name)
+        if self.kind not in ("steps", "leaves"):
+            raise ValueError(f"kind must be steps or leaves, got {self.kind!r}")
+        validation.positive("hip_offset", self.hip_offset)
+        rates = tuple(self.learning_rate) if isinstance(self.learning_rate, (list, tuple)) else (self.learning_rate,)
+        if not rates or any(not 0 < validation.positive("learning_rate", r) <= 1 for r in rates):
+            raise ValueError(f"learning_rate must be in (0, 1] or a non-empty list of such, got {self.learning_rate!r}")
+        object.__setattr__(self, "learning_rate", tuple(float(r) for r in rates))
+        nodes = tuple(self.max_leaf_nodes) if isinstance(self.max_leaf_nodes, (list, tuple)) else (self.max_leaf_nodes,)
+        if not nodes or any(validation.positive_int("max_leaf_nodes", n) < 2 for n in nodes):
+            raise ValueError(f"max_leaf_nodes must be >= 2 or a non-empty list of such, got {self.max_leaf_nodes!r}")
+        object.__setattr__(self, "max_leaf_nodes", tuple(int(n) for n in nodes))
+        validation.positive_int("gate_probes", self.gate_probes)
+        v = validation.finite("gate_exact_volume", self.gate_exact_volume)
+        if not 0.0 <= v <= 1.0:
+            raise ValueError(f"gate_exact_volume must be in [0, 1], got {v}")
+        validation.positive_int("gate_max_leaves", self.gate_max_leaves)
         if self.variant not in ("auto", "lsq", "svr", "logit"):
             raise ValueError(f"variant must be auto, lsq, svr or logit, got {self.variant!r}")
         clips = tuple(self.clip) if isinstance(self.clip, (list, tuple)) else (self.clip,)

@@ -20,7 +20,14 @@ import numpy as np
 
 from pipeline import params as params_mod
 from pipeline.fileio import json_safe
-from pipeline.model.evaluation import classification_report, latency, learning_curve, svc_baseline
+from pipeline.model.evaluation import (
+    classification_report,
+    classifier_fitter,
+    latency,
+    leaf_model_fitter,
+    learning_curve,
+    svc_baseline,
+)
 from pipeline.model.evaluator import Evaluator
 from pipeline.model.metrics import confusion
 from pipeline.oracle.feasibility import evaluate as evaluate_f
@@ -81,13 +88,18 @@ def run(params_path: str | Path | None = None) -> dict:
     lat["oracle_ms_per_step"] = oracle_ms
     lat["speedup_vs_oracle"] = oracle_ms * 1e3 / lat["single_query_us"]
 
-    # the learning curve refits with the exported model's own setting (chosen on held-out samples by `fit`)
-    fit_setting = evaluator.header.get("fit_setting") or {"variant": evaluator.header["variant"], "clip": cfg.clip[0],
-                                                          "min_samples": cfg.min_samples[0], "ridge": cfg.ridge}
+    # the learning curve refits with the exported model's own setting (chosen on held-out samples by `fit`); a step
+    # model's curve refits its classifier, without the gate (which copies it: docs/results.md)
     sizes = sorted({int(round(n_train * (k + 1) / cfg.curve_points)) for k in range(cfg.curve_points)})
-    k_max = tree_identity["refine"]["k_max"] or default_k_max(train["x"].shape[1])
-    curve = learning_curve(train["x"], train["f"], nodes.lower[0], nodes.upper[0], k_max, ux, uy, test_x,
-                           test_f, sizes, evaluator.threshold, **fit_setting)
+    if evaluator.header.get("kind", "leaves") == "steps":
+        fit = classifier_fitter(float(evaluator.header["hip_offset"]), **evaluator.header["fit_setting"])
+    else:
+        fit_setting = evaluator.header.get("fit_setting") or {
+            "variant": evaluator.header["variant"], "clip": cfg.clip[0], "min_samples": cfg.min_samples[0],
+            "ridge": cfg.ridge}
+        k_max = tree_identity["refine"]["k_max"] or default_k_max(train["x"].shape[1])
+        fit = leaf_model_fitter(nodes.lower[0], nodes.upper[0], k_max, **fit_setting)
+    curve = learning_curve(train["x"], train["f"], fit, ux, uy, test_x, test_f, sizes, evaluator.threshold)
     plot_learning_curve(curve, FIGURE)
     metrics = {
         "model": model_report,

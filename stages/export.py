@@ -1,4 +1,4 @@
-"""Stage ``export``: data/leaf_models.h5 -> models/<name>.npz, the compact evaluator (numpy + numba to load).
+"""Stage ``export``: data/fit/ -> models/<name>.npz, the compact evaluator (numpy + numba to load).
 
     python -m stages.export [params.yaml]
 """
@@ -12,11 +12,11 @@ import numpy as np
 from pipeline import __version__
 from pipeline import params as params_mod
 from pipeline.fileio import sha256_file
-from pipeline.model.evaluator import write_evaluator
+from pipeline.model.evaluator import Evaluator, write_evaluator
 from pipeline.model.leaf_file import read_leaf_models
 from pipeline.model.leaf_models import evaluator_arrays
 from stages import main
-from stages.fit import MODELS
+from stages.fit import MODELS, STEP_MODEL
 
 
 def model_path(params_path: str | Path | None = None) -> Path:
@@ -25,28 +25,41 @@ def model_path(params_path: str | Path | None = None) -> Path:
 
 def run(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
-    if not MODELS.exists():
-        raise ValueError(f"{MODELS} does not exist: run `blink fit` first")
-    leaf = read_leaf_models(MODELS)
-    models = leaf.models
     all_params = params_mod.load_yaml(params_path)
-    header = {
-        "dim": int(models.center.shape[1]),
-        "threshold": cfg.threshold,
-        "conservative_threshold": leaf.conservative_threshold if np.isfinite(leaf.conservative_threshold) else None,
+    published = {
         "name": cfg.name,
         "robot": "talos",
         "step_fields": ["x_s", "y_s", "x_e", "y_e"],
         "units": "m, in the right (support) sole frame; left sole swings",
+        "params": {k: all_params.get(k) for k in ("gait", "oracle", "sample", "refine", "model")},
+        "blink_version": __version__,
+    }  # no creation time: the same inputs give a byte-identical evaluator (the date is in the model card)
+    out = model_path(params_path)
+    if cfg.kind == "steps":
+        if not STEP_MODEL.exists():
+            raise ValueError(f"{STEP_MODEL} does not exist: run `blink fit` first (with model.kind steps)")
+        fitted = Evaluator.load(STEP_MODEL)
+        header = {**fitted.header, **published, "threshold": cfg.threshold}
+        header.pop("schema", None)
+        header.pop("schema_version", None)
+        checksum = write_evaluator(out, fitted.arrays(), header)
+        return {"path": out, "checksum": checksum, "leaves": header["leaves"]}
+    if not MODELS.exists():
+        raise ValueError(f"{MODELS} does not exist: run `blink fit` first (with model.kind leaves)")
+    leaf = read_leaf_models(MODELS)
+    models = leaf.models
+    header = {
+        "dim": int(models.center.shape[1]),
+        "threshold": cfg.threshold,
+        "conservative_threshold": leaf.conservative_threshold if np.isfinite(leaf.conservative_threshold) else None,
+        **published,
+        "kind": "leaves",
         "variant": models.variant,
         "fit_setting": leaf.fit_setting,
         "leaves": int(models.leaves.size),
         "training": {"tree_file": str(leaf.tree_path), "tree_sha256": sha256_file(leaf.tree_path),
                      "tree_identity": leaf.tree_identity},
-        "params": {k: all_params.get(k) for k in ("gait", "oracle", "sample", "refine", "model")},
-        "blink_version": __version__,
-    }  # no creation time: the same inputs give a byte-identical evaluator (the date is in the model card)
-    out = model_path(params_path)
+    }
     checksum = write_evaluator(out, evaluator_arrays(models, leaf.nodes), header)
     return {"path": out, "checksum": checksum, "leaves": header["leaves"]}
 

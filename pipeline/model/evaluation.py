@@ -63,22 +63,40 @@ def latency(evaluator: Evaluator, queries: np.ndarray, repeats: int = 20000, bat
     return {"single_query_us": 1e6 * statistics.median(times), "batch_steps_per_s": batch / elapsed}
 
 
-def learning_curve(X: np.ndarray, y: np.ndarray, lower: np.ndarray, upper: np.ndarray, k_max: int,
-                   X_uniform: np.ndarray, y_uniform: np.ndarray, test_x: np.ndarray, test_f: np.ndarray,
-                   sizes: list[int], threshold: float = 0.0, **fit_kwargs) -> list[dict]:
-    """Precision and recall of the tree model on the first n samples (in the order the tree drew them) and of the
-    SVC baseline on the first n uniform samples, for every n in ``sizes``.
+def leaf_model_fitter(lower: np.ndarray, upper: np.ndarray, k_max: int, **fit_kwargs):
+    """``fit(X, y) -> predict`` of the tree's leaf models: the tree of a prefix is the tree of those samples (a node
+    splits iff it holds more than k_max samples, so the structure depends only on the set, not on the order)."""
+    def fit(X: np.ndarray, y: np.ndarray):
+        tree = BoxTree(lower, upper, k_max=k_max)
+        tree.insert(X, y)
+        nodes = tree.node_arrays()
+        models = fit_leaf_models(nodes, X, y, **fit_kwargs)
+        return lambda x: predict(models, nodes, x)
+    return fit
 
-    The tree of a prefix is the tree of those samples: a node splits iff it holds more than k_max samples, so the
-    structure depends only on the set of samples, not on the order they came in.
-    """
+
+def classifier_fitter(hip_offset: float, **setting):
+    """``fit(X, y) -> predict`` of :class:`pipeline.model.classifier.StepClassifier` with ``setting``, clipped as the
+    evaluator clips; a prefix with one kind of step only predicts that kind everywhere."""
+    from pipeline.model.classifier import StepClassifier
+    from pipeline.model.step_model import CLIP
+
+    def fit(X: np.ndarray, y: np.ndarray):
+        if np.all(y > 0) or np.all(y <= 0):
+            value = CLIP if np.all(y > 0) else -CLIP
+            return lambda x: np.full(len(x), value)
+        clf = StepClassifier(hip_offset, **setting).fit(X, y)
+        return lambda x: np.clip(clf.decision_function(x), -CLIP, CLIP)
+    return fit
+
+
+def learning_curve(X: np.ndarray, y: np.ndarray, fit, X_uniform: np.ndarray, y_uniform: np.ndarray,
+                   test_x: np.ndarray, test_f: np.ndarray, sizes: list[int], threshold: float = 0.0) -> list[dict]:
+    """Precision and recall of the model refitted on the first n samples (in the order the sampler drew them) by
+    ``fit(X, y) -> predict`` and of the SVC baseline on the first n uniform samples, for every n in ``sizes``."""
     rows = []
     for n in sizes:
-        tree = BoxTree(lower, upper, k_max=k_max)
-        tree.insert(X[:n], y[:n])
-        nodes = tree.node_arrays()
-        models = fit_leaf_models(nodes, X[:n], y[:n], **fit_kwargs)
-        ours = sign_metrics(test_f, predict(models, nodes, test_x), threshold)
+        ours = sign_metrics(test_f, fit(X[:n], y[:n])(test_x), threshold)
         base = sign_metrics(test_f, svc_baseline(X_uniform[:n], y_uniform[:n])(test_x))
         rows.append({"samples": int(n), "tree": ours, "svc_uniform": base})
     return rows

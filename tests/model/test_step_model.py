@@ -1,0 +1,38 @@
+"""The step-model recipe on an analytic frontier: selection table, conservative point, small-data fallbacks."""
+
+import numpy as np
+import pytest
+
+from pipeline.model.step_model import fit_step_model
+
+LOWER, UPPER = np.array([-0.45, -0.05, -0.45, -0.05]), np.array([0.45, 0.55, 0.45, 0.55])
+
+
+def _f(x):  # landings within 0.3 m of the swing hip, away from the support foot
+    return np.minimum(0.3 - np.hypot(x[:, 2], x[:, 3] - 0.085), x[:, 3] - 0.08)
+
+
+def test_recipe_on_an_analytic_frontier():
+    x = np.random.default_rng(0).uniform(LOWER, UPPER, (4000, 4))
+    model = fit_step_model(x, _f(x), LOWER, UPPER, hip_offset=0.085, learning_rates=(0.1, 0.2),
+                           max_leaf_nodes=(15, 31), probes=64, max_leaves=3000)
+    assert len(model.cross_validation) == 4
+    assert model.setting in [{k: r[k] for k in ("learning_rate", "max_leaf_nodes")} for r in model.cross_validation]
+    best = max(r["f1"] for r in model.cross_validation)
+    assert next(r for r in model.cross_validation
+                if r["learning_rate"] == model.setting["learning_rate"]
+                and r["max_leaf_nodes"] == model.setting["max_leaf_nodes"])["f1"] == best
+    if np.isfinite(model.conservative_threshold):  # it qualified on the out-of-fold values: check the claim there
+        held = model.held_out_conservative
+        assert held["precision"]["value"] >= 0.999
+    assert 0 < model.tree.exact_volume < 0.5
+
+
+def test_one_feasible_sample_fits_without_cross_validation_and_none_is_an_error():
+    x = np.random.default_rng(1).uniform(LOWER, UPPER, (60, 4))
+    f = -np.ones(60)
+    f[7] = 0.1
+    model = fit_step_model(x, f, LOWER, UPPER, hip_offset=0.085, probes=32, max_leaves=200)
+    assert model.cross_validation == [] and model.conservative_threshold == np.inf
+    with pytest.raises(ValueError, match="only feasible or only infeasible"):
+        fit_step_model(x, -np.ones(60), LOWER, UPPER, hip_offset=0.085)
