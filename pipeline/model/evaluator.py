@@ -49,10 +49,14 @@ class EvaluatorFileError(ValueError):
     """The file is not a valid evaluator (corrupted, truncated, foreign, wrong version or checksum)."""
 
 
-def _checksum(header: bytes, arrays: dict[str, np.ndarray]) -> str:
+ARRAYS_V1 = ARRAYS[:9]
+"""Version 1 files (blink 0.1-0.3 leaf models) hold only these; they load with no exact leaf and no trees."""
+
+
+def _checksum(header: bytes, arrays: dict[str, np.ndarray], names: tuple[str, ...] = ARRAYS) -> str:
     h = hashlib.sha256()
     h.update(header)
-    for name in ARRAYS:
+    for name in names:
         a = np.ascontiguousarray(arrays[name])
         h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
         h.update(a.tobytes())
@@ -89,12 +93,13 @@ def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dic
 
 @numba.njit(cache=True)
 def _predict(
-    points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, leaf_exact,
-    ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots, baseline, hip_offset, clip, out
+    points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, leaf_exact, out
 ):  # pragma: no cover
+    """f_hat of the polynomial leaves into out; NaN where the leaf is exact (``_exact`` fills those); returns the
+    number of non-finite queries. Two kernels rather than one: a call's cost grows with its array arguments, and a
+    single query in a certain box should not pay for the classifier's seven arrays."""
     n, d = points.shape
     u = np.empty(d)
-    features = np.empty(N_FEATURES)
     bad = 0
     for k in range(n):
         inside = True
@@ -117,10 +122,7 @@ def _predict(
                 node = children[node, 0]
         row = leaf_row[node]
         if leaf_exact[row]:
-            features_into(points[k], hip_offset, features)
-            v = decision_one(features, ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots,
-                             baseline)
-            out[k] = min(clip, max(-clip, v))
+            out[k] = np.nan
             continue
         for i in range(d):
             u[i] = (points[k, i] - center[row, i]) * inv_hw[row, i]
@@ -138,6 +140,19 @@ def _predict(
     return bad
 
 
+@numba.njit(cache=True)
+def _exact(points, out, ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots, baseline, hip_offset,
+           clip):  # pragma: no cover
+    """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf)."""
+    features = np.empty(N_FEATURES)
+    for k in range(points.shape[0]):
+        if out[k] != out[k]:
+            features_into(points[k], hip_offset, features)
+            v = decision_one(features, ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots,
+                             baseline)
+            out[k] = min(clip, max(-clip, v))
+
+
 class Evaluator:
     """A loaded evaluator. ``Evaluator.load(path)``, then ``predict(x)`` / ``feasible(x)`` for one step (4,) or a
     batch (n, 4) of steps (x_s, y_s, x_e, y_e) in m."""
@@ -151,10 +166,12 @@ class Evaluator:
         conservative = header.get("conservative_threshold")
         self.conservative_threshold = float("inf") if conservative is None else float(conservative)
         self.lower, self.upper = arrays["lower"], arrays["upper"]
-        self._args = (*(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
-                                            "center", "inv_half_width", "coef", "leaf_exact", "ens_feature",
-                                            "ens_threshold", "ens_left", "ens_right", "ens_value", "ens_roots")),
-                      float(header["ensemble_baseline"]), float(header["hip_offset"]), float(header["clip"]))
+        self._args = tuple(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
+                                               "center", "inv_half_width", "coef", "leaf_exact"))
+        self._exact_args = (*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
+                                                  "ens_value", "ens_roots")),
+                            float(header["ensemble_baseline"]), float(header["hip_offset"]), float(header["clip"]))
+        self._has_exact = bool(arrays["leaf_exact"].any())
         self._one_out = np.empty(1)
 
     @classmethod
@@ -165,12 +182,13 @@ class Evaluator:
             raise EvaluatorFileError(f"{path}: no such evaluator file")
         try:
             with np.load(path, allow_pickle=False) as npz:
-                missing = [k for k in ("header", "checksum", *ARRAYS) if k not in npz.files]
+                names = ARRAYS if "leaf_exact" in npz.files else ARRAYS_V1
+                missing = [k for k in ("header", "checksum", *names) if k not in npz.files]
                 if missing:
                     raise EvaluatorFileError(f"{path}: not a blink evaluator (missing {', '.join(missing)})")
                 header_bytes = npz["header"].tobytes()
                 stored = str(npz["checksum"])
-                arrays = {k: npz[k] for k in ARRAYS}
+                arrays = {k: npz[k] for k in names}
         except EvaluatorFileError:
             raise
         except (zipfile.BadZipFile, OSError, ValueError, EOFError, KeyError) as exc:
@@ -181,10 +199,11 @@ class Evaluator:
             raise EvaluatorFileError(f"{path}: unreadable header (corrupted file)") from None
         if header.get("schema") != SCHEMA:
             raise EvaluatorFileError(f"{path}: not a blink evaluator (schema {header.get('schema')!r})")
-        if header.get("schema_version") != SCHEMA_VERSION:
+        version = header.get("schema_version")
+        if version not in (1, SCHEMA_VERSION) or (version == 1) != (names == ARRAYS_V1):
             raise EvaluatorFileError(
-                f"{path}: evaluator schema version {header.get('schema_version')}, this blink reads {SCHEMA_VERSION}")
-        actual = _checksum(header_bytes, arrays)
+                f"{path}: evaluator schema version {version}, this blink reads 1 and {SCHEMA_VERSION}")
+        actual = _checksum(header_bytes, arrays, names)
         if actual != stored:
             raise EvaluatorFileError(f"{path}: checksum mismatch (file {stored[:12]}..., content {actual[:12]}...): "
                                      "the file was modified or damaged")
@@ -195,6 +214,10 @@ class Evaluator:
         d = int(header["dim"])
         if arrays["coef"].shape[1] != 1 + d + d * (d + 1) // 2 or arrays["center"].shape[1] != d:
             raise EvaluatorFileError(f"{path}: inconsistent shapes for dimension {d}")
+        if version == 1:
+            arrays["leaf_exact"] = np.zeros(arrays["coef"].shape[0], dtype=np.uint8)
+            arrays |= {k: np.zeros(0, dtype=_DTYPES.get(k, np.float64)) for k in ARRAYS if k.startswith("ens_")}
+            header = {**header, "ensemble_baseline": 0.0, "hip_offset": 1.0, "clip": 1.0}
         if arrays["leaf_exact"].shape != (arrays["coef"].shape[0],):
             raise EvaluatorFileError(f"{path}: leaf_exact must have one entry per leaf")
         for key in ("ensemble_baseline", "hip_offset", "clip"):
@@ -234,7 +257,13 @@ class Evaluator:
         out = self._one_out if single else np.empty(arr.shape[0])
         if _predict(arr, *self._args, out):
             raise ValueError("queries must be finite numbers")
-        return float(out[0]) if single else out
+        if single:
+            if out[0] != out[0]:
+                _exact(arr, out, *self._exact_args)
+            return float(out[0])
+        if self._has_exact:
+            _exact(arr, out, *self._exact_args)
+        return out
 
     def feasible(self, x, conservative: bool = False):
         """f_hat > threshold (bool for one step, (n,) bool array for a batch); False outside the box.

@@ -150,3 +150,25 @@ def test_a_threshold_that_is_not_a_number_is_refused(fitted, tmp_path):
                     {"dim": 4, "threshold": 0.0, "conservative_threshold": "high", "variant": "lsq"})
     with pytest.raises(EvaluatorFileError, match="conservative_threshold"):
         Evaluator.load(path)
+
+
+def test_a_version_1_file_still_loads_and_answers_the_same(fitted, tmp_path):
+    import hashlib
+
+    path, models, nodes = fitted
+    with np.load(path) as npz:
+        header = json.loads(npz["header"].tobytes())
+        v1 = {k: npz[k] for k in ("split_dim", "split_value", "children", "leaf_row", "center", "inv_half_width",
+                                  "coef", "lower", "upper")}
+    header["schema_version"] = 1
+    for key in ("ensemble_baseline", "hip_offset", "clip"):
+        header.pop(key, None)
+    header_bytes = json.dumps(header, sort_keys=True).encode()
+    h = hashlib.sha256(header_bytes)  # the version-1 checksum, as documented: header, then each array in order
+    for name, a in v1.items():
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    old = tmp_path / "v1.npz"
+    np.savez(old, header=np.frombuffer(header_bytes, dtype=np.uint8), checksum=np.array(h.hexdigest()), **v1)
+    X = LOWER + (UPPER - LOWER) * np.random.default_rng(4).random((2000, 4))
+    np.testing.assert_array_equal(Evaluator.load(old).predict(X), Evaluator.load(path).predict(X))
