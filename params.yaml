@@ -91,7 +91,7 @@ model:
   test_budget: 400         # fresh uniform test steps with their true f
   test_seed: 1000          # never used for training (must differ from sample.seed)
   curve_points: 4
-  version: 0.3.0
+  version: 0.4.0
   dvc_remote: null         # a DVC remote to push published models to
 
 # Walking LMPC and the solver benchmark (stages record_walks, bench_mpc; pipeline.mpc).
