@@ -3,8 +3,11 @@
 For every training file (a samples file of `blink sample` or a tree file of `blink refine`, optionally cut to its
 first N samples) and every model, fits on the training samples and reports precision, NPV and recall on the test
 set with 95 % Wilson intervals, the one-sided Clopper-Pearson lower bound of precision, F1 and the gross false
-accepts (true f < -0.1), and the precision at 96 % recall (the threshold set on the test set itself: a measure of
-how well the model ranks steps, for comparison only). Models, each tuned on its training samples only:
+accepts (true f < -0.1), the precision at 96 % recall and every model's precision at the recall the ``steps`` model
+reaches at its threshold (thresholds set on the test set itself: measures of how well the models rank steps, for
+comparison only; a step model's f_hat is clipped log-odds, tied at +-3 in its certain boxes, so its precision at a
+recall above its own is that of a threshold inside a plateau and means little). Models, each tuned on its training
+samples only:
 
 * ``leaves``: the box tree (k_max 8) with leaf models, the setting chosen on held-out samples as ``blink fit`` does
   (variant lsq / svr / logit x clip x min_samples, best F_0.5);
@@ -172,6 +175,7 @@ def main() -> None:
     for spec in args.train:
         name, _, path = spec.partition("=")
         X, y, lower, upper = load(path)
+        scores: dict[tuple[str, str], np.ndarray] = {}
         for model in args.models.split(","):
             if y.size > limits.get(model, np.inf):
                 print(f"{name:10s} n={y.size:6d} {model:7s} skipped (more than {limits[model]} samples)")
@@ -182,6 +186,7 @@ def main() -> None:
             classifier = setting.pop("classifier", None) if isinstance(setting, dict) else None
             for test_name, (test_x, test_f) in tests.items():
                 score = scorer(test_x)
+                scores[(model, test_name)] = score
                 c = confusion(test_f, score)
                 p96 = precision_at_recall(test_f, score)
                 extra = ""
@@ -192,6 +197,18 @@ def main() -> None:
                       f"precision at 96 % recall {100 * p96:.2f} %{extra} [{setting}] ({seconds:.0f} s)", flush=True)
                 rows.append({"train": name, "samples": int(y.size), "model": model, "test": test_name,
                              "setting": str(setting), "precision_at_recall_96": p96, **c.as_dict()})
+        for test_name, (_, test_f) in tests.items():  # every model at the recall the steps model reaches
+            if ("steps", test_name) not in scores:
+                continue
+            recall = confusion(test_f, scores[("steps", test_name)]).recall.value
+            line = ", ".join(f"{model} {100 * precision_at_recall(test_f, score, recall):.2f} %"
+                             for (model, t), score in scores.items() if t == test_name)
+            print(f"{name:10s} n={y.size:6d} on {test_name}: precision at the steps model's recall "
+                  f"{100 * recall:.2f} %: {line}")
+            for row in rows:
+                if row["train"] == name and row["samples"] == y.size and row["test"] == test_name:
+                    row["precision_at_steps_recall"] = precision_at_recall(test_f, scores[(row["model"], test_name)],
+                                                                           recall)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1, default=float)
