@@ -1,0 +1,16 @@
+# The `large` preset, issue #12's recipe: `blink run --params presets/large.yaml` (resumable; see docs/results.md
+# for its measured accuracy and run time). 5 000 uniform samples, 95 000 chosen by the box tree (2010 rule), the
+# step model on all 100 000, evaluated on 20 000 fresh uniform test steps.
+# Only the differences from params.yaml: the loader deep-merges these sections onto the base file.
+base: ../params.yaml
+
+sample:
+  budget: 5000
+
+refine:
+  budget: 95000            # new f evaluations chosen by the tree
+
+model:
+  test_budget: 20000       # fresh uniform test steps with their true f
+  test_seed: 990001        # the fresh test set of docs/results.md
+  curve_points: 5
