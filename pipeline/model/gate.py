@@ -118,26 +118,31 @@ def gate(
         uniform0 = np.r_[uniform0, np.zeros(anchors.shape[0], dtype=bool)]
     lo, hi = [lo0.copy()], [hi0.copy()]
     split_dim, split_value, children, depth = [-1], [np.nan], [[-1, -1]], [0]
+    # Probes are kept only for leaves that may still split (uncertain, or larger than 2 ** -min_depth): a certain
+    # leaf keeps its constant alone (memory: 256 probes x d x 8 bytes per leaf otherwise, 0.8 GB at 100 000 leaves).
     points = {0: (first, label(first), uniform0)}
+    value = {0: float(np.clip(points[0][1], -clip, clip).mean())}
+    leaf_set = {0}
 
-    def certain(node: int) -> bool:
-        s = points[node][1]
+    def certain(s: np.ndarray) -> bool:
         return bool(np.all(s >= confident) or np.all(s <= -confident))
 
     def volume(node: int) -> float:
         return float(np.prod((hi[node] - lo[node]) / width0))
 
-    uncertain = {0: volume(0)} if not certain(0) else {}
+    big = {0} if volume(0) > 2.0 ** -min_depth else set()
+    uncertain = {0: volume(0)} if not certain(points[0][1]) else {}
+    if 0 not in big and 0 not in uncertain:
+        del points[0]
     while True:
-        leaves = len(points)
+        leaves = len(leaf_set)
         total = sum(uncertain.values())
         if progress is not None:
             progress(leaves, total)
-        forced = [n for n in points if volume(n) > 2.0 ** -min_depth]
-        if (total <= target and not forced) or leaves >= max_leaves:
+        if (total <= target and not big) or leaves >= max_leaves:
             break
         batch = max(1, leaves // 20)  # about 5 % of the leaves per teacher call; ties: lower id first
-        chosen = sorted(set(forced) | set(sorted(uncertain, key=lambda n: (-uncertain[n], n))[:batch]))
+        chosen = sorted(big | set(sorted(uncertain, key=lambda n: (-uncertain[n], n))[:batch]))
         chosen = chosen[: max(1, max_leaves - leaves)]
         pending = []
         for node in chosen:
@@ -146,6 +151,9 @@ def gate(
             split_dim[node], split_value[node] = dim, mid
             p, s, uni = points.pop(node)
             uncertain.pop(node, None)
+            big.discard(node)
+            leaf_set.discard(node)
+            del value[node]
             kids = []
             for right in (False, True):
                 clo, chi = lo[node].copy(), hi[node].copy()
@@ -165,19 +173,24 @@ def gate(
         offset = 0
         for child, kp, ks, ku, draw in pending:
             k = draw.shape[0]
-            points[child] = (np.concatenate([kp, draw]), np.concatenate([ks, fresh[offset: offset + k]]),
-                             np.r_[ku, np.ones(k, dtype=bool)])
+            cs = np.concatenate([ks, fresh[offset: offset + k]])
             offset += k
-            if not certain(child):
+            leaf_set.add(child)
+            value[child] = float(np.clip(cs, -clip, clip).mean())
+            if volume(child) > 2.0 ** -min_depth:
+                big.add(child)
+            if not certain(cs):
                 uncertain[child] = volume(child)
+            if child in big or child in uncertain:
+                points[child] = (np.concatenate([kp, draw]), cs, np.r_[ku, np.ones(k, dtype=bool)])
 
     m = len(lo)
-    leaf_ids = sorted(points)
+    leaf_ids = sorted(leaf_set)
     leaf_row = np.full(m, -1, dtype=np.int64)
     leaf_row[leaf_ids] = np.arange(len(leaf_ids))
     lo_a, hi_a = np.array(lo)[leaf_ids], np.array(hi)[leaf_ids]
     coef = np.zeros((len(leaf_ids), n_features(d)))
-    coef[:, 0] = [np.clip(points[n][1], -clip, clip).mean() for n in leaf_ids]
+    coef[:, 0] = [value[n] for n in leaf_ids]
     return GatedTree(
         split_dim=np.array(split_dim, dtype=np.int64),
         split_value=np.array(split_value, dtype=np.float64),
