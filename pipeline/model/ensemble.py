@@ -7,7 +7,7 @@ and ``_baseline_prediction``, scikit-learn internals: ``tests/model/test_ensembl
 scikit-learn's own ``decision_function``, so a change in them fails there and not silently) into one table:
 
 * ``feature`` (N,) int32, ``threshold`` (N,) float64, ``left``, ``right`` (N,) int32 (-1 at leaves, indices into the
-  table), ``value`` (N,) float64 (the leaf value; 0 at inner nodes);
+  table; every tree breadth-first, so right = left + 1), ``value`` (N,) float64 (the leaf value; 0 at inner nodes);
 * ``roots`` (T,) int32, the first node of every tree; ``baseline``, the constant log-odds.
 """
 
@@ -45,6 +45,8 @@ class Ensemble:
         if np.any(self.left[inner] <= idx[inner]) or np.any(self.right[inner] <= idx[inner]) or \
                 np.any(self.left[inner] >= n) or np.any(self.right[inner] >= n):
             raise ValueError("ensemble: child indices must point forward inside the table")
+        if np.any(self.right[inner] != self.left[inner] + 1):
+            raise ValueError("ensemble: the children of a node must be adjacent (right = left + 1)")
         if np.any((self.feature[inner] < 0) | (self.feature[inner] >= self.n_features)):
             raise ValueError("ensemble: feature index out of range")
         if self.roots.size == 0 or np.any((self.roots < 0) | (self.roots >= n)):
@@ -69,12 +71,22 @@ def from_sklearn(estimator) -> Ensemble:
         nodes = tree.nodes
         if np.any(nodes["is_categorical"]):
             raise ValueError("from_sklearn: categorical splits are not supported")
+        # Breadth-first renumbering: the two children of a node are adjacent (right = left + 1), so the descent
+        # can pick the child arithmetically instead of branching on the comparison.
+        order = [0]
+        for node in order:
+            if not nodes["is_leaf"][node]:
+                order += [int(nodes["left"][node]), int(nodes["right"][node])]
+        order = np.array(order)
+        new = np.empty(nodes.shape[0], dtype=np.int64)
+        new[order] = np.arange(order.size) + offset
+        nodes = nodes[order]
         leaf = nodes["is_leaf"].astype(bool)
         roots.append(offset)
         feature.append(np.where(leaf, 0, nodes["feature_idx"]).astype(np.int32))
         threshold.append(np.where(leaf, 0.0, nodes["num_threshold"]))
-        left.append(np.where(leaf, -1, nodes["left"].astype(np.int64) + offset).astype(np.int32))
-        right.append(np.where(leaf, -1, nodes["right"].astype(np.int64) + offset).astype(np.int32))
+        left.append(np.where(leaf, -1, new[nodes["left"].astype(np.int64)]).astype(np.int32))
+        right.append(np.where(leaf, -1, new[nodes["right"].astype(np.int64)]).astype(np.int32))
         value.append(np.where(leaf, nodes["value"], 0.0))
         offset += nodes.shape[0]
     ens = Ensemble(np.concatenate(feature), np.concatenate(threshold), np.concatenate(left), np.concatenate(right),
@@ -90,11 +102,8 @@ def decision_one(features, feature, threshold, left, right, value, roots, baseli
     acc = baseline
     for t in range(roots.shape[0]):
         node = roots[t]
-        while left[node] >= 0:
-            if features[feature[node]] <= threshold[node]:
-                node = left[node]
-            else:
-                node = right[node]
+        while left[node] >= 0:  # right = left + 1: no branch on the comparison
+            node = left[node] + (features[feature[node]] > threshold[node])
         acc += value[node]
     return acc
 
