@@ -37,11 +37,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.model.classifier import StepClassifier
+from pipeline.model.ensemble import decision_function
 from pipeline.model.evaluator import Evaluator, write_evaluator
-from pipeline.model.gate import gate
+from pipeline.model.features import step_features
 from pipeline.model.leaf_models import best_setting, compare_settings, fit_leaf_models, predict
 from pipeline.model.metrics import confusion
+from pipeline.model.step_model import fit_step_model
 from pipeline.sampling.samples_file import read_samples
 from pipeline.sampling.tree import BoxTree
 from pipeline.sampling.tree_file import read_tree
@@ -102,29 +103,16 @@ def svc(X, y, lower, upper):
 HIP_OFFSET = 0.085  # m, Talos (tests/model/test_features.py checks it against the robot model)
 
 
-def steps(X, y, lower, upper):
-    from sklearn.model_selection import StratifiedKFold
+def classifier_of(model):
+    """The step model's classifier alone (its compiled trees), to count where the gate differs from it."""
+    return lambda x: decision_function(model.ensemble, step_features(x, HIP_OFFSET))
 
-    labels = y > 0
-    best = None
-    for lr in (0.1, 0.2):
-        for leaf_nodes in (31, 63):
-            hits = 0.0
-            for train, held in StratifiedKFold(3, shuffle=True, random_state=0).split(X, labels):
-                clf = StepClassifier(HIP_OFFSET, learning_rate=lr, max_leaf_nodes=leaf_nodes).fit(X[train], y[train])
-                c = confusion(y[held], clf.decision_function(X[held]))
-                hits += c.f1 / 3
-            if best is None or hits > best[0]:
-                best = (hits, lr, leaf_nodes)
-    _, lr, leaf_nodes = best
-    clf = StepClassifier(HIP_OFFSET, learning_rate=lr, max_leaf_nodes=leaf_nodes).fit(X, y)
-    t0 = time.perf_counter()
-    tree = gate(clf.decision_function, lower, upper, anchors=X)
-    ens = clf.ensemble()
+
+def steps(X, y, lower, upper):
+    model = fit_step_model(X, y, lower, upper, hip_offset=HIP_OFFSET)
     path = Path(tempfile.mkdtemp()) / "steps.npz"
-    write_evaluator(path, tree.arrays() | ens.arrays() | {"lower": lower, "upper": upper},
-                    {"dim": 4, "threshold": 0.0, "ensemble_baseline": ens.baseline, "hip_offset": HIP_OFFSET,
-                     "clip": 3.0})
+    write_evaluator(path, model.evaluator_arrays(lower, upper),
+                    {"dim": 4, "threshold": 0.0, **model.header(HIP_OFFSET)})
     ev = Evaluator.load(path)
     uniform = lower + (upper - lower) * np.random.default_rng(12345).random((1_000_000, 4))
     ev.predict(uniform[:10])
@@ -136,10 +124,10 @@ def steps(X, y, lower, upper):
         t2 = time.perf_counter()
         ev.predict(uniform[i])
         single.append(time.perf_counter() - t2)
-    setting = {"learning_rate": lr, "max_leaf_nodes": leaf_nodes, "leaves": int(tree.coef.shape[0]),
-               "exact_volume": round(tree.exact_volume, 4), "gate_seconds": round(t1 - t0, 1),
+    setting = {**model.setting, "leaves": int(model.tree.coef.shape[0]),
+               "exact_volume": round(model.tree.exact_volume, 4),
                "batch_per_s": round(batch), "single_us": round(1e6 * float(np.median(single)), 2),
-               "classifier": clf.decision_function}
+               "classifier": classifier_of(model)}
     return ev.predict, setting
 
 

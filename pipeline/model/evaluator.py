@@ -63,15 +63,20 @@ def _checksum(header: bytes, arrays: dict[str, np.ndarray], names: tuple[str, ..
     return h.hexdigest()
 
 
+def _without_classifier(arrays: dict[str, np.ndarray], header: dict) -> tuple[dict[str, np.ndarray], dict]:
+    """The arrays and header of a model with no exact leaf and no trees (leaf models; version-1 files)."""
+    arrays = {**arrays, "leaf_exact": np.zeros(np.shape(arrays["coef"])[0], dtype=np.uint8)}
+    arrays |= {k: np.zeros(0, dtype=_DTYPES.get(k, np.float64)) for k in ARRAYS if k.startswith("ens_")}
+    return arrays, {**header, "ensemble_baseline": 0.0, "hip_offset": 1.0, "clip": 1.0}
+
+
 def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dict[str, Any]) -> str:
     """Write an evaluator file atomically; returns its checksum."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays = dict(arrays)
-    if "leaf_exact" not in arrays:  # leaf models: no exact leaf, no classifier
-        arrays["leaf_exact"] = np.zeros(np.shape(arrays["coef"])[0])
-        arrays |= {k: np.zeros(0) for k in ARRAYS if k.startswith("ens_")}
-        header = {**header, "ensemble_baseline": 0.0, "hip_offset": 1.0, "clip": 1.0}
+    if "leaf_exact" not in arrays:  # leaf models
+        arrays, header = _without_classifier(arrays, header)
     arrays = {k: np.ascontiguousarray(arrays[k], dtype=_DTYPES.get(k, np.float64)) for k in ARRAYS}
     header = {**header, "schema": SCHEMA, "schema_version": SCHEMA_VERSION}
     header_bytes = json.dumps(header, sort_keys=True).encode()
@@ -215,9 +220,7 @@ class Evaluator:
         if arrays["coef"].shape[1] != 1 + d + d * (d + 1) // 2 or arrays["center"].shape[1] != d:
             raise EvaluatorFileError(f"{path}: inconsistent shapes for dimension {d}")
         if version == 1:
-            arrays["leaf_exact"] = np.zeros(arrays["coef"].shape[0], dtype=np.uint8)
-            arrays |= {k: np.zeros(0, dtype=_DTYPES.get(k, np.float64)) for k in ARRAYS if k.startswith("ens_")}
-            header = {**header, "ensemble_baseline": 0.0, "hip_offset": 1.0, "clip": 1.0}
+            arrays, header = _without_classifier(arrays, header)
         if arrays["leaf_exact"].shape != (arrays["coef"].shape[0],):
             raise EvaluatorFileError(f"{path}: leaf_exact must have one entry per leaf")
         for key in ("ensemble_baseline", "hip_offset", "clip"):
