@@ -34,7 +34,7 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
-from pipeline.model.ensemble import decision_one
+from pipeline.model.ensemble import Ensemble, decision_one
 from pipeline.model.features import N_FEATURES, features_into
 
 SCHEMA = "blink.evaluator"
@@ -228,8 +228,6 @@ class Evaluator:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
                 raise EvaluatorFileError(f"{path}: header {key} is not a finite number ({value!r})")
         if arrays["leaf_exact"].any():
-            from pipeline.model.ensemble import Ensemble
-
             try:
                 Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right", "ens_value",
                                                "ens_roots")), float(header["ensemble_baseline"]), N_FEATURES).check()
