@@ -117,7 +117,7 @@ def gate(
         first = np.concatenate([first, anchors])
         uniform0 = np.r_[uniform0, np.zeros(anchors.shape[0], dtype=bool)]
     lo, hi = [lo0.copy()], [hi0.copy()]
-    split_dim, split_value, children, depth = [-1], [np.nan], [[-1, -1]], [0]
+    split_dim, split_value, children = [-1], [np.nan], [[-1, -1]]
     # Probes are kept only for leaves that may still split (uncertain, or larger than 2 ** -min_depth): a certain
     # leaf keeps its constant alone (memory: 256 probes x d x 8 bytes per leaf otherwise, 0.8 GB at 100 000 leaves).
     points = {0: (first, label(first), uniform0)}
@@ -167,7 +167,6 @@ def gate(
                 split_dim.append(-1)
                 split_value.append(np.nan)
                 children.append([-1, -1])
-                depth.append(depth[node] + 1)
             children[node] = kids
         fresh = label(np.concatenate([draw for *_, draw in pending]))
         offset = 0
@@ -177,10 +176,11 @@ def gate(
             offset += k
             leaf_set.add(child)
             value[child] = float(np.clip(cs, -clip, clip).mean())
-            if volume(child) > 2.0 ** -min_depth:
+            size = volume(child)
+            if size > 2.0 ** -min_depth:
                 big.add(child)
             if not certain(cs):
-                uncertain[child] = volume(child)
+                uncertain[child] = size
             if child in big or child in uncertain:
                 points[child] = (np.concatenate([kp, draw]), cs, np.r_[ku, np.ones(k, dtype=bool)])
 
