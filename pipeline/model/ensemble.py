@@ -123,3 +123,46 @@ def decision_function(ensemble: Ensemble, features: np.ndarray) -> np.ndarray:
     e = ensemble
     _decision(features, e.feature, e.threshold, e.left, e.right, e.value, e.roots, e.baseline, out)
     return out
+
+
+def self_looping(ensemble: Ensemble) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The tables of :func:`decision_block`: (step (N,) int32, feature (N,) int32, threshold (N,) float64, depth
+    (T,) int32). A leaf's step is its own index with threshold +inf, so a descent that goes on past a leaf stays on
+    it; ``depth`` is the depth of each tree's deepest leaf (the number of descent steps that reaches every leaf)."""
+    e = ensemble
+    n = e.feature.shape[0]
+    leaf = e.left < 0
+    step = np.where(leaf, np.arange(n), e.left).astype(np.int32)
+    threshold = np.where(leaf, np.inf, e.threshold)
+    feature = np.where(leaf, 0, e.feature).astype(np.int32)
+    depth_of = np.zeros(n, dtype=np.int64)
+    for node in range(n):  # children come after their parents (breadth-first, checked by Ensemble.check)
+        if not leaf[node]:
+            depth_of[e.left[node]] = depth_of[e.right[node]] = depth_of[node] + 1
+    ends = np.r_[e.roots[1:], n]
+    depth = np.array([depth_of[a:b].max() for a, b in zip(e.roots, ends)], dtype=np.int32)
+    return step, feature, threshold, depth
+
+
+BLOCK = 8
+"""Feature vectors :func:`decision_block` descends a tree with at once: independent chains of loads overlap."""
+
+
+@numba.njit(cache=True)
+def decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, out):
+    # pragma: no cover - compiled
+    """out[j] = log-odds of features[j] (BLOCK, n_features) for j < count <= BLOCK, all of them through each tree
+    together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`)."""
+    node = np.empty(BLOCK, dtype=np.int64)
+    acc = np.full(BLOCK, baseline)
+    for t in range(roots.shape[0]):
+        for j in range(count):
+            node[j] = roots[t]
+        for _ in range(depth[t]):
+            for j in range(count):
+                n = node[j]
+                node[j] = step[n] + (features[j, feature[n]] > threshold[n])
+        for j in range(count):
+            acc[j] += value[node[j]]
+    for j in range(count):
+        out[j] = acc[j]

@@ -34,7 +34,7 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
-from pipeline.model.ensemble import Ensemble, decision_one
+from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, self_looping
 from pipeline.model.features import N_FEATURES, features_into
 
 SCHEMA = "blink.evaluator"
@@ -146,16 +146,27 @@ def _predict(
 
 
 @numba.njit(cache=True)
-def _exact(points, out, ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots, baseline, hip_offset,
-           clip):  # pragma: no cover
-    """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf)."""
-    features = np.empty(N_FEATURES)
-    for k in range(points.shape[0]):
-        if out[k] != out[k]:
-            features_into(points[k], hip_offset, features)
-            v = decision_one(features, ens_feature, ens_threshold, ens_left, ens_right, ens_value, ens_roots,
-                             baseline)
-            out[k] = min(clip, max(-clip, v))
+def _exact(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+    # pragma: no cover - compiled
+    """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf), BLOCK queries at a
+    time through each tree (:func:`pipeline.model.ensemble.decision_block`)."""
+    features = np.empty((BLOCK, N_FEATURES))
+    index = np.empty(BLOCK, dtype=np.int64)
+    result = np.empty(BLOCK)
+    count = 0
+    n = points.shape[0]
+    for k in range(n + 1):
+        if k < n and out[k] == out[k]:
+            continue
+        if k < n:
+            features_into(points[k], hip_offset, features[count])
+            index[count] = k
+            count += 1
+        if count == BLOCK or (k == n and count > 0):
+            decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, result)
+            for j in range(count):
+                out[index[j]] = min(clip, max(-clip, result[j]))
+            count = 0
 
 
 class Evaluator:
@@ -173,10 +184,15 @@ class Evaluator:
         self.lower, self.upper = arrays["lower"], arrays["upper"]
         self._args = tuple(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
                                                "center", "inv_half_width", "coef", "leaf_exact"))
-        self._exact_args = (*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
-                                                  "ens_value", "ens_roots")),
-                            float(header["ensemble_baseline"]), float(header["hip_offset"]), float(header["clip"]))
         self._has_exact = bool(arrays["leaf_exact"].any())
+        baseline = float(header["ensemble_baseline"])
+        ensemble = Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
+                                                  "ens_value", "ens_roots")), baseline, N_FEATURES)
+        tables = self_looping(ensemble) if self._has_exact else (np.zeros(0, np.int32), np.zeros(0, np.int32),
+                                                                   np.zeros(0), np.zeros(0, np.int32))
+        step, feature, threshold, depth = tables
+        self._exact_args = (step, feature, threshold, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
+                            float(header["hip_offset"]), float(header["clip"]))
         self._one_out = np.empty(1)
 
     @classmethod

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.model.classifier import StepClassifier
-from pipeline.model.ensemble import decision_function
+from pipeline.model.ensemble import BLOCK, decision_block, decision_function, self_looping
 from pipeline.model.features import step_features
 
 LOWER, UPPER = np.array([-0.45, -0.05, -0.45, -0.05]), np.array([0.45, 0.55, 0.45, 0.55])
@@ -26,6 +26,33 @@ def test_compiled_trees_equal_scikit_learn(fitted):
     x = np.random.default_rng(1).uniform(LOWER, UPPER, (5000, 4))
     ours = decision_function(fitted.ensemble(), step_features(x, 0.085))
     np.testing.assert_allclose(ours, fitted.decision_function(x), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("count", [1, 3, BLOCK])
+def test_blocked_descent_equals_scikit_learn(fitted, count):
+    # The evaluator's kernel: BLOCK feature vectors through each tree at once, a fixed number of steps per tree.
+    x = np.random.default_rng(3).uniform(LOWER, UPPER, (count, 4))
+    features = np.zeros((BLOCK, step_features(x, 0.085).shape[1]))
+    features[:count] = step_features(x, 0.085)
+    ens = fitted.ensemble()
+    step, feature, threshold, depth = self_looping(ens)
+    out = np.full(BLOCK, np.nan)
+    decision_block(features, count, step, feature, threshold, ens.value, ens.roots, depth, ens.baseline, out)
+    np.testing.assert_allclose(out[:count], fitted.decision_function(x), rtol=0, atol=1e-12)
+    assert np.all(np.isnan(out[count:]))
+
+
+def test_self_looping_depth_is_the_deepest_leaf():
+    # Two trees by hand (breadth-first): a stump (depth 1) and a chain root -> (leaf, inner) -> (leaf, leaf) (depth 2).
+    from pipeline.model.ensemble import Ensemble
+
+    left = np.array([1, -1, -1, 4, -1, 6, -1, -1], dtype=np.int32)
+    ens = Ensemble(np.zeros(8, np.int32), np.zeros(8), left, np.where(left >= 0, left + 1, -1).astype(np.int32),
+                   np.zeros(8), np.array([0, 3], dtype=np.int32), 0.0, 1)
+    ens.check()
+    step, _, threshold, depth = self_looping(ens)
+    assert depth.tolist() == [1, 2]
+    assert step[1] == 1 and threshold[1] == np.inf and step[3] == 4
 
 
 def test_the_classifier_learns_the_frontier(fitted):
