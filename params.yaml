@@ -59,11 +59,15 @@ slice:
 # Adaptive refinement with the box tree (blink refine / dvc stage refine).
 refine:
   budget: 512              # new f evaluations chosen by the tree
+  rule: tree2010           # tree2010: the paper's box tree | straddle: Lipschitz straddle (pipeline.sampling.straddle)
   rho_boost: 0.5           # probability of sampling the frontier boxes
   k_max: null              # split threshold; null: 2 d = 8
   batch: 16                # points per round, evaluated in parallel
   candidates: 40           # farthest-point sampling candidates
   fps_margin: 0.0          # FPS keeps away from samples in the leaf box grown by this many widths (0: own samples only)
+  straddle_candidates: 100 # rule straddle: uniform candidates per new sample
+  straddle_neighbours: 8   # rule straddle: nearest samples a candidate's score looks at
+  straddle_clip: 0.1       # rule straddle: |f| clipped to this before it certifies a ball (feasible f <= 0.125)
   seed: 1
   samples: data/samples.h5
   out: data/tree.h5

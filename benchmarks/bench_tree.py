@@ -1,10 +1,14 @@
-"""Tree sampling against plain uniform sampling at the same budgets, on analytic functions with known frontiers.
+"""Samplers against plain uniform sampling, on analytic functions with known frontiers (issue #12's check: does a
+sampler reach uniform sampling's sign error with less than half of uniform's budget?).
 
-Prints, side by side, the sign misclassification (nearest-sample rule, on 20 000 independent uniform test points)
-and the share of samples within eps of the frontier, for uniform sampling and for the tree with a rho_boost
-sweep; plus the tree's own cost.
+For every function and budget n: uniform sampling with n samples, and each rule (the paper's box tree ``tree2010``,
+the Lipschitz ``straddle`` rule of ``pipeline.sampling.straddle``) with n / 2. The sign error on 20 000 independent
+uniform test points is measured with two classifiers of the samples: the nearest sample's sign, and
+``certified_sign`` (the neighbour whose Lipschitz certificate is strongest, with L estimated from the samples, the
+same for every sampler). A row passes when the rule at n / 2 has the smaller error. ``--functions held_out`` (the
+default) are the functions no sampler was tuned on; ``tuned`` the ones the box tree's settings were chosen on.
 
-    python benchmarks/bench_tree.py [--dims 2 4] [--budgets 1000 4000] [--rhos 0.2 0.5 0.8]
+    python benchmarks/bench_tree.py [--functions held_out tuned] [--dims 4] [--budgets 2000 4000 8000]
 """
 
 from __future__ import annotations
@@ -15,50 +19,59 @@ import time
 import numpy as np
 
 from pipeline.sampling import analytic
+from pipeline.sampling.straddle import certified_sign, straddle_refine
 from pipeline.sampling.tree import BoxTree, nearest_sample_sign, refine
+
+SETS = {"held_out": analytic.HELD_OUT, "tuned": analytic.FUNCTIONS}
+
+
+def _errors(tree: BoxTree, test: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
+    return (float(np.mean(nearest_sample_sign(tree, test) != truth)),
+            float(np.mean(certified_sign(tree, test) != truth)))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dims", type=int, nargs="+", default=[2, 4])
-    ap.add_argument("--budgets", type=int, nargs="+", default=[1000, 4000])
-    ap.add_argument("--rhos", type=float, nargs="+", default=[0.2, 0.5, 0.8])
+    ap.add_argument("--functions", nargs="+", default=["held_out"], choices=sorted(SETS))
+    ap.add_argument("--dims", type=int, nargs="+", default=[4])
+    ap.add_argument("--budgets", type=int, nargs="+", default=[2000, 4000, 8000])
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--fps-margin", type=float, default=0.0)
     args = ap.parse_args()
-    header = f"{'function':15s} {'d':>2s} {'budget':>6s} | {'uniform err':>11s} {'band':>5s} | " + " | ".join(
-        f"rho={r:<4g} err  band" for r in args.rhos)
+    rules = {
+        "tree2010": lambda f, d, n: refine(f, np.zeros(d), np.ones(d), n, rho_boost=0.5, batch=16, seed=args.seed),
+        "straddle": lambda f, d, n: straddle_refine(f, np.zeros(d), np.ones(d), n, batch=16, seed=args.seed),
+    }
+    print("sign error (nearest sample / certified sign); each rule with half of uniform's budget")
+    header = f"{'function':12s} {'d':>2s} {'n':>6s} | {'uniform n':>15s} | " + " | ".join(
+        f"{name + ' n/2':>15s} {'pass':>4s}" for name in rules)
     print(header)
     print("-" * len(header))
-    ratios = []
-    for d in args.dims:
-        eps = 0.01 * d
-        test = np.random.default_rng(12345).random((20000, d))
-        for name, make in analytic.FUNCTIONS.items():
-            f = make(d)
-            value = f(test)
-            truth = value > 0
-            for budget in args.budgets:
-                u = np.random.default_rng(args.seed + 1000).random((budget, d))
-                uniform = BoxTree(np.zeros(d), np.ones(d))
-                uniform.insert(u, f(u))
-                err_u = np.mean(nearest_sample_sign(uniform, test) != truth)
-                band_u = np.mean(np.abs(f(u)) < eps)
-                cells = []
-                for rho in args.rhos:
-                    t0 = time.perf_counter()
-                    tree = refine(f, np.zeros(d), np.ones(d), budget, rho_boost=rho, batch=16, seed=args.seed,
-                                  fps_margin=args.fps_margin)
-                    elapsed = time.perf_counter() - t0
-                    err = np.mean(nearest_sample_sign(tree, test) != truth)
-                    ratios.append((err_u / err if err > 0 else np.inf, budget / elapsed))
-                    cells.append(f"{err:8.4f} {np.mean(np.abs(tree.y) < eps):5.3f}")
-                print(f"{name:15s} {d:2d} {budget:6d} | {err_u:11.4f} {band_u:5.3f} | " + " | ".join(cells))
-    errs = np.array([r for r, _ in ratios if np.isfinite(r)])
-    print(f"\nerror ratio uniform/tree over all rows and rhos: median {np.median(errs):.2f}x, "
-          f"min {errs.min():.2f}x, max {errs.max():.2f}x")
-    print(f"tree bookkeeping: median {np.median([s for _, s in ratios]):.0f} samples/s (f itself is free here)")
-    print("band = share of samples with |f| < 0.01 d (f is 1-Lipschitz: within that distance of the frontier)")
+    passed = {name: [] for name in rules}
+    speed = {name: [] for name in rules}
+    for set_name in args.functions:
+        for d in args.dims:
+            test = np.random.default_rng(12345).random((20000, d))
+            for name, make in SETS[set_name].items():
+                f = make(d)
+                truth = f(test) > 0
+                for n in args.budgets:
+                    u = np.random.default_rng(args.seed + 1000).random((n, d))
+                    uniform = BoxTree(np.zeros(d), np.ones(d))
+                    uniform.insert(u, f(u))
+                    nn_u, cert_u = _errors(uniform, test, truth)
+                    cells = []
+                    for rule, run in rules.items():
+                        t0 = time.perf_counter()
+                        tree = run(f, d, n // 2)
+                        speed[rule].append((n // 2) / (time.perf_counter() - t0))
+                        nn, cert = _errors(tree, test, truth)
+                        ok = cert < cert_u
+                        passed[rule].append(ok)
+                        cells.append(f"{nn:7.4f}/{cert:7.4f} {'yes' if ok else 'NO':>4s}")
+                    print(f"{name:12s} {d:2d} {n:6d} | {nn_u:7.4f}/{cert_u:7.4f} | " + " | ".join(cells), flush=True)
+    for rule in rules:
+        print(f"{rule}: {sum(passed[rule])} of {len(passed[rule])} rows reach uniform's certified-sign error at half "
+              f"its budget; bookkeeping median {np.median(speed[rule]):.0f} samples/s (f itself is free here)")
 
 
 if __name__ == "__main__":

@@ -152,6 +152,7 @@ def sample(
 @app.command()
 def refine(
     budget: int | None = typer.Option(None, "--budget", help="New f evaluations chosen by the tree."),
+    rule: str | None = typer.Option(None, "--rule", help="tree2010 (the paper's box tree) or straddle."),
     rho_boost: float | None = typer.Option(None, "--rho-boost", help="Probability of sampling the frontier boxes."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the tree's choices."),
     batch: int | None = typer.Option(None, "--batch", help="Points per round."),
@@ -167,7 +168,7 @@ def refine(
 
     try:
         summary = stage.run(params_file, backend=backend, scheduler=scheduler, jobs=jobs, budget=budget,
-                            rho_boost=rho_boost, seed=seed, batch=batch,
+                            rule=rule, rho_boost=rho_boost, seed=seed, batch=batch,
                             samples=str(samples) if samples else None, out=str(out) if out else None)
     except ValueError as exc:
         fail(str(exc))

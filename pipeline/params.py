@@ -248,12 +248,18 @@ class SampleParams:
         object.__setattr__(self, "upper", tuple(upper.tolist()))
 
 
+REFINE_RULES = ("tree2010", "straddle")
+
+
 @dataclass(frozen=True)
 class RefineParams:
     """Adaptive refinement of the samples with the box tree (``blink refine``, DVC stage ``refine``)."""
 
     budget: int = 512
     """New f evaluations chosen by the tree (on top of data/samples.h5)."""
+    rule: str = "tree2010"
+    """Where new samples go: ``tree2010`` (the paper's box tree, :func:`pipeline.sampling.tree.refine`) or
+    ``straddle`` (Lipschitz straddle, :func:`pipeline.sampling.straddle.straddle_refine`)."""
     rho_boost: float = 0.5
     """Probability of sampling the frontier set."""
     k_max: int | None = None
@@ -266,6 +272,13 @@ class RefineParams:
     """Farthest-point sampling keeps away from the samples in the leaf's box grown by this many box widths on each
     side (0: the leaf's own samples only, which pushes new samples onto the box faces). 0.5 was better on the
     analytic benchmark (bench_tree) but worse on the full preset with two seeds (docs/results.md)."""
+    straddle_candidates: int = 100
+    """Rule straddle: uniform candidates per new sample."""
+    straddle_neighbours: int = 8
+    """Rule straddle: nearest samples a candidate's score looks at."""
+    straddle_clip: float | None = 0.1
+    """Rule straddle: |f| clipped to this before it certifies a ball (m-free, f's units; None: no clipping). Feasible
+    f tops out at 0.125 on Talos while the reach cliff reaches -15."""
     seed: int = 1
     """Seed of the tree's random choices (independent of [sample].seed)."""
     samples: str = "data/samples.h5"
@@ -275,6 +288,12 @@ class RefineParams:
 
     def __post_init__(self) -> None:
         validation.positive_int("budget", self.budget)
+        if self.rule not in REFINE_RULES:
+            raise ValueError(f"rule must be one of {', '.join(REFINE_RULES)}, got {self.rule!r}")
+        validation.positive_int("straddle_candidates", self.straddle_candidates)
+        validation.positive_int("straddle_neighbours", self.straddle_neighbours)
+        if self.straddle_clip is not None and not validation.finite("straddle_clip", self.straddle_clip) > 0:
+            raise ValueError(f"straddle_clip must be positive or null, got {self.straddle_clip}")
         rho = validation.finite("rho_boost", self.rho_boost)
         if not 0.0 <= rho <= 1.0:
             raise ValueError(f"rho_boost must be in [0, 1], got {rho}")

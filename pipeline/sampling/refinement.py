@@ -25,6 +25,7 @@ from pipeline.oracle.feasibility import STATUS_ERROR
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_rows, read_samples, write_rows
+from pipeline.sampling.straddle import straddle_refine
 from pipeline.sampling.tree import BoxTree, refine
 from pipeline.sampling.tree_file import ROUND_SCHEMA, SOURCE_TREE, SOURCE_UNIFORM, read_tree, write_tree
 
@@ -127,9 +128,14 @@ def run_refinement(
                 update(tree, points.shape[0])
 
         try:
-            tree = refine(oracle_f, lower, upper, params.budget, rho_boost=params.rho_boost, k_max=params.k_max,
-                          batch=params.batch, seed=params.seed, initial=(initial["x"], initial["f"]),
-                          candidates=params.candidates, fps_margin=params.fps_margin, on_round=on_round)
+            common = dict(k_max=params.k_max, batch=params.batch, seed=params.seed,
+                          initial=(initial["x"], initial["f"]), on_round=on_round)
+            if params.rule == "straddle":
+                tree = straddle_refine(oracle_f, lower, upper, params.budget, candidates=params.straddle_candidates,
+                                       neighbours=params.straddle_neighbours, clip=params.straddle_clip, **common)
+            else:
+                tree = refine(oracle_f, lower, upper, params.budget, rho_boost=params.rho_boost,
+                              candidates=params.candidates, fps_margin=params.fps_margin, **common)
             while pending:
                 pending.pop().result()
         finally:

@@ -418,7 +418,7 @@ def nearest_sample_sign(tree: BoxTree, points: np.ndarray) -> np.ndarray:
     return tree.y[idx] > 0
 
 
-def _checked_values(f: Callable, points: np.ndarray) -> np.ndarray:
+def checked_values(f: Callable, points: np.ndarray) -> np.ndarray:
     values = np.asarray(f(points), dtype=np.float64)
     if values.shape != (points.shape[0],):
         raise ValueError(f"f returned shape {values.shape} for {points.shape[0]} points; expected ({points.shape[0]},)")
@@ -482,7 +482,7 @@ def refine(
 
     def evaluate_round(points: np.ndarray) -> None:
         nonlocal used, round_index
-        values = _checked_values(f, points)
+        values = checked_values(f, points)
         tree.insert(points, values)
         used += points.shape[0]
         if on_round is not None:

@@ -56,8 +56,9 @@ def test_refine_keeps_the_initial_samples_and_adds_the_budget(samples, tmp_path)
     assert not (tmp_path / "t.h5.journal").exists()
 
 
-def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monkeypatch):
-    run_refinement(_refine_params(samples, tmp_path / "clean.h5"), QUICK_GAIT, OracleParams())
+@pytest.mark.parametrize("rule", ["tree2010", "straddle"])
+def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monkeypatch, rule):
+    run_refinement(_refine_params(samples, tmp_path / "clean.h5", rule=rule), QUICK_GAIT, OracleParams())
     real = refinement.evaluate_parallel
     calls = {"n": 0}
 
@@ -69,11 +70,11 @@ def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monke
 
     monkeypatch.setattr(refinement, "evaluate_parallel", dies_on_third_round)
     with pytest.raises(KeyboardInterrupt):
-        run_refinement(_refine_params(samples, tmp_path / "crashed.h5"), QUICK_GAIT, OracleParams())
+        run_refinement(_refine_params(samples, tmp_path / "crashed.h5", rule=rule), QUICK_GAIT, OracleParams())
     assert not (tmp_path / "crashed.h5").exists()
     assert len(list((tmp_path / "crashed.h5.journal").glob("round_*.h5"))) == 2
     monkeypatch.setattr(refinement, "evaluate_parallel", real)
-    summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5"), QUICK_GAIT, OracleParams())
+    summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5", rule=rule), QUICK_GAIT, OracleParams())
     assert summary.resumed_rounds == 2 and summary.evaluated == 12
     _same_tree(tmp_path / "clean.h5", tmp_path / "crashed.h5")
 
@@ -93,7 +94,9 @@ def test_refuses_other_settings(samples, tmp_path):
 
 
 def test_bad_refine_params(samples, tmp_path):
-    for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch")):
+    for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch"),
+                       (dict(rule="gp"), "rule"), (dict(straddle_clip=0.0), "straddle_clip"),
+                       (dict(straddle_neighbours=0), "straddle_neighbours")):
         with pytest.raises(ValueError, match=needle):
             _refine_params(samples, tmp_path / "t.h5", **kw)
     with pytest.raises(ValueError, match="not a readable HDF5"):
