@@ -50,8 +50,13 @@ from pipeline.storage import open_h5
 
 
 def load(spec: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(X, f, lower, upper) of a samples or tree file, cut to its first N samples with ``PATH:N``."""
+    """(X, f, lower, upper) of a samples or tree file (or the ``.npz`` of ``benchmarks/active_learning.py``), cut
+    to its first N samples with ``PATH:N``."""
     path, _, count = spec.partition(":")
+    if path.endswith(".npz"):
+        with np.load(path, allow_pickle=False) as npz:
+            n = int(count) if count else npz["f"].size
+            return npz["x"][:n], npz["f"][:n], npz["lower"], npz["upper"]
     with open_h5(path) as f:
         is_tree = "nodes" in f
     if is_tree:

@@ -96,53 +96,65 @@ def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dic
     return checksum
 
 
+@numba.njit(cache=True, inline="always")
+def _gate_value(x, box, nodes, split_value, leaves):  # pragma: no cover - compiled
+    """f_hat of one step x (d,) from the gate's tables: -inf outside the box, NaN in an exact leaf (the caller
+    checks that the coordinates are finite)."""
+    d = x.shape[0]
+    for i in range(d):
+        if not (box[0, i] <= x[i] <= box[1, i]):
+            return -np.inf
+    node = 0
+    while nodes[node, 1] >= 0:
+        node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
+    leaf = leaves[nodes[node, 3]]
+    if leaf[0] != 0.0:
+        return np.nan
+    p = 1 + 2 * d
+    acc = leaf[p]
+    p += 1
+    for i in range(d):
+        acc += leaf[p] * ((x[i] - leaf[1 + i]) * leaf[1 + d + i])
+        p += 1
+    for i in range(d):
+        ui = (x[i] - leaf[1 + i]) * leaf[1 + d + i]
+        for j in range(i, d):
+            acc += leaf[p] * ui * ((x[j] - leaf[1 + j]) * leaf[1 + d + j])
+            p += 1
+    return acc
+
+
 @numba.njit(cache=True)
-def _predict(
-    points, lower, upper, split_dim, split_value, children, leaf_row, center, inv_hw, coef, leaf_exact, out
-):  # pragma: no cover
+def _predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
     """f_hat of the polynomial leaves into out; NaN where the leaf is exact (``_exact`` fills those); returns the
-    number of non-finite queries. Two kernels rather than one: a call's cost grows with its array arguments, and a
-    single query in a certain box should not pay for the classifier's seven arrays."""
-    n, d = points.shape
-    u = np.empty(d)
+    number of non-finite queries. The tables are packed (:meth:`Evaluator._pack`) because a call's cost grows with
+    its array arguments, and a single query in a certain box should not pay for twelve.
+
+    points (n, d); box (2, d) lower and upper; nodes (m, 4) int32 (split_dim, left, right, leaf_row); split_value
+    (m,); leaves (L, 1 + 2 d + P) (exact flag, center, inv_half_width, coef)."""
     bad = 0
-    for k in range(n):
-        inside = True
-        for i in range(d):
-            v = points[k, i]
-            if not np.isfinite(v):
-                bad += 1
-                inside = False
-                break
-            if not (lower[i] <= v <= upper[i]):
-                inside = False
-        if not inside:
+    for k in range(points.shape[0]):
+        x = points[k]
+        finite = True
+        for i in range(x.shape[0]):
+            if not np.isfinite(x[i]):
+                finite = False
+        if not finite:
+            bad += 1
             out[k] = -np.inf
             continue
-        node = 0
-        while children[node, 0] >= 0:
-            if points[k, split_dim[node]] >= split_value[node]:
-                node = children[node, 1]
-            else:
-                node = children[node, 0]
-        row = leaf_row[node]
-        if leaf_exact[row]:
-            out[k] = np.nan
-            continue
-        for i in range(d):
-            u[i] = (points[k, i] - center[row, i]) * inv_hw[row, i]
-        c = coef[row]
-        acc = c[0]
-        p = 1
-        for i in range(d):
-            acc += c[p] * u[i]
-            p += 1
-        for i in range(d):
-            for j in range(i, d):
-                acc += c[p] * u[i] * u[j]
-                p += 1
-        out[k] = acc
+        out[k] = _gate_value(x, box, nodes, split_value, leaves)
     return bad
+
+
+@numba.njit(cache=True)
+def _predict_one(x, box, nodes, split_value, leaves):  # pragma: no cover - compiled
+    """f_hat of one step x (d,): NaN in an exact leaf, -inf outside the box, and -2.0 for non-finite coordinates
+    (the caller tells that sentinel from a leaf's own -2.0 by checking x: a compiled function cannot raise cheaply)."""
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return -2.0
+    return _gate_value(x, box, nodes, split_value, leaves)
 
 
 @numba.njit(cache=True)
@@ -182,8 +194,7 @@ class Evaluator:
         conservative = header.get("conservative_threshold")
         self.conservative_threshold = float("inf") if conservative is None else float(conservative)
         self.lower, self.upper = arrays["lower"], arrays["upper"]
-        self._args = tuple(arrays[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row",
-                                               "center", "inv_half_width", "coef", "leaf_exact"))
+        self._args = self._pack(arrays)
         self._has_exact = bool(arrays["leaf_exact"].any())
         baseline = float(header["ensemble_baseline"])
         ensemble = Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
@@ -194,6 +205,17 @@ class Evaluator:
         self._exact_args = (step, feature, threshold, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
                             float(header["hip_offset"]), float(header["clip"]))
         self._one_out = np.empty(1)
+        self._one_shape = (self.dim,)
+
+    @staticmethod
+    def _pack(a: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """The gate's tables as ``_predict`` takes them: box (2, d), nodes (m, 4) int32, split_value (m,), leaves
+        (L, 1 + 2 d + P)."""
+        nodes = np.ascontiguousarray(np.column_stack([a["split_dim"], a["children"], a["leaf_row"]]), dtype=np.int32)
+        leaves = np.ascontiguousarray(np.column_stack([a["leaf_exact"].astype(np.float64), a["center"],
+                                                       a["inv_half_width"], a["coef"]]))
+        return (np.ascontiguousarray(np.stack([a["lower"], a["upper"]])), nodes,
+                np.ascontiguousarray(a["split_value"], dtype=np.float64), leaves)
 
     @classmethod
     def load(cls, path: str | Path) -> Evaluator:
@@ -260,24 +282,41 @@ class Evaluator:
 
         Raises ``ValueError`` for a wrong number of coordinates or non-finite coordinates.
         """
-        try:
-            arr = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
-        single = arr.ndim == 1
-        if single:
-            arr = arr.reshape(1, -1)
-        if arr.ndim != 2 or arr.shape[1] != self.dim:
-            raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
-        if not arr.flags.c_contiguous:
-            arr = np.ascontiguousarray(arr)
-        out = self._one_out if single else np.empty(arr.shape[0])
+        if type(x) is np.ndarray and x.shape == self._one_shape and x.dtype == np.float64:
+            value = _predict_one(x, *self._args)  # the common single query: no conversion, no copy
+            if value == value:
+                if value == -2.0 and not np.all(np.isfinite(x)):
+                    raise ValueError("queries must be finite numbers")
+                return value
+            arr = np.ascontiguousarray(x).reshape(1, self.dim)
+            out = self._one_out
+            out[0] = value
+            _exact(arr, out, *self._exact_args)
+            return float(out[0])
+        else:
+            try:
+                arr = np.asarray(x, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
+            if arr.ndim == 1:
+                arr = arr.reshape(1, -1)
+                if arr.shape[1] != self.dim:
+                    raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
+            elif arr.ndim != 2 or arr.shape[1] != self.dim:
+                raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
+            else:
+                return self._batch(np.ascontiguousarray(arr))
+        out = self._one_out
         if _predict(arr, *self._args, out):
             raise ValueError("queries must be finite numbers")
-        if single:
-            if out[0] != out[0]:
-                _exact(arr, out, *self._exact_args)
-            return float(out[0])
+        if out[0] != out[0]:
+            _exact(arr, out, *self._exact_args)
+        return float(out[0])
+
+    def _batch(self, arr: np.ndarray) -> np.ndarray:
+        out = np.empty(arr.shape[0])
+        if _predict(arr, *self._args, out):
+            raise ValueError("queries must be finite numbers")
         if self._has_exact:
             _exact(arr, out, *self._exact_args)
         return out
