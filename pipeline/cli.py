@@ -14,6 +14,7 @@ import typer
 
 app = typer.Typer(
     add_completion=False,
+    rich_markup_mode=None,  # help strings name params sections in brackets ([gait]): print them as written
     no_args_is_help=True,
     help="blink: footstep feasibility in the blink of an eye (Talos), and a PLDP walking-MPC benchmark.",
 )

@@ -26,6 +26,15 @@ def blink(*args, cwd=None):
     )
 
 
+@pytest.mark.parametrize("command, words", [("gait", "[gait] section"), ("publish", "params [model].version"),
+                                            ("record-walks", "params [mpc]")])
+def test_help_keeps_bracketed_words(command, words):
+    # Issue #20: rich markup used to eat "[gait]" and the like from the help strings.
+    result = blink(command, "--help")
+    assert result.returncode == 0
+    assert words in " ".join(result.stdout.split())
+
+
 def test_gait_json_and_out(tmp_path):
     out = tmp_path / "step.h5"
     res = blink("gait", "0.0", "0.17", "0.2", "0.17", "--json", "--out", str(out))
