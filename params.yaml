@@ -59,7 +59,7 @@ slice:
 # Adaptive refinement with the box tree (blink refine / dvc stage refine).
 refine:
   budget: 512              # new f evaluations chosen by the tree
-  rule: tree2010           # tree2010: the paper's box tree | straddle: Lipschitz straddle (pipeline.sampling.straddle)
+  rule: tree2010           # tree2010: the paper's box tree | straddle: Lipschitz straddle | active: uncertainty sampling
   rho_boost: 0.5           # probability of sampling the frontier boxes
   k_max: null              # split threshold; null: 2 d = 8
   batch: 16                # points per round, evaluated in parallel
@@ -68,6 +68,9 @@ refine:
   straddle_candidates: 100 # rule straddle: uniform candidates per new sample
   straddle_neighbours: 8   # rule straddle: nearest samples a candidate's score looks at
   straddle_clip: 0.1       # rule straddle: |f| clipped to this before it certifies a ball (feasible f <= 0.125)
+  active_pool: 200000      # rule active: uniform candidates per round (boosted trees pick the least certain)
+  active_growth: 0.1       # rule active: a round adds this share of the samples so far,
+  active_min_batch: 1000   # rule active: and at least this many
   seed: 1
   samples: data/samples.h5
   out: data/tree.h5

@@ -248,7 +248,7 @@ class SampleParams:
         object.__setattr__(self, "upper", tuple(upper.tolist()))
 
 
-REFINE_RULES = ("tree2010", "straddle")
+REFINE_RULES = ("tree2010", "straddle", "active")
 
 
 @dataclass(frozen=True)
@@ -258,8 +258,9 @@ class RefineParams:
     budget: int = 512
     """New f evaluations chosen by the tree (on top of data/samples.h5)."""
     rule: str = "tree2010"
-    """Where new samples go: ``tree2010`` (the paper's box tree, :func:`pipeline.sampling.tree.refine`) or
-    ``straddle`` (Lipschitz straddle, :func:`pipeline.sampling.straddle.straddle_refine`)."""
+    """Where new samples go: ``tree2010`` (the paper's box tree, :func:`pipeline.sampling.tree.refine`),
+    ``straddle`` (Lipschitz straddle, :func:`pipeline.sampling.straddle.straddle_refine`) or ``active``
+    (uncertainty sampling, :func:`pipeline.sampling.active.active_refine`)."""
     rho_boost: float = 0.5
     """Probability of sampling the frontier set."""
     k_max: int | None = None
@@ -279,6 +280,12 @@ class RefineParams:
     straddle_clip: float | None = 0.1
     """Rule straddle: |f| clipped to this before it certifies a ball (m-free, f's units; None: no clipping). Feasible
     f tops out at 0.125 on Talos while the reach cliff reaches -15."""
+    active_pool: int = 200_000
+    """Rule active: uniform candidates per round."""
+    active_growth: float = 0.1
+    """Rule active: a round adds this share of the samples so far ..."""
+    active_min_batch: int = 1000
+    """Rule active: ... and at least this many."""
     seed: int = 1
     """Seed of the tree's random choices (independent of [sample].seed)."""
     samples: str = "data/samples.h5"
@@ -291,6 +298,9 @@ class RefineParams:
         if self.rule not in REFINE_RULES:
             raise ValueError(f"rule must be one of {', '.join(REFINE_RULES)}, got {self.rule!r}")
         validation.positive_int("straddle_candidates", self.straddle_candidates)
+        validation.positive_int("active_pool", self.active_pool)
+        validation.positive_int("active_min_batch", self.active_min_batch)
+        validation.non_negative("active_growth", self.active_growth)
         validation.positive_int("straddle_neighbours", self.straddle_neighbours)
         if self.straddle_clip is not None and not validation.finite("straddle_clip", self.straddle_clip) > 0:
             raise ValueError(f"straddle_clip must be positive or null, got {self.straddle_clip}")

@@ -24,6 +24,7 @@ import numpy as np
 from pipeline.oracle.feasibility import STATUS_ERROR
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
+from pipeline.sampling.active import active_refine
 from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_rows, read_samples, write_rows
 from pipeline.sampling.straddle import straddle_refine
 from pipeline.sampling.tree import BoxTree, refine
@@ -130,7 +131,11 @@ def run_refinement(
         try:
             common = dict(k_max=params.k_max, batch=params.batch, seed=params.seed,
                           initial=(initial["x"], initial["f"]), on_round=on_round)
-            if params.rule == "straddle":
+            if params.rule == "active":
+                tree = active_refine(oracle_f, lower, upper, params.budget, pool=params.active_pool,
+                                     growth=params.active_growth, min_batch=params.active_min_batch,
+                                     **{k: v for k, v in common.items() if k != "batch"})
+            elif params.rule == "straddle":
                 tree = straddle_refine(oracle_f, lower, upper, params.budget, candidates=params.straddle_candidates,
                                        neighbours=params.straddle_neighbours, clip=params.straddle_clip, **common)
             else:

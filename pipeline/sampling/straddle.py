@@ -39,7 +39,7 @@ import numpy as np
 import scipy.spatial
 
 from pipeline import validation
-from pipeline.sampling.tree import BoxTree, checked_values
+from pipeline.sampling.tree import BoxTree, Rounds
 
 
 class _Neighbours:
@@ -148,23 +148,11 @@ def straddle_refine(
     rng = np.random.default_rng(seed)
     near = _Neighbours(neighbours)
     g_max = np.inf if clip is None else float(clip)
-    state = {"used": 0, "round": 0, "n_L": -1}
-
-    def evaluate_round(points: np.ndarray) -> None:
-        values = checked_values(f, points)
-        tree.insert(points, values)
-        state["used"] += points.shape[0]
-        if on_round is not None:
-            on_round(tree, state["round"], points, values)
-        state["round"] += 1
-
-    if isinstance(initial, tuple):
-        tree.insert(*initial)
-    else:
-        n0 = min(budget, 2 ** tree.dim + 1) if initial is None else validation.positive_int("initial", initial)
-        evaluate_round(tree.lower + scale * rng.random((min(n0, budget), tree.dim)))
-    while state["used"] < budget:
-        m = min(batch, budget - state["used"])
+    state = {"n_L": -1}
+    rounds = Rounds(tree, f, on_round)
+    rounds.start(initial, budget, rng)
+    while rounds.used < budget:
+        m = min(batch, budget - rounds.used)
         X = (tree.X - tree.lower) / scale
         g = np.clip(tree.y, -g_max, g_max)
         if lipschitz is None and (state["n_L"] < 0 or X.shape[0] - state["n_L"] > max(256, state["n_L"] // 16)):
@@ -182,7 +170,7 @@ def straddle_refine(
             best = int(np.argmax(score))
             chosen[i] = cand[best]
             score = np.minimum(score, L * np.linalg.norm(cand - cand[best], axis=1))
-        evaluate_round(tree.lower + scale * chosen)
+        rounds(tree.lower + scale * chosen)
     return tree
 
 

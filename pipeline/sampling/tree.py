@@ -429,6 +429,33 @@ def checked_values(f: Callable, points: np.ndarray) -> np.ndarray:
     return values
 
 
+class Rounds:
+    """Evaluate f on a round of points, insert them into ``tree``, count them (``used``) and report them to
+    ``on_round(tree, round index, points, values)``: the loop body every sampler shares."""
+
+    def __init__(self, tree: BoxTree, f: Callable, on_round: Callable | None) -> None:
+        self.tree, self.f, self.on_round = tree, f, on_round
+        self.used = 0
+        self.index = 0
+
+    def __call__(self, points: np.ndarray) -> None:
+        values = checked_values(self.f, points)
+        self.tree.insert(points, values)
+        self.used += points.shape[0]
+        if self.on_round is not None:
+            self.on_round(self.tree, self.index, points, values)
+        self.index += 1
+
+    def start(self, initial, budget: int, rng: np.random.Generator) -> None:
+        """Insert given samples ``(X, y)``, or evaluate ``initial`` uniform points (None: min(budget, 2^d + 1))."""
+        tree = self.tree
+        if isinstance(initial, tuple):
+            tree.insert(*initial)
+            return
+        n0 = min(budget, 2 ** tree.dim + 1) if initial is None else validation.positive_int("initial", initial)
+        self(tree.lower + (tree.upper - tree.lower) * rng.random((min(n0, budget), tree.dim)))
+
+
 def refine(
     f: Callable[[np.ndarray], np.ndarray],
     lower,

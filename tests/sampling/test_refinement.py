@@ -56,9 +56,14 @@ def test_refine_keeps_the_initial_samples_and_adds_the_budget(samples, tmp_path)
     assert not (tmp_path / "t.h5.journal").exists()
 
 
-@pytest.mark.parametrize("rule", ["tree2010", "straddle"])
+RULES = {"tree2010": {}, "straddle": {"rule": "straddle"},
+         "active": {"rule": "active", "active_pool": 200, "active_min_batch": 4}}
+
+
+@pytest.mark.parametrize("rule", list(RULES))
 def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monkeypatch, rule):
-    run_refinement(_refine_params(samples, tmp_path / "clean.h5", rule=rule), QUICK_GAIT, OracleParams())
+    rule = RULES[rule]
+    run_refinement(_refine_params(samples, tmp_path / "clean.h5", **rule), QUICK_GAIT, OracleParams())
     real = refinement.evaluate_parallel
     calls = {"n": 0}
 
@@ -70,11 +75,11 @@ def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monke
 
     monkeypatch.setattr(refinement, "evaluate_parallel", dies_on_third_round)
     with pytest.raises(KeyboardInterrupt):
-        run_refinement(_refine_params(samples, tmp_path / "crashed.h5", rule=rule), QUICK_GAIT, OracleParams())
+        run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **rule), QUICK_GAIT, OracleParams())
     assert not (tmp_path / "crashed.h5").exists()
     assert len(list((tmp_path / "crashed.h5.journal").glob("round_*.h5"))) == 2
     monkeypatch.setattr(refinement, "evaluate_parallel", real)
-    summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5", rule=rule), QUICK_GAIT, OracleParams())
+    summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **rule), QUICK_GAIT, OracleParams())
     assert summary.resumed_rounds == 2 and summary.evaluated == 12
     _same_tree(tmp_path / "clean.h5", tmp_path / "crashed.h5")
 
