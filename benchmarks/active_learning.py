@@ -1,5 +1,7 @@
 """The active-learning baseline of issue #12: pool-based uncertainty sampling (Lewis and Gale, SIGIR 1994) with an
 off-the-shelf classifier (scikit-learn's HistGradientBoostingClassifier), walking every chosen step with the real f.
+The same procedure as ``refine.rule: active`` (:mod:`pipeline.sampling.active`, whose classifier it calls), as a
+standalone script with its own resumable ``.npz``.
 
 From the first ``--initial`` samples of a uniform samples file (the same start as the other samplers), each round
 fits the classifier on every sample so far, draws a fresh uniform pool of ``--pool`` steps of the step box (seed
@@ -23,14 +25,8 @@ import numpy as np
 
 from pipeline import params as params_mod
 from pipeline.oracle.parallel import evaluate_parallel
+from pipeline.sampling.active import uncertainty_order
 from pipeline.sampling.samples_file import read_samples
-
-
-def classifier(X: np.ndarray, y: np.ndarray):
-    from sklearn.ensemble import HistGradientBoostingClassifier
-
-    return HistGradientBoostingClassifier(learning_rate=0.1, max_leaf_nodes=63, max_iter=200,
-                                          random_state=0).fit(X, y > 0)
 
 
 def save(path: Path, X, f, lower, upper, settings: dict) -> None:
@@ -66,10 +62,9 @@ def main() -> None:
     while X.shape[0] < args.budget:
         t0 = time.perf_counter()
         batch = min(max(1000, X.shape[0] // 10), args.budget - X.shape[0])
-        model = classifier(X, f)
         # the pool's seed is (seed, samples so far): a resumed run draws the pools an uninterrupted one draws
         pool = lower + (upper - lower) * np.random.default_rng([args.seed, X.shape[0]]).random((args.pool, 4))
-        pick = np.argsort(np.abs(model.decision_function(pool)), kind="stable")[:batch]
+        pick = uncertainty_order(X, f, pool)[:batch]
         t1 = time.perf_counter()
         values = evaluate_parallel(pool[pick], gait, oracle, jobs=args.jobs, chunk_size=-(-batch // args.jobs)).f
         X, f = np.vstack([X, pool[pick]]), np.r_[f, values]
