@@ -1,7 +1,9 @@
 """The evaluator's kernels against the previous ones (before 429f90c, kept here), on the same steps in one run, one
-core: the exact leaves (boosted trees, now 8 queries at a time through each tree with branch-free fixed-depth
-descents; before one query at a time, a branch per level) on the steps that fall in them, the whole batch, and the
-single query (now packed tables and no conversion of a float64 array; before 12 arrays per call).
+core (and the batch on every core too): the exact leaves (boosted trees, now 8 queries at a time through each tree
+with branch-free fixed-depth descents; before one query at a time, a branch per level) on the steps that fall in
+them; the whole batch (now also 8 queries at a time through the gate, constant leaves answered from the node table;
+before one at a time, every leaf read from a 15-coefficient row); the single query (now packed tables and no
+conversion of a float64 array; before 12 arrays per call).
 
     python benchmarks/bench_exact_kernel.py --model models/talos_step.npz [--steps TEST.h5]
 """
@@ -9,10 +11,7 @@ single query (now packed tables and no conversion of a float64 array; before 12 
 from __future__ import annotations
 
 import argparse
-import os
 import time
-
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numba  # noqa: E402
 import numpy as np  # noqa: E402
@@ -123,6 +122,8 @@ def main() -> None:
     ap.add_argument("--model", default="models/talos_step.npz")
     ap.add_argument("--steps", default=None, help="a samples file whose steps are queried too")
     args = ap.parse_args()
+    cores = numba.config.NUMBA_NUM_THREADS
+    numba.set_num_threads(1)
     ev = Evaluator.load(args.model)
     a, h = ev.arrays(), ev.header
     old_args = (*(a[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right", "ens_value", "ens_roots")),
@@ -144,10 +145,21 @@ def main() -> None:
         t_new = best_of(lambda p=pts: evaluator_mod._exact(p, np.full(p.shape[0], np.nan), *ev._exact_args))
         t_old = best_of(lambda p=pts: previous_exact(p, np.full(p.shape[0], np.nan), *old_args))
         t_all = best_of(lambda s=steps: ev.predict(s))
+        numba.set_num_threads(cores)
+        t_cores = best_of(lambda s=steps: ev.predict(s))
+        numba.set_num_threads(1)
+
+        def before(s=steps):
+            out = np.empty(s.shape[0])
+            previous_predict(s, *old_gate, out)
+            previous_exact(s, out, *old_args)
+
+        t_before = best_of(before)
         print(f"{name:9s}: {pts.shape[0]} of {steps.shape[0]} steps in exact leaves; per exact step "
               f"{1e6 * t_old / pts.shape[0]:.2f} us before, {1e6 * t_new / pts.shape[0]:.2f} us now "
-              f"({t_old / t_new:.2f}x); whole batch now {steps.shape[0] / t_all / 1e6:.2f} M steps/s, "
-              f"before {steps.shape[0] / (t_all - t_new + t_old) / 1e6:.2f} M steps/s", flush=True)
+              f"({t_old / t_new:.2f}x); whole batch before {steps.shape[0] / t_before / 1e6:.2f} M steps/s, now "
+              f"{steps.shape[0] / t_all / 1e6:.2f} M steps/s ({t_before / t_all:.2f}x) on one core, "
+              f"{steps.shape[0] / t_cores / 1e6:.2f} M steps/s on {cores} cores", flush=True)
         singles = steps[:20000]
         assert all(previous_single(ev, old_gate, old_args, q) == ev.predict(q) for q in singles[:2000])
         new_us = median_single(ev.predict, singles)

@@ -96,20 +96,26 @@ def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dic
     return checksum
 
 
+_POLYNOMIAL, _CONSTANT, _EXACT = -1, -2, -3
+"""Leaf kinds in the first column of the packed node table (:meth:`Evaluator._pack`)."""
+
+
+GATE_BLOCK = 8
+"""Queries that descend the gate together (independent chains of loads overlap)."""
+PARALLEL_MIN = 1 << 16
+"""Batches at least this large are split over the cores (``numba.prange``); smaller ones run on one core."""
+
+
 @numba.njit(cache=True, inline="always")
-def _gate_value(x, box, nodes, split_value, leaves):  # pragma: no cover - compiled
-    """f_hat of one step x (d,) from the gate's tables: -inf outside the box, NaN in an exact leaf (the caller
-    checks that the coordinates are finite)."""
-    d = x.shape[0]
-    for i in range(d):
-        if not (box[0, i] <= x[i] <= box[1, i]):
-            return -np.inf
-    node = 0
-    while nodes[node, 1] >= 0:
-        node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
-    leaf = leaves[nodes[node, 3]]
-    if leaf[0] != 0.0:
+def _leaf_value(x, node, nodes, split_value, leaves):  # pragma: no cover - compiled
+    """f_hat of x (d,) at the gate leaf ``node``: its constant, NaN (exact leaf) or its polynomial."""
+    kind = nodes[node, 0]
+    if kind == _CONSTANT:  # the leaf's value sits in split_value: no access to the leaf table
+        return split_value[node]
+    if kind == _EXACT:
         return np.nan
+    d = x.shape[0]
+    leaf = leaves[nodes[node, 3]]
     p = 1 + 2 * d
     acc = leaf[p]
     p += 1
@@ -124,27 +130,74 @@ def _gate_value(x, box, nodes, split_value, leaves):  # pragma: no cover - compi
     return acc
 
 
+@numba.njit(cache=True, inline="always")
+def _gate_value(x, box, nodes, split_value, leaves):  # pragma: no cover - compiled
+    """f_hat of one step x (d,) from the gate's tables: -inf outside the box, NaN in an exact leaf (the caller
+    checks that the coordinates are finite)."""
+    for i in range(x.shape[0]):
+        if not (box[0, i] <= x[i] <= box[1, i]):
+            return -np.inf
+    node = 0
+    while nodes[node, 1] >= 0:
+        node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
+    return _leaf_value(x, node, nodes, split_value, leaves)
+
+
 @numba.njit(cache=True)
 def _predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
-    """f_hat of the polynomial leaves into out; NaN where the leaf is exact (``_exact`` fills those); returns the
-    number of non-finite queries. The tables are packed (:meth:`Evaluator._pack`) because a call's cost grows with
-    its array arguments, and a single query in a certain box should not pay for twelve.
+    """f_hat of the gate into out, GATE_BLOCK queries at a time; NaN where the leaf is exact (``_exact`` fills
+    those); returns the number of non-finite queries (their out is -inf). The tables are packed
+    (:meth:`Evaluator._pack`) because a call's cost grows with its array arguments, and a single query in a certain
+    box should not pay for twelve.
 
-    points (n, d); box (2, d) lower and upper; nodes (m, 4) int32 (split_dim, left, right, leaf_row); split_value
-    (m,); leaves (L, 1 + 2 d + P) (exact flag, center, inv_half_width, coef)."""
+    points (n, d); box (2, d) lower and upper; nodes (m, 4) int32 (split_dim or, at a leaf, its kind; left; right;
+    row of a polynomial leaf); split_value (m,) (a constant leaf's value at the leaf); leaves (L', 1 + 2 d + P)
+    (unused, center, inv_half_width, coef) of the polynomial leaves."""
+    n, d = points.shape
+    node = np.zeros(GATE_BLOCK, dtype=np.int64)
+    live = np.zeros(GATE_BLOCK, dtype=np.bool_)
     bad = 0
-    for k in range(points.shape[0]):
-        x = points[k]
-        finite = True
-        for i in range(x.shape[0]):
-            if not np.isfinite(x[i]):
-                finite = False
-        if not finite:
-            bad += 1
-            out[k] = -np.inf
-            continue
-        out[k] = _gate_value(x, box, nodes, split_value, leaves)
+    for start in range(0, n, GATE_BLOCK):
+        count = min(GATE_BLOCK, n - start)
+        for j in range(count):
+            x = points[start + j]
+            live[j] = False
+            finite, inside = True, True
+            for i in range(d):
+                if not np.isfinite(x[i]):
+                    finite = False
+                elif not (box[0, i] <= x[i] <= box[1, i]):
+                    inside = False
+            out[start + j] = -np.inf
+            if not finite:
+                bad += 1
+            elif inside:
+                node[j] = 0
+                live[j] = True
+        moved = True
+        while moved:
+            moved = False
+            for j in range(count):
+                at = node[j]
+                if live[j] and nodes[at, 1] >= 0:
+                    node[j] = nodes[at, 1 + (points[start + j, nodes[at, 0]] >= split_value[at])]
+                    moved = True
+        for j in range(count):
+            if live[j]:
+                out[start + j] = _leaf_value(points[start + j], node[j], nodes, split_value, leaves)
     return bad
+
+
+@numba.njit(cache=True, parallel=True)
+def _predict_parallel(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
+    """``_predict`` over chunks of 4096 queries on every core."""
+    n = points.shape[0]
+    chunks = (n + 4095) // 4096
+    bad = np.zeros(chunks, dtype=np.int64)
+    for c in numba.prange(chunks):
+        lo, hi = c * 4096, min(n, (c + 1) * 4096)
+        bad[c] = _predict(points[lo:hi], box, nodes, split_value, leaves, out[lo:hi])
+    return bad.sum()
 
 
 @numba.njit(cache=True)
@@ -181,6 +234,43 @@ def _exact(points, out, step, feature, threshold, value, roots, depth, baseline,
             count = 0
 
 
+@numba.njit(cache=True, parallel=True)
+def _exact_parallel(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+    # pragma: no cover - compiled
+    """``_exact`` over chunks of 4096 queries on every core."""
+    n = points.shape[0]
+    chunks = (n + 4095) // 4096
+    for c in numba.prange(chunks):
+        lo, hi = c * 4096, min(n, (c + 1) * 4096)
+        _exact(points[lo:hi], out[lo:hi], step, feature, threshold, value, roots, depth, baseline, hip_offset, clip)
+
+
+def _tree_problem(a: dict[str, np.ndarray]) -> str:
+    """What makes the gate's node arrays unusable ('' when nothing): a descent must end (children after their
+    parent, in range), reach a leaf row that exists, and compare finite values in the box's dimensions."""
+    m, d = a["split_dim"].shape[0], a["lower"].shape[0]
+    children, leaf_row = a["children"], a["leaf_row"]
+    if m == 0 or children.shape != (m, 2) or leaf_row.shape != (m,) or a["split_value"].shape != (m,):
+        return "inconsistent node arrays"
+    inner = children[:, 0] >= 0
+    idx = np.arange(m)
+    if not np.array_equal(inner, children[:, 1] >= 0):
+        return "a node has one child"
+    if np.any(children[inner] <= idx[inner, None]) or np.any(children[inner] >= m):
+        return "child indices must point forward inside the node table"
+    if np.any((a["split_dim"][inner] < 0) | (a["split_dim"][inner] >= d)) or \
+            not np.all(np.isfinite(a["split_value"][inner])):
+        return "split dimensions or values out of range"
+    if np.any((leaf_row[~inner] < 0) | (leaf_row[~inner] >= a["coef"].shape[0])):
+        return "leaf rows out of range"
+    if not (np.all(np.isfinite(a["coef"])) and np.all(np.isfinite(a["center"])) and
+            np.all(np.isfinite(a["inv_half_width"]))):
+        return "non-finite leaf coefficients"
+    if not (np.all(np.isfinite(a["lower"])) and np.all(np.isfinite(a["upper"])) and np.all(a["lower"] < a["upper"])):
+        return "the step box must have finite lower < upper"
+    return ""
+
+
 class Evaluator:
     """A loaded evaluator. ``Evaluator.load(path)``, then ``predict(x)`` / ``feasible(x)`` for one step (4,) or a
     batch (n, 4) of steps (x_s, y_s, x_e, y_e) in m."""
@@ -209,13 +299,28 @@ class Evaluator:
 
     @staticmethod
     def _pack(a: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
-        """The gate's tables as ``_predict`` takes them: box (2, d), nodes (m, 4) int32, split_value (m,), leaves
-        (L, 1 + 2 d + P)."""
+        """The gate's tables as ``_predict`` takes them: box (2, d); nodes (m, 4) int32 (split_dim, left, right,
+        row), where a leaf's split_dim holds its kind (polynomial, constant, exact) and a constant leaf's value sits
+        in split_value, so that most queries touch two small arrays; the polynomial leaves' (center,
+        inv_half_width, coef) rows, renumbered."""
         nodes = np.ascontiguousarray(np.column_stack([a["split_dim"], a["children"], a["leaf_row"]]), dtype=np.int32)
-        leaves = np.ascontiguousarray(np.column_stack([a["leaf_exact"].astype(np.float64), a["center"],
-                                                       a["inv_half_width"], a["coef"]]))
-        return (np.ascontiguousarray(np.stack([a["lower"], a["upper"]])), nodes,
-                np.ascontiguousarray(a["split_value"], dtype=np.float64), leaves)
+        split_value = np.array(a["split_value"], dtype=np.float64)
+        leaf = np.flatnonzero(nodes[:, 1] < 0)
+        rows = nodes[leaf, 3]
+        exact = a["leaf_exact"][rows] != 0
+        constant = ~exact & np.all(a["coef"][rows, 1:] == 0.0, axis=1)
+        polynomial = ~exact & ~constant
+        nodes[leaf, 0] = np.where(exact, _EXACT, np.where(constant, _CONSTANT, _POLYNOMIAL))
+        split_value[leaf[constant]] = a["coef"][rows[constant], 0]
+        poly_rows = rows[polynomial]
+        nodes[leaf[polynomial], 3] = np.arange(poly_rows.size)
+        nodes[leaf[~polynomial], 3] = 0
+        leaves = np.column_stack([np.zeros(poly_rows.size), a["center"][poly_rows], a["inv_half_width"][poly_rows],
+                                  a["coef"][poly_rows]])
+        if leaves.shape[0] == 0:
+            leaves = np.zeros((1, leaves.shape[1]))
+        return (np.ascontiguousarray(np.stack([a["lower"], a["upper"]])), nodes, split_value,
+                np.ascontiguousarray(leaves))
 
     @classmethod
     def load(cls, path: str | Path) -> Evaluator:
@@ -261,6 +366,9 @@ class Evaluator:
             arrays, header = _without_classifier(arrays, header)
         if arrays["leaf_exact"].shape != (arrays["coef"].shape[0],):
             raise EvaluatorFileError(f"{path}: leaf_exact must have one entry per leaf")
+        problem = _tree_problem(arrays)
+        if problem:
+            raise EvaluatorFileError(f"{path}: {problem}")
         for key in ("ensemble_baseline", "hip_offset", "clip"):
             value = header.get(key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
@@ -315,10 +423,11 @@ class Evaluator:
 
     def _batch(self, arr: np.ndarray) -> np.ndarray:
         out = np.empty(arr.shape[0])
-        if _predict(arr, *self._args, out):
+        parallel = arr.shape[0] >= PARALLEL_MIN and numba.get_num_threads() > 1
+        if (_predict_parallel if parallel else _predict)(arr, *self._args, out):
             raise ValueError("queries must be finite numbers")
         if self._has_exact:
-            _exact(arr, out, *self._exact_args)
+            (_exact_parallel if parallel else _exact)(arr, out, *self._exact_args)
         return out
 
     def feasible(self, x, conservative: bool = False):

@@ -172,3 +172,43 @@ def test_a_version_1_file_still_loads_and_answers_the_same(fitted, tmp_path):
     np.savez(old, header=np.frombuffer(header_bytes, dtype=np.uint8), checksum=np.array(h.hexdigest()), **v1)
     X = LOWER + (UPPER - LOWER) * np.random.default_rng(4).random((2000, 4))
     np.testing.assert_array_equal(Evaluator.load(old).predict(X), Evaluator.load(path).predict(X))
+
+
+def _rewritten(path, tmp_path, **changes):
+    """The evaluator at ``path`` written again (valid checksum) with some arrays changed."""
+    ev = Evaluator.load(path)
+    arrays = {**ev.arrays(), **changes}
+    out = tmp_path / "changed.npz"
+    write_evaluator(out, arrays, {k: v for k, v in ev.header.items() if k not in ("schema", "schema_version")})
+    return out
+
+
+@pytest.mark.parametrize("change, needle", [
+    (lambda a: {"children": np.where(a["children"] > 0, 0, a["children"])}, "point forward"),  # a descent loop
+    (lambda a: {"leaf_row": np.where(a["children"][:, 0] < 0, a["coef"].shape[0] + 5, a["leaf_row"])},
+     "leaf rows out of range"),
+    (lambda a: {"lower": a["upper"] + 1.0}, "lower < upper"),
+    (lambda a: {"coef": np.where(np.arange(a["coef"].size).reshape(a["coef"].shape) == 3, np.nan, a["coef"])},
+     "non-finite leaf"),
+    (lambda a: {"split_dim": np.where(a["children"][:, 0] >= 0, 7, a["split_dim"])}, "split dimensions"),
+])
+def test_a_consistent_checksum_does_not_make_a_broken_tree_load(fitted, tmp_path, change, needle):
+    # Issue #13 item 3: such files used to spin forever, segfault or answer NaN once loaded.
+    arrays = Evaluator.load(fitted[0]).arrays()
+    with pytest.raises(EvaluatorFileError, match=needle):
+        Evaluator.load(_rewritten(fitted[0], tmp_path, **change(arrays)))
+
+
+def test_constant_leaves_answer_their_value_without_the_leaf_table(fitted, tmp_path):
+    # Zero every non-constant coefficient: the file is then a piecewise-constant model, answered from the packed
+    # node table; its answers must be the leaves' constants (computed here from the arrays directly).
+    arrays = Evaluator.load(fitted[0]).arrays()
+    coef = arrays["coef"].copy()
+    coef[:, 1:] = 0.0
+    ev = Evaluator.load(_rewritten(fitted[0], tmp_path, coef=coef))
+    X = LOWER + (UPPER - LOWER) * np.random.default_rng(5).random((2000, 4))
+    from pipeline.model.leaf_models import locate
+
+    leaf = locate(arrays["split_dim"], arrays["split_value"], arrays["children"], X)
+    np.testing.assert_array_equal(ev.predict(X), coef[arrays["leaf_row"][leaf], 0])
+    assert ev.predict(X[3]) == coef[arrays["leaf_row"][leaf[3]], 0]

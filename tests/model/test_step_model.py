@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pipeline.model.step_model import fit_step_model
+from pipeline.model.step_model import CLIP, fit_step_model
 
 LOWER, UPPER = np.array([-0.45, -0.05, -0.45, -0.05]), np.array([0.45, 0.55, 0.45, 0.55])
 
@@ -36,3 +36,21 @@ def test_one_feasible_sample_fits_without_cross_validation_and_none_is_an_error(
     assert model.cross_validation == [] and model.conservative_threshold == np.inf
     with pytest.raises(ValueError, match="only feasible or only infeasible"):
         fit_step_model(x, -np.ones(60), LOWER, UPPER, hip_offset=0.085)
+
+
+def test_a_large_batch_split_over_the_cores_answers_as_small_batches(tmp_path):
+    # Batches of at least PARALLEL_MIN steps run on every core (numba.prange over chunks): same answers, exact leaves
+    # (boosted trees) included, as the one-core kernel on batches of 1 000.
+    from pipeline.model.evaluator import PARALLEL_MIN, Evaluator, write_evaluator
+
+    x = np.random.default_rng(1).uniform(LOWER, UPPER, (3000, 4))
+    model = fit_step_model(x, _f(x), LOWER, UPPER, hip_offset=0.085, learning_rates=(0.2,), max_leaf_nodes=(15,),
+                           probes=32, max_leaves=500)
+    path = tmp_path / "m.npz"
+    write_evaluator(path, model.evaluator_arrays(LOWER, UPPER), {"dim": 4, "threshold": 0.0, **model.header(0.085)})
+    ev = Evaluator.load(path)
+    big = np.random.default_rng(2).uniform(LOWER - 0.01, UPPER, (PARALLEL_MIN + 1234, 4))
+    small = np.concatenate([ev.predict(big[i: i + 1000]) for i in range(0, big.shape[0], 1000)])
+    together = ev.predict(big)
+    np.testing.assert_array_equal(together, small)
+    assert np.isneginf(together).any() and (np.abs(together[np.isfinite(together)]) < CLIP).any()  # exact leaves ran
