@@ -37,3 +37,22 @@ def test_bad_parameters():
                        (dict(seed=-2), "seed")):
         with pytest.raises(ValueError, match=needle):
             active_refine(analytic.ball(2), np.zeros(2), np.ones(2), 10, **kw)
+
+
+@pytest.mark.parametrize("name", ["two_boxes", "narrow_neck"])
+def test_half_budget_beats_uniform_for_a_boosted_classifier(name):
+    # Issue #12 on held-out 4-D functions: boosted trees fitted on 2 000 actively chosen samples make fewer sign
+    # errors on 20 000 independent points than the same classifier on 4 000 uniform samples.
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    d, n = 4, 4000
+    f = analytic.HELD_OUT[name](d)
+    test = np.random.default_rng(12345).random((20000, d))
+    truth = f(test) > 0
+    u = np.random.default_rng(1001).random((n, d))
+    tree = active_refine(f, np.zeros(d), np.ones(d), n // 2, seed=1, initial=500, pool=20 * n, min_batch=100)
+
+    def error(X, y):
+        return np.mean(HistGradientBoostingClassifier(random_state=0).fit(X, y > 0).predict(test) != truth)
+
+    assert error(tree.X, tree.y) < error(u, f(u))
