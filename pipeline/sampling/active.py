@@ -66,8 +66,7 @@ def active_refine(
     pool = validation.positive_int("pool", pool)
     min_batch = validation.positive_int("min_batch", min_batch)
     growth = validation.non_negative("growth", growth)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = validation.non_negative_int("seed", seed)
     tree = BoxTree(lower, upper, k_max=k_max)
     scale = tree.upper - tree.lower
     rounds = Rounds(tree, f, on_round)

@@ -141,8 +141,7 @@ def straddle_refine(
         raise ValueError(f"lipschitz_quantile must be in (0, 1], got {q}")
     if clip is not None and not (validation.finite("clip", clip) > 0):
         raise ValueError(f"clip must be positive, got {clip}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = validation.non_negative_int("seed", seed)
     tree = BoxTree(lower, upper, k_max=k_max)
     scale = tree.upper - tree.lower
     rng = np.random.default_rng(seed)
