@@ -50,6 +50,15 @@ class RefineSummary:
         return self.evaluated / self.seconds if self.seconds > 0 else 0.0
 
 
+def _with_defaults(identity: dict) -> dict:
+    """A stored run identity with the refine settings it predates filled in at their defaults (files made before
+    ``rule`` existed were made with the 2010 tree, the default), so that such a finished run is still recognised."""
+    refine_defaults = {k: v for k, v in as_dict(RefineParams()).items() if k not in ("out", "samples")}
+    if not isinstance(identity.get("refine"), dict):
+        return identity
+    return {**identity, "refine": {**refine_defaults, **identity["refine"]}}
+
+
 def run_refinement(
     params: RefineParams,
     gait: GaitParams,
@@ -82,7 +91,7 @@ def run_refinement(
     journal = out.with_name(out.name + ".journal")
     if out.exists():
         old, nodes, samples = read_tree(out)
-        if old == identity:
+        if _with_defaults(old) == identity:
             return RefineSummary(out, identity["initial"], int(samples["id"].size), 0, 0,
                                  int(nodes.leaves.size), -1,
                                  int(np.count_nonzero(samples["f"] > 0)),
@@ -90,7 +99,7 @@ def run_refinement(
                                  time.perf_counter() - start, "already complete")
         raise ValueError(f"{out} exists and was made with other settings or samples; use --out or remove it")
     meta = journal / "identity.json"
-    if meta.exists() and json.loads(meta.read_text()) != identity:
+    if meta.exists() and _with_defaults(json.loads(meta.read_text())) != identity:
         raise ValueError(f"{journal} belongs to a run with other settings; remove it to start over")
     journal.mkdir(parents=True, exist_ok=True)
     if not meta.exists():

@@ -136,3 +136,24 @@ def test_sigkill_mid_refine_then_resume(samples, tmp_path):
     res = subprocess.run(write(clean), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     _same_tree(killed, clean)
+
+
+def test_a_tree_made_before_the_rule_setting_existed_is_still_complete(samples, tmp_path):
+    # Files of blink 0.4 and earlier carry no refine.rule / straddle_* / active_* in their identity; they were made
+    # with the 2010 tree, today's default, so a rerun with default settings must find them complete, untouched.
+    import json
+
+    import h5py
+
+    path = tmp_path / "t.h5"
+    run_refinement(_refine_params(samples, path), QUICK_GAIT, OracleParams())
+    with h5py.File(path, "r+") as f:
+        identity = json.loads(f.attrs["identity"])
+        identity["refine"] = {k: v for k, v in identity["refine"].items()
+                              if k != "rule" and not k.startswith(("straddle_", "active_"))}
+        f.attrs["identity"] = json.dumps(identity, sort_keys=True)
+    before = path.read_bytes()
+    assert run_refinement(_refine_params(samples, path), QUICK_GAIT, OracleParams()).message == "already complete"
+    with pytest.raises(ValueError, match="other settings"):  # but not for another rule
+        run_refinement(_refine_params(samples, path, rule="straddle"), QUICK_GAIT, OracleParams())
+    assert path.read_bytes() == before
