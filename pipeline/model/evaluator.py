@@ -392,34 +392,29 @@ class Evaluator:
         """
         if type(x) is np.ndarray and x.shape == self._one_shape and x.dtype == np.float64:
             value = _predict_one(x, *self._args)  # the common single query: no conversion, no copy
-            if value == value:
-                if value == -2.0 and not np.all(np.isfinite(x)):
-                    raise ValueError("queries must be finite numbers")
-                return value
-            arr = np.ascontiguousarray(x).reshape(1, self.dim)
-            out = self._one_out
-            out[0] = value
-            _exact(arr, out, *self._exact_args)
-            return float(out[0])
+            if value == -2.0 and not np.all(np.isfinite(x)):
+                raise ValueError("queries must be finite numbers")
+            arr = np.ascontiguousarray(x).reshape(1, self.dim) if value != value else None
         else:
             try:
                 arr = np.asarray(x, dtype=np.float64)
             except (TypeError, ValueError):
                 raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
-            if arr.ndim == 1:
-                arr = arr.reshape(1, -1)
-                if arr.shape[1] != self.dim:
-                    raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
-            elif arr.ndim != 2 or arr.shape[1] != self.dim:
+            if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
                 raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
-            else:
+            if arr.ndim == 2:
                 return self._batch(np.ascontiguousarray(arr))
-        out = self._one_out
-        if _predict(arr, *self._args, out):
-            raise ValueError("queries must be finite numbers")
-        if out[0] != out[0]:
+            arr = np.ascontiguousarray(arr).reshape(1, self.dim)
+            out = self._one_out
+            if _predict(arr, *self._args, out):
+                raise ValueError("queries must be finite numbers")
+            value = out[0]
+        if value != value:  # an exact leaf: the classifier's trees answer
+            out = self._one_out
+            out[0] = value
             _exact(arr, out, *self._exact_args)
-        return float(out[0])
+            value = out[0]
+        return float(value)
 
     def _batch(self, arr: np.ndarray) -> np.ndarray:
         out = np.empty(arr.shape[0])

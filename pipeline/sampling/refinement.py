@@ -138,17 +138,17 @@ def run_refinement(
                 update(tree, points.shape[0])
 
         try:
-            common = dict(k_max=params.k_max, batch=params.batch, seed=params.seed,
-                          initial=(initial["x"], initial["f"]), on_round=on_round)
+            common = dict(k_max=params.k_max, seed=params.seed, initial=(initial["x"], initial["f"]),
+                          on_round=on_round)
             if params.rule == "active":
                 tree = active_refine(oracle_f, lower, upper, params.budget, pool=params.active_pool,
-                                     growth=params.active_growth, min_batch=params.active_min_batch,
-                                     **{k: v for k, v in common.items() if k != "batch"})
+                                     growth=params.active_growth, min_batch=params.active_min_batch, **common)
             elif params.rule == "straddle":
-                tree = straddle_refine(oracle_f, lower, upper, params.budget, candidates=params.straddle_candidates,
-                                       neighbours=params.straddle_neighbours, clip=params.straddle_clip, **common)
+                tree = straddle_refine(oracle_f, lower, upper, params.budget, batch=params.batch,
+                                       candidates=params.straddle_candidates, neighbours=params.straddle_neighbours,
+                                       clip=params.straddle_clip, **common)
             else:
-                tree = refine(oracle_f, lower, upper, params.budget, rho_boost=params.rho_boost,
+                tree = refine(oracle_f, lower, upper, params.budget, batch=params.batch, rho_boost=params.rho_boost,
                               candidates=params.candidates, fps_margin=params.fps_margin, **common)
             while pending:
                 pending.pop().result()

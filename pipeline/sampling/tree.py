@@ -504,26 +504,9 @@ def refine(
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     tree = BoxTree(lower, upper, k_max=k_max, max_depth=max_depth, confidence=confidence)
     rng = np.random.default_rng(seed)
-    used = 0
-    round_index = 0
-
-    def evaluate_round(points: np.ndarray) -> None:
-        nonlocal used, round_index
-        values = checked_values(f, points)
-        tree.insert(points, values)
-        used += points.shape[0]
-        if on_round is not None:
-            on_round(tree, round_index, points, values)
-        round_index += 1
-
-    if isinstance(initial, tuple):
-        X0, y0 = initial
-        tree.insert(X0, y0)
-    else:
-        n0 = min(budget, 2 ** tree.dim + 1) if initial is None else validation.positive_int("initial", initial)
-        n0 = min(n0, budget)
-        evaluate_round(tree.lower + (tree.upper - tree.lower) * rng.random((n0, tree.dim)))
-    while used < budget:
-        points, _ = tree.propose(min(batch, budget - used), rho, rng, candidates, fps_margin)
-        evaluate_round(points)
+    rounds = Rounds(tree, f, on_round)
+    rounds.start(initial, budget, rng)
+    while rounds.used < budget:
+        points, _ = tree.propose(min(batch, budget - rounds.used), rho, rng, candidates, fps_margin)
+        rounds(points)
     return tree
