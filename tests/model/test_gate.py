@@ -84,3 +84,35 @@ def test_a_corrupted_ensemble_is_refused_at_load(gated_file, tmp_path):
     write_evaluator(bad, arrays, header)  # a valid checksum over a bad table
     with pytest.raises(EvaluatorFileError, match="feature index"):
         Evaluator.load(bad)
+
+
+def test_every_single_byte_flip_of_a_model_file_is_refused_or_harmless(tmp_path):
+    """#13: a damaged file never loads as another model and never fails with anything but EvaluatorFileError."""
+    from pipeline.model.classifier import StepClassifier
+
+    x = np.random.default_rng(1).uniform(LOWER, UPPER, (400, 4))
+    clf = StepClassifier(0.085, max_iter=2, max_leaf_nodes=3).fit(x, 0.25 - np.hypot(x[:, 2], x[:, 3] - 0.2))
+    tree = gate(clf.decision_function, LOWER, UPPER, probes=8, exact_volume=0.3, max_leaves=24, min_depth=2)
+    ens = clf.ensemble()
+    path = tmp_path / "small.npz"
+    write_evaluator(path, tree.arrays() | ens.arrays() | {"lower": LOWER, "upper": UPPER},
+                    {"dim": 4, "threshold": 0.0, "ensemble_baseline": ens.baseline, "hip_offset": 0.085, "clip": 3.0})
+    good = path.read_bytes()
+    reference = Evaluator.load(path)
+    assert reference.arrays()["leaf_exact"].any()  # the flips reach an ensemble too
+    probe = np.random.default_rng(2).uniform(LOWER, UPPER, (256, 4))
+    expected = reference.predict(probe)
+    damaged = tmp_path / "damaged.npz"
+    loaded = 0
+    for i in range(len(good)):
+        data = bytearray(good)
+        data[i] ^= 0xFF
+        damaged.write_bytes(bytes(data))
+        try:
+            ev = Evaluator.load(damaged)
+        except EvaluatorFileError:
+            continue
+        loaded += 1  # a byte no reader looks at (zip timestamps, local-header copies of the directory): same model
+        assert ev.checksum == reference.checksum, i
+        np.testing.assert_array_equal(ev.predict(probe), expected)
+    assert loaded < len(good) // 2  # every flip of the data, the header or the checksum is refused
