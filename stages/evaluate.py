@@ -30,6 +30,7 @@ from pipeline.model.evaluation import (
 )
 from pipeline.model.evaluator import Evaluator
 from pipeline.model.metrics import confusion
+from pipeline.model.registry import release_card
 from pipeline.oracle.feasibility import evaluate as evaluate_f
 from pipeline.plots import plot_learning_curve
 from pipeline.progress import sample_progress
@@ -127,6 +128,21 @@ def _operating_point(c: dict) -> str:
             f"{c['precision_lower']:.4f}), recall {c['recall']['value']:.4f}")
 
 
+def _release_note(training_samples: int) -> str:
+    """A pointer to the shipped release when this run's model learned from fewer steps (the quick main job)."""
+    try:
+        card = release_card("talos_step")
+    except ValueError:
+        return ""
+    samples, model = card["training"]["samples"] or 0, card["metrics"].get("model", {})
+    if training_samples >= samples:
+        return ""
+    return (f"\n  a quick model ({training_samples} training steps): the release model talos_step {card['version']} "
+            f"({samples} steps, precision {model.get('precision', float('nan')):.4f} npv "
+            f"{model.get('npv', float('nan')):.4f} recall {model.get('recall', float('nan')):.4f} on "
+            f"{model.get('n')} fresh steps) ships with blink: pipeline.model.release_model('talos_step')")
+
+
 def describe(m: dict) -> str:
     a, b = m["model"], m["baseline_svc_uniform"]
     near_a, near_b = a["near_frontier"], b["near_frontier"]
@@ -143,6 +159,7 @@ def describe(m: dict) -> str:
         f"  latency {m['latency']['single_query_us']:.2f} us per query, "
         f"{m['latency']['batch_steps_per_s'] / 1e6:.1f} M steps/s,"
         f" oracle {m['latency']['oracle_ms_per_step']:.1f} ms per step ({m['latency']['speedup_vs_oracle']:.0f}x)"
+        + _release_note(m["training_samples"])
     )
 
 

@@ -4,6 +4,9 @@ A release holds the evaluator (``<name>.npz``), ``model_card.json`` (robot, step
 metrics, latency, code version, date), a short ``README.md`` and ``SHA256SUMS``. It is assembled in a temporary
 folder and renamed into place, so a release is complete or absent; an existing version is never overwritten.
 ``load_release`` verifies every checksum, then the evaluator's own checksum and schema.
+
+Releases shipped with blink live in the same layout under ``pipeline/model/releases/`` (:data:`SHIPPED`):
+``release_model("talos_step")`` loads the newest shipped version without running anything.
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from pipeline.model.evaluator import Evaluator, EvaluatorFileError
 
 CARD = "model_card.json"
 SUMS = "SHA256SUMS"
+SHIPPED = Path(__file__).with_name("releases")
+"""Root of the releases that ship with the package (``<name>/<version>/`` like a registry)."""
 
 
 def _git_commit(cwd: Path) -> str | None:
@@ -154,3 +159,38 @@ def load_release(root: str | Path, name: str, version: str) -> Evaluator:
     if evaluator.checksum != card["evaluator_checksum"]:
         raise EvaluatorFileError(f"{folder}: the evaluator is not the one the model card describes")
     return evaluator
+
+
+def _version_key(version: str) -> tuple:
+    return tuple(int(p) if p.isdigit() else p for p in version.split("."))
+
+
+def shipped_versions(name: str) -> list[str]:
+    """The versions of release ``name`` shipped with blink, oldest first ([] if none)."""
+    folder = SHIPPED / name
+    found = [p.name for p in folder.iterdir() if (p / SUMS).is_file()] if folder.is_dir() else []
+    return sorted(found, key=_version_key)
+
+
+def release_folder(name: str = "talos_step", version: str | None = None) -> Path:
+    """Folder of a shipped release (its evaluator, ``model_card.json`` and ``README.md``); newest if no version."""
+    versions = shipped_versions(name)
+    if not versions:
+        shipped = sorted(p.name for p in SHIPPED.iterdir() if p.is_dir()) if SHIPPED.is_dir() else []
+        raise ValueError(f"no shipped release named {name!r} (shipped: {', '.join(shipped) or 'none'})")
+    if version is None:
+        version = versions[-1]
+    elif version not in versions:
+        raise ValueError(f"release {name!r} has no shipped version {version!r} (shipped: {', '.join(versions)})")
+    return SHIPPED / name / version
+
+
+def release_card(name: str = "talos_step", version: str | None = None) -> dict:
+    """The model card (``model_card.json``) of a shipped release; newest version if none is given."""
+    return json.loads((release_folder(name, version) / CARD).read_text())
+
+
+def release_model(name: str = "talos_step", version: str | None = None) -> Evaluator:
+    """The evaluator of a release shipped with blink (newest version by default), verified like any release."""
+    folder = release_folder(name, version)
+    return load_release(SHIPPED, name, folder.name)

@@ -84,3 +84,32 @@ def test_push_to_a_local_dvc_remote(tmp_path, monkeypatch):
     assert len(pushed) >= 4  # the release's files are in the remote's cache
     with pytest.raises(ValueError, match="dvc push failed"):
         publish(_evaluator(repo / "n.npz", 0.2), None, "models/registry", "step", "1.0.1", dvc_remote="nope")
+
+
+def test_the_shipped_release_verifies_and_agrees_with_the_true_f_on_the_readme_steps():
+    """The model that ships with blink (#20): loads with no run, card and sums verified, and on the README's steps
+    and a line of forward landings it answers what the real oracle (walked here, not stored) says."""
+    from pipeline.model import release_folder, release_model
+    from pipeline.model.registry import shipped_versions
+    from pipeline.oracle.feasibility import evaluate
+
+    assert shipped_versions("talos_step")
+    model = release_model("talos_step")
+    card = json.loads((release_folder("talos_step") / "model_card.json").read_text())
+    assert card["evaluator_checksum"] == model.checksum and card["training"]["samples"] <= 100_000
+    steps = np.array([[0.0, 0.17, 0.2, 0.17], [0.0, 0.17, 0.1, -0.05]]
+                     + [[0.0, 0.17, xe, 0.17] for xe in (-0.3, -0.2, -0.1, 0.0, 0.1, 0.25, 0.35)])
+    f = evaluate(steps).f
+    assert f[0] > 0 > f[1]  # the README's feasible step and its step through the support leg
+    clear = np.abs(f) > 0.05  # away from the frontier, where the model's measured error lives
+    assert clear.sum() >= 6
+    np.testing.assert_array_equal(model.feasible(steps)[clear], f[clear] > 0)
+
+
+def test_unknown_shipped_releases_are_a_clear_error():
+    from pipeline.model import release_model
+
+    with pytest.raises(ValueError, match="no shipped release named 'nope'.*talos_step"):
+        release_model("nope")
+    with pytest.raises(ValueError, match="no shipped version '9.9.9'"):
+        release_model("talos_step", "9.9.9")
