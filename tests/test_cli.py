@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -133,3 +134,22 @@ def test_run_main_job(tmp_path):
         assert (tmp_path / rel).stat().st_size > 0, rel
     summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())
     assert summary["ik_converged"]
+
+
+def test_no_help_text_has_empty_brackets_or_double_spaces():
+    """#20 item 3, for every subcommand: the help strings as click renders them (no markup layer in between)."""
+    import typer.main
+
+    from pipeline.cli import app
+
+    group = typer.main.get_command(app)
+    texts = [("blink", group.help or "")]
+    for name, command in group.commands.items():
+        texts.append((name, command.help or ""))
+        texts += [(f"{name} {p.name}", getattr(p, "help", None) or "") for p in command.params]
+    assert len(texts) > 20
+    for where, text in texts:
+        flat = re.sub(r"\s*\n\s*", " ", text.strip())  # line breaks of the source are not double spaces
+        for bad in ("()", "[]", "( ", " )", "[ ", " ]", "  "):
+            assert bad not in flat, f"{where}: {bad!r} in {flat!r}"
+        assert not re.search(r" [.,;:](\s|$)", flat), f"{where}: a space before punctuation in {flat!r}"
