@@ -7,6 +7,7 @@ Bad input (a ValueError from the library, a bad option) prints one line on stder
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -245,8 +246,18 @@ def run(params_file: Path | None = PARAMS_OPTION) -> None:
         _stage(name, params_file)
 
 
+def _stop(signum: int, frame) -> None:
+    """SIGTERM / SIGHUP: leave like Ctrl-C, through the normal exit path, so that worker pools are shut down and
+    the files are left as after any interruption (the journal holds every finished chunk; rerun to resume)."""
+    typer.echo(f"interrupted by {signal.Signals(signum).name}: workers stopped; run the same command to resume",
+               err=True)
+    sys.exit(128 + signum)
+
+
 def main() -> None:
     """Console-script entry point."""
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, _stop)
     try:
         app()
     except KeyboardInterrupt:

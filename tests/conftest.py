@@ -31,3 +31,38 @@ def tiny_params(repo_params: str) -> str:
         assert old in repo_params, old
         repo_params = repo_params.replace(old, new)
     return repo_params
+
+
+def interrupt_leaves_no_process(cmd, cwd, journal, pattern: str, signum: int) -> int:
+    """Start ``cmd`` in a session of its own, wait until ``journal`` holds a ``pattern`` file (its workers are busy),
+    send ``signum`` to the command only (not its workers), and return its exit code after checking that no process
+    of the session is left 5 s later (#20: no orphaned workers)."""
+    import os
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(cmd, cwd=cwd, env={**os.environ, "PYTHONPATH": str(cwd)}, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and not list(journal.glob(pattern)):
+            time.sleep(0.05)
+        members = subprocess.run(["pgrep", "-s", str(proc.pid)], capture_output=True, text=True).stdout.split()
+        assert len(members) >= 3, f"the command and its workers must be running, found {members}"
+        os.kill(proc.pid, signum)
+        code = proc.wait(timeout=30)
+        time.sleep(5)
+        left = subprocess.run(["pgrep", "-s", str(proc.pid)], capture_output=True, text=True).stdout.split()
+        assert not left, f"processes left after {signal_name(signum)}: {left}"
+        return code
+    finally:
+        try:
+            os.killpg(proc.pid, 9)
+        except ProcessLookupError:
+            pass
+
+
+def signal_name(signum: int) -> str:
+    import signal
+
+    return signal.Signals(signum).name

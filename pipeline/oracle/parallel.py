@@ -34,11 +34,13 @@ _POOLS: dict[int, ProcessPoolExecutor] = {}
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
-    """A process pool of ``workers`` local workers, started once per process and reused by every call."""
+    """A process pool of ``workers`` local workers, started once per process and reused by every call; its
+    workers are killed when this process exits (normally, by an exception, or by SystemExit from a signal
+    handler such as the CLI's for SIGTERM), so none is left computing a chunk nobody will read."""
     pool = _POOLS.get(workers)
     if pool is None or getattr(pool, "_broken", False):
         pool = _POOLS[workers] = ProcessPoolExecutor(max_workers=workers)
-        atexit.register(pool.shutdown, wait=False)
+        atexit.register(pool.shutdown, wait=False, kill_workers=True)
     return pool
 
 

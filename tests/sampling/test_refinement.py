@@ -16,6 +16,7 @@ from pipeline.sampling.refinement import run_refinement
 from pipeline.sampling.samples_file import ARRAYS
 from pipeline.sampling.tree_file import read_tree
 from pipeline.sampling.uniform import run_sampling
+from tests.conftest import interrupt_leaves_no_process
 
 REPO = Path(__file__).resolve().parents[2]
 QUICK_GAIT = GaitParams(initial_rest=0.4, final_rest=0.4, single_support=0.6)
@@ -136,6 +137,17 @@ def test_sigkill_mid_refine_then_resume(samples, tmp_path):
     res = subprocess.run(write(clean), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     _same_tree(killed, clean)
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_refine_workers(samples, tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("gait: {initial_rest: 0.4, final_rest: 0.4, single_support: 0.6}\n"
+                      f"sample: {{jobs: 2}}\nrefine: {{budget: 100000, batch: 4, seed: 2, samples: {samples}, "
+                      f"out: {tmp_path / 't.h5'}}}\n")
+    cmd = [sys.executable, "-m", "pipeline.cli", "refine", "--params", str(params)]
+    code = interrupt_leaves_no_process(cmd, REPO, tmp_path / "t.h5.journal", "round_*.h5", signal.SIGTERM)
+    assert code == 128 + signal.SIGTERM
 
 
 def test_a_tree_made_before_the_rule_setting_existed_is_still_complete(samples, tmp_path):

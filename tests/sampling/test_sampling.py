@@ -14,6 +14,7 @@ import pytest
 from pipeline.params import GaitParams, OracleParams, SampleParams
 from pipeline.sampling.samples_file import ARRAYS, read_samples
 from pipeline.sampling.uniform import SampleStore, chunk_steps, run_sampling
+from tests.conftest import interrupt_leaves_no_process
 
 REPO = Path(__file__).resolve().parents[2]
 # A short gait keeps these tests fast; the oracle is the real one.
@@ -132,6 +133,16 @@ def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_dataset(tmp_path):
     _, b = read_samples(clean_out)
     _same(a, b)
     assert a["id"].tolist() == list(range(48))  # no duplicates, no gaps
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 128 + signal.SIGTERM), (signal.SIGINT, 130)])
+def test_sigterm_or_ctrl_c_stops_the_workers(tmp_path, signum, code):
+    out = tmp_path / "x.h5"
+    cmd = [sys.executable, "-m", "pipeline.cli", "sample", "--budget", "100000", "--jobs", "2", "--chunk-size", "4",
+           "--seed", "5", "--out", str(out)]
+    assert interrupt_leaves_no_process(cmd, REPO, SampleStore(out).journal, "chunk_*.h5", signum) == code
+    assert not out.exists()  # interrupted: the journal keeps the finished chunks, no partial output
 
 
 @pytest.mark.slow
