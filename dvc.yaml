@@ -1,4 +1,6 @@
-# One stage = one `blink` command = one module of stages/. Run with `dvc repro` (pip install dvc).
+# One stage = one `blink` command = one module of stages/. Run with `dvc repro` (pip install dvc). Stages that keep
+# resumable outputs get --replace-stale: an output of other params is renamed <name>.stale.<k> instead of refused
+# (DVC has it in its cache), so `dvc exp run -S sample.seed=1` works.
 # Code deps: whole subpackages and the shared modules (pipeline/__init__, fileio, params, plots, progress, storage,
 # timing, validation), `pipeline` for the stages that run the oracle, and the stage modules imported; tests/test_dvc_deps.py
 # checks that they cover every pipeline/ and stages/ file each stage imports.
@@ -23,7 +25,6 @@ stages:
       - demo
     outs:
       - data/gait/default_step.h5
-    metrics:
       - reports/gait/summary.json:
           cache: false
     plots:
@@ -50,7 +51,7 @@ stages:
   sample:
     # persist: an interrupted run resumes from data/samples.h5.journal; changing [sample] seed/box on an existing
     # file is refused (remove data/samples.h5 to start over).
-    cmd: python -m stages.sample
+    cmd: python -m stages.sample --replace-stale
     deps:
       - pipeline
       - stages/__init__.py
@@ -65,7 +66,7 @@ stages:
 
   refine:
     # persist: an interrupted run resumes from data/tree.h5.journal (rounds replayed bit for bit).
-    cmd: python -m stages.refine
+    cmd: python -m stages.refine --replace-stale
     deps:
       - pipeline
       - stages/__init__.py
@@ -139,7 +140,6 @@ stages:
       - model.seed
     outs:
       - data/fit
-    metrics:
       - reports/fit.json:
           cache: false
 
@@ -167,7 +167,7 @@ stages:
       - models/talos_step.npz
 
   evaluate:
-    cmd: python -m stages.evaluate
+    cmd: python -m stages.evaluate --replace-stale
     deps:
       - pipeline
       - stages/__init__.py
@@ -185,16 +185,21 @@ stages:
           persist: true
       - data/baseline_samples.h5:
           persist: true
-    metrics:
       - reports/metrics.json:
+          cache: false
+      - reports/learning_curve.json:
+          cache: false
+    metrics:
+      - reports/model_summary.json:
           cache: false
     plots:
       - reports/precision_recall.png:
           cache: false
 
   publish:
-    # A version is released once; rerunning with the same evaluator is a no-op, another model needs a new
-    # [model].version.
+    # Under DVC the release folder of [model].version is this stage's output: DVC removes it before the stage
+    # runs and caches every revision's copy (`dvc push` sends it to the remote, `dvc checkout` brings an older one
+    # back). Outside DVC (`blink publish`) a version is released once and never overwritten.
     cmd: python -m stages.publish
     deps:
       - pipeline
@@ -206,12 +211,11 @@ stages:
       - models/talos_step.npz
       - reports/metrics.json
     params:
+      - model.name
       - model.version
       - model.dvc_remote
     outs:
-      - models/registry/talos_step:
-          persist: true
-          cache: false
+      - models/registry/${model.name}/${model.version}
 
   record_walks:
     cmd: python -m stages.record_walks
@@ -253,3 +257,12 @@ stages:
       # summary.json, summary.md, fig5_time_per_qp_<walk>.png, fig6_active_<walk>.png, fig6_closed_loop_<walk>.png
       - reports/mpc:
           cache: false
+
+plots:
+  - learning_curve:
+      template: linear
+      x: samples
+      y:
+        reports/learning_curve.json: [model_precision, model_recall, svc_precision, svc_recall]
+      title: precision and recall on the fresh test steps against the number of training samples
+      y_label: share of the test steps

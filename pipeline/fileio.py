@@ -27,6 +27,17 @@ def sha256_file(path: str | Path) -> str:
     return h.hexdigest()
 
 
+def set_aside(path: str | Path) -> Path:
+    """Rename a file or folder to the first free ``<name>.stale.<k>`` beside it (k = 1, 2, ...) and return the new
+    path: how a run told to replace an output made with other settings keeps the old one instead of deleting it."""
+    path = Path(path)
+    k = 1
+    while (target := path.with_name(f"{path.name}.stale.{k}")).exists():
+        k += 1
+    path.rename(target)
+    return target
+
+
 def json_safe(value):
     """``value`` with NaN and infinities replaced by None, so that it is valid JSON (DVC metrics)."""
     if isinstance(value, dict):

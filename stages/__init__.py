@@ -10,13 +10,22 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
+REPLACE_STALE = "--replace-stale"
+"""Flag of the stages that keep resumable outputs (sample, refine, evaluate), given by dvc.yaml: DVC caches the
+outputs it made, so an output of other settings is set aside (``<name>.stale.<k>``) instead of refused, and
+``dvc exp run -S sample.seed=1`` works."""
+
 
 def main(run: Callable[..., Any], describe: Callable[[Any], str]) -> None:
-    """``__main__`` of a stage module: ``python -m stages.<name> [params.yaml]``; bad input exits 2 in one line."""
+    """``__main__`` of a stage module: ``python -m stages.<name> [--replace-stale] [params.yaml]``; bad input exits 2
+    in one line."""
     from pipeline.progress import console
 
+    args = sys.argv[1:]
+    options = {"replace_stale": True} if REPLACE_STALE in args else {}
+    args = [a for a in args if a != REPLACE_STALE]
     try:
-        result = run(sys.argv[1] if len(sys.argv) > 1 else None)
+        result = run(args[0] if args else None, **options)
     except ValueError as exc:
         console.print(f"error: {exc}", markup=False)
         sys.exit(2)

@@ -1,5 +1,6 @@
 """Stage ``evaluate``: the exported evaluator against the true f on fresh uniform test steps, beside an RBF SVC
-trained on uniform samples at the same budget -> reports/metrics.json, reports/precision_recall.png.
+trained on uniform samples at the same budget -> reports/metrics.json (everything), reports/model_summary.json (the
+flat numbers of ``dvc metrics show``), reports/learning_curve.json (``dvc plots``), reports/precision_recall.png.
 
 The test steps come from the sampling sequence of params [model].test_seed (refused if it equals [sample].seed),
 stored in data/test_samples.h5 (resumable like any sampling). The baseline's uniform samples are the first N of
@@ -23,6 +24,8 @@ from pipeline.fileio import json_safe
 from pipeline.model.evaluation import (
     classification_report,
     classifier_fitter,
+    curve_rows,
+    headline,
     latency,
     leaf_model_fitter,
     learning_curve,
@@ -44,14 +47,19 @@ from stages.export import model_path
 TEST = Path("data/test_samples.h5")
 BASELINE = Path("data/baseline_samples.h5")
 METRICS = Path("reports/metrics.json")
+HEADLINE = Path("reports/model_summary.json")
+CURVE = Path("reports/learning_curve.json")
 FIGURE = Path("reports/precision_recall.png")
 
 
-def _sample(params, gait, oracle, label: str):
-    return run_sampling(params, gait, oracle, progress=lambda total, already: sample_progress(label, total, already))
+def _sample(params, gait, oracle, label: str, replace_stale: bool):
+    return run_sampling(params, gait, oracle, progress=lambda total, already: sample_progress(label, total, already),
+                        replace_stale=replace_stale)
 
 
-def run(params_path: str | Path | None = None) -> dict:
+def run(params_path: str | Path | None = None, *, replace_stale: bool = False) -> dict:
+    """Measure the exported evaluator; ``replace_stale``: test or baseline samples of other settings are set aside
+    instead of refused (``dvc repro``)."""
     cfg = params_mod.model_params(params_path)
     sample = params_mod.sample_params(params_path)
     gait, oracle = params_mod.gait_params(params_path), params_mod.oracle_params(params_path)
@@ -61,7 +69,8 @@ def run(params_path: str | Path | None = None) -> dict:
     tree_identity, nodes, train = read_tree(params_mod.refine_params(params_path).out)
     n_train = int(train["f"].size)
 
-    _sample(replace(sample, budget=cfg.test_budget, seed=cfg.test_seed, out=str(TEST)), gait, oracle, "test set")
+    _sample(replace(sample, budget=cfg.test_budget, seed=cfg.test_seed, out=str(TEST)), gait, oracle, "test set",
+            replace_stale)
     _, test = read_samples(TEST)
     test_x, test_f = test["x"], test["f"]
 
@@ -72,6 +81,7 @@ def run(params_path: str | Path | None = None) -> dict:
         gait,
         oracle,
         "baseline samples",
+        replace_stale,
     )
     _, uniform = read_samples(BASELINE)
     ux, uy = uniform["x"][:n_train], uniform["f"][:n_train]
@@ -117,6 +127,8 @@ def run(params_path: str | Path | None = None) -> dict:
     }
     METRICS.parent.mkdir(parents=True, exist_ok=True)
     METRICS.write_text(json.dumps(json_safe(metrics), indent=2) + "\n")
+    HEADLINE.write_text(json.dumps(json_safe(headline(metrics)), indent=2) + "\n")
+    CURVE.write_text(json.dumps(json_safe(curve_rows(curve)), indent=2) + "\n")
     return metrics
 
 

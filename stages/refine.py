@@ -20,15 +20,17 @@ from stages import main
 FIGURE = Path("reports/tree_slice.png")
 
 
-def run(params_path: str | Path | None = None, *, backend: str = "loky",
-        scheduler: str | None = None, jobs: int | None = None, **overrides) -> RefineSummary:
-    """Read params [refine] [gait] [oracle] [sample].jobs, refine, draw the slice figure; return the summary."""
+def run(params_path: str | Path | None = None, *, backend: str = "loky", scheduler: str | None = None,
+        jobs: int | None = None, replace_stale: bool = False, **overrides) -> RefineSummary:
+    """Read params [refine] [gait] [oracle] [sample].jobs, refine, draw the slice figure; return the summary.
+    ``replace_stale``: a tree or journal of other settings is set aside instead of refused (``dvc repro``)."""
     cfg = params_mod.refine_params(params_path, **overrides)
     gait = params_mod.gait_params(params_path)
     oracle = params_mod.oracle_params(params_path)
     jobs = jobs or params_mod.sample_params(params_path).jobs
     summary = run_refinement(cfg, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler,
-                             progress=lambda total, already: tree_progress("refining f", total))
+                             progress=lambda total, already: tree_progress("refining f", total),
+                             replace_stale=replace_stale)
     draw_slice(summary.path, params_mod.slice_params(params_path).start)
     return summary
 
@@ -48,7 +50,8 @@ def describe(s: RefineSummary) -> str:
         return f"{s.path}: {s.total} samples, {s.message}"
     return (f"{s.path}: {s.total} samples ({s.initial} uniform + {s.total - s.initial} from the tree; {s.evaluated} "
             f"evaluated now, {s.resumed_rounds} rounds resumed); {s.leaves} leaves, {s.frontier} frontier; "
-            f"feasible {s.feasible / s.total:.1%}, errors {s.errors}; {s.seconds:.1f} s, {s.rate:.1f} samples/s")
+            f"feasible {s.feasible / s.total:.1%}, errors {s.errors}; {s.seconds:.1f} s, {s.rate:.1f} samples/s"
+            + (f"; {s.message}" if s.message else ""))
 
 
 if __name__ == "__main__":

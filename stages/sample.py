@@ -13,9 +13,10 @@ from pipeline.sampling.uniform import SamplingSummary, run_sampling
 from stages import main
 
 
-def run(params_path: str | Path | None = None, *, backend: str = "loky",
-        scheduler: str | None = None, robot: str = "talos", **overrides) -> SamplingSummary:
-    """Read params [sample] [gait] [oracle] (``overrides`` replace [sample] entries), sample, return the summary."""
+def run(params_path: str | Path | None = None, *, backend: str = "loky", scheduler: str | None = None,
+        robot: str = "talos", replace_stale: bool = False, **overrides) -> SamplingSummary:
+    """Read params [sample] [gait] [oracle] (``overrides`` replace [sample] entries), sample, return the summary.
+    ``replace_stale``: a file or journal of other settings is set aside instead of refused (``dvc repro``)."""
     sample = params_mod.sample_params(params_path, **overrides)
     gait = params_mod.gait_params(params_path)
     oracle = params_mod.oracle_params(params_path)
@@ -23,7 +24,8 @@ def run(params_path: str | Path | None = None, *, backend: str = "loky",
 
     load_robot(robot)  # an unknown robot is bad input: refused before anything is written
     return run_sampling(sample, gait, oracle, robot=robot, backend=backend, scheduler=scheduler,
-                        progress=lambda total, already: sample_progress("sampling f", total, already))
+                        progress=lambda total, already: sample_progress("sampling f", total, already),
+                        replace_stale=replace_stale)
 
 
 def describe(s: SamplingSummary) -> str:

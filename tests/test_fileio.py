@@ -24,3 +24,15 @@ def test_make_readable_applies_the_umask(tmp_path):
     finally:
         os.umask(old)
     assert os.stat(tmp).st_mode & 0o777 == 0o640
+
+
+def test_set_aside_renames_to_the_first_free_stale_name(tmp_path):
+    from pipeline.fileio import set_aside
+
+    a = tmp_path / "x.h5"
+    a.write_text("one")
+    assert set_aside(a) == tmp_path / "x.h5.stale.1" and not a.exists()
+    a.write_text("two")
+    (tmp_path / "d").mkdir()
+    assert set_aside(a).read_text() == "two" and set_aside(tmp_path / "d") == tmp_path / "d.stale.1"
+    assert (tmp_path / "x.h5.stale.1").read_text() == "one" and (tmp_path / "x.h5.stale.2").read_text() == "two"

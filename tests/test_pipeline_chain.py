@@ -1,5 +1,9 @@
-"""The whole footstep pipeline, sample -> refine -> fit -> export -> evaluate -> publish, run by `dvc repro`."""
+"""The whole pipeline run by `dvc repro` in a clone of this repository, as a user gets it (#19): the repository is
+a DVC project, a second `dvc repro` does nothing, `dvc status` names the stages of a changed file, metrics, plots,
+params, experiments and the default remote work."""
 
+import csv
+import io
 import json
 import os
 import shutil
@@ -17,46 +21,74 @@ from tests.conftest import tiny_params
 REPO = Path(__file__).resolve().parents[1]
 
 
+def _clone(work: Path) -> None:
+    """``git clone`` of this repository, with the working tree's uncommitted edits on top (none in CI)."""
+    assert subprocess.run(["git", "clone", "-q", str(REPO), str(work)], capture_output=True).returncode == 0
+    changed = set()
+    for cmd in (["git", "diff", "--name-only", "HEAD"], ["git", "ls-files", "--others", "--exclude-standard"]):
+        changed |= set(subprocess.run(cmd, cwd=REPO, capture_output=True, text=True).stdout.split())
+    for rel in sorted(changed):
+        if (REPO / rel).is_file():
+            (work / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(REPO / rel, work / rel)
+
+
 @pytest.mark.slow
-def test_dvc_repro_runs_the_chain_on_a_tiny_preset(tmp_path):
+def test_dvc_repro_in_a_clone_of_the_repository(tmp_path):
     bin_dir = Path(sys.executable).parent
     dvc = shutil.which("dvc", path=f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}")
-    if dvc is None:
-        pytest.skip("dvc is not installed (it is in the test extra)")
-    work = tmp_path / "project"
-    work.mkdir()
-    for name in ("pipeline", "stages"):
-        shutil.copytree(REPO / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copy(REPO / "dvc.yaml", work / "dvc.yaml")
+    assert dvc is not None, "dvc is part of the test extra"
+    work = tmp_path / "clone"
+    _clone(work)
+    assert (work / ".dvc" / "config").is_file(), "the repository must be a DVC project (.dvc/config committed)"
     (work / "params.yaml").write_text(tiny_params((REPO / "params.yaml").read_text()))
-    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}", "PYTHONPATH": str(work)}
-    for cmd in (["git", "init", "-q"], [dvc, "init", "-q"]):
-        assert subprocess.run(cmd, cwd=work, env=env, capture_output=True).returncode == 0, cmd
-    res = subprocess.run([dvc, "repro"], cwd=work, env=env, capture_output=True, text=True, timeout=1200)
-    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}", "PYTHONPATH": str(work),
+           "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@example.org", "GIT_COMMITTER_NAME": "t",
+           "GIT_COMMITTER_EMAIL": "t@example.org"}
+
+    def run(*cmd, timeout=1200):
+        res = subprocess.run(list(cmd), cwd=work, env=env, capture_output=True, text=True, timeout=timeout)
+        assert res.returncode == 0, f"{cmd}: {res.stdout[-3000:]}{res.stderr[-3000:]}"
+        return res.stdout
+
+    run("git", "commit", "-qam", "tiny preset")
+    run(dvc, "repro")
 
     metrics = json.loads((work / "reports/metrics.json").read_text())
     assert metrics["test_samples"] == 24 and metrics["training_samples"] == 72
     for key in ("accuracy", "precision", "npv", "recall"):
         assert key in metrics["model"] and key in metrics["baseline_svc_uniform"]
-    assert metrics["latency"]["single_query_us"] > 0
     ev = Evaluator.load(work / "models/talos_step.npz")
     version = model_params(work / "params.yaml").version
     assert load_release(work / "models/registry", "talos_step", version).checksum == ev.checksum
     mpc = json.loads((work / "reports/mpc/summary.json").read_text())
     assert set(mpc) == {"straight", "straight_push", "turning", "turning_push", "lateral", "start_stop"}
     assert mpc["straight"]["solvers"]["pldp_exact"]["max_objective_gap"] < 1e-8
-    for figure in (
-        "f_slice.png",
-        "tree_slice.png",
-        "tree_analytic.png",
-        "precision_recall.png",
-        "gait/default_step.png",
-        "mpc/fig5_time_per_qp_straight.png",
-        "mpc/fig6_active_turning_push.png",
-    ):
+    for figure in ("f_slice.png", "tree_slice.png", "tree_analytic.png", "precision_recall.png",
+                   "gait/default_step.png", "mpc/fig5_time_per_qp_straight.png", "mpc/fig6_active_turning_push.png"):
         assert (work / "reports" / figure).stat().st_size > 0, figure
 
-    again = subprocess.run([dvc, "repro"], cwd=work, env=env, capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0, again.stdout[-2000:] + again.stderr[-2000:]
-    assert "didn't change" in again.stdout or "up to date" in again.stdout.lower()
+    assert "Data and pipelines are up to date" in run(dvc, "repro")
+    shown = run(dvc, "metrics", "show", "--json")
+    assert "latency_us" in shown and "model_npv" in shown and "training_samples" in shown
+    run(dvc, "plots", "show", "-o", "plots_html")
+    assert "model_recall" in (work / "plots_html" / "index.html").read_text()
+    run(dvc, "push")  # the default remote: a folder of the clone, ignored by git
+    assert any((work / ".dvc-storage").rglob("*")) and ".dvc-storage" not in run("git", "status", "--short")
+
+    # a file a stage imports: dvc names the stages that import it, not the others
+    with open(work / "pipeline/mpc/pldp.py", "a") as fh:
+        fh.write("\n# touched\n")
+    status = run(dvc, "status")
+    assert "bench_mpc:" in status and "record_walks:" in status and "gait:" not in status
+    run("git", "checkout", "pipeline/mpc/pldp.py")
+
+    # an experiment on another budget (the samples are extended, the tree of other samples is set aside)
+    run("git", "add", "dvc.lock", "reports/model_summary.json", "reports/learning_curve.json")
+    run("git", "commit", "-qm", "tiny run")
+    run(dvc, "exp", "run", "-S", "sample.budget=56")
+    assert "sample.budget" in run(dvc, "params", "diff")
+    rows = list(csv.DictReader(io.StringIO(run(dvc, "exp", "show", "--csv"))))
+    budgets = {row["sample.budget"]: row for row in rows if row.get("sample.budget")}
+    assert {"48", "56"} <= set(budgets)
+    assert budgets["56"]["training_samples"] == "80" and budgets["48"]["training_samples"] == "72"

@@ -100,3 +100,30 @@ def learning_curve(X: np.ndarray, y: np.ndarray, fit, X_uniform: np.ndarray, y_u
         base = sign_metrics(test_f, svc_baseline(X_uniform[:n], y_uniform[:n])(test_x))
         rows.append({"samples": int(n), "tree": ours, "svc_uniform": base})
     return rows
+
+
+def headline(metrics: dict) -> dict:
+    """The flat numbers a reader compares across runs (``dvc metrics show``) from the evaluate stage's metrics:
+    precision (with its Wilson 95 % lower bound), NPV, recall and accuracy of both operating points, the SVC
+    baseline's, the evaluator's latency and the sample counts. NaN where undefined."""
+    points = metrics["operating_points"]
+    out = {}
+    for name, point in (("model", points["default"]), ("conservative", points["conservative"])):
+        for key in ("precision", "npv", "recall", "accuracy"):
+            out[f"{name}_{key}"] = point[key]["value"]
+        out[f"{name}_precision_low"] = point["precision"]["low"]
+        out[f"{name}_gross_false_accepts"] = point["gross_false_accepts"]
+    for key in ("precision", "npv", "recall"):
+        out[f"svc_{key}"] = metrics["baseline_svc_uniform"][key]
+    out["latency_us"] = metrics["latency"]["single_query_us"]
+    out["batch_steps_per_s"] = metrics["latency"]["batch_steps_per_s"]
+    for key in ("training_samples", "test_samples"):
+        out[key] = metrics[key]
+    return out
+
+
+def curve_rows(curve: list[dict]) -> list[dict]:
+    """One flat row per budget of a :func:`learning_curve` (``dvc plots``: x = samples)."""
+    return [{"samples": row["samples"],
+             **{f"model_{k}": row["tree"][k] for k in ("precision", "npv", "recall")},
+             **{f"svc_{k}": row["svc_uniform"][k] for k in ("precision", "npv", "recall")}} for row in curve]

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.fileio import set_aside
 from pipeline.oracle.feasibility import STATUS_ERROR
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
@@ -69,12 +70,14 @@ def run_refinement(
     backend: str = "loky",
     scheduler: str | None = None,
     progress: Callable[[int, int], contextlib.AbstractContextManager[Callable]] | None = None,
+    replace_stale: bool = False,
 ) -> RefineSummary:
     """Grow the tree of ``params.samples`` by ``params.budget`` oracle evaluations into ``params.out``.
 
     ``progress(total, already)`` yields a callback ``update(tree, n_new)`` called after every round.
     Raises ``ValueError`` (data untouched) on a foreign samples file or settings that differ from an existing
-    tree file or journal.
+    tree file or journal; with ``replace_stale`` (the DVC stages) those are renamed to ``<name>.stale.<k>`` and
+    the run starts over.
     """
     start = time.perf_counter()
     check_backend(backend, scheduler)
@@ -89,6 +92,7 @@ def run_refinement(
     }
     out = Path(params.out)
     journal = out.with_name(out.name + ".journal")
+    replaced = []
     if out.exists():
         old, nodes, samples = read_tree(out)
         if _with_defaults(old) == identity:
@@ -97,10 +101,14 @@ def run_refinement(
                                  int(np.count_nonzero(samples["f"] > 0)),
                                  int(np.count_nonzero(samples["status"] == STATUS_ERROR)),
                                  time.perf_counter() - start, "already complete")
-        raise ValueError(f"{out} exists and was made with other settings or samples; use --out or remove it")
+        if not replace_stale:
+            raise ValueError(f"{out} exists and was made with other settings or samples; use --out or remove it")
+        replaced.append(f"{out.name} of other settings kept as {set_aside(out).name}")
     meta = journal / "identity.json"
     if meta.exists() and _with_defaults(json.loads(meta.read_text())) != identity:
-        raise ValueError(f"{journal} belongs to a run with other settings; remove it to start over")
+        if not replace_stale:
+            raise ValueError(f"{journal} belongs to a run with other settings; remove it to start over")
+        replaced.append(f"{journal.name} of other settings kept as {set_aside(journal).name}")
     journal.mkdir(parents=True, exist_ok=True)
     if not meta.exists():
         tmp = meta.with_suffix(".tmp")
@@ -177,4 +185,5 @@ def run_refinement(
         feasible=int(np.count_nonzero(samples["f"] > 0)),
         errors=int(np.count_nonzero(samples["status"] == STATUS_ERROR)),
         seconds=time.perf_counter() - start,
+        message="; ".join(replaced),
     )

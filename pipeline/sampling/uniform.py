@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.fileio import set_aside
 from pipeline.oracle.feasibility import STATUS_ERROR, FeasibilityBatch
 from pipeline.oracle.parallel import check_backend, evaluate_chunks
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
@@ -149,24 +150,34 @@ def run_sampling(
     backend: str = "loky",
     scheduler: str | None = None,
     progress: Callable[[int, int], contextlib.AbstractContextManager[Callable[[FeasibilityBatch], None]]] | None = None,
+    replace_stale: bool = False,
 ) -> SamplingSummary:
     """Bring ``params.out`` to ``params.budget`` samples (resuming, extending or doing nothing), see module doc.
 
     ``progress(total, already)``, if given, is entered once there is work to do and yields a callback that
     receives each finished chunk in the main process (see :func:`pipeline.progress.sample_progress`).
-    Raises ``ValueError`` (data untouched) when the existing file is foreign or was made with other settings.
+    Raises ``ValueError`` (data untouched) when the existing file is foreign or was made with other settings; with
+    ``replace_stale`` (the DVC stages: DVC caches every output it made) such a file or journal is renamed to
+    ``<name>.stale.<k>`` (:func:`pipeline.fileio.set_aside`) and the run starts over.
     """
     start = time.perf_counter()
     check_backend(backend, scheduler)
     store = SampleStore(params.out)
     identity = run_identity(params, gait, oracle, robot)
     old_identity, old = store.existing()
-    for label, other in (("the existing file", old_identity), ("its journal", store.journal_identity())):
-        if other is not None and other != identity:
+    replaced = []
+    for label, other, path in (("the existing file", old_identity, store.path),
+                               ("its journal", store.journal_identity(), store.journal)):
+        if other is None or other == identity:
+            continue
+        if not replace_stale:
             raise ValueError(
                 f"{store.path}: {label} was made with other settings ({_differences(other, identity)}); "
                 f"use --out for a new file or remove the old one"
             )
+        replaced.append(f"{path.name} of other settings kept as {set_aside(path).name}")
+        if path == store.path:
+            old = None
     have = 0 if old is None else old["id"].size
     if have >= params.budget:
         msg = "already complete" if have == params.budget else f"holds {have} samples, more than the budget: unchanged"
@@ -217,5 +228,5 @@ def run_sampling(
         feasible=int(np.count_nonzero(merged["f"] > 0)),
         errors=int(np.count_nonzero(merged["status"] == STATUS_ERROR)),
         seconds=time.perf_counter() - start,
-        message="extended" if have else "",
+        message="; ".join((["extended"] if have else []) + replaced),
     )

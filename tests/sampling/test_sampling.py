@@ -74,6 +74,22 @@ def test_refuses_other_settings_and_leaves_data_untouched(tmp_path):
     assert Path(p.out).read_bytes() == before
 
 
+def test_replace_stale_sets_the_old_file_aside_and_starts_over(tmp_path):
+    """What the DVC stages do (``--replace-stale``): the file of seed 7 is kept as samples.h5.stale.1 byte for byte,
+    and the new file is the one a fresh run with seed 8 makes."""
+    run_sampling(_params(tmp_path, budget=4), QUICK_GAIT, OracleParams())
+    before = Path(tmp_path / "samples.h5").read_bytes()
+    summary = run_sampling(_params(tmp_path, budget=4, seed=8), QUICK_GAIT, OracleParams(), replace_stale=True)
+    assert "kept as samples.h5.stale.1" in summary.message and summary.evaluated == 4
+    assert (tmp_path / "samples.h5.stale.1").read_bytes() == before
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    run_sampling(_params(fresh, budget=4, seed=8), QUICK_GAIT, OracleParams())
+    _same(read_samples(tmp_path / "samples.h5")[1], read_samples(fresh / "samples.h5")[1])
+    again = run_sampling(_params(tmp_path, budget=4, seed=7), QUICK_GAIT, OracleParams(), replace_stale=True)
+    assert "kept as samples.h5.stale.2" in again.message  # never overwrites an earlier stale copy
+
+
 def test_foreign_or_broken_file_is_refused(tmp_path):
     p = _params(tmp_path, budget=4)
     Path(p.out).write_bytes(b"garbage")
