@@ -66,3 +66,21 @@ def signal_name(signum: int) -> str:
     import signal
 
     return signal.Signals(signum).name
+
+
+def edit_sealed(path, mode: str = "a"):
+    """Open a sealed file for a deliberate edit (a file of another version or layout) and seal it again after, as
+    the writer of that file would have: the readers then see the edit, not a damaged seal."""
+    import contextlib
+
+    import h5py
+
+    from pipeline.storage import seal_file
+
+    @contextlib.contextmanager
+    def edit():
+        with h5py.File(path, mode) as f:
+            yield f
+        seal_file(path)
+
+    return edit()

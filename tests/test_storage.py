@@ -46,3 +46,64 @@ def test_f_slice_round_trip_and_refusals(tmp_path):
         f.attrs["schema"] = "something.else"
     with pytest.raises(ValueError, match="f slice"):
         read_f_slice(tmp_path / "other.h5")
+
+
+def _samples_file(path):
+    from pipeline.sampling.samples_file import ARRAYS, write_samples
+
+    rng = np.random.default_rng(0)
+    n = 6
+    arrays = {"id": np.arange(n), "x": rng.uniform(-0.4, 0.4, (n, 4)), "f": np.linspace(-31.67, 0.5, n),
+              "terms": rng.normal(size=(n, 7)), "margins": rng.normal(size=(n, 7)),
+              "ticks": rng.integers(0, 600, (n, 7)).astype(np.int32), "limiting": np.zeros(n, np.int8),
+              "ik_residual": np.full(n, 1e-7), "status": np.zeros(n, np.int8),
+              "messages": np.array([""] * n, dtype=object)}
+    assert set(ARRAYS) <= set(arrays)
+    write_samples(path, {"seed": 0, "lower": [-0.45] * 4, "upper": [0.45] * 4}, arrays, n)
+    return arrays
+
+
+def _flip(path, offset):
+    data = bytearray(path.read_bytes())
+    data[offset] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("name", ["x", "f", "terms", "ticks", "status", "id"])
+def test_a_flipped_data_byte_is_an_error_naming_the_dataset(tmp_path, name):
+    """#13 item 2: HDF5 stores these small datasets raw; one flipped byte of f turned an infeasible step feasible."""
+    from pipeline.sampling.samples_file import read_samples
+
+    path = tmp_path / "s.h5"
+    _samples_file(path)
+    with h5py.File(path, "r") as f:
+        offset = f[name].id.get_offset()
+    assert offset is not None  # contiguous raw data: the bytes that no other check would see
+    _flip(path, offset + 3)
+    with pytest.raises(ValueError, match=f"s.h5: dataset '{name}' does not match its SHA-256"):
+        read_samples(path)
+
+
+def test_flips_anywhere_never_read_as_other_samples(tmp_path):
+    """Every single-byte flip of the file is refused with a ValueError, or is harmless (the padding of the user
+    block, or its magic: then read unsealed, the samples unchanged)."""
+    from pipeline.sampling.samples_file import read_samples
+
+    good_path = tmp_path / "good.h5"
+    arrays = _samples_file(good_path)
+    good = good_path.read_bytes()
+    identity, _ = read_samples(good_path)
+    damaged = tmp_path / "d.h5"
+    refused = 0
+    for offset in range(len(good)):
+        damaged.write_bytes(good)
+        _flip(damaged, offset)
+        try:
+            other_identity, other = read_samples(damaged)
+        except ValueError:
+            refused += 1
+            continue
+        assert other_identity == identity, offset
+        for k in ("x", "f", "terms", "ticks", "status", "id"):
+            np.testing.assert_array_equal(other[k], arrays[k], err_msg=f"{k} at byte {offset}")
+    assert refused > 0

@@ -105,11 +105,11 @@ def read_rows(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[s
     Journal files are only ever renamed into place complete, so anything unreadable is simply redone.
     """
     try:
-        with h5py.File(path, "r") as f:
+        with open_h5(path) as f:
             if f.attrs.get("schema") != schema:
                 return None
             rows = {k: np.asarray(f[k]) for k in keys}
             rows["messages"] = read_messages(f["messages"])
             return rows
-    except (OSError, KeyError):
+    except (OSError, KeyError, ValueError):  # damaged: redone
         return None

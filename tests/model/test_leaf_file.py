@@ -7,6 +7,7 @@ import pytest
 from pipeline.model.leaf_file import read_leaf_models, write_leaf_models
 from pipeline.model.leaf_models import LeafModels
 from pipeline.sampling.tree import TreeNodes
+from tests.conftest import edit_sealed
 
 
 def _models(rng):
@@ -49,16 +50,16 @@ def test_foreign_newer_and_incomplete_files_are_refused(tmp_path, rng):
     with pytest.raises(ValueError, match="not a blink leaf-models file"):
         read_leaf_models(foreign)
     path = write_leaf_models(tmp_path / "leaf.h5", _models(rng), _nodes(rng), {}, "t.h5", {})
-    with h5py.File(path, "a") as f:
+    with edit_sealed(path) as f:
         f.attrs["schema_version"] = 2
     with pytest.raises(ValueError, match="leaf-models schema version 2, this blink reads 1"):
         read_leaf_models(path)
-    with h5py.File(path, "a") as f:
+    with edit_sealed(path) as f:
         f.attrs["schema_version"] = 1
         del f["coef"]
     with pytest.raises(ValueError, match=r"missing dataset\(s\) or attribute\(s\) coef"):
         read_leaf_models(path)
-    with h5py.File(path, "a") as f:
+    with edit_sealed(path) as f:
         f["coef"] = np.zeros((2, 15))
         del f["nodes/depth"]
     with pytest.raises(ValueError, match="missing dataset 'depth' in group 'nodes'"):

@@ -9,6 +9,7 @@ import pytest
 from pipeline.mpc.bench import quality, reference, run_solver, solver_functions
 from pipeline.mpc.lmpc import LMPCParams
 from pipeline.mpc.walks import Push, WalkSpec, read_walk, record_walk, write_walk
+from tests.conftest import edit_sealed
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +50,7 @@ def test_written_walk_reads_back_field_for_field(walk_file, tmp_path):
 def test_bad_lmpc_or_push_attribute(walk_file, tmp_path):
     bad = tmp_path / "attrs.h5"
     bad.write_bytes(walk_file.read_bytes())
-    with h5py.File(bad, "a") as f:
+    with edit_sealed(bad) as f:
         f.attrs["lmpc"] = '{"horizon": 75, "typo": 1}'
     with pytest.raises(ValueError, match="attribute 'lmpc' or 'push' is not valid"):
         read_walk(bad)

@@ -16,7 +16,7 @@ from pipeline.sampling.refinement import run_refinement
 from pipeline.sampling.samples_file import ARRAYS
 from pipeline.sampling.tree_file import read_tree
 from pipeline.sampling.uniform import run_sampling
-from tests.conftest import interrupt_leaves_no_process
+from tests.conftest import edit_sealed, interrupt_leaves_no_process
 
 REPO = Path(__file__).resolve().parents[2]
 QUICK_GAIT = GaitParams(initial_rest=0.4, final_rest=0.4, single_support=0.6)
@@ -99,6 +99,17 @@ def test_refuses_other_settings(samples, tmp_path):
     )
 
 
+def test_replace_stale_sets_the_old_tree_aside(samples, tmp_path):
+    run_refinement(_refine_params(samples, tmp_path / "t.h5", budget=8), QUICK_GAIT, OracleParams())
+    before = (tmp_path / "t.h5").read_bytes()
+    summary = run_refinement(_refine_params(samples, tmp_path / "t.h5", budget=8, seed=9), QUICK_GAIT, OracleParams(),
+                             replace_stale=True)
+    assert "t.h5 of other settings kept as t.h5.stale.1" in summary.message and summary.evaluated == 8
+    assert (tmp_path / "t.h5.stale.1").read_bytes() == before
+    run_refinement(_refine_params(samples, tmp_path / "u.h5", budget=8, seed=9), QUICK_GAIT, OracleParams())
+    _same_tree(tmp_path / "t.h5", tmp_path / "u.h5")
+
+
 def test_bad_refine_params(samples, tmp_path):
     for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch"),
                        (dict(rule="gp"), "rule"), (dict(straddle_clip=0.0), "straddle_clip"),
@@ -155,11 +166,10 @@ def test_a_tree_made_before_the_rule_setting_existed_is_still_complete(samples, 
     # with the 2010 tree, today's default, so a rerun with default settings must find them complete, untouched.
     import json
 
-    import h5py
 
     path = tmp_path / "t.h5"
     run_refinement(_refine_params(samples, path), QUICK_GAIT, OracleParams())
-    with h5py.File(path, "r+") as f:
+    with edit_sealed(path, "r+") as f:
         identity = json.loads(f.attrs["identity"])
         identity["refine"] = {k: v for k, v in identity["refine"].items()
                               if k != "rule" and not k.startswith(("straddle_", "active_"))}

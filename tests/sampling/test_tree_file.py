@@ -8,6 +8,7 @@ from pipeline.sampling import analytic
 from pipeline.sampling.samples_file import ARRAYS
 from pipeline.sampling.tree import BoxTree
 from pipeline.sampling.tree_file import NODE_ARRAYS, read_tree, write_tree
+from tests.conftest import edit_sealed
 
 
 @pytest.fixture
@@ -40,13 +41,13 @@ def test_nodes_round_trip(tree_file):
 
 def test_missing_or_mismatched_node_arrays_are_refused(tree_file):
     path, _ = tree_file
-    with h5py.File(path, "a") as f:
+    with edit_sealed(path) as f:
         children = f["nodes/children"][...]
         del f["nodes/children"]
         f["nodes/children"] = children[:-1]
     with pytest.raises(ValueError, match=r"tree.h5: tree nodes: 'children' must be \(m, 2\)"):
         read_tree(path)
-    with h5py.File(path, "a") as f:
+    with edit_sealed(path) as f:
         del f["nodes/parent"]
     with pytest.raises(ValueError, match="missing dataset 'parent' in group 'nodes'"):
         read_tree(path)
