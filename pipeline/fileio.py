@@ -5,9 +5,13 @@ Kept apart from :mod:`pipeline.storage` (h5py) so that loading an evaluator need
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import functools
 import hashlib
 import math
 import os
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 
@@ -36,6 +40,67 @@ def set_aside(path: str | Path) -> Path:
         k += 1
     path.rename(target)
     return target
+
+
+class OutputLockedError(ValueError):
+    """Another process is writing the same output (a one-line error of the CLI, exit 2)."""
+
+
+def _holder(fd: int) -> str:
+    os.lseek(fd, 0, os.SEEK_SET)
+    text = os.read(fd, 64).decode(errors="replace").strip()
+    return text or "unknown"
+
+
+@contextlib.contextmanager
+def output_lock(path: str | Path) -> Iterator[Path]:
+    """Hold the exclusive lock of the output ``path`` while writing it: ``<path>.lock`` holds the writer's PID
+    under an ``flock``, so a second writer is refused at once with :class:`OutputLockedError` naming that PID.
+    The kernel releases the lock when its holder dies (even by SIGKILL): a lock file left behind is simply taken
+    over by the next writer. Yields the lock file's path; removes it on exit."""
+    lock = Path(f"{path}.lock")
+    while True:
+        try:
+            lock.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:  # before any work: a folder that cannot be written is bad input
+            raise ValueError(f"{path}: cannot write there ({exc.strerror or exc})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder(fd)
+            os.close(fd)
+            raise OutputLockedError(f"{path} is being written by another process (PID {holder}): wait for it to "
+                                    "finish or stop it") from None
+        try:
+            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # its previous holder removed that file after we opened it: lock the current one
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield lock
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            lock.unlink()
+        os.close(fd)
+
+
+def locks_output(output_of: Callable[..., str | Path]) -> Callable:
+    """Decorator: hold :func:`output_lock` of ``output_of(*args, **kwargs)`` while the function runs."""
+
+    def decorate(function: Callable) -> Callable:
+        @functools.wraps(function)
+        def locked(*args, **kwargs):
+            with output_lock(output_of(*args, **kwargs)):
+                return function(*args, **kwargs)
+
+        return locked
+
+    return decorate
 
 
 def json_safe(value):

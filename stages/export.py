@@ -11,7 +11,7 @@ import numpy as np
 
 from pipeline import __version__
 from pipeline import params as params_mod
-from pipeline.fileio import sha256_file
+from pipeline.fileio import locks_output, sha256_file
 from pipeline.model.evaluator import Evaluator, write_evaluator
 from pipeline.model.leaf_file import read_leaf_models
 from pipeline.model.leaf_models import evaluator_arrays
@@ -23,6 +23,7 @@ def model_path(params_path: str | Path | None = None) -> Path:
     return Path("models") / f"{params_mod.model_params(params_path).name}.npz"
 
 
+@locks_output(lambda params_path=None: model_path(params_path))
 def run(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
     all_params = params_mod.load_yaml(params_path)

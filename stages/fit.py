@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.fileio import json_safe
+from pipeline.fileio import json_safe, locks_output
 from pipeline.model.leaf_file import write_leaf_models
 from pipeline.model.leaf_models import (
     VARIANTS,
@@ -70,6 +70,7 @@ def _fit_steps(cfg, tree_path: Path, identity: dict, nodes, samples) -> dict:
         "held_out_conservative": model.held_out_conservative})
 
 
+@locks_output(lambda *args, **kwargs: FIT)
 def run(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
     tree_path = Path(params_mod.refine_params(params_path).out)

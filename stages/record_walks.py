@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pipeline import params as params_mod
+from pipeline.fileio import locks_output
 from pipeline.mpc.walks import Push, WalkSpec, record_walk
 from pipeline.params import LMPCParams
 from pipeline.progress import console
@@ -25,6 +26,7 @@ def walk_specs(params_path: str | Path | None = None) -> tuple[LMPCParams, list[
     return cfg.lmpc, specs
 
 
+@locks_output(lambda *args, **kwargs: WALKS)
 def run(params_path: str | Path | None = None) -> list[Path]:
     lmpc, specs = walk_specs(params_path)
     paths = []

@@ -36,3 +36,44 @@ def test_set_aside_renames_to_the_first_free_stale_name(tmp_path):
     (tmp_path / "d").mkdir()
     assert set_aside(a).read_text() == "two" and set_aside(tmp_path / "d") == tmp_path / "d.stale.1"
     assert (tmp_path / "x.h5.stale.1").read_text() == "one" and (tmp_path / "x.h5.stale.2").read_text() == "two"
+
+
+def test_output_lock_refuses_a_second_writer_naming_its_pid_and_is_taken_over_when_it_dies(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    import pytest
+
+    from pipeline.fileio import OutputLockedError, output_lock
+
+    out = tmp_path / "samples.h5"
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import sys, time; from pipeline.fileio import output_lock\n"
+        f"with output_lock({str(out)!r}):\n    print('held', flush=True); time.sleep(60)")],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        busy = f"samples.h5 is being written by another process \\(PID {holder.pid}\\)"
+        with pytest.raises(OutputLockedError, match=busy):
+            with output_lock(out):
+                pass
+        holder.send_signal(signal.SIGKILL)  # dies holding it: the lock file stays, the kernel's lock does not
+        holder.wait()
+        assert (tmp_path / "samples.h5.lock").exists()
+        with output_lock(out) as lock:
+            assert lock.read_text().strip() == str(os.getpid())
+        assert not lock.exists()
+    finally:
+        holder.kill()
+
+
+def test_output_lock_in_a_folder_that_cannot_be_written_is_one_clear_error(tmp_path):
+    import pytest
+
+    from pipeline.fileio import output_lock
+
+    (tmp_path / "file").write_text("not a folder")
+    with pytest.raises(ValueError, match="cannot write there"):
+        with output_lock(tmp_path / "file" / "x.h5"):
+            pass

@@ -21,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 from pipeline import __version__
-from pipeline.fileio import json_safe, sha256_file
+from pipeline.fileio import json_safe, locks_output, sha256_file
 from pipeline.model.evaluator import Evaluator, EvaluatorFileError
 
 CARD = "model_card.json"
@@ -68,6 +68,7 @@ Verify: `sha256sum -c SHA256SUMS`.
 """
 
 
+@locks_output(lambda evaluator_path, metrics, root, name, version, **kwargs: Path(root) / name / version)
 def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, name: str, version: str,
             *, params: dict | None = None, dvc_remote: str | None = None) -> Path:
     """Make the release ``root/name/version`` from an evaluator file and its metrics; returns its folder.

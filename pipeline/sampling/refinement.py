@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.fileio import set_aside
+from pipeline.fileio import locks_output, set_aside
 from pipeline.oracle.feasibility import STATUS_ERROR
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
@@ -60,6 +60,7 @@ def _with_defaults(identity: dict) -> dict:
     return {**identity, "refine": {**refine_defaults, **identity["refine"]}}
 
 
+@locks_output(lambda params, *args, **kwargs: params.out)
 def run_refinement(
     params: RefineParams,
     gait: GaitParams,

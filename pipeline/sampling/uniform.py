@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.fileio import set_aside
+from pipeline.fileio import locks_output, set_aside
 from pipeline.oracle.feasibility import STATUS_ERROR, FeasibilityBatch
 from pipeline.oracle.parallel import check_backend, evaluate_chunks
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
@@ -141,6 +141,7 @@ class SampleStore:
         write_samples(self.path, identity, arrays, budget)
 
 
+@locks_output(lambda params, *args, **kwargs: params.out)
 def run_sampling(
     params: SampleParams,
     gait: GaitParams,

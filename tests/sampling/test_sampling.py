@@ -162,6 +162,33 @@ def test_sigterm_or_ctrl_c_stops_the_workers(tmp_path, signum, code):
 
 
 @pytest.mark.slow
+def test_a_second_sampler_on_the_same_output_is_refused_naming_the_first(tmp_path):
+    """#13 item 1: with seed 1 against a running seed-0 sampler it used to resume the other's chunks."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    out = tmp_path / "x.h5"
+
+    def cmd(seed, budget):
+        return [sys.executable, "-m", "pipeline.cli", "sample", "--budget", str(budget), "--jobs", "1",
+                "--chunk-size", "4", "--seed", str(seed), "--out", str(out)]
+
+    first = subprocess.Popen(cmd(0, 100000), cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and not list(SampleStore(out).journal.glob("chunk_*.h5")):
+            time.sleep(0.05)
+        second = subprocess.run(cmd(1, 64), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+        assert second.returncode == 2
+        assert second.stderr.strip().splitlines() == [
+            f"error: {out} is being written by another process (PID {first.pid}): wait for it to finish or stop it"]
+    finally:
+        first.kill()
+        first.wait()
+    done = subprocess.run(cmd(0, 8), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr  # the killed holder's lock is taken over
+
+
+@pytest.mark.slow
 def test_dask_backend_gives_the_local_results(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     local = _params(tmp_path / "local", budget=8)
