@@ -58,11 +58,20 @@ def run(params_path: str | Path | None = None) -> dict:
         "variant": models.variant,
         "fit_setting": leaf.fit_setting,
         "leaves": int(models.leaves.size),
-        "training": {"tree_file": str(leaf.tree_path), "tree_sha256": sha256_file(leaf.tree_path),
+        "training": {"tree_file": str(leaf.tree_path), "tree_sha256": _fitted_tree_sha256(leaf),
                      "tree_identity": leaf.tree_identity},
     }
     checksum = write_evaluator(out, evaluator_arrays(models, leaf.nodes), header)
     return {"path": out, "checksum": checksum, "leaves": header["leaves"]}
+
+
+def _fitted_tree_sha256(leaf) -> str:
+    """The hash of the tree the leaf models were fitted in, as `fit` recorded it (older files: the file now)."""
+    if leaf.tree_sha256 is not None:
+        return leaf.tree_sha256
+    if not leaf.tree_path.is_file():
+        raise ValueError(f"{leaf.tree_path}, the tree these leaf models were fitted in, is gone: run `blink fit` again")
+    return sha256_file(leaf.tree_path)
 
 
 def describe(r: dict) -> str:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.fileio import json_safe, locks_output
+from pipeline.fileio import json_safe, locks_output, sha256_file
 from pipeline.model.leaf_file import write_leaf_models
 from pipeline.model.leaf_models import (
     VARIANTS,
@@ -44,8 +44,7 @@ def _write_report(report: dict) -> dict:
     return report
 
 
-def _fit_steps(cfg, tree_path: Path, identity: dict, nodes, samples) -> dict:
-    from pipeline.fileio import sha256_file
+def _fit_steps(cfg, tree_path: Path, tree_sha256: str, identity: dict, nodes, samples) -> dict:
     from pipeline.model.evaluator import write_evaluator
     from pipeline.model.step_model import fit_step_model
 
@@ -59,7 +58,7 @@ def _fit_steps(cfg, tree_path: Path, identity: dict, nodes, samples) -> dict:
     header = {"dim": int(lower.size), "threshold": cfg.threshold,
               "conservative_threshold": conservative if np.isfinite(conservative) else None,
               **model.header(cfg.hip_offset),
-              "training": {"tree_file": str(tree_path), "tree_sha256": sha256_file(tree_path),
+              "training": {"tree_file": str(tree_path), "tree_sha256": tree_sha256,
                            "tree_identity": identity}}
     MODELS.unlink(missing_ok=True)
     write_evaluator(STEP_MODEL, model.evaluator_arrays(lower, upper), header)
@@ -74,10 +73,11 @@ def _fit_steps(cfg, tree_path: Path, identity: dict, nodes, samples) -> dict:
 def run(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
     tree_path = Path(params_mod.refine_params(params_path).out)
+    tree_sha256 = sha256_file(tree_path) if tree_path.is_file() else None  # the tree read next; missing: read_tree says
     identity, nodes, samples = read_tree(tree_path)
     FIT.mkdir(parents=True, exist_ok=True)
     if cfg.kind == "steps":
-        return _fit_steps(cfg, tree_path, identity, nodes, samples)
+        return _fit_steps(cfg, tree_path, tree_sha256, identity, nodes, samples)
     X, y = samples["x"], samples["f"]
     variants = VARIANTS if cfg.variant == "auto" else (cfg.variant,)
     grid = [dict(variant=v, clip=c, min_samples=m, ridge=cfg.ridge)
@@ -90,7 +90,7 @@ def run(params_path: str | Path | None = None) -> dict:
     truth, predicted = held_out_predictions(nodes, X, y, chosen, holdout=cfg.holdout, seed=cfg.seed)
     conservative = conservative_threshold(truth, predicted, cfg.conservative_precision, cfg.conservative_lower_bound)
     STEP_MODEL.unlink(missing_ok=True)
-    write_leaf_models(MODELS, models, nodes, chosen, tree_path, identity, conservative)
+    write_leaf_models(MODELS, models, nodes, chosen, tree_path, identity, conservative, tree_sha256)
     report = {"kind": "leaves", "variant": variant, "setting": chosen, "held_out": table,
               "leaves": int(models.leaves.size),
               "constant_leaves": int(models.constant.sum()), "samples": int(y.size),

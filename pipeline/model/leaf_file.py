@@ -37,12 +37,15 @@ class LeafModelsFile:
     tree_identity: dict
     conservative_threshold: float = float("inf")
     """Second operating point chosen on held-out samples (inf: none qualifies; see pipeline.model.metrics)."""
+    tree_sha256: str | None = None
+    """SHA-256 of the tree file when the models were fitted (None in files written before it was recorded)."""
 
 
 def write_leaf_models(path: str | Path, models: LeafModels, nodes: TreeNodes, fit_setting: dict,
                       tree_path: str | Path, tree_identity: dict,
-                      conservative_threshold: float = float("inf")) -> Path:
-    """Write a leaf-models file atomically (the reader is :func:`read_leaf_models`)."""
+                      conservative_threshold: float = float("inf"), tree_sha256: str | None = None) -> Path:
+    """Write a leaf-models file atomically (the reader is :func:`read_leaf_models`); ``tree_sha256``: the SHA-256 of
+    the tree file the models were fitted in (the fit stage records it; export copies it to the evaluator)."""
     path = Path(path)
     with atomic_h5(path) as f:
         f.attrs["schema"] = LEAF_MODELS_SCHEMA
@@ -50,6 +53,8 @@ def write_leaf_models(path: str | Path, models: LeafModels, nodes: TreeNodes, fi
         f.attrs["variant"] = models.variant
         f.attrs["fit_setting"] = json.dumps(fit_setting)
         f.attrs["tree"] = str(tree_path)
+        if tree_sha256 is not None:
+            f.attrs["tree_sha256"] = tree_sha256
         f.attrs["tree_identity"] = json.dumps(tree_identity, sort_keys=True)
         f.attrs["conservative_threshold"] = float(conservative_threshold)
         write_nodes(f.create_group("nodes"), nodes)
@@ -72,4 +77,5 @@ def read_leaf_models(path: str | Path) -> LeafModelsFile:
         models = LeafModels(**{k: np.asarray(f[k]) for k in MODEL_ARRAYS}, variant=str(f.attrs["variant"]))
         fit_setting = json.loads(f.attrs["fit_setting"]) if "fit_setting" in f.attrs else {"variant": models.variant}
         return LeafModelsFile(models, nodes, fit_setting, Path(f.attrs["tree"]), json.loads(f.attrs["tree_identity"]),
-                              float(f.attrs.get("conservative_threshold", np.inf)))
+                              float(f.attrs.get("conservative_threshold", np.inf)),
+                              str(f.attrs["tree_sha256"]) if "tree_sha256" in f.attrs else None)

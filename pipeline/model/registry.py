@@ -73,11 +73,17 @@ def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, 
             *, params: dict | None = None, dvc_remote: str | None = None) -> Path:
     """Make the release ``root/name/version`` from an evaluator file and its metrics; returns its folder.
 
-    Raises ``ValueError`` if the version exists, the evaluator does not verify, or the DVC push fails.
+    Raises ``ValueError`` if the version exists, the evaluator does not verify, the metrics are not this
+    evaluator's (their ``model_checksum``, written by the evaluate stage), or the DVC push fails.
     """
     root = Path(root)
     target = root / name / version
     evaluator = Evaluator.load(evaluator_path)  # verifies schema and checksum before anything is written
+    if metrics is not None and metrics.get("model_checksum") != evaluator.checksum:
+        found = metrics.get("model_checksum")
+        raise ValueError(f"the metrics are not {evaluator_path}'s (they measured "
+                         f"{'an unnamed model' if found is None else str(found)[:12] + '...'}, the evaluator is "
+                         f"{evaluator.checksum[:12]}...): run `blink evaluate` on it first")
     if target.exists():
         try:
             same = load_release(root, name, version).checksum == evaluator.checksum

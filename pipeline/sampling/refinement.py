@@ -85,6 +85,11 @@ def run_refinement(
     sample_identity, initial = read_samples(params.samples)
     if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:
         raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
+    oracle_now = {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()}
+    if sample_identity.get("oracle", oracle_now) != oracle_now:
+        changed = sorted(k for k in oracle_now if sample_identity["oracle"].get(k) != oracle_now[k])
+        raise ValueError(f"{params.samples} was made with other [oracle] settings ({', '.join(changed)}): its f and "
+                         "this run's would mean different things in one tree")
     identity = {
         "samples_sha256": identity_hash(sample_identity),
         "initial": int(initial["id"].size),

@@ -40,7 +40,10 @@ def test_round_trip(tmp_path, rng):
         assert list(f["nodes"]) == sorted(["lower", "upper", "split_dim", "split_value", "children", "parent",
                                            "depth"])
     assert back.fit_setting == setting and back.tree_identity == {"initial": 3}
-    assert str(back.tree_path) == "data/tree.h5"
+    assert str(back.tree_path) == "data/tree.h5" and back.tree_sha256 is None
+    again = read_leaf_models(write_leaf_models(tmp_path / "l2.h5", models, nodes, setting, "data/tree.h5", {},
+                                               tree_sha256="ab" * 32))
+    assert again.tree_sha256 == "ab" * 32  # the fitted tree's hash travels to the evaluator (#13 item 5)
 
 
 def test_foreign_newer_and_incomplete_files_are_refused(tmp_path, rng):

@@ -7,7 +7,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from pipeline.model.evaluator import EvaluatorFileError, write_evaluator
+from pipeline.model.evaluator import Evaluator, EvaluatorFileError, write_evaluator
 from pipeline.model.registry import dvc_command, load_release, publish
 
 
@@ -26,6 +26,12 @@ def test_publish_then_load(tmp_path):
     model = _evaluator(tmp_path / "m.npz")
     metrics = {"model": {"precision": 0.99, "npv": 0.98, "recall": 0.9, "accuracy": 0.97, "n": 10},
                "latency": {"single_query_us": 2.0, "batch_steps_per_s": 1e7}, "training_samples": 123}
+    with pytest.raises(ValueError, match="the metrics are not .*m.npz's .*unnamed model"):
+        publish(model, metrics, tmp_path / "registry", "step", "1.0.0")  # #13 item 5: a hand-made metrics file
+    with pytest.raises(ValueError, match="they measured 000000000000..."):
+        publish(model, {**metrics, "model_checksum": "0" * 64}, tmp_path / "registry", "step", "1.0.0")
+    assert not (tmp_path / "registry" / "step" / "1.0.0").exists()
+    metrics["model_checksum"] = Evaluator.load(model).checksum
     folder = publish(model, metrics, tmp_path / "registry", "step", "1.0.0", params={"a": 1})
     assert sorted(p.name for p in folder.iterdir()) == ["README.md", "SHA256SUMS", "model_card.json", "step.npz"]
     card = json.loads((folder / "model_card.json").read_text())

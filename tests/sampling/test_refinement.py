@@ -110,6 +110,13 @@ def test_replace_stale_sets_the_old_tree_aside(samples, tmp_path):
     _same_tree(tmp_path / "t.h5", tmp_path / "u.h5")
 
 
+def test_refuses_samples_of_other_oracle_settings(samples, tmp_path):
+    """#13 item 4: one tree must not hold two meanings of f."""
+    with pytest.raises(ValueError, match=r"other \[oracle\] settings \(collision_safety\)"):
+        run_refinement(_refine_params(samples, tmp_path / "t.h5"), QUICK_GAIT, OracleParams(collision_safety=0.03))
+    assert not (tmp_path / "t.h5").exists() and not (tmp_path / "t.h5.journal").exists()
+
+
 def test_bad_refine_params(samples, tmp_path):
     for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch"),
                        (dict(rule="gp"), "rule"), (dict(straddle_clip=0.0), "straddle_clip"),
