@@ -213,6 +213,14 @@ class OracleParams:
         return safety, scale
 
 
+MAX_SAMPLES = 10_000_000
+MAX_SAMPLES_WHY = ("one samples or tree file is held in memory while it is written (about 200 bytes a sample); "
+                   "split a larger run into several files")
+"""Largest budget of one file: 10 M samples are ~2 GB in memory and ~14 h of f on 2 cores at 200 samples/s."""
+MAX_CHUNK = 65_536
+MAX_JOBS = 1024
+
+
 @dataclass(frozen=True)
 class SampleParams:
     """Uniform sampling of the step box (``blink sample``, DVC stage ``sample``).
@@ -238,11 +246,11 @@ class SampleParams:
     """Output file."""
 
     def __post_init__(self) -> None:
-        validation.positive_int("budget", self.budget)
+        validation.positive_int("budget", self.budget, MAX_SAMPLES, MAX_SAMPLES_WHY)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
-        validation.positive_int("chunk_size", self.chunk_size)
-        validation.positive_int("jobs", self.jobs)
+        validation.positive_int("chunk_size", self.chunk_size, MAX_CHUNK, "a chunk is one task of one worker")
+        validation.positive_int("jobs", self.jobs, MAX_JOBS)
         lower, upper = validation.as_bounds(self.lower, self.upper, dim=4)
         object.__setattr__(self, "lower", tuple(lower.tolist()))
         object.__setattr__(self, "upper", tuple(upper.tolist()))
@@ -294,7 +302,7 @@ class RefineParams:
     """Tree and all samples."""
 
     def __post_init__(self) -> None:
-        validation.positive_int("budget", self.budget)
+        validation.positive_int("budget", self.budget, MAX_SAMPLES, MAX_SAMPLES_WHY)
         if self.rule not in REFINE_RULES:
             raise ValueError(f"rule must be one of {', '.join(REFINE_RULES)}, got {self.rule!r}")
         validation.positive_int("straddle_candidates", self.straddle_candidates)
@@ -408,7 +416,7 @@ class ModelParams:
             v = validation.finite(name, getattr(self, name))
             if not 0.0 < v < 1.0:
                 raise ValueError(f"{name} must be in (0, 1), got {v}")
-        validation.positive_int("test_budget", self.test_budget)
+        validation.positive_int("test_budget", self.test_budget, MAX_SAMPLES, MAX_SAMPLES_WHY)
         validation.positive_int("curve_points", self.curve_points)
         for name in ("seed", "test_seed"):
             v = getattr(self, name)
@@ -639,25 +647,34 @@ def oracle_params(path: str | Path | None = None) -> OracleParams:
     return from_mapping(OracleParams, load_yaml(path).get("oracle"), "oracle")
 
 
+def _with_overrides(cls: type[T], path: str | Path | None, section: str, overrides: Mapping[str, Any]) -> T:
+    """Section ``section`` of ``path`` with the non-None ``overrides`` (command-line options) applied; an error
+    names the file for a value from the file and the options for a value from the command line."""
+    source = str(path) if path is not None else str(DEFAULT_PARAMS_PATH)
+    base = from_mapping(cls, load_yaml(path).get(section), section, source=source)
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if not given:
+        return base
+    try:
+        return dataclasses.replace(base, **given)
+    except (TypeError, ValueError) as exc:
+        options = ", ".join("--" + k.replace("_", "-") for k in given)
+        raise ValueError(f"command line ({options}): {exc}") from None
+
+
 def sample_params(path: str | Path | None = None, **overrides: Any) -> SampleParams:
     """The ``sample`` section of ``path`` as :class:`SampleParams`, with non-None ``overrides`` applied."""
-    data = dict(load_yaml(path).get("sample") or {})
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    return from_mapping(SampleParams, data, "sample")
+    return _with_overrides(SampleParams, path, "sample", overrides)
 
 
 def refine_params(path: str | Path | None = None, **overrides: Any) -> RefineParams:
     """The ``refine`` section of ``path`` as :class:`RefineParams`, with non-None ``overrides`` applied."""
-    data = dict(load_yaml(path).get("refine") or {})
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    return from_mapping(RefineParams, data, "refine")
+    return _with_overrides(RefineParams, path, "refine", overrides)
 
 
 def model_params(path: str | Path | None = None, **overrides: Any) -> ModelParams:
     """The ``model`` section of ``path`` as :class:`ModelParams`, with non-None ``overrides`` applied."""
-    data = dict(load_yaml(path).get("model") or {})
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    return from_mapping(ModelParams, data, "model")
+    return _with_overrides(ModelParams, path, "model", overrides)
 
 
 def demo_params(path: str | Path | None = None) -> DemoParams:

@@ -76,14 +76,18 @@ def plain_file_name(name: str, value: Any) -> str:
     return value
 
 
-def positive_int(name: str, value: Any) -> int:
-    """Return ``value`` as an int >= 1 (integral floats accepted) or raise ``ValueError``."""
+def positive_int(name: str, value: Any, maximum: int | None = None, why: str = "") -> int:
+    """Return ``value`` as an int >= 1 (integral floats accepted), at most ``maximum`` if given (``why`` says why
+    in the error), or raise ``ValueError``."""
     if isinstance(value, bool):
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
     if isinstance(value, float) and value.is_integer():
         value = int(value)
     if not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if maximum is not None and value > maximum:
+        limit = format(maximum, ",").replace(",", " ")
+        raise ValueError(f"{name} {value} is above {limit}" + (f": {why}" if why else ""))
     return int(value)
 
 

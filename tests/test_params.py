@@ -178,3 +178,21 @@ def test_presets_hold_only_their_differences_from_params_yaml():
         for keys, value in leaves(raw):
             assert get(full, keys) != value, (path.name, keys)  # a copy of params.yaml's value would drift
             assert get(merged, keys) == value
+
+
+def test_giant_budgets_and_chunks_are_refused_and_command_line_values_are_named_as_such(tmp_path):
+    """#13 item 7: a 10^12 budget sat silent, a 10^11 chunk raised MemoryError, and a flag's bad value was
+    blamed on params.yaml."""
+    from pipeline.params import MAX_SAMPLES, refine_params, sample_params
+
+    with pytest.raises(ValueError, match=r"^command line \(--budget\): budget 1000000000000 is above 10 000 000"):
+        sample_params(None, budget=10**12)
+    with pytest.raises(ValueError, match=r"^command line \(--chunk-size\): chunk_size 100000000000 is above 65 536"):
+        sample_params(None, chunk_size=10**11)
+    with pytest.raises(ValueError, match=r"^command line \(--budget\): budget"):
+        refine_params(None, budget=MAX_SAMPLES + 1)
+    assert sample_params(None, budget=MAX_SAMPLES).budget == MAX_SAMPLES
+    bad = tmp_path / "p.yaml"
+    bad.write_text("sample: {budget: 0}\n")
+    with pytest.raises(ValueError, match=r"^.*p.yaml \[sample\]: budget must be a positive integer"):
+        sample_params(bad, seed=3)  # the file's value, not the option's

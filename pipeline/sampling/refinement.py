@@ -21,10 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline import validation
 from pipeline.fileio import locks_output, set_aside
 from pipeline.oracle.feasibility import STATUS_ERROR
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
-from pipeline.params import GaitParams, OracleParams, RefineParams, as_dict
+from pipeline.params import MAX_JOBS, GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.sampling.active import active_refine
 from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_rows, read_samples, write_rows
 from pipeline.sampling.straddle import straddle_refine
@@ -81,6 +82,7 @@ def run_refinement(
     the run starts over.
     """
     start = time.perf_counter()
+    jobs = validation.positive_int("jobs", jobs, MAX_JOBS)
     check_backend(backend, scheduler)
     sample_identity, initial = read_samples(params.samples)
     if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:

@@ -125,6 +125,9 @@ def test_bad_refine_params(samples, tmp_path):
             _refine_params(samples, tmp_path / "t.h5", **kw)
     with pytest.raises(ValueError, match="not a readable HDF5"):
         run_refinement(_refine_params(tmp_path / "missing.h5", tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
+    for jobs in (-5, 0, 2.5):  # #13 item 7: refine --jobs -5 was accepted
+        with pytest.raises(ValueError, match="jobs must be a positive integer"):
+            run_refinement(_refine_params(samples, tmp_path / "t.h5"), QUICK_GAIT, OracleParams(), jobs=jobs)
 
 
 @pytest.mark.slow
