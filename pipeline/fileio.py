@@ -11,6 +11,7 @@ import functools
 import hashlib
 import math
 import os
+import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -87,6 +88,19 @@ def output_lock(path: str | Path) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             lock.unlink()
         os.close(fd)
+
+
+def check_writable(folder: str | Path) -> Path:
+    """Create ``folder`` if needed and check that a file can be written in it; ``ValueError`` in one line if not
+    (called before long work whose results would otherwise be lost at the end)."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{folder}: cannot write there ({exc.strerror or exc})") from None
+    return folder
 
 
 def locks_output(output_of: Callable[..., str | Path]) -> Callable:

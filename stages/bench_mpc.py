@@ -9,12 +9,13 @@ fig6_closed_loop_<walk>.png in the loop).
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.fileio import json_safe
+from pipeline.fileio import check_writable, json_safe
 from pipeline.mpc.bench import (
     closed_loop_drift,
     fixed_work_times,
@@ -34,6 +35,14 @@ from stages.record_walks import WALKS
 OUT = Path("reports/mpc")
 
 
+@dataclass(frozen=True)
+class BenchReport:
+    """What the stage measured (``results``: per walk, as in summary.json) and where it wrote the report."""
+
+    results: dict
+    out: Path
+
+
 def run(params_path: str | Path | None = None, walks: list[Path] | None = None,
         out: Path | None = None) -> dict:
     """Benchmark on one core: the process is pinned to one CPU (fewer migrations, less jitter) and BLAS and
@@ -51,7 +60,8 @@ def run(params_path: str | Path | None = None, walks: list[Path] | None = None,
         if affinity:
             os.sched_setaffinity(0, {max(affinity)})
         with threadpool_limits(1):
-            return _run(walks, Path(out or OUT), repeats, drift_iterations)
+            out = Path(out or OUT)
+            return BenchReport(_run(walks, out, repeats, drift_iterations), out)
     finally:
         if affinity:
             os.sched_setaffinity(0, affinity)
@@ -61,6 +71,7 @@ def _run(walks: list[Path] | None, out: Path, repeats: int, drift_iterations: li
     paths = [Path(p) for p in walks] if walks else sorted(WALKS.glob("*.h5"))
     if not paths:
         raise ValueError("no walk files (run `blink record-walks` or pass --walks)")
+    check_writable(out)  # before minutes of timing, not after
     results: dict[str, dict] = {}
     for path in paths:
         walk = read_walk(path)
@@ -158,20 +169,21 @@ def markdown(results: dict) -> str:
     return "\n".join(lines)
 
 
-def describe(results: dict) -> str:
+def describe(report: BenchReport) -> str:
     rows = []
-    for walk, r in results.items():
+    for walk, r in report.results.items():
         s = r["solvers"]
-        d = r["closed_loop_pldp"][0] if r["closed_loop_pldp"] else {}
-        rows.append(
-            f"{walk}: quadprog {s['quadprog']['mean_us']:.0f} us; PLDP cold "
-            f"{s['pldp_cold']['speedup_vs_quadprog_mean']:.1f}x, "
-            f"warm 2 it {s['pldp_warm_2it']['speedup_vs_quadprog_mean']:.1f}x (max "
-            f"{s['pldp_warm_2it']['max_us']:.0f} us); "
-            f"closed loop ({d.get('max_iter')} it): CoM {1e3 * d.get('max_com_m', float('nan')):.1f} mm, "
-            f"ZMP {1e3 * d.get('max_zmp_m', float('nan')):.1f} mm from the exact walk"
-        )
-    return "\n".join(rows) + f"\nwrote {OUT}/summary.md"
+        line = (f"{walk}: quadprog {s['quadprog']['mean_us']:.0f} us; PLDP cold "
+                f"{s['pldp_cold']['speedup_vs_quadprog_mean']:.1f}x")
+        if "pldp_warm_2it" in s:  # walks of the LMPC only (QPs from elsewhere go through the general entry)
+            line += (f", warm 2 it {s['pldp_warm_2it']['speedup_vs_quadprog_mean']:.1f}x (max "
+                     f"{s['pldp_warm_2it']['max_us']:.0f} us)")
+        if r["closed_loop_pldp"]:
+            d = r["closed_loop_pldp"][0]
+            line += (f"; closed loop ({d['max_iter']} it): CoM {1e3 * d['max_com_m']:.1f} mm, "
+                     f"ZMP {1e3 * d['max_zmp_m']:.1f} mm from the exact walk")
+        rows.append(line)
+    return "\n".join(rows) + f"\nwrote {report.out / 'summary.md'}"
 
 
 if __name__ == "__main__":

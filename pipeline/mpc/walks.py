@@ -176,6 +176,22 @@ def write_walk(walk: RecordedWalk, path: str | Path) -> Path:
     return path
 
 
+def _numbers(f, key: str, path: Path) -> np.ndarray:
+    try:
+        return np.asarray(f[key], dtype=np.float64)
+    except (TypeError, ValueError, OSError):
+        raise ValueError(f"{path}: field {key!r} must hold numbers, got {f[key].dtype}") from None
+
+
+def _json_attribute(f, key: str, path: Path):
+    if key not in f.attrs:
+        return None
+    try:
+        return json.loads(f.attrs[key])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: attribute {key!r} is not valid JSON ({exc})") from None
+
+
 def read_walk(path: str | Path) -> RecordedWalk:
     """Read and validate a walk file: one ``ValueError`` naming the field for missing, mismatched or non-finite data."""
     path = Path(path)
@@ -183,13 +199,15 @@ def read_walk(path: str | Path) -> RecordedWalk:
         missing = [k for k in REQUIRED if k not in f]
         if missing:
             raise ValueError(f"{path}: missing field {missing[0]!r} (required: {', '.join(REQUIRED)})")
-        arrays = {k: np.asarray(f[k], dtype=np.float64) for k in REQUIRED}
-        for k in ("G", "D_coef", "state", "time", "zmp", "reference_u", "reference_objective"):
+        arrays = {}
+        for k in (*REQUIRED, "G", "D_coef", "state", "time", "zmp", "reference_u", "reference_objective"):
             if k in f:
-                arrays[k] = np.asarray(f[k], dtype=np.float64)
+                arrays[k] = _numbers(f, k, path)
         for k in ("D_index", "reference_active"):
             if k in f:
                 arrays[k] = np.asarray(f[k])
+                if arrays[k].dtype.kind not in "iu":
+                    raise ValueError(f"{path}: field {k!r} must hold integers, got {arrays[k].dtype}")
         plan = None
         if "plan" in f:
             absent = [k for k in PLAN_FIELDS if k not in f["plan"]]
@@ -198,8 +216,7 @@ def read_walk(path: str | Path) -> RecordedWalk:
             plan = FootstepPlan(**{k: np.asarray(f["plan"][k]) for k in PLAN_FIELDS})
         attrs = {"name": str(f.attrs.get("name", path.stem)), "plan_kind": str(f.attrs.get("plan_kind", "")),
                  "reference_solver": str(f.attrs.get("reference_solver", ""))}
-        lmpc = json.loads(f.attrs["lmpc"]) if "lmpc" in f.attrs else None
-        push = json.loads(f.attrs["push"]) if "push" in f.attrs else None
+        lmpc, push = (_json_attribute(f, key, path) for key in ("lmpc", "push"))
     Q, p, A, lb, ub = (arrays[k] for k in REQUIRED)
     n = Q.shape[0] if Q.ndim == 2 else -1
     if Q.ndim != 2 or Q.shape != (n, n):
@@ -207,6 +224,8 @@ def read_walk(path: str | Path) -> RecordedWalk:
     if p.ndim != 2 or p.shape[1] != n:
         raise ValueError(f"{path}: field 'p' must be (K, {n}), got {p.shape}")
     K = p.shape[0]
+    if K == 0:
+        raise ValueError(f"{path}: no QP in the file (field 'p' has K = 0 rows)")
     if A.ndim != 3 or A.shape[0] != K or A.shape[2] != n:
         raise ValueError(f"{path}: field 'A' must be (K={K}, m, n={n}), got {A.shape}")
     m = A.shape[1]
@@ -219,6 +238,13 @@ def read_walk(path: str | Path) -> RecordedWalk:
     for key in ("lb", "ub"):
         if np.any(np.isnan(arrays[key])):
             raise ValueError(f"{path}: field {key!r} has NaN values")
+    shapes = {"state": (K, 3, 2), "time": (K,), "zmp": (K, 2), "reference_u": (K, n), "reference_objective": (K,),
+              "reference_active": (K, m), "G": (n, n)}
+    for key, shape in shapes.items():
+        if key in arrays and arrays[key].shape != shape:
+            raise ValueError(f"{path}: field {key!r} must be {shape}, got {arrays[key].shape}")
+        if key in arrays and arrays[key].dtype.kind == "f" and not np.all(np.isfinite(arrays[key])):
+            raise ValueError(f"{path}: field {key!r} has non-finite values")
     if "D_index" in arrays:
         if (arrays["D_index"].shape != (K, m, 2) or arrays.get("D_coef", np.zeros(0)).shape != (K, m, 2)
                 or "G" not in arrays):

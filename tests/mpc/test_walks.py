@@ -56,13 +56,14 @@ def test_bad_lmpc_or_push_attribute(walk_file, tmp_path):
         read_walk(bad)
 
 
-def _copy_with(walk_file, tmp_path, **changes):
+def _copy_with(walk_file, tmp_path, attrs=None, **changes):
     path = tmp_path / "bad.h5"
     with h5py.File(walk_file) as src, h5py.File(path, "w") as dst:
-        for k in ("Q", "p", "A", "lb", "ub"):
+        for k in ("Q", "p", "A", "lb", "ub", *(k for k in changes if k not in ("Q", "p", "A", "lb", "ub"))):
             if k in changes and changes[k] is None:
                 continue
-            dst[k] = changes.get(k, src[k][...])
+            dst[k] = changes.get(k, src[k][...] if k in src else None)
+        dst.attrs.update(attrs or {})
     return path
 
 
@@ -71,6 +72,13 @@ def _copy_with(walk_file, tmp_path, **changes):
     (dict(Q=np.zeros((150, 149))), "field 'Q' must be square"),
     (dict(lb=np.zeros((50, 149))), "field 'lb' must be"),
     (dict(p=np.full((50, 150), np.nan)), "field 'p' has non-finite"),
+    # #13 item 6: these ended in tracebacks or errors that named neither the file nor the field
+    (dict(p=np.zeros((0, 150)), A=np.zeros((0, 150, 150)), lb=np.zeros((0, 150)), ub=np.zeros((0, 150))),
+     "no QP in the file"),
+    (dict(state=np.full((50, 3, 2), np.nan)), "bad.h5: field 'state' has non-finite values"),
+    (dict(reference_u=np.zeros((50, 151))), r"bad.h5: field 'reference_u' must be \(50, 150\)"),
+    (dict(Q=np.array([[b"a"] * 150] * 150)), "bad.h5: field 'Q' must hold numbers"),
+    (dict(attrs={"lmpc": "{not json"}), "bad.h5: attribute 'lmpc' is not valid JSON"),
 ])
 def test_bad_walk_files(walk_file, tmp_path, change, needle):
     with pytest.raises(ValueError, match=needle):
@@ -82,6 +90,25 @@ def test_not_hdf5(tmp_path):
     bad.write_text("hello")
     with pytest.raises(ValueError, match="not a readable HDF5"):
         read_walk(bad)
+
+
+def test_the_bench_stage_on_a_file_with_only_the_required_fields(walk_file, tmp_path):
+    """#13 item 6: the minimal layout ended in KeyError 'pldp_warm_2it' after the report, whose path the last line
+    named wrongly (reports/mpc whatever --out said)."""
+    from stages.bench_mpc import describe
+    from stages.bench_mpc import run as bench
+
+    path = tmp_path / "few.h5"
+    full = read_walk(walk_file)
+    with h5py.File(path, "w") as f:
+        for k in ("Q", "p", "A", "lb", "ub"):
+            f[k] = getattr(full, k) if k == "Q" else getattr(full, k)[:4]
+    out = tmp_path / "report"
+    text = describe(bench(None, walks=[path], out=out))
+    assert text.startswith("few: quadprog") and text.endswith(f"wrote {out / 'summary.md'}")
+    assert (out / "summary.md").is_file()
+    with pytest.raises(ValueError, match="cannot write there"):
+        bench(None, walks=[path], out=path / "inside_a_file")
 
 
 def test_a_file_with_only_the_required_fields_is_benchmarked(walk_file, tmp_path):
