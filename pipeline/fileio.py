@@ -23,6 +23,15 @@ def make_readable(path: str | Path) -> None:
     os.chmod(path, 0o666 & ~umask)
 
 
+def fsync_path(path: str | Path) -> None:
+    """Flush a file's or a folder's content (a folder: its entries) to disk."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def sha256_file(path: str | Path) -> str:
     """SHA-256 of a file's bytes, hex."""
     h = hashlib.sha256()

@@ -128,8 +128,11 @@ def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
     """Open a new HDF5 file that appears at ``path`` only once it is complete and sealed (write, seal, fsync,
     rename)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot write there ({exc.strerror or exc})") from None
     os.close(fd)
     try:
         with h5py.File(tmp, "w", userblock_size=USERBLOCK) as f:
@@ -139,6 +142,10 @@ def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
             os.fsync(fh.fileno())
         make_readable(tmp)
         os.replace(tmp, path)
+    except OSError as exc:  # disk full, read-only or vanished folder: one line, nothing left behind
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise ValueError(f"{path}: cannot write ({exc.strerror or exc})") from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)

@@ -107,3 +107,25 @@ def test_flips_anywhere_never_read_as_other_samples(tmp_path):
         for k in ("x", "f", "terms", "ticks", "status", "id"):
             np.testing.assert_array_equal(other[k], arrays[k], err_msg=f"{k} at byte {offset}")
     assert refused > 0
+
+
+def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):
+    """#13 item 7: a full disk while writing gave tracebacks; now one ValueError, no temporary file left."""
+    import errno
+
+    import pipeline.storage as storage
+
+    real = storage.h5py.File
+
+    def full(path, mode="r", **kw):
+        f = real(path, mode, **kw)
+        if mode == "w":
+            f.close()
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return f
+
+    monkeypatch.setattr(storage.h5py, "File", full)
+    with pytest.raises(ValueError, match=r"x.h5: cannot write \(No space left on device\)"):
+        with atomic_h5(tmp_path / "x.h5") as f:
+            f["a"] = np.arange(3)
+    assert list(tmp_path.iterdir()) == []

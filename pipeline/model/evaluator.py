@@ -353,7 +353,7 @@ class Evaluator:
         version = header.get("schema_version")
         if version not in (1, SCHEMA_VERSION) or (version == 1) != (names == ARRAYS_V1):
             raise EvaluatorFileError(
-                f"{path}: evaluator schema version {version}, this blink reads 1 and {SCHEMA_VERSION}")
+                f"{path}: evaluator schema version {version!r}, this blink reads 1 and {SCHEMA_VERSION}")
         actual = _checksum(header_bytes, arrays, names)
         if actual != stored:
             raise EvaluatorFileError(f"{path}: checksum mismatch (file {stored[:12]}..., content {actual[:12]}...): "

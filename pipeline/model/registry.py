@@ -21,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 from pipeline import __version__
-from pipeline.fileio import json_safe, locks_output, sha256_file
+from pipeline.fileio import fsync_path, json_safe, locks_output, sha256_file
 from pipeline.model.evaluator import Evaluator, EvaluatorFileError
 
 CARD = "model_card.json"
@@ -121,7 +121,11 @@ def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, 
         sums = [f"{sha256_file(staging / f)}  {f}" for f in sorted((card["evaluator"], CARD, "README.md"))]
         (staging / SUMS).write_text("\n".join(sums) + "\n")
         staging.chmod(0o755)
+        for name in (card["evaluator"], CARD, "README.md", SUMS):  # on disk before the rename makes them visible
+            fsync_path(staging / name)
+        fsync_path(staging)
         staging.rename(target)
+        fsync_path(target.parent)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
