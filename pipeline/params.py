@@ -603,6 +603,8 @@ def _read_merged(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
 
 
 def _read_file(path: Path) -> dict[str, Any]:
+    if path.is_dir():
+        raise ValueError(f"{path}: a folder, not a params file")
     if not path.is_file():
         raise ValueError(f"{path}: no such params file")
     try:

@@ -35,6 +35,8 @@ def test_params_file_errors(tmp_path):
         gait_params(path)
     path.write_text("gait:\n  single_support: 0.6\n")
     assert gait_params(path).single_support == 0.6
+    with pytest.raises(ValueError, match="a folder, not a params file"):
+        gait_params(tmp_path)
     with pytest.raises(ValueError, match="missing.yaml: no such params file"):
         gait_params(tmp_path / "missing.yaml")
 
