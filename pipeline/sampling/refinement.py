@@ -23,7 +23,7 @@ import numpy as np
 
 from pipeline import validation
 from pipeline.fileio import locks_output, set_aside
-from pipeline.oracle.feasibility import STATUS_ERROR
+from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import MAX_JOBS, GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.sampling.active import active_refine
@@ -53,12 +53,13 @@ class RefineSummary:
 
 
 def _with_defaults(identity: dict) -> dict:
-    """A stored run identity with the refine settings it predates filled in at their defaults (files made before
-    ``rule`` existed were made with the 2010 tree, the default), so that such a finished run is still recognised."""
+    """A stored run identity with the settings it predates filled in at their defaults (files made before ``rule``
+    existed were made with the 2010 tree, the default; before ``f_version``, by f version 1), so that such a
+    finished run is still recognised."""
     refine_defaults = {k: v for k, v in as_dict(RefineParams()).items() if k not in ("out", "samples")}
     if not isinstance(identity.get("refine"), dict):
         return identity
-    return {**identity, "refine": {**refine_defaults, **identity["refine"]}}
+    return {"f_version": 1, **identity, "refine": {**refine_defaults, **identity["refine"]}}
 
 
 @locks_output(lambda params, *args, **kwargs: params.out)
@@ -88,6 +89,9 @@ def run_refinement(
     if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:
         raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
     oracle_now = {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()}
+    if sample_identity.get("f_version", 1) != F_VERSION:
+        raise ValueError(f"{params.samples} was made by version {sample_identity['f_version']} of f, this blink "
+                         f"computes version {F_VERSION}: its f and this run's would mean different things")
     if sample_identity.get("oracle", oracle_now) != oracle_now:
         changed = sorted(k for k in oracle_now if sample_identity["oracle"].get(k) != oracle_now[k])
         raise ValueError(f"{params.samples} was made with other [oracle] settings ({', '.join(changed)}): its f and "
@@ -96,7 +100,8 @@ def run_refinement(
         "samples_sha256": identity_hash(sample_identity),
         "initial": int(initial["id"].size),
         "refine": {k: v for k, v in as_dict(params).items() if k not in ("out", "samples")},
-        "oracle": {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()},
+        "oracle": oracle_now,
+        "f_version": F_VERSION,
     }
     out = Path(params.out)
     journal = out.with_name(out.name + ".journal")

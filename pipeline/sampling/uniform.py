@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.fileio import locks_output, set_aside
-from pipeline.oracle.feasibility import STATUS_ERROR, FeasibilityBatch
+from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR, FeasibilityBatch
 from pipeline.oracle.parallel import check_backend, evaluate_chunks
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
 from pipeline.sampling.samples_file import (
@@ -62,7 +62,13 @@ def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, r
         "gait": as_dict(gait),
         "oracle": {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()},
         "terms": list(TERM_NAMES),
+        "f_version": F_VERSION,
     }
+
+
+def with_f_version(identity: dict | None) -> dict | None:
+    """A stored samples identity with the f version it predates filled in (files made before it: version 1)."""
+    return None if identity is None else {"f_version": 1, **identity}
 
 
 def _differences(old: dict, new: dict) -> str:
@@ -167,8 +173,8 @@ def run_sampling(
     identity = run_identity(params, gait, oracle, robot)
     old_identity, old = store.existing()
     replaced = []
-    for label, other, path in (("the existing file", old_identity, store.path),
-                               ("its journal", store.journal_identity(), store.journal)):
+    for label, other, path in (("the existing file", with_f_version(old_identity), store.path),
+                               ("its journal", with_f_version(store.journal_identity()), store.journal)):
         if other is None or other == identity:
             continue
         if not replace_stale:

@@ -117,6 +117,24 @@ def test_refuses_samples_of_other_oracle_settings(samples, tmp_path):
     assert not (tmp_path / "t.h5").exists() and not (tmp_path / "t.h5.journal").exists()
 
 
+def test_samples_of_another_version_of_f_are_refused(samples, tmp_path):
+    """#13: the identity carries the code version of f (pipeline.oracle.feasibility.F_VERSION)."""
+    import json
+
+    from pipeline.oracle.feasibility import F_VERSION
+
+    old = tmp_path / "old.h5"
+    old.write_bytes(samples.read_bytes())
+    with edit_sealed(old) as f:
+        identity = json.loads(f.attrs["identity"])
+        assert identity["f_version"] == F_VERSION
+        f.attrs["identity"] = json.dumps({**identity, "f_version": F_VERSION + 1}, sort_keys=True)
+    with pytest.raises(ValueError, match=f"made by version {F_VERSION + 1} of f, this blink computes version"):
+        run_refinement(_refine_params(old, tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
+    with pytest.raises(ValueError, match="f_version"):
+        run_sampling(SampleParams(budget=28, seed=3, chunk_size=8, jobs=1, out=str(old)), QUICK_GAIT, OracleParams())
+
+
 def test_bad_refine_params(samples, tmp_path):
     for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch"),
                        (dict(rule="gp"), "rule"), (dict(straddle_clip=0.0), "straddle_clip"),
