@@ -56,6 +56,7 @@ def gait(
 ) -> None:
     """Walk one step transition on Talos and print a summary."""
     from pipeline import params as params_mod
+    from pipeline.fileio import check_writable
     from pipeline.gait.summary import format_gait_summary
     from pipeline.gait.trajectory_file import save_trajectory
     from pipeline.gait.walk import walk_step
@@ -64,13 +65,15 @@ def gait(
     step = _float_args(coords, ("xs", "ys", "xe", "ye"))
     try:
         gait_params = params_mod.gait_params(params_file)
+        if out is not None:
+            check_writable(Path(out).parent)  # before the walk, not after
         traj = walk_step(step, gait_params)
+        summary = traj.summary()
+        if out is not None:
+            save_trajectory(traj, out, configuration_names(load_robot().model))
+            summary["saved_to"] = str(out)
     except ValueError as exc:
         fail(str(exc))
-    summary = traj.summary()
-    if out is not None:
-        save_trajectory(traj, out, configuration_names(load_robot().model))
-        summary["saved_to"] = str(out)
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return

@@ -153,3 +153,10 @@ def test_no_help_text_has_empty_brackets_or_double_spaces():
         for bad in ("()", "[]", "( ", " )", "[ ", " ]", "  "):
             assert bad not in flat, f"{where}: {bad!r} in {flat!r}"
         assert not re.search(r" [.,;:](\s|$)", flat), f"{where}: a space before punctuation in {flat!r}"
+
+
+def test_gait_out_that_cannot_be_written_fails_before_the_walk(tmp_path):
+    """#13 item 7: a read-only or impossible --out used to fail only after the work."""
+    (tmp_path / "file").write_text("x")
+    res = blink("gait", "0.0", "0.17", "0.2", "0.17", "--out", str(tmp_path / "file" / "step.h5"))
+    assert res.returncode == 2 and "cannot write there" in res.stderr and "max ZMP" not in res.stdout

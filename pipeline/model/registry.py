@@ -113,6 +113,8 @@ def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, 
         "date": dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat(),
     }
     target.parent.mkdir(parents=True, exist_ok=True)
+    for left in target.parent.glob(f".{version}.*"):  # staging of a publish killed mid-way: we hold the lock
+        shutil.rmtree(left, ignore_errors=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{version}.", dir=target.parent))
     try:
         shutil.copyfile(evaluator_path, staging / card["evaluator"])

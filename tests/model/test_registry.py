@@ -119,3 +119,13 @@ def test_unknown_shipped_releases_are_a_clear_error():
         release_model("nope")
     with pytest.raises(ValueError, match="no shipped version '9.9.9'"):
         release_model("talos_step", "9.9.9")
+
+
+def test_staging_left_by_a_killed_publish_is_cleaned(tmp_path):
+    """#13 item 7: a publish killed mid-way leaves .<version>.* behind; the next publish (under the lock) removes it."""
+    model = _evaluator(tmp_path / "m.npz")
+    left = tmp_path / "reg" / "step" / ".1.0.0.abc123"
+    left.mkdir(parents=True)
+    (left / "step.npz").write_bytes(b"half")
+    folder = publish(model, None, tmp_path / "reg", "step", "1.0.0")
+    assert not left.exists() and sorted(p.name for p in folder.parent.iterdir()) == ["1.0.0"]
