@@ -1,9 +1,9 @@
 # One stage = one `blink` command = one module of stages/. Run with `dvc repro` (pip install dvc). Stages that keep
 # resumable outputs get --replace-stale: an output of other params is renamed <name>.stale.<k> instead of refused
 # (DVC has it in its cache), so `dvc exp run -S sample.seed=1` works.
-# Code deps: whole subpackages and the shared modules (pipeline/__init__, fileio, params, plots, progress, storage,
-# timing, validation), `pipeline` for the stages that run the oracle, and the stage modules imported; tests/test_dvc_deps.py
-# checks that they cover every pipeline/ and stages/ file each stage imports.
+# Code deps: the subpackages and the shared modules (pipeline/__init__, fileio, params, plots, progress, signals,
+# storage, timing, validation) each stage imports, and the stage modules; tests/test_dvc_deps.py checks that they
+# cover every pipeline/ and stages/ file each stage imports (so editing pipeline/mpc reruns the MPC stages only).
 stages:
   gait:
     cmd: python -m stages.gait_demo
@@ -15,6 +15,7 @@ stages:
       - pipeline/params.py
       - pipeline/plots.py
       - pipeline/progress.py
+      - pipeline/signals.py
       - pipeline/storage.py
       - pipeline/timing.py
       - pipeline/validation.py
@@ -34,7 +35,18 @@ stages:
   f_slice:
     cmd: python -m stages.f_slice
     deps:
-      - pipeline
+      - pipeline/robot
+      - pipeline/gait
+      - pipeline/oracle
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/signals.py
+      - pipeline/storage.py
+      - pipeline/timing.py
+      - pipeline/validation.py
       - stages/__init__.py
       - stages/f_slice.py
     params:
@@ -49,11 +61,23 @@ stages:
           cache: false
 
   sample:
-    # persist: an interrupted run resumes from data/samples.h5.journal; changing [sample] seed/box on an existing
-    # file is refused (remove data/samples.h5 to start over).
+    # persist: an interrupted run resumes from data/samples.h5.journal; a larger budget extends the file; another
+    # seed or box sets it aside as data/samples.h5.stale.<k> (--replace-stale) and starts over.
     cmd: python -m stages.sample --replace-stale
     deps:
-      - pipeline
+      - pipeline/robot
+      - pipeline/gait
+      - pipeline/oracle
+      - pipeline/sampling
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/signals.py
+      - pipeline/storage.py
+      - pipeline/timing.py
+      - pipeline/validation.py
       - stages/__init__.py
       - stages/sample.py
     params:
@@ -68,7 +92,19 @@ stages:
     # persist: an interrupted run resumes from data/tree.h5.journal (rounds replayed bit for bit).
     cmd: python -m stages.refine --replace-stale
     deps:
-      - pipeline
+      - pipeline/robot
+      - pipeline/gait
+      - pipeline/oracle
+      - pipeline/sampling
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/signals.py
+      - pipeline/storage.py
+      - pipeline/timing.py
+      - pipeline/validation.py
       - stages/__init__.py
       - stages/refine.py
       - data/samples.h5
@@ -94,6 +130,7 @@ stages:
       - pipeline/params.py
       - pipeline/plots.py
       - pipeline/progress.py
+      - pipeline/signals.py
       - pipeline/storage.py
       - pipeline/validation.py
       - stages/__init__.py
@@ -116,6 +153,7 @@ stages:
       - pipeline/params.py
       - pipeline/plots.py
       - pipeline/progress.py
+      - pipeline/signals.py
       - pipeline/storage.py
       - pipeline/validation.py
       - stages/__init__.py
@@ -153,6 +191,7 @@ stages:
       - pipeline/params.py
       - pipeline/plots.py
       - pipeline/progress.py
+      - pipeline/signals.py
       - pipeline/storage.py
       - pipeline/validation.py
       - stages/__init__.py
@@ -169,7 +208,20 @@ stages:
   evaluate:
     cmd: python -m stages.evaluate --replace-stale
     deps:
-      - pipeline
+      - pipeline/robot
+      - pipeline/gait
+      - pipeline/oracle
+      - pipeline/sampling
+      - pipeline/model
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/signals.py
+      - pipeline/storage.py
+      - pipeline/timing.py
+      - pipeline/validation.py
       - stages/__init__.py
       - stages/fit.py
       - stages/export.py
@@ -202,7 +254,20 @@ stages:
     # back). Outside DVC (`blink publish`) a version is released once and never overwritten.
     cmd: python -m stages.publish
     deps:
-      - pipeline
+      - pipeline/robot
+      - pipeline/gait
+      - pipeline/oracle
+      - pipeline/sampling
+      - pipeline/model
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/signals.py
+      - pipeline/storage.py
+      - pipeline/timing.py
+      - pipeline/validation.py
       - stages/__init__.py
       - stages/fit.py
       - stages/export.py
@@ -226,6 +291,7 @@ stages:
       - pipeline/params.py
       - pipeline/plots.py
       - pipeline/progress.py
+      - pipeline/signals.py
       - pipeline/storage.py
       - pipeline/validation.py
       - stages/__init__.py
@@ -244,6 +310,7 @@ stages:
       - pipeline/params.py
       - pipeline/plots.py
       - pipeline/progress.py
+      - pipeline/signals.py
       - pipeline/storage.py
       - pipeline/validation.py
       - stages/__init__.py

@@ -7,7 +7,6 @@ Bad input (a ValueError from the library, a bad option) prints one line on stder
 from __future__ import annotations
 
 import json
-import signal
 import sys
 from pathlib import Path
 
@@ -204,9 +203,16 @@ def fit(params_file: Path | None = PARAMS_OPTION) -> None:
 
 
 @app.command()
-def export(params_file: Path | None = PARAMS_OPTION) -> None:
-    """Write the compact evaluator models/<name>.npz (numpy + numba to load, checksummed)."""
-    _stage("export", params_file)
+def export(
+    params_file: Path | None = PARAMS_OPTION,
+    format: str = typer.Option("npz", "--format", help="npz (the evaluator) or c (also a C99 header of it)."),
+    model: Path | None = typer.Option(None, "--model", help="With --format c: the evaluator to convert (default: "
+                                      "the one exported now, models/<name>.npz)."),
+    out: Path | None = typer.Option(None, "--out", help="With --format c: the header (default: beside the model)."),
+) -> None:
+    """Write the compact evaluator models/<name>.npz (numpy + numba to load, checksummed), or with --format c a
+    dependency-free C99 header of an evaluator for C and C++ planners."""
+    _stage("export", params_file, format=format, model=model, out=out)
 
 
 @app.command("evaluate")
@@ -249,18 +255,11 @@ def run(params_file: Path | None = PARAMS_OPTION) -> None:
         _stage(name, params_file)
 
 
-def _stop(signum: int, frame) -> None:
-    """SIGTERM / SIGHUP: leave like Ctrl-C, through the normal exit path, so that worker pools are shut down and
-    the files are left as after any interruption (the journal holds every finished chunk; rerun to resume)."""
-    typer.echo(f"interrupted by {signal.Signals(signum).name}: workers stopped; run the same command to resume",
-               err=True)
-    sys.exit(128 + signum)
-
-
 def main() -> None:
     """Console-script entry point."""
-    for signum in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, _stop)
+    from pipeline.signals import exit_on_signals
+
+    exit_on_signals()
     try:
         app()
     except KeyboardInterrupt:

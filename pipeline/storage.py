@@ -67,12 +67,16 @@ def seal_file(path: str | Path) -> None:
     datasets' byte ranges with a digest of each (zlib JSON, left out if it does not fit) to name what is damaged."""
     ranges = _data_ranges(path)
     with open(path, "r+b") as fh:
+        table = []
+        for name, off, size in ranges:  # one range at a time: a 10 M-sample file is never held twice in memory
+            fh.seek(off)
+            table.append([name, off, size, hashlib.sha256(fh.read(size)).hexdigest()[:16]])
         fh.seek(USERBLOCK)
-        body = fh.read()
-        table = [[name, off, size, hashlib.sha256(body[off - USERBLOCK: off - USERBLOCK + size]).hexdigest()[:16]]
-                 for name, off, size in ranges]
+        whole = hashlib.sha256()
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            whole.update(block)
         packed = zlib.compress(json.dumps(table).encode(), 9)
-        head = MAGIC + hashlib.sha256(body).hexdigest().encode() + b"\n"
+        head = MAGIC + whole.hexdigest().encode() + b"\n"
         if len(head) + 4 + len(packed) <= USERBLOCK:
             head += len(packed).to_bytes(4, "little") + packed
         fh.seek(0)
@@ -145,7 +149,7 @@ def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
     except OSError as exc:  # disk full, read-only or vanished folder: one line, nothing left behind
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
-        raise ValueError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        raise ValueError(f"{path}: cannot write ({exc.strerror or exc})") from None  # incl. the caller's writes
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)

@@ -44,7 +44,7 @@ class BenchReport:
 
 
 def run(params_path: str | Path | None = None, walks: list[Path] | None = None,
-        out: Path | None = None) -> dict:
+        out: Path | None = None) -> BenchReport:
     """Benchmark on one core: the process is pinned to one CPU (fewer migrations, less jitter) and BLAS and
     OpenMP pools are limited to one thread for every solver (idle worker threads of one solver's library
     otherwise spin and slow down the next one)."""

@@ -11,7 +11,7 @@ import numpy as np
 
 from pipeline import __version__
 from pipeline import params as params_mod
-from pipeline.fileio import locks_output, sha256_file
+from pipeline.fileio import locks_output, output_lock, sha256_file
 from pipeline.model.evaluator import Evaluator, write_evaluator
 from pipeline.model.leaf_file import read_leaf_models
 from pipeline.model.leaf_models import evaluator_arrays
@@ -23,8 +23,34 @@ def model_path(params_path: str | Path | None = None) -> Path:
     return Path("models") / f"{params_mod.model_params(params_path).name}.npz"
 
 
+FORMATS = ("npz", "c")
+
+
+def run(params_path: str | Path | None = None, *, format: str = "npz", model: str | Path | None = None,
+        out: str | Path | None = None) -> dict:
+    """``format`` npz: export models/<name>.npz from the fit. ``format`` c: also write the C99 header of an evaluator
+    (``model``, default: the one just exported) to ``out`` (default: beside it, ``.h``)."""
+    if format not in FORMATS:
+        raise ValueError(f"unknown format {format!r}; choose npz or c")
+    if format == "npz":
+        if model is not None or out is not None:
+            raise ValueError("--model and --out go with --format c (the npz goes to models/<name>.npz)")
+        return _export_npz(params_path)
+    from pipeline.model.c_export import write_c_header
+
+    result = {} if model is not None else _export_npz(params_path)
+    source = Path(model) if model is not None else result["path"]
+    evaluator = Evaluator.load(source)
+    target = Path(out) if out is not None else source.with_suffix(".h")
+    if target.suffix != ".h":
+        raise ValueError(f"{target}: a C header's name ends in .h")
+    with output_lock(target):
+        write_c_header(evaluator, target)
+    return {**result, "header": target, "source": source, "checksum": evaluator.checksum}
+
+
 @locks_output(lambda params_path=None: model_path(params_path))
-def run(params_path: str | Path | None = None) -> dict:
+def _export_npz(params_path: str | Path | None = None) -> dict:
     cfg = params_mod.model_params(params_path)
     all_params = params_mod.load_yaml(params_path)
     published = {
@@ -75,7 +101,11 @@ def _fitted_tree_sha256(leaf) -> str:
 
 
 def describe(r: dict) -> str:
-    return f"{r['path']}: {r['leaves']} leaves, sha256 {r['checksum']}"
+    lines = [f"{r['path']}: {r['leaves']} leaves, sha256 {r['checksum']}"] if "path" in r else []
+    if "header" in r:
+        lines.append(f"{r['header']}: C99 header of {r['source']} ({r['header'].stat().st_size / 1e6:.1f} MB; "
+                     f"{r['header'].stem}_f(x), {r['header'].stem}_feasible(x))")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

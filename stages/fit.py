@@ -75,6 +75,8 @@ def run(params_path: str | Path | None = None) -> dict:
     tree_path = Path(params_mod.refine_params(params_path).out)
     tree_sha256 = sha256_file(tree_path) if tree_path.is_file() else None  # the tree read next; missing: read_tree says
     identity, nodes, samples = read_tree(tree_path)
+    if sha256_file(tree_path) != tree_sha256:
+        raise ValueError(f"{tree_path} changed while it was read (a refine is writing it?): run `blink fit` again")
     FIT.mkdir(parents=True, exist_ok=True)
     if cfg.kind == "steps":
         return _fit_steps(cfg, tree_path, tree_sha256, identity, nodes, samples)

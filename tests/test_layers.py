@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = ("", "validation", "fileio", "params", "storage", "progress", "plots", "timing")  # "": pipeline/__init__.py
+# "": pipeline/__init__.py
+SHARED = ("", "validation", "fileio", "params", "storage", "progress", "plots", "timing", "signals")
 RANK = {**dict.fromkeys(SHARED, 0), "robot": 1, "gait": 2, "oracle": 3, "sampling": 4, "model": 5}
 PARTS = set(RANK) | {"mpc", "cli"}
 

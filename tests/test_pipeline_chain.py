@@ -80,7 +80,8 @@ def test_dvc_repro_in_a_clone_of_the_repository(tmp_path):
     with open(work / "pipeline/mpc/pldp.py", "a") as fh:
         fh.write("\n# touched\n")
     status = run(dvc, "status")
-    assert "bench_mpc:" in status and "record_walks:" in status and "gait:" not in status
+    named = {line[:-1] for line in status.splitlines() if line.endswith(":") and not line.startswith((" ", "\t"))}
+    assert named == {"record_walks", "bench_mpc"}, status
     run("git", "checkout", "pipeline/mpc/pldp.py")
 
     # an experiment on another budget (the samples are extended, the tree of other samples is set aside)

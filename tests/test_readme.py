@@ -73,6 +73,7 @@ def test_python_blocks_run_as_written(where, code, tmp_path):
 def test_console_lines_run_and_print_what_the_readme_shows(where, command, shown, tmp_path):
     argv = shlex.split(command)
     assert argv[0] == "blink", where
+    argv = [str(ROOT / a) if "/" in a and (ROOT / a).exists() else a for a in argv]  # repository paths, from its root
     if argv[1] in LONG:
         argv.append("--help")
     blink = Path(sys.executable).with_name("blink")

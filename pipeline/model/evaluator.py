@@ -340,7 +340,7 @@ class Evaluator:
                 header_bytes = npz["header"].tobytes()
                 stored = str(npz["checksum"])
                 arrays = {k: npz[k] for k in names}
-        except EvaluatorFileError:
+        except (EvaluatorFileError, MemoryError):
             raise
         except Exception as exc:  # whatever a damaged archive makes zipfile, zlib or numpy's header parser raise
             raise EvaluatorFileError(f"{path}: not a readable evaluator file (corrupted or truncated: {exc})") from None

@@ -14,6 +14,7 @@ from __future__ import annotations
 import datetime as dt
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -113,8 +114,10 @@ def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, 
         "date": dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat(),
     }
     target.parent.mkdir(parents=True, exist_ok=True)
-    for left in target.parent.glob(f".{version}.*"):  # staging of a publish killed mid-way: we hold the lock
-        shutil.rmtree(left, ignore_errors=True)
+    staged = re.compile(rf"\.{re.escape(version)}\.[A-Za-z0-9_]+")  # mkdtemp's names for this version only
+    for left in target.parent.iterdir():  # staging of a publish of this version killed mid-way: we hold its lock
+        if left.is_dir() and staged.fullmatch(left.name):
+            shutil.rmtree(left, ignore_errors=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{version}.", dir=target.parent))
     try:
         shutil.copyfile(evaluator_path, staging / card["evaluator"])
@@ -123,8 +126,8 @@ def publish(evaluator_path: str | Path, metrics: dict | None, root: str | Path, 
         sums = [f"{sha256_file(staging / f)}  {f}" for f in sorted((card["evaluator"], CARD, "README.md"))]
         (staging / SUMS).write_text("\n".join(sums) + "\n")
         staging.chmod(0o755)
-        for name in (card["evaluator"], CARD, "README.md", SUMS):  # on disk before the rename makes them visible
-            fsync_path(staging / name)
+        for file_name in (card["evaluator"], CARD, "README.md", SUMS):  # on disk before the rename shows them
+            fsync_path(staging / file_name)
         fsync_path(staging)
         staging.rename(target)
         fsync_path(target.parent)

@@ -39,11 +39,11 @@ log = logging.getLogger(__name__)
 STATUS_OK = 0
 STATUS_ERROR = 1
 ERROR_F = -1.0
+"""f recorded for a step whose evaluation raised (status STATUS_ERROR): infeasible, and visibly so."""
 F_VERSION = 1
 """Version of the definition of f (its terms, scales, safety handling and integration). Bump it with any change that
 alters f's values: it is part of every samples file's identity and of every tree's, so samples of two definitions
 are never mixed (files written before it was recorded were made by version 1)."""
-"""f recorded for a step whose evaluation raised (status STATUS_ERROR): infeasible, and visibly so."""
 NO_TICK = -1
 
 

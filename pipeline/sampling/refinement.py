@@ -89,11 +89,13 @@ def run_refinement(
     if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:
         raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
     oracle_now = {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()}
-    if sample_identity.get("f_version", 1) != F_VERSION:
-        raise ValueError(f"{params.samples} was made by version {sample_identity['f_version']} of f, this blink "
+    sample_f_version = sample_identity.get("f_version", 1)  # files that predate the field: version 1
+    if sample_f_version != F_VERSION:
+        raise ValueError(f"{params.samples} was made by version {sample_f_version} of f, this blink "
                          f"computes version {F_VERSION}: its f and this run's would mean different things")
     if sample_identity.get("oracle", oracle_now) != oracle_now:
-        changed = sorted(k for k in oracle_now if sample_identity["oracle"].get(k) != oracle_now[k])
+        stored = sample_identity["oracle"]
+        changed = sorted(k for k in set(stored) | set(oracle_now) if stored.get(k) != oracle_now.get(k))
         raise ValueError(f"{params.samples} was made with other [oracle] settings ({', '.join(changed)}): its f and "
                          "this run's would mean different things in one tree")
     identity = {

@@ -186,6 +186,14 @@ def run_sampling(
         if path == store.path:
             old = None
     have = 0 if old is None else old["id"].size
+    if have > params.budget and replace_stale:  # DVC: the output must be what the params say, the first `budget`
+        kept = set_aside(store.path)
+        store.write_samples(identity, {k: v[: params.budget] for k, v in old.items()}, params.budget)
+        return SamplingSummary(store.path, params.budget, params.budget, 0, 0,
+                               int(np.count_nonzero(old["f"][: params.budget] > 0)),
+                               int(np.count_nonzero(old["status"][: params.budget] == STATUS_ERROR)),
+                               time.perf_counter() - start,
+                               f"the first {params.budget} of the {have} samples, now kept as {kept.name}")
     if have >= params.budget:
         msg = "already complete" if have == params.budget else f"holds {have} samples, more than the budget: unchanged"
         return SamplingSummary(store.path, params.budget, have, 0, 0, 0, 0, time.perf_counter() - start, msg)

@@ -135,6 +135,21 @@ def test_samples_of_another_version_of_f_are_refused(samples, tmp_path):
         run_sampling(SampleParams(budget=28, seed=3, chunk_size=8, jobs=1, out=str(old)), QUICK_GAIT, OracleParams())
 
 
+def test_samples_that_predate_the_f_version_are_version_1(samples, tmp_path, monkeypatch):
+    import json
+
+    old = tmp_path / "old.h5"
+    old.write_bytes(samples.read_bytes())
+    with edit_sealed(old) as f:
+        identity = json.loads(f.attrs["identity"])
+        del identity["f_version"]
+        f.attrs["identity"] = json.dumps(identity, sort_keys=True)
+    run_refinement(_refine_params(old, tmp_path / "t.h5", budget=4), QUICK_GAIT, OracleParams())  # version 1 = now
+    monkeypatch.setattr(refinement, "F_VERSION", 2)
+    with pytest.raises(ValueError, match="made by version 1 of f, this blink computes version 2"):
+        run_refinement(_refine_params(old, tmp_path / "u.h5", budget=4), QUICK_GAIT, OracleParams())
+
+
 def test_bad_refine_params(samples, tmp_path):
     for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch"),
                        (dict(rule="gp"), "rule"), (dict(straddle_clip=0.0), "straddle_clip"),

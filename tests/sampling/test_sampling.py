@@ -90,6 +90,18 @@ def test_replace_stale_sets_the_old_file_aside_and_starts_over(tmp_path):
     assert "kept as samples.h5.stale.2" in again.message  # never overwrites an earlier stale copy
 
 
+def test_replace_stale_with_a_smaller_budget_keeps_the_prefix(tmp_path):
+    """Under DVC a smaller budget must give the file of that budget (the sequence's prefix), not the larger one."""
+    run_sampling(_params(tmp_path, budget=8), QUICK_GAIT, OracleParams())
+    _, full = read_samples(tmp_path / "samples.h5")
+    assert "more than the budget" in run_sampling(_params(tmp_path, budget=4), QUICK_GAIT, OracleParams()).message
+    summary = run_sampling(_params(tmp_path, budget=4), QUICK_GAIT, OracleParams(), replace_stale=True)
+    assert summary.total == 4 and summary.evaluated == 0 and "kept as samples.h5.stale.1" in summary.message
+    _, prefix = read_samples(tmp_path / "samples.h5")
+    _same(prefix, {k: v[:4] for k, v in full.items()})
+    assert read_samples(tmp_path / "samples.h5.stale.1")[1]["id"].size == 8
+
+
 def test_foreign_or_broken_file_is_refused(tmp_path):
     p = _params(tmp_path, budget=4)
     Path(p.out).write_bytes(b"garbage")

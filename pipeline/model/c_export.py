@@ -1,0 +1,245 @@
+"""An evaluator as a dependency-free C99 header: the gate, its leaf polynomials, the classifier's trees and the step
+features as static arrays and static functions, for planners that cannot load an ``.npz`` (#16).
+
+The generated ``<name>.h`` defines, with ``NAME`` the model name in upper case::
+
+    double name_f(const double *x);                 /* f_hat of x = (x_s, y_s, x_e, y_e), m; -INFINITY outside
+                                                       the box, NAN for a non-finite coordinate */
+    int name_feasible(const double *x);             /* name_f(x) > NAME_THRESHOLD */
+    int name_feasible_conservative(const double *x);/* name_f(x) > NAME_CONSERVATIVE_THRESHOLD (0 if none) */
+    NAME_DIM, NAME_THRESHOLD, NAME_CONSERVATIVE_THRESHOLD, NAME_LOWER_<i>, NAME_UPPER_<i>, NAME_CHECKSUM
+
+Numbers are written as C99 hexadecimal floating constants, so every double is the evaluator's bit for bit; the
+arithmetic is the evaluator's in the same order, so the answers agree to the last bits (``tests/model/
+test_c_export.py`` compiles a header with the system compiler and compares 100 000 steps). It needs ``<math.h>``
+(``hypot``; link with ``-lm``) and ``<stdint.h>``. The arrays are ``static const``: include the header in one
+translation unit and call the functions from there (each unit that includes it gets its own copy of the tables).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.fileio import make_readable
+from pipeline.model.evaluator import Evaluator
+from pipeline.model.features import HIP_FACTORS, N_FEATURES
+
+_KIND_CONSTANT, _KIND_POLYNOMIAL, _KIND_EXACT = -1, -2, -3
+
+
+def _hex(values) -> str:
+    out = []
+    for v in np.asarray(values, dtype=np.float64).ravel().tolist():
+        if v == np.inf:
+            out.append("INFINITY")
+        elif v == -np.inf:
+            out.append("-INFINITY")
+        else:
+            out.append(float(v).hex())
+    return _wrap(out)
+
+
+def _ints(values) -> str:
+    return _wrap([str(int(v)) for v in np.asarray(values).ravel().tolist()])
+
+
+def _wrap(items: list[str], per_line: int = 8) -> str:
+    return ",\n".join("  " + ", ".join(items[i: i + per_line]) for i in range(0, len(items), per_line)) or "  0"
+
+
+def _structs(*columns) -> str:
+    """Initialisers ``{a, b, ...}`` of structs, one per row of the columns (floats as hex constants)."""
+    cells = []
+    for column in columns:
+        column = np.asarray(column)
+        if column.dtype.kind == "f":
+            cells.append([c.strip() for c in _hex(column).replace("\n", "").split(",")])
+        else:
+            cells.append([str(int(v)) for v in column.ravel().tolist()])
+    return _wrap(["{" + ", ".join(row) + "}" for row in zip(*cells)], 4)
+
+
+def c_header(evaluator: Evaluator, name: str) -> str:
+    """The C99 header text of ``evaluator`` with functions ``<name>_f`` etc. (``name``: a C identifier)."""
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+        raise ValueError(f"the C name must be an identifier (letters, digits, _), got {name!r}")
+    a, h = evaluator.arrays(), evaluator.header
+    d = int(a["lower"].size)
+    if d != 4:
+        raise ValueError(f"the C export covers 4-D step models, this one has dimension {d}")
+    up = name.upper()
+    m = a["split_dim"].size
+    leaf = a["children"][:, 0] < 0
+    rows = a["leaf_row"]
+    kind = np.asarray(a["split_dim"], dtype=np.int64).copy()
+    value = np.asarray(a["split_value"], dtype=np.float64).copy()
+    row = np.zeros(m, dtype=np.int64)
+    exact = np.zeros(m, dtype=bool)
+    exact[leaf] = a["leaf_exact"][rows[leaf]] != 0
+    constant = np.zeros(m, dtype=bool)
+    constant[leaf] = ~exact[leaf] & np.all(a["coef"][rows[leaf], 1:] == 0.0, axis=1)
+    polynomial = leaf & ~exact & ~constant
+    kind[exact], kind[constant], kind[polynomial] = _KIND_EXACT, _KIND_CONSTANT, _KIND_POLYNOMIAL
+    value[leaf & ~constant] = 0.0
+    value[constant] = a["coef"][rows[constant], 0]
+    poly_rows = rows[polynomial]
+    row[polynomial] = np.arange(poly_rows.size)
+    poly = np.column_stack([a["center"][poly_rows], a["inv_half_width"][poly_rows], a["coef"][poly_rows]])
+    if poly.shape[0] == 0:
+        poly = np.zeros((1, 2 * d + a["coef"].shape[1]))
+    ens = {k: a[f"ens_{k}"] for k in ("feature", "threshold", "left", "right", "value", "roots")}
+    if ens["roots"].size == 0:  # a leaf-model file: one empty tree, never reached
+        ens = {k: np.array(v) for k, v in
+               {"feature": [0], "threshold": [0.0], "left": [-1], "right": [-1], "value": [0.0], "roots": [0]}.items()}
+    leaf_of_tree = ens["left"] < 0
+    tree_value = np.where(leaf_of_tree, ens["value"], ens["threshold"])
+    conservative = h.get("conservative_threshold")
+    threshold = float(h.get("threshold", 0.0))
+    hip = float(h.get("hip_offset", 1.0))
+    clip = float(h.get("clip", 1.0))
+    baseline = float(h.get("ensemble_baseline", 0.0))
+    p = 2 * d + a["coef"].shape[1]
+    guard = f"BLINK_{up}_H"
+    box = "\n".join(f"#define {up}_LOWER_{i} {float(a['lower'][i]).hex()}\n#define {up}_UPPER_{i} "
+                    f"{float(a['upper'][i]).hex()}" for i in range(d))
+    conservative_c = "INFINITY" if conservative is None else float(conservative).hex()
+    model_name, robot = h.get("name", name), h.get("robot", "talos")
+    return f"""/* {name}.h: footstep feasibility model "{model_name}" of {robot}, generated by `blink export --format c`
+ * from an evaluator with checksum {evaluator.checksum}.
+ * x = (x_s, y_s, x_e, y_e) in m: the swing sole's start and landing in the support-sole frame.
+ * {name}_f(x) > {up}_THRESHOLD: feasible. Do not edit: regenerate it from the evaluator. C99, <math.h> (-lm). */
+#ifndef {guard}
+#define {guard}
+
+#include <math.h>
+#include <stdint.h>
+
+#define {up}_DIM {d}
+#define {up}_THRESHOLD {threshold.hex()}
+#define {up}_HAS_CONSERVATIVE {0 if conservative is None else 1}
+#define {up}_CONSERVATIVE_THRESHOLD {conservative_c}
+#define {up}_CHECKSUM "{evaluator.checksum}"
+{box}
+
+/* gate: per node its split value (a constant leaf: its f_hat), the split dimension (at a leaf its kind: -1
+   constant, -2 polynomial, -3 exact), children (-1 at a leaf) and the row of a polynomial leaf: one struct, so
+   that a step of the descent reads one cache line */
+typedef struct {{ double value; int32_t kind, left, right, row; }} {name}_node_t;
+static const {name}_node_t {name}_nodes[{m}] = {{
+{_structs(value, kind, a['children'][:, 0], a['children'][:, 1], row)}
+}};
+/* polynomial leaves: center ({d}), inv_half_width ({d}), coefficients of (1, u_i, u_i u_j for i <= j) */
+static const double {name}_poly[{poly.shape[0]}][{p}] = {{
+{_wrap(["{" + _hex(r).strip() + "}" for r in poly], 1)}
+}};
+/* boosted trees of the exact leaves: per node the threshold (a leaf: its value), the feature, the children (-1
+   at a leaf); and the root of every tree */
+typedef struct {{ double threshold; int32_t feature, left, right; }} {name}_tree_node_t;
+static const {name}_tree_node_t {name}_ens[{len(ens['feature'])}] = {{
+{_structs(tree_value, ens['feature'], ens['left'], ens['right'])}
+}};
+static const int32_t {name}_ens_roots[{len(ens['roots'])}] = {{
+{_ints(ens['roots'])}
+}};
+
+/* the classifier's step features (pipeline.model.features, same order and arithmetic) */
+static inline void {name}_features(const double *x, double *out)
+{{
+    const double xs = x[0], ys = x[1], xe = x[2], ye = x[3];
+    const double dx = xe - xs, dy = ye - ys;
+    const double factors[{len(HIP_FACTORS)}] = {{{", ".join(float(f).hex() for f in HIP_FACTORS)}}};
+    double dd, t;
+    int k, i;
+    out[0] = xs; out[1] = ys; out[2] = xe; out[3] = ye;
+    out[4] = dx; out[5] = dy; out[6] = 0.5 * (xe + xs); out[7] = 0.5 * (ye + ys);
+    out[8] = hypot(xe, ye); out[9] = hypot(xs, ys); out[10] = hypot(dx, dy);
+    k = 11;
+    for (i = 0; i < {len(HIP_FACTORS)}; ++i) {{
+        const double hh = factors[i] * {hip.hex()};
+        out[k] = hypot(xe, ye - hh);
+        out[k + 1] = hypot(xs, ys - hh);
+        k += 2;
+    }}
+    dd = dx * dx + dy * dy;
+    t = 0.0;
+    if (dd > 0.0) {{
+        t = -(xs * dx + ys * dy) / dd;
+        t = t < 0.0 ? 0.0 : t;
+        t = t > 1.0 ? 1.0 : t;
+    }}
+    out[k] = hypot(xs + t * dx, ys + t * dy);
+    out[k + 1] = ys < ye ? ys : ye;
+}}
+
+static inline double {name}_classifier(const double *x)
+{{
+    double features[{N_FEATURES}];
+    double acc = {baseline.hex()};
+    int t;
+    {name}_features(x, features);
+    for (t = 0; t < {len(ens['roots'])}; ++t) {{
+        const {name}_tree_node_t *node = {name}_ens + {name}_ens_roots[t];
+        while (node->left >= 0)
+            node = {name}_ens + (features[node->feature] > node->threshold ? node->right : node->left);
+        acc += node->threshold;
+    }}
+    return acc < -{clip.hex()} ? -{clip.hex()} : (acc > {clip.hex()} ? {clip.hex()} : acc);
+}}
+
+static inline double {name}_f(const double *x)
+{{
+    const double lower[{d}] = {{{", ".join(f"{up}_LOWER_{i}" for i in range(d))}}};
+    const double upper[{d}] = {{{", ".join(f"{up}_UPPER_{i}" for i in range(d))}}};
+    const {name}_node_t *node = {name}_nodes;
+    int i;
+    for (i = 0; i < {d}; ++i)
+        if (!isfinite(x[i]))
+            return NAN;
+    for (i = 0; i < {d}; ++i)
+        if (!(lower[i] <= x[i] && x[i] <= upper[i]))
+            return -INFINITY;
+    while (node->left >= 0)
+        node = {name}_nodes + (x[node->kind] >= node->value ? node->right : node->left);
+    if (node->kind == {_KIND_CONSTANT})
+        return node->value;
+    if (node->kind == {_KIND_EXACT})
+        return {name}_classifier(x);
+    {{
+        const double *leaf = {name}_poly[node->row];
+        double u[{d}], acc;
+        int j, p = {2 * d};
+        for (i = 0; i < {d}; ++i)
+            u[i] = (x[i] - leaf[i]) * leaf[{d} + i];
+        acc = leaf[p++];
+        for (i = 0; i < {d}; ++i)
+            acc += leaf[p++] * u[i];
+        for (i = 0; i < {d}; ++i)
+            for (j = i; j < {d}; ++j)
+                acc += leaf[p++] * u[i] * u[j];
+        return acc;
+    }}
+}}
+
+static inline int {name}_feasible(const double *x) {{ return {name}_f(x) > {up}_THRESHOLD; }}
+static inline int {name}_feasible_conservative(const double *x)
+{{
+    return {up}_HAS_CONSERVATIVE && {name}_f(x) > {up}_CONSERVATIVE_THRESHOLD;
+}}
+
+#endif /* {guard} */
+"""
+
+
+def write_c_header(evaluator: Evaluator, path: str | Path, name: str | None = None) -> Path:
+    """Write :func:`c_header` to ``path`` (name: the file's stem by default) atomically; returns the path."""
+    path = Path(path)
+    text = c_header(evaluator, name or path.stem)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    make_readable(tmp)
+    tmp.replace(path)
+    return path
