@@ -1,0 +1,43 @@
+"""SIGTERM and SIGHUP leave through the normal exit path; a signal ignored at start (nohup) stays ignored."""
+
+import signal
+import subprocess
+import sys
+
+CHILD = """
+import atexit, signal, sys, time
+from pipeline.signals import exit_on_signals
+exit_on_signals()
+atexit.register(lambda: print("atexit ran", flush=True))
+print("hup", signal.getsignal(signal.SIGHUP) is signal.SIG_IGN, flush=True)
+time.sleep(30)
+"""
+
+
+def _child(ignore_hup: bool):
+    def setup():
+        if ignore_hup:
+            signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    return subprocess.Popen([sys.executable, "-c", CHILD], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=setup)
+
+
+def test_sigterm_runs_the_exit_path_and_exits_143():
+    child = _child(ignore_hup=False)
+    assert child.stdout.readline().strip() == "hup False"
+    child.send_signal(signal.SIGTERM)
+    out, err = child.communicate(timeout=20)
+    assert child.returncode == 128 + signal.SIGTERM and "atexit ran" in out
+    assert err.strip() == "interrupted by SIGTERM: workers stopped; run the same command to resume"
+
+
+def test_a_sighup_ignored_by_nohup_stays_ignored():
+    child = _child(ignore_hup=True)
+    try:
+        assert child.stdout.readline().strip() == "hup True"
+        child.send_signal(signal.SIGHUP)
+        child.send_signal(signal.SIGTERM)
+        child.communicate(timeout=20)
+        assert child.returncode == 128 + signal.SIGTERM  # it survived the SIGHUP
+    finally:
+        child.kill()
