@@ -24,10 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.fileio import make_readable
+from pipeline.model.ensemble import Ensemble, self_looping
 from pipeline.model.evaluator import Evaluator
 from pipeline.model.features import HIP_FACTORS, N_FEATURES
 
 _KIND_CONSTANT, _KIND_POLYNOMIAL, _KIND_EXACT = -1, -2, -3
+GROUP = 8
+"""Trees the C classifier descends together (independent chains of loads overlap)."""
 
 
 def _hex(values) -> str:
@@ -94,14 +97,21 @@ def c_header(evaluator: Evaluator, name: str) -> str:
     if ens["roots"].size == 0:  # a leaf-model file: one empty tree, never reached
         ens = {k: np.array(v) for k, v in
                {"feature": [0], "threshold": [0.0], "left": [-1], "right": [-1], "value": [0.0], "roots": [0]}.items()}
-    leaf_of_tree = ens["left"] < 0
-    tree_value = np.where(leaf_of_tree, ens["value"], ens["threshold"])
+    step, loop_feature, loop_threshold, depth = self_looping(
+        Ensemble(*(np.asarray(ens[k]) for k in ("feature", "threshold", "left", "right", "value", "roots")),
+                 baseline=float(h.get("ensemble_baseline", 0.0)), n_features=N_FEATURES))
     conservative = h.get("conservative_threshold")
     threshold = float(h.get("threshold", 0.0))
     hip = float(h.get("hip_offset", 1.0))
     clip = float(h.get("clip", 1.0))
     baseline = float(h.get("ensemble_baseline", 0.0))
     p = 2 * d + a["coef"].shape[1]
+    group_depth = np.array([depth[i: i + GROUP].max() for i in range(0, depth.size, GROUP)])
+    inner = ~leaf
+    if np.all(a["children"][inner, 1] == a["children"][inner, 0] + 1):  # siblings side by side: no branch
+        descend = "node->left + (x[node->kind] >= node->value)"
+    else:
+        descend = "(x[node->kind] >= node->value ? node->right : node->left)"
     guard = f"BLINK_{up}_H"
     box = "\n".join(f"#define {up}_LOWER_{i} {float(a['lower'][i]).hex()}\n#define {up}_UPPER_{i} "
                     f"{float(a['upper'][i]).hex()}" for i in range(d))
@@ -135,14 +145,22 @@ static const {name}_node_t {name}_nodes[{m}] = {{
 static const double {name}_poly[{poly.shape[0]}][{p}] = {{
 {_wrap(["{" + _hex(r).strip() + "}" for r in poly], 1)}
 }};
-/* boosted trees of the exact leaves: per node the threshold (a leaf: its value), the feature, the children (-1
-   at a leaf); and the root of every tree */
-typedef struct {{ double threshold; int32_t feature, left, right; }} {name}_tree_node_t;
-static const {name}_tree_node_t {name}_ens[{len(ens['feature'])}] = {{
-{_structs(tree_value, ens['feature'], ens['left'], ens['right'])}
+/* boosted trees of the exact leaves, self-looping (pipeline.model.ensemble.self_looping): per node the threshold,
+   the feature and the next node (the left child, the right one being next to it; a leaf: itself, threshold
+   +INFINITY), so that every tree is descended in a fixed number of branch-free steps; leaf values; the root of
+   every tree and the depth of every group of {GROUP} trees */
+typedef struct {{ double threshold; int32_t feature, step; }} {name}_tree_node_t;
+static const {name}_tree_node_t {name}_ens[{step.size}] = {{
+{_structs(loop_threshold, loop_feature, step)}
+}};
+static const double {name}_ens_value[{step.size}] = {{
+{_hex(ens['value'])}
 }};
 static const int32_t {name}_ens_roots[{len(ens['roots'])}] = {{
 {_ints(ens['roots'])}
+}};
+static const int32_t {name}_ens_group_depth[{group_depth.size}] = {{
+{_ints(group_depth)}
 }};
 
 /* the classifier's step features (pipeline.model.features, same order and arithmetic) */
@@ -178,13 +196,21 @@ static inline double {name}_classifier(const double *x)
 {{
     double features[{N_FEATURES}];
     double acc = {baseline.hex()};
-    int t;
     {name}_features(x, features);
-    for (t = 0; t < {len(ens['roots'])}; ++t) {{
-        const {name}_tree_node_t *node = {name}_ens + {name}_ens_roots[t];
-        while (node->left >= 0)
-            node = {name}_ens + (features[node->feature] > node->threshold ? node->right : node->left);
-        acc += node->threshold;
+    int g, j, s;
+    /* {GROUP} trees at a time: their descents are independent chains of loads that overlap (a tree past its
+       deepest leaf stays on it), and the values are added in tree order, as the Python evaluator adds them */
+    for (g = 0; g * {GROUP} < {len(ens['roots'])}; ++g) {{
+        int32_t node[{GROUP}];
+        const int count = {len(ens['roots'])} - g * {GROUP} < {GROUP} ? {len(ens['roots'])} - g * {GROUP} : {GROUP};
+        for (j = 0; j < count; ++j)
+            node[j] = {name}_ens_roots[g * {GROUP} + j];
+        for (s = 0; s < {name}_ens_group_depth[g]; ++s)
+            for (j = 0; j < count; ++j)
+                node[j] = {name}_ens[node[j]].step
+                          + (features[{name}_ens[node[j]].feature] > {name}_ens[node[j]].threshold);
+        for (j = 0; j < count; ++j)
+            acc += {name}_ens_value[node[j]];
     }}
     return acc < -{clip.hex()} ? -{clip.hex()} : (acc > {clip.hex()} ? {clip.hex()} : acc);
 }}
@@ -202,7 +228,7 @@ static inline double {name}_f(const double *x)
         if (!(lower[i] <= x[i] && x[i] <= upper[i]))
             return -INFINITY;
     while (node->left >= 0)
-        node = {name}_nodes + (x[node->kind] >= node->value ? node->right : node->left);
+        node = {name}_nodes + {descend};
     if (node->kind == {_KIND_CONSTANT})
         return node->value;
     if (node->kind == {_KIND_EXACT})
