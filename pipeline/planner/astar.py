@@ -1,0 +1,262 @@
+"""Weighted A* over footstep transitions checked by the footstep model.
+
+A state is the two sole positions (m, world frame, both soles at yaw 0: the 4-D model has no turning steps) and
+the foot that swings next. Expanding a state tries every landing of a lattice relative to the support sole, in one
+batch through the evaluator: a landing is kept if the model accepts the transition (swing start, landing) in the
+support-sole frame (the conservative operating point by default) and if the landing sole's rectangle overlaps no
+forbidden ground rectangle. The model describes the left sole swinging over the right one; a right-sole step is
+its mirror image (y -> -y), the robot being left-right symmetric.
+
+Cost: one per step plus half the distance the swing sole travels (m); heuristic: the distance from the feet's
+midpoint to the goal around the obstacles (Dijkstra on a ``grid`` m grid, 8-connected, obstacles grown by the
+sole's half extent; :func:`goal_distance`) over the most a step moves the midpoint (half the lattice's longest
+landing offset), times ``weight`` (weighted A*: a plan at most ``weight`` times the cheapest if the heuristic
+were admissible, found with far fewer expansions). The search stops at the goal (midpoint within
+``goal_tolerance``), or with a reason: no transition leads on, or the node budget is spent.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pipeline import validation
+
+LEFT, RIGHT = 0, 1
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A forbidden ground rectangle [xmin, xmax] x [ymin, ymax], m, world frame."""
+
+    xmin: float
+    ymin: float
+    xmax: float
+    ymax: float
+
+    def __post_init__(self) -> None:
+        for name in ("xmin", "ymin", "xmax", "ymax"):
+            validation.finite(name, getattr(self, name))
+        if not (self.xmin < self.xmax and self.ymin < self.ymax):
+            raise ValueError(f"an obstacle needs xmin < xmax and ymin < ymax, got {self}")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Lattice and search settings (m)."""
+
+    forward: tuple[float, float, float] = (-0.20, 0.40, 0.05)
+    """Landing x relative to the support sole: from, to, step."""
+    lateral: tuple[float, float, float] = (0.15, 0.45, 0.05)
+    """Landing |y| relative to the support sole (on the swing foot's side): from, to, step."""
+    sole_x: tuple[float, float] = (-0.108, 0.097)
+    """Sole rectangle along x around the sole frame (Talos, as params [oracle].sole_x)."""
+    sole_y: tuple[float, float] = (-0.062, 0.062)
+    weight: float = 2.0
+    goal_tolerance: float = 0.10
+    max_expansions: int = 20_000
+    grid: float = 0.05
+    """Cell of the heuristic's distance field, m."""
+    conservative: bool = True
+    """Accept a transition at the model's conservative operating point (if it has one)."""
+
+    def __post_init__(self) -> None:
+        for name in ("forward", "lateral"):
+            lo, hi, step = getattr(self, name)
+            if not (lo <= hi and step > 0):
+                raise ValueError(f"{name} must be (from <= to, step > 0), got {getattr(self, name)}")
+        validation.positive("weight", self.weight)
+        validation.positive("goal_tolerance", self.goal_tolerance)
+        validation.positive_int("max_expansions", self.max_expansions)
+
+    def landings(self) -> np.ndarray:
+        """(k, 2) landing offsets (dx, |dy|) of the lattice, m."""
+        fx = np.arange(self.forward[0], self.forward[1] + 1e-9, self.forward[2])
+        fy = np.arange(self.lateral[0], self.lateral[1] + 1e-9, self.lateral[2])
+        return np.array([(x, y) for x in fx for y in fy])
+
+
+@dataclass
+class Plan:
+    """The result of :func:`plan`.
+
+    ``feet``: (s + 1, 2, 2) the (left, right) sole positions after each step (row 0: the start), m; ``swing``: (s,)
+    the foot that moved at each step (0 left, 1 right); ``steps``: (s, 4) each transition in the model's frame (x_s,
+    y_s, x_e, y_e: swing start and landing in the support-sole frame, mirrored for right-foot steps); ``f_hat``:
+    (s,) the model's value of each; ``reached``: whether the goal was reached, else ``reason``; ``expansions``,
+    ``checks`` (transitions asked to the model) and ``seconds``.
+    """
+
+    feet: np.ndarray
+    swing: np.ndarray
+    steps: np.ndarray
+    f_hat: np.ndarray
+    reached: bool
+    reason: str
+    expansions: int
+    checks: int
+    seconds: float
+    goal: tuple[float, float] = (0.0, 0.0)
+    obstacles: list[Obstacle] = field(default_factory=list)
+
+    @property
+    def checks_per_second(self) -> float:
+        return self.checks / self.seconds if self.seconds > 0 else 0.0
+
+
+def _overlaps(centers: np.ndarray, prm: PlannerParams, obstacles: list[Obstacle]) -> np.ndarray:
+    """(k,) whether the sole rectangle at each center (k, 2) overlaps any obstacle."""
+    hit = np.zeros(centers.shape[0], dtype=bool)
+    for ob in obstacles:
+        hit |= ((centers[:, 0] + prm.sole_x[1] > ob.xmin) & (centers[:, 0] + prm.sole_x[0] < ob.xmax)
+                & (centers[:, 1] + prm.sole_y[1] > ob.ymin) & (centers[:, 1] + prm.sole_y[0] < ob.ymax))
+    return hit
+
+
+@dataclass(frozen=True)
+class DistanceField:
+    """Distance to the goal around the obstacles (m) on a grid: ``distance`` (nx, ny) from ``origin`` (2,) by
+    ``cell`` m; inf in grown obstacles and cells cut off from the goal."""
+
+    origin: np.ndarray
+    cell: float
+    distance: np.ndarray
+
+    def __call__(self, xy: np.ndarray) -> float:
+        i = np.clip(np.round((xy - self.origin) / self.cell).astype(int), 0, np.array(self.distance.shape) - 1)
+        return float(self.distance[i[0], i[1]])
+
+
+def goal_distance(goal: np.ndarray, points: np.ndarray, obstacles: list[Obstacle], cell: float, grow: float,
+                  margin: float = 1.0) -> DistanceField:
+    """The :class:`DistanceField` of ``goal`` over the box around ``points`` (k, 2), the goal and the obstacles
+    (plus ``margin``), obstacles grown by ``grow`` (m), by Dijkstra on the 8-connected grid (scipy, compiled)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    corners = [points, goal[None, :]] + [np.array([[o.xmin, o.ymin], [o.xmax, o.ymax]]) for o in obstacles]
+    lo, hi = np.min(np.vstack(corners), axis=0) - margin, np.max(np.vstack(corners), axis=0) + margin
+    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 1)
+    gx, gy = np.meshgrid(lo[0] + cell * np.arange(shape[0]), lo[1] + cell * np.arange(shape[1]), indexing="ij")
+    blocked = np.zeros(shape, dtype=bool)
+    for o in obstacles:
+        blocked |= (gx > o.xmin - grow) & (gx < o.xmax + grow) & (gy > o.ymin - grow) & (gy < o.ymax + grow)
+    index = np.arange(blocked.size).reshape(shape)
+    rows, cols, weights = [], [], []
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        a = index[max(0, -dx): shape[0] - max(0, dx), max(0, -dy): shape[1] - max(0, dy)]
+        b = index[max(0, dx): shape[0] + min(0, dx) or None, max(0, dy): shape[1] + min(0, dy) or None]
+        free = ~blocked.ravel()[a.ravel()] & ~blocked.ravel()[b.ravel()]
+        rows.append(a.ravel()[free])
+        cols.append(b.ravel()[free])
+        weights.append(np.full(int(free.sum()), cell * float(np.hypot(dx, dy))))
+    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(blocked.size, blocked.size)).tocsr()
+    g = np.clip(np.round((goal - lo) / cell).astype(int), 0, np.array(shape) - 1)
+    distance = dijkstra(graph, directed=False, indices=int(index[g[0], g[1]]))
+    return DistanceField(lo, cell, distance.reshape(shape))
+
+
+def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, float] = (3.0, 0.085),
+         obstacles: list[Obstacle] | None = None, params: PlannerParams | None = None,
+         stance_width: float = 0.17) -> Plan:
+    """Plan footsteps from standing with the feet's midpoint at ``start`` (soles ``stance_width`` apart along y,
+    yaw 0) to a midpoint within ``params.goal_tolerance`` of ``goal``, around ``obstacles``; ``model``: an
+    :class:`pipeline.model.Evaluator` of the 4-D step space. ``ValueError`` for a goal or start inside an obstacle or
+    a model of another dimension."""
+    prm = params or PlannerParams()
+    obstacles = list(obstacles or [])
+    if getattr(model, "lower", np.zeros(0)).size != 4:
+        raise ValueError("the planner needs a model of the 4-D step space (x_s, y_s, x_e, y_e)")
+    start = np.array([validation.finite("start x", start[0]), validation.finite("start y", start[1])])
+    goal_xy = np.array([validation.finite("goal x", goal[0]), validation.finite("goal y", goal[1])])
+    feet0 = np.array([start + [0.0, stance_width / 2], start - [0.0, stance_width / 2]])
+    if _overlaps(feet0, prm, obstacles).any():
+        raise ValueError("the start stance overlaps an obstacle")
+    for ob in obstacles:
+        if ob.xmin <= goal_xy[0] <= ob.xmax and ob.ymin <= goal_xy[1] <= ob.ymax:
+            raise ValueError(f"the goal ({goal_xy[0]:g}, {goal_xy[1]:g}) is inside an obstacle {ob}")
+    lattice = prm.landings()
+    stride = 0.5 * float(np.hypot(np.abs(lattice[:, 0]).max(), lattice[:, 1].max()))  # midpoint travel per step
+    quantum = min(prm.forward[2], prm.lateral[2]) / 2
+
+    def key(feet: np.ndarray, swing: int) -> tuple:
+        return (*np.round(feet.ravel() / quantum).astype(int).tolist(), swing)
+
+    field = goal_distance(goal_xy, feet0, obstacles, prm.grid, grow=max(abs(v) for v in (*prm.sole_x, *prm.sole_y)))
+
+    def heuristic(feet: np.ndarray) -> float:
+        mid = feet.mean(axis=0)
+        around = field(mid)
+        if not np.isfinite(around):  # the midpoint over a grown obstacle (feet astride it): straight line
+            around = float(np.linalg.norm(mid - goal_xy))
+        return prm.weight * around / stride
+
+    t0 = time.perf_counter()
+    counter = itertools.count()
+    start_states = [(feet0, LEFT), (feet0, RIGHT)]
+    frontier = []
+    parent: dict[tuple, tuple | None] = {}
+    data: dict[tuple, tuple] = {}
+    cost: dict[tuple, float] = {}
+    for feet, swing in start_states:
+        k = key(feet, swing)
+        parent[k], data[k], cost[k] = None, (feet, swing, None, np.nan), 0.0
+        heapq.heappush(frontier, (heuristic(feet), heuristic(feet), next(counter), k))
+    expansions = checks = 0
+    found = None
+    while frontier:
+        _, _, _, k = heapq.heappop(frontier)
+        feet, swing, _, _ = data[k]
+        if np.linalg.norm(feet.mean(axis=0) - goal_xy) <= prm.goal_tolerance:
+            found = k
+            break
+        if expansions >= prm.max_expansions:
+            break
+        expansions += 1
+        support = feet[1 - swing]
+        side = 1.0 if swing == LEFT else -1.0  # the model's y axis points from the support to the swing foot
+        start_rel = (feet[swing] - support) * [1.0, side]
+        landings_rel = lattice  # (dx, |dy|) on the swing side
+        world = support + landings_rel * [1.0, side]
+        x = np.column_stack([np.broadcast_to(start_rel, landings_rel.shape), landings_rel])
+        free = ~_overlaps(world, prm, obstacles)
+        if not free.any():
+            continue
+        values = np.asarray(model.predict(x[free]), dtype=np.float64)
+        checks += int(free.sum())
+        threshold = getattr(model, "conservative_threshold", None) if prm.conservative else None
+        threshold = model.threshold if threshold is None or not np.isfinite(threshold) else threshold
+        ok = values > threshold
+        for landing, step, value in zip(world[free][ok], x[free][ok], values[ok]):
+            new_feet = feet.copy()
+            new_feet[swing] = landing
+            nk = key(new_feet, 1 - swing)
+            c = cost[k] + 1.0 + 0.5 * float(np.linalg.norm(landing - feet[swing]))
+            if c < cost.get(nk, np.inf):
+                cost[nk], parent[nk], data[nk] = c, k, (new_feet, 1 - swing, step, float(value))
+                h = heuristic(new_feet)
+                heapq.heappush(frontier, (c + h, h, next(counter), nk))  # ties: the state nearer the goal first
+    seconds = time.perf_counter() - t0
+    if found is None:
+        reason = ("node budget exhausted" if expansions >= prm.max_expansions
+                  else "no accepted transition leads on (the goal is walled in or unreachable)")
+        k = min(cost, key=lambda n: np.linalg.norm(data[n][0].mean(axis=0) - goal_xy))  # the closest state
+    else:
+        reason, k = "", found
+    chain = []
+    while k is not None:
+        chain.append(k)
+        k = parent[k]
+    chain.reverse()
+    feet = np.array([data[n][0] for n in chain])
+    moved = chain[1:]
+    return Plan(feet=feet, swing=np.array([1 - data[n][1] for n in moved], dtype=int),
+                steps=np.array([data[n][2] for n in moved]).reshape(-1, 4),
+                f_hat=np.array([data[n][3] for n in moved]), reached=found is not None, reason=reason,
+                expansions=expansions, checks=checks, seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])),
+                obstacles=obstacles)
