@@ -246,6 +246,54 @@ def bench_mpc(
     _stage("bench_mpc", params_file, walks=walks, out=out)
 
 
+def _obstacles(extra: list[str]) -> list[tuple[float, ...]]:
+    """``--obstacle XMIN YMIN XMAX YMAX`` groups from the arguments typer left over (it has no repeated 4-tuples)."""
+    out, i = [], 0
+    while i < len(extra):
+        if extra[i] != "--obstacle":
+            fail(f"unexpected argument {extra[i]!r} (obstacles: --obstacle XMIN YMIN XMAX YMAX)")
+        out.append(tuple(_float_args(extra[i + 1: i + 5], ("xmin", "ymin", "xmax", "ymax"))))
+        i += 5
+    return out
+
+
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def plan(
+    ctx: typer.Context,
+    goal: tuple[float, float] = typer.Option(..., "--goal", help="Goal of the feet's midpoint X Y, m."),
+    start: tuple[float, float] = typer.Option((0.0, 0.085), "--start", help="Start of the feet's midpoint X Y, m."),
+    model_path: Path | None = typer.Option(None, "--model", help="Evaluator file (default: the shipped release)."),
+    check: bool = typer.Option(True, "--check/--no-check", help="Walk every planned step with the real oracle."),
+    out: Path = typer.Option(Path("reports/plan"), "--out", help="Report folder (plan.json, plan.png)."),
+) -> None:
+    """Plan footsteps to a goal around obstacles with the model (weighted A*), check them with the true f.
+    Obstacles: --obstacle XMIN YMIN XMAX YMAX (m, repeatable), forbidden ground rectangles."""
+    from pipeline.model import Evaluator, EvaluatorFileError, release_model
+    from pipeline.planner import Obstacle
+    from pipeline.planner import plan as plan_steps
+    from pipeline.planner.report import check_plan, write_plan_report
+
+    try:
+        model = release_model() if model_path is None else Evaluator.load(model_path)
+        obstacles = [Obstacle(*o) for o in _obstacles(list(ctx.args))]
+        result = plan_steps(model, start=start, goal=goal, obstacles=obstacles)
+        true_f = check_plan(result) if check and result.reached else None
+        paths = write_plan_report(result, out, true_f=true_f)
+    except (ValueError, EvaluatorFileError) as exc:
+        fail(str(exc))
+    for i, foot in enumerate(result.swing):
+        x, y = result.feet[i + 1][foot]
+        f = "" if true_f is None else f"  f {true_f[i]:+.3f}"
+        typer.echo(f"{i + 1:3d} {('left', 'right')[foot]:5s} -> ({x:+.3f}, {y:+.3f}) m  "
+                   f"f_hat {result.f_hat[i]:+.3f}{f}")
+    status = (f"{len(result.swing)} steps" if result.reached else f"no plan: {result.reason}")
+    checked = "" if true_f is None else f"; true f > 0 for {int((true_f > 0).sum())} of {len(true_f)} steps"
+    typer.echo(f"{status}; {result.expansions} expansions, {result.checks} transition checks in "
+               f"{1e3 * result.seconds:.0f} ms{checked}; wrote {paths['json']} and {paths['png']}")
+    if not result.reached:
+        raise typer.Exit(1)
+
+
 @app.command()
 def run(params_file: Path | None = PARAMS_OPTION) -> None:
     """Run the whole pipeline on the embedded default: walk a step, slice f, sample, refine, fit, export,

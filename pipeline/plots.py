@@ -189,3 +189,36 @@ def plot_active_difference(exact: np.ndarray, diffs: dict[str, np.ndarray], walk
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_footstep_plan(feet: np.ndarray, swing: np.ndarray, obstacles: np.ndarray, goal, sole_x, sole_y,
+                       title: str, path: str | Path) -> Path:
+    """Top view of a footstep plan: obstacles (k, 4) as (xmin, ymin, xmax, ymax), every landing's sole rectangle
+    (feet (s + 1, 2, 2) left/right positions after each step, swing (s,) the foot that moved), the feet's midpoint
+    path and the goal, m."""
+    fig, ax = plt.subplots(figsize=(10, 5), constrained_layout=True)
+    for xmin, ymin, xmax, ymax in np.reshape(obstacles, (-1, 4)):
+        ax.add_patch(plt.Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color="0.4", alpha=0.6))
+    colors = ("tab:green", "tab:red")
+    for foot in (0, 1):  # the start stance
+        x, y = feet[0, foot]
+        ax.add_patch(plt.Rectangle((x + sole_x[0], y + sole_y[0]), sole_x[1] - sole_x[0], sole_y[1] - sole_y[0],
+                                   fill=False, lw=1.5, color=colors[foot], ls="--"))
+    for i, foot in enumerate(swing):
+        x, y = feet[i + 1, foot]
+        ax.add_patch(plt.Rectangle((x + sole_x[0], y + sole_y[0]), sole_x[1] - sole_x[0], sole_y[1] - sole_y[0],
+                                   fill=False, lw=1.2, color=colors[foot]))
+        ax.annotate(str(i + 1), (x, y), fontsize=6, ha="center", va="center")
+    mid = feet.mean(axis=1)
+    ax.plot(mid[:, 0], mid[:, 1], "k-", lw=0.8, label="feet midpoint")
+    ax.plot(*goal, "b*", ms=12, label="goal")
+    ax.plot([], [], color=colors[0], label="left sole")
+    ax.plot([], [], color=colors[1], label="right sole")
+    ax.set(xlabel="x [m]", ylabel="y [m]", title=title, aspect="equal")
+    ax.autoscale_view()
+    ax.legend(fontsize=7, loc="upper left")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

@@ -160,3 +160,17 @@ def test_gait_out_that_cannot_be_written_fails_before_the_walk(tmp_path):
     (tmp_path / "file").write_text("x")
     res = blink("gait", "0.0", "0.17", "0.2", "0.17", "--out", str(tmp_path / "file" / "step.h5"))
     assert res.returncode == 2 and "cannot write there" in res.stderr and "max ZMP" not in res.stdout
+
+
+def test_plan_prints_checked_steps_and_writes_the_report(tmp_path):
+    res = blink("plan", "--goal", "1.5", "0.085", "--obstacle", "0.6", "-0.4", "0.9", "0.25", "--out",
+                str(tmp_path / "plan"), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    last = res.stdout.strip().splitlines()[-1]
+    n = int(last.split()[0])
+    assert f"true f > 0 for {n} of {n} steps" in last
+    doc = json.loads((tmp_path / "plan" / "plan.json").read_text())
+    assert doc["reached"] and doc["all_true_f_positive"] and len(doc["steps"]) == n
+    assert (tmp_path / "plan" / "plan.png").stat().st_size > 10_000
+    bad = blink("plan", "--goal", "0.7", "0.0", "--obstacle", "0.6", "-0.4", "0.9", "0.25", cwd=tmp_path)
+    assert bad.returncode == 2 and bad.stderr.strip().startswith("error: the goal (0.7, 0) is inside an obstacle")

@@ -1,0 +1,46 @@
+"""A footstep plan as a report: ``plan.json`` (every step, its model value and, if checked, its true f) and
+``plan.png`` (top view)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.fileio import json_safe
+from pipeline.planner.astar import Plan, PlannerParams
+from pipeline.plots import plot_footstep_plan
+
+
+def check_plan(plan: Plan, gait=None, oracle=None) -> np.ndarray:
+    """(s,) the true f of every planned step (the real oracle walks each one; ~13 ms a step)."""
+    from pipeline.oracle.feasibility import evaluate
+
+    return evaluate(plan.steps, gait, oracle).f if len(plan.steps) else np.zeros(0)
+
+
+def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | None = None,
+                      true_f: np.ndarray | None = None) -> dict[str, Path]:
+    """Write ``folder/plan.json`` and ``folder/plan.png``; returns their paths."""
+    prm = params or PlannerParams()
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    names = ("left", "right")
+    steps = [{"index": i + 1, "foot": names[int(s)], "landing_m": plan.feet[i + 1][int(s)].tolist(),
+              "transition": dict(zip(("x_s", "y_s", "x_e", "y_e"), plan.steps[i].tolist())),
+              "f_hat": float(plan.f_hat[i]), **({} if true_f is None else {"f": float(true_f[i])})}
+             for i, s in enumerate(plan.swing)]
+    doc = {"reached": plan.reached, "reason": plan.reason, "goal_m": list(plan.goal),
+           "start_feet_m": plan.feet[0].tolist(), "obstacles_m": [vars(o) for o in plan.obstacles],
+           "steps": steps, "expansions": plan.expansions, "transition_checks": plan.checks,
+           "seconds": plan.seconds, "checks_per_second": plan.checks_per_second,
+           "all_true_f_positive": None if true_f is None else bool(np.all(true_f > 0))}
+    json_path = folder / "plan.json"
+    json_path.write_text(json.dumps(json_safe(doc), indent=2) + "\n")
+    obstacles = np.array([[o.xmin, o.ymin, o.xmax, o.ymax] for o in plan.obstacles]).reshape(-1, 4)
+    title = (f"{len(plan.swing)} steps to ({plan.goal[0]:g}, {plan.goal[1]:g})" if plan.reached
+             else f"no plan: {plan.reason} (closest state shown)")
+    png = plot_footstep_plan(plan.feet, plan.swing, obstacles, plan.goal, prm.sole_x, prm.sole_y, title,
+                             folder / "plan.png")
+    return {"json": json_path, "png": png}
