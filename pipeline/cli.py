@@ -264,6 +264,7 @@ def plan(
     start: tuple[float, float] = typer.Option((0.0, 0.085), "--start", help="Start of the feet's midpoint X Y, m."),
     model_path: Path | None = typer.Option(None, "--model", help="Evaluator file (default: the shipped release)."),
     check: bool = typer.Option(True, "--check/--no-check", help="Walk every planned step with the real oracle."),
+    walk: bool = typer.Option(True, "--walk/--no-walk", help="Walk the plan with the LMPC and PLDP (2 iterations)."),
     out: Path = typer.Option(Path("reports/plan"), "--out", help="Report folder (plan.json, plan.png)."),
 ) -> None:
     """Plan footsteps to a goal around obstacles with the model (weighted A*), check them with the true f.
@@ -272,13 +273,15 @@ def plan(
     from pipeline.planner import Obstacle
     from pipeline.planner import plan as plan_steps
     from pipeline.planner.report import check_plan, write_plan_report
+    from pipeline.planner.walk import walk_plan
 
     try:
         model = release_model() if model_path is None else Evaluator.load(model_path)
         obstacles = [Obstacle(*o) for o in _obstacles(list(ctx.args))]
         result = plan_steps(model, start=start, goal=goal, obstacles=obstacles)
         true_f = check_plan(result) if check and result.reached else None
-        paths = write_plan_report(result, out, true_f=true_f)
+        walked = walk_plan(result) if walk and result.reached else None
+        paths = write_plan_report(result, out, true_f=true_f, walk=walked)
     except (ValueError, EvaluatorFileError) as exc:
         fail(str(exc))
     for i, foot in enumerate(result.swing):
@@ -289,7 +292,12 @@ def plan(
     status = (f"{len(result.swing)} steps" if result.reached else f"no plan: {result.reason}")
     checked = "" if true_f is None else f"; true f > 0 for {int((true_f > 0).sum())} of {len(true_f)} steps"
     typer.echo(f"{status}; {result.expansions} expansions, {result.checks} transition checks in "
-               f"{1e3 * result.seconds:.0f} ms{checked}; wrote {paths['json']} and {paths['png']}")
+               f"{1e3 * result.seconds:.0f} ms{checked}")
+    if walked is not None:
+        typer.echo(f"walked by the LMPC with PLDP (warm, at most {walked.iterations.max()} iterations per QP): ZMP "
+                   f"{'inside' if walked.zmp_inside else 'OUTSIDE'} the support at all {walked.time.size} samples "
+                   f"(max excess {1e3 * walked.zmp_excess.max():+.3f} mm)")
+    typer.echo(f"wrote {paths['json']} and {paths['png']}")
     if not result.reached:
         raise typer.Exit(1)
 

@@ -166,11 +166,13 @@ def test_plan_prints_checked_steps_and_writes_the_report(tmp_path):
     res = blink("plan", "--goal", "1.5", "0.085", "--obstacle", "0.6", "-0.4", "0.9", "0.25", "--out",
                 str(tmp_path / "plan"), cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    last = res.stdout.strip().splitlines()[-1]
-    n = int(last.split()[0])
-    assert f"true f > 0 for {n} of {n} steps" in last
+    lines = res.stdout.strip().splitlines()
+    n = int(lines[-3].split()[0])
+    assert f"true f > 0 for {n} of {n} steps" in lines[-3]
+    assert "ZMP inside the support at all" in lines[-2] and lines[-1].startswith("wrote ")
     doc = json.loads((tmp_path / "plan" / "plan.json").read_text())
     assert doc["reached"] and doc["all_true_f_positive"] and len(doc["steps"]) == n
+    assert doc["walk"]["zmp_inside_every_sample"] and doc["walk"]["max_pldp_iterations"] <= 2
     assert (tmp_path / "plan" / "plan.png").stat().st_size > 10_000
     bad = blink("plan", "--goal", "0.7", "0.0", "--obstacle", "0.6", "-0.4", "0.9", "0.25", cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.strip().startswith("error: the goal (0.7, 0) is inside an obstacle")

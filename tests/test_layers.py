@@ -77,11 +77,9 @@ def violation(importer: str, imported: str) -> str | None:
     if src not in PARTS or dst not in PARTS:
         return f"unknown part of the library: {src if src not in PARTS else dst!r} (add it to tests/test_layers.py)"
     if src == "mpc" or dst == "mpc":
-        return (
-            None
-            if src == "mpc" and RANK.get(dst) == 0
-            else "mpc imports only the shared modules and is imported by none"
-        )
+        if (src == "mpc" and RANK.get(dst) == 0) or (src == "planner" and dst == "mpc"):
+            return None  # the planner walks its plans with the walking MPC
+        return "mpc imports only the shared modules and is imported only by the planner"
     if RANK[dst] > RANK[src]:
         return f"{src or 'pipeline'} (layer {RANK[src]}) imports the higher layer {dst} ({RANK[dst]})"
     return None
@@ -117,6 +115,9 @@ def test_no_module_imports_a_higher_layer():
         ("pipeline.model.registry", "from stages import fit", True),
         ("stages.gait_demo", "from pipeline.cli import format_gait_summary", True),
         ("pipeline.mpc.pldp", "from pipeline.robot import model", True),
+        ("pipeline.planner.walk", "from pipeline.mpc.walks import run_walk", False),
+        ("pipeline.model.evaluator", "from pipeline.mpc import pldp", True),
+        ("pipeline.mpc.lmpc", "from pipeline.planner import plan", True),
         ("pipeline.model.evaluation", "from pipeline.mpc.walks import read_walk", True),
         ("pipeline.storage", "from pipeline.gait.walk import StepTrajectory", True),
         ("pipeline.viewer", "import numpy", False),

@@ -168,3 +168,38 @@ def walk_plan(kind: str, params: LMPCParams, duration: float = 10.0, step_length
         t += period
     both_feet(pos[0], pos[1], theta, t)
     return FootstepPlan(np.array(starts), np.array(centers), np.array(yaws), np.array(halves), np.array(vels))
+
+
+def footprint_plan(feet: np.ndarray, swing: np.ndarray, params: LMPCParams, single_support: float = 0.7,
+                   double_support: float = 0.1, stand: float = 1.0) -> FootstepPlan:
+    """The support rectangles of a footstep sequence (both soles at yaw 0): ``feet`` (s + 1, 2, 2) the (left,
+    right) sole positions after each step (row 0: the start stance), ``swing`` (s,) the foot that moves at each step
+    (0 left, 1 right), m. Standing on both feet for ``stand`` s (the rectangle holding both soles), then one step
+    per single + double support period, the support switching in the middle of the double support (as
+    :func:`walk_plan`), and standing again on the final stance. The velocity reference of a step is its feet's
+    midpoint displacement over the step period."""
+    feet, swing = np.asarray(feet, dtype=np.float64), np.asarray(swing, dtype=int)
+    if feet.ndim != 3 or feet.shape[1:] != (2, 2) or swing.shape != (feet.shape[0] - 1,):
+        raise ValueError(f"feet must be (s + 1, 2, 2) and swing (s,), got {feet.shape} and {swing.shape}")
+    half_foot = np.array([params.foot_length / 2, params.foot_width / 2])
+    period = single_support + double_support
+    starts, centers, halves, vels = [], [], [], []
+
+    def both(stance: np.ndarray, t0: float) -> None:
+        lo, hi = stance.min(axis=0) - half_foot, stance.max(axis=0) + half_foot
+        starts.append(t0)
+        centers.append(0.5 * (lo + hi))
+        halves.append(0.5 * (hi - lo))
+        vels.append([0.0, 0.0])
+
+    both(feet[0], -1.0)
+    t = stand + double_support / 2
+    for i, s in enumerate(swing):
+        starts.append(t)
+        centers.append(feet[i][1 - s])  # the support sole while the other swings
+        halves.append(half_foot)
+        vels.append((feet[i + 1].mean(axis=0) - feet[i].mean(axis=0)) / period)
+        t += period
+    both(feet[-1], t)
+    n = len(starts)
+    return FootstepPlan(np.array(starts), np.array(centers), np.zeros(n), np.array(halves), np.array(vels))

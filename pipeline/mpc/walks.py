@@ -108,15 +108,19 @@ class RecordedWalk:
 
 
 def run_walk(spec: WalkSpec, params: LMPCParams, solve: Callable[[QP], np.ndarray],
-             on_qp: Callable[[int, QP, np.ndarray], None] | None = None) -> tuple[RecordedWalk, np.ndarray]:
+             on_qp: Callable[[int, QP, np.ndarray], None] | None = None, plan: FootstepPlan | None = None,
+             start: np.ndarray | None = None) -> tuple[RecordedWalk, np.ndarray]:
     """Closed loop: at every instant build the QP, solve it with ``solve(qp) -> u``, apply the first jerk of each
     axis, integrate, shift. Returns the walk (every QP, the trajectory, no reference fields) and the controls u
-    (K, n) that ``solve`` returned."""
+    (K, n) that ``solve`` returned. ``plan``: these footsteps instead of ``walk_plan(spec.plan)``; ``start`` (2,):
+    the CoM's initial position, m (default the origin), at rest."""
     mpc = LMPC(params)
-    plan = walk_plan(spec.plan, params, duration=spec.duration)
+    plan = walk_plan(spec.plan, params, duration=spec.duration) if plan is None else plan
     steps = int(round(spec.duration / params.period))
     n = params.horizon
     state = np.zeros((3, 2))
+    if start is not None:
+        state[0] = start
     out: dict[str, list] = {k: [] for k in ("time", "state", "zmp", "p", "A", "lb", "ub", "D_index", "D_coef", "u")}
     push_tick = None if spec.push is None else int(round(spec.push.time / params.period))
     for k in range(steps):

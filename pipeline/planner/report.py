@@ -21,8 +21,9 @@ def check_plan(plan: Plan, gait=None, oracle=None) -> np.ndarray:
 
 
 def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | None = None,
-                      true_f: np.ndarray | None = None) -> dict[str, Path]:
-    """Write ``folder/plan.json`` and ``folder/plan.png``; returns their paths."""
+                      true_f: np.ndarray | None = None, walk=None) -> dict[str, Path]:
+    """Write ``folder/plan.json`` and ``folder/plan.png`` (with the walk's CoM and ZMP if a
+    :class:`pipeline.planner.walk.PlannedWalk` is given); returns their paths."""
     prm = params or PlannerParams()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -35,12 +36,17 @@ def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | No
            "start_feet_m": plan.feet[0].tolist(), "obstacles_m": [vars(o) for o in plan.obstacles],
            "steps": steps, "expansions": plan.expansions, "transition_checks": plan.checks,
            "seconds": plan.seconds, "checks_per_second": plan.checks_per_second,
-           "all_true_f_positive": None if true_f is None else bool(np.all(true_f > 0))}
+           "all_true_f_positive": None if true_f is None else bool(np.all(true_f > 0)),
+           "walk": None if walk is None else {
+               "samples": int(walk.time.size), "zmp_inside_every_sample": walk.zmp_inside,
+               "max_zmp_excess_m": float(walk.zmp_excess.max()), "max_pldp_iterations": int(walk.iterations.max()),
+               "final_com_m": walk.com[-1].tolist()}}
     json_path = folder / "plan.json"
     json_path.write_text(json.dumps(json_safe(doc), indent=2) + "\n")
     obstacles = np.array([[o.xmin, o.ymin, o.xmax, o.ymax] for o in plan.obstacles]).reshape(-1, 4)
     title = (f"{len(plan.swing)} steps to ({plan.goal[0]:g}, {plan.goal[1]:g})" if plan.reached
              else f"no plan: {plan.reason} (closest state shown)")
     png = plot_footstep_plan(plan.feet, plan.swing, obstacles, plan.goal, prm.sole_x, prm.sole_y, title,
-                             folder / "plan.png")
+                             folder / "plan.png", None if walk is None else walk.com,
+                             None if walk is None else walk.zmp)
     return {"json": json_path, "png": png}
