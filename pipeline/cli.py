@@ -303,6 +303,40 @@ def plan(
 
 
 @app.command()
+def correct(
+    model_path: Path | None = typer.Option(None, "--model", help="Evaluator file (default: the shipped release)."),
+    out: Path = typer.Option(Path("reports/correct"), "--out", help="Report folder (correct.json, correct.png)."),
+) -> None:
+    """Walk a scripted hand-guided reference (forward, sideways, sudden pulls), correcting online every landing
+    the model rejects; check the executed steps with the true f and walk them with the LMPC and PLDP."""
+    from pipeline.model import Evaluator, EvaluatorFileError, release_model
+    from pipeline.planner.correct import guided_reference, guided_walk
+    from pipeline.planner.report import check_plan, write_correction_report
+    from pipeline.planner.walk import walk_plan
+
+    try:
+        model = release_model() if model_path is None else Evaluator.load(model_path)
+        times, velocity = guided_reference()
+        result = guided_walk(model, velocity)
+        true_f = check_plan(result.plan)
+        walked = walk_plan(result.plan)
+        paths = write_correction_report(result, out, true_f, walked, times, velocity)
+    except (ValueError, EvaluatorFileError) as exc:
+        fail(str(exc))
+    for i, foot in enumerate(result.plan.swing):
+        d, e = result.desired[i], result.executed[i]
+        mark = "corrected" if result.corrected[i] else "kept     "
+        typer.echo(f"{i + 1:3d} {('left', 'right')[foot]:5s} desired ({d[0]:+.3f}, {d[1]:+.3f}) {mark} -> "
+                   f"({e[0]:+.3f}, {e[1]:+.3f}) m  {result.decision_us[i]:6.1f} us  f {true_f[i]:+.3f}")
+    inside = "inside" if walked.zmp_inside else "OUTSIDE"
+    typer.echo(f"{int(result.corrected.sum())} of {len(true_f)} landings corrected; decision "
+               f"{result.decision_us.mean():.1f} us mean, {result.decision_us.max():.1f} us max; true f > 0 for "
+               f"{int((true_f > 0).sum())} of {len(true_f)} executed steps; walked with PLDP: ZMP {inside} the "
+               f"support at all {walked.time.size} samples")
+    typer.echo(f"wrote {paths['json']} and {paths['png']}")
+
+
+@app.command()
 def run(params_file: Path | None = PARAMS_OPTION) -> None:
     """Run the whole pipeline on the embedded default: walk a step, slice f, sample, refine, fit, export,
     evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`)."""

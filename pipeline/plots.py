@@ -193,10 +193,11 @@ def plot_active_difference(exact: np.ndarray, diffs: dict[str, np.ndarray], walk
 
 def plot_footstep_plan(feet: np.ndarray, swing: np.ndarray, obstacles: np.ndarray, goal, sole_x, sole_y,
                        title: str, path: str | Path, com: np.ndarray | None = None,
-                       zmp: np.ndarray | None = None) -> Path:
+                       zmp: np.ndarray | None = None, desired: np.ndarray | None = None) -> Path:
     """Top view of a footstep plan: obstacles (k, 4) as (xmin, ymin, xmax, ymax), every landing's sole rectangle
     (feet (s + 1, 2, 2) left/right positions after each step, swing (s,) the foot that moved), the feet's midpoint
-    path and the goal, and if given the walked CoM and ZMP (K, 2), m."""
+    path and the goal, and if given the walked CoM and ZMP (K, 2) and the desired landings (s, 2) that were
+    corrected to the drawn ones, m."""
     fig, ax = plt.subplots(figsize=(10, 5), constrained_layout=True)
     for xmin, ymin, xmax, ymax in np.reshape(obstacles, (-1, 4)):
         ax.add_patch(plt.Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color="0.4", alpha=0.6))
@@ -216,7 +217,14 @@ def plot_footstep_plan(feet: np.ndarray, swing: np.ndarray, obstacles: np.ndarra
         ax.plot(zmp[:, 0], zmp[:, 1], color="tab:purple", lw=0.8, label="ZMP (walked, PLDP)")
     if com is not None:
         ax.plot(com[:, 0], com[:, 1], color="tab:orange", lw=1.5, label="CoM (walked, PLDP)")
-    ax.plot(*goal, "b*", ms=12, label="goal")
+    if desired is not None:
+        landed = np.array([feet[i + 1, foot] for i, foot in enumerate(swing)])
+        moved = np.linalg.norm(desired - landed, axis=1) > 1e-9
+        ax.plot(desired[moved, 0], desired[moved, 1], "kx", ms=6, label="desired landing (corrected)")
+        for a, b in zip(desired[moved], landed[moved]):
+            ax.annotate("", b, a, arrowprops={"arrowstyle": "->", "lw": 0.6})
+    else:
+        ax.plot(*goal, "b*", ms=12, label="goal")
     ax.plot([], [], color=colors[0], label="left sole")
     ax.plot([], [], color=colors[1], label="right sole")
     ax.set(xlabel="x [m]", ylabel="y [m]", title=title, aspect="equal")

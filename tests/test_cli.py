@@ -176,3 +176,13 @@ def test_plan_prints_checked_steps_and_writes_the_report(tmp_path):
     assert (tmp_path / "plan" / "plan.png").stat().st_size > 10_000
     bad = blink("plan", "--goal", "0.7", "0.0", "--obstacle", "0.6", "-0.4", "0.9", "0.25", cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.strip().startswith("error: the goal (0.7, 0) is inside an obstacle")
+
+
+def test_correct_prints_every_decision_and_writes_the_report(tmp_path):
+    res = blink("correct", "--out", str(tmp_path / "c"), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    summary = res.stdout.strip().splitlines()[-2]
+    n = int(summary.split(" of ")[1].split()[0])
+    assert f"true f > 0 for {n} of {n} executed steps" in summary and "ZMP inside" in summary
+    doc = json.loads((tmp_path / "c" / "correct.json").read_text())
+    assert doc["all_true_f_positive"] and doc["walk"]["zmp_inside_every_sample"] and doc["corrected"] >= 3

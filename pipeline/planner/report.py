@@ -50,3 +50,31 @@ def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | No
                              folder / "plan.png", None if walk is None else walk.com,
                              None if walk is None else walk.zmp)
     return {"json": json_path, "png": png}
+
+
+def write_correction_report(correction, folder: str | Path, true_f: np.ndarray, walk, times: np.ndarray,
+                            velocity: np.ndarray, params: PlannerParams | None = None) -> dict[str, Path]:
+    """``folder/correct.json`` (every step: the hand's velocity, desired and executed landing, corrected or not,
+    decision time, f_hat, true f; the walk's ZMP check) and ``folder/correct.png`` (desired vs executed footprints,
+    CoM and ZMP)."""
+    prm = params or PlannerParams()
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    c, names = correction, ("left", "right")
+    steps = [{"index": i + 1, "time_s": float(times[i]), "hand_velocity_m_s": velocity[i].tolist(),
+              "foot": names[int(s)], "desired_m": c.desired[i].tolist(), "executed_m": c.executed[i].tolist(),
+              "corrected": bool(c.corrected[i]), "decision_us": float(c.decision_us[i]),
+              "model_queries": int(c.queries[i]), "f_hat": float(c.plan.f_hat[i]), "f": float(true_f[i])}
+             for i, s in enumerate(c.plan.swing)]
+    doc = {"steps": steps, "corrected": int(c.corrected.sum()),
+           "decision_us": {"mean": float(c.decision_us.mean()), "max": float(c.decision_us.max())},
+           "all_true_f_positive": bool(np.all(true_f > 0)),
+           "walk": {"samples": int(walk.time.size), "zmp_inside_every_sample": walk.zmp_inside,
+                    "max_zmp_excess_m": float(walk.zmp_excess.max())}}
+    json_path = folder / "correct.json"
+    json_path.write_text(json.dumps(json_safe(doc), indent=2) + "\n")
+    title = (f"hand-guided walk: {len(steps)} steps, {doc['corrected']} corrected by the model, "
+             f"min true f {true_f.min():+.3f}")
+    png = plot_footstep_plan(c.plan.feet, c.plan.swing, np.zeros((0, 4)), c.plan.goal, prm.sole_x, prm.sole_y,
+                             title, folder / "correct.png", walk.com, walk.zmp, desired=c.desired)
+    return {"json": json_path, "png": png}

@@ -1,0 +1,135 @@
+"""Online footstep correction, the paper's Fig. 4 analogue: a hand-guided reference asks for a landing at every
+step; a landing the model rejects is corrected to the accepted one closest to it on the segment toward the closest
+accepted nominal landing (a small lattice near a step in place, one batch), found by bisection on the model.
+
+The scripted reference (:func:`guided_reference`) is a velocity of the hand (m/s) over time: walk forward, step
+sideways, then sudden pulls that ask for strides the robot cannot make. Each step lasts one step period; the
+desired landing puts the swing sole where the stance (soles ``stance_width`` apart) would be after the hand moved
+for two step periods (a step moves the feet's midpoint by half the swing sole's displacement).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline import validation
+from pipeline.planner.astar import LEFT, RIGHT, Plan
+
+NOMINAL_LANDINGS = np.array([(x, y) for x in np.arange(-0.10, 0.201, 0.05) for y in (0.15, 0.20, 0.25, 0.30)])
+"""Landings (x_e, y_e) relative to the support sole, m, that a correction falls back toward (near a step in place)."""
+
+
+BACKOFF = 0.03
+"""m: a corrected landing is moved this far back from the model's frontier toward the nominal one. The bisection
+lands on the model's own frontier, where its errors are (a corrected step of the guided walk had f = -0.0003
+without it)."""
+
+
+def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL_LANDINGS, iterations: int = 10,
+                 conservative: bool = True, backoff: float = BACKOFF) -> tuple[np.ndarray, float, int]:
+    """The step (4,) itself if the model accepts it; else, among ``nominal_landings`` (k, 2) from the same swing
+    start (one batch), the accepted one closest to the desired landing, and from it the accepted step closest to
+    the desired one on the segment between them, to 2^-iterations of the segment, then ``backoff`` m back toward
+    the nominal landing (if that point is accepted too). Returns (step (4,), its f_hat, model queries).
+    ``ValueError`` if no nominal landing is accepted."""
+    threshold = model.conservative_threshold if conservative and model.conservative_threshold is not None \
+        else model.threshold
+    value = model.predict(step)
+    if value > threshold:
+        return step, float(value), 1
+    candidates = np.column_stack([np.broadcast_to(step[:2], nominal_landings.shape), nominal_landings])
+    values = model.predict(candidates)
+    ok = np.flatnonzero(values > threshold)
+    if ok.size == 0:
+        raise ValueError(f"no nominal landing is accepted from the swing start {step[:2].tolist()}: nothing to "
+                         "correct toward")
+    pick = ok[np.argmin(np.linalg.norm(nominal_landings[ok] - step[2:], axis=1))]
+    nominal, nominal_value = candidates[pick], float(values[pick])
+    lo, hi, best, best_value = 0.0, 1.0, nominal, nominal_value  # t = 0: nominal (accepted), 1: rejected
+    for _ in range(iterations):
+        t = 0.5 * (lo + hi)
+        trial = nominal + t * (step - nominal)
+        v = model.predict(trial)
+        if v > threshold:
+            lo, best, best_value = t, trial, float(v)
+        else:
+            hi = t
+    length = float(np.linalg.norm(step[2:] - nominal[2:]))
+    back = max(0.0, lo - backoff / length) if length > 0 else 0.0
+    safer = nominal + back * (step - nominal)
+    safer_value = model.predict(safer)
+    if safer_value > threshold:
+        best, best_value = safer, float(safer_value)
+    return best, best_value, 2 + len(nominal_landings) + iterations
+
+
+def guided_reference(duration: float = 14.0, period: float = 0.8) -> tuple[np.ndarray, np.ndarray]:
+    """The scripted hand: (times (s,), velocity (s, 2) m/s) at each step: walk forward at 0.2 m/s, step left at
+    0.15 m/s, a sudden pull forward at 0.7 m/s, one to the right at 0.5 m/s, then forward at 0.25 m/s."""
+    t = np.arange(0.0, duration, period)
+    v = np.zeros((t.size, 2))
+    v[t < 4.0] = [0.2, 0.0]
+    v[(t >= 4.0) & (t < 7.0)] = [0.0, 0.15]
+    v[(t >= 7.0) & (t < 8.6)] = [0.7, 0.0]
+    v[(t >= 8.6) & (t < 10.2)] = [0.0, -0.5]
+    v[t >= 10.2] = [0.25, 0.0]
+    return t, v
+
+
+@dataclass
+class Correction:
+    """A guided walk: ``desired`` and ``executed`` (s, 2) landings (world, m), the executed steps as a
+    :class:`pipeline.planner.astar.Plan` (``plan``), ``corrected`` (s,) bool, ``decision_us`` (s,) time per
+    decision, µs, ``queries`` (s,) model queries per decision."""
+
+    desired: np.ndarray
+    executed: np.ndarray
+    plan: Plan
+    corrected: np.ndarray
+    decision_us: np.ndarray
+    queries: np.ndarray
+
+
+def guided_walk(model, velocity: np.ndarray, period: float = 0.8, stance_width: float = 0.17,
+                iterations: int = 10, conservative: bool = True) -> Correction:
+    """Walk the hand's ``velocity`` (s, 2) m/s, one step per entry, alternating feet (left first), correcting every
+    desired landing the model rejects (:func:`correct_step`)."""
+    velocity = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
+    validation.positive("period", period)
+    feet = np.array([[0.0, stance_width], [0.0, 0.0]])
+    history, swing_of, steps, values = [feet.copy()], [], [], []
+    desired_all, executed_all, corrected, times, queries = [], [], [], [], []
+    swing = LEFT
+    model.predict(np.c_[np.zeros((len(NOMINAL_LANDINGS), 1)), np.full((len(NOMINAL_LANDINGS), 1), stance_width),
+                        NOMINAL_LANDINGS])  # compiled kernels loaded before the first timed decision
+    model.predict(np.array([0.0, stance_width, 0.0, stance_width]))
+    for v in velocity:
+        support = feet[1 - swing]
+        side = 1.0 if swing == LEFT else -1.0
+        mid_goal = feet.mean(axis=0) + 2 * period * v  # where the hand takes the stance in two steps
+        desired = mid_goal + [0.0, side * stance_width / 2]
+        to_model = np.array([1.0, side])
+        step = np.r_[(feet[swing] - support) * to_model, (desired - support) * to_model]
+        t0 = time.perf_counter()
+        chosen, value, asked = correct_step(model, step, NOMINAL_LANDINGS, iterations, conservative)
+        times.append(1e6 * (time.perf_counter() - t0))
+        landing = support + chosen[2:] * to_model
+        corrected.append(bool(not np.array_equal(chosen, step)))
+        desired_all.append(desired)
+        executed_all.append(landing)
+        queries.append(asked)
+        feet = feet.copy()
+        feet[swing] = landing
+        history.append(feet.copy())
+        swing_of.append(swing)
+        steps.append(chosen)
+        values.append(value)
+        swing = RIGHT if swing == LEFT else LEFT
+    plan = Plan(feet=np.array(history), swing=np.array(swing_of, dtype=int), steps=np.array(steps).reshape(-1, 4),
+                f_hat=np.array(values), reached=True, reason="", expansions=0, checks=int(np.sum(queries)),
+                seconds=float(np.sum(times)) * 1e-6, goal=tuple(history[-1].mean(axis=0).tolist()))
+    return Correction(np.array(desired_all), np.array(executed_all), plan, np.array(corrected),
+                      np.array(times), np.array(queries))

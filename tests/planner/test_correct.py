@@ -1,0 +1,41 @@
+"""Online correction on the shipped model: kept when accepted, corrected onto the segment toward an accepted
+nominal landing otherwise; the scripted hand-guided walk executes only steps the real oracle finds feasible."""
+
+import numpy as np
+import pytest
+
+from pipeline.model import release_model
+from pipeline.planner.correct import NOMINAL_LANDINGS, correct_step, guided_reference, guided_walk
+from pipeline.planner.report import check_plan
+from pipeline.planner.walk import walk_plan
+
+
+@pytest.fixture(scope="module")
+def model():
+    return release_model()
+
+
+def test_an_accepted_step_is_kept_and_a_rejected_one_moved_onto_the_segment(model):
+    kept = np.array([0.0, 0.17, 0.2, 0.17])
+    step, value, queries = correct_step(model, kept)
+    assert np.array_equal(step, kept) and queries == 1 and value > model.conservative_threshold
+    far = np.array([0.0, 0.17, 0.9, 0.17])  # a 0.9 m stride: rejected (out of reach)
+    assert model.predict(far) <= model.conservative_threshold
+    step, value, queries = correct_step(model, far)
+    assert np.array_equal(step[:2], far[:2]) and value > model.conservative_threshold
+    assert model.predict(step) == value and queries == 2 + len(NOMINAL_LANDINGS) + 10
+    # on the segment from an accepted nominal landing to the desired one
+    ok = model.predict(np.c_[np.tile(far[:2], (len(NOMINAL_LANDINGS), 1)), NOMINAL_LANDINGS])
+    nominal = NOMINAL_LANDINGS[ok > model.conservative_threshold]
+    nominal = nominal[np.argmin(np.linalg.norm(nominal - far[2:], axis=1))]
+    d, e = far[2:] - nominal, step[2:] - nominal
+    assert abs(d[0] * e[1] - d[1] * e[0]) < 1e-12 and 0 <= e @ d <= d @ d
+
+
+def test_the_guided_walk_executes_only_feasible_steps_and_is_walked_with_the_zmp_inside(model):
+    _, velocity = guided_reference()
+    result = guided_walk(model, velocity)
+    assert result.corrected.sum() >= 3 and len(result.plan.swing) == len(velocity)
+    f = check_plan(result.plan)  # the true f of every executed step, walked by the oracle
+    assert np.all(f > 0), f
+    assert walk_plan(result.plan).zmp_inside
