@@ -147,6 +147,41 @@ def _gate_value(x, box, nodes, split_value, leaves):  # pragma: no cover - compi
 
 
 @numba.njit(cache=True)
+def _gradient(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
+    """d f_hat / d x (n, d) into out: the derivative of a polynomial leaf's quadratic at each point, 0 in constant
+    and exact leaves (piecewise constant there) and outside the box."""
+    n, d = points.shape
+    for k in range(n):
+        x = points[k]
+        for i in range(d):
+            out[k, i] = 0.0
+        inside = True
+        for i in range(d):
+            if not (box[0, i] <= x[i] <= box[1, i]):
+                inside = False
+        if not inside:
+            continue
+        node = 0
+        while nodes[node, 1] >= 0:
+            node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
+        if nodes[node, 0] != _POLYNOMIAL:
+            continue
+        leaf = leaves[nodes[node, 3]]
+        p = 2 + 2 * d  # after (unused, center, inv_half_width) and the constant
+        for i in range(d):  # linear terms: coef_i u_i
+            out[k, i] += leaf[p] * leaf[1 + d + i]
+            p += 1
+        for i in range(d):  # quadratic terms: coef_ij u_i u_j, i <= j
+            ui = (x[i] - leaf[1 + i]) * leaf[1 + d + i]
+            for j in range(i, d):
+                uj = (x[j] - leaf[1 + j]) * leaf[1 + d + j]
+                c = leaf[p]
+                out[k, i] += c * uj * leaf[1 + d + i]
+                out[k, j] += c * ui * leaf[1 + d + j]
+                p += 1
+
+
+@numba.njit(cache=True)
 def _predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
     """f_hat of the gate into out, GATE_BLOCK queries at a time; NaN where the leaf is exact (``_exact`` fills
     those); returns the number of non-finite queries (their out is -inf). The tables are packed
@@ -427,6 +462,23 @@ class Evaluator:
         if self._has_exact:
             (_exact_parallel if parallel else _exact)(arr, out, *self._exact_args)
         return out
+
+    def gradient(self, x) -> np.ndarray:
+        """d f_hat / d x, (d,) for one step or (n, d) for a batch (per m): exact for the leaf quadratics (leaf
+        models), 0 where f_hat is piecewise constant (constant leaves, the classifier's trees of exact leaves) and
+        outside the box. For optimisation-based planners that use f_hat as a constraint."""
+        try:
+            arr = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
+        if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
+            raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("queries must be finite numbers")
+        points = np.ascontiguousarray(np.atleast_2d(arr))
+        out = np.empty_like(points)
+        _gradient(points, *self._args, out)
+        return out[0] if arr.ndim == 1 else out
 
     def feasible(self, x, conservative: bool = False):
         """f_hat > threshold (bool for one step, (n,) bool array for a batch); False outside the box.

@@ -212,3 +212,28 @@ def test_constant_leaves_answer_their_value_without_the_leaf_table(fitted, tmp_p
     leaf = locate(arrays["split_dim"], arrays["split_value"], arrays["children"], X)
     np.testing.assert_array_equal(ev.predict(X), coef[arrays["leaf_row"][leaf], 0])
     assert ev.predict(X[3]) == coef[arrays["leaf_row"][leaf[3]], 0]
+
+
+def test_gradient_matches_finite_differences_inside_each_leaf(fitted):
+    """#16: Evaluator.gradient is exact for the leaf quadratics (checked against central differences wherever
+    x +- h stays in x's leaf) and 0 outside the box."""
+    from pipeline.model.leaf_models import locate
+
+    path, _, nodes = fitted
+    ev = Evaluator.load(path)
+    x = LOWER + (UPPER - LOWER) * np.random.default_rng(4).random((3000, 4))
+    g = ev.gradient(x)
+    h = 1e-6
+    leaf = locate(nodes.split_dim, nodes.split_value, nodes.children, x)
+    for i in range(4):
+        step = h * np.eye(4)[i]
+        same = (locate(nodes.split_dim, nodes.split_value, nodes.children, x + step) == leaf) & (
+            locate(nodes.split_dim, nodes.split_value, nodes.children, x - step) == leaf)
+        fd = (ev.predict(x + step) - ev.predict(x - step)) / (2 * h)
+        assert same.mean() > 0.99
+        np.testing.assert_allclose(g[same, i], fd[same], rtol=1e-6, atol=1e-6)
+    assert np.any(g != 0)
+    assert np.array_equal(ev.gradient(x[0]), g[0]) and ev.gradient(x[0]).shape == (4,)
+    assert np.all(ev.gradient([0.5, 0.2, 0.0, 0.2]) == 0)  # outside the box
+    with pytest.raises(ValueError, match="finite"):
+        ev.gradient([np.nan, 0.2, 0.0, 0.2])
