@@ -126,9 +126,10 @@ class DistanceField:
     cell: float
     distance: np.ndarray
 
-    def __call__(self, xy: np.ndarray) -> float:
+    def __call__(self, xy: np.ndarray) -> np.ndarray:
+        """The distance at points xy (k, 2) (the nearest cell; clipped to the grid), m."""
         i = np.clip(np.round((xy - self.origin) / self.cell).astype(int), 0, np.array(self.distance.shape) - 1)
-        return float(self.distance[i[0], i[1]])
+        return self.distance[i[:, 0], i[:, 1]]
 
 
 def goal_distance(goal: np.ndarray, points: np.ndarray, obstacles: list[Obstacle], cell: float, grow: float,
@@ -184,17 +185,18 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
     stride = 0.5 * float(np.hypot(np.abs(lattice[:, 0]).max(), lattice[:, 1].max()))  # midpoint travel per step
     quantum = min(prm.forward[2], prm.lateral[2]) / 2
 
-    def key(feet: np.ndarray, swing: int) -> tuple:
-        return (*np.round(feet.ravel() / quantum).astype(int).tolist(), swing)
+    def keys(feet: np.ndarray, swing: int) -> list[tuple]:
+        """The lattice keys of states (k, 2, 2) whose next swing foot is ``swing``."""
+        return [(*row, swing) for row in np.round(feet.reshape(-1, 4) / quantum).astype(int).tolist()]
 
     field = goal_distance(goal_xy, feet0, obstacles, prm.grid, grow=max(abs(v) for v in (*prm.sole_x, *prm.sole_y)))
 
-    def heuristic(feet: np.ndarray) -> float:
-        mid = feet.mean(axis=0)
+    def heuristic(feet: np.ndarray) -> np.ndarray:
+        """(k,) for states (k, 2, 2)."""
+        mid = feet.mean(axis=1)
         around = field(mid)
-        if not np.isfinite(around):  # the midpoint over a grown obstacle (feet astride it): straight line
-            around = float(np.linalg.norm(mid - goal_xy))
-        return prm.weight * around / stride
+        straight = np.linalg.norm(mid - goal_xy, axis=1)  # the midpoint over a grown obstacle (feet astride it)
+        return prm.weight * np.where(np.isfinite(around), around, straight) / stride
 
     t0 = time.perf_counter()
     counter = itertools.count()
@@ -204,9 +206,10 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
     data: dict[tuple, tuple] = {}
     cost: dict[tuple, float] = {}
     for feet, swing in start_states:
-        k = key(feet, swing)
+        k = keys(feet[None], swing)[0]
+        h0 = float(heuristic(feet[None])[0])
         parent[k], data[k], cost[k] = None, (feet, swing, None, np.nan), 0.0
-        heapq.heappush(frontier, (heuristic(feet), heuristic(feet), next(counter), k))
+        heapq.heappush(frontier, (h0, h0, next(counter), k))
     expansions = checks = 0
     found = None
     while frontier:
@@ -232,15 +235,18 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
         threshold = getattr(model, "conservative_threshold", None) if prm.conservative else None
         threshold = model.threshold if threshold is None or not np.isfinite(threshold) else threshold
         ok = values > threshold
-        for landing, step, value in zip(world[free][ok], x[free][ok], values[ok]):
-            new_feet = feet.copy()
-            new_feet[swing] = landing
-            nk = key(new_feet, 1 - swing)
-            c = cost[k] + 1.0 + 0.5 * float(np.linalg.norm(landing - feet[swing]))
+        landings, steps, accepted = world[free][ok], x[free][ok], values[ok]
+        if not len(landings):
+            continue
+        new_feet = np.repeat(feet[None], len(landings), axis=0)
+        new_feet[:, swing] = landings
+        costs = (cost[k] + 1.0 + 0.5 * np.linalg.norm(landings - feet[swing], axis=1)).tolist()
+        hs = heuristic(new_feet).tolist()
+        for j, nk in enumerate(keys(new_feet, 1 - swing)):
+            c = costs[j]
             if c < cost.get(nk, np.inf):
-                cost[nk], parent[nk], data[nk] = c, k, (new_feet, 1 - swing, step, float(value))
-                h = heuristic(new_feet)
-                heapq.heappush(frontier, (c + h, h, next(counter), nk))  # ties: the state nearer the goal first
+                cost[nk], parent[nk], data[nk] = c, k, (new_feet[j], 1 - swing, steps[j], float(accepted[j]))
+                heapq.heappush(frontier, (c + hs[j], hs[j], next(counter), nk))  # ties: nearer the goal first
     seconds = time.perf_counter() - t0
     if found is None:
         reason = ("node budget exhausted" if expansions >= prm.max_expansions
