@@ -15,9 +15,8 @@ time.sleep(30)
 
 
 def _child(ignore_hup: bool):
-    def setup():
-        if ignore_hup:
-            signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    def setup():  # the test runner itself may run under nohup: set the disposition either way
+        signal.signal(signal.SIGHUP, signal.SIG_IGN if ignore_hup else signal.SIG_DFL)
     return subprocess.Popen([sys.executable, "-c", CHILD], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=setup)
 
