@@ -269,6 +269,7 @@ def plan(
 ) -> None:
     """Plan footsteps to a goal around obstacles with the model (weighted A*), check them with the true f.
     Obstacles: --obstacle XMIN YMIN XMAX YMAX (m, repeatable), forbidden ground rectangles."""
+    from pipeline.fileio import check_writable
     from pipeline.model import Evaluator, EvaluatorFileError, release_model
     from pipeline.planner import Obstacle
     from pipeline.planner import plan as plan_steps
@@ -276,6 +277,7 @@ def plan(
     from pipeline.planner.walk import walk_plan
 
     try:
+        check_writable(out)  # before the search, not after
         model = release_model() if model_path is None else Evaluator.load(model_path)
         obstacles = [Obstacle(*o) for o in _obstacles(list(ctx.args))]
         result = plan_steps(model, start=start, goal=goal, obstacles=obstacles)
@@ -309,12 +311,14 @@ def correct(
 ) -> None:
     """Walk a scripted hand-guided reference (forward, sideways, sudden pulls), correcting online every landing
     the model rejects; check the executed steps with the true f and walk them with the LMPC and PLDP."""
+    from pipeline.fileio import check_writable
     from pipeline.model import Evaluator, EvaluatorFileError, release_model
     from pipeline.planner.correct import guided_reference, guided_walk
     from pipeline.planner.report import check_plan, write_correction_report
     from pipeline.planner.walk import walk_plan
 
     try:
+        check_writable(out)
         model = release_model() if model_path is None else Evaluator.load(model_path)
         times, velocity = guided_reference()
         result = guided_walk(model, velocity)

@@ -29,7 +29,7 @@ FORMATS = ("npz", "c")
 def run(params_path: str | Path | None = None, *, format: str = "npz", model: str | Path | None = None,
         out: str | Path | None = None) -> dict:
     """``format`` npz: export models/<name>.npz from the fit. ``format`` c: also write the C99 header of an evaluator
-    (``model``, default: the one just exported) to ``out`` (default: beside it, ``.h``)."""
+    (``model``, default: the one just exported) to ``out`` (default: models/<stem of the model>.h)."""
     if format not in FORMATS:
         raise ValueError(f"unknown format {format!r}; choose npz or c")
     if format == "npz":
@@ -38,12 +38,13 @@ def run(params_path: str | Path | None = None, *, format: str = "npz", model: st
         return _export_npz(params_path)
     from pipeline.model.c_export import write_c_header
 
+    stem = Path(model).stem if model is not None else model_path(params_path).stem
+    target = Path(out) if out is not None else Path("models") / f"{stem}.h"
+    if target.suffix != ".h" or not target.stem.isidentifier():
+        raise ValueError(f"{target}: a C header's name is a C identifier followed by .h")
     result = {} if model is not None else _export_npz(params_path)
     source = Path(model) if model is not None else result["path"]
     evaluator = Evaluator.load(source)
-    target = Path(out) if out is not None else source.with_suffix(".h")
-    if target.suffix != ".h":
-        raise ValueError(f"{target}: a C header's name ends in .h")
     with output_lock(target):
         write_c_header(evaluator, target)
     return {**result, "header": target, "source": source, "checksum": evaluator.checksum}

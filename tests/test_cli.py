@@ -176,6 +176,9 @@ def test_plan_prints_checked_steps_and_writes_the_report(tmp_path):
     assert (tmp_path / "plan" / "plan.png").stat().st_size > 10_000
     bad = blink("plan", "--goal", "0.7", "0.0", "--obstacle", "0.6", "-0.4", "0.9", "0.25", cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.strip().startswith("error: the goal (0.7, 0) is inside an obstacle")
+    (tmp_path / "a_file").write_text("x")
+    unwritable = blink("plan", "--goal", "1", "0.085", "--out", str(tmp_path / "a_file"), cwd=tmp_path)
+    assert unwritable.returncode == 2 and "cannot write there" in unwritable.stderr
 
 
 def test_correct_prints_every_decision_and_writes_the_report(tmp_path):

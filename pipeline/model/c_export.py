@@ -9,9 +9,11 @@ The generated ``<name>.h`` defines, with ``NAME`` the model name in upper case::
     int name_feasible_conservative(const double *x);/* name_f(x) > NAME_CONSERVATIVE_THRESHOLD (0 if none) */
     NAME_DIM, NAME_THRESHOLD, NAME_CONSERVATIVE_THRESHOLD, NAME_LOWER_<i>, NAME_UPPER_<i>, NAME_CHECKSUM
 
-Numbers are written as C99 hexadecimal floating constants, so every double is the evaluator's bit for bit; the
-arithmetic is the evaluator's in the same order, so the answers agree to the last bits (``tests/model/
-test_c_export.py`` compiles a header with the system compiler and compares 100 000 steps). It needs ``<math.h>``
+Numbers are written as C99 hexadecimal floating constants (C99, or C++17 and later), so every double is the
+evaluator's bit for bit; the arithmetic is the evaluator's in the same order, so the answers agree to the last bits
+when the compiler does not fuse multiply-adds (``-std=c99`` does not; with GNU modes or ``-march=native`` add
+``-ffp-contract=off``, else polynomial leaves differ in the last bits). ``tests/model/test_c_export.py`` compiles a
+header with the system compiler and compares 100 000 steps. It needs ``<math.h>``
 (``hypot``; link with ``-lm``) and ``<stdint.h>``. The arrays are ``static const``: include the header in one
 translation unit and call the functions from there (each unit that includes it gets its own copy of the tables).
 """

@@ -466,7 +466,8 @@ class Evaluator:
     def gradient(self, x) -> np.ndarray:
         """d f_hat / d x, (d,) for one step or (n, d) for a batch (per m): exact for the leaf quadratics (leaf
         models), 0 where f_hat is piecewise constant (constant leaves, the classifier's trees of exact leaves) and
-        outside the box. For optimisation-based planners that use f_hat as a constraint."""
+        outside the box. For optimisation-based planners that use f_hat as a constraint: useful with leaf-model
+        files; a step model (the shipped release) is piecewise constant, its gradient is 0 everywhere."""
         try:
             arr = np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError):

@@ -174,7 +174,8 @@ def footprint_plan(feet: np.ndarray, swing: np.ndarray, params: LMPCParams, sing
                    double_support: float = 0.1, stand: float = 1.0) -> FootstepPlan:
     """The support rectangles of a footstep sequence (both soles at yaw 0): ``feet`` (s + 1, 2, 2) the (left,
     right) sole positions after each step (row 0: the start stance), ``swing`` (s,) the foot that moves at each step
-    (0 left, 1 right), m. Standing on both feet for ``stand`` s (the rectangle holding both soles), then one step
+    (0 left, 1 right), m. Standing on both feet for ``stand`` s (the bounding rectangle of both soles: when they
+    are staggered it holds more than their convex hull, so a ZMP check against it is looser there), then one step
     per single + double support period, the support switching in the middle of the double support (as
     :func:`walk_plan`), and standing again on the final stance. The velocity reference of a step is its feet's
     midpoint displacement over the step period."""

@@ -27,6 +27,8 @@ import numpy as np
 from pipeline import validation
 
 LEFT, RIGHT = 0, 1
+MAX_GRID_SIDE = 2000
+"""Cells per side of the heuristic's distance field at most (100 m at 5 cm)."""
 
 
 @dataclass(frozen=True)
@@ -141,7 +143,11 @@ def goal_distance(goal: np.ndarray, points: np.ndarray, obstacles: list[Obstacle
 
     corners = [points, goal[None, :]] + [np.array([[o.xmin, o.ymin], [o.xmax, o.ymax]]) for o in obstacles]
     lo, hi = np.min(np.vstack(corners), axis=0) - margin, np.max(np.vstack(corners), axis=0) + margin
-    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 1)
+    extent = (hi - lo) / cell
+    if not np.all(extent < MAX_GRID_SIDE):
+        raise ValueError(f"the start, goal and obstacles span {float(np.max(hi - lo)):.4g} m: the planner's "
+                         f"distance field covers at most {MAX_GRID_SIDE * cell:g} m at {cell:g} m cells")
+    shape = tuple(np.ceil(extent).astype(int) + 1)
     gx, gy = np.meshgrid(lo[0] + cell * np.arange(shape[0]), lo[1] + cell * np.arange(shape[1]), indexing="ij")
     blocked = np.zeros(shape, dtype=bool)
     for o in obstacles:
@@ -198,6 +204,12 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
         straight = np.linalg.norm(mid - goal_xy, axis=1)  # the midpoint over a grown obstacle (feet astride it)
         return prm.weight * np.where(np.isfinite(around), around, straight) / stride
 
+    if not np.isfinite(field(feet0.mean(axis=0)[None])[0]):
+        empty = np.zeros((0, 4))
+        return Plan(feet=feet0[None], swing=np.zeros(0, dtype=int), steps=empty, f_hat=np.zeros(0), reached=False,
+                    reason="the goal is walled in: no way around the obstacles from the start", expansions=0,
+                    checks=0, seconds=0.0, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)
+    model.predict(np.zeros((2, 4)) + model.lower)  # compiled kernels loaded before the clock starts
     t0 = time.perf_counter()
     counter = itertools.count()
     start_states = [(feet0, LEFT), (feet0, RIGHT)]
@@ -209,11 +221,13 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
         k = keys(feet[None], swing)[0]
         h0 = float(heuristic(feet[None])[0])
         parent[k], data[k], cost[k] = None, (feet, swing, None, np.nan), 0.0
-        heapq.heappush(frontier, (h0, h0, next(counter), k))
+        heapq.heappush(frontier, (h0, h0, next(counter), 0.0, k))
     expansions = checks = 0
     found = None
     while frontier:
-        _, _, _, k = heapq.heappop(frontier)
+        _, _, _, g, k = heapq.heappop(frontier)
+        if g > cost[k]:
+            continue  # a stale entry: this state was reached more cheaply since
         feet, swing, _, _ = data[k]
         if np.linalg.norm(feet.mean(axis=0) - goal_xy) <= prm.goal_tolerance:
             found = k
@@ -246,11 +260,11 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
             c = costs[j]
             if c < cost.get(nk, np.inf):
                 cost[nk], parent[nk], data[nk] = c, k, (new_feet[j], 1 - swing, steps[j], float(accepted[j]))
-                heapq.heappush(frontier, (c + hs[j], hs[j], next(counter), nk))  # ties: nearer the goal first
+                heapq.heappush(frontier, (c + hs[j], hs[j], next(counter), c, nk))  # ties: nearer the goal first
     seconds = time.perf_counter() - t0
     if found is None:
         reason = ("node budget exhausted" if expansions >= prm.max_expansions
-                  else "no accepted transition leads on (the goal is walled in or unreachable)")
+                  else "no accepted transition leads on (the goal is out of the model's reach)")
         k = min(cost, key=lambda n: np.linalg.norm(data[n][0].mean(axis=0) - goal_xy))  # the closest state
     else:
         reason, k = "", found

@@ -35,8 +35,8 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
     the desired one on the segment between them, to 2^-iterations of the segment, then ``backoff`` m back toward
     the nominal landing (if that point is accepted too). Returns (step (4,), its f_hat, model queries).
     ``ValueError`` if no nominal landing is accepted."""
-    threshold = model.conservative_threshold if conservative and model.conservative_threshold is not None \
-        else model.threshold
+    cons = getattr(model, "conservative_threshold", None)
+    threshold = cons if conservative and cons is not None and np.isfinite(cons) else model.threshold
     value = model.predict(step)
     if value > threshold:
         return step, float(value), 1
@@ -66,7 +66,7 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
     return best, best_value, 2 + len(nominal_landings) + iterations
 
 
-def guided_reference(duration: float = 14.0, period: float = 0.8) -> tuple[np.ndarray, np.ndarray]:
+def guided_reference(duration: float = 15.0, period: float = 0.88) -> tuple[np.ndarray, np.ndarray]:
     """The scripted hand: (times (s,), velocity (s, 2) m/s) at each step: walk forward at 0.2 m/s, step left at
     0.15 m/s, a sudden pull forward at 0.7 m/s, one to the right at 0.5 m/s, then forward at 0.25 m/s."""
     t = np.arange(0.0, duration, period)
@@ -93,7 +93,7 @@ class Correction:
     queries: np.ndarray
 
 
-def guided_walk(model, velocity: np.ndarray, period: float = 0.8, stance_width: float = 0.17,
+def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width: float = 0.17,
                 iterations: int = 10, conservative: bool = True) -> Correction:
     """Walk the hand's ``velocity`` (s, 2) m/s, one step per entry, alternating feet (left first), correcting every
     desired landing the model rejects (:func:`correct_step`)."""

@@ -10,7 +10,7 @@ import numpy as np
 from pipeline.mpc.lmpc import LMPC, FootstepPlan, footprint_plan
 from pipeline.mpc.pldp import WalkSolver
 from pipeline.mpc.walks import WalkSpec, run_walk
-from pipeline.params import LMPCParams
+from pipeline.params import GaitParams, LMPCParams
 from pipeline.planner.astar import Plan
 
 
@@ -35,10 +35,15 @@ class PlannedWalk:
 
 
 def walk_plan(plan: Plan, params: LMPCParams | None = None, max_iter: int | None = 2,
-              single_support: float = 0.7, double_support: float = 0.1, stand: float = 1.0) -> PlannedWalk:
+              single_support: float | None = None, double_support: float | None = None,
+              stand: float = 1.0) -> PlannedWalk:
     """Walk ``plan`` with the LMPC (``params``, default :class:`LMPCParams`) and PLDP in the loop (``max_iter``
     iterations per QP, warm start; None: exact), from rest with the CoM over the start stance, ending at rest
-    on the final stance after the horizon."""
+    on the final stance after the horizon. Single and double support default to the gait the model was trained
+    on (:class:`pipeline.params.GaitParams`: 0.78 s and 0.1 s), though there each step starts and ends at rest."""
+    gait = GaitParams()
+    single_support = gait.single_support if single_support is None else single_support
+    double_support = gait.double_support if double_support is None else double_support
     prm = params or LMPCParams()
     support = footprint_plan(plan.feet, plan.swing, prm, single_support, double_support, stand)
     duration = float(support.start[-1]) + prm.horizon * prm.period

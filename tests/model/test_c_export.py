@@ -82,7 +82,7 @@ def test_a_leaf_model_in_c_answers_like_python(tmp_path):
     assert np.any(ev.arrays()["coef"][:, 1:] != 0)  # polynomial leaves, not only constants
     steps = _steps(ev, 20_000, 12)
     got = _compiled_answers(ev, steps, tmp_path, "ball")
-    np.testing.assert_allclose(got[:, 0], ev.predict(steps), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(got[:, 0], ev.predict(steps))  # -std=c99: no fused multiply-adds
     np.testing.assert_array_equal(got[:, 1].astype(bool), ev.feasible(steps))
     assert not got[:, 2].any()  # no conservative operating point: always false
 

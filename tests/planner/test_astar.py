@@ -42,7 +42,10 @@ def test_refusals_and_no_plan_results(model):
         Obstacle(1.0, 0.0, 0.5, 1.0)
     walls = [Obstacle(1.5, -2.0, 3.5, -1.2), Obstacle(1.5, 1.2, 3.5, 2.0), Obstacle(1.5, -2.0, 1.9, 2.0),
              Obstacle(3.1, -2.0, 3.5, 2.0)]  # a closed room around the goal
-    p = plan(model, goal=(2.5, 0.0), obstacles=walls, params=PlannerParams(max_expansions=300))
-    assert not p.reached and p.reason in ("node budget exhausted",
-                                          "no accepted transition leads on (the goal is walled in or unreachable)")
-    assert p.expansions <= 300 and len(p.feet) >= 1
+    p = plan(model, goal=(2.5, 0.0), obstacles=walls)
+    assert not p.reached and p.reason == "the goal is walled in: no way around the obstacles from the start"
+    assert p.expansions == 0 and len(p.feet) == 1
+    far = plan(model, goal=(3.0, 0.085), params=PlannerParams(max_expansions=3))
+    assert not far.reached and far.reason == "node budget exhausted" and far.expansions == 3
+    with pytest.raises(ValueError, match="covers at most 100 m"):
+        plan(model, start=(1e6, 0.0), goal=(0.5, 0.085))

@@ -32,6 +32,18 @@ def test_an_accepted_step_is_kept_and_a_rejected_one_moved_onto_the_segment(mode
     assert abs(d[0] * e[1] - d[1] * e[0]) < 1e-12 and 0 <= e @ d <= d @ d
 
 
+def test_a_model_without_a_conservative_point_corrects_at_its_threshold(tmp_path):
+    from pipeline.model.evaluator import Evaluator, write_evaluator
+
+    arrays = {"split_dim": np.array([0]), "split_value": np.array([0.0]), "children": np.array([[-1, -1]]),
+              "leaf_row": np.array([0]), "center": np.zeros((1, 4)), "inv_half_width": np.ones((1, 4)),
+              "coef": np.r_[0.5, np.zeros(14)][None, :], "lower": -np.ones(4), "upper": np.ones(4)}
+    write_evaluator(tmp_path / "m.npz", arrays, {"dim": 4, "threshold": 0.0, "variant": "lsq"})
+    ev = Evaluator.load(tmp_path / "m.npz")  # f_hat = 0.5 everywhere in the box, no conservative threshold
+    step = np.array([0.0, 0.17, 0.2, 0.17])
+    assert np.array_equal(correct_step(ev, step)[0], step)  # accepted at the default threshold
+
+
 def test_the_guided_walk_executes_only_feasible_steps_and_is_walked_with_the_zmp_inside(model):
     _, velocity = guided_reference()
     result = guided_walk(model, velocity)
