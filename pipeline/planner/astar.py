@@ -110,6 +110,13 @@ class Plan:
         return self.checks / self.seconds if self.seconds > 0 else 0.0
 
 
+def acceptance_threshold(model, conservative: bool) -> float:
+    """The f_hat a step must exceed: the model's conservative operating point if asked and the model has one, else
+    its default threshold."""
+    cons = getattr(model, "conservative_threshold", None)
+    return float(cons) if conservative and cons is not None and np.isfinite(cons) else float(model.threshold)
+
+
 def _overlaps(centers: np.ndarray, prm: PlannerParams, obstacles: list[Obstacle]) -> np.ndarray:
     """(k,) whether the sole rectangle at each center (k, 2) overlaps any obstacle."""
     hit = np.zeros(centers.shape[0], dtype=bool)
@@ -210,6 +217,7 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
                     reason="the goal is walled in: no way around the obstacles from the start", expansions=0,
                     checks=0, seconds=0.0, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)
     model.predict(np.zeros((2, 4)) + model.lower)  # compiled kernels loaded before the clock starts
+    threshold = acceptance_threshold(model, prm.conservative)
     t0 = time.perf_counter()
     counter = itertools.count()
     start_states = [(feet0, LEFT), (feet0, RIGHT)]
@@ -246,8 +254,6 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
             continue
         values = np.asarray(model.predict(x[free]), dtype=np.float64)
         checks += int(free.sum())
-        threshold = getattr(model, "conservative_threshold", None) if prm.conservative else None
-        threshold = model.threshold if threshold is None or not np.isfinite(threshold) else threshold
         ok = values > threshold
         landings, steps, accepted = world[free][ok], x[free][ok], values[ok]
         if not len(landings):

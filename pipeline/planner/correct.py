@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline import validation
-from pipeline.planner.astar import LEFT, RIGHT, Plan
+from pipeline.planner.astar import LEFT, RIGHT, Plan, acceptance_threshold
 
 NOMINAL_LANDINGS = np.array([(x, y) for x in np.arange(-0.10, 0.201, 0.05) for y in (0.15, 0.20, 0.25, 0.30)])
 """Landings (x_e, y_e) relative to the support sole, m, that a correction falls back toward (near a step in place)."""
@@ -35,8 +35,7 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
     the desired one on the segment between them, to 2^-iterations of the segment, then ``backoff`` m back toward
     the nominal landing (if that point is accepted too). Returns (step (4,), its f_hat, model queries).
     ``ValueError`` if no nominal landing is accepted."""
-    cons = getattr(model, "conservative_threshold", None)
-    threshold = cons if conservative and cons is not None and np.isfinite(cons) else model.threshold
+    threshold = acceptance_threshold(model, conservative)
     value = model.predict(step)
     if value > threshold:
         return step, float(value), 1
