@@ -434,12 +434,7 @@ class Evaluator:
                 raise ValueError("queries must be finite numbers")
             arr = np.ascontiguousarray(x).reshape(1, self.dim) if value != value else None
         else:
-            try:
-                arr = np.asarray(x, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
-            if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
-                raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
+            arr = self._queries(x)
             if arr.ndim == 2:
                 return self._batch(np.ascontiguousarray(arr))
             arr = np.ascontiguousarray(arr).reshape(1, self.dim)
@@ -453,6 +448,16 @@ class Evaluator:
             _exact(arr, out, *self._exact_args)
             value = out[0]
         return float(value)
+
+    def _queries(self, x) -> np.ndarray:
+        """``x`` as a float array of one step (d,) or a batch (n, d); ``ValueError`` for anything else."""
+        try:
+            arr = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
+        if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
+            raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
+        return arr
 
     def _batch(self, arr: np.ndarray) -> np.ndarray:
         out = np.empty(arr.shape[0])
@@ -468,12 +473,7 @@ class Evaluator:
         models), 0 where f_hat is piecewise constant (constant leaves, the classifier's trees of exact leaves) and
         outside the box. For optimisation-based planners that use f_hat as a constraint: useful with leaf-model
         files; a step model (the shipped release) is piecewise constant, its gradient is 0 everywhere."""
-        try:
-            arr = np.asarray(x, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"queries must be numbers, got {type(x).__name__}") from None
-        if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
-            raise ValueError(f"a query has {self.dim} coordinates; got an array of shape {np.shape(x)}")
+        arr = self._queries(x)
         if not np.all(np.isfinite(arr)):
             raise ValueError("queries must be finite numbers")
         points = np.ascontiguousarray(np.atleast_2d(arr))
