@@ -16,7 +16,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from pipeline.mpc.pldp import WalkSolver, solve_qp
+from pipeline.mpc.dense import solve_qp
+from pipeline.mpc.pldp import WalkSolver
 from pipeline.mpc.qp import QP, active_sides, objective, violation
 from pipeline.mpc.solvers.daqp import daqp_solve
 from pipeline.mpc.solvers.osqp import osqp_solve

@@ -23,7 +23,7 @@ Primal active set in the range space of the active constraints (compiled with nu
 * paper mode (``exact=False``): no removal, multipliers are not checked; the iterate stays feasible, so an
   iteration limit returns a feasible, possibly sub-optimal point;
 * exact mode (``exact=True``): at a working-set optimum the multipliers are checked and the most negative one
-  leaves W (the Cholesky factor is then rebuilt from W: removals are rare);
+  leaves W (the Cholesky factor is then rebuilt from W: removals are rare); equality rows (lb = ub) never leave;
 * feasible start for any state: A u = (lb + ub) / 2 (every row at the middle of its interval; for the LMPC, the ZMP
   at the centre of every support rectangle), solved through P_zu, which is invertible (lower triangular with a
   non-zero diagonal); warm start: the previous solution shifted by one sample with the previous active set (the
@@ -34,12 +34,11 @@ Primal active set in the range space of the active constraints (compiled with nu
   first samples, which the robot applies, stay those of the previous plan. (Blending the whole shifted trajectory
   towards the centre point instead gave 10-100x the closed-loop drift at 2 iterations.)
 
-``solve_qp`` is the general entry for one QP of that form (the factor of Q is cached per Q).
+The general entry for any dense QP of that form (and sequences of them) is :mod:`pipeline.mpc.dense`.
 """
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 
 import numba
@@ -56,7 +55,12 @@ _AXIS_LINV, _AXIS_M, _AXIS_S, _AXIS_H, _AXIS_LINV_T, _AXIS_LT, _AXIS_G = range(7
 
 
 class InfeasibleQPError(ValueError):
-    """The constraints of the QP cannot all hold."""
+    """The constraints of the QP cannot all hold. ``rows``: the constraints at fault, as (row, side) pairs of the
+    solver's constraint rows (side -1: its lower bound, +1: its upper bound), when the solver found them."""
+
+    def __init__(self, message: str, rows: tuple[tuple[int, int], ...] = ()):
+        super().__init__(message)
+        self.rows = tuple(rows)
 
 
 @numba.njit(cache=True)
@@ -219,6 +223,8 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
         worst = -1
         worst_val = -tol
         for i in range(n_w):
+            if lb[w_idx[i]] == ub[w_idx[i]]:
+                continue  # an equality row stays in W whatever the sign of its multiplier
             val = w_side[i] * lam[i]
             if val < worst_val:
                 worst_val = val
@@ -410,7 +416,7 @@ class WalkSolver:
 
     Args:
         Q: (n, n) constant Hessian; G: (n, n) the constant part of the constraint matrices, both block diagonal
-            with the same (n/2, n/2) block for the two axes (other QPs: :func:`solve_qp`).
+            with the same (n/2, n/2) block for the two axes (other QPs: :func:`pipeline.mpc.dense.solve_qp`).
         exact: constraint removal with multiplier check (exact) or the paper's no-removal mode.
         max_iter: iteration limit per QP (None: 4 n, in practice never reached).
         warm: start from the previous solution shifted by one sample, with its active set.
@@ -432,7 +438,7 @@ class WalkSolver:
         Q, G = np.asarray(Q, dtype=np.float64), np.asarray(G, dtype=np.float64)
         if not self.accepts(Q, G):
             raise ValueError("WalkSolver needs Q = blockdiag(Q', Q') and G = blockdiag(P, P) with the same block for "
-                             "both axes, P lower triangular; use pldp.solve_qp for other QPs")
+                             "both axes, P lower triangular; use pipeline.mpc.dense.solve_qp for other QPs")
         n = Q.shape[0]
         N = n // 2
         try:
@@ -518,86 +524,3 @@ class WalkSolver:
             self._prev_idx, self._prev_side = idx[keep], side[keep]
         self._v_prev, self._has_prev = v, True
         return Solution(u, idx, side, int(iterations), int(status), mult)
-
-
-# ---------------------------------------------------------------------------------------------- general entry
-_FACTORS: dict[str, np.ndarray] = {}
-
-
-def _factor(Q: np.ndarray) -> np.ndarray:
-    key = hashlib.sha1(np.ascontiguousarray(Q).tobytes()).hexdigest() + str(Q.shape)
-    L = _FACTORS.get(key)
-    if L is None:
-        try:
-            L = np.linalg.cholesky(Q)
-        except np.linalg.LinAlgError:
-            raise ValueError("Q must be symmetric positive definite") from None
-        if len(_FACTORS) > 32:
-            _FACTORS.clear()
-        _FACTORS[key] = L
-    return L
-
-
-def _phase_one(A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
-    """A feasible u by linear programming (slow path for QPs without a known feasible point)."""
-    from scipy.optimize import linprog
-
-    res = linprog(np.zeros(A.shape[1]), A_ub=np.vstack([A, -A]), b_ub=np.concatenate([ub, -lb]),
-                  bounds=[(None, None)] * A.shape[1], method="highs")
-    if res.status != 0:
-        raise InfeasibleQPError(f"the constraints lb <= A u <= ub cannot all hold ({res.message})")
-    return res.x
-
-
-def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, exact: bool = True,
-             return_solution: bool = False):
-    """Solve min 1/2 u^T Q u + p^T u s.t. lb <= A u <= ub with PLDP; returns u (n,).
-
-    The factor of Q is computed once and cached per Q. Starting point: ``warm_start`` if it is feasible, else
-    A u = (lb + ub)/2 when A is square and invertible, else a phase-one linear program. An infeasible QP raises
-    :class:`InfeasibleQPError`; ``max_iter`` stops early at a feasible point.
-    """
-    Q, p, A = (np.asarray(x, dtype=np.float64) for x in (Q, p, A))
-    lb, ub = np.asarray(lb, dtype=np.float64), np.asarray(ub, dtype=np.float64)
-    n = p.size
-    if Q.shape != (n, n) or A.ndim != 2 or A.shape[1] != n or lb.shape != (A.shape[0],) or ub.shape != lb.shape:
-        raise ValueError(f"shapes do not match: Q {Q.shape}, p {p.shape}, A {A.shape}, lb {lb.shape}, ub {ub.shape}")
-    for name, x in (("Q", Q), ("p", p), ("A", A)):
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f"{name} has non-finite entries")
-    if np.any(np.isnan(lb)) or np.any(np.isnan(ub)) or np.any(lb > ub):
-        raise InfeasibleQPError("some lower bounds exceed their upper bounds (or are NaN)")
-    L = _factor(Q)
-    C = np.ascontiguousarray(scipy.linalg.solve_triangular(L, A.T, lower=True).T)
-    v0 = -scipy.linalg.solve_triangular(L, p, lower=True)
-    start = None
-    if warm_start is not None:
-        u0 = np.asarray(warm_start, dtype=np.float64)
-        r = A @ u0
-        if np.all(r >= lb - 1e-9) and np.all(r <= ub + 1e-9):
-            start = u0
-    if start is None and A.shape[0] == n and np.all(np.isfinite(lb)) and np.all(np.isfinite(ub)):
-        try:
-            start = np.linalg.solve(A, 0.5 * (lb + ub))
-        except np.linalg.LinAlgError:
-            start = None
-    if start is None:
-        start = _phase_one(A, np.where(np.isfinite(lb), lb, -1e12), np.where(np.isfinite(ub), ub, 1e12))
-    v = np.ascontiguousarray(L.T @ start)
-    cap = min(C.shape)
-    w_idx, w_side = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
-    lb_c = np.where(np.isfinite(lb), lb, -1e300)
-    ub_c = np.where(np.isfinite(ub), ub, 1e300)
-    rows = np.arange(A.shape[0], dtype=np.int32)
-    d_index = np.stack([rows, rows], axis=1)
-    d_coef = np.zeros((A.shape[0], 2))
-    d_coef[:, 0] = 1.0  # C = I C: the generic case of the walk's C = D M
-    none = np.empty((0, 0))  # no K = C C^T for a one-off QP: Gram entries come from the rows (n flops each)
-    mult = np.empty(cap)
-    status, iterations, n_w = _ldp(C, none, d_index, d_coef, lb_c, ub_c, v0, np.empty(0), v, C @ v, w_idx, w_side, 0,
-                                   max_iter or 10 * (n + A.shape[0]), exact, 1e-10, np.empty((cap, cap)),
-                                   np.empty((cap, n)), none, mult)
-    u = scipy.linalg.solve_triangular(L.T, v, lower=False)
-    if return_solution:
-        return Solution(u, w_idx[:n_w].copy(), w_side[:n_w].copy(), int(iterations), int(status), mult[:n_w].copy())
-    return u

@@ -5,8 +5,9 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from pipeline.mpc.dense import solve_qp
 from pipeline.mpc.lmpc import LMPC, LMPCParams, integrate, walk_plan
-from pipeline.mpc.pldp import STATUS_ITERATION_LIMIT, InfeasibleQPError, WalkSolver, solve_qp
+from pipeline.mpc.pldp import STATUS_ITERATION_LIMIT, InfeasibleQPError, WalkSolver
 from pipeline.mpc.qp import QP, active_sides
 from pipeline.mpc.solvers.quadprog import quadprog_solve
 
@@ -110,7 +111,7 @@ def test_infeasible_and_bad_qps_are_reported():
     A = np.array([[1.0, 0.0], [1.0, 0.0]])
     with pytest.raises(InfeasibleQPError):
         solve_qp(Q, p, A, np.array([1.0, -3.0]), np.array([2.0, -2.0]))  # x >= 1 and x <= -2
-    with pytest.raises(InfeasibleQPError, match="lower bounds exceed"):
+    with pytest.raises(InfeasibleQPError, match="lower bound 1.0 above upper bound 0.0"):
         solve_qp(Q, p, np.eye(2), np.array([1.0, 0.0]), np.array([0.0, 1.0]))
     with pytest.raises(ValueError, match="shapes"):
         solve_qp(Q, p, np.eye(3), np.zeros(3), np.ones(3))

@@ -1,0 +1,487 @@
+"""PLDP for any dense strictly convex QP, and for sequences of QPs that share their matrices.
+
+    minimise 1/2 u^T Q u + p^T u   subject to   lb <= A u <= ub        (u (n,), A (m, n))
+
+:class:`DenseSolver` holds what depends on (Q, A) only, computed once: the Cholesky factor Q = L L^T, L^{-1},
+C = A L^{-T} (the least-distance form of :mod:`pipeline.mpc.pldp`: min 1/2 |v - v0|^2, lb <= C v <= ub with
+v = L^T u, v0 = -L^{-1} p), and the pairing of parallel rows: rows of A that are multiples of one another
+(``G u <= h`` written as ``[P; -P] u <= [h1; h2]``, as controllers write ZMP or input bounds) become one
+double-sided row whose interval is the intersection of theirs. A sequence of MPC QPs changes only p and the
+bounds, so each call costs the active-set iterations and a few n^2 products. Equality rows (lb = ub) are always in
+the working set and never leave it; simple bounds are rows of the identity.
+
+The start, with no linear program: the warm start u (the previous solution) or the unconstrained optimum, first
+projected onto the equalities of the rows it carries (the previous active set, the equality rows). Rows it still
+violates are relaxed by one elastic variable sigma >= 0 (row i becomes c_i v - s_i sigma within its bounds, s_i
+its violation, so (v, sigma = 1) is feasible) whose objective is rho sigma: the same active-set kernel then
+drives sigma to 0, an exact penalty once rho exceeds the multipliers' weighted sum (rho grows by 10^4 when sigma
+stays positive). From the feasible point it reaches, the kernel runs once more on the QP itself, so the result and
+its multipliers never depend on rho. If sigma stays positive at rho ~ 10^27 the QP is infeasible: the rows of the
+working set with positive multipliers are the constraints that cannot hold together (a Farkas certificate, in
+:class:`InfeasibleQPError`). ``max_iter`` limits the second run only: the point it returns is feasible.
+
+:func:`solve_qp` keeps the last few solvers by the bytes of (Q, A), so a loop over a QP sequence that calls it
+pays the factorisation once; :func:`solve_problem` takes and returns qpsolvers' ``Problem`` and ``Solution``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import scipy.linalg
+
+from pipeline.mpc.pldp import (
+    STATUS_INFEASIBLE,
+    STATUS_ITERATION_LIMIT,
+    STATUS_OPTIMAL,
+    InfeasibleQPError,
+    Solution,
+    _chol_append,
+    _gram_solve,
+    _ldp,
+)
+
+__all__ = ["STATUS_ITERATION_LIMIT", "STATUS_OPTIMAL", "DenseSolver", "InfeasibleQPError", "solve_problem",
+           "solve_qp"]
+
+_BIG = 1e300
+"""Infinite bounds inside the kernel (the ratio test never reaches them)."""
+_PAIRING_MAX_ROWS = 4000
+"""Above this many rows the parallel-row search (an m x m product) is skipped: rows are kept as given."""
+_CACHE_SIZE = 8
+_STATUS_NO_START = 3
+"""The elastic phase hit its iteration limit (cycling on degenerate rows): no feasible start."""
+
+
+@numba.njit(cache=True)
+def _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub):  # pragma: no cover - compiled
+    """Bounds (m,) of the merged rows: row r is user row prim[r] and, if sec[r] >= 0, user row sec[r] = scale[r]
+    times it; +-inf becomes +-_BIG. Returns the first merged row whose interval is empty, or -1."""
+    empty = -1
+    for r in range(prim.size):
+        lo, hi = lb_user[prim[r]], ub_user[prim[r]]
+        o = sec[r]
+        if o >= 0:
+            k = scale[r]
+            lo2, hi2 = (lb_user[o] / k, ub_user[o] / k) if k > 0 else (ub_user[o] / k, lb_user[o] / k)
+            lo, hi = max(lo, lo2), min(hi, hi2)
+        lb[r], ub[r] = max(lo, -_BIG), min(hi, _BIG)
+        if lb[r] > ub[r] and empty < 0:
+            empty = r
+    return empty
+
+
+@numba.njit(cache=True)
+def _project(C, lb, ub, v, w_idx, w_side, n_w, lg, cw):  # pragma: no cover - compiled
+    """Project v (in place) onto {c_i v = bound_i, i in W}; rows dependent on earlier ones leave W. Returns n_w."""
+    n = C.shape[1]
+    g_row = np.empty(n_w)
+    res = np.empty(n_w)
+    y = np.empty(n_w)
+    lam = np.empty(n_w)
+    k = 0
+    for i in range(n_w):
+        row = w_idx[i]
+        for j in range(n):
+            cw[k, j] = C[row, j]
+        for j in range(k):
+            g_row[j] = np.dot(cw[j, :n], cw[k, :n])
+        if _chol_append(lg, k, g_row, np.dot(cw[k, :n], cw[k, :n])):
+            w_idx[k], w_side[k] = row, w_side[i]
+            res[k] = np.dot(cw[k, :n], v) - (ub[row] if w_side[i] > 0 else lb[row])
+            k += 1
+    if k > 0:
+        _gram_solve(lg, k, res, y, lam)
+        for i in range(k):
+            for j in range(n):
+                v[j] -= lam[i] * cw[i, j]
+    return k
+
+
+@numba.njit(cache=True)
+def _trivial_rows(m):  # pragma: no cover - compiled
+    """The D of C = D C: row r of C is 1 x row r (the walk kernel's two-term rows, second term zero)."""
+    d_index = np.empty((m, 2), dtype=np.int64)
+    d_coef = np.zeros((m, 2))
+    for r in range(m):
+        d_index[r, 0], d_index[r, 1] = r, r
+        d_coef[r, 0] = 1.0
+    return d_index, d_coef
+
+
+@numba.njit(cache=True)
+def _solve(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact,
+           tol):  # pragma: no cover - compiled
+    """The whole call: merged bounds, start, elastic phase if needed, the kernel on the QP, u = L^{-T} v.
+
+    Returns (u, status, iterations, active rows, sides, multipliers, elastic iterations); status
+    STATUS_INFEASIBLE with the rows at fault (and their sides and certificate weights) as the active set."""
+    m, n = C.shape
+    lb, ub = np.empty(m), np.empty(m)
+    empty = _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub)
+    none = np.empty((0, 0))
+    if empty >= 0:
+        rows = np.array([empty, empty], dtype=np.int64)
+        return (np.zeros(n), STATUS_INFEASIBLE, 0, rows, np.array([-1, 1], dtype=np.int64), np.ones(2), 0)
+    v0 = -(Linv @ p)
+    v = LT @ u_start if u_start.size == n else v0.copy()
+    cap = min(m, n)
+    w_idx = np.empty(cap + 1, dtype=np.int64)
+    w_side = np.empty(cap + 1, dtype=np.int64)
+    in_w = np.zeros(m, dtype=np.bool_)
+    k = 0
+    for r in range(m):  # equality rows first: they never leave
+        if lb[r] == ub[r] and k < cap:
+            w_idx[k], w_side[k] = r, 1
+            in_w[r] = True
+            k += 1
+    for i in range(start_idx.size):
+        r = start_idx[i]
+        if 0 <= r < m and not in_w[r] and k < cap and (start_side[i] > 0 and ub[r] < _BIG
+                                                      or start_side[i] < 0 and lb[r] > -_BIG):
+            w_idx[k], w_side[k] = r, start_side[i]
+            in_w[r] = True
+            k += 1
+    lg = np.empty((cap + 1, cap + 1))
+    cw = np.empty((cap + 1, n + 1))
+    k = _project(C, lb, ub, v, w_idx, w_side, k, lg, cw)
+    cv = C @ v
+    s = np.zeros(m)
+    violated = False
+    for r in range(m):
+        # A violated row is relaxed a little past its bound, to a point inside its interval at a distance
+        # distinct for each row, so that at sigma = 1 no row sits on a bound and the rows reach their bounds at
+        # distinct sigma: a start on a degenerate vertex (every relaxed row active at once) makes the primal
+        # active set cycle.
+        frac = 0.5 * (r + 1) / m
+        if cv[r] > ub[r] + 1e-12 * (1.0 + abs(ub[r])):
+            s[r] = cv[r] - ub[r] + frac * min(cv[r] - ub[r], ub[r] - lb[r])
+            violated = True
+        elif cv[r] < lb[r] - 1e-12 * (1.0 + abs(lb[r])):
+            s[r] = cv[r] - lb[r] - frac * min(lb[r] - cv[r], ub[r] - lb[r])
+            violated = True
+    mult = np.empty(cap + 1)
+    elastic_iterations = 0
+    if violated:
+        C1 = np.zeros((m + 1, n + 1))
+        C1[:m, :n] = C
+        C1[:m, n] = -s
+        C1[m, n] = 1.0
+        lb1, ub1 = np.empty(m + 1), np.empty(m + 1)
+        lb1[:m], ub1[:m] = lb, ub
+        lb1[m], ub1[m] = 0.0, _BIG
+        v1 = np.empty(n + 1)
+        v1[:n], v1[n] = v, 1.0
+        v01 = np.empty(n + 1)
+        v01[:n] = v0
+        rho = 1e3 * (1.0 + np.dot(v0, v0) + np.dot(v, v))
+        d1_index, d1_coef = _trivial_rows(m + 1)
+        cw1 = np.empty((min(m + 1, n + 1), n + 1))
+        lg1 = np.empty((min(m + 1, n + 1), min(m + 1, n + 1)))
+        mult1 = np.empty(min(m + 1, n + 1))
+        w1_idx = np.empty(min(m + 1, n + 1), dtype=np.int64)
+        w1_side = np.empty(min(m + 1, n + 1), dtype=np.int64)
+        w1_idx[:k], w1_side[:k] = w_idx[:k], w_side[:k]
+        k1 = k
+        for _ in range(7):
+            v01[n] = -rho
+            status, it, k1 = _ldp(C1, none, d1_index, d1_coef, lb1, ub1, v01, v01, v1, C1 @ v1, w1_idx, w1_side, k1,
+                                  20 * (n + m + 1), True, tol, lg1, cw1, none, mult1)
+            elastic_iterations += it
+            if v1[n] <= 1e-12 and status == STATUS_OPTIMAL:
+                break
+            rho *= 1e4
+        if v1[n] > 1e-12 or status != STATUS_OPTIMAL:
+            # Infeasible (or the elastic phase did not converge): the rows at fault are the relaxed working set
+            # with positive multipliers (scaled by rho: a Farkas certificate of the inconsistent rows).
+            j = 0
+            for i in range(k1):
+                if w1_idx[i] < m and mult1[i] > 1e-9 * rho * 1e-6:
+                    w1_idx[j], w1_side[j], mult1[j] = w1_idx[i], w1_side[i], mult1[i] / rho
+                    j += 1
+            st = STATUS_INFEASIBLE if status == STATUS_OPTIMAL else _STATUS_NO_START
+            return (np.zeros(n), st, elastic_iterations, w1_idx[:j].copy(), w1_side[:j].copy(), mult1[:j].copy(),
+                    elastic_iterations)
+        v = v1[:n].copy()
+        k = 0
+        for i in range(k1):  # the working set without sigma's bound
+            if w1_idx[i] < m:
+                w_idx[k], w_side[k] = w1_idx[i], w1_side[i]
+                k += 1
+    d_index, d_coef = _trivial_rows(m)
+    status, it, k = _ldp(C, none, d_index, d_coef, lb, ub, v0, v0, v, C @ v, w_idx, w_side, k, max_iter, exact, tol,
+                         lg, cw[:, :n].copy(), none, mult)
+    u = Linv.T @ v
+    return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy(), \
+        elastic_iterations
+
+
+def _parallel_rows(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Merge rows of A that are multiples of one another, two by two.
+
+    Returns (prim (r,), sec (r,), scale (r,), merged_of (m,), factor_of (m,)): merged row j is A[prim[j]], and
+    A[sec[j]] = scale[j] A[prim[j]] when sec[j] >= 0; user row o is factor_of[o] times merged row merged_of[o].
+    Rows are multiples when they agree to 4 ulps of their largest entry after scaling.
+    """
+    m = A.shape[0]
+    norms = np.linalg.norm(A, axis=1)
+    partner = np.full(m, -1)
+    factor = np.ones(m)
+    if 1 < m <= _PAIRING_MAX_ROWS:
+        unit = np.divide(A, norms[:, None], out=np.zeros_like(A), where=norms[:, None] > 0)
+        cos = np.abs(np.triu(unit @ unit.T, 1))
+        for i, j in np.argwhere(cos > 1 - 1e-12):
+            if partner[i] >= 0 or partner[j] >= 0 or i == j:
+                continue
+            k = float(A[j] @ A[i]) / float(A[i] @ A[i])
+            if np.abs(A[j] - k * A[i]).max() <= 4 * np.finfo(float).eps * np.abs(A[j]).max():
+                partner[i], partner[j], factor[j] = j, i, k
+    prim = np.array([o for o in range(m) if partner[o] < 0 or partner[o] > o], dtype=np.int64)
+    sec = np.array([partner[o] if partner[o] > o else -1 for o in prim], dtype=np.int64)
+    scale = np.array([factor[s] if s >= 0 else 1.0 for s in sec])
+    merged_of = np.empty(m, dtype=np.int64)
+    merged_of[prim] = np.arange(prim.size)
+    merged_of[sec[sec >= 0]] = np.flatnonzero(sec >= 0)
+    return prim, sec, scale, merged_of, factor
+
+
+class DenseSolver:
+    """PLDP for the QPs  min 1/2 u^T Q u + p^T u  s.t.  lb <= A u <= ub  with this Q and A (any p and bounds).
+
+    Args:
+        Q: (n, n) symmetric positive definite Hessian (a non-convex or singular Q is refused: ``ValueError``).
+        A: (m, n) constraint rows (m may be 0); parallel rows are merged into one double-sided row.
+        pair_rows: merge parallel rows (False: every row as given, e.g. to measure what the merge saves).
+        tol: multiplier tolerance of the optimality check (the kernel's).
+    """
+
+    def __init__(self, Q: np.ndarray, A: np.ndarray, *, pair_rows: bool = True, tol: float = 1e-10):
+        Q, A = np.asarray(Q, dtype=np.float64), np.asarray(A, dtype=np.float64)
+        n = Q.shape[0] if Q.ndim == 2 else -1
+        if Q.ndim != 2 or Q.shape != (n, n) or n == 0:
+            raise ValueError(f"Q must be a square (n, n) matrix with n >= 1, got shape {Q.shape}")
+        if A.ndim != 2 or A.shape[1] != n:
+            raise ValueError(f"A must be (m, {n}) for Q {Q.shape}, got {A.shape}")
+        for name, x in (("Q", Q), ("A", A)):
+            if not np.all(np.isfinite(x)):
+                raise ValueError(f"{name} has non-finite entries")
+        scale = max(np.abs(Q).max(), 1e-300)
+        if np.abs(Q - Q.T).max() > 1e-10 * scale:
+            raise ValueError(f"Q must be symmetric (largest |Q - Q^T| = {np.abs(Q - Q.T).max():.3g})")
+        Q = 0.5 * (Q + Q.T)
+        smallest = float(np.linalg.eigvalsh(Q)[0])
+        if smallest < -1e-12 * scale:
+            raise ValueError(f"Q is not positive semidefinite (smallest eigenvalue {smallest:.3g}): the QP is "
+                             "non-convex; PLDP solves convex QPs with Q positive definite")
+        try:
+            L = np.linalg.cholesky(Q)
+        except np.linalg.LinAlgError:
+            L = None
+        if L is None or smallest <= 1e-14 * scale:
+            raise ValueError(f"Q is singular (smallest eigenvalue {smallest:.3g}): PLDP needs Q positive definite "
+                             "(a strictly convex QP); add a small multiple of the identity")
+        self.n, self.m_user = n, A.shape[0]
+        self.Q_bytes, self.A_bytes = Q.tobytes(), A.tobytes()
+        self._Q_shape, self._A_shape = Q.shape, A.shape
+        if pair_rows:
+            self.prim, self.sec, self.scale, self.merged_of, self.factor_of = _parallel_rows(A)
+        else:
+            m = A.shape[0]
+            self.prim, self.sec, self.scale = np.arange(m), np.full(m, -1), np.ones(m)
+            self.merged_of, self.factor_of = np.arange(m), np.ones(m)
+        self.tol = tol
+        self.Linv = np.ascontiguousarray(scipy.linalg.solve_triangular(L, np.eye(n), lower=True))
+        self.LT = np.ascontiguousarray(L.T)
+        self.C = np.ascontiguousarray((A[self.prim] @ self.Linv.T).reshape(self.prim.size, n))
+        self._no_start = np.empty(0)
+        self._no_rows = np.empty(0, dtype=np.int64)
+
+    @property
+    def m(self) -> int:
+        """Number of rows after merging parallel ones."""
+        return self.C.shape[0]
+
+    def matches(self, Q: np.ndarray, A: np.ndarray) -> bool:
+        """Whether this solver is the one for (Q, A) (same shapes and bytes)."""
+        return (Q.shape == self._Q_shape and A.shape == self._A_shape and Q.tobytes() == self.Q_bytes
+                and A.tobytes() == self.A_bytes)
+
+    def _user_rows(self, merged: np.ndarray, sides: np.ndarray, weights: np.ndarray, lb: np.ndarray,
+                   ub: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Merged (rows, sides, multipliers) to the user's: the row that sets that bound (of two merged rows, the
+        tighter one; the first on a tie), its own side and its multiplier."""
+        rows = self.prim[merged]
+        other = self.sec[merged]
+        two = np.flatnonzero(other >= 0)
+        if two.size:
+            o, o2, k = rows[two], other[two], self.scale[merged[two]]
+            lo2 = np.where(k > 0, lb[o2] / k, ub[o2] / k)
+            hi2 = np.where(k > 0, ub[o2] / k, lb[o2] / k)
+            upper = sides[two] > 0
+            second = np.where(upper, hi2 < ub[o], lo2 > lb[o])
+            rows[two[second]] = o2[second]
+        factor = self.factor_of[rows]
+        return rows, (sides * np.sign(factor)).astype(np.int64), weights / np.abs(factor)
+
+    def solve(self, p: np.ndarray, lb: np.ndarray, ub: np.ndarray, *, warm_start: Solution | np.ndarray | None = None,
+              max_iter: int | None = None, exact: bool = True) -> Solution:
+        """Solve the QP with linear term p (n,) and bounds lb, ub (m,) (+-inf allowed, lb = ub for an equality).
+
+        ``warm_start``: the previous :class:`Solution` (its u and active set start this solve) or a point u (n,).
+        Returns a :class:`Solution` whose ``active`` / ``sides`` / ``multipliers`` are in the user's rows (a row
+        merged with a parallel one reports the row that sets the active bound). Raises
+        :class:`InfeasibleQPError` (with ``rows``) if the constraints cannot all hold, ``ValueError`` for bad
+        input.
+        """
+        p = np.asarray(p, dtype=np.float64)
+        lb, ub = np.asarray(lb, dtype=np.float64), np.asarray(ub, dtype=np.float64)
+        if p.shape != (self.n,) or lb.shape != (self.m_user,) or ub.shape != (self.m_user,):
+            raise ValueError(f"shapes do not match: p {p.shape} for n = {self.n}, lb {lb.shape} and ub {ub.shape} "
+                             f"for m = {self.m_user}")
+        if not np.all(np.isfinite(p)):
+            raise ValueError("p has non-finite entries")
+        if np.isnan(lb).any() or np.isnan(ub).any():
+            raise InfeasibleQPError("some bounds are NaN")
+        bad = np.flatnonzero(lb > ub)
+        if bad.size:
+            o = int(bad[0])
+            raise InfeasibleQPError(f"row {o}: lower bound {lb[o]} above upper bound {ub[o]}: no feasible point",
+                                    rows=((o, -1), (o, 1)))
+        u_start, start_idx, start_side = self._no_start, self._no_rows, self._no_rows
+        if isinstance(warm_start, Solution):
+            u_start = np.asarray(warm_start.u, dtype=np.float64)
+            if warm_start.active is not None and warm_start.active.size:
+                rows = np.asarray(warm_start.active, dtype=np.int64)
+                keep = (rows >= 0) & (rows < self.m_user)
+                rows = rows[keep]
+                start_idx = self.merged_of[rows]
+                start_side = (np.asarray(warm_start.sides, dtype=np.int64)[keep]
+                              * np.sign(self.factor_of[rows]).astype(np.int64))
+        elif warm_start is not None:
+            u_start = np.asarray(warm_start, dtype=np.float64)
+        if u_start.size and (u_start.shape != (self.n,) or not np.all(np.isfinite(u_start))):
+            raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
+        u, status, iterations, rows, sides, mult, _ = _solve(
+            self.Linv, self.LT, self.C, self.prim, self.sec, self.scale, lb, ub, p, u_start, start_idx, start_side,
+            max_iter or 10 * (self.n + self.m), exact, self.tol)
+        if status == _STATUS_NO_START:
+            raise ValueError(f"PLDP found no feasible start in {iterations} iterations (degenerate constraints?)")
+        user_rows, user_sides, user_mult = self._user_rows(rows, sides, mult, lb, ub)
+        if status == STATUS_INFEASIBLE:
+            labels = ", ".join(f"{'upper' if s > 0 else 'lower'} bound of row {o}" for o, s in zip(user_rows,
+                                                                                                  user_sides))
+            raise InfeasibleQPError(f"the constraints cannot all hold: {labels or 'no row identified'} conflict",
+                                    rows=tuple(zip(user_rows.tolist(), user_sides.tolist())))
+        return Solution(u, user_rows, user_sides, int(iterations), int(status), user_mult)
+
+
+_SOLVERS: list[DenseSolver] = []
+"""The last few solvers :func:`solve_qp` built, most recent first."""
+
+
+def cached_solver(Q: np.ndarray, A: np.ndarray) -> DenseSolver:
+    """The :class:`DenseSolver` of (Q, A): one of the last ``_CACHE_SIZE`` built (compared byte for byte), or a
+    new one."""
+    for i, solver in enumerate(_SOLVERS):
+        if solver.matches(Q, A):
+            if i:
+                _SOLVERS.insert(0, _SOLVERS.pop(i))
+            return solver
+    solver = DenseSolver(Q, A)
+    _SOLVERS.insert(0, solver)
+    del _SOLVERS[_CACHE_SIZE:]
+    return solver
+
+
+def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, exact: bool = True,
+             return_solution: bool = False):
+    """Solve min 1/2 u^T Q u + p^T u s.t. lb <= A u <= ub with PLDP; returns u (n,) (or the :class:`Solution`).
+
+    The solver of (Q, A) is kept between calls (:func:`cached_solver`), so a sequence of QPs with the same
+    matrices pays the factorisation and the row pairing once. ``warm_start``: the previous :class:`Solution` or a
+    point u. Raises :class:`InfeasibleQPError` (with ``rows``) if the constraints cannot all hold; ``max_iter``
+    stops early at a feasible point (status ``STATUS_ITERATION_LIMIT``).
+    """
+    Q, A = np.asarray(Q, dtype=np.float64), np.asarray(A, dtype=np.float64)
+    if Q.ndim != 2 or A.ndim != 2:
+        raise ValueError(f"shapes do not match: Q {Q.shape} and A {A.shape} must be matrices")
+    solution = cached_solver(Q, A).solve(p, lb, ub, warm_start=warm_start, max_iter=max_iter, exact=exact)
+    return solution if return_solution else solution.u
+
+
+def _stacked(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """(P, q, rows, lower, upper, kinds) of a qpsolvers Problem in the double-sided form: the rows of G (at most
+    h), of A (equal to b), then one identity row per variable if the problem has lb or ub."""
+    P, q, G, h, A, b, lb, ub = (None if x is None else (x.toarray() if hasattr(x, "toarray") else np.asarray(x))
+                                for x in problem.unpack())
+    P = np.atleast_2d(np.asarray(P, dtype=np.float64))
+    q = np.asarray(q, dtype=np.float64).reshape(-1)
+    n = q.size
+    blocks, lower, upper, kinds = [], [], [], []
+    if G is not None:
+        G = np.asarray(G, dtype=np.float64).reshape(-1, n)
+        blocks.append(G)
+        h = np.asarray(h, dtype=np.float64).reshape(-1)
+        lower.append(np.full(h.size, -np.inf))
+        upper.append(h)
+        kinds += ["G"] * G.shape[0]
+    if A is not None:
+        A = np.asarray(A, dtype=np.float64).reshape(-1, n)
+        b = np.asarray(b, dtype=np.float64).reshape(-1)
+        blocks.append(A)
+        lower.append(b)
+        upper.append(b)
+        kinds += ["A"] * A.shape[0]
+    if lb is not None or ub is not None:
+        blocks.append(np.eye(n))
+        lower.append(np.full(n, -np.inf) if lb is None else np.asarray(lb, dtype=np.float64).reshape(-1))
+        upper.append(np.full(n, np.inf) if ub is None else np.asarray(ub, dtype=np.float64).reshape(-1))
+        kinds += ["box"] * n
+    rows = np.vstack(blocks) if blocks else np.zeros((0, n))
+    lo = np.concatenate(lower) if lower else np.zeros(0)
+    hi = np.concatenate(upper) if upper else np.zeros(0)
+    return P, q, rows, lo, hi, kinds
+
+
+def solve_problem(problem, *, warm_start=None, max_iter: int | None = None, exact: bool = True):
+    """Solve a ``qpsolvers.Problem`` with PLDP; returns a ``qpsolvers.Solution`` (x, obj, y, z, z_box, found).
+
+    Multipliers follow qpsolvers: P x + q + G^T z + A^T y + z_box = 0, z >= 0, z_box < 0 where a lower bound is
+    active. Sparse matrices are made dense (PLDP here is a dense solver). An infeasible problem returns
+    ``found=False`` with ``extras["infeasible_rows"]`` naming the constraints at fault (``"G[3]"``, ``"A[0]"``,
+    ``"lb[2]"``...); ``extras`` also holds ``iterations`` and ``status``. ``warm_start``: a previous Solution's x
+    (or a point). A non-convex or singular P, or inconsistent shapes, raise ``ValueError``.
+    """
+    from qpsolvers import ProblemError
+    from qpsolvers import Solution as QPSolution
+
+    try:
+        problem.check_constraints()
+    except ProblemError as exc:
+        raise ValueError(f"problem: {exc}") from None
+    P, q, rows, lo, hi, kinds = _stacked(problem)
+    if P.shape != (q.size, q.size) or lo.shape != (rows.shape[0],) or hi.shape != lo.shape:
+        raise ValueError(f"problem: shapes do not match: P {P.shape}, q {q.shape}, {rows.shape[0]} constraint rows")
+    if warm_start is not None and hasattr(warm_start, "x"):
+        warm_start = warm_start.x
+    result = QPSolution(problem)
+    try:
+        sol = cached_solver(P, rows).solve(q, lo, hi, warm_start=warm_start, max_iter=max_iter, exact=exact)
+    except InfeasibleQPError as exc:
+        start = {kind: kinds.index(kind) for kind in set(kinds)}
+        labels = [(f"{'ub' if side > 0 else 'lb'}[{row - start['box']}]" if kinds[row] == "box"
+                   else f"{kinds[row]}[{row - start[kinds[row]]}]") for row, side in exc.rows]
+        result.found = False
+        result.extras = {"infeasible_rows": labels, "message": str(exc)}
+        return result
+    signed = np.zeros(rows.shape[0])
+    signed[sol.active] = sol.sides * sol.multipliers
+    kinds_arr = np.array(kinds)
+    result.found = True
+    result.x = sol.u
+    result.obj = float(0.5 * sol.u @ P @ sol.u + q @ sol.u)
+    result.z = signed[kinds_arr == "G"] if problem.G is not None else np.empty(0)
+    result.y = signed[kinds_arr == "A"] if problem.A is not None else np.empty(0)
+    result.z_box = signed[kinds_arr == "box"] if (problem.lb is not None or problem.ub is not None) else np.empty(0)
+    result.extras = {"iterations": sol.iterations, "status": sol.status}
+    return result
