@@ -10,15 +10,21 @@ double-sided row whose interval is the intersection of theirs. A sequence of MPC
 bounds, so each call costs the active-set iterations and a few n^2 products. Equality rows (lb = ub) are always in
 the working set and never leave it; simple bounds are rows of the identity.
 
-The start, with no linear program: the warm start u (the previous solution) or the unconstrained optimum, first
-projected onto the equalities of the rows it carries (the previous active set, the equality rows). Rows it still
-violates are relaxed by one elastic variable sigma >= 0 (row i becomes c_i v - s_i sigma within its bounds, s_i
-its violation, so (v, sigma = 1) is feasible) whose objective is rho sigma: the same active-set kernel then
-drives sigma to 0, an exact penalty once rho exceeds the multipliers' weighted sum (rho grows by 10^4 when sigma
-stays positive). From the feasible point it reaches, the kernel runs once more on the QP itself, so the result and
-its multipliers never depend on rho. If sigma stays positive at rho ~ 10^27 the QP is infeasible: the rows of the
-working set with positive multipliers are the constraints that cannot hold together (a Farkas certificate, in
-:class:`InfeasibleQPError`). ``max_iter`` limits the second run only: the point it returns is feasible.
+The start, with no linear program: the unconstrained optimum v0, or the point u given as a warm start, projected
+onto the equalities of the rows it carries: the equality rows and, for a warm start from a previous
+:class:`Solution`, its active set (so v0 projected onto the guessed active set: the solution itself when the
+guess is right. From the previous u instead, an MPC's unshifted jerks, the LIPM walks below take 5-10x more
+iterations than cold; from its active set, 2-3x fewer). Rows the start still violates are relaxed by one
+elastic variable sigma >= 0 (row i becomes c_i v - s_i sigma within its bounds, s_i a little more than its
+violation, so (v, sigma = 1) is feasible) whose objective is rho sigma: the same active-set kernel then drives
+sigma to 0, an exact penalty once rho exceeds the multipliers' weighted sum (rho grows by 10^4 when sigma stays
+positive, up to 10^11 x the scale of v). From the feasible point it reaches, the kernel runs once more on the QP
+itself, so the result and its multipliers never depend on rho. If sigma stays positive, the rows of the working
+set with positive multipliers are the constraints that cannot hold together: their multipliers / rho are checked
+as a Farkas certificate (sum y_i a_i = 0, sum y_i b_i < 0 in the rows' <= form) before
+:class:`InfeasibleQPError` names them; a certificate that fails the check (an ill-conditioned, nearly infeasible
+QP) is settled by a linear program, off the hot path, so that a feasible QP is never reported infeasible.
+``max_iter`` limits the second run only: the point it returns is feasible.
 
 :func:`solve_qp` keeps the last few solvers by the bytes of (Q, A), so a loop over a QP sequence that calls it
 pays the factorisation once; :func:`solve_problem` takes and returns qpsolvers' ``Problem`` and ``Solution``.
@@ -51,6 +57,8 @@ _PAIRING_MAX_ROWS = 4000
 _CACHE_SIZE = 8
 _STATUS_NO_START = 3
 """The elastic phase hit its iteration limit (cycling on degenerate rows): no feasible start."""
+_STATUS_BAD_P, _STATUS_NAN_BOUND, _STATUS_EMPTY_ROW = 4, 5, 6
+"""Input errors found by the compiled call (p not finite, a NaN bound, a row with lb > ub)."""
 
 
 @numba.njit(cache=True)
@@ -110,9 +118,9 @@ def _trivial_rows(m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _solve(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact,
-           tol):  # pragma: no cover - compiled
-    """The whole call: merged bounds, start, elastic phase if needed, the kernel on the QP, u = L^{-T} v.
+def _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter,
+                  exact, tol):  # pragma: no cover - compiled
+    """The solve on the merged rows: bounds, start, elastic phase if needed, the kernel on the QP, u = L^{-T} v.
 
     Returns (u, status, iterations, active rows, sides, multipliers, elastic iterations); status
     STATUS_INFEASIBLE with the rows at fault (and their sides and certificate weights) as the active set."""
@@ -183,7 +191,7 @@ def _solve(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_id
         w1_side = np.empty(min(m + 1, n + 1), dtype=np.int64)
         w1_idx[:k], w1_side[:k] = w_idx[:k], w_side[:k]
         k1 = k
-        for _ in range(7):
+        for _ in range(3):  # rho up to 1e11 x the scale: beyond, the multipliers (~rho) lose v's digits
             v01[n] = -rho
             status, it, k1 = _ldp(C1, none, d1_index, d1_coef, lb1, ub1, v01, v01, v1, C1 @ v1, w1_idx, w1_side, k1,
                                   20 * (n + m + 1), True, tol, lg1, cw1, none, mult1)
@@ -214,6 +222,47 @@ def _solve(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_id
     u = Linv.T @ v
     return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy(), \
         elastic_iterations
+
+
+@numba.njit(cache=True)
+def _solve(Linv, LT, C, prim, sec, scale, merged_of, factor_of, lb_user, ub_user, p, u_start, start_rows,
+           start_sides, max_iter, exact, tol):  # pragma: no cover - compiled
+    """One call in the user's rows: input checks, the warm start's rows to merged rows, :func:`_solve_merged`,
+    and its active set back to the user's rows (of two merged rows, the one that sets the active bound; the first
+    on a tie) with their own sides and multipliers. Returns (u, status, iterations, rows, sides, multipliers,
+    bad): for _STATUS_BAD_P / _STATUS_NAN_BOUND / _STATUS_EMPTY_ROW, ``bad`` is the offending entry."""
+    n = p.size
+    for i in range(n):
+        if not np.isfinite(p[i]):
+            return np.zeros(n), _STATUS_BAD_P, 0, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), i
+    for o in range(lb_user.size):
+        if np.isnan(lb_user[o]) or np.isnan(ub_user[o]):
+            return np.zeros(n), _STATUS_NAN_BOUND, 0, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), o
+        if lb_user[o] > ub_user[o]:
+            return np.zeros(n), _STATUS_EMPTY_ROW, 0, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), o
+    start_idx = np.empty(start_rows.size, dtype=np.int64)
+    start_side = np.empty(start_rows.size, dtype=np.int64)
+    for i in range(start_rows.size):
+        o = start_rows[i]
+        start_idx[i] = merged_of[o] if 0 <= o < merged_of.size else -1
+        start_side[i] = start_sides[i] * (1 if factor_of[max(o, 0)] > 0 else -1)
+    u, status, iterations, rows, sides, mult, _ = _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p,
+                                                                u_start, start_idx, start_side, max_iter, exact, tol)
+    for i in range(rows.size):
+        r = rows[i]
+        o = prim[r]
+        o2 = sec[r]
+        if o2 >= 0:
+            k = scale[r]
+            lo2, hi2 = (lb_user[o2] / k, ub_user[o2] / k) if k > 0 else (ub_user[o2] / k, lb_user[o2] / k)
+            if (sides[i] > 0 and hi2 < ub_user[o]) or (sides[i] < 0 and lo2 > lb_user[o]):
+                o = o2
+        f = factor_of[o]
+        rows[i] = o
+        if f < 0:
+            sides[i] = -sides[i]
+        mult[i] /= abs(f)
+    return u, status, iterations, rows, sides, mult, -1
 
 
 def _parallel_rows(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -261,7 +310,7 @@ class DenseSolver:
         if Q.ndim != 2 or Q.shape != (n, n) or n == 0:
             raise ValueError(f"Q must be a square (n, n) matrix with n >= 1, got shape {Q.shape}")
         if A.ndim != 2 or A.shape[1] != n:
-            raise ValueError(f"A must be (m, {n}) for Q {Q.shape}, got {A.shape}")
+            raise ValueError(f"shapes do not match: A {A.shape} for Q {Q.shape} (A must be (m, {n}))")
         for name, x in (("Q", Q), ("A", A)):
             if not np.all(np.isfinite(x)):
                 raise ValueError(f"{name} has non-finite entries")
@@ -306,23 +355,6 @@ class DenseSolver:
         return (Q.shape == self._Q_shape and A.shape == self._A_shape and Q.tobytes() == self.Q_bytes
                 and A.tobytes() == self.A_bytes)
 
-    def _user_rows(self, merged: np.ndarray, sides: np.ndarray, weights: np.ndarray, lb: np.ndarray,
-                   ub: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Merged (rows, sides, multipliers) to the user's: the row that sets that bound (of two merged rows, the
-        tighter one; the first on a tie), its own side and its multiplier."""
-        rows = self.prim[merged]
-        other = self.sec[merged]
-        two = np.flatnonzero(other >= 0)
-        if two.size:
-            o, o2, k = rows[two], other[two], self.scale[merged[two]]
-            lo2 = np.where(k > 0, lb[o2] / k, ub[o2] / k)
-            hi2 = np.where(k > 0, ub[o2] / k, lb[o2] / k)
-            upper = sides[two] > 0
-            second = np.where(upper, hi2 < ub[o], lo2 > lb[o])
-            rows[two[second]] = o2[second]
-        factor = self.factor_of[rows]
-        return rows, (sides * np.sign(factor)).astype(np.int64), weights / np.abs(factor)
-
     def solve(self, p: np.ndarray, lb: np.ndarray, ub: np.ndarray, *, warm_start: Solution | np.ndarray | None = None,
               max_iter: int | None = None, exact: bool = True) -> Solution:
         """Solve the QP with linear term p (n,) and bounds lb, ub (m,) (+-inf allowed, lb = ub for an equality).
@@ -338,41 +370,70 @@ class DenseSolver:
         if p.shape != (self.n,) or lb.shape != (self.m_user,) or ub.shape != (self.m_user,):
             raise ValueError(f"shapes do not match: p {p.shape} for n = {self.n}, lb {lb.shape} and ub {ub.shape} "
                              f"for m = {self.m_user}")
-        if not np.all(np.isfinite(p)):
-            raise ValueError("p has non-finite entries")
-        if np.isnan(lb).any() or np.isnan(ub).any():
-            raise InfeasibleQPError("some bounds are NaN")
-        bad = np.flatnonzero(lb > ub)
-        if bad.size:
-            o = int(bad[0])
-            raise InfeasibleQPError(f"row {o}: lower bound {lb[o]} above upper bound {ub[o]}: no feasible point",
-                                    rows=((o, -1), (o, 1)))
-        u_start, start_idx, start_side = self._no_start, self._no_rows, self._no_rows
-        if isinstance(warm_start, Solution):
-            u_start = np.asarray(warm_start.u, dtype=np.float64)
-            if warm_start.active is not None and warm_start.active.size:
-                rows = np.asarray(warm_start.active, dtype=np.int64)
-                keep = (rows >= 0) & (rows < self.m_user)
-                rows = rows[keep]
-                start_idx = self.merged_of[rows]
-                start_side = (np.asarray(warm_start.sides, dtype=np.int64)[keep]
-                              * np.sign(self.factor_of[rows]).astype(np.int64))
+        u_start, start_rows, start_sides = self._no_start, self._no_rows, self._no_rows
+        if isinstance(warm_start, Solution):  # its active set, from the unconstrained optimum (see the module)
+            if warm_start.active is not None and warm_start.sides is not None:
+                start_rows = np.asarray(warm_start.active, dtype=np.int64)
+                start_sides = np.asarray(warm_start.sides, dtype=np.int64)
+                if start_rows.shape != start_sides.shape or start_rows.ndim != 1:
+                    raise ValueError("warm_start: a Solution whose active and sides differ in shape")
         elif warm_start is not None:
             u_start = np.asarray(warm_start, dtype=np.float64)
         if u_start.size and (u_start.shape != (self.n,) or not np.all(np.isfinite(u_start))):
             raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
-        u, status, iterations, rows, sides, mult, _ = _solve(
-            self.Linv, self.LT, self.C, self.prim, self.sec, self.scale, lb, ub, p, u_start, start_idx, start_side,
-            max_iter or 10 * (self.n + self.m), exact, self.tol)
+        u, status, iterations, rows, sides, mult, bad = _solve(
+            self.Linv, self.LT, self.C, self.prim, self.sec, self.scale, self.merged_of, self.factor_of, lb, ub, p,
+            u_start, start_rows, start_sides, max_iter or 10 * (self.n + self.m), exact, self.tol)
+        if status >= STATUS_INFEASIBLE:
+            self._raise(status, rows, sides, mult, bad, lb, ub, iterations)
+        return Solution(u, rows, sides, int(iterations), int(status), mult)
+
+    def _raise(self, status: int, rows: np.ndarray, sides: np.ndarray, mult: np.ndarray, bad: int, lb: np.ndarray,
+               ub: np.ndarray, iterations: int) -> None:
+        """The one-line error of a failed call."""
+        if status == _STATUS_BAD_P:
+            raise ValueError(f"p has non-finite entries (p[{bad}])")
+        if status == _STATUS_NAN_BOUND:
+            raise InfeasibleQPError(f"row {bad}: a bound is NaN", rows=((bad, -1), (bad, 1)))
+        if status == _STATUS_EMPTY_ROW:
+            raise InfeasibleQPError(f"row {bad}: lower bound {lb[bad]} above upper bound {ub[bad]}: no feasible "
+                                    "point", rows=((bad, -1), (bad, 1)))
+        A = np.frombuffer(self.A_bytes).reshape(self._A_shape)
         if status == _STATUS_NO_START:
             raise ValueError(f"PLDP found no feasible start in {iterations} iterations (degenerate constraints?)")
-        user_rows, user_sides, user_mult = self._user_rows(rows, sides, mult, lb, ub)
-        if status == STATUS_INFEASIBLE:
-            labels = ", ".join(f"{'upper' if s > 0 else 'lower'} bound of row {o}" for o, s in zip(user_rows,
-                                                                                                  user_sides))
-            raise InfeasibleQPError(f"the constraints cannot all hold: {labels or 'no row identified'} conflict",
-                                    rows=tuple(zip(user_rows.tolist(), user_sides.tolist())))
-        return Solution(u, user_rows, user_sides, int(iterations), int(status), user_mult)
+        if not _certifies(A, rows, sides, mult, lb, ub) and _feasible_by_lp(A, lb, ub):
+            raise ValueError("PLDP found no feasible start, though a linear program finds one: the constraints are "
+                             "too ill-conditioned for its elastic phase")
+        labels = ", ".join(f"{'upper' if s > 0 else 'lower'} bound of row {o}" for o, s in zip(rows, sides))
+        raise InfeasibleQPError(f"the constraints cannot all hold: {labels or 'no row identified'} conflict",
+                                rows=tuple(zip(rows.tolist(), sides.tolist())))
+
+
+
+def _certifies(A: np.ndarray, rows: np.ndarray, sides: np.ndarray, weights: np.ndarray, lb: np.ndarray,
+               ub: np.ndarray) -> bool:
+    """Whether weights y >= 0 on the rows' bounds (side * a_o u <= side * bound) prove infeasibility (Farkas):
+    sum y_i side_i a_i = 0 (to 1e-9 of sum y_i |a_i|) and sum y_i side_i bound_i < 0."""
+    if rows.size == 0 or np.any(weights < 0):
+        return False
+    bounds = np.where(sides > 0, ub[rows], lb[rows])
+    if not np.all(np.isfinite(bounds)):
+        return False
+    signed = (weights * sides)[:, None] * A[rows]
+    scale = float(np.sum(weights * np.linalg.norm(A[rows], axis=1)))
+    gap = float(np.sum(weights * sides * bounds))
+    return np.abs(signed.sum(axis=0)).max() <= 1e-9 * scale and gap < -1e-12 * (1.0 + np.abs(weights * bounds).sum())
+
+
+def _feasible_by_lp(A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> bool:
+    """Whether lb <= A u <= ub has a solution (HiGHS, through scipy): the referee of an unproven infeasibility."""
+    from scipy.optimize import linprog
+
+    finite_ub, finite_lb = np.isfinite(ub), np.isfinite(lb)
+    res = linprog(np.zeros(A.shape[1]), A_ub=np.vstack([A[finite_ub], -A[finite_lb]]),
+                  b_ub=np.concatenate([ub[finite_ub], -lb[finite_lb]]), bounds=[(None, None)] * A.shape[1],
+                  method="highs")
+    return res.status == 0
 
 
 _SOLVERS: list[DenseSolver] = []

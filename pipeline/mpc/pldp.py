@@ -211,11 +211,12 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
             for r in range(m):
                 cv[r] += alpha * (d_coef[r, 0] * md[d_index[r, 0]] + d_coef[r, 1] * md[d_index[r, 1]])
         if block >= 0:
-            if n_w < cap:
-                w_idx[n_w], w_side[n_w] = block, block_side
-                if add(block, block_side, n_w):
-                    in_w[block] = True
-                    n_w += 1
+            if n_w == cap:  # a full working set is a vertex (d = 0): a block here is rounding; stop, feasible
+                break
+            w_idx[n_w], w_side[n_w] = block, block_side
+            if add(block, block_side, n_w):
+                in_w[block] = True
+                n_w += 1
             continue
         if not exact:  # the paper's mode: multipliers are not checked
             status = STATUS_OPTIMAL

@@ -1,0 +1,138 @@
+"""PLDP's general entry (pipeline.mpc.dense) against independent solvers (quadprog, DAQP, ProxQP through qpsolvers)
+and against QPs solved by hand."""
+
+import numpy as np
+import pytest
+import qpsolvers
+
+from pipeline.mpc.dense import DenseSolver, cached_solver, solve_problem, solve_qp
+from pipeline.mpc.pldp import STATUS_ITERATION_LIMIT, InfeasibleQPError
+from pipeline.mpc.qpsets import lipm, wip
+
+
+@pytest.fixture(scope="module")
+def sequences():
+    return [lipm.sagittal_walk(), lipm.planar_walk(count=12), wip.balance(count=10),
+            wip.balance(count=10, terminal=True)]
+
+
+def test_cold_and_warm_solves_of_other_controllers_qps_match_quadprog(sequences):
+    for seq in sequences:
+        previous = None
+        for k in range(len(seq)):
+            problem = seq.problem(k)
+            ref = qpsolvers.solve_problem(problem, solver="quadprog")
+            cold = solve_problem(problem)
+            warm = solve_problem(problem, warm_start=previous)
+            for sol in (cold, warm):
+                assert sol.found
+                assert abs(sol.obj - ref.obj) <= 1e-9 * abs(ref.obj), (seq.name, k)
+                assert sol.primal_residual() <= 1e-9 and sol.dual_residual() <= 1e-7 * np.abs(problem.q).max()
+                assert abs(sol.duality_gap()) <= 1e-7 * abs(ref.obj)
+            previous = cold
+
+
+def test_one_sided_rows_pair_up_and_the_active_rows_are_the_users():
+    seq = lipm.planar_walk(count=12)
+    k = 8  # after the push: several ZMP rows active
+    solver = DenseSolver(seq.P[k], seq.G[k])
+    assert solver.m == seq.G.shape[1] // 2  # four rows per sample, two anti-parallel pairs
+    lower = np.full(seq.h.shape[1], -np.inf)
+    sol = solver.solve(seq.q[k], lower, seq.h[k])
+    ref = qpsolvers.solve_problem(seq.problem(k), solver="quadprog")
+    assert sol.active.size >= 3
+    np.testing.assert_array_equal(sol.sides, 1)  # every user row is one-sided: its upper bound
+    np.testing.assert_allclose(seq.G[k][sol.active] @ sol.u, seq.h[k][sol.active], atol=1e-10)
+    z = np.zeros(seq.h.shape[1])
+    z[sol.active] = sol.multipliers
+    np.testing.assert_allclose(z, ref.z, atol=1e-7 * np.abs(ref.z).max())
+    unpaired = DenseSolver(seq.P[k], seq.G[k], pair_rows=False)
+    assert unpaired.m == seq.G.shape[1]
+    assert unpaired.solve(seq.q[k], lower, seq.h[k]).u == pytest.approx(sol.u, abs=1e-9)
+
+
+def test_equality_and_bounds_by_hand():
+    # min 1/2 (x1^2 + x2^2)  s.t.  x1 + x2 = 2,  x1 <= 0.5:  x = (0.5, 1.5); P x + q + A^T y + z_box = 0 gives
+    # y = -1.5 and z_box = (1.0, 0) (the upper bound of x1 active).
+    problem = qpsolvers.Problem(np.eye(2), np.zeros(2), A=np.array([[1.0, 1.0]]), b=np.array([2.0]),
+                                lb=np.array([-np.inf, -np.inf]), ub=np.array([0.5, np.inf]))
+    sol = solve_problem(problem)
+    np.testing.assert_allclose(sol.x, [0.5, 1.5], atol=1e-12)
+    np.testing.assert_allclose(sol.y, [-1.5], atol=1e-12)
+    np.testing.assert_allclose(sol.z_box, [1.0, 0.0], atol=1e-12)
+    # the same with x1 >= 1.5 instead: x = (1.5, 0.5), z_box(x1) = -1.0 (a lower bound: negative), y = -0.5
+    problem.lb, problem.ub = np.array([1.5, -np.inf]), np.array([np.inf, np.inf])
+    sol = solve_problem(problem)
+    np.testing.assert_allclose(sol.x, [1.5, 0.5], atol=1e-12)
+    np.testing.assert_allclose(sol.z_box, [-1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(sol.y, [-0.5], atol=1e-12)
+
+
+def test_random_problems_against_qpsolvers_own_solvers():
+    rng = np.random.default_rng(7)
+    for trial in range(25):
+        n = int(rng.integers(3, 25))
+        R = rng.normal(size=(n, n))
+        P = R @ R.T + 0.1 * np.eye(n)
+        x_feasible = rng.normal(size=n)
+        G = rng.normal(size=(2 * n, n))
+        h = G @ x_feasible + rng.uniform(0.0, 1.0, 2 * n)
+        A = rng.normal(size=(n // 3, n))
+        b = A @ x_feasible
+        lb, ub = x_feasible - rng.uniform(0.1, 2, n), x_feasible + rng.uniform(0.1, 2, n)
+        problem = qpsolvers.Problem(P, rng.normal(size=n) * 10, G, h, A if A.size else None,
+                                    b if A.size else None, lb, ub)
+        ours = solve_problem(problem)
+        ref = qpsolvers.solve_problem(problem, solver="quadprog")
+        assert ours.found and abs(ours.obj - ref.obj) <= 1e-9 * max(1.0, abs(ref.obj)), trial
+        for name in ("daqp", "proxqp"):
+            other = qpsolvers.solve_problem(problem, solver=name, **({"eps_abs": 1e-9} if name == "proxqp" else {}))
+            np.testing.assert_allclose(ours.x, other.x, atol=1e-5 * (1 + np.abs(other.x).max()))
+        assert ours.dual_residual() <= 1e-8 * (1 + np.abs(problem.q).max())
+
+
+def test_infeasible_problems_name_the_rows_at_fault():
+    # x1 >= 1 (G[0]), x1 + x2 <= 0.5 (G[1]), x2 <= 10 (G[2], harmless), x2 >= 0 (lb[1]): the first, second and
+    # fourth cannot hold together.
+    G = np.array([[-1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    problem = qpsolvers.Problem(np.eye(2), np.zeros(2), G, np.array([-1.0, 0.5, 10.0]),
+                                lb=np.array([-np.inf, 0.0]), ub=np.array([np.inf, np.inf]))
+    sol = solve_problem(problem)
+    assert not sol.found and sol.x is None
+    assert sorted(sol.extras["infeasible_rows"]) == ["G[0]", "G[1]", "lb[1]"]
+    A = np.vstack([G, [0.0, 1.0]])
+    with pytest.raises(InfeasibleQPError, match="cannot all hold") as info:
+        solve_qp(np.eye(2), np.zeros(2), A, np.array([-np.inf] * 3 + [0.0]), np.array([-1.0, 0.5, 10.0, np.inf]))
+    assert sorted(info.value.rows) == [(0, 1), (1, 1), (3, -1)]
+    with pytest.raises(InfeasibleQPError, match="row 1: lower bound"):
+        solve_qp(np.eye(2), np.zeros(2), np.eye(2), np.array([0.0, 2.0]), np.array([1.0, 1.0]))
+    # inconsistent equalities: x1 = 1 and x1 = 2 (parallel rows merged into one empty interval)
+    with pytest.raises(InfeasibleQPError):
+        solve_qp(np.eye(2), np.zeros(2), np.array([[1.0, 0.0], [2.0, 0.0]]), np.array([1.0, 4.0]),
+                 np.array([1.0, 4.0]))
+
+
+def test_non_convex_singular_and_asymmetric_q_are_refused():
+    A, lo, hi = np.eye(2), -np.ones(2), np.ones(2)
+    with pytest.raises(ValueError, match="non-convex"):
+        solve_qp(np.diag([1.0, -1.0]), np.zeros(2), A, lo, hi)
+    with pytest.raises(ValueError, match="singular"):
+        solve_qp(np.diag([1.0, 0.0]), np.zeros(2), A, lo, hi)
+    with pytest.raises(ValueError, match="symmetric"):
+        solve_qp(np.array([[1.0, 0.5], [0.0, 1.0]]), np.zeros(2), A, lo, hi)
+    with pytest.raises(ValueError, match="non-finite"):
+        solve_qp(np.eye(2), np.array([np.inf, 0.0]), A, lo, hi)
+
+
+def test_iteration_limit_returns_a_feasible_point_and_the_cache_follows_edits():
+    seq = wip.balance(count=1)
+    P, q, G, h = seq.P[0], seq.q[0], seq.G[0], seq.h[0]
+    lower = np.full(h.size, -np.inf)
+    sol = solve_qp(P, q, G, lower, h, max_iter=2, return_solution=True, warm_start=np.zeros(q.size))  # feasible
+    assert sol.status == STATUS_ITERATION_LIMIT and np.all(G @ sol.u <= h + 1e-9)
+    assert cached_solver(P, G) is cached_solver(P, G.copy())
+    edited = G.copy()
+    edited[0, 0] = 2.0  # a new matrix: a new solver, and the answer of the new QP
+    assert cached_solver(P, edited) is not cached_solver(P, G)
+    ref = qpsolvers.solve_qp(P, q, edited, h, solver="quadprog")
+    np.testing.assert_allclose(solve_qp(P, q, edited, lower, h), ref, atol=1e-8)
