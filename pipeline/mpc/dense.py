@@ -43,8 +43,10 @@ from pipeline.mpc.pldp import (
     InfeasibleQPError,
     Solution,
     _chol_append,
+    _dot,
     _gram_solve,
     _ldp,
+    _matvec,
 )
 
 __all__ = ["STATUS_ITERATION_LIMIT", "STATUS_OPTIMAL", "DenseSolver", "InfeasibleQPError", "solve_problem",
@@ -93,10 +95,10 @@ def _project(C, lb, ub, v, w_idx, w_side, n_w, lg, cw):  # pragma: no cover - co
         for j in range(n):
             cw[k, j] = C[row, j]
         for j in range(k):
-            g_row[j] = np.dot(cw[j, :n], cw[k, :n])
-        if _chol_append(lg, k, g_row, np.dot(cw[k, :n], cw[k, :n])):
+            g_row[j] = _dot(cw[j, :n], cw[k, :n])
+        if _chol_append(lg, k, g_row, _dot(cw[k, :n], cw[k, :n])):
             w_idx[k], w_side[k] = row, w_side[i]
-            res[k] = np.dot(cw[k, :n], v) - (ub[row] if w_side[i] > 0 else lb[row])
+            res[k] = _dot(cw[k, :n], v) - (ub[row] if w_side[i] > 0 else lb[row])
             k += 1
     if k > 0:
         _gram_solve(lg, k, res, y, lam)
@@ -118,7 +120,7 @@ def _trivial_rows(m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter,
+def _solve_merged(Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter,
                   exact, tol):  # pragma: no cover - compiled
     """The solve on the merged rows: bounds, start, elastic phase if needed, the kernel on the QP, u = L^{-T} v.
 
@@ -131,8 +133,8 @@ def _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, s
     if empty >= 0:
         rows = np.array([empty, empty], dtype=np.int64)
         return (np.zeros(n), STATUS_INFEASIBLE, 0, rows, np.array([-1, 1], dtype=np.int64), np.ones(2), 0)
-    v0 = -(Linv @ p)
-    v = LT @ u_start if u_start.size == n else v0.copy()
+    v0 = -_matvec(Linv, p, np.empty(n))
+    v = _matvec(LT, u_start, np.empty(n)) if u_start.size == n else v0.copy()
     cap = min(m, n)
     w_idx = np.empty(cap + 1, dtype=np.int64)
     w_side = np.empty(cap + 1, dtype=np.int64)
@@ -153,7 +155,7 @@ def _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, s
     lg = np.empty((cap + 1, cap + 1))
     cw = np.empty((cap + 1, n + 1))
     k = _project(C, lb, ub, v, w_idx, w_side, k, lg, cw)
-    cv = C @ v
+    cv = _matvec(C, v, np.empty(m))
     s = np.zeros(m)
     violated = False
     for r in range(m):
@@ -193,7 +195,8 @@ def _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, s
         k1 = k
         for _ in range(3):  # rho up to 1e11 x the scale: beyond, the multipliers (~rho) lose v's digits
             v01[n] = -rho
-            status, it, k1 = _ldp(C1, none, d1_index, d1_coef, lb1, ub1, v01, v01, v1, C1 @ v1, w1_idx, w1_side, k1,
+            cv1 = _matvec(C1, v1, np.empty(m + 1))
+            status, it, k1 = _ldp(C1, none, d1_index, d1_coef, lb1, ub1, v01, v01, v1, cv1, w1_idx, w1_side, k1,
                                   20 * (n + m + 1), True, tol, lg1, cw1, none, mult1)
             elastic_iterations += it
             if v1[n] <= 1e-12 and status == STATUS_OPTIMAL:
@@ -217,15 +220,16 @@ def _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, s
                 w_idx[k], w_side[k] = w1_idx[i], w1_side[i]
                 k += 1
     d_index, d_coef = _trivial_rows(m)
-    status, it, k = _ldp(C, none, d_index, d_coef, lb, ub, v0, v0, v, C @ v, w_idx, w_side, k, max_iter, exact, tol,
+    cv = _matvec(C, v, np.empty(m))
+    status, it, k = _ldp(C, none, d_index, d_coef, lb, ub, v0, v0, v, cv, w_idx, w_side, k, max_iter, exact, tol,
                          lg, cw[:, :n].copy(), none, mult)
-    u = Linv.T @ v
+    u = _matvec(LinvT, v, np.empty(n))
     return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy(), \
         elastic_iterations
 
 
 @numba.njit(cache=True)
-def _solve(Linv, LT, C, prim, sec, scale, merged_of, factor_of, lb_user, ub_user, p, u_start, start_rows,
+def _solve(Linv, LinvT, LT, C, prim, sec, scale, merged_of, factor_of, lb_user, ub_user, p, u_start, start_rows,
            start_sides, max_iter, exact, tol):  # pragma: no cover - compiled
     """One call in the user's rows: input checks, the warm start's rows to merged rows, :func:`_solve_merged`,
     and its active set back to the user's rows (of two merged rows, the one that sets the active bound; the first
@@ -246,8 +250,8 @@ def _solve(Linv, LT, C, prim, sec, scale, merged_of, factor_of, lb_user, ub_user
         o = start_rows[i]
         start_idx[i] = merged_of[o] if 0 <= o < merged_of.size else -1
         start_side[i] = start_sides[i] * (1 if factor_of[max(o, 0)] > 0 else -1)
-    u, status, iterations, rows, sides, mult, _ = _solve_merged(Linv, LT, C, prim, sec, scale, lb_user, ub_user, p,
-                                                                u_start, start_idx, start_side, max_iter, exact, tol)
+    u, status, iterations, rows, sides, mult, _ = _solve_merged(
+        Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact, tol)
     for i in range(rows.size):
         r = rows[i]
         o = prim[r]
@@ -340,6 +344,7 @@ class DenseSolver:
             self.merged_of, self.factor_of = np.arange(m), np.ones(m)
         self.tol = tol
         self.Linv = np.ascontiguousarray(scipy.linalg.solve_triangular(L, np.eye(n), lower=True))
+        self.LinvT = np.ascontiguousarray(self.Linv.T)
         self.LT = np.ascontiguousarray(L.T)
         self.C = np.ascontiguousarray((A[self.prim] @ self.Linv.T).reshape(self.prim.size, n))
         self._no_start = np.empty(0)
@@ -382,8 +387,8 @@ class DenseSolver:
         if u_start.size and (u_start.shape != (self.n,) or not np.all(np.isfinite(u_start))):
             raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
         u, status, iterations, rows, sides, mult, bad = _solve(
-            self.Linv, self.LT, self.C, self.prim, self.sec, self.scale, self.merged_of, self.factor_of, lb, ub, p,
-            u_start, start_rows, start_sides, max_iter or 10 * (self.n + self.m), exact, self.tol)
+            self.Linv, self.LinvT, self.LT, self.C, self.prim, self.sec, self.scale, self.merged_of, self.factor_of,
+            lb, ub, p, u_start, start_rows, start_sides, max_iter or 10 * (self.n + self.m), exact, self.tol)
         if status >= STATUS_INFEASIBLE:
             self._raise(status, rows, sides, mult, bad, lb, ub, iterations)
         return Solution(u, rows, sides, int(iterations), int(status), mult)

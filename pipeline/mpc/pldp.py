@@ -63,6 +63,23 @@ class InfeasibleQPError(ValueError):
         self.rows = tuple(rows)
 
 
+@numba.njit(cache=True, inline="always")
+def _dot(a, b):  # pragma: no cover - compiled
+    """a . b for short vectors: a loop LLVM vectorises (np.dot calls BLAS, ~30 ns of call per pair of rows)."""
+    acc = 0.0
+    for j in range(a.size):
+        acc += a[j] * b[j]
+    return acc
+
+
+@numba.njit(cache=True)
+def _matvec(M, x, out):  # pragma: no cover - compiled
+    """out = M x (M (r, c) C-contiguous) without a BLAS call: small products are call-bound."""
+    for i in range(M.shape[0]):
+        out[i] = _dot(M[i], x)
+    return out
+
+
 @numba.njit(cache=True)
 def _chol_append(lg, k, g_row, g_diag):  # pragma: no cover - compiled
     """Append row k to the Cholesky factor lg (k x k used) of the Gram matrix; returns False if dependent."""
@@ -141,10 +158,10 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
                 g_row[i] = d_coef[ri, 0] * kw[k, d_index[ri, 0]] + d_coef[ri, 1] * kw[k, d_index[ri, 1]]
             acc = ca * mv0[a] + cb * mv0[b]
         else:
-            diag = np.dot(cw[k], cw[k])
+            diag = _dot(cw[k], cw[k])
             for i in range(k):
-                g_row[i] = np.dot(cw[i], cw[k])
-            acc = np.dot(cw[k], v0)
+                g_row[i] = _dot(cw[i], cw[k])
+            acc = _dot(cw[k], v0)
         if not _chol_append(lg, k, g_row, diag):
             return False
         cwv0[k] = acc
@@ -174,7 +191,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
                 vstar[j] -= li * cw[i, j]
         for j in range(n):
             d[j] = vstar[j] - v[j]
-        dn = np.dot(d, d)
+        dn = _dot(d, d)
         block = -1
         if dn > 1e-28:
             if use_k:  # M d = M v* - M v = M v0 - sum lam_i K D_i^T - M v
@@ -185,7 +202,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
                     for j in range(n_rows):
                         md[j] -= li * kw[i, j]
             else:
-                md[:] = M @ d
+                _matvec(M, d, md)
             alpha = 1.0
             block_side = 0
             for r in range(m):
@@ -251,7 +268,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
     # Gram matrix is ill-conditioned and the iterate misses them by ~1e-6 otherwise (2 (2 k n + k^2) flops).
     for _ in range(2):
         for i in range(n_w):
-            g_row[i] = np.dot(cw[i], v) - bw[i]
+            g_row[i] = _dot(cw[i], v) - bw[i]
         _gram_solve(lg, n_w, g_row, y, lam)
         for i in range(n_w):
             li = lam[i]

@@ -1,0 +1,165 @@
+"""PLDP's general entry (:mod:`pipeline.mpc.dense`) on other controllers' QP sequences, against quadprog, DAQP and
+ProxQP in one run.
+
+    python benchmarks/bench_general_qp.py [--folder data/qpsets] [--repeats 15] [--out FILE.json]
+
+The sequences (:mod:`pipeline.mpc.qpsets`: Wieber's LIPM walking MPC, sagittal N = 16 and planar N = 16 / 30, a
+wheeled-inverted-pendulum balancing MPC with 50 inputs, with and without a terminal equality) are read from
+``--folder`` (written there on the first run, HDF5). Every solver gets each QP in its own input form, built
+before the clock starts: quadprog the one-sided rows (equalities first), DAQP and ProxQP the double-sided rows
+(ProxQP: equalities apart). Per QP the best of ``--repeats`` calls is kept; a sequence's time is the sum.
+PLDP runs as ``solve_qp`` cold (its solver of (Q, A) built by an untimed first call: the factor and row pairing
+are reused along a sequence; the first call itself is timed apart), ``solve_qp`` warm-started from the
+previous QP's Solution, and ``DenseSolver.solve`` warm (no cache lookup). Ratios are quadprog's time over each
+solver's; "worst cold" is the smallest per-QP ratio of PLDP cold (>= 1: at least as fast on every QP).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import daqp
+import numpy as np
+import proxsuite
+import quadprog
+
+from pipeline.mpc.dense import DenseSolver, _stacked, cached_solver, solve_qp
+from pipeline.mpc.qpsets import lipm, wip
+from pipeline.mpc.qpsets.qpfile import read_qp_sequence, write_qp_sequence
+
+GENERATORS = {
+    "lipm_sagittal_N16": lambda: lipm.sagittal_walk(N=16),
+    "lipm_planar_N16": lambda: lipm.planar_walk(N=16),
+    "lipm_planar_N30": lambda: lipm.planar_walk(N=30),
+    "wip_balance_N50": lambda: wip.balance(),
+    "wip_balance_N50_terminal": lambda: wip.balance(terminal=True),
+}
+
+
+def sequences(folder: Path) -> list:
+    out = []
+    for name, make in GENERATORS.items():
+        path = folder / f"{name}.h5"
+        if not path.exists():
+            write_qp_sequence(make(), path)
+        out.append(read_qp_sequence(path))
+    return out
+
+
+def best_time(fn, repeats: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def native_forms(problem) -> dict:
+    """Each solver's input built once: quadprog (P, -q, C^T, b, meq), the double-sided rows, ProxQP's split."""
+    P, q, rows, lo, hi, kinds = _stacked(problem)
+    kinds = np.array(kinds)
+    eq = kinds == "A"
+    ineq_lo, ineq_hi = np.isfinite(lo) & ~eq, np.isfinite(hi) & ~eq
+    C = np.vstack([rows[eq], rows[ineq_lo], -rows[ineq_hi]])
+    b = np.concatenate([lo[eq], lo[ineq_lo], -hi[ineq_hi]])
+    return dict(P=P, q=q, rows=rows, lo=lo, hi=hi, quadprog=(P, -q, np.ascontiguousarray(C.T), b, int(eq.sum())),
+                eq=eq, prox_C=rows[~eq], prox_l=np.where(np.isfinite(lo[~eq]), lo[~eq], -1e20),
+                prox_u=np.where(np.isfinite(hi[~eq]), hi[~eq], 1e20), prox_A=rows[eq] if eq.any() else None,
+                prox_b=lo[eq] if eq.any() else None,
+                daqp_lo=np.where(np.isfinite(lo), lo, -1e30), daqp_hi=np.where(np.isfinite(hi), hi, 1e30),
+                daqp_sense=np.where(eq, 5, 0).astype(np.int32))
+
+
+def proxqp(form: dict, warm: dict | None):
+    n = form["q"].size
+    n_eq = 0 if form["prox_A"] is None else form["prox_A"].shape[0]
+    qp = proxsuite.proxqp.dense.QP(n, n_eq, form["prox_C"].shape[0])
+    qp.settings.eps_abs = 1e-9
+    qp.settings.max_iter = 10000
+    qp.settings.verbose = False
+    qp.init(form["P"], form["q"], form["prox_A"], form["prox_b"], form["prox_C"], form["prox_l"], form["prox_u"])
+    if warm is not None:
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
+        qp.solve(warm["x"], warm["y"], warm["z"])
+    else:
+        qp.solve()
+    return qp.results
+
+
+def run(seq, repeats: int) -> dict:
+    forms = [native_forms(seq.problem(k)) for k in range(len(seq))]
+    names = ["quadprog", "daqp", "proxqp", "proxqp_warm", "pldp_cold", "pldp_warm", "pldp_solver_warm"]
+    times = {name: [] for name in names}
+    objective = {name: [] for name in names}
+    first_call = []
+    previous = previous_prox = None
+    for f in forms:
+        def obj(x, f=f):
+            return float(0.5 * x @ f["P"] @ x + f["q"] @ x)
+        quadprog_x = quadprog.solve_qp(*f["quadprog"])[0]
+        times["quadprog"].append(best_time(lambda f=f: quadprog.solve_qp(*f["quadprog"]), repeats))
+        objective["quadprog"].append(obj(quadprog_x))
+        args = (f["P"], f["q"], f["rows"], f["daqp_hi"], f["daqp_lo"], f["daqp_sense"])
+        times["daqp"].append(best_time(lambda args=args: daqp.solve(*args), repeats))
+        objective["daqp"].append(obj(np.asarray(daqp.solve(*args)[0])))
+        times["proxqp"].append(best_time(lambda f=f: proxqp(f, None), repeats))
+        objective["proxqp"].append(obj(np.array(proxqp(f, None).x)))
+        warm_prox = None if previous_prox is None else previous_prox
+        times["proxqp_warm"].append(best_time(lambda f=f, w=warm_prox: proxqp(f, w), repeats))
+        res = proxqp(f, warm_prox)
+        objective["proxqp_warm"].append(obj(np.array(res.x)))
+        previous_prox = dict(x=np.array(res.x), y=np.array(res.y), z=np.array(res.z))
+        # PLDP: the solver of (Q, A) is built by the first call of a new (Q, A) (timed apart, once per matrix)
+        t0 = time.perf_counter()
+        solver = DenseSolver(f["P"], f["rows"])
+        first_call.append(time.perf_counter() - t0)
+        cached_solver(f["P"], f["rows"])
+        times["pldp_cold"].append(best_time(lambda f=f: solve_qp(f["P"], f["q"], f["rows"], f["lo"], f["hi"]),
+                                            repeats))
+        objective["pldp_cold"].append(obj(solve_qp(f["P"], f["q"], f["rows"], f["lo"], f["hi"])))
+        times["pldp_warm"].append(best_time(
+            lambda f=f, w=previous: solve_qp(f["P"], f["q"], f["rows"], f["lo"], f["hi"], warm_start=w), repeats))
+        times["pldp_solver_warm"].append(best_time(
+            lambda f=f, w=previous, s=solver: s.solve(f["q"], f["lo"], f["hi"], warm_start=w), repeats))
+        sol = solve_qp(f["P"], f["q"], f["rows"], f["lo"], f["hi"], warm_start=previous, return_solution=True)
+        objective["pldp_warm"].append(obj(sol.u))
+        objective["pldp_solver_warm"].append(obj(solver.solve(f["q"], f["lo"], f["hi"], warm_start=previous).u))
+        previous = sol
+    ref = np.array(objective["quadprog"])
+    t_ref = np.array(times["quadprog"])
+    out = {"name": seq.name, "n": seq.n, "rows": int(forms[0]["rows"].shape[0]), "qps": len(seq),
+           "first_call_us": 1e6 * float(np.median(first_call)), "solvers": {}}
+    for name in names:
+        t = np.array(times[name])
+        err = np.abs(np.array(objective[name]) - ref) / np.maximum(np.abs(ref), 1e-300)
+        out["solvers"][name] = {"total_us": 1e6 * float(t.sum()), "ratio": float(t_ref.sum() / t.sum()),
+                                "worst_ratio": float(np.min(t_ref / t)), "max_rel_objective_error": float(err.max())}
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--folder", type=Path, default=Path("data/qpsets"))
+    parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args()
+    results = []
+    for seq in sequences(args.folder):
+        r = run(seq, args.repeats)
+        results.append(r)
+        print(f"\n{r['name']}: n = {r['n']}, {r['rows']} rows, {r['qps']} QPs; PLDP first call of a new (Q, A) "
+              f"{r['first_call_us']:.0f} us")
+        print(f"  {'solver':18s} {'total us':>10s} {'quadprog/x':>11s} {'worst QP':>9s} {'max rel obj err':>16s}")
+        for name, s in r["solvers"].items():
+            print(f"  {name:18s} {s['total_us']:10.0f} {s['ratio']:11.2f} {s['worst_ratio']:9.2f} "
+                  f"{s['max_rel_objective_error']:16.1e}")
+    if args.out:
+        args.out.write_text(json.dumps(results, indent=1))
+
+
+if __name__ == "__main__":
+    main()
