@@ -229,21 +229,24 @@ def _solve_merged(Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_s
 
 
 @numba.njit(cache=True)
-def _solve(Linv, LinvT, LT, C, prim, sec, scale, merged_of, factor_of, lb_user, ub_user, p, u_start, start_rows,
-           start_sides, max_iter, exact, tol):  # pragma: no cover - compiled
+def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_sides, max_iter, exact, tol, out_u,
+           out_rows, out_sides, out_mult):  # pragma: no cover - compiled
     """One call in the user's rows: input checks, the warm start's rows to merged rows, :func:`_solve_merged`,
     and its active set back to the user's rows (of two merged rows, the one that sets the active bound; the first
-    on a tie) with their own sides and multipliers. Returns (u, status, iterations, rows, sides, multipliers,
-    bad): for _STATUS_BAD_P / _STATUS_NAN_BOUND / _STATUS_EMPTY_ROW, ``bad`` is the offending entry."""
+    on a tie) with their own sides and multipliers. ``consts``: the solver's (Linv, LinvT, LT, C, prim, sec, scale,
+    factor_of). Writes u and the k active rows, sides and multipliers to the ``out_`` arrays (returning arrays
+    would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for _STATUS_BAD_P /
+    _STATUS_NAN_BOUND / _STATUS_EMPTY_ROW, ``bad`` is the offending entry."""
+    Linv, LinvT, LT, C, prim, sec, scale, factor_of = consts
     n = p.size
     for i in range(n):
         if not np.isfinite(p[i]):
-            return np.zeros(n), _STATUS_BAD_P, 0, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), i
+            return _STATUS_BAD_P, 0, 0, i
     for o in range(lb_user.size):
         if np.isnan(lb_user[o]) or np.isnan(ub_user[o]):
-            return np.zeros(n), _STATUS_NAN_BOUND, 0, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), o
+            return _STATUS_NAN_BOUND, 0, 0, o
         if lb_user[o] > ub_user[o]:
-            return np.zeros(n), _STATUS_EMPTY_ROW, 0, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), o
+            return _STATUS_EMPTY_ROW, 0, 0, o
     start_idx = np.empty(start_rows.size, dtype=np.int64)
     start_side = np.empty(start_rows.size, dtype=np.int64)
     for i in range(start_rows.size):
@@ -252,6 +255,7 @@ def _solve(Linv, LinvT, LT, C, prim, sec, scale, merged_of, factor_of, lb_user, 
         start_side[i] = start_sides[i] * (1 if factor_of[max(o, 0)] > 0 else -1)
     u, status, iterations, rows, sides, mult, _ = _solve_merged(
         Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact, tol)
+    out_u[:] = u
     for i in range(rows.size):
         r = rows[i]
         o = prim[r]
@@ -262,11 +266,10 @@ def _solve(Linv, LinvT, LT, C, prim, sec, scale, merged_of, factor_of, lb_user, 
             if (sides[i] > 0 and hi2 < ub_user[o]) or (sides[i] < 0 and lo2 > lb_user[o]):
                 o = o2
         f = factor_of[o]
-        rows[i] = o
-        if f < 0:
-            sides[i] = -sides[i]
-        mult[i] /= abs(f)
-    return u, status, iterations, rows, sides, mult, -1
+        out_rows[i] = o
+        out_sides[i] = -sides[i] if f < 0 else sides[i]
+        out_mult[i] = mult[i] / abs(f)
+    return status, iterations, rows.size, -1
 
 
 def _parallel_rows(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -347,6 +350,8 @@ class DenseSolver:
         self.LinvT = np.ascontiguousarray(self.Linv.T)
         self.LT = np.ascontiguousarray(L.T)
         self.C = np.ascontiguousarray((A[self.prim] @ self.Linv.T).reshape(self.prim.size, n))
+        self._consts = (self.Linv, self.LinvT, self.LT, self.C, self.prim, self.sec, self.scale, self.factor_of)
+        self._cap = min(self.m, n) + 2  # the working set, or the rows at fault of an infeasible QP
         self._no_start = np.empty(0)
         self._no_rows = np.empty(0, dtype=np.int64)
 
@@ -386,12 +391,13 @@ class DenseSolver:
             u_start = np.asarray(warm_start, dtype=np.float64)
         if u_start.size and (u_start.shape != (self.n,) or not np.all(np.isfinite(u_start))):
             raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
-        u, status, iterations, rows, sides, mult, bad = _solve(
-            self.Linv, self.LinvT, self.LT, self.C, self.prim, self.sec, self.scale, self.merged_of, self.factor_of,
-            lb, ub, p, u_start, start_rows, start_sides, max_iter or 10 * (self.n + self.m), exact, self.tol)
+        u, rows, sides, mult = np.empty(self.n), np.empty(self._cap, np.int64), np.empty(self._cap, np.int64), \
+            np.empty(self._cap)
+        status, iterations, k, bad = _solve(self._consts, self.merged_of, lb, ub, p, u_start, start_rows, start_sides,
+                                            max_iter or 10 * (self.n + self.m), exact, self.tol, u, rows, sides, mult)
         if status >= STATUS_INFEASIBLE:
-            self._raise(status, rows, sides, mult, bad, lb, ub, iterations)
-        return Solution(u, rows, sides, int(iterations), int(status), mult)
+            self._raise(status, rows[:k], sides[:k], mult[:k], bad, lb, ub, iterations)
+        return Solution(u, rows[:k], sides[:k], iterations, status, mult[:k])
 
     def _raise(self, status: int, rows: np.ndarray, sides: np.ndarray, mult: np.ndarray, bad: int, lb: np.ndarray,
                ub: np.ndarray, iterations: int) -> None:
