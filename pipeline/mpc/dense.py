@@ -16,15 +16,17 @@ onto the equalities of the rows it carries: the equality rows and, for a warm st
 guess is right. From the previous u instead, an MPC's unshifted jerks, the LIPM walks below take 5-10x more
 iterations than cold; from its active set, 2-3x fewer). Rows the start still violates are relaxed by one
 elastic variable sigma >= 0 (row i becomes c_i v - s_i sigma within its bounds, s_i a little more than its
-violation, so (v, sigma = 1) is feasible) whose objective is rho sigma: the same active-set kernel then drives
-sigma to 0, an exact penalty once rho exceeds the multipliers' weighted sum (rho grows by 10^4 when sigma stays
-positive, up to 10^11 x the scale of v). From the feasible point it reaches, the kernel runs once more on the QP
-itself, so the result and its multipliers never depend on rho. If sigma stays positive, the rows of the working
-set with positive multipliers are the constraints that cannot hold together: their multipliers / rho are checked
-as a Farkas certificate (sum y_i a_i = 0, sum y_i b_i < 0 in the rows' <= form) before
-:class:`InfeasibleQPError` names them; a certificate that fails the check (an ill-conditioned, nearly infeasible
-QP) is settled by a linear program, off the hot path, so that a feasible QP is never reported infeasible.
-``max_iter`` limits the second run only: the point it returns is feasible.
+violation, so (v, sigma = 1) is feasible) whose objective is rho sigma, in units where |v0|, |v| <= 1 (so that
+nothing depends on the scale of p and the bounds). The same active-set kernel drives sigma down and stops the
+moment sigma reaches 0: that point is feasible, and the kernel then runs on the QP itself from it, so the result
+and its multipliers never depend on rho. If the kernel instead converges with sigma > 0, its multipliers / rho
+are checked as a Farkas certificate (sum y_i a_i = 0 and sum y_i b_i < 0 in the rows' <= form, to 1e-9 of their
+scales): the rows with positive y are the constraints that cannot hold together (:class:`InfeasibleQPError`).
+Otherwise rho grows by 10^4 (at most 4 rounds). Should the phase end with neither a feasible point nor a proof, a
+linear program referees (off the hot path: no QP of the test sequences, nor 1 500 random ones feasible or not at
+scales 1e-3 to 1e6, needs it) and the solve restarts from its point. ``max_iter`` limits the second run only: the
+point it returns is feasible. Parallel rows whose bounds meet at one value (an equality written as two
+inequalities) become an equality; its multiplier goes back to whichever row's bound it holds.
 
 :func:`solve_qp` keeps the last few solvers by the bytes of (Q, A), so a loop over a QP sequence that calls it
 pays the factorisation once; :func:`solve_problem` takes and returns qpsolvers' ``Problem`` and ``Solution``.
@@ -57,16 +59,19 @@ _BIG = 1e300
 _PAIRING_MAX_ROWS = 4000
 """Above this many rows the parallel-row search (an m x m product) is skipped: rows are kept as given."""
 _CACHE_SIZE = 8
-_STATUS_NO_START = 3
-"""The elastic phase hit its iteration limit (cycling on degenerate rows): no feasible start."""
-_STATUS_BAD_P, _STATUS_NAN_BOUND, _STATUS_EMPTY_ROW = 4, 5, 6
-"""Input errors found by the compiled call (p not finite, a NaN bound, a row with lb > ub)."""
+_STATUS_NO_START = 7
+"""The elastic phase found neither a feasible point nor an infeasibility proof, or the answer is not feasible:
+the Python side referees with a linear program and, if it finds a point, solves again from it."""
+_STATUS_BAD_P, _STATUS_NAN_BOUND, _STATUS_EMPTY_ROW, _STATUS_BAD_SIDE = 4, 5, 6, 8
+"""Input errors found by the compiled call (p not finite, a NaN bound, a row with lb > ub, a warm start's side
+other than +-1)."""
 
 
 @numba.njit(cache=True)
 def _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub):  # pragma: no cover - compiled
     """Bounds (m,) of the merged rows: row r is user row prim[r] and, if sec[r] >= 0, user row sec[r] = scale[r]
-    times it; +-inf becomes +-_BIG. Returns the first merged row whose interval is empty, or -1."""
+    times it; +-inf becomes +-_BIG. Two intervals that meet at one value but cross by rounding (the division by
+    the scale) become that equality. Returns the first merged row whose interval is empty, or -1."""
     empty = -1
     for r in range(prim.size):
         lo, hi = lb_user[prim[r]], ub_user[prim[r]]
@@ -76,8 +81,11 @@ def _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub):  # pragma: no co
             lo2, hi2 = (lb_user[o] / k, ub_user[o] / k) if k > 0 else (ub_user[o] / k, lb_user[o] / k)
             lo, hi = max(lo, lo2), min(hi, hi2)
         lb[r], ub[r] = max(lo, -_BIG), min(hi, _BIG)
-        if lb[r] > ub[r] and empty < 0:
-            empty = r
+        if lb[r] > ub[r]:
+            if lb[r] - ub[r] <= 1e-12 * max(1.0, abs(lb[r]), abs(ub[r])):
+                lb[r] = ub[r] = 0.5 * (lb[r] + ub[r])  # two rows meeting at one value, apart by rounding
+            elif empty < 0:
+                empty = r
     return empty
 
 
@@ -106,6 +114,37 @@ def _project(C, lb, ub, v, w_idx, w_side, n_w, lg, cw):  # pragma: no cover - co
             for j in range(n):
                 v[j] -= lam[i] * cw[i, j]
     return k
+
+
+@numba.njit(cache=True)
+def _farkas(C, lb, ub, w_idx, w_side, mult, k, m, rho):  # pragma: no cover - compiled
+    """Whether the elastic phase's KKT point (sigma > 0) proves the rows infeasible (Farkas' lemma, to rounding):
+    y = mult / rho >= 0 on the rows' bounds (side c_i v <= side b_i) with r = sum y_i side_i c_i = 0 to 1e-9 of
+    sum y_i |c_i| and g = sum y_i side_i b_i < 0 beyond 1e-9 of sum y_i |b_i|: then sum y_i side_i c_i v <= g
+    cannot hold (r = (v0 - v) / rho shrinks as rho grows)."""
+    n = C.shape[1]
+    r = np.zeros(n)
+    g, row_scale, bound_scale = 0.0, 0.0, 0.0
+    for i in range(k):
+        row = w_idx[i]
+        if row >= m:
+            continue
+        y = mult[i] / rho
+        if y < 0.0:
+            return False
+        side = w_side[i]
+        bound = ub[row] if side > 0 else lb[row]
+        if abs(bound) >= _BIG:
+            return False
+        g += y * side * bound
+        bound_scale += y * abs(bound)
+        for j in range(n):
+            r[j] += y * side * C[row, j]
+            row_scale += y * abs(C[row, j])
+    largest = 0.0
+    for j in range(n):
+        largest = max(largest, abs(r[j]))
+    return g < -1e-9 * bound_scale and largest <= 1e-9 * row_scale
 
 
 @numba.njit(cache=True)
@@ -173,47 +212,54 @@ def _solve_merged(Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_s
     mult = np.empty(cap + 1)
     elastic_iterations = 0
     if violated:
+        # The elastic problem in units of alpha = max(1, |v0|, |v|) (v = alpha w), so that rho and the
+        # certificate's residuals do not depend on the scale of p and the bounds.
+        alpha = 1.0
+        for j in range(n):
+            alpha = max(alpha, abs(v0[j]), abs(v[j]))
         C1 = np.zeros((m + 1, n + 1))
         C1[:m, :n] = C
-        C1[:m, n] = -s
+        C1[:m, n] = -s / alpha
         C1[m, n] = 1.0
         lb1, ub1 = np.empty(m + 1), np.empty(m + 1)
-        lb1[:m], ub1[:m] = lb, ub
+        for r in range(m):
+            lb1[r] = lb[r] / alpha if lb[r] > -_BIG else -_BIG
+            ub1[r] = ub[r] / alpha if ub[r] < _BIG else _BIG
         lb1[m], ub1[m] = 0.0, _BIG
         v1 = np.empty(n + 1)
-        v1[:n], v1[n] = v, 1.0
+        v1[:n], v1[n] = v / alpha, 1.0
         v01 = np.empty(n + 1)
-        v01[:n] = v0
-        rho = 1e3 * (1.0 + np.dot(v0, v0) + np.dot(v, v))
+        v01[:n] = v0 / alpha
+        rho = 1e3 * (1.0 + _dot(v01[:n], v01[:n]) + _dot(v1[:n], v1[:n]))
         d1_index, d1_coef = _trivial_rows(m + 1)
-        cw1 = np.empty((min(m + 1, n + 1), n + 1))
-        lg1 = np.empty((min(m + 1, n + 1), min(m + 1, n + 1)))
-        mult1 = np.empty(min(m + 1, n + 1))
-        w1_idx = np.empty(min(m + 1, n + 1), dtype=np.int64)
-        w1_side = np.empty(min(m + 1, n + 1), dtype=np.int64)
+        cap1 = min(m + 1, n + 1)
+        cw1, lg1, mult1 = np.empty((cap1, n + 1)), np.empty((cap1, cap1)), np.empty(cap1)
+        w1_idx, w1_side = np.empty(cap1, dtype=np.int64), np.empty(cap1, dtype=np.int64)
         w1_idx[:k], w1_side[:k] = w_idx[:k], w_side[:k]
         k1 = k
-        for _ in range(3):  # rho up to 1e11 x the scale: beyond, the multipliers (~rho) lose v's digits
+        found = False
+        for _ in range(4):  # rho from ~1e3 to ~1e15 (a certificate needs rho >> |v0 - v| |v|, in units of alpha)
             v01[n] = -rho
             cv1 = _matvec(C1, v1, np.empty(m + 1))
             status, it, k1 = _ldp(C1, none, d1_index, d1_coef, lb1, ub1, v01, v01, v1, cv1, w1_idx, w1_side, k1,
-                                  20 * (n + m + 1), True, tol, lg1, cw1, none, mult1)
+                                  20 * (n + m + 1), True, tol, lg1, cw1, none, mult1, m)
             elastic_iterations += it
-            if v1[n] <= 1e-12 and status == STATUS_OPTIMAL:
+            if v1[n] <= 1e-14:  # sigma reached 0 (the kernel stopped at its bound): a feasible point of the QP
+                found = True
                 break
+            if status != STATUS_ITERATION_LIMIT and _farkas(C, lb1, ub1, w1_idx, w1_side, mult1, k1, m, rho):
+                j = 0  # the rows at fault: the working set's rows with positive multipliers
+                for i in range(k1):
+                    if w1_idx[i] < m and mult1[i] > 0.0:
+                        w1_idx[j], w1_side[j], mult1[j] = w1_idx[i], w1_side[i], mult1[i] / rho
+                        j += 1
+                return (np.zeros(n), STATUS_INFEASIBLE, elastic_iterations, w1_idx[:j].copy(), w1_side[:j].copy(),
+                        mult1[:j].copy(), elastic_iterations)
             rho *= 1e4
-        if v1[n] > 1e-12 or status != STATUS_OPTIMAL:
-            # Infeasible (or the elastic phase did not converge): the rows at fault are the relaxed working set
-            # with positive multipliers (scaled by rho: a Farkas certificate of the inconsistent rows).
-            j = 0
-            for i in range(k1):
-                if w1_idx[i] < m and mult1[i] > 1e-9 * rho * 1e-6:
-                    w1_idx[j], w1_side[j], mult1[j] = w1_idx[i], w1_side[i], mult1[i] / rho
-                    j += 1
-            st = STATUS_INFEASIBLE if status == STATUS_OPTIMAL else _STATUS_NO_START
-            return (np.zeros(n), st, elastic_iterations, w1_idx[:j].copy(), w1_side[:j].copy(), mult1[:j].copy(),
-                    elastic_iterations)
-        v = v1[:n].copy()
+        if not found:  # neither a feasible point nor a proof: the caller referees (a linear program)
+            return (np.zeros(n), _STATUS_NO_START, elastic_iterations, w1_idx[:0].copy(), w1_side[:0].copy(),
+                    mult1[:0].copy(), elastic_iterations)
+        v = v1[:n] * alpha
         k = 0
         for i in range(k1):  # the working set without sigma's bound
             if w1_idx[i] < m:
@@ -223,6 +269,11 @@ def _solve_merged(Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_s
     cv = _matvec(C, v, np.empty(m))
     status, it, k = _ldp(C, none, d_index, d_coef, lb, ub, v0, v0, v, cv, w_idx, w_side, k, max_iter, exact, tol,
                          lg, cw[:, :n].copy(), none, mult)
+    cv = _matvec(C, v, np.empty(m))
+    for r in range(m):  # the answer is feasible, or the caller referees (a set-aside row was crossed)
+        if cv[r] > ub[r] + 1e-9 * (1.0 + abs(ub[r])) or cv[r] < lb[r] - 1e-9 * (1.0 + abs(lb[r])):
+            return (np.zeros(n), _STATUS_NO_START, it + elastic_iterations, w_idx[:0].copy(), w_side[:0].copy(),
+                    mult[:0].copy(), elastic_iterations)
     u = _matvec(LinvT, v, np.empty(n))
     return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy(), \
         elastic_iterations
@@ -250,25 +301,40 @@ def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_si
     start_idx = np.empty(start_rows.size, dtype=np.int64)
     start_side = np.empty(start_rows.size, dtype=np.int64)
     for i in range(start_rows.size):
+        if start_sides[i] != 1 and start_sides[i] != -1:
+            return _STATUS_BAD_SIDE, 0, 0, i
         o = start_rows[i]
-        start_idx[i] = merged_of[o] if 0 <= o < merged_of.size else -1
-        start_side[i] = start_sides[i] * (1 if factor_of[max(o, 0)] > 0 else -1)
+        inside = 0 <= o < merged_of.size
+        start_idx[i] = merged_of[o] if inside else -1
+        start_side[i] = start_sides[i] * (1 if inside and factor_of[o] > 0 else -1)
     u, status, iterations, rows, sides, mult, _ = _solve_merged(
         Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact, tol)
     out_u[:] = u
     for i in range(rows.size):
         r = rows[i]
-        o = prim[r]
-        o2 = sec[r]
+        o, o2 = prim[r], sec[r]
+        lo, hi = lb_user[o], ub_user[o]
+        lo2, hi2 = -np.inf, np.inf
         if o2 >= 0:
             k = scale[r]
             lo2, hi2 = (lb_user[o2] / k, ub_user[o2] / k) if k > 0 else (ub_user[o2] / k, lb_user[o2] / k)
-            if (sides[i] > 0 and hi2 < ub_user[o]) or (sides[i] < 0 and lo2 > lb_user[o]):
-                o = o2
+        lam = sides[i] * mult[i]  # the signed multiplier of the merged row
+        lo_m, hi_m = max(lo, lo2), min(hi, hi2)
+        if hi_m - lo_m <= 1e-12 * max(1.0, abs(lo_m), abs(hi_m)):  # an equality (one row, or two that meet)
+            if lb_user[o] == ub_user[o] or (o2 >= 0 and lb_user[o2] == ub_user[o2]):
+                if lb_user[o] != ub_user[o]:
+                    o = o2  # the user's equality row, with its signed multiplier
+                out_rows[i], out_sides[i], out_mult[i] = o, 1, lam / factor_of[o]
+                continue
+            side = 1 if lam >= 0.0 else -1  # two inequalities: the bound whose multiplier is >= 0
+        else:
+            side = sides[i]
+        if o2 >= 0 and ((side > 0 and hi2 < hi) or (side < 0 and lo2 > lo)):
+            o = o2  # of two merged rows, the one that sets the active bound (the first on a tie)
         f = factor_of[o]
         out_rows[i] = o
-        out_sides[i] = -sides[i] if f < 0 else sides[i]
-        out_mult[i] = mult[i] / abs(f)
+        out_sides[i] = -side if f < 0 else side
+        out_mult[i] = abs(lam) / abs(f)
     return status, iterations, rows.size, -1
 
 
@@ -324,6 +390,7 @@ class DenseSolver:
         scale = max(np.abs(Q).max(), 1e-300)
         if np.abs(Q - Q.T).max() > 1e-10 * scale:
             raise ValueError(f"Q must be symmetric (largest |Q - Q^T| = {np.abs(Q - Q.T).max():.3g})")
+        self.Q_bytes = Q.tobytes()  # the caller's Q, for the cache; the factor is of its symmetric part
         Q = 0.5 * (Q + Q.T)
         smallest = float(np.linalg.eigvalsh(Q)[0])
         if smallest < -1e-12 * scale:
@@ -337,7 +404,7 @@ class DenseSolver:
             raise ValueError(f"Q is singular (smallest eigenvalue {smallest:.3g}): PLDP needs Q positive definite "
                              "(a strictly convex QP); add a small multiple of the identity")
         self.n, self.m_user = n, A.shape[0]
-        self.Q_bytes, self.A_bytes = Q.tobytes(), A.tobytes()
+        self.A_bytes = A.tobytes()
         self._Q_shape, self._A_shape = Q.shape, A.shape
         if pair_rows:
             self.prim, self.sec, self.scale, self.merged_of, self.factor_of = _parallel_rows(A)
@@ -393,8 +460,20 @@ class DenseSolver:
             raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
         u, rows, sides, mult = np.empty(self.n), np.empty(self._cap, np.int64), np.empty(self._cap, np.int64), \
             np.empty(self._cap)
+        if max_iter is None:
+            max_iter = 10 * (self.n + self.m)
+        elif not isinstance(max_iter, (int, np.integer)) or isinstance(max_iter, bool) or max_iter < 0:
+            raise ValueError(f"max_iter must be a non-negative integer, got {max_iter!r}")
         status, iterations, k, bad = _solve(self._consts, self.merged_of, lb, ub, p, u_start, start_rows, start_sides,
-                                            max_iter or 10 * (self.n + self.m), exact, self.tol, u, rows, sides, mult)
+                                            max_iter, exact, self.tol, u, rows, sides, mult)
+        if status == _STATUS_NO_START:  # the elastic phase could not decide: a linear program referees
+            start = _lp_point(np.frombuffer(self.A_bytes).reshape(self._A_shape), lb, ub)
+            if start is None:
+                raise InfeasibleQPError("the constraints cannot all hold (a linear program finds no point; the "
+                                        "rows at fault were not identified)")
+            status, more, k, bad = _solve(self._consts, self.merged_of, lb, ub, p, start, self._no_rows,
+                                          self._no_rows, max_iter, exact, self.tol, u, rows, sides, mult)
+            iterations += more
         if status >= STATUS_INFEASIBLE:
             self._raise(status, rows[:k], sides[:k], mult[:k], bad, lb, ub, iterations)
         return Solution(u, rows[:k], sides[:k], iterations, status, mult[:k])
@@ -404,47 +483,33 @@ class DenseSolver:
         """The one-line error of a failed call."""
         if status == _STATUS_BAD_P:
             raise ValueError(f"p has non-finite entries (p[{bad}])")
+        if status == _STATUS_BAD_SIDE:
+            raise ValueError(f"warm_start: a Solution's sides must be +1 or -1 (sides[{bad}])")
         if status == _STATUS_NAN_BOUND:
-            raise InfeasibleQPError(f"row {bad}: a bound is NaN", rows=((bad, -1), (bad, 1)))
+            raise ValueError(f"row {bad}: a bound is NaN (use -inf / inf for a free side)")
         if status == _STATUS_EMPTY_ROW:
             raise InfeasibleQPError(f"row {bad}: lower bound {lb[bad]} above upper bound {ub[bad]}: no feasible "
                                     "point", rows=((bad, -1), (bad, 1)))
-        A = np.frombuffer(self.A_bytes).reshape(self._A_shape)
         if status == _STATUS_NO_START:
-            raise ValueError(f"PLDP found no feasible start in {iterations} iterations (degenerate constraints?)")
-        if not _certifies(A, rows, sides, mult, lb, ub) and _feasible_by_lp(A, lb, ub):
-            raise ValueError("PLDP found no feasible start, though a linear program finds one: the constraints are "
-                             "too ill-conditioned for its elastic phase")
+            raise ValueError(f"PLDP found no feasible start in {iterations} iterations, not even from a linear "
+                             "program's feasible point (ill-conditioned constraints?)")
         labels = ", ".join(f"{'upper' if s > 0 else 'lower'} bound of row {o}" for o, s in zip(rows, sides))
         raise InfeasibleQPError(f"the constraints cannot all hold: {labels or 'no row identified'} conflict",
                                 rows=tuple(zip(rows.tolist(), sides.tolist())))
 
 
 
-def _certifies(A: np.ndarray, rows: np.ndarray, sides: np.ndarray, weights: np.ndarray, lb: np.ndarray,
-               ub: np.ndarray) -> bool:
-    """Whether weights y >= 0 on the rows' bounds (side * a_o u <= side * bound) prove infeasibility (Farkas):
-    sum y_i side_i a_i = 0 (to 1e-9 of sum y_i |a_i|) and sum y_i side_i bound_i < 0."""
-    if rows.size == 0 or np.any(weights < 0):
-        return False
-    bounds = np.where(sides > 0, ub[rows], lb[rows])
-    if not np.all(np.isfinite(bounds)):
-        return False
-    signed = (weights * sides)[:, None] * A[rows]
-    scale = float(np.sum(weights * np.linalg.norm(A[rows], axis=1)))
-    gap = float(np.sum(weights * sides * bounds))
-    return np.abs(signed.sum(axis=0)).max() <= 1e-9 * scale and gap < -1e-12 * (1.0 + np.abs(weights * bounds).sum())
-
-
-def _feasible_by_lp(A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> bool:
-    """Whether lb <= A u <= ub has a solution (HiGHS, through scipy): the referee of an unproven infeasibility."""
+def _lp_point(A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
+    """A point with lb <= A u <= ub (HiGHS through scipy), or None if there is none: the referee when the elastic
+    phase can neither reach a feasible point nor prove infeasibility (off the hot path: none of the test sequences
+    needs it)."""
     from scipy.optimize import linprog
 
     finite_ub, finite_lb = np.isfinite(ub), np.isfinite(lb)
     res = linprog(np.zeros(A.shape[1]), A_ub=np.vstack([A[finite_ub], -A[finite_lb]]),
                   b_ub=np.concatenate([ub[finite_ub], -lb[finite_lb]]), bounds=[(None, None)] * A.shape[1],
                   method="highs")
-    return res.status == 0
+    return np.asarray(res.x, dtype=np.float64) if res.status == 0 else None
 
 
 _SOLVERS: list[DenseSolver] = []

@@ -50,6 +50,8 @@ from pipeline import validation
 STATUS_OPTIMAL = 0
 STATUS_ITERATION_LIMIT = 1
 STATUS_INFEASIBLE = 2
+STATUS_STOPPED = 3
+"""The kernel's ``stop_row`` blocked (internal to the general entry's elastic phase)."""
 # Per-axis blocks of the walk solver's offline matrices (stored transposed in WalkSolver.axis_t).
 _AXIS_LINV, _AXIS_M, _AXIS_S, _AXIS_H, _AXIS_LINV_T, _AXIS_LT, _AXIS_G = range(7)
 
@@ -114,7 +116,7 @@ def _gram_solve(lg, n_w, rhs, y, out):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_iter, exact, tol, lg, cw, kw,
-         mult):  # pragma: no cover - compiled
+         mult, stop_row=-1):  # pragma: no cover - compiled
     """Primal active set for min 1/2|v - v0|^2, lb <= C v <= ub, C = D M (row r of C is
     d_coef[r, 0] M[d_index[r, 0]] + d_coef[r, 1] M[d_index[r, 1]]), from the feasible v and the working set W.
 
@@ -124,7 +126,10 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
     ``lg`` (cap, cap), ``cw`` (cap, n) and ``kw`` (cap, rows of M) are work arrays (the Gram factor, the working
     set's rows c_i and K D_i^T) allocated once by the caller: at 180 kB each, allocating them per call costs page
     faults. ``mult`` (cap,) receives the multipliers of the final working set, signed so that >= 0 is the
-    optimality condition (KKT multipliers of the bound each row sits on). Returns (status, iterations, n_w).
+    optimality condition (KKT multipliers of the bound each row sits on). ``stop_row``: a row whose blocking ends
+    the solve at once, with status STATUS_STOPPED (the general entry's elastic phase stops when its slack reaches
+    0). A blocking row that depends on the working set (rounding: its direction is 0 on the working set's null
+    space) is set aside until the working set next loses a row. Returns (status, iterations, n_w).
     """
     m = d_index.shape[0]
     n = M.shape[1]
@@ -137,6 +142,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
     y = np.empty(cap)
     g_row = np.empty(cap)
     in_w = np.zeros(m, dtype=np.bool_)
+    aside = np.zeros(m, dtype=np.bool_)  # dependent rows that blocked: skipped until a removal
     vstar = np.empty(n)
     d = np.empty(n)
     md = np.empty(n_rows)
@@ -193,7 +199,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
             d[j] = vstar[j] - v[j]
         dn = _dot(d, d)
         block = -1
-        if dn > 1e-28:
+        if dn > 1e-28 * (1.0 + _dot(v, v)):  # d = 0 to rounding (relative: v may be large)
             if use_k:  # M d = M v* - M v = M v0 - sum lam_i K D_i^T - M v
                 for j in range(n_rows):
                     md[j] = mv0[j] - mv[j]
@@ -206,7 +212,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
             alpha = 1.0
             block_side = 0
             for r in range(m):
-                if in_w[r]:
+                if in_w[r] or aside[r]:
                     continue
                 cd = d_coef[r, 0] * md[d_index[r, 0]] + d_coef[r, 1] * md[d_index[r, 1]]
                 if cd > 1e-14:
@@ -228,12 +234,18 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
             for r in range(m):
                 cv[r] += alpha * (d_coef[r, 0] * md[d_index[r, 0]] + d_coef[r, 1] * md[d_index[r, 1]])
         if block >= 0:
-            if n_w == cap:  # a full working set is a vertex (d = 0): a block here is rounding; stop, feasible
+            if block == stop_row:
+                status = STATUS_STOPPED
                 break
+            if n_w == cap:  # a full working set is a vertex (d = 0): a block here is rounding
+                aside[block] = True
+                continue
             w_idx[n_w], w_side[n_w] = block, block_side
             if add(block, block_side, n_w):
                 in_w[block] = True
                 n_w += 1
+            else:
+                aside[block] = True
             continue
         if not exact:  # the paper's mode: multipliers are not checked
             status = STATUS_OPTIMAL
@@ -251,6 +263,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
             status = STATUS_OPTIMAL
             break
         in_w[w_idx[worst]] = False
+        aside[:] = False
         for i in range(worst, n_w - 1):
             w_idx[i] = w_idx[i + 1]
             w_side[i] = w_side[i + 1]

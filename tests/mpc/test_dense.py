@@ -136,3 +136,98 @@ def test_iteration_limit_returns_a_feasible_point_and_the_cache_follows_edits():
     assert cached_solver(P, edited) is not cached_solver(P, G)
     ref = qpsolvers.solve_qp(P, q, edited, h, solver="quadprog")
     np.testing.assert_allclose(solve_qp(P, q, edited, lower, h), ref, atol=1e-8)
+
+
+def _quadprog(problem):
+    return qpsolvers.solve_problem(problem, solver="quadprog")
+
+
+def test_the_answer_does_not_depend_on_the_scale_of_q():
+    # Review: with |q| ~ 1e4 the elastic phase used to fail on feasible QPs and to report infeasible ones feasible.
+    G, h = np.array([[2.0, -4], [6, -2], [-4, 5]]), np.array([6.0, -2, -2])
+    for scale in (1e-3, 1.0, 1e4, 1e6):
+        problem = qpsolvers.Problem(np.eye(2), np.array([9.0, 0.0]) * scale, G, h)
+        np.testing.assert_allclose(solve_problem(problem).x, _quadprog(problem).x, rtol=1e-9, atol=1e-9)
+    # x1 <= 0 (by two rows) and x1 >= 1e-3: infeasible at every scale, the three rows named
+    G = np.array([[1.0, 1], [1, -1], [-1, 0]])
+    for scale in (1.0, 1e6):
+        sol = solve_problem(qpsolvers.Problem(np.eye(2), np.array([-1.0, 0.0]) * scale, G, np.array([0, 0, -1e-3])))
+        assert not sol.found and sorted(sol.extras["infeasible_rows"]) == ["G[0]", "G[1]", "G[2]"]
+
+
+def test_random_qps_feasible_or_not_agree_with_quadprog_at_any_scale():
+    rng = np.random.default_rng(11)
+    for scale in (1e-3, 1.0, 1e4):
+        for _ in range(60):
+            n = int(rng.integers(2, 6))
+            m = int(rng.integers(n + 1, 3 * n))
+            R = rng.normal(size=(n, n))
+            problem = qpsolvers.Problem(R @ R.T + 0.1 * np.eye(n), rng.normal(size=n) * scale,
+                                        rng.normal(size=(m, n)), rng.normal(size=m))
+            ours, ref = solve_problem(problem), _quadprog(problem)
+            assert ours.found == ref.found
+            if ref.found:
+                assert abs(ours.obj - ref.obj) <= 1e-8 * max(1.0, abs(ref.obj))
+                assert ours.primal_residual() <= 1e-9 * max(1.0, scale)
+
+
+def test_degenerate_vertices_and_repeated_rows():
+    # three constraint lines through the optimum (a wedge), as upper or as lower bounds
+    A = np.array([[-1.0, -1], [0, 1], [-1, 0]])
+    np.testing.assert_allclose(solve_qp(np.eye(2), np.array([1.0, -1]), A, np.full(3, -np.inf), np.zeros(3)),
+                               [0, 0], atol=1e-12)
+    np.testing.assert_allclose(solve_qp(np.eye(2), np.array([9.0, -6]), -A, np.zeros(3), np.full(3, np.inf)),
+                               [0, 0], atol=1e-12)
+    # the same row three times, and x1 <= 1 three times beside x2 <= 1: min 1/2 |x|^2 - 5 (x1 + x2)
+    for G, h, x in ((np.array([[1.0, 1]] * 3), np.ones(3), [0.5, 0.5]),
+                    (np.array([[1.0, 0], [1, 0], [2, 0], [0, 1]]), np.array([1.0, 1, 2, 1]), [1.0, 1.0])):
+        sol = solve_problem(qpsolvers.Problem(np.eye(2), np.array([-5.0, -5.0]), G, h))
+        np.testing.assert_allclose(sol.x, x, atol=1e-12)
+        assert sol.dual_residual() <= 1e-12 and sol.z.min() >= 0
+    # degenerate random vertices: every row through one point, some moved off
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        n = int(rng.integers(2, 5))
+        G = rng.normal(size=(int(rng.integers(n + 1, 2 * n + 3)), n))
+        h = G @ rng.normal(size=n) + (rng.random(G.shape[0]) < 0.3)
+        sol = solve_problem(qpsolvers.Problem(np.eye(n), rng.normal(size=n) * 5, G, h))
+        assert sol.found and sol.primal_residual() < 1e-9 and sol.dual_residual() < 1e-8 and sol.z.min() > -1e-10
+
+
+def test_an_equality_made_of_two_inequalities_reports_the_active_one():
+    # x1 = 1 written as x1 <= 1 and -x1 <= -1: with q = (5, 0) the lower bound holds the optimum: z = (0, 6)
+    G, h = np.array([[1.0, 0], [-1, 0]]), np.array([1.0, -1])
+    np.testing.assert_allclose(solve_problem(qpsolvers.Problem(np.eye(2), np.array([5.0, 0]), G, h)).z, [0, 6],
+                               atol=1e-12)
+    # x1 >= 1 as a G row beside the equality x1 = 1: the multiplier goes to the user's equality (y = 4)
+    sol = solve_problem(qpsolvers.Problem(np.eye(2), np.array([-5.0, 0]), G=np.array([[-1.0, 0]]),
+                                          h=np.array([-1.0]), A=np.array([[1.0, 0]]), b=np.array([1.0])))
+    np.testing.assert_allclose(sol.z, [0], atol=1e-12)
+    np.testing.assert_allclose(sol.y, [4], atol=1e-12)
+    # three parallel rows, two of them meeting at one value (G[1] = -3 G[0], bounds equal up to rounding)
+    g = np.array([0.6, -1.1, 0.4])
+    G = np.vstack([g, -3 * g, 6 * g, [0.0, 1, 1]])
+    x0 = np.array([0.3, -0.2, 0.5])
+    problem = qpsolvers.Problem(np.eye(3), np.array([2.0, -1, 3]), G, np.array([g @ x0, -3 * g @ x0, 10, 5]))
+    ours, ref = solve_problem(problem), _quadprog(problem)
+    np.testing.assert_allclose(ours.x, ref.x, atol=1e-10)
+    assert ours.dual_residual() <= 1e-12 and ours.z.min() >= 0
+
+
+def test_bad_warm_starts_and_bad_input_are_refused():
+    from pipeline.mpc.pldp import Solution
+
+    solver = DenseSolver(np.eye(2), np.array([[1.0, 0]]))
+    with pytest.raises(ValueError, match="sides must be"):
+        solver.solve(np.array([-5.0, 0]), [-np.inf], [1.0], warm_start=Solution(np.zeros(2), np.array([0]),
+                                                                                 np.array([2]), 0, 0))
+    # rows out of range (a Solution of another QP) are ignored
+    sol = solver.solve(np.array([-5.0, 0]), [-np.inf], [1.0], warm_start=Solution(np.zeros(2), np.array([7]),
+                                                                                   np.array([1]), 0, 0))
+    np.testing.assert_allclose(sol.u, [1, 0])
+    with pytest.raises(ValueError, match="NaN"):
+        solver.solve(np.zeros(2), [np.nan], [1.0])
+    with pytest.raises(ValueError, match="max_iter"):
+        solver.solve(np.zeros(2), [0.0], [1.0], max_iter=-1)
+    Q = np.array([[2.0, 1], [1 + 1e-15, 2]])  # symmetric to rounding: still one solver
+    assert cached_solver(Q, np.eye(2)) is cached_solver(Q, np.eye(2))
