@@ -10,6 +10,8 @@ stages:
     deps:
       - pipeline/robot
       - pipeline/gait
+      - pipeline/oracle
+      - pipeline/viewer
       - pipeline/__init__.py
       - pipeline/fileio.py
       - pipeline/params.py
@@ -24,8 +26,10 @@ stages:
     params:
       - gait
       - demo
+      - oracle
     outs:
       - data/gait/default_step.h5
+      - reports/gait/default_step.html
       - reports/gait/summary.json:
           cache: false
     plots:

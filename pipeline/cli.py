@@ -79,6 +79,61 @@ def gait(
     typer.echo(format_gait_summary(summary))
 
 
+@app.command("show", context_settings=NUMERIC_ARGS)
+def show(
+    coords: list[str] = typer.Argument(
+        None, metavar="[XS YS XE YE]", help="Swing (left) sole start and landing, m, in the support (right) sole frame."
+    ),
+    trajectory: Path | None = typer.Option(
+        None, "--trajectory", help="Show this saved step trajectory (blink gait --out) instead of walking a step."
+    ),
+    out: Path = typer.Option(Path("reports/step.html"), "--out", help="The page to write (self-contained HTML)."),
+    screenshot: Path | None = typer.Option(
+        None, "--screenshot", help="Also save a PNG of the page as headless Chromium draws it (needs chromium)."
+    ),
+    params_file: Path | None = typer.Option(
+        None, "--params", help=f"Parameters file ([gait], [oracle]; {PARAMS_DEFAULT})."
+    ),
+) -> None:
+    """Walk one step (or read a saved one) and write a 3-D page of it: Talos's meshes animated, CoM and ZMP traces,
+    support polygons, and what fails when the step is infeasible. Opens from disk, no network."""
+    from pipeline import params as params_mod
+    from pipeline.fileio import check_writable
+
+    if (trajectory is None) == (not coords):
+        fail("give either the step XS YS XE YE or --trajectory FILE.h5")
+    step = _float_args(coords, ("xs", "ys", "xe", "ye")) if coords else None
+    try:
+        oracle = params_mod.oracle_params(params_file)
+        gait_params = params_mod.gait_params(params_file)
+        check_writable(Path(out).parent)
+        if trajectory is not None:
+            from pipeline.gait.trajectory_file import load_trajectory
+
+            traj = load_trajectory(trajectory)
+        else:
+            from pipeline.gait.walk import walk_step
+
+            traj = walk_step(step, gait_params)
+        from pipeline.viewer.step_page import write_step_page
+
+        if screenshot is not None:
+            from pipeline.viewer.browser import chromium
+
+            check_writable(Path(screenshot).parent)
+            if chromium() is None:
+                raise ValueError("--screenshot needs Chromium (apt-get install chromium)")
+        path, verdict = write_step_page(traj, out, oracle)
+        if screenshot is not None:
+            from pipeline.viewer.browser import render
+
+            render(path, screenshot)
+    except ValueError as exc:
+        fail(str(exc))
+    typer.echo(f"f = {verdict.f:.4f} ({'feasible' if verdict.f > 0 else 'infeasible'}, limiting term "
+               f"{verdict.limiting}); wrote {path}" + (f" and {screenshot}" if screenshot is not None else ""))
+
+
 @app.command("f", context_settings=NUMERIC_ARGS)
 def feasibility(
     coords: list[str] = typer.Argument(

@@ -15,7 +15,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 # "": pipeline/__init__.py
 SHARED = ("", "validation", "fileio", "params", "storage", "progress", "plots", "timing", "signals")
-RANK = {**dict.fromkeys(SHARED, 0), "robot": 1, "gait": 2, "oracle": 3, "sampling": 4, "model": 5, "planner": 6}
+RANK = {**dict.fromkeys(SHARED, 0), "robot": 1, "gait": 2, "oracle": 3, "sampling": 4, "model": 5, "planner": 6,
+        "viewer": 6}
 PARTS = set(RANK) | {"mpc", "cli"}
 
 
@@ -120,8 +121,8 @@ def test_no_module_imports_a_higher_layer():
         ("pipeline.mpc.lmpc", "from pipeline.planner import plan", True),
         ("pipeline.model.evaluation", "from pipeline.mpc.walks import read_walk", True),
         ("pipeline.storage", "from pipeline.gait.walk import StepTrajectory", True),
-        ("pipeline.viewer", "import numpy", False),
-        ("pipeline.viewer", "from pipeline import params", True),
+        ("pipeline.gui", "import numpy", False),
+        ("pipeline.gui", "from pipeline import params", True),
         ("pipeline.gait.trajectory_file", "from .walk import StepTrajectory\nfrom ..oracle import feasibility", True),
         ("pipeline.gait.trajectory_file", "from .walk import StepTrajectory\nfrom ..robot import model", False),
         ("pipeline.mpc.lmpc", "from pipeline import params, validation, __version__", False),

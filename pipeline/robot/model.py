@@ -125,11 +125,8 @@ def load_robot(name: str = "talos") -> RobotModel:
 
     full = example_robot_data.load(name)
     q0 = np.asarray(full.q0, dtype=np.float64)
-    lock = [
-        j for j in range(1, full.model.njoints)
-        if full.model.names[j] != "root_joint" and not full.model.names[j].startswith("leg_")
-    ]
-    model, (collision_model,) = pin.buildReducedModel(full.model, [full.collision_model], lock, q0)
+    model, (collision_model,) = pin.buildReducedModel(full.model, [full.collision_model], _locked_joints(full.model),
+                                                      q0)
     q_ref = np.zeros(model.nq)
     for j in range(1, model.njoints):
         jf = full.model.getJointId(model.names[j])
@@ -156,6 +153,28 @@ def load_robot(name: str = "talos") -> RobotModel:
         base_to_com=com - q_ref[:3],
         feet_width=float(data.oMf[lf].translation[1] - data.oMf[rf].translation[1]),
     )
+
+
+def _locked_joints(model: pin.Model) -> list[int]:
+    """The joints locked at q0: all but the free flyer and the ``leg_*`` joints."""
+    names = model.names
+    return [j for j in range(1, model.njoints) if names[j] != "root_joint" and not names[j].startswith("leg_")]
+
+
+@functools.lru_cache(maxsize=2)
+def load_visual_model(name: str = "talos") -> pin.GeometryModel:
+    """The robot's visual meshes attached to the reduced model of :func:`load_robot` (same joints, same order), for
+    the viewer; ``ValueError`` for an unsupported robot."""
+    if name not in SUPPORTED_ROBOTS:
+        raise ValueError(f"unknown robot {name!r}; supported: {', '.join(SUPPORTED_ROBOTS)}")
+    import example_robot_data
+
+    full = example_robot_data.load(name)
+    model, (visual_model,) = pin.buildReducedModel(full.model, [full.visual_model], _locked_joints(full.model),
+                                                   np.asarray(full.q0, dtype=np.float64))
+    if list(model.names) != list(load_robot(name).model.names):
+        raise ValueError(f"{name}: the visual model's joints differ from the robot model's")
+    return visual_model
 
 
 def configuration_names(model: pin.Model) -> list[str]:

@@ -1,0 +1,46 @@
+"""Headless Chromium (Debian's ``chromium``): a page's screenshot, its title once its scene is drawn (the pages of
+:mod:`pipeline.viewer.html` set it), and the console errors it logged. WebGL runs on SwiftShader (no GPU)."""
+
+from __future__ import annotations
+
+import html
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+         "--timeout=8000", "--enable-logging=stderr", "--v=0"]
+
+
+def chromium() -> str | None:
+    """The browser's path, or None if there is none (``apt-get install chromium``)."""
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def render(page: Path, screenshot: Path, size: tuple[int, int] = (900, 650)) -> tuple[np.ndarray, str, list[str]]:
+    """Write ``screenshot`` (PNG, ``size`` pixels) of ``page``; returns (its RGB image (h, w, 3) floats in [0, 1],
+    the page's title after the scene was built, console error lines). ``ValueError`` without Chromium."""
+    screenshot = Path(screenshot)
+    screenshot.parent.mkdir(parents=True, exist_ok=True)
+    import matplotlib.image
+
+    browser = chromium()
+    if browser is None:
+        raise ValueError("no Chromium on this machine for the screenshot (apt-get install chromium)")
+    url = page.resolve().as_uri()
+    with tempfile.TemporaryDirectory() as profile:  # its own profile: no hand-over to another running Chromium
+        flags = [*FLAGS, f"--user-data-dir={profile}"]
+        shot = subprocess.run([browser, *flags, f"--window-size={size[0]},{size[1]}", f"--screenshot={screenshot}",
+                               url], capture_output=True, text=True, timeout=180)
+        dom = subprocess.run([browser, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=180)
+    title = html.unescape(dom.stdout.split("<title>", 1)[-1].split("</title>", 1)[0]) if "<title>" in dom.stdout else ""
+    errors = [line for line in (shot.stderr + dom.stderr).splitlines()
+              if "CONSOLE" in line and ("Uncaught" in line or ":ERROR:" in line or "Error" in line)]
+    return matplotlib.image.imread(screenshot)[..., :3], title, errors
