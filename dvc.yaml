@@ -217,6 +217,7 @@ stages:
       - pipeline/oracle
       - pipeline/sampling
       - pipeline/model
+      - pipeline/viewer
       - pipeline/__init__.py
       - pipeline/fileio.py
       - pipeline/params.py
@@ -245,6 +246,7 @@ stages:
           cache: false
       - reports/learning_curve.json:
           cache: false
+      - reports/model.html
     metrics:
       - reports/model_summary.json:
           cache: false
@@ -263,6 +265,7 @@ stages:
       - pipeline/oracle
       - pipeline/sampling
       - pipeline/model
+      - pipeline/viewer
       - pipeline/__init__.py
       - pipeline/fileio.py
       - pipeline/params.py

@@ -1,6 +1,8 @@
 """Stage ``evaluate``: the exported evaluator against the true f on fresh uniform test steps, beside an RBF SVC
 trained on uniform samples at the same budget -> reports/metrics.json (everything), reports/model_summary.json (the
-flat numbers of ``dvc metrics show``), reports/learning_curve.json (``dvc plots``), reports/precision_recall.png.
+flat numbers of ``dvc metrics show``), reports/learning_curve.json (``dvc plots``), reports/precision_recall.png,
+and reports/model.html (the model explorer: the accepted landings of a chosen swing start at both operating
+points, the walked samples and the test errors).
 
 The test steps come from the sampling sequence of params [model].test_seed (refused if it equals [sample].seed),
 stored in data/test_samples.h5 (resumable like any sampling). The baseline's uniform samples are the first N of
@@ -41,6 +43,7 @@ from pipeline.sampling.samples_file import read_samples
 from pipeline.sampling.tree import default_k_max
 from pipeline.sampling.tree_file import read_tree
 from pipeline.sampling.uniform import run_sampling
+from pipeline.viewer.model_page import explorer_data, write_model_page
 from stages import main
 from stages.export import model_path
 
@@ -50,6 +53,7 @@ METRICS = Path("reports/metrics.json")
 HEADLINE = Path("reports/model_summary.json")
 CURVE = Path("reports/learning_curve.json")
 FIGURE = Path("reports/precision_recall.png")
+EXPLORER = Path("reports/model.html")
 
 
 def _sample(params, gait, oracle, label: str, replace_stale: bool):
@@ -112,6 +116,8 @@ def run(params_path: str | Path | None = None, *, replace_stale: bool = False) -
         fit = leaf_model_fitter(nodes.lower[0], nodes.upper[0], k_max, **fit_setting)
     curve = learning_curve(train["x"], train["f"], fit, ux, uy, test_x, test_f, sizes, evaluator.threshold)
     plot_learning_curve(curve, FIGURE)
+    write_model_page(EXPLORER, explorer_data(evaluator, train["x"], train["f"], train["terms"], test_x, test_f,
+                                             sole_x=oracle.sole_x, sole_y=oracle.sole_y))
     metrics = {
         "model": model_report,
         "operating_points": operating_points,

@@ -44,3 +44,27 @@ def render(page: Path, screenshot: Path, size: tuple[int, int] = (900, 650)) -> 
     errors = [line for line in (shot.stderr + dom.stderr).splitlines()
               if "CONSOLE" in line and ("Uncaught" in line or ":ERROR:" in line or "Error" in line)]
     return matplotlib.image.imread(screenshot)[..., :3], title, errors
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m pipeline.viewer.browser PAGE.html OUT.png [WIDTH HEIGHT]``: a screenshot of a page."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) not in (2, 4):
+        print("usage: python -m pipeline.viewer.browser PAGE.html OUT.png [WIDTH HEIGHT]", file=sys.stderr)
+        return 2
+    try:
+        size = (int(args[2]), int(args[3])) if len(args) == 4 else (900, 800)
+        if not Path(args[0]).is_file():
+            raise ValueError(f"{args[0]}: no such page")
+        _, title, errors = render(Path(args[0]), Path(args[1]), size)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{title}: wrote {args[1]}" + (f" ({len(errors)} console errors)" if errors else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

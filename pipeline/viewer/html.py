@@ -57,11 +57,17 @@ def write_page(path: str | Path, commands: list[dict], *, title: str, caption: s
     blobs = ",".join(f'"{base64.b64encode(umsgpack.packb(c)).decode("ascii")}"' for c in commands)
     html = PAGE.format(title=_escape(title), title_js=json.dumps(title), caption=_escape(caption),
                        viewer_js=viewer_javascript(), commands=blobs)
+    return write_text(path, html)
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write a page atomically (a temporary file renamed into place), its folder made if needed; ``ValueError`` in
+    one line if it cannot be written."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(html, encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8")
         tmp.replace(path)
     except OSError as exc:
         raise ValueError(f"{path}: cannot write the page ({exc.strerror or exc})") from None
