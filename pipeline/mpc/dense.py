@@ -38,6 +38,7 @@ import numba
 import numpy as np
 import scipy.linalg
 
+from pipeline.mpc.dual import gi_checked
 from pipeline.mpc.pldp import (
     STATUS_INFEASIBLE,
     STATUS_ITERATION_LIMIT,
@@ -59,6 +60,8 @@ _BIG = 1e300
 _PAIRING_MAX_ROWS = 4000
 """Above this many rows the parallel-row search (an m x m product) is skipped: rows are kept as given."""
 _CACHE_SIZE = 8
+_DUAL_MAX_ROWS = 2000
+"""Merged rows up to which the solver keeps K = C C^T (32 MB at 2 000) for the dual start."""
 _STATUS_NO_START = 7
 """The elastic phase found neither a feasible point nor an infeasibility proof, or the answer is not feasible:
 the Python side referees with a linear program and, if it finds a point, solves again from it."""
@@ -159,9 +162,10 @@ def _trivial_rows(m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _solve_merged(Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter,
-                  exact, tol):  # pragma: no cover - compiled
-    """The solve on the merged rows: bounds, start, elastic phase if needed, the kernel on the QP, u = L^{-T} v.
+def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side,
+                  max_iter, exact, tol, dual):  # pragma: no cover - compiled
+    """The solve on the merged rows: bounds, start, the dual (Goldfarb-Idnani) solve if ``dual`` and, if it is
+    not taken or its optimum fails its check, the elastic phase if needed and the kernel on the QP; u = L^{-T} v.
 
     Returns (u, status, iterations, active rows, sides, multipliers, elastic iterations); status
     STATUS_INFEASIBLE with the rows at fault (and their sides and certificate weights) as the active set."""
@@ -191,6 +195,13 @@ def _solve_merged(Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_s
             w_idx[k], w_side[k] = r, start_side[i]
             in_w[r] = True
             k += 1
+    if dual and u_start.size != n and K.shape[0] == m:
+        v_dual, mult_dual = np.empty(n), np.empty(cap + 1)
+        w_dual, s_dual = w_idx.copy(), w_side.copy()
+        ok, _, iterations, k_dual = gi_checked(C, K, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual, mult_dual)
+        if ok:
+            return (_matvec(LinvT, v_dual, np.empty(n)), STATUS_OPTIMAL, iterations, w_dual[:k_dual].copy(),
+                    s_dual[:k_dual].copy(), mult_dual[:k_dual].copy(), 0)
     lg = np.empty((cap + 1, cap + 1))
     cw = np.empty((cap + 1, n + 1))
     k = _project(C, lb, ub, v, w_idx, w_side, k, lg, cw)
@@ -280,7 +291,7 @@ def _solve_merged(Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_s
 
 
 @numba.njit(cache=True)
-def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_sides, max_iter, exact, tol, out_u,
+def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_sides, max_iter, exact, tol, dual, out_u,
            out_rows, out_sides, out_mult):  # pragma: no cover - compiled
     """One call in the user's rows: input checks, the warm start's rows to merged rows, :func:`_solve_merged`,
     and its active set back to the user's rows (of two merged rows, the one that sets the active bound; the first
@@ -288,7 +299,7 @@ def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_si
     factor_of). Writes u and the k active rows, sides and multipliers to the ``out_`` arrays (returning arrays
     would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for _STATUS_BAD_P /
     _STATUS_NAN_BOUND / _STATUS_EMPTY_ROW, ``bad`` is the offending entry."""
-    Linv, LinvT, LT, C, prim, sec, scale, factor_of = consts
+    Linv, LinvT, LT, C, K, prim, sec, scale, factor_of = consts
     n = p.size
     for i in range(n):
         if not np.isfinite(p[i]):
@@ -308,7 +319,8 @@ def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_si
         start_idx[i] = merged_of[o] if inside else -1
         start_side[i] = start_sides[i] * (1 if inside and factor_of[o] > 0 else -1)
     u, status, iterations, rows, sides, mult, _ = _solve_merged(
-        Linv, LinvT, LT, C, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact, tol)
+        Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact,
+        tol, dual)
     out_u[:] = u
     for i in range(rows.size):
         r = rows[i]
@@ -417,7 +429,11 @@ class DenseSolver:
         self.LinvT = np.ascontiguousarray(self.Linv.T)
         self.LT = np.ascontiguousarray(L.T)
         self.C = np.ascontiguousarray((A[self.prim] @ self.Linv.T).reshape(self.prim.size, n))
-        self._consts = (self.Linv, self.LinvT, self.LT, self.C, self.prim, self.sec, self.scale, self.factor_of)
+        # K = C C^T for the dual start's Gram entries (one lookup instead of an n-term product), up to
+        # _DUAL_MAX_ROWS rows (m^2 doubles); beyond, the elastic start alone
+        self.K = self.C @ self.C.T if self.m <= _DUAL_MAX_ROWS else np.empty((0, 0))
+        self._consts = (self.Linv, self.LinvT, self.LT, self.C, self.K, self.prim, self.sec, self.scale,
+                        self.factor_of)
         self._cap = min(self.m, n) + 2  # the working set, or the rows at fault of an infeasible QP
         self._no_start = np.empty(0)
         self._no_rows = np.empty(0, dtype=np.int64)
@@ -460,19 +476,20 @@ class DenseSolver:
             raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
         u, rows, sides, mult = np.empty(self.n), np.empty(self._cap, np.int64), np.empty(self._cap, np.int64), \
             np.empty(self._cap)
+        dual = exact and max_iter is None  # an iteration limit asks for a feasible point: the primal start
         if max_iter is None:
             max_iter = 10 * (self.n + self.m)
         elif not isinstance(max_iter, (int, np.integer)) or isinstance(max_iter, bool) or max_iter < 0:
             raise ValueError(f"max_iter must be a non-negative integer, got {max_iter!r}")
         status, iterations, k, bad = _solve(self._consts, self.merged_of, lb, ub, p, u_start, start_rows, start_sides,
-                                            max_iter, exact, self.tol, u, rows, sides, mult)
+                                            max_iter, exact, self.tol, dual, u, rows, sides, mult)
         if status == _STATUS_NO_START:  # the elastic phase could not decide: a linear program referees
             start = _lp_point(np.frombuffer(self.A_bytes).reshape(self._A_shape), lb, ub)
             if start is None:
                 raise InfeasibleQPError("the constraints cannot all hold (a linear program finds no point; the "
                                         "rows at fault were not identified)")
             status, more, k, bad = _solve(self._consts, self.merged_of, lb, ub, p, start, self._no_rows,
-                                          self._no_rows, max_iter, exact, self.tol, u, rows, sides, mult)
+                                          self._no_rows, max_iter, exact, self.tol, False, u, rows, sides, mult)
             iterations += more
         if status >= STATUS_INFEASIBLE:
             self._raise(status, rows[:k], sides[:k], mult[:k], bad, lb, ub, iterations)

@@ -1,0 +1,220 @@
+"""The dual start of the general entry: Goldfarb and Idnani's dual active set (Math. Programming 27, 1983) on the
+least-distance form min 1/2 |v - v0|^2, lb <= C v <= ub, in the same machinery as PLDP (rows of C, the working
+set's Gram matrix and its Cholesky factor, appended one row at a time).
+
+It needs no feasible start: it begins at the unconstrained optimum v0 (or at v0 projected onto a guessed working
+set whose multipliers are made >= 0 by dropping the negative ones, the warm start), and adds the most violated
+constraint, stepping in the primal (along z, the part of the row's normal outside the working set's span) and in
+the dual (the multipliers r) until the row is active, dropping a row whose multiplier reaches 0 on the way. Every
+iterate is dual feasible, so the first primal-feasible one is the optimum. When the violated row depends on the
+working set (z = 0) and no multiplier can decrease, the rows are infeasible: the row and the working set's rows
+with r != 0 are a Farkas certificate (n_p = sum r_i n_i with r_i <= 0 on the inequalities).
+
+Rows are handled in their "<=" form n_i v <= b_i with n_i = side_i c_i (side +1: the upper bound, -1: the lower);
+equality rows (lb = ub) are always in the working set and their multipliers are free.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from pipeline.mpc.pldp import STATUS_INFEASIBLE, STATUS_ITERATION_LIMIT, STATUS_OPTIMAL, _chol_append, _dot, _gram_solve
+
+
+@numba.njit(cache=True)
+def _refactor(C, K, w_idx, w_side, k, lg, nw):  # pragma: no cover - compiled
+    """Rows nw[i] = side_i C[w_idx[i]] and the Cholesky factor of their Gram matrix (entries from K = C C^T);
+    dependent rows are dropped. Returns the number kept (w_idx, w_side compacted)."""
+    n = C.shape[1]
+    g_row = np.empty(max(k, 1))
+    kept = 0
+    for i in range(k):
+        row, side = w_idx[i], w_side[i]
+        for j in range(n):
+            nw[kept, j] = side * C[row, j]
+        for j in range(kept):
+            g_row[j] = w_side[j] * side * K[w_idx[j], row]
+        if _chol_append(lg, kept, g_row, K[row, row]):
+            w_idx[kept], w_side[kept] = row, side
+            kept += 1
+    return kept
+
+
+@numba.njit(cache=True)
+def _multipliers(nw, k, lg, v0, bw, lam):  # pragma: no cover - compiled
+    """lam = (N N^T)^{-1} (N v0 - b) for the working set's rows N = nw[:k] and bounds bw (the optimum on W is
+    v0 - N^T lam)."""
+    rhs = np.empty(max(k, 1))
+    y = np.empty(max(k, 1))
+    for i in range(k):
+        rhs[i] = _dot(nw[i], v0) - bw[i]
+    _gram_solve(lg, k, rhs, y, lam)
+
+
+@numba.njit(cache=True)
+def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+    """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n), K = C C^T (m, m) once per matrix: the
+    Gram entries of the working set are read from it; bounds +-1e300 for none).
+
+    ``w_idx``, ``w_side`` (cap,) start with the k rows guessed active (equality rows must be among them, side +1);
+    they end with the final working set. ``v`` (n,) receives the solution, ``mult`` (cap,) the multipliers of the
+    final working set in the kernel's convention (>= 0 on inequalities: side * multiplier of the row). Returns
+    (status, iterations, k, bad): for STATUS_INFEASIBLE the working set holds the rows at fault (their certificate
+    weights in ``mult``) and ``bad`` the violated row that could not be added.
+    """
+    m, n = C.shape
+    cap = min(w_idx.size, n)  # at most n independent rows
+    k = min(k, cap)
+    lg = np.empty((cap, cap))
+    nw = np.empty((cap, n))
+    bw = np.empty(cap)
+    lam = np.empty(cap)
+    r = np.empty(cap)
+    y = np.empty(cap)
+    g = np.empty(cap)
+    z = np.empty(n)
+    n_plus = np.empty(n)
+    in_w = np.zeros(m, dtype=np.bool_)
+    norms = np.empty(m)
+    for row in range(m):
+        norms[row] = np.sqrt(K[row, row])
+    # the guessed working set, made dual feasible: drop the negative inequality multipliers until none is left
+    while True:
+        k = _refactor(C, K, w_idx, w_side, k, lg, nw)
+        for i in range(k):
+            bw[i] = w_side[i] * (ub[w_idx[i]] if w_side[i] > 0 else lb[w_idx[i]])
+        _multipliers(nw, k, lg, v0, bw, lam)
+        kept = 0  # every negative one at once: one refactorisation a round (usually one or two rounds)
+        for i in range(k):
+            if lb[w_idx[i]] == ub[w_idx[i]] or lam[i] >= 0.0:
+                w_idx[kept], w_side[kept] = w_idx[i], w_side[i]
+                kept += 1
+        if kept == k:
+            break
+        k = kept
+    for j in range(n):
+        acc = v0[j]
+        for i in range(k):
+            acc -= lam[i] * nw[i, j]
+        v[j] = acc
+    for i in range(k):
+        in_w[w_idx[i]] = True
+    iterations = 0
+    status = STATUS_ITERATION_LIMIT
+    bad = -1
+    while iterations < max_iter:
+        # the most violated row, by its distance (violation / |c|)
+        p, p_side, p_val = -1, 0, 0.0
+        vnorm = np.sqrt(_dot(v, v))
+        for row in range(m):
+            if in_w[row] or norms[row] == 0.0 and lb[row] <= 0.0 <= ub[row]:
+                continue
+            cv = _dot(C[row], v)
+            slack = 1e-11 * (1.0 + norms[row] * vnorm)
+            if cv - ub[row] > slack + 1e-12 * abs(ub[row]):
+                val = (cv - ub[row]) / max(norms[row], 1e-300)
+                if val > p_val:
+                    p, p_side, p_val = row, 1, val
+            elif lb[row] - cv > slack + 1e-12 * abs(lb[row]):
+                val = (lb[row] - cv) / max(norms[row], 1e-300)
+                if val > p_val:
+                    p, p_side, p_val = row, -1, val
+        if p < 0:
+            status = STATUS_OPTIMAL
+            break
+        iterations += 1
+        for j in range(n):
+            n_plus[j] = p_side * C[p, j]
+        b_plus = p_side * (ub[p] if p_side > 0 else lb[p])
+        lam_plus = 0.0
+        while True:  # until row p is active (or proven infeasible)
+            for i in range(k):
+                g[i] = w_side[i] * p_side * K[w_idx[i], p]
+            _gram_solve(lg, k, g, y, r)
+            for j in range(n):
+                acc = n_plus[j]
+                for i in range(k):
+                    acc -= r[i] * nw[i, j]
+                z[j] = acc
+            zz = _dot(z, n_plus)
+            t1, drop = np.inf, -1  # the dual step: the first inequality multiplier to reach 0
+            for i in range(k):
+                if r[i] > 1e-14 and lb[w_idx[i]] != ub[w_idx[i]]:
+                    t = lam[i] / r[i]
+                    if t < t1:
+                        t1, drop = t, i
+            dependent = zz <= 1e-12 * _dot(n_plus, n_plus)
+            if dependent and drop < 0:
+                status, bad = STATUS_INFEASIBLE, p
+                j = 0
+                for i in range(k):  # the certificate: n_p = sum r_i n_i, r_i <= 0 on the inequalities
+                    if abs(r[i]) > 1e-12:
+                        w_idx[j], w_side[j], mult[j] = w_idx[i], w_side[i], -r[i]
+                        j += 1
+                return status, iterations, j, bad
+            t2 = np.inf if dependent else (_dot(n_plus, v) - b_plus) / zz
+            t = min(t1, t2)
+            if not dependent:
+                for j in range(n):
+                    v[j] -= t * z[j]
+            for i in range(k):
+                lam[i] -= t * r[i]
+            lam_plus += t
+            if t2 <= t1:  # row p is active: it joins the working set
+                if k < cap:
+                    for i in range(k):
+                        g[i] = w_side[i] * p_side * K[w_idx[i], p]
+                    for j in range(n):
+                        nw[k, j] = n_plus[j]
+                    if _chol_append(lg, k, g, K[p, p]):
+                        w_idx[k], w_side[k], lam[k], bw[k] = p, p_side, lam_plus, b_plus
+                        in_w[p] = True
+                        k += 1
+                break
+            # a multiplier reached 0 first: that row leaves, the factor of the others is rebuilt
+            in_w[w_idx[drop]] = False
+            for i in range(drop, k - 1):
+                w_idx[i], w_side[i], lam[i], bw[i] = w_idx[i + 1], w_side[i + 1], lam[i + 1], bw[i + 1]
+            k = _refactor(C, K, w_idx, w_side, k - 1, lg, nw)
+    if status == STATUS_OPTIMAL and k > 0:
+        # The optimum on the final working set from its factor, refined once (the multipliers carried through
+        # the dual steps drift by rounding; with tens of rows the Gram matrix is ill-conditioned).
+        _multipliers(nw, k, lg, v0, bw, lam)
+        for j in range(n):
+            acc = v0[j]
+            for i in range(k):
+                acc -= lam[i] * nw[i, j]
+            v[j] = acc
+        for i in range(k):
+            g[i] = _dot(nw[i], v) - bw[i]
+        _gram_solve(lg, k, g, y, r)
+        for j in range(n):
+            for i in range(k):
+                v[j] -= r[i] * nw[i, j]
+        for i in range(k):
+            lam[i] += r[i]
+    for i in range(k):
+        mult[i] = lam[i]
+    return status, iterations, k, bad
+
+
+@numba.njit(cache=True)
+def gi_checked(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+    """:func:`gi_solve`, its optimum checked: every row within 1e-9 of its bounds (relative) and every
+    inequality multiplier >= -1e-9 of the largest; False if not (an ill-conditioned working set: the caller falls
+    back to the elastic primal start). Returns (ok, status, iterations, k)."""
+    status, iterations, k, _ = gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult)
+    if status != STATUS_OPTIMAL:
+        return False, status, iterations, k
+    largest = 1.0
+    for i in range(k):
+        largest = max(largest, abs(mult[i]))
+    for i in range(k):
+        if lb[w_idx[i]] != ub[w_idx[i]] and mult[i] < -1e-9 * largest:
+            return False, status, iterations, k
+    for row in range(C.shape[0]):
+        cv = _dot(C[row], v)
+        if cv > ub[row] + 1e-9 * (1.0 + abs(ub[row])) or cv < lb[row] - 1e-9 * (1.0 + abs(lb[row])):
+            return False, status, iterations, k
+    return True, status, iterations, k
