@@ -106,12 +106,13 @@ def show(
     try:
         oracle = params_mod.oracle_params(params_file)
         gait_params = params_mod.gait_params(params_file)
-        check_writable(Path(out).parent)
+        traj = None
         if trajectory is not None:
             from pipeline.gait.trajectory_file import load_trajectory
 
-            traj = load_trajectory(trajectory)
-        else:
+            traj = load_trajectory(trajectory)  # a bad file is refused before anything is written
+        check_writable(Path(out).parent)
+        if traj is None:
             from pipeline.gait.walk import walk_step
 
             traj = walk_step(step, gait_params)

@@ -26,7 +26,9 @@ def chromium() -> str | None:
 
 def render(page: Path, screenshot: Path, size: tuple[int, int] = (900, 650)) -> tuple[np.ndarray, str, list[str]]:
     """Write ``screenshot`` (PNG, ``size`` pixels) of ``page``; returns (its RGB image (h, w, 3) floats in [0, 1],
-    the page's title after the scene was built, console error lines). ``ValueError`` without Chromium."""
+    the page's title after it was built, uncaught-exception lines of the console). The pages count their own
+    ``console.error`` calls and errors in their title (``console_errors=N``). ``ValueError`` in one line without
+    Chromium, when it fails or writes no PNG."""
     screenshot = Path(screenshot)
     screenshot.parent.mkdir(parents=True, exist_ok=True)
     import matplotlib.image
@@ -34,15 +36,22 @@ def render(page: Path, screenshot: Path, size: tuple[int, int] = (900, 650)) -> 
     browser = chromium()
     if browser is None:
         raise ValueError("no Chromium on this machine for the screenshot (apt-get install chromium)")
+    if screenshot.is_dir():
+        raise ValueError(f"{screenshot}: is a folder, not a PNG file to write")
     url = page.resolve().as_uri()
-    with tempfile.TemporaryDirectory() as profile:  # its own profile: no hand-over to another running Chromium
-        flags = [*FLAGS, f"--user-data-dir={profile}"]
-        shot = subprocess.run([browser, *flags, f"--window-size={size[0]},{size[1]}", f"--screenshot={screenshot}",
-                               url], capture_output=True, text=True, timeout=180)
-        dom = subprocess.run([browser, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=180)
+    screenshot.unlink(missing_ok=True)  # a PNG left from an earlier run must not pass for this one
+    try:
+        with tempfile.TemporaryDirectory() as profile:  # its own profile: no hand-over to another running Chromium
+            flags = [*FLAGS, f"--user-data-dir={profile}"]
+            shot = subprocess.run([browser, *flags, f"--window-size={size[0]},{size[1]}",
+                                   f"--screenshot={screenshot}", url], capture_output=True, text=True, timeout=180)
+            dom = subprocess.run([browser, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=180)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise ValueError(f"Chromium failed on {page}: {exc}") from None
+    if shot.returncode != 0 or not screenshot.is_file():
+        raise ValueError(f"Chromium wrote no screenshot of {page} (exit code {shot.returncode})")
     title = html.unescape(dom.stdout.split("<title>", 1)[-1].split("</title>", 1)[0]) if "<title>" in dom.stdout else ""
-    errors = [line for line in (shot.stderr + dom.stderr).splitlines()
-              if "CONSOLE" in line and ("Uncaught" in line or ":ERROR:" in line or "Error" in line)]
+    errors = [line for line in (shot.stderr + dom.stderr).splitlines() if "CONSOLE" in line and "Uncaught" in line]
     return matplotlib.image.imread(screenshot)[..., :3], title, errors
 
 

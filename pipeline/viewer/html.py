@@ -2,8 +2,9 @@
 inlined, then every scene command as a msgpack blob in base64, replayed when the page loads. It opens from disk
 with no network and no server (meshcat's own static export needs its ZMQ server running).
 
-The page sets ``document.title`` to ``"<title> | meshes=<n>"`` once the scene is built (n: the three.js meshes in
-the scene graph), so that a test in a headless browser can tell a drawn scene from an empty one.
+The page sets ``document.title`` to ``"<title> | meshes=<n> | console_errors=<e>"`` once the scene is built (n: the
+three.js meshes in the scene graph; e: its ``console.error`` calls and uncaught errors so far), so that a test in
+a headless browser can tell a drawn scene from an empty or broken one.
 """
 
 from __future__ import annotations
@@ -11,6 +12,12 @@ from __future__ import annotations
 import base64
 import json
 from pathlib import Path
+
+ERROR_COUNTER = """window.blinkErrors = 0;
+(function () { const error = console.error;
+  console.error = function () { window.blinkErrors += 1; return error.apply(console, arguments); };
+  window.addEventListener("error", function () { window.blinkErrors += 1; }); })();"""
+"""Counts the page's ``console.error`` calls and uncaught errors into ``window.blinkErrors`` (shown in the title)."""
 
 PAGE = """<!DOCTYPE html>
 <html>
@@ -22,6 +29,7 @@ PAGE = """<!DOCTYPE html>
 <body>
 <div id="meshcat-pane"></div>
 <div id="caption">{caption}</div>
+<script>{error_counter}</script>
 <script>{viewer_js}</script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
@@ -34,7 +42,7 @@ for (var i = 0; i < commands.length; i++) {{
 }}
 var meshes = 0;
 viewer.scene.traverse(function (o) {{ if (o.isMesh) meshes += 1; }});
-document.title = {title_js} + " | meshes=" + meshes;
+document.title = {title_js} + " | meshes=" + meshes + " | console_errors=" + window.blinkErrors;
 </script>
 </body>
 </html>
@@ -56,7 +64,7 @@ def write_page(path: str | Path, commands: list[dict], *, title: str, caption: s
 
     blobs = ",".join(f'"{base64.b64encode(umsgpack.packb(c)).decode("ascii")}"' for c in commands)
     html = PAGE.format(title=_escape(title), title_js=json.dumps(title), caption=_escape(caption),
-                       viewer_js=viewer_javascript(), commands=blobs)
+                       viewer_js=viewer_javascript(), commands=blobs, error_counter=ERROR_COUNTER)
     return write_text(path, html)
 
 

@@ -10,8 +10,9 @@ Data (computed here, drawn by a small script of the page on a canvas):
 * the test steps the model gets wrong at the default operating point (false accepts and false rejects), filed the
   same way.
 
-The page sets ``document.title`` to ``"blink model explorer | starts=S landings=L samples=N errors=E"`` once it
-has drawn, for tests in a headless browser.
+The page sets ``document.title`` to ``"blink model explorer | starts=S landings=L samples=N errors=E | start=k
+accepted=A conservative=B | console_errors=C"`` once it has drawn (k: the opening lattice start; A, B: the cells it
+painted accepted at each operating point), for tests in a headless browser.
 """
 
 from __future__ import annotations
@@ -23,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.viewer.html import write_text
+from pipeline.params import TERM_NAMES
+from pipeline.viewer.html import ERROR_COUNTER, write_text
 
 FIRST_START = (0.0, 0.17)
 """The swing start the page opens on (m): beside the support sole, Talos's stance width."""
-TERM_NAMES = ("joint_position", "joint_velocity", "collision", "zmp_support", "zmp_deviation", "zmp_rms", "reach")
 
 
 @dataclass(frozen=True)
@@ -127,18 +128,22 @@ const slx = document.getElementById("xs"), sly = document.getElementById("ys");
 slx.max = sxs.length - 1; sly.max = sys.length - 1;
 const nearest = (v, t) => v.reduce((b, x, i) => Math.abs(x - t) < Math.abs(v[b] - t) ? i : b, 0);
 slx.value = nearest(sxs, D.first[0]); sly.value = nearest(sys, D.first[1]);
-let shown = [];
+let shown = [], accepted = 0, safe = 0;
 function start() { return (+sly.value) * sxs.length + (+slx.value); }
 function draw() {
   const k = start(), s = D.starts[k];
   document.getElementById("start").textContent = "swing start (" + s[0].toFixed(3) + ", " + s[1].toFixed(3) + ") m";
   ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, W, H);
-  const cw = (W - 2 * pad) / nx, ch = (H - 2 * pad) / ny;
+  const dx = D.lx[1] - D.lx[0], dy = D.ly[1] - D.ly[0];  // each cell centred on its lattice point
+  accepted = 0; safe = 0;
   for (let j = 0; j < ny; j++) for (let i = 0; i < nx; i++) {
     const v = fhat[(k * ny + j) * nx + i] / 1e4;
-    const safe = D.conservative !== null && v > D.conservative;
-    ctx.fillStyle = safe ? "#1b7837" : (v > D.threshold ? "#a6dba0" : "#f0f0f0");
-    ctx.fillRect(pad + i * cw, H - pad - (j + 1) * ch, cw + 0.5, ch + 0.5);
+    const sure = D.conservative !== null && v > D.conservative;
+    accepted += v > D.threshold; safe += sure;
+    ctx.fillStyle = sure ? "#1b7837" : (v > D.threshold ? "#a6dba0" : "#f0f0f0");
+    const x0 = Math.max(X(D.lx[i] - dx / 2), X(D.lower[2])), x1 = Math.min(X(D.lx[i] + dx / 2), X(D.upper[2]));
+    const y0 = Math.min(Y(D.ly[j] - dy / 2), Y(D.lower[3])), y1 = Math.max(Y(D.ly[j] + dy / 2), Y(D.upper[3]));
+    ctx.fillRect(x0, y1, x1 - x0 + 0.5, y0 - y1 + 0.5);
   }
   const [x0, x1, y0, y1] = D.sole;
   ctx.strokeStyle = "#333"; ctx.strokeRect(X(x0), Y(y1), X(x1) - X(x0), Y(y0) - Y(y1));
@@ -184,7 +189,8 @@ canvas.addEventListener("mousemove", ev => {
 });
 slx.addEventListener("input", draw); sly.addEventListener("input", draw);
 draw();
-document.title = D.title + " | starts=" + S + " landings=" + (nx * ny) + " samples=" + N + " errors=" + E;
+document.title = D.title + " | starts=" + S + " landings=" + (nx * ny) + " samples=" + N + " errors=" + E +
+  " | start=" + start() + " accepted=" + accepted + " conservative=" + safe + " | console_errors=" + window.blinkErrors;
 """
 
 PAGE = """<!DOCTYPE html>
@@ -204,6 +210,7 @@ PAGE = """<!DOCTYPE html>
 <canvas id="plane" width="760" height="560"></canvas>
 <div id="counts"></div><div id="hover"></div>
 <script id="data" type="application/json">{data}</script>
+<script>{error_counter}</script>
 <script>{script}</script>
 </body></html>
 """
@@ -212,5 +219,6 @@ PAGE = """<!DOCTYPE html>
 def write_model_page(path: str | Path, data: ExplorerData, *, title: str = "blink model explorer") -> Path:
     """Write the explorer page of ``data`` to ``path`` (atomically; ``ValueError`` in one line if it cannot)."""
     payload = json.dumps(_payload(data, title)).replace("</", "<\\/")
-    html = PAGE.format(title=title, threshold=f"{data.threshold:.3g}", data=payload, script=SCRIPT)
+    html = PAGE.format(title=title, threshold=f"{data.threshold:.3g}", data=payload, script=SCRIPT,
+                       error_counter=ERROR_COUNTER)
     return write_text(path, html)

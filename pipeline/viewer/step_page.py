@@ -3,12 +3,14 @@ multi-body ZMP traces, the soles' support polygons on the ground, and what fails
 
 Viewer: meshcat (three.js), the viewer Pinocchio's ``MeshcatVisualizer`` drives, written here as a static page
 (:mod:`pipeline.viewer.html`): one file, no server, no network; its "Open Controls" menu holds the animation's
-play / pause / reset and a time slider. Frames are the trajectory's ticks at ``fps`` (every sixth 5 ms tick at
-the default 30 fps: what is drawn is sampled, what is judged is every tick, by the oracle).
+play / pause / reset and a time slider. Frames are the trajectory's ticks nearest to ``fps`` frames a second (at
+30 fps one tick in 6 or 7 of 5 ms: what is drawn is sampled, what is judged is every tick, by the oracle).
 
 Colours: robot grey; the closest collision pair red when the step collides (collision term < 0), orange when it
-is the limiting term; CoM trace blue, multi-body ZMP trace orange (its worst tick a red ball when the ZMP leaves
-the polygon), ZMP reference grey; the support sole green, the swing sole's start and landing light and dark green.
+is the limiting term; CoM trace blue (and its ground projection), multi-body ZMP trace orange (its worst tick a
+red ball when the ZMP leaves the polygon), ZMP reference grey; on the ground the support polygons the oracle
+judges the ZMP in: the support sole (green) in single support, the hull of the support sole and the swing sole's
+start (light green) before, and of the support sole and the landing (dark green) after.
 """
 
 from __future__ import annotations
@@ -107,6 +109,14 @@ def _sole(center: np.ndarray, oracle: OracleParams) -> np.ndarray:
     return np.column_stack([corners, np.full(4, 0.002)])
 
 
+def _hull(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(k, 3) the convex hull of two soles' corners (as the oracle's double-support polygon), on the ground."""
+    from pipeline.oracle.dynamics import convex_polygon
+
+    corners = convex_polygon(np.vstack([a, b])[:, :2])
+    return np.column_stack([corners, np.full(len(corners), 0.002)])
+
+
 def step_commands(traj: StepTrajectory, verdict: StepVerdict, oracle: OracleParams, robot_name: str = "talos",
                   fps: float = 30.0) -> list[dict]:
     """The meshcat commands (lowered dicts) of the page: meshes, their animation, traces, polygons, markers."""
@@ -154,21 +164,24 @@ def step_commands(traj: StepTrajectory, verdict: StepVerdict, oracle: OraclePara
         clips[com_marker].set_property(k, "position", "vector3", traj.com[tick].tolist())
         clips[zmp_marker].set_property(k, "position", "vector3", zmp3[tick].tolist())
     animation.clips = clips
-    traces = {"com": (traj.com, BLUE), "zmp": (zmp3, ORANGE),
+    ground_com = np.column_stack([traj.com[:, :2], np.full(len(traj.com), 0.002)])
+    traces = {"com": (traj.com, BLUE), "com_ground": (ground_com, BLUE), "zmp": (zmp3, ORANGE),
               "zmp_reference": (np.column_stack([traj.zmp_ref, np.full(len(traj.zmp_ref), 0.003)]), REFERENCE)}
     for name, (points, color) in traces.items():
         commands.append(mc.SetObject(_line(points, color), path=ScenePath(("meshcat", "traces", name))).lower())
-    soles = {"support": (np.zeros(2), SUPPORT), "start": (traj.step[:2], START), "landing": (traj.step[2:], LANDING)}
-    for name, (center, color) in soles.items():
-        commands.append(mc.SetObject(_line(_sole(center, oracle), color, loop=True),
-                                     path=ScenePath(("meshcat", "soles", name))).lower())
+    support, start, landing = (_sole(c, oracle) for c in (np.zeros(2), traj.step[:2], traj.step[2:]))
+    polygons = {"single_support": (support, SUPPORT), "double_support_before": (_hull(support, start), START),
+                "double_support_after": (_hull(support, landing), LANDING)}
+    for name, (corners, color) in polygons.items():
+        commands.append(mc.SetObject(_line(corners, color, loop=True),
+                                     path=ScenePath(("meshcat", "support", name))).lower())
     worst = int(np.argmin(verdict.zmp_margin))
     if verdict.zmp_margin[worst] < 0:
         commands.append(mc.SetObject(g.Sphere(0.025), g.MeshLambertMaterial(color=RED),
                                      path=ScenePath(("meshcat", "markers", "zmp_outside"))).lower())
         commands.append(mc.SetTransform(_translation(zmp3[worst]), ScenePath(("meshcat", "markers",
                                                                                 "zmp_outside"))).lower())
-    commands.append(mc.SetProperty("position", [2.2, 1.1, -2.0],
+    commands.append(mc.SetProperty("position", [1.9, 1.5, -1.6],
                                    ScenePath(("Cameras", "default", "rotated", "<object>"))).lower())
     commands.append(mc.SetAnimation(animation, play=True, repetitions=1).lower())
     return commands

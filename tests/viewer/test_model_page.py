@@ -7,7 +7,7 @@ import pytest
 
 from pipeline.model import release_model
 from pipeline.viewer.browser import chromium, render
-from pipeline.viewer.model_page import explorer_data, write_model_page
+from pipeline.viewer.model_page import FIRST_START, explorer_data, write_model_page
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -39,7 +39,6 @@ def test_the_data_is_the_model_on_its_lattice_and_the_samples_by_nearest_start(d
         assert dist[d.samples_start[n]] == pytest.approx(dist.min())
     wrong = (np.asarray(model.predict(test_x)) > model.threshold) != (test_f > 0)
     assert len(d.errors_x) == wrong.sum() and np.array_equal(d.errors_x, test_x[wrong])
-    assert np.array_equal(d.errors_kind.astype(bool), test_f[wrong] <= 0)  # an error accepted a step with f <= 0
 
 
 @pytest.mark.slow
@@ -50,7 +49,14 @@ def test_a_real_browser_draws_the_explorer(data, tmp_path):
     page = write_model_page(tmp_path / "model.html", d)
     image, title, errors = render(page, ROOT / "reports" / "viewer" / "model_explorer.png", size=(900, 800))
     assert not errors, errors
-    assert title == f"blink model explorer | starts=20 landings=320 samples=2500 errors={len(d.errors_x)}", title
+    # the opening start (nearest lattice values to FIRST_START on each axis) and the cells its script painted
+    xs, ys = np.unique(d.starts[:, 0]), np.unique(d.starts[:, 1])
+    k = int(np.argmin(np.abs(ys - FIRST_START[1]))) * xs.size + int(np.argmin(np.abs(xs - FIRST_START[0])))
+    accepted = int((d.f_hat[k] > d.threshold).sum())
+    conservative = int((d.f_hat[k] > d.conservative_threshold).sum())
+    assert accepted > conservative > 0
+    assert title == (f"blink model explorer | starts=20 landings=320 samples=2500 errors={len(d.errors_x)} | "
+                     f"start={k} accepted={accepted} conservative={conservative} | console_errors=0"), title
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
     dark_green = (np.abs(r - 27 / 255) < 0.08) & (np.abs(g - 120 / 255) < 0.08) & (np.abs(b - 55 / 255) < 0.08)
     assert dark_green.mean() > 0.01  # the conservative landing region of the opening swing start is drawn

@@ -64,10 +64,19 @@ def test_a_real_browser_draws_the_robot_and_the_collision(steps, tmp_path):
         assert not errors, errors
         markers = 2 + int(verdict.zmp_margin.min() < 0)  # CoM, ZMP (and the ZMP's worst tick outside the polygon)
         assert title == f"blink step {traj.step[:2].round(2).tolist()} -> {traj.step[2:].round(2).tolist()} | " \
-            f"meshes={load_visual_model().ngeoms + markers}", title
+            f"meshes={load_visual_model().ngeoms + markers} | console_errors=0", title
         r, g, b = image[..., 0], image[..., 1], image[..., 2]
         grey = (np.abs(r - g) < 0.06) & (np.abs(g - b) < 0.06) & (r > 0.3) & (r < 0.95)  # the robot's grey
         assert grey.mean() > 0.01, f"{name}: only {grey.mean():.2%} of the picture is the robot"
         red_pixels[name] = int(((r > 0.6) & (g < 0.35) & (b < 0.35)).sum())
     # the colliding feet in red; the feasible page has only the x axis and the orange thighs' shadows in that range
     assert red_pixels["colliding"] > max(300, 3 * red_pixels["feasible"]), red_pixels
+
+
+def test_screenshot_errors_are_one_line(tmp_path):
+    if chromium() is None:
+        pytest.skip("no Chromium on this machine (.ci/run installs Debian's chromium)")
+    page = tmp_path / "page.html"
+    page.write_text("<html><head><title>t</title></head><body>x</body></html>")
+    with pytest.raises(ValueError, match="is a folder"):
+        render(page, tmp_path)
