@@ -10,7 +10,13 @@ double-sided row whose interval is the intersection of theirs. A sequence of MPC
 bounds, so each call costs the active-set iterations and a few n^2 products. Equality rows (lb = ub) are always in
 the working set and never leave it; simple bounds are rows of the identity.
 
-The start, with no linear program: the unconstrained optimum v0, or the point u given as a warm start, projected
+An exact solve without an iteration limit first runs the dual start of :mod:`pipeline.mpc.dual` (Goldfarb-Idnani
+on the same least-distance form, from v0 or from v0 and a previous Solution's active set, Gram entries from
+K = C C^T kept per solver); its optimum is checked (every row within 1e-9 of its bounds, multipliers >= 0) and
+taken. Otherwise (an iteration limit, the paper's mode, a point given as warm start, or a dual optimum that fails
+its check) the primal start below runs.
+
+The primal start, with no linear program: the unconstrained optimum v0, or the point u given as a warm start, projected
 onto the equalities of the rows it carries: the equality rows and, for a warm start from a previous
 :class:`Solution`, its active set (so v0 projected onto the guessed active set: the solution itself when the
 guess is right. From the previous u instead, an MPC's unshifted jerks, the LIPM walks below take 5-10x more
