@@ -5,10 +5,13 @@ Data (computed here, drawn by a small script of the page on a canvas):
 
 * the model's f_hat on a lattice: ``starts`` swing starts (x_s, y_s) over the box's start range times
   ``landings`` landings (x_e, y_e) over its landing range (int16, f_hat x 1e4, clipped to +-3.2);
-* the training samples (at most ``max_samples``, a seeded subset), each filed under its nearest lattice start, with
-  f and its seven terms (hover: the nearest one's values);
+* the training samples (at most ``max_samples``, a seeded subset), each filed under its nearest lattice start if
+  it is within :data:`NEAR`, with
+  f (dots blue for f > 0, red for f <= 0, paler toward 0) and its seven terms (hover: the nearest one's values);
 * the test steps the model gets wrong at the default operating point (false accepts and false rejects), filed the
   same way.
+
+The lattice is 13 x 13 starts by default, 7.5 cm apart in x_s and 5 cm in y_s over the Talos box.
 
 The page sets ``document.title`` to ``"blink model explorer | starts=S landings=L samples=N errors=E | start=k
 accepted=A conservative=B | console_errors=C"`` once it has drawn (k: the opening lattice start; A, B: the cells it
@@ -34,7 +37,8 @@ FIRST_START = (0.0, 0.17)
 @dataclass(frozen=True)
 class ExplorerData:
     """What the page draws. ``starts`` (S, 2) m; ``landing_x`` (nx,), ``landing_y`` (ny,) m; ``f_hat`` (S, ny, nx);
-    ``samples_x`` (N, 4), ``samples_f`` (N,), ``samples_terms`` (N, 7), ``samples_start`` (N,) lattice start index;
+    ``samples_x`` (N, 4), ``samples_f`` (N,), ``samples_terms`` (N, 7), ``samples_start`` (N,) lattice start index
+    (-1: none within :data:`NEAR`);
     ``errors_x`` (E, 4), ``errors_kind`` (E,) 1 false accept / 0 false reject, ``errors_start`` (E,);
     ``threshold``, ``conservative_threshold`` (inf: none); ``lower``, ``upper`` (4,) the step box; ``sole_x``,
     ``sole_y`` the sole rectangle in its frame, m."""
@@ -58,8 +62,16 @@ class ExplorerData:
     sole_y: tuple[float, float] = (-0.062, 0.062)
 
 
+NEAR = 0.02
+"""m: a sample (or test error) is drawn for a lattice start when its swing start is this close to it (a wider
+cell mixes starts whose accepted regions differ: a start 5 cm nearer the support sole loses most landings)."""
+
+
 def _nearest_start(x: np.ndarray, starts: np.ndarray) -> np.ndarray:
-    return np.argmin(((x[:, None, :2] - starts[None]) ** 2).sum(axis=2), axis=1).astype(np.int32)
+    """(n,) the nearest lattice start of each step's swing start, -1 when it is farther than :data:`NEAR`."""
+    d2 = ((x[:, None, :2] - starts[None]) ** 2).sum(axis=2)
+    nearest = np.argmin(d2, axis=1)
+    return np.where(d2[np.arange(len(x)), nearest] <= NEAR**2, nearest, -1).astype(np.int32)
 
 
 def explorer_data(evaluator, samples_x: np.ndarray, samples_f: np.ndarray, samples_terms: np.ndarray,
@@ -107,7 +119,7 @@ def _payload(d: ExplorerData, title: str) -> dict:
         "sx": _b64(d.samples_x, "<f4"), "sf": _b64(d.samples_f, "<f4"), "st": _b64(d.samples_terms, "<f4"),
         "ss": _b64(d.samples_start, "<i4"), "ex": _b64(d.errors_x, "<f4"), "ek": _b64(d.errors_kind, "<i1"),
         "es": _b64(d.errors_start, "<i4"), "terms": list(TERM_NAMES),
-        "sole": [*d.sole_x, *d.sole_y], "first": list(FIRST_START),
+        "sole": [*d.sole_x, *d.sole_y], "first": list(FIRST_START), "near": NEAR,
     }
 
 
@@ -129,6 +141,11 @@ slx.max = sxs.length - 1; sly.max = sys.length - 1;
 const nearest = (v, t) => v.reduce((b, x, i) => Math.abs(x - t) < Math.abs(v[b] - t) ? i : b, 0);
 slx.value = nearest(sxs, D.first[0]); sly.value = nearest(sys, D.first[1]);
 let shown = [], accepted = 0, safe = 0;
+function fColour(f) {  // blue for f > 0, red for f <= 0, paler toward f = 0 (|f| clipped at 0.1)
+  const a = Math.min(Math.abs(f) / 0.1, 1), mix = (c, w) => Math.round(w + (c - w) * (0.35 + 0.65 * a));
+  return f > 0 ? `rgb(${mix(33, 220)},${mix(102, 220)},${mix(172, 235)})`
+               : `rgb(${mix(214, 240)},${mix(96, 200)},${mix(77, 190)})`;
+}
 function start() { return (+sly.value) * sxs.length + (+slx.value); }
 function draw() {
   const k = start(), s = D.starts[k];
@@ -150,7 +167,7 @@ function draw() {
   ctx.strokeStyle = "#2166ac"; ctx.strokeRect(X(s[0] + x0), Y(s[1] + y1), X(x1) - X(x0), Y(y0) - Y(y1));
   shown = [];
   for (let n = 0; n < N; n++) if (ss[n] === k) {
-    shown.push(n); ctx.fillStyle = sf[n] > 0 ? "#2166ac" : "#d6604d";
+    shown.push(n); ctx.fillStyle = fColour(sf[n]);
     ctx.beginPath(); ctx.arc(X(sx[4 * n + 2]), Y(sx[4 * n + 3]), 2.5, 0, 2 * Math.PI); ctx.fill();
   }
   let errors = 0;
@@ -165,7 +182,8 @@ function draw() {
   ctx.fillText("x_e (m)", W / 2, H - 8); ctx.fillText("y_e (m)", 4, pad - 10);
   for (const t of [D.lower[2], 0, D.upper[2]]) ctx.fillText(t.toFixed(2), X(t) - 10, H - pad + 14);
   for (const t of [D.lower[3], 0, D.upper[3]]) ctx.fillText(t.toFixed(2), 4, Y(t) + 4);
-  document.getElementById("counts").textContent = shown.length + " walked samples from this start cell, " + errors +
+  document.getElementById("counts").textContent = shown.length + " walked samples whose swing start is within " +
+    D.near * 100 + " cm of this one (the region is drawn for this start exactly), " + errors +
     " test errors (x: false accept, purple x: false reject)";
 }
 canvas.addEventListener("mousemove", ev => {
@@ -206,6 +224,7 @@ PAGE = """<!DOCTYPE html>
 <span style="background:#a6dba0"></span>accepted (f_hat &gt; {threshold})
 <span style="background:#f0f0f0"></span>rejected
 <span style="background:#2166ac"></span>walked f &gt; 0<span style="background:#d6604d"></span>walked f &lt;= 0
+(paler near f = 0)
 (black rectangle: support sole; blue: swing start)</div>
 <canvas id="plane" width="760" height="560"></canvas>
 <div id="counts"></div><div id="hover"></div>

@@ -7,7 +7,7 @@ import pytest
 
 from pipeline.model import release_model
 from pipeline.viewer.browser import chromium, render
-from pipeline.viewer.model_page import FIRST_START, explorer_data, write_model_page
+from pipeline.viewer.model_page import FIRST_START, NEAR, explorer_data, write_model_page
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -18,6 +18,7 @@ def data():
     rng = np.random.default_rng(3)
     lo, hi = np.asarray(model.lower), np.asarray(model.upper)
     x = lo + (hi - lo) * rng.random((3000, 4))
+    x[:300, :2] = np.array([0.0, 0.15]) + rng.uniform(-0.01, 0.01, (300, 2))  # at the page's opening start
     f = rng.normal(size=3000) * 0.1  # the page files and draws samples; their f need not be walked here
     terms = rng.normal(size=(3000, 7))
     test_x = lo + (hi - lo) * rng.random((2000, 4))
@@ -34,9 +35,13 @@ def test_the_data_is_the_model_on_its_lattice_and_the_samples_by_nearest_start(d
         step = np.array([*d.starts[k], d.landing_x[i], d.landing_y[j]])
         assert d.f_hat[k, j, i] == pytest.approx(float(model.predict(step)), abs=1e-12)
     assert d.samples_f.size == 2500 and len(np.unique(d.samples_x, axis=0)) == 2500  # a subset, no repeats
-    for n in range(0, 2500, 97):  # each sample under its nearest lattice start (brute force)
+    for n in range(0, 2500, 97):  # each sample under its nearest lattice start if within NEAR (brute force)
         dist = np.hypot(*(d.starts - d.samples_x[n, :2]).T)
-        assert dist[d.samples_start[n]] == pytest.approx(dist.min())
+        if dist.min() <= NEAR:
+            assert dist[d.samples_start[n]] == pytest.approx(dist.min())
+        else:
+            assert d.samples_start[n] == -1
+    assert 0 < np.count_nonzero(d.samples_start >= 0) < 2500
     wrong = (np.asarray(model.predict(test_x)) > model.threshold) != (test_f > 0)
     assert len(d.errors_x) == wrong.sum() and np.array_equal(d.errors_x, test_x[wrong])
 
