@@ -498,11 +498,12 @@ class DenseSolver:
                                           self._no_rows, max_iter, exact, self.tol, False, u, rows, sides, mult)
             iterations += more
         if status >= STATUS_INFEASIBLE:
-            self._raise(status, rows[:k], sides[:k], mult[:k], bad, lb, ub, iterations)
+            self._raise(status, rows[:k], sides[:k], bad, lb, ub, iterations)
         return Solution(u, rows[:k], sides[:k], iterations, status, mult[:k])
 
-    def _raise(self, status: int, rows: np.ndarray, sides: np.ndarray, mult: np.ndarray, bad: int, lb: np.ndarray,
-               ub: np.ndarray, iterations: int) -> None:
+    @staticmethod
+    def _raise(status: int, rows: np.ndarray, sides: np.ndarray, bad: int, lb: np.ndarray, ub: np.ndarray,
+               iterations: int) -> None:
         """The one-line error of a failed call."""
         if status == _STATUS_BAD_P:
             raise ValueError(f"p has non-finite entries (p[{bad}])")

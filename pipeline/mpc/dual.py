@@ -53,6 +53,16 @@ def _multipliers(nw, k, lg, v0, bw, lam):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _primal(nw, k, lam, v0, v):  # pragma: no cover - compiled
+    """v = v0 - N^T lam: the optimum on the working set whose rows are nw[:k], for its multipliers lam."""
+    for j in range(v.size):
+        acc = v0[j]
+        for i in range(k):
+            acc -= lam[i] * nw[i, j]
+        v[j] = acc
+
+
+@numba.njit(cache=True)
 def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
     """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n), K = C C^T (m, m) once per matrix: the
     Gram entries of the working set are read from it; bounds +-1e300 for none).
@@ -93,11 +103,7 @@ def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: 
         if kept == k:
             break
         k = kept
-    for j in range(n):
-        acc = v0[j]
-        for i in range(k):
-            acc -= lam[i] * nw[i, j]
-        v[j] = acc
+    _primal(nw, k, lam, v0, v)
     for i in range(k):
         in_w[w_idx[i]] = True
     iterations = 0
@@ -181,11 +187,7 @@ def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: 
         # The optimum on the final working set from its factor, refined once (the multipliers carried through
         # the dual steps drift by rounding; with tens of rows the Gram matrix is ill-conditioned).
         _multipliers(nw, k, lg, v0, bw, lam)
-        for j in range(n):
-            acc = v0[j]
-            for i in range(k):
-                acc -= lam[i] * nw[i, j]
-            v[j] = acc
+        _primal(nw, k, lam, v0, v)
         for i in range(k):
             g[i] = _dot(nw[i], v) - bw[i]
         _gram_solve(lg, k, g, y, r)
