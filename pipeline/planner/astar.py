@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -119,11 +120,19 @@ def acceptance_threshold(model, conservative: bool) -> float:
 
 def _overlaps(centers: np.ndarray, prm: PlannerParams, obstacles: list[Obstacle]) -> np.ndarray:
     """(k,) whether the sole rectangle at each center (k, 2) overlaps any obstacle."""
-    hit = np.zeros(centers.shape[0], dtype=bool)
-    for ob in obstacles:
-        hit |= ((centers[:, 0] + prm.sole_x[1] > ob.xmin) & (centers[:, 0] + prm.sole_x[0] < ob.xmax)
-                & (centers[:, 1] + prm.sole_y[1] > ob.ymin) & (centers[:, 1] + prm.sole_y[0] < ob.ymax))
-    return hit
+    return _sole_overlaps(centers, _grown(obstacles, prm))
+
+
+def _grown(obstacles: list[Obstacle], prm: PlannerParams) -> np.ndarray:
+    """(4, o) the obstacles' x and y bounds grown by the sole rectangle: a sole centre strictly inside overlaps."""
+    return np.array([[ob.xmin - prm.sole_x[1], ob.xmax - prm.sole_x[0], ob.ymin - prm.sole_y[1],
+                      ob.ymax - prm.sole_y[0]] for ob in obstacles]).reshape(-1, 4).T
+
+
+def _sole_overlaps(centers: np.ndarray, grown: np.ndarray) -> np.ndarray:
+    """(k,) :func:`_overlaps` with the grown bounds of :func:`_grown`, all obstacles in one broadcast."""
+    x, y = centers[:, :1], centers[:, 1:2]
+    return ((x > grown[0]) & (x < grown[1]) & (y > grown[2]) & (y < grown[3])).any(axis=1)
 
 
 @dataclass(frozen=True)
@@ -137,8 +146,10 @@ class DistanceField:
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
         """The distance at points xy (k, 2) (the nearest cell; clipped to the grid), m."""
-        i = np.clip(np.round((xy - self.origin) / self.cell).astype(int), 0, np.array(self.distance.shape) - 1)
-        return self.distance[i[:, 0], i[:, 1]]
+        nx, ny = self.distance.shape
+        i = np.minimum(np.maximum(np.rint((xy[:, 0] - self.origin[0]) / self.cell).astype(np.int64), 0), nx - 1)
+        j = np.minimum(np.maximum(np.rint((xy[:, 1] - self.origin[1]) / self.cell).astype(np.int64), 0), ny - 1)
+        return self.distance[i, j]
 
 
 def goal_distance(goal: np.ndarray, points: np.ndarray, obstacles: list[Obstacle], cell: float, grow: float,
@@ -204,12 +215,14 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
 
     field = goal_distance(goal_xy, feet0, obstacles, prm.grid, grow=max(abs(v) for v in (*prm.sole_x, *prm.sole_y)))
 
+    scale = prm.weight / stride
+
     def heuristic(feet: np.ndarray) -> np.ndarray:
         """(k,) for states (k, 2, 2)."""
-        mid = feet.mean(axis=1)
+        mid = 0.5 * (feet[:, 0] + feet[:, 1])
         around = field(mid)
-        straight = np.linalg.norm(mid - goal_xy, axis=1)  # the midpoint over a grown obstacle (feet astride it)
-        return prm.weight * np.where(np.isfinite(around), around, straight) / stride
+        straight = np.hypot(mid[:, 0] - goal_xy[0], mid[:, 1] - goal_xy[1])  # the midpoint over a grown obstacle
+        return scale * np.where(np.isfinite(around), around, straight)
 
     if not np.isfinite(field(feet0.mean(axis=0)[None])[0]):
         empty = np.zeros((0, 4))
@@ -231,13 +244,16 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
         parent[k], data[k], cost[k] = None, (feet, swing, None, np.nan), 0.0
         heapq.heappush(frontier, (h0, h0, next(counter), 0.0, k))
     expansions = checks = 0
+    table: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # swing-start offset -> (steps (k, 4), f_hat (k,))
+    grown = _grown(obstacles, prm)
     found = None
     while frontier:
         _, _, _, g, k = heapq.heappop(frontier)
         if g > cost[k]:
             continue  # a stale entry: this state was reached more cheaply since
         feet, swing, _, _ = data[k]
-        if np.linalg.norm(feet.mean(axis=0) - goal_xy) <= prm.goal_tolerance:
+        if math.hypot(0.5 * (feet[0, 0] + feet[1, 0]) - goal_xy[0], 0.5 * (feet[0, 1] + feet[1, 1]) - goal_xy[1]) \
+                <= prm.goal_tolerance:
             found = k
             break
         if expansions >= prm.max_expansions:
@@ -246,21 +262,28 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
         support = feet[1 - swing]
         side = 1.0 if swing == LEFT else -1.0  # the model's y axis points from the support to the swing foot
         start_rel = (feet[swing] - support) * [1.0, side]
-        landings_rel = lattice  # (dx, |dy|) on the swing side
-        world = support + landings_rel * [1.0, side]
-        x = np.column_stack([np.broadcast_to(start_rel, landings_rel.shape), landings_rel])
-        free = ~_overlaps(world, prm, obstacles)
+        world = support + lattice * [1.0, side]  # the lattice's landings (dx, |dy|) on the swing side
+        free = ~_sole_overlaps(world, grown)
         if not free.any():
             continue
-        values = np.asarray(model.predict(x[free]), dtype=np.float64)
-        checks += int(free.sum())
+        # The transitions from this swing start, in the model's frame: the same for every state whose swing foot
+        # sits at this offset from its support (a previous landing of the lattice, mirrored), so they are asked
+        # to the model once per offset (about 90 of them) and not once per expansion.
+        start_key = tuple(np.round(start_rel / quantum).astype(int).tolist())
+        if start_key not in table:
+            x_all = np.column_stack([np.broadcast_to(start_rel, lattice.shape), lattice])
+            table[start_key] = (x_all, np.asarray(model.predict(x_all), dtype=np.float64))
+            checks += len(lattice)
+        x_all, values_all = table[start_key]
+        x, values = x_all[free], values_all[free]
         ok = values > threshold
-        landings, steps, accepted = world[free][ok], x[free][ok], values[ok]
+        landings, steps, accepted = world[free][ok], x[ok], values[ok]
         if not len(landings):
             continue
         new_feet = np.repeat(feet[None], len(landings), axis=0)
         new_feet[:, swing] = landings
-        costs = (cost[k] + 1.0 + 0.5 * np.linalg.norm(landings - feet[swing], axis=1)).tolist()
+        moved = landings - feet[swing]
+        costs = (cost[k] + 1.0 + 0.5 * np.hypot(moved[:, 0], moved[:, 1])).tolist()
         hs = heuristic(new_feet).tolist()
         for j, nk in enumerate(keys(new_feet, 1 - swing)):
             c = costs[j]
