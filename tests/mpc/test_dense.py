@@ -231,3 +231,18 @@ def test_bad_warm_starts_and_bad_input_are_refused():
         solver.solve(np.zeros(2), [0.0], [1.0], max_iter=-1)
     Q = np.array([[2.0, 1], [1 + 1e-15, 2]])  # symmetric to rounding: still one solver
     assert cached_solver(Q, np.eye(2)) is cached_solver(Q, np.eye(2))
+
+
+def test_without_the_dual_start_the_primal_start_gives_the_same_answers(monkeypatch):
+    """Above _DUAL_MAX_ROWS merged rows the solver keeps no K and solves with the elastic primal start alone."""
+    import pipeline.mpc.dense as dense
+
+    seq = wip.balance(count=6)
+    with_dual = [solve_problem(seq.problem(k)) for k in range(len(seq))]
+    monkeypatch.setattr(dense, "_DUAL_MAX_ROWS", 10)
+    monkeypatch.setattr(dense, "_SOLVERS", [])
+    assert dense.cached_solver(seq.P[0], np.vstack([seq.G[0]])).K.size == 0
+    for k, ref in enumerate(with_dual):
+        primal = solve_problem(seq.problem(k))
+        assert primal.found and abs(primal.obj - ref.obj) <= 1e-10 * abs(ref.obj)
+        np.testing.assert_allclose(primal.z, ref.z, atol=1e-7 * np.abs(ref.z).max())
