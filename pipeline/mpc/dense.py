@@ -12,9 +12,9 @@ the working set and never leave it; simple bounds are rows of the identity.
 
 An exact solve without an iteration limit first runs the dual start of :mod:`pipeline.mpc.dual` (Goldfarb-Idnani
 on the same least-distance form, from v0 or from v0 and a previous Solution's active set, Gram entries from
-K = C C^T kept per solver); its optimum is checked (every row within 1e-9 of its bounds, multipliers >= 0) and
-taken. Otherwise (an iteration limit, the paper's mode, a point given as warm start, or a dual optimum that fails
-its check) the primal start below runs.
+K = C C^T kept per solver); its optimum is checked (the least-distance KKT conditions: every row within 1e-9 of
+its interval in distance, multipliers >= 0, stationarity) and taken. Otherwise (an iteration limit, the paper's
+mode, a point given as warm start, or a dual optimum that fails its check) the primal start below runs.
 
 The primal start, with no linear program: the unconstrained optimum v0, or the point u given as a warm start, projected
 onto the equalities of the rows it carries: the equality rows and, for a warm start from a previous

@@ -116,16 +116,15 @@ def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: 
         for row in range(m):
             if in_w[row] or norms[row] == 0.0 and lb[row] <= 0.0 <= ub[row]:
                 continue
-            cv = _dot(C[row], v)
-            slack = 1e-11 * (1.0 + norms[row] * vnorm)
-            if cv - ub[row] > slack + 1e-12 * abs(ub[row]):
-                val = (cv - ub[row]) / max(norms[row], 1e-300)
-                if val > p_val:
-                    p, p_side, p_val = row, 1, val
-            elif lb[row] - cv > slack + 1e-12 * abs(lb[row]):
-                val = (lb[row] - cv) / max(norms[row], 1e-300)
-                if val > p_val:
-                    p, p_side, p_val = row, -1, val
+            norm = max(norms[row], 1e-300)
+            cv = _dot(C[row], v) / norm  # distances, so that a row's scale does not change its tolerance
+            hi, lo = ub[row] / norm, lb[row] / norm
+            if cv - hi > 1e-11 * (1.0 + vnorm) + 1e-12 * abs(hi):
+                if cv - hi > p_val:
+                    p, p_side, p_val = row, 1, cv - hi
+            elif lo - cv > 1e-11 * (1.0 + vnorm) + 1e-12 * abs(lo):
+                if lo - cv > p_val:
+                    p, p_side, p_val = row, -1, lo - cv
         if p < 0:
             status = STATUS_OPTIMAL
             break
@@ -168,15 +167,21 @@ def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: 
                 lam[i] -= t * r[i]
             lam_plus += t
             if t2 <= t1:  # row p is active: it joins the working set
+                joined = False
                 if k < cap:
                     for i in range(k):
                         g[i] = w_side[i] * p_side * K[w_idx[i], p]
                     for j in range(n):
                         nw[k, j] = n_plus[j]
-                    if _chol_append(lg, k, g, K[p, p]):
-                        w_idx[k], w_side[k], lam[k], bw[k] = p, p_side, lam_plus, b_plus
-                        in_w[p] = True
-                        k += 1
+                    joined = _chol_append(lg, k, g, K[p, p])
+                if not joined:  # numerically dependent after all: its multiplier would be lost, so give up
+                    status = STATUS_ITERATION_LIMIT
+                    for i in range(k):
+                        mult[i] = lam[i]
+                    return status, iterations, k, p
+                w_idx[k], w_side[k], lam[k], bw[k] = p, p_side, lam_plus, b_plus
+                in_w[p] = True
+                k += 1
                 break
             # a multiplier reached 0 first: that row leaves, the factor of the others is rebuilt
             in_w[w_idx[drop]] = False
@@ -203,20 +208,37 @@ def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: 
 
 @numba.njit(cache=True)
 def gi_checked(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
-    """:func:`gi_solve`, its optimum checked: every row within 1e-9 of its bounds (relative) and every
-    inequality multiplier >= -1e-9 of the largest; False if not (an ill-conditioned working set: the caller falls
-    back to the elastic primal start). Returns (ok, status, iterations, k)."""
+    """:func:`gi_solve`, its optimum checked, the KKT conditions of the least-distance problem: every row's distance
+    to its interval within 1e-9 (1 + |v| + |bound| / |c|) (a row's scale does not matter), every inequality
+    multiplier >= -1e-9 of the largest, and stationarity v = v0 - sum lam_i n_i to 1e-9 (1 + |v0|) (a multiplier
+    lost on the way fails it). False if not (an ill-conditioned working set: the caller falls back to the elastic
+    primal start). Returns (ok, status, iterations, k)."""
     status, iterations, k, _ = gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult)
     if status != STATUS_OPTIMAL:
         return False, status, iterations, k
+    n = C.shape[1]
     largest = 1.0
     for i in range(k):
         largest = max(largest, abs(mult[i]))
     for i in range(k):
         if lb[w_idx[i]] != ub[w_idx[i]] and mult[i] < -1e-9 * largest:
             return False, status, iterations, k
+    vnorm = np.sqrt(_dot(v, v))
     for row in range(C.shape[0]):
-        cv = _dot(C[row], v)
-        if cv > ub[row] + 1e-9 * (1.0 + abs(ub[row])) or cv < lb[row] - 1e-9 * (1.0 + abs(lb[row])):
+        norm = np.sqrt(K[row, row])
+        if norm == 0.0:
+            if lb[row] > 0.0 or ub[row] < 0.0:
+                return False, status, iterations, k
+            continue
+        cv, hi, lo = _dot(C[row], v) / norm, ub[row] / norm, lb[row] / norm
+        if cv - hi > 1e-9 * (1.0 + vnorm + abs(hi)) or lo - cv > 1e-9 * (1.0 + vnorm + abs(lo)):
             return False, status, iterations, k
+    residual = 0.0
+    for j in range(n):
+        acc = v[j] - v0[j]
+        for i in range(k):
+            acc += mult[i] * w_side[i] * C[w_idx[i], j]
+        residual = max(residual, abs(acc))
+    if residual > 1e-9 * (1.0 + np.sqrt(_dot(v0, v0))):
+        return False, status, iterations, k
     return True, status, iterations, k

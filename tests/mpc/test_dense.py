@@ -246,3 +246,19 @@ def test_without_the_dual_start_the_primal_start_gives_the_same_answers(monkeypa
         primal = solve_problem(seq.problem(k))
         assert primal.found and abs(primal.obj - ref.obj) <= 1e-10 * abs(ref.obj)
         np.testing.assert_allclose(primal.z, ref.z, atol=1e-7 * np.abs(ref.z).max())
+
+
+def test_a_row_scale_changes_neither_the_answer_nor_its_honesty():
+    # Review: the dual start's tolerances were absolute, so x <= 1 - 5e-6 written with a row of norm 1e-6 was
+    # under-enforced; and a row too small to join its working set lost its multiplier but was answered anyway.
+    for scale in (1.0, 1e-6):
+        sol = solve_problem(qpsolvers.Problem(np.eye(1), np.array([-1.0]), np.array([[scale]]),
+                                              np.array([scale * (1 - 5e-6)])))
+        np.testing.assert_allclose(sol.x, [1 - 5e-6], rtol=1e-12)
+        np.testing.assert_allclose(sol.z * scale, [5e-6], rtol=1e-6)  # P x + q + G^T z = 0
+    tiny = qpsolvers.Problem(np.eye(1), np.array([-1.0]), np.array([[1e-7]]), np.array([0.0]))
+    try:
+        sol = solve_problem(tiny)
+    except ValueError:
+        return  # refusing is honest
+    assert sol.found and sol.dual_residual() <= 1e-6  # an answer must satisfy the KKT conditions
