@@ -287,8 +287,15 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
     status, it, k = _ldp(C, none, d_index, d_coef, lb, ub, v0, v0, v, cv, w_idx, w_side, k, max_iter, exact, tol,
                          lg, cw[:, :n].copy(), none, mult)
     cv = _matvec(C, v, np.empty(m))
-    for r in range(m):  # the answer is feasible, or the caller referees (a set-aside row was crossed)
-        if cv[r] > ub[r] + 1e-9 * (1.0 + abs(ub[r])) or cv[r] < lb[r] - 1e-9 * (1.0 + abs(lb[r])):
+    vnorm = np.sqrt(_dot(v, v))
+    for r in range(m):  # the answer is feasible (in distance: a row's scale does not matter), or the caller referees
+        norm = np.sqrt(_dot(C[r], C[r]))
+        bound = ub[r] if cv[r] > ub[r] else lb[r]  # the side it is nearer to crossing
+        if norm == 0.0:
+            bad_row = lb[r] > 0.0 or ub[r] < 0.0
+        else:
+            bad_row = max(cv[r] - ub[r], lb[r] - cv[r]) / norm > 1e-9 * (1.0 + vnorm + abs(bound) / norm)
+        if bad_row:
             return (np.zeros(n), _STATUS_NO_START, it + elastic_iterations, w_idx[:0].copy(), w_side[:0].copy(),
                     mult[:0].copy(), elastic_iterations)
     u = _matvec(LinvT, v, np.empty(n))
