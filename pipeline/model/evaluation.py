@@ -46,7 +46,8 @@ def classification_report(true_f: np.ndarray, predicted: np.ndarray, threshold: 
 
 
 def latency(evaluator: Evaluator, queries: np.ndarray, repeats: int = 20000, batch: int = 200_000) -> dict:
-    """Median single-query time (us) over ``repeats`` calls and batch throughput (steps/s) on one core."""
+    """Median single-query time (us) over ``repeats`` calls and the throughput (steps/s) of one batch of ``batch``
+    steps on numba's threads (every core unless limited)."""
     one = queries[0].copy()
     evaluator.predict(one)
     times = []
@@ -56,7 +57,7 @@ def latency(evaluator: Evaluator, queries: np.ndarray, repeats: int = 20000, bat
         evaluator.predict(q)
         times.append(time.perf_counter() - t0)
     big = queries[np.arange(batch) % len(queries)]
-    evaluator.predict(big[:10])
+    evaluator.predict(big)  # a batch this large takes the parallel kernels: load them before the clock
     t0 = time.perf_counter()
     evaluator.predict(big)
     elapsed = time.perf_counter() - t0
