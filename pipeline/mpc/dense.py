@@ -173,7 +173,7 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
     """The solve on the merged rows: bounds, start, the dual (Goldfarb-Idnani) solve if ``dual`` and, if it is
     not taken or its optimum fails its check, the elastic phase if needed and the kernel on the QP; u = L^{-T} v.
 
-    Returns (u, status, iterations, active rows, sides, multipliers, elastic iterations); status
+    Returns (u, status, iterations, active rows, sides, multipliers); status
     STATUS_INFEASIBLE with the rows at fault (and their sides and certificate weights) as the active set."""
     m, n = C.shape
     lb, ub = np.empty(m), np.empty(m)
@@ -181,7 +181,7 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
     none = np.empty((0, 0))
     if empty >= 0:
         rows = np.array([empty, empty], dtype=np.int64)
-        return (np.zeros(n), STATUS_INFEASIBLE, 0, rows, np.array([-1, 1], dtype=np.int64), np.ones(2), 0)
+        return (np.zeros(n), STATUS_INFEASIBLE, 0, rows, np.array([-1, 1], dtype=np.int64), np.ones(2))
     v0 = -_matvec(Linv, p, np.empty(n))
     v = _matvec(LT, u_start, np.empty(n)) if u_start.size == n else v0.copy()
     cap = min(m, n)
@@ -207,7 +207,7 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
         ok, _, iterations, k_dual = gi_checked(C, K, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual, mult_dual)
         if ok:
             return (_matvec(LinvT, v_dual, np.empty(n)), STATUS_OPTIMAL, iterations, w_dual[:k_dual].copy(),
-                    s_dual[:k_dual].copy(), mult_dual[:k_dual].copy(), 0)
+                    s_dual[:k_dual].copy(), mult_dual[:k_dual].copy())
     lg = np.empty((cap + 1, cap + 1))
     cw = np.empty((cap + 1, n + 1))
     k = _project(C, lb, ub, v, w_idx, w_side, k, lg, cw)
@@ -271,11 +271,11 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
                         w1_idx[j], w1_side[j], mult1[j] = w1_idx[i], w1_side[i], mult1[i] / rho
                         j += 1
                 return (np.zeros(n), STATUS_INFEASIBLE, elastic_iterations, w1_idx[:j].copy(), w1_side[:j].copy(),
-                        mult1[:j].copy(), elastic_iterations)
+                        mult1[:j].copy())
             rho *= 1e4
         if not found:  # neither a feasible point nor a proof: the caller referees (a linear program)
             return (np.zeros(n), _STATUS_NO_START, elastic_iterations, w1_idx[:0].copy(), w1_side[:0].copy(),
-                    mult1[:0].copy(), elastic_iterations)
+                    mult1[:0].copy())
         v = v1[:n] * alpha
         k = 0
         for i in range(k1):  # the working set without sigma's bound
@@ -297,10 +297,9 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
             bad_row = max(cv[r] - ub[r], lb[r] - cv[r]) / norm > 1e-9 * (1.0 + vnorm + abs(bound) / norm)
         if bad_row:
             return (np.zeros(n), _STATUS_NO_START, it + elastic_iterations, w_idx[:0].copy(), w_side[:0].copy(),
-                    mult[:0].copy(), elastic_iterations)
+                    mult[:0].copy())
     u = _matvec(LinvT, v, np.empty(n))
-    return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy(), \
-        elastic_iterations
+    return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy()
 
 
 @numba.njit(cache=True)
@@ -331,7 +330,7 @@ def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_si
         inside = 0 <= o < merged_of.size
         start_idx[i] = merged_of[o] if inside else -1
         start_side[i] = start_sides[i] * (1 if inside and factor_of[o] > 0 else -1)
-    u, status, iterations, rows, sides, mult, _ = _solve_merged(
+    u, status, iterations, rows, sides, mult = _solve_merged(
         Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact,
         tol, dual)
     out_u[:] = u
