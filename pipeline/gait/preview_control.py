@@ -129,8 +129,9 @@ def future_reference_term(gains: PreviewGains, zmp_ref: np.ndarray) -> np.ndarra
     """
     n, n_preview = zmp_ref.shape[0], gains.preview_gains.size
     padded = np.concatenate([zmp_ref, np.repeat(zmp_ref[-1:], n_preview, axis=0)], axis=0)
-    windows = np.lib.stride_tricks.sliding_window_view(padded[: n + n_preview], n_preview, axis=0)  # (n+1, d, N)
-    return windows @ gains.preview_gains
+    # Row k is padded[k : k + N] . G_p: a correlation per axis (half the time of a matmul over sliding windows).
+    return np.stack([np.correlate(padded[: n + n_preview, axis], gains.preview_gains, "valid")
+                     for axis in range(padded.shape[1])], axis=1)
 
 
 def simulate_preview_control(
@@ -174,11 +175,12 @@ def _closed_loop(a, b, c, gi, gx, ref, feedforward, x0):  # pragma: no cover - c
     com = np.empty((n, 3, d))
     zmp = np.empty((n, d))
     jerk = np.empty((n, d))
+    x = np.empty(3)
     for axis in range(d):
-        x = x0[:, axis].copy()
+        x[0], x[1], x[2] = x0[0, axis], x0[1, axis], x0[2, axis]
         err_sum = 0.0
         for k in range(n):
-            com[k, :, axis] = x
+            com[k, 0, axis], com[k, 1, axis], com[k, 2, axis] = x[0], x[1], x[2]
             p = c[0] * x[0] + c[1] * x[1] + c[2] * x[2]
             zmp[k, axis] = p
             err_sum += p - ref[k, axis]
@@ -186,5 +188,8 @@ def _closed_loop(a, b, c, gi, gx, ref, feedforward, x0):  # pragma: no cover - c
             for i in range(3):
                 u -= gx[i] * (x[i] - x0[i, axis])
             jerk[k, axis] = u
-            x = a @ x + b * u
+            # x <- A x + B u, written out (a matrix product per tick would allocate and call BLAS)
+            x0_, x1_, x2_ = x[0], x[1], x[2]
+            for i in range(3):
+                x[i] = a[i, 0] * x0_ + a[i, 1] * x1_ + a[i, 2] * x2_ + b[i] * u
     return com, zmp, jerk

@@ -76,6 +76,15 @@ class CollisionChecker:
     vertices: list[tuple[np.ndarray, np.ndarray]]
     meshes: list[tuple[coal.CollisionGeometry, coal.CollisionGeometry]]
 
+    def __post_init__(self) -> None:
+        # Per pair, what the search loop passes to the compiled kernel (no indexing per coal call).
+        self._centers_b = [np.ascontiguousarray(c) for c in self.centers[:, 1]]
+        self._radii_b = [float(r) for r in self.radii[:, 1]]
+        self._joint_centers = np.einsum("psab,psb->psa", self.rotations, self.centers) + self.translations
+        # coal's functor of a pair, its solver set up once: ~1.5 us cheaper per call than coal.distance, same
+        # distances (the search against brute-force coal.distance in tests/oracle/test_collision.py).
+        self._distance_fns = [coal.ComputeDistance(a, b) for a, b in self.hulls]
+
     def placements(self, kin: BatchKinematics) -> tuple[np.ndarray, np.ndarray]:
         """World rotations (n, p, 2, 3, 3) and positions (n, p, 2, 3), m, of both geometries of every pair."""
         return _placements(kin.rotation, kin.translation, self.joints, self.rotations, self.translations)
@@ -91,8 +100,7 @@ class CollisionChecker:
 
     def lower_bounds(self, kin: BatchKinematics) -> np.ndarray:
         """(n, p) bounding-sphere lower bounds of the signed hull distances, m."""
-        joint_centers = np.einsum("psab,psb->psa", self.rotations, self.centers) + self.translations
-        return _sphere_bounds(kin.rotation, kin.translation, self.joints, joint_centers, self.radii)
+        return _sphere_bounds(kin.rotation, kin.translation, self.joints, self._joint_centers, self.radii)
 
     def pair_frames(self, kin: BatchKinematics, pair: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Placement of geometry b in the frame of geometry a for every tick (rotations (n, 3, 3), positions (n, 3),
@@ -112,28 +120,27 @@ class CollisionChecker:
         bounds = self.lower_bounds(kin)
         request, result = coal.DistanceRequest(), coal.DistanceResult()
         request.enable_signed_distance = True
-        identity = coal.Transform3s()
+        identity, transform = coal.Transform3s(), coal.Transform3s
         best, best_tick, best_pair, calls = np.inf, -1, -1, 0
-        for pair in np.argsort(bounds.min(axis=0), kind="stable"):
-            pair = int(pair)
+        for pair in np.argsort(bounds.min(axis=0), kind="stable").tolist():
             lb = bounds[:, pair].copy()
             tick = int(np.argmin(lb))
             if lb[tick] >= best - tolerance:
                 continue
             rel_rot, rel_pos, cum = self.pair_frames(kin, pair)
-            hull_a, hull_b = self.hulls[pair]
+            distance = self._distance_fns[pair]
             verts_a, verts_b = self.vertices[pair]
+            center_b, radius_b = self._centers_b[pair], self._radii_b[pair]
             while lb[tick] < best - tolerance:
                 result.clear()
-                d = float(coal.distance(hull_a, identity, hull_b, coal.Transform3s(rel_rot[tick], rel_pos[tick]),
-                                        request, result))
+                d = distance(identity, transform(rel_rot[tick], rel_pos[tick]), request, result)
                 calls += 1
                 if d < best:
                     best, best_tick, best_pair = d, tick, pair
-                direction = _unit_direction(result)
-                tick = _tighten(lb, cum, tick, d, best - tolerance, direction, verts_a, verts_b, self.centers[pair, 1],
-                                float(self.radii[pair, 1]), rel_rot, rel_pos, GAP_CONE)
-        return best, best_tick, best_pair, calls
+                tick = _tighten(lb, cum, tick, d, best - tolerance, result.getNearestPoint1(),
+                                result.getNearestPoint2(), result.normal, verts_a, verts_b, center_b, radius_b,
+                                rel_rot, rel_pos, GAP_CONE)
+        return float(best), best_tick, best_pair, calls
 
     def all_distances(self, kin: BatchKinematics, mesh: bool = False) -> np.ndarray:
         """(n, p) every signed distance, by brute force (for tests and the hull-error benchmark)."""
@@ -191,15 +198,18 @@ def collision_checker(robot_name: str = "talos", pairs: tuple[tuple[str, str], .
 # Compiled kernels: small 3x3 algebra over (ticks x pairs); einsum on these shapes costs milliseconds.
 
 
-def _unit_direction(result: coal.DistanceResult) -> np.ndarray:
+@numba.njit(cache=True)
+def _unit_direction(point_a, point_b, normal):  # pragma: no cover - compiled
     """(3,) unit direction from a's closest point to b's (coal's normal when they coincide), or zeros if neither
     is defined: the gap bound is then not used."""
-    gap = result.getNearestPoint2() - result.getNearestPoint1()
-    norm = float(np.linalg.norm(gap))
+    gap = point_b - point_a
+    norm = np.sqrt(gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2])
     if norm <= 1e-9:
-        gap = np.asarray(result.normal, dtype=np.float64)
-        norm = float(np.linalg.norm(gap))
-    return gap / norm if np.isfinite(norm) and norm > 1e-9 else np.zeros(3)
+        gap = normal.copy()
+        norm = np.sqrt(gap[0] * gap[0] + gap[1] * gap[1] + gap[2] * gap[2])
+    if np.isfinite(norm) and norm > 1e-9:
+        return gap / norm
+    return np.zeros(3)
 
 
 GAP_CONE = 0.1
@@ -207,10 +217,11 @@ GAP_CONE = 0.1
 
 
 @numba.njit(cache=True)
-def _tighten(lb, cum, tick, distance, threshold, u, verts_a, verts_b, center_b, radius_b, rel_rot, rel_pos,
-             cone):  # pragma: no cover - compiled
-    """Raise the lower bounds ``lb`` (n,) of one pair's distance after its exact ``distance`` at ``tick``; mark
-    ``tick`` known (inf); return the tick of the smallest bound.
+def _tighten(lb, cum, tick, distance, threshold, point_a, point_b, normal, verts_a, verts_b, center_b, radius_b,
+             rel_rot, rel_pos, cone):  # pragma: no cover - compiled
+    """Raise the lower bounds ``lb`` (n,) of one pair's distance after its exact ``distance`` at ``tick`` (closest
+    points ``point_a``, ``point_b`` and ``normal`` of coal's result, frame of a); mark ``tick`` known (inf); return
+    the tick of the smallest bound.
 
     Two bounds, both valid for signed distances of convex sets:
 
@@ -219,9 +230,11 @@ def _tighten(lb, cum, tick, distance, threshold, u, verts_a, verts_b, center_b, 
       vertices of u . x. A signed distance is the largest such gap over all directions, so any one is a lower
       bound, and ``u`` from the closest points at ``tick`` makes it tight while the pair moves little. It is
       computed where the motion bound leaves ``lb[k]`` below ``threshold`` and u seen from b, w_k = R_k^T u, is
-      within ``cone`` of w_tick. Then only the vertices y with w_tick . y <= min + 2 cone radius_b can be the
-      minimiser (``radius_b``: sphere of b's vertices around ``center_b``), so only those are scanned.
+      within ``cone`` of w_tick. Then only the vertices y with w_tick . y <= min + 2 |w_k - w_tick| radius_b can be
+      the minimiser (``radius_b``: sphere of b's vertices around ``center_b``), so only those are scanned, in
+      order of w_tick . y.
     """
+    u = _unit_direction(point_a, point_b, normal)
     use_gap = u[0] * u[0] + u[1] * u[1] + u[2] * u[2] > 0.5  # a zero u (no direction known) bounds nothing
     support_a = -np.inf
     for v in range(verts_a.shape[0]):
@@ -244,6 +257,7 @@ def _tighten(lb, cum, tick, distance, threshold, u, verts_a, verts_b, center_b, 
         if proj[v] <= low_e + 2.0 * cone * radius_b:
             keep[m] = v
             m += 1
+    keep = keep[:m][np.argsort(proj[keep[:m]])]  # by w_tick . y: each tick scans a prefix
     best_k, best_v = 0, np.inf
     for k in range(lb.size):
         bound = distance - abs(cum[k] - cum[tick])
@@ -255,16 +269,27 @@ def _tighten(lb, cum, tick, distance, threshold, u, verts_a, verts_b, center_b, 
             w0 = rel_rot[k, 0, 0] * u[0] + rel_rot[k, 1, 0] * u[1] + rel_rot[k, 2, 0] * u[2]
             w1 = rel_rot[k, 0, 1] * u[0] + rel_rot[k, 1, 1] * u[1] + rel_rot[k, 2, 1] * u[2]
             w2 = rel_rot[k, 0, 2] * u[0] + rel_rot[k, 1, 2] * u[1] + rel_rot[k, 2, 2] * u[2]
-            if (w0 - we[0]) ** 2 + (w1 - we[1]) ** 2 + (w2 - we[2]) ** 2 <= cone * cone:
+            deviation2 = (w0 - we[0]) ** 2 + (w1 - we[1]) ** 2 + (w2 - we[2]) ** 2
+            if deviation2 <= cone * cone:
+                # |w_k - w_tick| <= delta: only vertices with w_tick . y <= min + 2 delta radius_b can be the
+                # minimiser at k (1e-12 m of slack for the rounding of delta).
+                limit = low_e + 2.0 * np.sqrt(deviation2) * radius_b + 1e-12
+                # gap = low + w . c_b + u . p_k - support_a, non-decreasing in low: once the running minimum gives
+                # no more than lb[k], the full scan cannot raise lb[k] and the scan stops.
+                shift = w0 * center_b[0] + w1 * center_b[1] + w2 * center_b[2]
                 low = np.inf
                 for i in range(m):
                     v = keep[i]
+                    if proj[v] > limit:
+                        break
                     s = w0 * (verts_b[v, 0] - center_b[0]) + w1 * (verts_b[v, 1] - center_b[1]) \
                         + w2 * (verts_b[v, 2] - center_b[2])
                     if s < low:
                         low = s
-                low += w0 * center_b[0] + w1 * center_b[1] + w2 * center_b[2]
-                gap = low + u[0] * rel_pos[k, 0] + u[1] * rel_pos[k, 1] + u[2] * rel_pos[k, 2] - support_a
+                        if low + shift + u[0] * rel_pos[k, 0] + u[1] * rel_pos[k, 1] + u[2] * rel_pos[k, 2] \
+                                - support_a <= lb[k]:
+                            break
+                gap = low + shift + u[0] * rel_pos[k, 0] + u[1] * rel_pos[k, 1] + u[2] * rel_pos[k, 2] - support_a
                 if gap > lb[k]:
                     lb[k] = gap
         if lb[k] < best_v:
@@ -322,6 +347,14 @@ def _pair_frame(joint_rot, joint_pos, joints, geom_rot, geom_pos, center_b, radi
     n = joint_rot.shape[0]
     ja, jb = joints[0], joints[1]
     ga_rot, gb_rot, ga_pos, gb_pos = geom_rot[0], geom_rot[1], geom_pos[0], geom_pos[1]
+    identity = True
+    for s in range(2):
+        for a in range(3):
+            if geom_pos[s, a] != 0.0:
+                identity = False
+            for b in range(3):
+                if geom_rot[s, a, b] != (1.0 if a == b else 0.0):
+                    identity = False
     rel_rot = np.empty((n, 3, 3))
     rel_pos = np.empty((n, 3))
     motion = np.zeros(n)
@@ -339,17 +372,24 @@ def _pair_frame(joint_rot, joint_pos, joints, geom_rot, geom_pos, center_b, radi
             jp[a] = joint_rot[k, ja, 0, a] * (joint_pos[k, jb, 0] - joint_pos[k, ja, 0]) \
                 + joint_rot[k, ja, 1, a] * (joint_pos[k, jb, 1] - joint_pos[k, ja, 1]) \
                 + joint_rot[k, ja, 2, a] * (joint_pos[k, jb, 2] - joint_pos[k, ja, 2])
-        # geometry b in geometry a: Ga^T (jr Gb), Ga^T (jr gb + jp - ga)
-        for a in range(3):
-            v = jp[a] - ga_pos[a]
-            for b in range(3):
-                tmp[a, b] = jr[a, 0] * gb_rot[0, b] + jr[a, 1] * gb_rot[1, b] + jr[a, 2] * gb_rot[2, b]
-                v += jr[a, b] * gb_pos[b]
-            jp[a] = v
-        for a in range(3):
-            for b in range(3):
-                rel_rot[k, a, b] = ga_rot[0, a] * tmp[0, b] + ga_rot[1, a] * tmp[1, b] + ga_rot[2, a] * tmp[2, b]
-            rel_pos[k, a] = ga_rot[0, a] * jp[0] + ga_rot[1, a] * jp[1] + ga_rot[2, a] * jp[2]
+        if identity:  # geometries at their joints' origins: the composition below would give jr, jp exactly
+            for a in range(3):
+                for b in range(3):
+                    rel_rot[k, a, b] = jr[a, b]
+                rel_pos[k, a] = jp[a]
+        else:
+            # geometry b in geometry a: Ga^T (jr Gb), Ga^T (jr gb + jp - ga)
+            for a in range(3):
+                v = jp[a] - ga_pos[a]
+                for b in range(3):
+                    tmp[a, b] = jr[a, 0] * gb_rot[0, b] + jr[a, 1] * gb_rot[1, b] + jr[a, 2] * gb_rot[2, b]
+                    v += jr[a, b] * gb_pos[b]
+                jp[a] = v
+            for a in range(3):
+                for b in range(3):
+                    rel_rot[k, a, b] = ga_rot[0, a] * tmp[0, b] + ga_rot[1, a] * tmp[1, b] \
+                        + ga_rot[2, a] * tmp[2, b]
+                rel_pos[k, a] = ga_rot[0, a] * jp[0] + ga_rot[1, a] * jp[1] + ga_rot[2, a] * jp[2]
         for a in range(3):
             ctr[a] = rel_pos[k, a] + rel_rot[k, a, 0] * center_b[0] + rel_rot[k, a, 1] * center_b[1] \
                 + rel_rot[k, a, 2] * center_b[2]

@@ -29,13 +29,18 @@ def finite_difference_derivatives(q: np.ndarray, dt: float) -> tuple[np.ndarray,
 
 @numba.njit(cache=True)
 def _gradient(f, dt):  # pragma: no cover - compiled
-    """numpy.gradient(f, dt, axis=0) for (n, m) samples: central inside, one-sided at the ends."""
-    n = f.shape[0]
+    """numpy.gradient(f, dt, axis=0) for (n, m) samples: central inside, one-sided at the ends.
+
+    Element by element (a row expression per tick would allocate a temporary per tick)."""
+    n, m = f.shape
     out = np.empty_like(f)
-    out[0] = (f[1] - f[0]) / dt
-    out[n - 1] = (f[n - 1] - f[n - 2]) / dt
+    two_dt = 2.0 * dt
+    for j in range(m):
+        out[0, j] = (f[1, j] - f[0, j]) / dt
+        out[n - 1, j] = (f[n - 1, j] - f[n - 2, j]) / dt
     for k in range(1, n - 1):
-        out[k] = (f[k + 1] - f[k - 1]) / (2.0 * dt)
+        for j in range(m):
+            out[k, j] = (f[k + 1, j] - f[k - 1, j]) / two_dt
     return out
 
 
@@ -257,22 +262,39 @@ def sole_corners(center: np.ndarray, sole_x: tuple[float, float], sole_y: tuple[
 
 def convex_polygon(points: np.ndarray) -> np.ndarray:
     """(m, 2) counter-clockwise convex hull of ``points`` (k, 2)."""
-    pts = sorted(map(tuple, np.asarray(points, dtype=np.float64)))  # Andrew's monotone chain: a few points here
-
-    def half(seq):
-        chain: list = []
-        for pt in seq:
-            while len(chain) >= 2 and ((chain[-1][0] - chain[-2][0]) * (pt[1] - chain[-2][1])
-                                       - (chain[-1][1] - chain[-2][1]) * (pt[0] - chain[-2][0])) <= 0.0:
-                chain.pop()
-            chain.append(pt)
-        return chain
-
-    lower, upper = half(pts), half(reversed(pts))
-    hull = np.array(lower[:-1] + upper[:-1])
+    hull = _convex_polygon(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2))
     if hull.shape[0] < 3:
         raise ValueError("convex_polygon: the points span no area")
     return hull
+
+
+@numba.njit(cache=True)
+def _convex_polygon(points):  # pragma: no cover - compiled
+    """Andrew's monotone chain on a few points: sorted by (x, y), lower then upper chain, collinear points
+    dropped; the first point of each chain is the last of the other."""
+    k = points.shape[0]
+    pts = points.copy()
+    for i in range(1, k):  # insertion sort by (x, y)
+        x, y = pts[i, 0], pts[i, 1]
+        j = i - 1
+        while j >= 0 and (pts[j, 0] > x or (pts[j, 0] == x and pts[j, 1] > y)):
+            pts[j + 1, 0], pts[j + 1, 1] = pts[j, 0], pts[j, 1]
+            j -= 1
+        pts[j + 1, 0], pts[j + 1, 1] = x, y
+    hull = np.empty((2 * k + 1, 2))
+    size = 0
+    for half in range(2):
+        start = size
+        for step in range(k):
+            i = step if half == 0 else k - 1 - step
+            px, py = pts[i, 0], pts[i, 1]
+            while size - start >= 2 and ((hull[size - 1, 0] - hull[size - 2, 0]) * (py - hull[size - 2, 1])
+                                         - (hull[size - 1, 1] - hull[size - 2, 1]) * (px - hull[size - 2, 0])) <= 0.0:
+                size -= 1
+            hull[size, 0], hull[size, 1] = px, py
+            size += 1
+        size -= 1  # each chain's last point starts the other chain
+    return hull[:size].copy()
 
 
 def signed_distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:

@@ -113,6 +113,31 @@ def _worst(values: np.ndarray) -> tuple[float, int]:
     return float(clean[k]), k
 
 
+def _worst_band(values: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> tuple[float, int]:
+    """Smallest min(values - lower, upper - values) over (n, m) ``values`` and its row, NaN counted as -inf
+    (= :func:`_worst` of the per-row minima, without the (n, m) temporaries)."""
+    worst, tick = _worst_band_kernel(values, np.asarray(lower, np.float64), np.asarray(upper, np.float64))
+    return float(worst), int(tick)
+
+
+@numba.njit(cache=True)
+def _worst_band_kernel(values, lower, upper):  # pragma: no cover - compiled
+    worst, tick = np.inf, 0
+    for k in range(values.shape[0]):
+        row = np.inf
+        for j in range(values.shape[1]):
+            x = values[k, j]
+            if np.isnan(x):
+                row = -np.inf
+                break
+            m = min(x - lower[j], upper[j] - x)
+            if m < row:
+                row = m
+        if row < worst or k == 0:
+            worst, tick = row, k
+    return worst, tick
+
+
 def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: OracleParams) -> np.ndarray:
     """(n,) signed distance, m, of ``zmp`` (n, 2) to the support polygon of each tick (> 0 inside)."""
     right = dynamics.sole_corners(np.zeros(2), oracle.sole_x, oracle.sole_y)
@@ -170,11 +195,11 @@ def evaluate_trajectory(traj: StepTrajectory, oracle: OracleParams, robot_name: 
     ticks = np.full(len(TERM_NAMES), NO_TICK, dtype=np.int64)
 
     with timed(timings, "joint limits"):
-        legs = traj.q[:, 7:]
         lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
-        margins[0], ticks[0] = _worst(np.minimum(legs - lo, hi - legs).min(axis=1))
+        margins[0], ticks[0] = _worst_band(traj.q[:, 7:], lo, hi)
         v, a = dynamics.finite_difference_derivatives(traj.q, dt)
-        margins[1], ticks[1] = _worst((model.velocityLimit[6:] - np.abs(v[:, 6:])).min(axis=1))
+        speed = model.velocityLimit[6:]
+        margins[1], ticks[1] = _worst_band(v[:, 6:], -speed, speed)
 
     with timed(timings, "collision"):
         kin = traj.kinematics if traj.kinematics is not None else kinematics.forward_kinematics(model, traj.q)

@@ -49,7 +49,10 @@ def rot_z(angle: np.ndarray) -> np.ndarray:
 
 def quat_to_rot(quat_xyzw: np.ndarray) -> np.ndarray:
     """(n, 3, 3) rotation matrices from (n, 4) unit quaternions in Pinocchio's (x, y, z, w) order."""
-    x, y, z, w = np.moveaxis(np.asarray(quat_xyzw, dtype=np.float64), -1, 0)
+    quat = np.asarray(quat_xyzw, dtype=np.float64)
+    if quat.ndim == 2 and quat.shape[1] == 4:
+        return _quat_to_rot(quat)  # compiled: a trajectory's base rotations in microseconds, not 0.1 ms
+    x, y, z, w = np.moveaxis(quat, -1, 0)
     out = np.empty(x.shape + (3, 3))
     out[..., 0, 0] = 1 - 2 * (y * y + z * z)
     out[..., 0, 1] = 2 * (x * y - z * w)
@@ -60,6 +63,25 @@ def quat_to_rot(quat_xyzw: np.ndarray) -> np.ndarray:
     out[..., 2, 0] = 2 * (x * z - y * w)
     out[..., 2, 1] = 2 * (y * z + x * w)
     out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+@numba.njit(cache=True)
+def _quat_to_rot(quat):  # pragma: no cover - compiled
+    """The same expressions as :func:`quat_to_rot`'s numpy path, tick by tick (bit for bit the same)."""
+    n = quat.shape[0]
+    out = np.empty((n, 3, 3))
+    for k in range(n):
+        x, y, z, w = quat[k, 0], quat[k, 1], quat[k, 2], quat[k, 3]
+        out[k, 0, 0] = 1 - 2 * (y * y + z * z)
+        out[k, 0, 1] = 2 * (x * y - z * w)
+        out[k, 0, 2] = 2 * (x * z + y * w)
+        out[k, 1, 0] = 2 * (x * y + z * w)
+        out[k, 1, 1] = 1 - 2 * (x * x + z * z)
+        out[k, 1, 2] = 2 * (y * z - x * w)
+        out[k, 2, 0] = 2 * (x * z - y * w)
+        out[k, 2, 1] = 2 * (y * z + x * w)
+        out[k, 2, 2] = 1 - 2 * (x * x + y * y)
     return out
 
 
@@ -154,8 +176,19 @@ def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos):  # prag
 
 @numba.njit(cache=True)
 def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos):  # pragma: no cover
-    """FK into (n, nj, 3, 3), (n, nj, 3); revolute joint i turns by the angle whose (cos, sin) is cs[k, i]."""
+    """FK into (n, nj, 3, 3), (n, nj, 3); revolute joint i turns by the angle whose (cos, sin) is cs[k, i].
+
+    Products with the zeros and ones of identity placements and of single-axis rotations are skipped: the result
+    is the general product's to the bit (x * 1 + y * 0 + z * 0 = x), at about a third of the multiplications.
+    """
     n, nj = q.shape[0], kinds.size
+    identity = np.ones(nj, dtype=np.bool_)
+    for j in range(nj):
+        for a in range(3):
+            for b in range(3):
+                if place_rot[j, a, b] != (1.0 if a == b else 0.0):
+                    identity[j] = False
+    f = np.empty((3, 3))
     for k in range(n):
         for a in range(3):
             pos[k, 0, a] = 0.0
@@ -164,23 +197,18 @@ def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos,
         for j in range(1, nj):
             p = parents[j]
             # F = R_parent @ R_placement ; pos_j = p_parent + R_parent @ t_placement
-            r00, r01, r02 = rot[k, p, 0, 0], rot[k, p, 0, 1], rot[k, p, 0, 2]
-            r10, r11, r12 = rot[k, p, 1, 0], rot[k, p, 1, 1], rot[k, p, 1, 2]
-            r20, r21, r22 = rot[k, p, 2, 0], rot[k, p, 2, 1], rot[k, p, 2, 2]
             t0, t1, t2 = place_pos[j, 0], place_pos[j, 1], place_pos[j, 2]
-            px = pos[k, p, 0] + r00 * t0 + r01 * t1 + r02 * t2
-            py = pos[k, p, 1] + r10 * t0 + r11 * t1 + r12 * t2
-            pz = pos[k, p, 2] + r20 * t0 + r21 * t1 + r22 * t2
-            g = place_rot[j]
-            f00 = r00 * g[0, 0] + r01 * g[1, 0] + r02 * g[2, 0]
-            f01 = r00 * g[0, 1] + r01 * g[1, 1] + r02 * g[2, 1]
-            f02 = r00 * g[0, 2] + r01 * g[1, 2] + r02 * g[2, 2]
-            f10 = r10 * g[0, 0] + r11 * g[1, 0] + r12 * g[2, 0]
-            f11 = r10 * g[0, 1] + r11 * g[1, 1] + r12 * g[2, 1]
-            f12 = r10 * g[0, 2] + r11 * g[1, 2] + r12 * g[2, 2]
-            f20 = r20 * g[0, 0] + r21 * g[1, 0] + r22 * g[2, 0]
-            f21 = r20 * g[0, 1] + r21 * g[1, 1] + r22 * g[2, 1]
-            f22 = r20 * g[0, 2] + r21 * g[1, 2] + r22 * g[2, 2]
+            for a in range(3):
+                pos[k, j, a] = pos[k, p, a] + rot[k, p, a, 0] * t0 + rot[k, p, a, 1] * t1 + rot[k, p, a, 2] * t2
+            if identity[j]:
+                for a in range(3):
+                    for b in range(3):
+                        f[a, b] = rot[k, p, a, b]
+            else:
+                g = place_rot[j]
+                for a in range(3):
+                    for b in range(3):
+                        f[a, b] = rot[k, p, a, 0] * g[0, b] + rot[k, p, a, 1] * g[1, b] + rot[k, p, a, 2] * g[2, b]
             i = idx_q[j]
             kind = kinds[j]
             if kind == 1:
@@ -194,27 +222,27 @@ def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos,
                 l20 = 2 * (x * z - y * w)
                 l21 = 2 * (y * z + x * w)
                 l22 = 1 - 2 * (x * x + y * y)
-                px += f00 * q[k, i] + f01 * q[k, i + 1] + f02 * q[k, i + 2]
-                py += f10 * q[k, i] + f11 * q[k, i + 1] + f12 * q[k, i + 2]
-                pz += f20 * q[k, i] + f21 * q[k, i + 1] + f22 * q[k, i + 2]
+                for a in range(3):
+                    pos[k, j, a] += f[a, 0] * q[k, i] + f[a, 1] * q[k, i + 1] + f[a, 2] * q[k, i + 2]
+                for a in range(3):
+                    rot[k, j, a, 0] = f[a, 0] * l00 + f[a, 1] * l10 + f[a, 2] * l20
+                    rot[k, j, a, 1] = f[a, 0] * l01 + f[a, 1] * l11 + f[a, 2] * l21
+                    rot[k, j, a, 2] = f[a, 0] * l02 + f[a, 1] * l12 + f[a, 2] * l22
             else:
                 c, s = cs[k, i, 0], cs[k, i, 1]
-                if kind == 2:  # Rx
-                    l00, l01, l02, l10, l11, l12, l20, l21, l22 = 1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c
-                elif kind == 3:  # Ry
-                    l00, l01, l02, l10, l11, l12, l20, l21, l22 = c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c
-                else:  # Rz
-                    l00, l01, l02, l10, l11, l12, l20, l21, l22 = c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0
-            pos[k, j, 0], pos[k, j, 1], pos[k, j, 2] = px, py, pz
-            rot[k, j, 0, 0] = f00 * l00 + f01 * l10 + f02 * l20
-            rot[k, j, 0, 1] = f00 * l01 + f01 * l11 + f02 * l21
-            rot[k, j, 0, 2] = f00 * l02 + f01 * l12 + f02 * l22
-            rot[k, j, 1, 0] = f10 * l00 + f11 * l10 + f12 * l20
-            rot[k, j, 1, 1] = f10 * l01 + f11 * l11 + f12 * l21
-            rot[k, j, 1, 2] = f10 * l02 + f11 * l12 + f12 * l22
-            rot[k, j, 2, 0] = f20 * l00 + f21 * l10 + f22 * l20
-            rot[k, j, 2, 1] = f20 * l01 + f21 * l11 + f22 * l21
-            rot[k, j, 2, 2] = f20 * l02 + f21 * l12 + f22 * l22
+                for a in range(3):
+                    if kind == 2:  # Rx: columns (f0, c f1 + s f2, -s f1 + c f2)
+                        rot[k, j, a, 0] = f[a, 0]
+                        rot[k, j, a, 1] = f[a, 1] * c + f[a, 2] * s
+                        rot[k, j, a, 2] = f[a, 1] * -s + f[a, 2] * c
+                    elif kind == 3:  # Ry: columns (c f0 - s f2, f1, s f0 + c f2)
+                        rot[k, j, a, 0] = f[a, 0] * c + f[a, 2] * -s
+                        rot[k, j, a, 1] = f[a, 1]
+                        rot[k, j, a, 2] = f[a, 0] * s + f[a, 2] * c
+                    else:  # Rz: columns (c f0 + s f1, -s f0 + c f1, f2)
+                        rot[k, j, a, 0] = f[a, 0] * c + f[a, 1] * s
+                        rot[k, j, a, 1] = f[a, 0] * -s + f[a, 1] * c
+                        rot[k, j, a, 2] = f[a, 2]
 
 
 def center_of_mass(model: pin.Model, kin: BatchKinematics) -> np.ndarray:

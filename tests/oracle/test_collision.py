@@ -62,8 +62,45 @@ def test_gap_bound_needs_a_direction(checker, robot):
     rel_rot, rel_pos, cum = checker.pair_frames(kin, 0)
     lb = np.full(cum.size, -1.0)
     verts_a, verts_b = checker.vertices[0]
-    C._tighten(lb, cum, 10, 0.011, np.inf, np.zeros(3), verts_a, verts_b, checker.centers[0, 1],
+    zero = np.zeros(3)  # closest points coincide and coal gives no normal: no direction
+    C._tighten(lb, cum, 10, 0.011, np.inf, zero, zero, zero, verts_a, verts_b, checker.centers[0, 1],
                float(checker.radii[0, 1]), rel_rot, rel_pos, C.GAP_CONE)
     expected = np.maximum(-1.0, 0.011 - np.abs(cum - cum[10]))
     expected[10] = np.inf
     np.testing.assert_array_equal(lb, expected)
+
+
+def test_unit_direction_falls_back_on_the_normal():
+    """From a's closest point to b's, normalised; coal's normal when the points coincide (touching or deep
+    penetration); zeros when neither defines a direction."""
+    from pipeline.oracle import collision as C
+
+    a, b, n = np.array([0.1, 0.2, 0.3]), np.array([0.1, 0.2 + 3e-3, 0.3 + 4e-3]), np.array([1.0, 0.0, 0.0])
+    np.testing.assert_allclose(C._unit_direction(a, b, n), [0.0, 0.6, 0.8], rtol=1e-15)
+    np.testing.assert_array_equal(C._unit_direction(a, a, 2 * n), [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(C._unit_direction(a, a, np.zeros(3)), np.zeros(3))
+    np.testing.assert_array_equal(C._unit_direction(a, a, np.full(3, np.nan)), np.zeros(3))
+
+
+def test_pair_frames_with_offset_geometries(checker, robot):
+    """b in a's frame is G_a^-1 J_a^-1 J_b G_b (numpy here) also when the geometries are not at their joints'
+    origins (Talos's are, and the kernel has a shortcut for that case)."""
+    import dataclasses
+
+    rng = np.random.default_rng(5)
+    rotations = np.array(checker.rotations)
+    translations = np.array(checker.translations)
+    rotations[0, 0] = K.rot_z(np.array([0.3]))[0] @ K.rot_x(np.array([-0.2]))[0]
+    rotations[0, 1] = K.rot_y(np.array([0.5]))[0]
+    translations[0] = rng.normal(scale=0.05, size=(2, 3))
+    moved = dataclasses.replace(checker, rotations=rotations, translations=translations)
+    kin = K.forward_kinematics(robot.model, walk_step([0.0, 0.17, 0.2, 0.17]).q[::40])
+    rel_rot, rel_pos, _ = moved.pair_frames(kin, 0)
+    ja, jb = moved.joints[0]
+    for k in range(kin.rotation.shape[0]):
+        ra = kin.rotation[k, ja] @ rotations[0, 0]
+        pa = kin.translation[k, ja] + kin.rotation[k, ja] @ translations[0, 0]
+        rb = kin.rotation[k, jb] @ rotations[0, 1]
+        pb = kin.translation[k, jb] + kin.rotation[k, jb] @ translations[0, 1]
+        np.testing.assert_allclose(rel_rot[k], ra.T @ rb, atol=1e-14)
+        np.testing.assert_allclose(rel_pos[k], ra.T @ (pb - pa), atol=1e-14)
