@@ -188,7 +188,6 @@ def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos,
             for b in range(3):
                 if place_rot[j, a, b] != (1.0 if a == b else 0.0):
                     identity[j] = False
-    f = np.empty((3, 3))
     for k in range(n):
         for a in range(3):
             pos[k, 0, a] = 0.0
@@ -197,18 +196,26 @@ def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos,
         for j in range(1, nj):
             p = parents[j]
             # F = R_parent @ R_placement ; pos_j = p_parent + R_parent @ t_placement
+            r00, r01, r02 = rot[k, p, 0, 0], rot[k, p, 0, 1], rot[k, p, 0, 2]
+            r10, r11, r12 = rot[k, p, 1, 0], rot[k, p, 1, 1], rot[k, p, 1, 2]
+            r20, r21, r22 = rot[k, p, 2, 0], rot[k, p, 2, 1], rot[k, p, 2, 2]
             t0, t1, t2 = place_pos[j, 0], place_pos[j, 1], place_pos[j, 2]
-            for a in range(3):
-                pos[k, j, a] = pos[k, p, a] + rot[k, p, a, 0] * t0 + rot[k, p, a, 1] * t1 + rot[k, p, a, 2] * t2
+            px = pos[k, p, 0] + r00 * t0 + r01 * t1 + r02 * t2
+            py = pos[k, p, 1] + r10 * t0 + r11 * t1 + r12 * t2
+            pz = pos[k, p, 2] + r20 * t0 + r21 * t1 + r22 * t2
             if identity[j]:
-                for a in range(3):
-                    for b in range(3):
-                        f[a, b] = rot[k, p, a, b]
+                f00, f01, f02, f10, f11, f12, f20, f21, f22 = r00, r01, r02, r10, r11, r12, r20, r21, r22
             else:
                 g = place_rot[j]
-                for a in range(3):
-                    for b in range(3):
-                        f[a, b] = rot[k, p, a, 0] * g[0, b] + rot[k, p, a, 1] * g[1, b] + rot[k, p, a, 2] * g[2, b]
+                f00 = r00 * g[0, 0] + r01 * g[1, 0] + r02 * g[2, 0]
+                f01 = r00 * g[0, 1] + r01 * g[1, 1] + r02 * g[2, 1]
+                f02 = r00 * g[0, 2] + r01 * g[1, 2] + r02 * g[2, 2]
+                f10 = r10 * g[0, 0] + r11 * g[1, 0] + r12 * g[2, 0]
+                f11 = r10 * g[0, 1] + r11 * g[1, 1] + r12 * g[2, 1]
+                f12 = r10 * g[0, 2] + r11 * g[1, 2] + r12 * g[2, 2]
+                f20 = r20 * g[0, 0] + r21 * g[1, 0] + r22 * g[2, 0]
+                f21 = r20 * g[0, 1] + r21 * g[1, 1] + r22 * g[2, 1]
+                f22 = r20 * g[0, 2] + r21 * g[1, 2] + r22 * g[2, 2]
             i = idx_q[j]
             kind = kinds[j]
             if kind == 1:
@@ -222,27 +229,36 @@ def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos,
                 l20 = 2 * (x * z - y * w)
                 l21 = 2 * (y * z + x * w)
                 l22 = 1 - 2 * (x * x + y * y)
-                for a in range(3):
-                    pos[k, j, a] += f[a, 0] * q[k, i] + f[a, 1] * q[k, i + 1] + f[a, 2] * q[k, i + 2]
-                for a in range(3):
-                    rot[k, j, a, 0] = f[a, 0] * l00 + f[a, 1] * l10 + f[a, 2] * l20
-                    rot[k, j, a, 1] = f[a, 0] * l01 + f[a, 1] * l11 + f[a, 2] * l21
-                    rot[k, j, a, 2] = f[a, 0] * l02 + f[a, 1] * l12 + f[a, 2] * l22
+                px += f00 * q[k, i] + f01 * q[k, i + 1] + f02 * q[k, i + 2]
+                py += f10 * q[k, i] + f11 * q[k, i + 1] + f12 * q[k, i + 2]
+                pz += f20 * q[k, i] + f21 * q[k, i + 1] + f22 * q[k, i + 2]
+                g00 = f00 * l00 + f01 * l10 + f02 * l20
+                g01 = f00 * l01 + f01 * l11 + f02 * l21
+                g02 = f00 * l02 + f01 * l12 + f02 * l22
+                g10 = f10 * l00 + f11 * l10 + f12 * l20
+                g11 = f10 * l01 + f11 * l11 + f12 * l21
+                g12 = f10 * l02 + f11 * l12 + f12 * l22
+                g20 = f20 * l00 + f21 * l10 + f22 * l20
+                g21 = f20 * l01 + f21 * l11 + f22 * l21
+                g22 = f20 * l02 + f21 * l12 + f22 * l22
             else:
                 c, s = cs[k, i, 0], cs[k, i, 1]
-                for a in range(3):
-                    if kind == 2:  # Rx: columns (f0, c f1 + s f2, -s f1 + c f2)
-                        rot[k, j, a, 0] = f[a, 0]
-                        rot[k, j, a, 1] = f[a, 1] * c + f[a, 2] * s
-                        rot[k, j, a, 2] = f[a, 1] * -s + f[a, 2] * c
-                    elif kind == 3:  # Ry: columns (c f0 - s f2, f1, s f0 + c f2)
-                        rot[k, j, a, 0] = f[a, 0] * c + f[a, 2] * -s
-                        rot[k, j, a, 1] = f[a, 1]
-                        rot[k, j, a, 2] = f[a, 0] * s + f[a, 2] * c
-                    else:  # Rz: columns (c f0 + s f1, -s f0 + c f1, f2)
-                        rot[k, j, a, 0] = f[a, 0] * c + f[a, 1] * s
-                        rot[k, j, a, 1] = f[a, 0] * -s + f[a, 1] * c
-                        rot[k, j, a, 2] = f[a, 2]
+                if kind == 2:  # Rx: columns (f0, c f1 + s f2, -s f1 + c f2)
+                    g00, g01, g02 = f00, f01 * c + f02 * s, f01 * -s + f02 * c
+                    g10, g11, g12 = f10, f11 * c + f12 * s, f11 * -s + f12 * c
+                    g20, g21, g22 = f20, f21 * c + f22 * s, f21 * -s + f22 * c
+                elif kind == 3:  # Ry: columns (c f0 - s f2, f1, s f0 + c f2)
+                    g00, g01, g02 = f00 * c + f02 * -s, f01, f00 * s + f02 * c
+                    g10, g11, g12 = f10 * c + f12 * -s, f11, f10 * s + f12 * c
+                    g20, g21, g22 = f20 * c + f22 * -s, f21, f20 * s + f22 * c
+                else:  # Rz: columns (c f0 + s f1, -s f0 + c f1, f2)
+                    g00, g01, g02 = f00 * c + f01 * s, f00 * -s + f01 * c, f02
+                    g10, g11, g12 = f10 * c + f11 * s, f10 * -s + f11 * c, f12
+                    g20, g21, g22 = f20 * c + f21 * s, f20 * -s + f21 * c, f22
+            pos[k, j, 0], pos[k, j, 1], pos[k, j, 2] = px, py, pz
+            rot[k, j, 0, 0], rot[k, j, 0, 1], rot[k, j, 0, 2] = g00, g01, g02
+            rot[k, j, 1, 0], rot[k, j, 1, 1], rot[k, j, 1, 2] = g10, g11, g12
+            rot[k, j, 2, 0], rot[k, j, 2, 1], rot[k, j, 2, 2] = g20, g21, g22
 
 
 def center_of_mass(model: pin.Model, kin: BatchKinematics) -> np.ndarray:
