@@ -96,6 +96,12 @@ def _rnea_base_wrench(q, v, a, kinds, parents, idx_q, idx_v, place_rot, place_po
     acc = np.zeros((nj, 6))
     force = np.zeros((nj, 6))
     local = np.empty((3, 3))
+    identity = np.ones(nj, dtype=np.bool_)  # joint placements without rotation
+    for j in range(nj):
+        for r in range(3):
+            for col in range(3):
+                if place_rot[j, r, col] != (1.0 if r == col else 0.0):
+                    identity[j] = False
     for k in range(n):
         acc[0, 0], acc[0, 1], acc[0, 2] = gravity_acc[0], gravity_acc[1], gravity_acc[2]
         for j in range(1, nj):
@@ -126,11 +132,17 @@ def _rnea_base_wrench(q, v, a, kinds, parents, idx_q, idx_v, place_rot, place_po
                 else:
                     local[2, 2] = 1.0
                     local[0, 0], local[0, 1], local[1, 0], local[1, 1] = c, -s, s, c
-            for r in range(3):
-                pos[j, r] = place_pos[j, r]
-                for col in range(3):
-                    rot[j, r, col] = place_rot[j, r, 0] * local[0, col] + place_rot[j, r, 1] * local[1, col] \
-                        + place_rot[j, r, 2] * local[2, col]
+            if identity[j]:  # the product below would give local to the bit
+                for r in range(3):
+                    pos[j, r] = place_pos[j, r]
+                    for col in range(3):
+                        rot[j, r, col] = local[r, col]
+            else:
+                for r in range(3):
+                    pos[j, r] = place_pos[j, r]
+                    for col in range(3):
+                        rot[j, r, col] = place_rot[j, r, 0] * local[0, col] + place_rot[j, r, 1] * local[1, col] \
+                            + place_rot[j, r, 2] * local[2, col]
             if kind == 1:
                 for r in range(3):
                     pos[j, r] += place_rot[j, r, 0] * q[k, iq] + place_rot[j, r, 1] * q[k, iq + 1] \
