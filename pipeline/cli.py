@@ -212,7 +212,8 @@ def sample(
 @app.command()
 def refine(
     budget: int | None = typer.Option(None, "--budget", help="New f evaluations chosen by the tree."),
-    rule: str | None = typer.Option(None, "--rule", help="tree2010 (the paper's box tree) or straddle."),
+    rule: str | None = typer.Option(
+        None, "--rule", help="tree2010 (the paper's box tree), straddle or active (uncertainty sampling)."),
     rho_boost: float | None = typer.Option(None, "--rho-boost", help="Probability of sampling the frontier boxes."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the tree's choices."),
     batch: int | None = typer.Option(None, "--batch", help="Points per round."),
