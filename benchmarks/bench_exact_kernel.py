@@ -135,7 +135,7 @@ def main() -> None:
         sets["test file"] = read_samples(args.steps)[1]["x"]
     for name, steps in sets.items():
         gate = np.empty(steps.shape[0])
-        evaluator_mod._predict(steps, *ev._args, gate)
+        evaluator_mod._predict(steps, *ev._batch_args, gate)
         exact = np.isnan(gate)
         pts = np.ascontiguousarray(steps[exact])
         ours, theirs = gate[exact].copy(), gate[exact].copy()

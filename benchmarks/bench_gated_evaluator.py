@@ -3,15 +3,17 @@ core and on every core (best of 5 each), on uniform steps of the step box and on
 planner-relevant set, where more queries fall in the gate's exact leaves), with the share of queries each file
 answers with its classifier's trees.
 
-    python benchmarks/bench_gated_evaluator.py NAME=MODEL.npz [NAME=MODEL.npz ...] [--steps TEST.h5]
-    python benchmarks/bench_gated_evaluator.py release=pipeline/model/releases/talos_step/0.4.0/talos_step.npz
+    python benchmarks/bench_gated_evaluator.py NAME=MODEL.npz [NAME=MODEL.npz ...] [--steps TEST.h5] [--root]
+    python benchmarks/bench_gated_evaluator.py release=pipeline/model/releases/talos_step/0.4.0/talos_step.npz --root
 
-The first file is the baseline of the printed ratios.
+The first file is the baseline of the printed ratios. ``--root`` puts first, as the baseline, the first file with
+every batch query descending the gate from its root (the kernels before the jump table).
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import time
 
 import numba
@@ -51,6 +53,14 @@ def speed(ev: Evaluator, steps: np.ndarray, singles: int = 20000) -> tuple[float
     return one, every, 1e6 * float(np.median(times))
 
 
+def root_descent(ev: Evaluator) -> Evaluator:
+    """``ev`` with a jump table whose every cell starts at the root: batch queries descend the whole gate."""
+    out = copy.copy(ev)
+    jump, *grid = ev._batch_args[-4:]
+    out._batch_args = (*ev._batch_args[:-4], np.zeros_like(jump), *grid)
+    return out
+
+
 def exact_share(ev: Evaluator, steps: np.ndarray) -> float:
     a = ev.arrays()
     leaf = a["leaf_row"][locate(a["split_dim"], a["split_value"], a["children"], steps)]
@@ -61,8 +71,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("models", nargs="+", help="NAME=PATH")
     ap.add_argument("--steps", default=None, help="a samples file whose steps are queried too")
+    ap.add_argument("--root", action="store_true", help="baseline: the first file without its jump table")
     args = ap.parse_args()
     models = [(spec.partition("=")[0], Evaluator.load(spec.partition("=")[2])) for spec in args.models]
+    if args.root:
+        models.insert(0, (f"{models[0][0]}/root", root_descent(models[0][1])))
     sets = {"uniform": None}
     if args.steps:
         sets["test file"] = read_samples(args.steps)[1]["x"]

@@ -36,8 +36,8 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
-from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, self_looping
-from pipeline.model.features import N_FEATURES, features_into
+from pipeline.model.ensemble import BLOCK, Ensemble, box_starts, decision_block_from, self_looping, subtree_heights
+from pipeline.model.features import N_FEATURES, feature_bounds, features_into
 
 SCHEMA = "blink.evaluator"
 SCHEMA_VERSION = 2
@@ -107,6 +107,83 @@ GATE_BLOCK = 8
 """Queries that descend the gate together (independent chains of loads overlap)."""
 PARALLEL_MIN = 1 << 16
 """Batches at least this large are split over the cores (``numba.prange``); smaller ones run on one core."""
+JUMP_BITS = 16
+"""A batch query starts its descent from a table of the box's 2 ** JUMP_BITS grid cells (2 ** (JUMP_BITS // d) per
+side): the deepest node whose box holds the whole cell, so the first levels of the descent are one lookup."""
+
+
+def jump_table(box: np.ndarray, nodes: np.ndarray, split_value: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The batch kernels' start nodes: jump (cells,) int32, scale (d,) cells per metre, bounds (d, side + 1) the
+    cells' boundaries along each axis, m, and side, the cells per axis.
+
+    A point x belongs to the cell c with bounds[i, c_i] <= x_i < bounds[i, c_i + 1] (the last cell closed at the
+    box's upper side), and a cell's start node is where the descent of every point of the cell still takes one
+    path; so starting there gives the leaf the descent from the root gives, to the bit. A boundary within 1e-9 of
+    a cell width of one of the tree's split values *is* that split value (the gate's dyadic splits fall on the grid):
+    then the cells on both sides descend past it.
+    """
+    d = box.shape[1]
+    side = 1 << max(JUMP_BITS // d, 0)
+    width = (box[1] - box[0]) / side
+    bounds = box[0][:, None] + width[:, None] * np.arange(side + 1)
+    bounds[:, side] = box[1]
+    inner = nodes[:, 1] >= 0
+    for i in range(d):
+        splits = np.unique(split_value[inner & (nodes[:, 0] == i)])
+        if splits.size and width[i] > 0:
+            k = np.rint((splits - box[0, i]) / width[i]).astype(np.int64)
+            near = (k > 0) & (k < side) & (np.abs(splits - bounds[i, np.clip(k, 0, side)]) <= 1e-9 * width[i])
+            bounds[i, k[near]] = splits[near]
+    scale = np.where(width > 0, side / np.where(width > 0, box[1] - box[0], 1.0), 0.0)
+    jump = _jump_table(np.ascontiguousarray(bounds), nodes, split_value, side)
+    return jump, scale, np.ascontiguousarray(bounds), side
+
+
+@numba.njit(cache=True)
+def _jump_table(bounds, nodes, split_value, side):  # pragma: no cover - compiled
+    d = bounds.shape[0]
+    cells = side ** d
+    out = np.empty(cells, dtype=np.int32)
+    lo = np.empty(d)
+    hi = np.empty(d)
+    last = np.empty(d, dtype=np.bool_)
+    for cell in range(cells):
+        rest = cell
+        for i in range(d):
+            c = rest % side
+            rest //= side
+            lo[i], hi[i], last[i] = bounds[i, c], bounds[i, c + 1], c == side - 1
+        node = 0
+        while nodes[node, 1] >= 0:
+            dim, split = nodes[node, 0], split_value[node]
+            # the cell's points x satisfy lo <= x < hi (x <= hi in the last cell); left iff x < split
+            if hi[dim] < split or (hi[dim] == split and not last[dim]):
+                node = nodes[node, 1]
+            elif lo[dim] >= split:
+                node = nodes[node, 2]
+            else:
+                break
+        out[cell] = node
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _start_node(x, jump, scale, bounds, side):  # pragma: no cover - compiled
+    """The jump table's start node for x (d,) inside the box: its cell from the scale, moved to the neighbour where
+    rounding put it on the wrong side of a boundary."""
+    cell = 0
+    stride = 1
+    for i in range(x.shape[0]):
+        c = int((x[i] - bounds[i, 0]) * scale[i])
+        if c > side - 1:
+            c = side - 1
+        while c > 0 and x[i] < bounds[i, c]:
+            c -= 1
+        while c < side - 1 and x[i] >= bounds[i, c + 1]:
+            c += 1
+        cell += c * stride
+        stride *= side
+    return jump[cell]
 
 
 @numba.njit(cache=True, inline="always")
@@ -147,7 +224,7 @@ def _gate_value(x, box, nodes, split_value, leaves):  # pragma: no cover - compi
 
 
 @numba.njit(cache=True)
-def _gradient(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
+def _gradient(points, box, nodes, split_value, leaves, jump, scale, bounds, side, out):  # pragma: no cover - compiled
     """d f_hat / d x (n, d) into out: the derivative of a polynomial leaf's quadratic at each point, 0 in constant
     and exact leaves (piecewise constant there) and outside the box."""
     n, d = points.shape
@@ -161,7 +238,7 @@ def _gradient(points, box, nodes, split_value, leaves, out):  # pragma: no cover
                 inside = False
         if not inside:
             continue
-        node = 0
+        node = _start_node(x, jump, scale, bounds, side)
         while nodes[node, 1] >= 0:
             node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
         if nodes[node, 0] != _POLYNOMIAL:
@@ -182,7 +259,7 @@ def _gradient(points, box, nodes, split_value, leaves, out):  # pragma: no cover
 
 
 @numba.njit(cache=True)
-def _predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
+def _predict(points, box, nodes, split_value, leaves, jump, scale, bounds, side, out):  # pragma: no cover - compiled
     """f_hat of the gate into out, GATE_BLOCK queries at a time; NaN where the leaf is exact (``_exact`` fills
     those); returns the number of non-finite queries (their out is -inf). The tables are packed
     (:meth:`Evaluator._pack`) because a call's cost grows with its array arguments, and a single query in a certain
@@ -190,7 +267,7 @@ def _predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover 
 
     points (n, d); box (2, d) lower and upper; nodes (m, 4) int32 (split_dim or, at a leaf, its kind; left; right;
     row of a polynomial leaf); split_value (m,) (a constant leaf's value at the leaf); leaves (L', 1 + 2 d + P)
-    (unused, center, inv_half_width, coef) of the polynomial leaves."""
+    (unused, center, inv_half_width, coef) of the polynomial leaves; jump, scale, bounds, side: :func:`jump_table`."""
     n, d = points.shape
     node = np.zeros(GATE_BLOCK, dtype=np.int64)
     live = np.zeros(GATE_BLOCK, dtype=np.bool_)
@@ -210,7 +287,7 @@ def _predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover 
             if not finite:
                 bad += 1
             elif inside:
-                node[j] = 0
+                node[j] = _start_node(x, jump, scale, bounds, side)
                 live[j] = True
         moved = True
         while moved:
@@ -227,14 +304,14 @@ def _predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover 
 
 
 @numba.njit(cache=True, parallel=True)
-def _predict_parallel(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
+def _predict_parallel(points, box, nodes, split_value, leaves, jump, scale, bounds, side, out):  # pragma: no cover
     """``_predict`` over chunks of 4096 queries on every core."""
     n = points.shape[0]
     chunks = (n + 4095) // 4096
     bad = np.zeros(chunks, dtype=np.int64)
     for c in numba.prange(chunks):
         lo, hi = c * 4096, min(n, (c + 1) * 4096)
-        bad[c] = _predict(points[lo:hi], box, nodes, split_value, leaves, out[lo:hi])
+        bad[c] = _predict(points[lo:hi], box, nodes, split_value, leaves, jump, scale, bounds, side, out[lo:hi])
     return bad.sum()
 
 
@@ -249,11 +326,13 @@ def _predict_one(x, box, nodes, split_value, leaves):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True)
-def _exact(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
-    # pragma: no cover - compiled
+def _exact(points, out, box, nodes, split_value, jump, scale, bounds, side, starts, step, feature, threshold, value,
+           roots, height, baseline, hip_offset, clip):  # pragma: no cover - compiled
     """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf), BLOCK queries at a
-    time through each tree (:func:`pipeline.model.ensemble.decision_block`)."""
+    time through each tree (:func:`pipeline.model.ensemble.decision_block_from`), each tree's descent started
+    where its exact leaf's box settles it (``starts``: one row per exact leaf, :meth:`Evaluator._exact_tables`)."""
     features = np.empty((BLOCK, N_FEATURES))
+    block_starts = np.empty((BLOCK, starts.shape[1]), dtype=starts.dtype)
     index = np.empty(BLOCK, dtype=np.int64)
     result = np.empty(BLOCK)
     count = 0
@@ -262,25 +341,62 @@ def _exact(points, out, step, feature, threshold, value, roots, depth, baseline,
         if k < n and out[k] == out[k]:
             continue
         if k < n:
-            features_into(points[k], hip_offset, features[count])
+            x = points[k]
+            node = _start_node(x, jump, scale, bounds, side)
+            while nodes[node, 1] >= 0:
+                node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
+            block_starts[count] = starts[nodes[node, 3]]
+            features_into(x, hip_offset, features[count])
             index[count] = k
             count += 1
         if count == BLOCK or (k == n and count > 0):
-            decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, result)
+            decision_block_from(features, count, block_starts, step, feature, threshold, value, roots, height,
+                                baseline, result)
             for j in range(count):
                 out[index[j]] = min(clip, max(-clip, result[j]))
             count = 0
 
 
 @numba.njit(cache=True, parallel=True)
-def _exact_parallel(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
-    # pragma: no cover - compiled
+def _exact_parallel(points, out, box, nodes, split_value, jump, scale, bounds, side, starts, step, feature, threshold,
+                    value, roots, height, baseline, hip_offset, clip):  # pragma: no cover - compiled
     """``_exact`` over chunks of 4096 queries on every core."""
     n = points.shape[0]
     chunks = (n + 4095) // 4096
     for c in numba.prange(chunks):
         lo, hi = c * 4096, min(n, (c + 1) * 4096)
-        _exact(points[lo:hi], out[lo:hi], step, feature, threshold, value, roots, depth, baseline, hip_offset, clip)
+        _exact(points[lo:hi], out[lo:hi], box, nodes, split_value, jump, scale, bounds, side, starts, step, feature,
+               threshold, value, roots, height, baseline, hip_offset, clip)
+
+
+@numba.njit(cache=True)
+def _exact_leaf_boxes(box, nodes, split_value, count):  # pragma: no cover - compiled
+    """(count, d) lower and upper corners of the exact leaves, by their ordinal nodes[leaf, 3]: each node's box from
+    its parent's, cut at the split (children come after their parents)."""
+    m, d = nodes.shape[0], box.shape[1]
+    lo = np.empty((m, d))
+    hi = np.empty((m, d))
+    lo[0], hi[0] = box[0], box[1]
+    out_lo = np.empty((count, d))
+    out_hi = np.empty((count, d))
+    for node in range(m):
+        if nodes[node, 1] >= 0:
+            dim, left, right = nodes[node, 0], nodes[node, 1], nodes[node, 2]
+            lo[left], hi[left], lo[right], hi[right] = lo[node], hi[node], lo[node], hi[node]
+            hi[left, dim] = split_value[node]
+            lo[right, dim] = split_value[node]
+        elif nodes[node, 0] == _EXACT:
+            out_lo[nodes[node, 3]], out_hi[nodes[node, 3]] = lo[node], hi[node]
+    return out_lo, out_hi
+
+
+@numba.njit(cache=True)
+def _feature_boxes(lower, upper, hip_offset):  # pragma: no cover - compiled
+    out_lo = np.empty((lower.shape[0], N_FEATURES))
+    out_hi = np.empty((lower.shape[0], N_FEATURES))
+    for b in range(lower.shape[0]):
+        feature_bounds(lower[b], upper[b], hip_offset, out_lo[b], out_hi[b])
+    return out_lo, out_hi
 
 
 def _tree_problem(a: dict[str, np.ndarray]) -> str:
@@ -323,24 +439,44 @@ class Evaluator:
         self.conservative_threshold = float("inf") if conservative is None else float(conservative)
         self.lower, self.upper = arrays["lower"], arrays["upper"]
         self._args = self._pack(arrays)
+        self._batch_args = (*self._args, *jump_table(*self._args[:3]))
         self._has_exact = bool(arrays["leaf_exact"].any())
         baseline = float(header["ensemble_baseline"])
         ensemble = Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
                                                   "ens_value", "ens_roots")), baseline, N_FEATURES)
-        tables = self_looping(ensemble) if self._has_exact else (np.zeros(0, np.int32), np.zeros(0, np.int32),
-                                                                   np.zeros(0), np.zeros(0, np.int32))
-        step, feature, threshold, depth = tables
-        self._exact_args = (step, feature, threshold, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
-                            float(header["hip_offset"]), float(header["clip"]))
+        hip_offset = float(header["hip_offset"])
+        if self._has_exact:
+            step, feature, threshold, _ = self_looping(ensemble)
+            starts, height = self._exact_tables(ensemble, hip_offset)
+        else:
+            step, feature, threshold = np.zeros(1, np.int32), np.zeros(1, np.int32), np.zeros(1)
+            starts, height = np.zeros((1, 1), np.uint8), np.zeros(1, np.int8)
+        self._exact_args = (*self._batch_args[:3], *self._batch_args[4:], starts, step, feature, threshold,
+                            arrays["ens_value"], arrays["ens_roots"], height, baseline, hip_offset,
+                            float(header["clip"]))
         self._one_out = np.empty(1)
         self._one_shape = (self.dim,)
+
+    def _exact_tables(self, ensemble: Ensemble, hip_offset: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per exact leaf (by its ordinal in the packed nodes' last column) the node of each tree where the leaf's
+        box settles the descent (:func:`pipeline.model.ensemble.box_starts` on the feature bounds of the box), and
+        each node's subtree height: exact queries skip the levels their box decides (a few steps per tree instead
+        of the tree's depth), and reach the leaves the full descent reaches."""
+        box, nodes, split_value = self._args[:3]
+        count = int(np.count_nonzero(nodes[:, 0] == _EXACT))
+        lower, upper = _exact_leaf_boxes(box, nodes, split_value, count)
+        feat_lo, feat_hi = _feature_boxes(lower, upper, hip_offset)
+        sizes = np.diff(np.r_[ensemble.roots, ensemble.feature.shape[0]])
+        starts = np.empty((count, ensemble.roots.shape[0]), dtype=np.uint8 if sizes.max() <= 256 else np.int32)
+        box_starts(feat_lo, feat_hi, ensemble.feature, ensemble.threshold, ensemble.left, ensemble.roots, starts)
+        return starts, subtree_heights(ensemble)
 
     @staticmethod
     def _pack(a: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
         """The gate's tables as ``_predict`` takes them: box (2, d); nodes (m, 4) int32 (split_dim, left, right,
-        row), where a leaf's split_dim holds its kind (polynomial, constant, exact) and a constant leaf's value sits
-        in split_value, so that most queries touch two small arrays; the polynomial leaves' (center,
-        inv_half_width, coef) rows, renumbered."""
+        row), where a leaf's split_dim holds its kind (polynomial, constant, exact), its row that of its polynomial
+        or of its exact leaf, and a constant leaf's value sits in split_value, so that most queries touch two small
+        arrays; the polynomial leaves' (center, inv_half_width, coef) rows, renumbered."""
         nodes = np.ascontiguousarray(np.column_stack([a["split_dim"], a["children"], a["leaf_row"]]), dtype=np.int32)
         split_value = np.array(a["split_value"], dtype=np.float64)
         leaf = np.flatnonzero(nodes[:, 1] < 0)
@@ -352,7 +488,8 @@ class Evaluator:
         split_value[leaf[constant]] = a["coef"][rows[constant], 0]
         poly_rows = rows[polynomial]
         nodes[leaf[polynomial], 3] = np.arange(poly_rows.size)
-        nodes[leaf[~polynomial], 3] = 0
+        nodes[leaf[constant], 3] = 0
+        nodes[leaf[exact], 3] = np.arange(np.count_nonzero(exact))  # the exact leaf's row of the start table
         leaves = np.column_stack([np.zeros(poly_rows.size), a["center"][poly_rows], a["inv_half_width"][poly_rows],
                                   a["coef"][poly_rows]])
         if leaves.shape[0] == 0:
@@ -439,7 +576,7 @@ class Evaluator:
                 return self._batch(np.ascontiguousarray(arr))
             arr = np.ascontiguousarray(arr).reshape(1, self.dim)
             out = self._one_out
-            if _predict(arr, *self._args, out):
+            if _predict(arr, *self._batch_args, out):
                 raise ValueError("queries must be finite numbers")
             value = out[0]
         if value != value:  # an exact leaf: the classifier's trees answer
@@ -462,7 +599,7 @@ class Evaluator:
     def _batch(self, arr: np.ndarray) -> np.ndarray:
         out = np.empty(arr.shape[0])
         parallel = arr.shape[0] >= PARALLEL_MIN and numba.get_num_threads() > 1
-        if (_predict_parallel if parallel else _predict)(arr, *self._args, out):
+        if (_predict_parallel if parallel else _predict)(arr, *self._batch_args, out):
             raise ValueError("queries must be finite numbers")
         if self._has_exact:
             (_exact_parallel if parallel else _exact)(arr, out, *self._exact_args)
@@ -478,7 +615,7 @@ class Evaluator:
             raise ValueError("queries must be finite numbers")
         points = np.ascontiguousarray(np.atleast_2d(arr))
         out = np.empty_like(points)
-        _gradient(points, *self._args, out)
+        _gradient(points, *self._batch_args, out)
         return out[0] if arr.ndim == 1 else out
 
     def feasible(self, x, conservative: bool = False):

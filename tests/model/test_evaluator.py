@@ -237,3 +237,32 @@ def test_gradient_matches_finite_differences_inside_each_leaf(fitted):
     assert np.all(ev.gradient([0.5, 0.2, 0.0, 0.2]) == 0)  # outside the box
     with pytest.raises(ValueError, match="finite"):
         ev.gradient([np.nan, 0.2, 0.0, 0.2])
+
+
+def test_batch_descent_from_the_jump_table_lands_in_the_root_descents_leaf(fitted):
+    """Batches start at a grid cell's node (pipeline.model.evaluator.jump_table); single queries descend from the
+    root. On points lying on the splits themselves, one float either side of them, and on the grid's cell
+    boundaries, both give the same answer to the bit, and the leaf models' own (leaf_models.predict)."""
+    from pipeline.model.evaluator import JUMP_BITS
+    from pipeline.model.leaf_models import locate
+
+    path, models, nodes = fitted
+    ev = Evaluator.load(path)
+    rng = np.random.default_rng(11)
+    inner = np.flatnonzero(nodes.children[:, 0] >= 0)
+    side = 1 << (JUMP_BITS // 4)
+    cuts = [(int(nodes.split_dim[i]), float(nodes.split_value[i])) for i in inner]
+    cuts += [(dim, float(LOWER[dim] + c * (UPPER[dim] - LOWER[dim]) / side)) for dim in range(4)
+             for c in range(side + 1)]
+    rows = []
+    for dim, value in cuts:
+        for v in (np.nextafter(value, -np.inf), value, np.nextafter(value, np.inf)):
+            x = LOWER + (UPPER - LOWER) * rng.random(4)
+            x[dim] = min(max(v, LOWER[dim]), UPPER[dim])
+            rows.append(x)
+    X = np.array(rows)
+    batch = ev.predict(X)
+    single = np.array([ev.predict(x) for x in X])
+    np.testing.assert_array_equal(batch, single)
+    np.testing.assert_allclose(batch, predict(models, nodes, X), rtol=1e-12, atol=1e-12)
+    assert np.unique(locate(nodes.split_dim, nodes.split_value, nodes.children, X)).size > 50  # many leaves
