@@ -148,26 +148,6 @@ BLOCK = 8
 """Feature vectors :func:`decision_block` descends a tree with at once: independent chains of loads overlap."""
 
 
-@numba.njit(cache=True)
-def decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, out):
-    # pragma: no cover - compiled
-    """out[j] = log-odds of features[j] (BLOCK, n_features) for j < count <= BLOCK, all of them through each tree
-    together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`)."""
-    node = np.empty(BLOCK, dtype=np.int64)
-    acc = np.full(BLOCK, baseline)
-    for t in range(roots.shape[0]):
-        for j in range(count):
-            node[j] = roots[t]
-        for _ in range(depth[t]):
-            for j in range(count):
-                n = node[j]
-                node[j] = step[n] + (features[j, feature[n]] > threshold[n])
-        for j in range(count):
-            acc[j] += value[node[j]]
-    for j in range(count):
-        out[j] = acc[j]
-
-
 def subtree_heights(ensemble: Ensemble) -> np.ndarray:
     """(N,) int8 height of each node's subtree (0 at a leaf): the descent steps that reach any of its leaves."""
     e = ensemble
@@ -200,11 +180,14 @@ def box_starts(lower, upper, feature, threshold, left, roots, out):  # pragma: n
 
 
 @numba.njit(cache=True)
-def decision_block_from(features, count, starts, step, feature, threshold, value, roots, height, baseline, out):
+def decision_block(features, count, starts, step, feature, threshold, value, roots, height, baseline, out):
     # pragma: no cover - compiled
-    """:func:`decision_block` with each feature vector's descent of tree t started at roots[t] + starts[j, t]
-    (:func:`box_starts` of a box holding it) for height steps: the same leaves, hence the same log-odds to the bit
-    (summed in tree order), in fewer steps where the box settles a tree's upper levels."""
+    """out[j] = log-odds of features[j] (BLOCK, n_features) for j < count <= BLOCK, all of them through each tree
+    together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`): the descent of
+    tree t starts at roots[t] + starts[j, t] (0: the root; :func:`box_starts` of a box holding the point: where the
+    box settles the tree's upper levels) and takes the largest subtree height (:func:`subtree_heights`) of the
+    block's start nodes. The leaves reached are the root descent's, so the log-odds are too, to the bit (summed in
+    tree order)."""
     node = np.empty(BLOCK, dtype=np.int64)
     acc = np.full(BLOCK, baseline)
     for t in range(roots.shape[0]):

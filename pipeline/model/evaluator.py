@@ -36,7 +36,7 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
-from pipeline.model.ensemble import BLOCK, Ensemble, box_starts, decision_block_from, self_looping, subtree_heights
+from pipeline.model.ensemble import BLOCK, Ensemble, box_starts, decision_block, self_looping, subtree_heights
 from pipeline.model.features import N_FEATURES, feature_bounds, features_into
 
 SCHEMA = "blink.evaluator"
@@ -329,7 +329,7 @@ def _predict_one(x, box, nodes, split_value, leaves):  # pragma: no cover - comp
 def _exact(points, out, box, nodes, split_value, jump, scale, bounds, side, starts, step, feature, threshold, value,
            roots, height, baseline, hip_offset, clip):  # pragma: no cover - compiled
     """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf), BLOCK queries at a
-    time through each tree (:func:`pipeline.model.ensemble.decision_block_from`), each tree's descent started
+    time through each tree (:func:`pipeline.model.ensemble.decision_block`), each tree's descent started
     where its exact leaf's box settles it (``starts``: one row per exact leaf, :meth:`Evaluator._exact_tables`)."""
     features = np.empty((BLOCK, N_FEATURES))
     block_starts = np.empty((BLOCK, starts.shape[1]), dtype=starts.dtype)
@@ -350,7 +350,7 @@ def _exact(points, out, box, nodes, split_value, jump, scale, bounds, side, star
             index[count] = k
             count += 1
         if count == BLOCK or (k == n and count > 0):
-            decision_block_from(features, count, block_starts, step, feature, threshold, value, roots, height,
+            decision_block(features, count, block_starts, step, feature, threshold, value, roots, height,
                                 baseline, result)
             for j in range(count):
                 out[index[j]] = min(clip, max(-clip, result[j]))

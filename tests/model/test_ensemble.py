@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.model.classifier import StepClassifier
-from pipeline.model.ensemble import BLOCK, decision_block, decision_function, self_looping
+from pipeline.model.ensemble import BLOCK, decision_block, decision_function, self_looping, subtree_heights
 from pipeline.model.features import step_features
 
 LOWER, UPPER = np.array([-0.45, -0.05, -0.45, -0.05]), np.array([0.45, 0.55, 0.45, 0.55])
@@ -37,7 +37,9 @@ def test_blocked_descent_equals_scikit_learn(fitted, count):
     ens = fitted.ensemble()
     step, feature, threshold, depth = self_looping(ens)
     out = np.full(BLOCK, np.nan)
-    decision_block(features, count, step, feature, threshold, ens.value, ens.roots, depth, ens.baseline, out)
+    roots_start = np.zeros((BLOCK, ens.roots.size), dtype=np.uint8)
+    decision_block(features, count, roots_start, step, feature, threshold, ens.value, ens.roots,
+                   subtree_heights(ens), ens.baseline, out)
     np.testing.assert_allclose(out[:count], fitted.decision_function(x), rtol=0, atol=1e-12)
     assert np.all(np.isnan(out[count:]))
 
@@ -80,10 +82,10 @@ def test_fit_needs_both_classes_and_valid_parameters():
 
 
 def test_descents_started_where_a_box_settles_them_equal_scikit_learn(fitted):
-    """box_starts + decision_block_from (the evaluator's exact leaves): for random boxes, small and large, each
+    """box_starts + decision_block (the evaluator's exact leaves): for random boxes, small and large, each
     tree's descent starts where the box's feature bounds settle it, and the log-odds of points in the box are
     scikit-learn's; the starts skip levels (the point of it), and a leaf's subtree height is 0."""
-    from pipeline.model.ensemble import box_starts, decision_block_from, subtree_heights
+    from pipeline.model.ensemble import box_starts
     from pipeline.model.features import N_FEATURES, feature_bounds
 
     ens = fitted.ensemble()
@@ -104,10 +106,11 @@ def test_descents_started_where_a_box_settles_them_equal_scikit_learn(fitted):
         x = lo + (hi - lo) * rng.random((BLOCK, 4))
         features = step_features(x, 0.085)
         out = np.empty(BLOCK)
-        decision_block_from(features, BLOCK, np.repeat(starts, BLOCK, 0), step, feature, threshold, ens.value,
-                            ens.roots, height, ens.baseline, out)
+        decision_block(features, BLOCK, np.repeat(starts, BLOCK, 0), step, feature, threshold, ens.value, ens.roots,
+                       height, ens.baseline, out)
         np.testing.assert_allclose(out, fitted.decision_function(x), rtol=0, atol=1e-12)
         plain = np.empty(BLOCK)
-        decision_block(features, BLOCK, step, feature, threshold, ens.value, ens.roots, depth, ens.baseline, plain)
+        decision_block(features, BLOCK, np.zeros_like(np.repeat(starts, BLOCK, 0)), step, feature, threshold,
+                       ens.value, ens.roots, height, ens.baseline, plain)
         np.testing.assert_array_equal(out, plain)  # the same leaves, summed in the same order
     assert skipped > 60 * ens.roots.size  # more than a level per tree on average
