@@ -148,54 +148,17 @@ BLOCK = 8
 """Feature vectors :func:`decision_block` descends a tree with at once: independent chains of loads overlap."""
 
 
-def subtree_heights(ensemble: Ensemble) -> np.ndarray:
-    """(N,) int8 height of each node's subtree (0 at a leaf): the descent steps that reach any of its leaves."""
-    e = ensemble
-    height = np.zeros(e.left.shape[0], dtype=np.int64)
-    for node in range(e.left.shape[0] - 1, -1, -1):  # children after parents: bottom-up in reverse
-        if e.left[node] >= 0:
-            height[node] = 1 + max(height[e.left[node]], height[e.right[node]])
-    if height.size and height.max() > 127:
-        raise ValueError("ensemble: a tree deeper than 127 levels")
-    return height.astype(np.int8)
-
-
 @numba.njit(cache=True)
-def box_starts(lower, upper, feature, threshold, left, roots, out):  # pragma: no cover - compiled
-    """out[b, t] = the node of tree t (offset from its root, < 256) where the descent of the feature boxes
-    [lower[b], upper[b]] (B, F) stops being the same for every point of the box: the first node whose threshold
-    the box's feature interval straddles, or the leaf all its points reach (x > threshold goes right)."""
-    for b in range(lower.shape[0]):
-        for t in range(roots.shape[0]):
-            node = roots[t]
-            while left[node] >= 0:
-                f, thr = feature[node], threshold[node]
-                if lower[b, f] > thr:
-                    node = left[node] + 1
-                elif upper[b, f] <= thr:
-                    node = left[node]
-                else:
-                    break
-            out[b, t] = node - roots[t]
-
-
-@numba.njit(cache=True)
-def decision_block(features, count, starts, step, feature, threshold, value, roots, height, baseline, out):
+def decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, out):
     # pragma: no cover - compiled
     """out[j] = log-odds of features[j] (BLOCK, n_features) for j < count <= BLOCK, all of them through each tree
-    together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`): the descent of
-    tree t starts at roots[t] + starts[j, t] (0: the root; :func:`box_starts` of a box holding the point: where the
-    box settles the tree's upper levels) and takes the largest subtree height (:func:`subtree_heights`) of the
-    block's start nodes. The leaves reached are the root descent's, so the log-odds are too, to the bit (summed in
-    tree order)."""
+    together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`)."""
     node = np.empty(BLOCK, dtype=np.int64)
     acc = np.full(BLOCK, baseline)
     for t in range(roots.shape[0]):
-        steps = 0
         for j in range(count):
-            node[j] = roots[t] + starts[j, t]
-            steps = max(steps, height[node[j]])
-        for _ in range(steps):
+            node[j] = roots[t]
+        for _ in range(depth[t]):
             for j in range(count):
                 n = node[j]
                 node[j] = step[n] + (features[j, feature[n]] > threshold[n])

@@ -36,8 +36,8 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
-from pipeline.model.ensemble import BLOCK, Ensemble, box_starts, decision_block, self_looping, subtree_heights
-from pipeline.model.features import N_FEATURES, feature_bounds, features_into
+from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, self_looping
+from pipeline.model.features import N_FEATURES, features_into
 
 SCHEMA = "blink.evaluator"
 SCHEMA_VERSION = 2
@@ -326,13 +326,11 @@ def _predict_one(x, box, nodes, split_value, leaves):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True)
-def _exact(points, out, box, nodes, split_value, jump, scale, bounds, side, starts, step, feature, threshold, value,
-           roots, height, baseline, hip_offset, clip):  # pragma: no cover - compiled
+def _exact(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+    # pragma: no cover - compiled
     """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf), BLOCK queries at a
-    time through each tree (:func:`pipeline.model.ensemble.decision_block`), each tree's descent started
-    where its exact leaf's box settles it (``starts``: one row per exact leaf, :meth:`Evaluator._exact_tables`)."""
+    time through each tree (:func:`pipeline.model.ensemble.decision_block`)."""
     features = np.empty((BLOCK, N_FEATURES))
-    block_starts = np.empty((BLOCK, starts.shape[1]), dtype=starts.dtype)
     index = np.empty(BLOCK, dtype=np.int64)
     result = np.empty(BLOCK)
     count = 0
@@ -341,62 +339,25 @@ def _exact(points, out, box, nodes, split_value, jump, scale, bounds, side, star
         if k < n and out[k] == out[k]:
             continue
         if k < n:
-            x = points[k]
-            node = _start_node(x, jump, scale, bounds, side)
-            while nodes[node, 1] >= 0:
-                node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
-            block_starts[count] = starts[nodes[node, 3]]
-            features_into(x, hip_offset, features[count])
+            features_into(points[k], hip_offset, features[count])
             index[count] = k
             count += 1
         if count == BLOCK or (k == n and count > 0):
-            decision_block(features, count, block_starts, step, feature, threshold, value, roots, height,
-                                baseline, result)
+            decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, result)
             for j in range(count):
                 out[index[j]] = min(clip, max(-clip, result[j]))
             count = 0
 
 
 @numba.njit(cache=True, parallel=True)
-def _exact_parallel(points, out, box, nodes, split_value, jump, scale, bounds, side, starts, step, feature, threshold,
-                    value, roots, height, baseline, hip_offset, clip):  # pragma: no cover - compiled
+def _exact_parallel(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+    # pragma: no cover - compiled
     """``_exact`` over chunks of 4096 queries on every core."""
     n = points.shape[0]
     chunks = (n + 4095) // 4096
     for c in numba.prange(chunks):
         lo, hi = c * 4096, min(n, (c + 1) * 4096)
-        _exact(points[lo:hi], out[lo:hi], box, nodes, split_value, jump, scale, bounds, side, starts, step, feature,
-               threshold, value, roots, height, baseline, hip_offset, clip)
-
-
-@numba.njit(cache=True)
-def _exact_leaf_boxes(box, nodes, split_value, count):  # pragma: no cover - compiled
-    """(count, d) lower and upper corners of the exact leaves, by their ordinal nodes[leaf, 3]: each node's box from
-    its parent's, cut at the split (children come after their parents)."""
-    m, d = nodes.shape[0], box.shape[1]
-    lo = np.empty((m, d))
-    hi = np.empty((m, d))
-    lo[0], hi[0] = box[0], box[1]
-    out_lo = np.empty((count, d))
-    out_hi = np.empty((count, d))
-    for node in range(m):
-        if nodes[node, 1] >= 0:
-            dim, left, right = nodes[node, 0], nodes[node, 1], nodes[node, 2]
-            lo[left], hi[left], lo[right], hi[right] = lo[node], hi[node], lo[node], hi[node]
-            hi[left, dim] = split_value[node]
-            lo[right, dim] = split_value[node]
-        elif nodes[node, 0] == _EXACT:
-            out_lo[nodes[node, 3]], out_hi[nodes[node, 3]] = lo[node], hi[node]
-    return out_lo, out_hi
-
-
-@numba.njit(cache=True)
-def _feature_boxes(lower, upper, hip_offset):  # pragma: no cover - compiled
-    out_lo = np.empty((lower.shape[0], N_FEATURES))
-    out_hi = np.empty((lower.shape[0], N_FEATURES))
-    for b in range(lower.shape[0]):
-        feature_bounds(lower[b], upper[b], hip_offset, out_lo[b], out_hi[b])
-    return out_lo, out_hi
+        _exact(points[lo:hi], out[lo:hi], step, feature, threshold, value, roots, depth, baseline, hip_offset, clip)
 
 
 def _tree_problem(a: dict[str, np.ndarray]) -> str:
@@ -444,39 +405,20 @@ class Evaluator:
         baseline = float(header["ensemble_baseline"])
         ensemble = Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
                                                   "ens_value", "ens_roots")), baseline, N_FEATURES)
-        hip_offset = float(header["hip_offset"])
-        if self._has_exact:
-            step, feature, threshold, _ = self_looping(ensemble)
-            starts, height = self._exact_tables(ensemble, hip_offset)
-        else:
-            step, feature, threshold = np.zeros(1, np.int32), np.zeros(1, np.int32), np.zeros(1)
-            starts, height = np.zeros((1, 1), np.uint8), np.zeros(1, np.int8)
-        self._exact_args = (*self._batch_args[:3], *self._batch_args[4:], starts, step, feature, threshold,
-                            arrays["ens_value"], arrays["ens_roots"], height, baseline, hip_offset,
-                            float(header["clip"]))
+        tables = self_looping(ensemble) if self._has_exact else (np.zeros(0, np.int32), np.zeros(0, np.int32),
+                                                                   np.zeros(0), np.zeros(0, np.int32))
+        step, feature, threshold, depth = tables
+        self._exact_args = (step, feature, threshold, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
+                            float(header["hip_offset"]), float(header["clip"]))
         self._one_out = np.empty(1)
         self._one_shape = (self.dim,)
-
-    def _exact_tables(self, ensemble: Ensemble, hip_offset: float) -> tuple[np.ndarray, np.ndarray]:
-        """Per exact leaf (by its ordinal in the packed nodes' last column) the node of each tree where the leaf's
-        box settles the descent (:func:`pipeline.model.ensemble.box_starts` on the feature bounds of the box), and
-        each node's subtree height: exact queries skip the levels their box decides (a few steps per tree instead
-        of the tree's depth), and reach the leaves the full descent reaches."""
-        box, nodes, split_value = self._args[:3]
-        count = int(np.count_nonzero(nodes[:, 0] == _EXACT))
-        lower, upper = _exact_leaf_boxes(box, nodes, split_value, count)
-        feat_lo, feat_hi = _feature_boxes(lower, upper, hip_offset)
-        sizes = np.diff(np.r_[ensemble.roots, ensemble.feature.shape[0]])
-        starts = np.empty((count, ensemble.roots.shape[0]), dtype=np.uint8 if sizes.max() <= 256 else np.int32)
-        box_starts(feat_lo, feat_hi, ensemble.feature, ensemble.threshold, ensemble.left, ensemble.roots, starts)
-        return starts, subtree_heights(ensemble)
 
     @staticmethod
     def _pack(a: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
         """The gate's tables as ``_predict`` takes them: box (2, d); nodes (m, 4) int32 (split_dim, left, right,
-        row), where a leaf's split_dim holds its kind (polynomial, constant, exact), its row that of its polynomial
-        or of its exact leaf, and a constant leaf's value sits in split_value, so that most queries touch two small
-        arrays; the polynomial leaves' (center, inv_half_width, coef) rows, renumbered."""
+        row), where a leaf's split_dim holds its kind (polynomial, constant, exact) and a constant leaf's value sits
+        in split_value, so that most queries touch two small arrays; the polynomial leaves' (center,
+        inv_half_width, coef) rows, renumbered."""
         nodes = np.ascontiguousarray(np.column_stack([a["split_dim"], a["children"], a["leaf_row"]]), dtype=np.int32)
         split_value = np.array(a["split_value"], dtype=np.float64)
         leaf = np.flatnonzero(nodes[:, 1] < 0)
@@ -488,8 +430,7 @@ class Evaluator:
         split_value[leaf[constant]] = a["coef"][rows[constant], 0]
         poly_rows = rows[polynomial]
         nodes[leaf[polynomial], 3] = np.arange(poly_rows.size)
-        nodes[leaf[constant], 3] = 0
-        nodes[leaf[exact], 3] = np.arange(np.count_nonzero(exact))  # the exact leaf's row of the start table
+        nodes[leaf[~polynomial], 3] = 0
         leaves = np.column_stack([np.zeros(poly_rows.size), a["center"][poly_rows], a["inv_half_width"][poly_rows],
                                   a["coef"][poly_rows]])
         if leaves.shape[0] == 0:

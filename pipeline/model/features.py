@@ -49,49 +49,6 @@ def features_into(step, hip_offset, out):  # pragma: no cover - compiled
     out[k + 1] = min(ys, ye)
 
 
-@numba.njit(cache=True, inline="always")
-def _distance_range(lo_u, hi_u, lo_v, hi_v, pu, pv):  # pragma: no cover - compiled
-    """(min, max) distance from the point (pu, pv) to the rectangle [lo_u, hi_u] x [lo_v, hi_v]."""
-    du = max(lo_u - pu, 0.0, pu - hi_u)
-    dv = max(lo_v - pv, 0.0, pv - hi_v)
-    fu = max(abs(lo_u - pu), abs(hi_u - pu))
-    fv = max(abs(lo_v - pv), abs(hi_v - pv))
-    return math.hypot(du, dv), math.hypot(fu, fv)
-
-
-@numba.njit(cache=True)
-def feature_bounds(lo, hi, hip_offset, out_lo, out_hi):  # pragma: no cover - compiled
-    """Bounds (N_FEATURES,) into out_lo, out_hi of every feature of :func:`features_into` over the steps of the box
-    [lo, hi] (4,), m: each feature's value at any step of the box, as computed in floating point, lies within them
-    (interval bounds of each formula, widened by 1e-12 of their size plus 1e-15 m for the rounding of both).
-    Loose where exact bounds cost more than they give (the swing path's distance to the support sole)."""
-    xs0, ys0, xe0, ye0 = lo[0], lo[1], lo[2], lo[3]
-    xs1, ys1, xe1, ye1 = hi[0], hi[1], hi[2], hi[3]
-    out_lo[0], out_lo[1], out_lo[2], out_lo[3] = xs0, ys0, xe0, ye0
-    out_hi[0], out_hi[1], out_hi[2], out_hi[3] = xs1, ys1, xe1, ye1
-    out_lo[4], out_hi[4] = xe0 - xs1, xe1 - xs0
-    out_lo[5], out_hi[5] = ye0 - ys1, ye1 - ys0
-    out_lo[6], out_hi[6] = 0.5 * (xe0 + xs0), 0.5 * (xe1 + xs1)
-    out_lo[7], out_hi[7] = 0.5 * (ye0 + ys0), 0.5 * (ye1 + ys1)
-    out_lo[8], out_hi[8] = _distance_range(xe0, xe1, ye0, ye1, 0.0, 0.0)
-    out_lo[9], out_hi[9] = _distance_range(xs0, xs1, ys0, ys1, 0.0, 0.0)
-    out_lo[10], out_hi[10] = _distance_range(out_lo[4], out_hi[4], out_lo[5], out_hi[5], 0.0, 0.0)
-    k = 11
-    for factor in (0.5, 1.0, 1.5):
-        h = factor * hip_offset
-        out_lo[k], out_hi[k] = _distance_range(xe0, xe1, ye0, ye1, 0.0, h)
-        out_lo[k + 1], out_hi[k + 1] = _distance_range(xs0, xs1, ys0, ys1, 0.0, h)
-        k += 2
-    # the swing path lies in the bounding rectangle of both corners' rectangles, and ends at start and landing
-    out_lo[k] = _distance_range(min(xs0, xe0), max(xs1, xe1), min(ys0, ye0), max(ys1, ye1), 0.0, 0.0)[0]
-    out_hi[k] = min(out_hi[8], out_hi[9])
-    out_lo[k + 1], out_hi[k + 1] = min(ys0, ye0), min(ys1, ye1)
-    for i in range(out_lo.shape[0]):
-        slack = 1e-12 * (abs(out_lo[i]) + abs(out_hi[i])) + 1e-15
-        out_lo[i] -= slack
-        out_hi[i] += slack
-
-
 @numba.njit(cache=True)
 def _features(x, hip_offset, out):  # pragma: no cover - compiled
     for i in range(x.shape[0]):

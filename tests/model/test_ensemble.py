@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.model.classifier import StepClassifier
-from pipeline.model.ensemble import BLOCK, decision_block, decision_function, self_looping, subtree_heights
+from pipeline.model.ensemble import BLOCK, decision_block, decision_function, self_looping
 from pipeline.model.features import step_features
 
 LOWER, UPPER = np.array([-0.45, -0.05, -0.45, -0.05]), np.array([0.45, 0.55, 0.45, 0.55])
@@ -37,9 +37,7 @@ def test_blocked_descent_equals_scikit_learn(fitted, count):
     ens = fitted.ensemble()
     step, feature, threshold, depth = self_looping(ens)
     out = np.full(BLOCK, np.nan)
-    roots_start = np.zeros((BLOCK, ens.roots.size), dtype=np.uint8)
-    decision_block(features, count, roots_start, step, feature, threshold, ens.value, ens.roots,
-                   subtree_heights(ens), ens.baseline, out)
+    decision_block(features, count, step, feature, threshold, ens.value, ens.roots, depth, ens.baseline, out)
     np.testing.assert_allclose(out[:count], fitted.decision_function(x), rtol=0, atol=1e-12)
     assert np.all(np.isnan(out[count:]))
 
@@ -79,38 +77,3 @@ def test_fit_needs_both_classes_and_valid_parameters():
         StepClassifier(0.085, learning_rate=2.0)
     with pytest.raises(RuntimeError, match="fit first"):
         StepClassifier(0.085).decision_function(x)
-
-
-def test_descents_started_where_a_box_settles_them_equal_scikit_learn(fitted):
-    """box_starts + decision_block (the evaluator's exact leaves): for random boxes, small and large, each
-    tree's descent starts where the box's feature bounds settle it, and the log-odds of points in the box are
-    scikit-learn's; the starts skip levels (the point of it), and a leaf's subtree height is 0."""
-    from pipeline.model.ensemble import box_starts
-    from pipeline.model.features import N_FEATURES, feature_bounds
-
-    ens = fitted.ensemble()
-    step, feature, threshold, depth = self_looping(ens)
-    height = subtree_heights(ens)
-    assert np.all(height[ens.left < 0] == 0) and height[ens.roots].tolist() == depth.tolist()
-    rng = np.random.default_rng(8)
-    skipped = 0
-    for trial in range(60):
-        center = rng.uniform(LOWER, UPPER)
-        half = rng.uniform(0.002, 0.03 if trial % 3 else 0.3, 4)
-        lo, hi = center - half, center + half
-        f_lo, f_hi = np.empty((1, N_FEATURES)), np.empty((1, N_FEATURES))
-        feature_bounds(lo, hi, 0.085, f_lo[0], f_hi[0])
-        starts = np.empty((1, ens.roots.size), dtype=np.uint8)
-        box_starts(f_lo, f_hi, ens.feature, ens.threshold, ens.left, ens.roots, starts)
-        skipped += int(np.sum(depth - height[ens.roots + starts[0]]))
-        x = lo + (hi - lo) * rng.random((BLOCK, 4))
-        features = step_features(x, 0.085)
-        out = np.empty(BLOCK)
-        decision_block(features, BLOCK, np.repeat(starts, BLOCK, 0), step, feature, threshold, ens.value, ens.roots,
-                       height, ens.baseline, out)
-        np.testing.assert_allclose(out, fitted.decision_function(x), rtol=0, atol=1e-12)
-        plain = np.empty(BLOCK)
-        decision_block(features, BLOCK, np.zeros_like(np.repeat(starts, BLOCK, 0)), step, feature, threshold,
-                       ens.value, ens.roots, height, ens.baseline, plain)
-        np.testing.assert_array_equal(out, plain)  # the same leaves, summed in the same order
-    assert skipped > 60 * ens.roots.size  # more than a level per tree on average

@@ -49,25 +49,3 @@ def test_the_default_hip_offset_is_talos_pelvis_to_hip_distance():
     robot = load_robot("talos")
     assert ModelParams().hip_offset == pytest.approx(robot.left.hip[1], abs=1e-4)
     assert ModelParams().hip_offset == pytest.approx(-robot.right.hip[1], abs=1e-4)
-
-
-def test_feature_bounds_hold_every_step_of_the_box():
-    """Every feature of random steps inside random boxes (small ones, as the gate's exact leaves, and large ones,
-    corners and faces included) lies within feature_bounds of the box."""
-    from pipeline.model.features import N_FEATURES, feature_bounds, step_features
-
-    rng = np.random.default_rng(3)
-    lo_out, hi_out = np.empty(N_FEATURES), np.empty(N_FEATURES)
-    tight = 0
-    for trial in range(400):
-        center = rng.uniform([-0.45, -0.05, -0.45, -0.05], [0.45, 0.55, 0.45, 0.55])
-        half = rng.uniform(0.001, 0.3 if trial % 2 else 0.02, 4)
-        lo, hi = center - half, center + half
-        feature_bounds(lo, hi, 0.085, lo_out, hi_out)
-        u = rng.random((300, 4))
-        u[:20] = rng.integers(0, 2, (20, 4))  # corners
-        u[20:40, rng.integers(0, 4)] = 0.0  # faces
-        f = step_features(lo + (hi - lo) * u, 0.085)
-        assert np.all(f >= lo_out) and np.all(f <= hi_out), trial
-        tight += np.mean((hi_out - lo_out)[:17] <= 4 * (f.max(axis=0) - f.min(axis=0))[:17] + 1e-9)
-    assert tight / 400 > 0.9  # and the bounds are not vacuous
