@@ -7,19 +7,20 @@ answers with its classifier's trees.
     python benchmarks/bench_gated_evaluator.py release=pipeline/model/releases/talos_step/0.4.0/talos_step.npz --root
 
 The first file is the baseline of the printed ratios. ``--root`` puts first, as the baseline, the first file with
-every batch query descending the gate from its root (the kernels before the jump table).
+every batch query descending the gate from its root (e71d965's gate kernel, copied here); its exact leaves and
+single queries are the current ones.
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import time
 
 import numba
 import numpy as np
 
-from pipeline.model.evaluator import Evaluator
+from pipeline.model import evaluator as evaluator_module
+from pipeline.model.evaluator import GATE_BLOCK, Evaluator, _leaf_value
 from pipeline.model.leaf_models import locate
 from pipeline.sampling.samples_file import read_samples
 
@@ -53,12 +54,78 @@ def speed(ev: Evaluator, steps: np.ndarray, singles: int = 20000) -> tuple[float
     return one, every, 1e6 * float(np.median(times))
 
 
-def root_descent(ev: Evaluator) -> Evaluator:
-    """``ev`` with a jump table whose every cell starts at the root: batch queries descend the whole gate."""
-    out = copy.copy(ev)
-    jump, *grid = ev._batch_args[-4:]
-    out._batch_args = (*ev._batch_args[:-4], np.zeros_like(jump), *grid)
-    return out
+@numba.njit(cache=True)
+def previous_predict(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
+    """The gate kernel of e71d965 (every descent from the root), kept as the baseline of ``--root``: f_hat of the
+    gate into out, GATE_BLOCK queries at a time; NaN where the leaf is exact (``_exact`` fills
+    those); returns the number of non-finite queries (their out is -inf). The tables are packed
+    (:meth:`Evaluator._pack`) because a call's cost grows with its array arguments, and a single query in a certain
+    box should not pay for twelve.
+
+    points (n, d); box (2, d) lower and upper; nodes (m, 4) int32 (split_dim or, at a leaf, its kind; left; right;
+    row of a polynomial leaf); split_value (m,) (a constant leaf's value at the leaf); leaves (L', 1 + 2 d + P)
+    (unused, center, inv_half_width, coef) of the polynomial leaves."""
+    n, d = points.shape
+    node = np.zeros(GATE_BLOCK, dtype=np.int64)
+    live = np.zeros(GATE_BLOCK, dtype=np.bool_)
+    bad = 0
+    for start in range(0, n, GATE_BLOCK):
+        count = min(GATE_BLOCK, n - start)
+        for j in range(count):
+            x = points[start + j]
+            live[j] = False
+            finite, inside = True, True
+            for i in range(d):
+                if not np.isfinite(x[i]):
+                    finite = False
+                elif not (box[0, i] <= x[i] <= box[1, i]):
+                    inside = False
+            out[start + j] = -np.inf
+            if not finite:
+                bad += 1
+            elif inside:
+                node[j] = 0
+                live[j] = True
+        moved = True
+        while moved:
+            moved = False
+            for j in range(count):
+                at = node[j]
+                if live[j] and nodes[at, 1] >= 0:
+                    node[j] = nodes[at, 1 + (points[start + j, nodes[at, 0]] >= split_value[at])]
+                    moved = True
+        for j in range(count):
+            if live[j]:
+                out[start + j] = _leaf_value(points[start + j], node[j], nodes, split_value, leaves)
+    return bad
+
+
+
+@numba.njit(cache=True, parallel=True)
+def previous_predict_parallel(points, box, nodes, split_value, leaves, out):  # pragma: no cover - compiled
+    n = points.shape[0]
+    chunks = (n + 4095) // 4096
+    bad = np.zeros(chunks, dtype=np.int64)
+    for c in numba.prange(chunks):
+        lo, hi = c * 4096, min(n, (c + 1) * 4096)
+        bad[c] = previous_predict(points[lo:hi], box, nodes, split_value, leaves, out[lo:hi])
+    return bad.sum()
+
+
+class RootDescent(Evaluator):
+    """``ev`` answering batches with :func:`previous_predict` (the gate descended from its root, no jump table)."""
+
+    def __init__(self, ev: Evaluator):  # noqa: D107 - a view of ev, not a load
+        self.__dict__.update(ev.__dict__)
+
+    def _batch(self, arr: np.ndarray) -> np.ndarray:
+        out = np.empty(arr.shape[0])
+        parallel = arr.shape[0] >= evaluator_module.PARALLEL_MIN and numba.get_num_threads() > 1
+        if (previous_predict_parallel if parallel else previous_predict)(arr, *self._args, out):
+            raise ValueError("queries must be finite numbers")
+        if self._has_exact:
+            (evaluator_module._exact_parallel if parallel else evaluator_module._exact)(arr, out, *self._exact_args)
+        return out
 
 
 def exact_share(ev: Evaluator, steps: np.ndarray) -> float:
@@ -75,7 +142,7 @@ def main() -> None:
     args = ap.parse_args()
     models = [(spec.partition("=")[0], Evaluator.load(spec.partition("=")[2])) for spec in args.models]
     if args.root:
-        models.insert(0, (f"{models[0][0]}/root", root_descent(models[0][1])))
+        models.insert(0, (f"{models[0][0]}/root", RootDescent(models[0][1])))
     sets = {"uniform": None}
     if args.steps:
         sets["test file"] = read_samples(args.steps)[1]["x"]

@@ -2,7 +2,8 @@
 
 Both command lines run as a user runs them (2 workers by default, a fresh output file each time), the previous
 revision from a temporary git worktree, alternately, so that both see the same machine: ``sample --budget N`` (the
-pool's start and the final file included), then ``refine`` from those samples with each rule asked for. Printed:
+pool's start and the final file included), then ``refine`` from those samples with each rule asked for. An untimed
+tiny run of each command first fills each revision's numba cache (a worktree starts without one). Printed:
 the rate each run reports, the median per command, the ratio, and whether both revisions wrote the same samples
 (x identical, max |f - f_previous|).
 
@@ -59,6 +60,14 @@ def main() -> None:
         subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), args.baseline],
                        check=True, capture_output=True)
         try:
+            for name, cwd in (("previous", tree), ("current", REPO)):  # untimed: fill each revision's numba cache
+                warm = tmp / f"warm_{name}"
+                warm.mkdir()
+                blink(cwd, "sample", "--budget", str(4 * args.jobs), "--seed", "1", "--out", str(warm / "s.h5"),
+                      "--jobs", str(args.jobs))
+                for rule in rules:
+                    blink(cwd, "refine", "--rule", rule, "--budget", str(4 * args.jobs), "--samples",
+                          str(warm / "s.h5"), "--out", str(warm / f"t_{rule}.h5"), "--jobs", str(args.jobs))
             for repeat in range(args.repeats):
                 order = [("previous", tree), ("current", REPO)]
                 for name, cwd in order if repeat % 2 == 0 else order[::-1]:

@@ -123,15 +123,19 @@ class CartTableTrajectory:
 
 
 def future_reference_term(gains: PreviewGains, zmp_ref: np.ndarray) -> np.ndarray:
-    """(n + 1, d) F_k = sum_{j=1}^{N} G_p(j) p_ref_{k+j} for k = -1 .. n-1, the reference held at its last value.
+    """(n + 1, d) F_k = sum_{j=1}^{N} G_p(j) p_ref_{k+j} for k = -1 .. n-1, the reference held at its last value
+    (``zmp_ref`` (n, d), or (n,) for one axis: then (n + 1,)).
 
     Row 0 is F_{-1} = sum_j G_p(j) p_ref_{j-1}, the preview window seen just before the start.
     """
-    n, n_preview = zmp_ref.shape[0], gains.preview_gains.size
-    padded = np.concatenate([zmp_ref, np.repeat(zmp_ref[-1:], n_preview, axis=0)], axis=0)
+    ref = np.asarray(zmp_ref, dtype=np.float64)
+    column = ref.reshape(ref.shape[0], -1)  # (n,) is one axis
+    n, n_preview = column.shape[0], gains.preview_gains.size
+    padded = np.concatenate([column, np.repeat(column[-1:], n_preview, axis=0)], axis=0)
     # Row k is padded[k : k + N] . G_p: a correlation per axis (half the time of a matmul over sliding windows).
-    return np.stack([np.correlate(padded[: n + n_preview, axis], gains.preview_gains, "valid")
-                     for axis in range(padded.shape[1])], axis=1)
+    out = np.stack([np.correlate(padded[: n + n_preview, axis], gains.preview_gains, "valid")
+                    for axis in range(padded.shape[1])], axis=1)
+    return out[:, 0] if ref.ndim == 1 else out
 
 
 def simulate_preview_control(

@@ -108,8 +108,9 @@ GATE_BLOCK = 8
 PARALLEL_MIN = 1 << 16
 """Batches at least this large are split over the cores (``numba.prange``); smaller ones run on one core."""
 JUMP_BITS = 16
-"""A batch query starts its descent from a table of the box's 2 ** JUMP_BITS grid cells (2 ** (JUMP_BITS // d) per
-side): the deepest node whose box holds the whole cell, so the first levels of the descent are one lookup."""
+"""A batch query starts its descent from a table of grid cells of the box, 2 ** (JUMP_BITS // d) per side (2 ** 16
+cells for d = 4): the deepest node whose box holds the whole cell, so the first levels of the descent are one
+lookup."""
 
 
 def jump_table(box: np.ndarray, nodes: np.ndarray, split_value: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -134,7 +135,9 @@ def jump_table(box: np.ndarray, nodes: np.ndarray, split_value: np.ndarray) -> t
             k = np.rint((splits - box[0, i]) / width[i]).astype(np.int64)
             near = (k > 0) & (k < side) & (np.abs(splits - bounds[i, np.clip(k, 0, side)]) <= 1e-9 * width[i])
             bounds[i, k[near]] = splits[near]
-    scale = np.where(width > 0, side / np.where(width > 0, box[1] - box[0], 1.0), 0.0)
+    with np.errstate(over="ignore", divide="ignore"):
+        scale = np.where(width > 0, side / np.where(width > 0, box[1] - box[0], 1.0), 0.0)
+    scale = np.where(np.isfinite(scale), scale, 0.0)  # a subnormal width: cell 0, moved by the boundary checks
     jump = _jump_table(np.ascontiguousarray(bounds), nodes, split_value, side)
     return jump, scale, np.ascontiguousarray(bounds), side
 

@@ -127,10 +127,11 @@ def _worst_band_kernel(values, lower, upper):  # pragma: no cover - compiled
         row = np.inf
         for j in range(values.shape[1]):
             x = values[k, j]
-            if np.isnan(x):
+            below, above = x - lower[j], upper[j] - x
+            if np.isnan(below) or np.isnan(above):  # a NaN value, or inf - inf against an infinite limit
                 row = -np.inf
                 break
-            m = min(x - lower[j], upper[j] - x)
+            m = min(below, above)
             if m < row:
                 row = m
         if row < worst or k == 0:
