@@ -92,3 +92,25 @@ def test_bad_input():
         evaluate([[0, 0.17, np.nan, 0.17]])
     with pytest.raises(ValueError, match="unknown robot"):
         evaluate([[0, 0.17, 0, 0.17]], robot="hrp2")
+
+
+def test_worst_band_is_the_numpy_minimum_with_nan_as_minus_infinity():
+    """The compiled joint-limit margin equals min(values - lower, upper - values) per row, then the first smallest
+    row with NaN counted as -inf, computed by numpy (NaN values, infinite limits, ties)."""
+    from pipeline.oracle.feasibility import _worst_band
+
+    rng = np.random.default_rng(4)
+    for trial in range(300):
+        values = rng.normal(size=(rng.integers(1, 40), rng.integers(1, 6)))
+        lower = rng.normal(size=values.shape[1]) - 1.0
+        upper = lower + 2.0
+        if trial % 3 == 0:
+            values[rng.integers(values.shape[0]), rng.integers(values.shape[1])] = np.nan
+        if trial % 4 == 0:
+            lower[0], values[rng.integers(values.shape[0]), 0] = -np.inf, -np.inf
+        if trial % 5 == 0:
+            values[:] = values[0]
+        with np.errstate(invalid="ignore"):
+            rows = np.minimum(values - lower, upper - values).min(axis=1)
+        rows = np.where(np.isnan(rows), -np.inf, rows)
+        assert _worst_band(values, lower, upper) == (float(rows.min()), int(np.argmin(rows)))
