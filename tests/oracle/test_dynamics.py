@@ -60,3 +60,35 @@ def test_signed_distance_to_polygon():
     d = D.signed_distance_to_polygon(pts, square)
     np.testing.assert_allclose(d[:5], [0.5, 0.1, -1.0, -np.sqrt(2), -0.25])
     assert np.isnan(d[5])
+
+
+def test_convex_polygon_is_scipys_hull():
+    """The compiled monotone chain against scipy's Qhull on random and degenerate point sets: the same vertices,
+    counter-clockwise from the lowest-x (then lowest-y) one; fewer than 3 non-collinear points are refused."""
+    import pytest
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(12)
+    for trial in range(500):
+        points = rng.normal(size=(int(rng.integers(3, 14)), 2))
+        if trial % 3 == 0:  # two sole rectangles, as the support polygons are
+            points = np.vstack([D.sole_corners(np.zeros(2), (-0.1, 0.12), (-0.07, 0.07)),
+                                D.sole_corners(rng.normal(size=2) * 0.2, (-0.1, 0.12), (-0.07, 0.07))])
+        ours = D.convex_polygon(points)
+        hull = points[ConvexHull(points).vertices]  # counter-clockwise in 2-D
+        start = np.lexsort((hull[:, 1], hull[:, 0]))[0]
+        np.testing.assert_array_equal(ours, np.roll(hull, -start, axis=0))
+    with pytest.raises(ValueError, match="no area"):
+        D.convex_polygon(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]))
+
+
+def test_compiled_base_rotations_equal_the_array_formula():
+    """quat_to_rot's compiled path for (n, 4) quaternions against its numpy path (other shapes), to the bit, and
+    against Pinocchio's quaternion to rotation."""
+    from pipeline.robot.kinematics import quat_to_rot
+
+    q = np.random.default_rng(2).normal(size=(300, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    np.testing.assert_array_equal(quat_to_rot(q), quat_to_rot(q[None])[0])
+    for k in range(0, 300, 37):
+        np.testing.assert_allclose(quat_to_rot(q)[k], pin.Quaternion(q[k]).toRotationMatrix(), atol=1e-14)
