@@ -42,11 +42,35 @@ def _float_args(values: list[str], names: tuple[str, ...]) -> list[float]:
     return out
 
 
+STEP_NAMES = ("xs", "ys", "xe", "ye")
+TURNING_STEP_NAMES = ("xs", "ys", "ths", "xe", "ye", "the")
+STEP_METAVAR = "XS YS XE YE | XS YS THS XE YE THE"
+STEP_HELP = ("Swing (left) sole start and landing, m, in the support (right) sole frame; with 6 numbers also its yaw "
+             "at the start and at the landing, rad (a turning step).")
+YAW_START = typer.Option(None, "--yaw-start", help="Swing sole yaw at the start, rad (with 4 numbers; default 0).")
+YAW_END = typer.Option(None, "--yaw-end", help="Swing sole yaw at the landing, rad (with 4 numbers; default 0).")
+
+
+def _step_args(values: list[str], yaw_start: float | None, yaw_end: float | None) -> list[float]:
+    """The step of the command line: 4 numbers (plus --yaw-start/--yaw-end: a turning step) or 6."""
+    if len(values) == 6:
+        if yaw_start is not None or yaw_end is not None:
+            fail("give the yaws either as the 3rd and 6th of 6 numbers or with --yaw-start/--yaw-end, not both")
+        return _float_args(values, TURNING_STEP_NAMES)
+    if len(values) != 4:
+        fail(f"expected 4 numbers {' '.join(n.upper() for n in STEP_NAMES)} or 6 "
+             f"{' '.join(n.upper() for n in TURNING_STEP_NAMES)}, got {len(values)}")
+    xs, ys, xe, ye = _float_args(values, STEP_NAMES)
+    if yaw_start is None and yaw_end is None:
+        return [xs, ys, xe, ye]
+    return [xs, ys, yaw_start or 0.0, xe, ye, yaw_end or 0.0]
+
+
 @app.command(context_settings=NUMERIC_ARGS)
 def gait(
-    coords: list[str] = typer.Argument(
-        ..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."
-    ),
+    coords: list[str] = typer.Argument(..., metavar=STEP_METAVAR, help=STEP_HELP),
+    yaw_start: float | None = YAW_START,
+    yaw_end: float | None = YAW_END,
     out: Path | None = typer.Option(None, "--out", help="Save the trajectory to this HDF5 file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     params_file: Path | None = typer.Option(
@@ -61,7 +85,7 @@ def gait(
     from pipeline.gait.walk import walk_step
     from pipeline.robot.model import configuration_names, load_robot
 
-    step = _float_args(coords, ("xs", "ys", "xe", "ye"))
+    step = _step_args(coords, yaw_start, yaw_end)
     try:
         gait_params = params_mod.gait_params(params_file)
         if out is not None:
@@ -81,9 +105,9 @@ def gait(
 
 @app.command("show", context_settings=NUMERIC_ARGS)
 def show(
-    coords: list[str] = typer.Argument(
-        None, metavar="[XS YS XE YE]", help="Swing (left) sole start and landing, m, in the support (right) sole frame."
-    ),
+    coords: list[str] = typer.Argument(None, metavar=f"[{STEP_METAVAR}]", help=STEP_HELP),
+    yaw_start: float | None = YAW_START,
+    yaw_end: float | None = YAW_END,
     trajectory: Path | None = typer.Option(
         None, "--trajectory", help="Show this saved step trajectory (blink gait --out) instead of walking a step."
     ),
@@ -101,8 +125,8 @@ def show(
     from pipeline.fileio import check_writable
 
     if (trajectory is None) == (not coords):
-        fail("give either the step XS YS XE YE or --trajectory FILE.h5")
-    step = _float_args(coords, ("xs", "ys", "xe", "ye")) if coords else None
+        fail("give either the step XS YS XE YE (or XS YS THS XE YE THE) or --trajectory FILE.h5")
+    step = _step_args(coords, yaw_start, yaw_end) if coords else None
     try:
         oracle = params_mod.oracle_params(params_file)
         gait_params = params_mod.gait_params(params_file)
@@ -137,9 +161,9 @@ def show(
 
 @app.command("f", context_settings=NUMERIC_ARGS)
 def feasibility(
-    coords: list[str] = typer.Argument(
-        ..., metavar="XS YS XE YE", help="Swing (left) sole start and landing, m, in the support (right) sole frame."
-    ),
+    coords: list[str] = typer.Argument(..., metavar=STEP_METAVAR, help=STEP_HELP),
+    yaw_start: float | None = YAW_START,
+    yaw_end: float | None = YAW_END,
     as_json: bool = typer.Option(False, "--json", help="Print f and all terms as JSON."),
     robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
     params_file: Path | None = typer.Option(
@@ -150,7 +174,7 @@ def feasibility(
     from pipeline import params as params_mod
     from pipeline.oracle.feasibility import evaluate
 
-    step = _float_args(coords, ("xs", "ys", "xe", "ye"))
+    step = _step_args(coords, yaw_start, yaw_end)
     try:
         gait_params = params_mod.gait_params(params_file)
         batch = evaluate([step], gait_params, params_mod.oracle_params(params_file), robot)

@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pipeline.gait.footsteps import step_poses  # noqa: E402
+
 
 def plot_step_trajectory(traj, path: str | Path) -> Path:
     """Four panels: ZMP/CoM over time per axis, top view, swing height and leg joints. Saved as PNG."""
@@ -27,12 +29,11 @@ def plot_step_trajectory(traj, path: str | Path) -> Path:
 
     ax = axes[0, 1]
     foot_l, foot_w = 0.2, 0.11  # drawing only; approximate Talos sole outline
-    for (x, y), label in (
-        ((0.0, 0.0), "support (right)"),
-        (tuple(traj.step[:2]), "swing start"),
-        (tuple(traj.step[2:]), "swing landing"),
-    ):
-        ax.add_patch(plt.Rectangle((x - foot_l / 2, y - foot_w / 2), foot_l, foot_w, fill=False, lw=1.5))
+    start, landing = step_poses(traj.step)
+    for (x, y, yaw), label in (((0.0, 0.0, 0.0), "support (right)"), (start, "swing start"),
+                               (landing, "swing landing")):
+        ax.add_patch(plt.Rectangle((x - foot_l / 2, y - foot_w / 2), foot_l, foot_w, fill=False, lw=1.5,
+                                   angle=np.degrees(yaw), rotation_point="center"))
         ax.annotate(label, (x, y), fontsize=7, ha="center")
     ax.plot(traj.zmp_ref[:, 0], traj.zmp_ref[:, 1], "k--", lw=1, label="ZMP ref")
     ax.plot(traj.com[:, 0], traj.com[:, 1], "r", lw=2, label="CoM")

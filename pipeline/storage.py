@@ -118,13 +118,16 @@ def verify_seal(path: str | Path) -> None:
     raise ValueError(f"{path}: {what} match its SHA-256 (modified or damaged file)")
 
 
-def check_schema(f: h5py.File, path: str | Path, schema: str, version: int, what: str) -> None:
-    """``ValueError`` unless the open file ``f`` carries ``schema`` at ``version`` (``what``: e.g. "samples")."""
+def check_schema(f: h5py.File, path: str | Path, schema: str, version: int | tuple[int, ...], what: str) -> None:
+    """``ValueError`` unless the open file ``f`` carries ``schema`` at ``version`` (or one of the versions)
+    (``what``: e.g. "samples")."""
     if f.attrs.get("schema") != schema:
         raise ValueError(f"{path}: not a blink {what} file (schema {f.attrs.get('schema')!r})")
     found = int(f.attrs.get("schema_version", -1))
-    if found != version:
-        raise ValueError(f"{path}: {what} schema version {found}, this blink reads {version}")
+    versions = (version,) if isinstance(version, int) else tuple(version)
+    if found not in versions:
+        raise ValueError(f"{path}: {what} schema version {found}, this blink reads "
+                         f"{' and '.join(str(v) for v in versions)}")
 
 
 @contextlib.contextmanager

@@ -13,13 +13,17 @@ import numpy as np
 
 STEP_DIM = 4
 STEP_FIELDS = ("x_s", "y_s", "x_e", "y_e")
+TURNING_STEP_DIM = 6
+TURNING_STEP_FIELDS = ("x_s", "y_s", "theta_s", "x_e", "y_e", "theta_e")
+"""A turning step: the swing sole's start and landing positions (m) and yaws (rad, counter-clockwise about z)."""
 
 
-def as_steps(steps: Any) -> np.ndarray:
-    """Return ``steps`` as a float64 array of shape (n, 4), in metres, or raise ``ValueError``.
+def as_steps(steps: Any, turning: bool = False) -> np.ndarray:
+    """Return ``steps`` as a float64 array of shape (n, 4), or raise ``ValueError``.
 
     A single step (4,) becomes (1, 4). Each row is (x_s, y_s, x_e, y_e): swing-foot start and landing positions
-    in the support-sole frame.
+    in the support-sole frame, m. With ``turning=True`` rows of 6, (x_s, y_s, theta_s, x_e, y_e, theta_e) (yaws in
+    rad), are accepted too (all rows of one width).
     """
     try:
         arr = np.asarray(steps, dtype=np.float64)
@@ -27,16 +31,19 @@ def as_steps(steps: Any) -> np.ndarray:
         raise ValueError(f"steps must be numbers, got {type(steps).__name__}: {exc}") from None
     if arr.ndim == 1:
         arr = arr[None, :]
-    if arr.ndim != 2 or arr.shape[1] != STEP_DIM:
-        raise ValueError(
-            f"a step has {STEP_DIM} coordinates {STEP_FIELDS}; got an array of shape {np.shape(steps)}"
-        )
+    widths = (STEP_DIM, TURNING_STEP_DIM) if turning else (STEP_DIM,)
+    if arr.ndim != 2 or arr.shape[1] not in widths:
+        expected = f"{STEP_DIM} coordinates {STEP_FIELDS}"
+        if turning:
+            expected += f" or {TURNING_STEP_DIM} {TURNING_STEP_FIELDS}"
+        raise ValueError(f"a step has {expected}; got an array of shape {np.shape(steps)}")
     if arr.shape[0] == 0:
         raise ValueError("no steps given")
     bad = ~np.isfinite(arr)
     if bad.any():
         row, col = np.argwhere(bad)[0]
-        raise ValueError(f"step {row} has a non-finite {STEP_FIELDS[col]} = {arr[row, col]}")
+        fields = STEP_FIELDS if arr.shape[1] == STEP_DIM else TURNING_STEP_FIELDS
+        raise ValueError(f"step {row} has a non-finite {fields[col]} = {arr[row, col]}")
     return arr
 
 

@@ -87,9 +87,25 @@ def test_gait_text_and_negative_coordinates():
     assert "max IK residual" in res.stdout and "final left sole" in res.stdout
 
 
+def test_turning_steps_as_six_numbers_or_yaw_options(tmp_path):
+    six = blink("f", "0", "0.17", "0.1", "0.2", "0.2", "0.3", "--json")
+    options = blink("f", "0", "0.17", "0.2", "0.2", "--yaw-start", "0.1", "--yaw-end", "0.3", "--json")
+    assert six.returncode == 0 and options.returncode == 0, six.stderr + options.stderr
+    assert json.loads(six.stdout) == json.loads(options.stdout)
+    assert json.loads(six.stdout)["step"] == [0.0, 0.17, 0.1, 0.2, 0.2, 0.3]
+    out = tmp_path / "turn.h5"
+    res = blink("gait", "0", "0.17", "0.2", "0.2", "--yaw-end", "-0.25", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "final left yaw      -0.2500 rad" in res.stdout
+    assert load_trajectory(out).step.tolist() == [0.0, 0.17, 0.0, 0.2, 0.2, -0.25]
+
+
 @pytest.mark.parametrize(
     "args",
     [
+        ("f", "0", "0.17", "0.1", "0.2", "0.2", "0.3", "--yaw-end", "0.3"),
+        ("f", "0", "0.17", "0.1", "0.2", "0.2", "nan"),
+        ("gait", "0", "0.17", "0.1", "0.2", "0.2", "0.3", "1"),
         ("gait", "0", "0.17", "0.2"),
         ("gait", "0", "nan", "0.2", "0.17"),
         ("gait", "0", "abc", "0.2", "0.17"),

@@ -1,7 +1,12 @@
 """Footstep timing, ZMP reference and swing-foot trajectory of one step transition (numpy, no robot).
 
 A step x = (x_s, y_s, x_e, y_e): the left (swing) sole starts at (x_s, y_s) and lands at (x_e, y_e), both in the
-frame of the right (support) sole, which stays at the origin. Phases, in order:
+frame of the right (support) sole, which stays at the origin. A turning step x = (x_s, y_s, theta_s, x_e, y_e,
+theta_e) also gives the swing sole's yaw at the start and at the landing (rad, counter-clockwise about z; positive
+turns the left toe outwards): the sole turns along the swing by the same minimum-jerk profile as its position, so
+its yaw rate and yaw acceleration are zero at lift-off and at touch-down, and the waist's yaw is the mean of the two
+soles' yaws at every tick. The ZMP reference runs through the sole frames' origins (the middle of the two soles in
+double support), inside the convex hull of the rotated soles. Phases, in order:
 
     0 REST_START  double support at rest, ZMP at the middle of the initial feet        (initial_rest)
     1 TRANSFER_IN double support, ZMP moves linearly onto the support sole            (double_support)
@@ -41,6 +46,8 @@ class StepPlan:
         left_sole: (n, 3) planned left (swing) sole position, m.
         right_sole: (n, 3) planned right (support) sole position, m (always the origin).
         swing_progress: (n,) 0 before lift-off, 1 after touch-down.
+        left_yaw: (n,) planned left (swing) sole yaw, rad (the right sole's is 0); None for a step without yaw.
+        base_yaw: (n,) waist yaw, rad: the mean of the two soles' yaws; None for a step without yaw.
     """
 
     t: np.ndarray
@@ -49,6 +56,32 @@ class StepPlan:
     left_sole: np.ndarray
     right_sole: np.ndarray
     swing_progress: np.ndarray
+    left_yaw: np.ndarray | None = None
+    base_yaw: np.ndarray | None = None
+
+    @property
+    def turning(self) -> bool:
+        """True when a sole turns or stands turned (some yaw is not 0)."""
+        return self.left_yaw is not None
+
+
+def step_poses(step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The swing sole's start and landing poses (x, y, yaw) (3,) each (m, m, rad) of a step (4,) (yaw 0) or a
+    turning step (6,)."""
+    step = np.asarray(step, dtype=np.float64)
+    if step.shape == (4,):
+        return np.array([step[0], step[1], 0.0]), np.array([step[2], step[3], 0.0])
+    if step.shape == (6,):
+        return step[:3].copy(), step[3:].copy()
+    raise ValueError(f"a step has 4 or 6 coordinates, got shape {step.shape}")
+
+
+def yaw_rotations(yaw: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotations about z by ``yaw`` (n,), rad."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    out = np.zeros((np.size(yaw), 3, 3))
+    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1], out[:, 2, 2] = c, -s, s, c, 1.0
+    return out
 
 
 def phase_boundaries(params: GaitParams) -> np.ndarray:
@@ -77,8 +110,10 @@ def swing_lift(s: np.ndarray) -> np.ndarray:
 
 
 def plan_step(step: np.ndarray, params: GaitParams) -> StepPlan:
-    """Timing, ZMP reference and sole trajectories of the step ``step`` (4,) = (x_s, y_s, x_e, y_e), m."""
-    x_s, y_s, x_e, y_e = (float(v) for v in step)
+    """Timing, ZMP reference and sole trajectories of the step ``step`` (4,) = (x_s, y_s, x_e, y_e), m, or of the
+    turning step (6,) = (x_s, y_s, theta_s, x_e, y_e, theta_e) (yaws in rad). A turning step whose two yaws are 0
+    is planned exactly as the step (4,) without them."""
+    (x_s, y_s, yaw_s), (x_e, y_e, yaw_e) = step_poses(step)
     t = tick_times(params)
     bounds = phase_boundaries(params)
     # Half-open phase intervals; the very last tick belongs to the last phase. A small tolerance keeps ticks that
@@ -103,4 +138,9 @@ def plan_step(step: np.ndarray, params: GaitParams) -> StepPlan:
     left[:, 1] = y_s + s * (y_e - y_s)
     left[:, 2] = params.swing_height * swing_lift(progress)
     right = np.zeros((t.size, 3))
-    return StepPlan(t=t, phase=phase, zmp_ref=zmp, left_sole=left, right_sole=right, swing_progress=progress)
+    left_yaw = base_yaw = None
+    if yaw_s != 0.0 or yaw_e != 0.0:
+        left_yaw = yaw_s + s * (yaw_e - yaw_s)
+        base_yaw = 0.5 * left_yaw  # the mean of the two soles' yaws, the right sole's being 0
+    return StepPlan(t=t, phase=phase, zmp_ref=zmp, left_sole=left, right_sole=right, swing_progress=progress,
+                    left_yaw=left_yaw, base_yaw=base_yaw)

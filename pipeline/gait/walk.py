@@ -4,8 +4,10 @@
 preview control of the cart-table model (:mod:`pipeline.gait.preview_control`) to get the CoM at constant height,
 then solves the whole-body IK at every control tick (:mod:`pipeline.robot.kinematics`):
 
-* the waist (base_link) is upright: roll = pitch = yaw = 0, imposed exactly;
-* both soles are placed by the closed-form 6-joint leg IK, exact to machine precision when reachable;
+* the waist (base_link) is upright: roll = pitch = 0, imposed exactly, and yaw = 0, or for a turning step the mean
+  of the two soles' yaws (:func:`pipeline.gait.footsteps.plan_step`);
+* both soles are placed by the closed-form 6-joint leg IK (flat, at their planned yaw), exact to machine precision
+  when reachable;
 * the whole-body CoM of the reduced Talos model (upper body locked at q0) follows the planned CoM
   (``com_tracking='com'``): the waist position is corrected with a Newton iteration on the CoM error, vectorised
   over all ticks, until the largest CoM error is below ``ik_tolerance``; or, with ``com_tracking='waist'``, the
@@ -25,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline import validation
+from pipeline.gait import footsteps
 from pipeline.gait.footsteps import StepPlan, plan_step
 from pipeline.gait.preview_control import PreviewGains, preview_control_gains, simulate_preview_control
 from pipeline.params import GaitParams
@@ -41,7 +44,8 @@ class StepTrajectory:
     q = (base position (3) m, base quaternion x y z w (4), left leg 1..6, right leg 1..6 (rad)), nq = 19.
 
     Attributes:
-        step: (4,) the step (x_s, y_s, x_e, y_e), m.
+        step: (4,) the step (x_s, y_s, x_e, y_e), m, or (6,) the turning step (x_s, y_s, theta_s, x_e, y_e,
+            theta_e), m and rad.
         t: (n,) times, s.
         phase: (n,) :class:`pipeline.gait.footsteps.Phase` codes.
         q: (n, nq) joint trajectory.
@@ -50,15 +54,18 @@ class StepTrajectory:
         com_planned: (n, 3) planned CoM (preview control, constant height), m.
         com_velocity_planned, com_acceleration_planned: (n, 3), m/s and m/s^2.
         com: (n, 3) whole-body CoM of q, m.
-        left_sole_planned, right_sole_planned: (n, 3) planned sole positions, m (orientations: identity).
+        left_sole_planned, right_sole_planned: (n, 3) planned sole positions, m (orientations: identity, or for a
+            turning step the left sole turned by ``left_yaw_planned``).
         left_sole, right_sole: (n, 3) sole positions reached by q (forward kinematics), m.
         sole_position_error: (n, 2) left/right sole position error, m.
-        sole_orientation_error: (n, 2) left/right sole orientation error, rad.
+        sole_orientation_error: (n, 2) left/right sole orientation error from the planned orientation, rad.
         com_error: (n,) |com - com_planned|, m.
         overreach: (n, 2) left/right hip-ankle distance outside the leg's reach, m (0 when reachable).
         ik_residual: (n,) max of the sole errors (m and rad) and, in 'com' tracking, the CoM error (m).
         ik_iterations: CoM-correction iterations used (0 in 'waist' tracking).
         params: the gait parameters used.
+        left_yaw_planned: (n,) planned left sole yaw, rad, of a turning step (None: 0 throughout).
+        base_yaw: (n,) waist yaw, rad, of a turning step (None: 0 throughout).
     """
 
     step: np.ndarray
@@ -82,6 +89,8 @@ class StepTrajectory:
     ik_residual: np.ndarray
     ik_iterations: int
     params: GaitParams
+    left_yaw_planned: np.ndarray | None = None
+    base_yaw: np.ndarray | None = None
     kinematics: kinematics.BatchKinematics | None = field(default=None, repr=False, compare=False)
     """Joint placements of ``q`` computed on the way (not stored in files; None: compute them again)."""
 
@@ -120,6 +129,8 @@ class StepTrajectory:
             "max_sole_orientation_error_rad": float(self.sole_orientation_error.max()),
             "max_overreach_m": float(self.overreach.max()),
             "final_left_sole_m": self.left_sole[-1].tolist(),
+            **({"final_left_sole_yaw_planned_rad": float(self.left_yaw_planned[-1])}
+               if self.left_yaw_planned is not None else {}),
             "final_right_sole_m": self.right_sole[-1].tolist(),
             "final_com_m": self.com[-1].tolist(),
             "final_com_speed_m_s": float(np.linalg.norm(self.com_velocity_planned[-1])),
@@ -176,7 +187,9 @@ def walk_step(
     """Generate the whole-body trajectory of one step transition.
 
     Args:
-        step: (4,) (x_s, y_s, x_e, y_e), m: left sole start and landing in the right (support) sole frame.
+        step: (4,) (x_s, y_s, x_e, y_e), m: left sole start and landing in the right (support) sole frame; or (6,)
+            (x_s, y_s, theta_s, x_e, y_e, theta_e) with the left sole's yaws, rad (a turning step; with both yaws
+            0, the same trajectory as the step (4,)).
         params: gait parameters; defaults to :class:`GaitParams()`.
         robot: robot name (``'talos'``).
         timings: if a dict is given, wall time per part (plan, preview_control, leg_ik, kinematics, residuals)
@@ -187,9 +200,9 @@ def walk_step(
         ``overreach``, never raised.
 
     Raises:
-        ValueError: ``step`` does not have exactly 4 finite coordinates.
+        ValueError: ``step`` does not have exactly 4 (or 6) finite coordinates.
     """
-    steps = validation.as_steps(step)
+    steps = validation.as_steps(step, turning=True)
     if steps.shape[0] != 1:
         raise ValueError(f"walk_step walks one step; got {steps.shape[0]} (call it once per step)")
     step_arr = steps[0]
@@ -210,13 +223,22 @@ def walk_step(
     com_acc = np.zeros((n, 3))
     com_acc[:, :2] = cart.com[:, 2, :]
 
-    base = com_plan - model.base_to_com
     iterations = 0
     jac_inv = np.linalg.inv(_com_base_jacobian(robot)) if params.com_tracking == "com" else None
     solver, flat = _leg_solver(model), _upright(n)
+    base_rot, left_rot, base_quat = flat, flat, None
+    if plan.turning:
+        # The waist turned by base_yaw: its quaternion (x, y, z, w) and the rotation FK makes of it, bit for bit.
+        base_quat = np.zeros((n, 4))
+        base_quat[:, 2], base_quat[:, 3] = np.sin(0.5 * plan.base_yaw), np.cos(0.5 * plan.base_yaw)
+        base_rot = kinematics.quat_to_rot(base_quat)
+        left_rot = footsteps.yaw_rotations(plan.left_yaw)
+        base = com_plan - base_rot @ model.base_to_com
+    else:
+        base = com_plan - model.base_to_com
     while True:
         with timed(timings, "leg IK + CoM"):
-            sol = solver.solve(base, flat, plan.left_sole, flat, plan.right_sole, flat)
+            sol = solver.solve(base, base_rot, plan.left_sole, left_rot, plan.right_sole, flat, base_quat)
         overreach, kin, com = sol.overreach, sol.kinematics, sol.com
         com_err_vec = com_plan - com
         com_error = np.linalg.norm(com_err_vec, axis=1)
@@ -224,7 +246,11 @@ def walk_step(
             break
         if com_error.max() <= params.ik_tolerance:  # the same measure as the reported residual
             break
-        base = base + com_err_vec @ jac_inv.T
+        if plan.turning:  # the robot turned by the waist's yaw: its Jacobian is R J R^T, the inverse R J^-1 R^T
+            local = np.einsum("nji,nj->ni", base_rot, com_err_vec)
+            base = base + np.einsum("nij,nj->ni", base_rot, local @ jac_inv.T)
+        else:
+            base = base + com_err_vec @ jac_inv.T
         iterations += 1
     q = solver.configurations()
 
@@ -232,9 +258,11 @@ def walk_step(
         sole_pos_err = np.empty((n, 2))
         sole_rot_err = np.empty((n, 2))
         reached = []
-        soles = ((model.left_sole_frame, plan.left_sole), (model.right_sole_frame, plan.right_sole))
-        for col, (frame, target) in enumerate(soles):
-            pos, sole_pos_err[:, col], sole_rot_err[:, col] = kinematics.frame_errors(model.model, kin, frame, target)
+        soles = ((model.left_sole_frame, plan.left_sole, left_rot if plan.turning else None),
+                 (model.right_sole_frame, plan.right_sole, None))
+        for col, (frame, target, target_rot) in enumerate(soles):
+            pos, sole_pos_err[:, col], sole_rot_err[:, col] = kinematics.frame_errors(model.model, kin, frame, target,
+                                                                                      target_rot)
             reached.append(pos)
         residual = np.maximum(sole_pos_err.max(axis=1), sole_rot_err.max(axis=1))
         if params.com_tracking == "com":
@@ -261,5 +289,7 @@ def walk_step(
         ik_residual=residual,
         ik_iterations=iterations,
         params=params,
+        left_yaw_planned=plan.left_yaw,
+        base_yaw=plan.base_yaw,
         kinematics=kin,
     )

@@ -266,10 +266,16 @@ def _zmp_of_wrenches(q, rot, wrench):  # pragma: no cover - compiled
     return zmp, fz_out
 
 
-def sole_corners(center: np.ndarray, sole_x: tuple[float, float], sole_y: tuple[float, float]) -> np.ndarray:
-    """(4, 2) corners of a flat, yaw-0 sole rectangle whose frame is at ``center`` (2,), m."""
+def sole_corners(center: np.ndarray, sole_x: tuple[float, float], sole_y: tuple[float, float],
+                 yaw: float = 0.0) -> np.ndarray:
+    """(4, 2) corners, m, of a flat sole rectangle [sole_x] x [sole_y] of its own frame, that frame at ``center``
+    (2,), m, turned by ``yaw``, rad, about z."""
     (x0, x1), (y0, y1) = sole_x, sole_y
-    return np.asarray(center)[None, :2] + np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    local = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    if yaw != 0.0:
+        c, s = np.cos(yaw), np.sin(yaw)
+        local = local @ np.array([[c, s], [-s, c]])  # rows times R^T: each corner turned by R
+    return np.asarray(center)[None, :2] + local
 
 
 def convex_polygon(points: np.ndarray) -> np.ndarray:

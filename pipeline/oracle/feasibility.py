@@ -6,7 +6,8 @@ For a step x, ``walk_step`` gives gamma (every 5 ms tick); then, at every tick:
 * ``joint_velocity``: rad/s to the URDF velocity limits (central finite differences of q);
 * ``collision``: signed distance, m, between the convex hulls of the leg links (and waist vs lower legs), coal;
 * ``zmp_support``: signed distance, m, of the multi-body ZMP (Pinocchio RNEA with q, qdot, qddot) to the edges of
-  the support polygon (right sole in single support, convex hull of both soles in double support);
+  the support polygon (right sole in single support, convex hull of both soles in double support, the swing sole
+  turned by its yaw in a turning step);
 * ``zmp_max_deviation`` / ``zmp_rms_deviation``: allowed minus actual max / RMS distance, m, between the
   multi-body ZMP and the ZMP reference, as in the 2010 HRP-2 study;
 * ``reach``: m by which every hip-ankle distance the IK was asked for stays within the leg's reach (negative
@@ -25,7 +26,7 @@ import numba
 import numpy as np
 
 from pipeline import validation
-from pipeline.gait.footsteps import Phase
+from pipeline.gait.footsteps import Phase, step_poses
 from pipeline.gait.walk import StepTrajectory, walk_step
 from pipeline.oracle import dynamics
 from pipeline.oracle.collision import collision_checker
@@ -52,7 +53,7 @@ class FeasibilityBatch:
     """f and all its terms for n steps. Arrays are aligned on the steps.
 
     Attributes:
-        x: (n, 4) steps, m.
+        x: (n, 4) steps, m, or (n, 6) turning steps (m and rad).
         f: (n,) feasibility value (> 0 feasible), dimensionless.
         terms: (n, 7) normalised terms, in the order of :data:`TERM_NAMES`; f = terms.min(axis=1).
         margins: (n, 7) worst raw margins (rad, rad/s, m, m, m, m, m).
@@ -142,8 +143,9 @@ def _worst_band_kernel(values, lower, upper):  # pragma: no cover - compiled
 def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: OracleParams) -> np.ndarray:
     """(n,) signed distance, m, of ``zmp`` (n, 2) to the support polygon of each tick (> 0 inside)."""
     right = dynamics.sole_corners(np.zeros(2), oracle.sole_x, oracle.sole_y)
-    start = dynamics.sole_corners(traj.step[:2], oracle.sole_x, oracle.sole_y)
-    end = dynamics.sole_corners(traj.step[2:], oracle.sole_x, oracle.sole_y)
+    start_pose, end_pose = step_poses(traj.step)  # (x, y, yaw): the swing sole turned in a turning step
+    start = dynamics.sole_corners(start_pose[:2], oracle.sole_x, oracle.sole_y, start_pose[2])
+    end = dynamics.sole_corners(end_pose[:2], oracle.sole_x, oracle.sole_y, end_pose[2])
     out = np.empty(zmp.shape[0])
     groups = (
         (traj.phase <= Phase.TRANSFER_IN, np.vstack([right, start])),
@@ -237,13 +239,14 @@ def evaluate(
     robot: str = "talos",
     timings: dict[str, float] | None = None,
 ) -> FeasibilityBatch:
-    """Evaluate f for steps (n, 4) = (x_s, y_s, x_e, y_e), m, in the support-sole frame.
+    """Evaluate f for steps (n, 4) = (x_s, y_s, x_e, y_e), m, in the support-sole frame, or turning steps (n, 6) =
+    (x_s, y_s, theta_s, x_e, y_e, theta_e) (yaws in rad; both 0: the f of the step without them, to the bit).
 
     An exception inside one evaluation (IK, NaN, coal) does not propagate: that step gets status 1, f = -1 and
     the message, and is logged. Bad input (wrong shape, non-finite) raises ``ValueError``. ``timings``: if a dict
     is given, wall time per part of the gait and of the oracle is added to it, s.
     """
-    x = validation.as_steps(steps)
+    x = validation.as_steps(steps, turning=True)
     gait = gait or GaitParams()
     oracle = oracle or OracleParams()
     load_robot(robot)  # unknown robot: ValueError now, not one error per step

@@ -293,13 +293,21 @@ def frame_placement(model: pin.Model, kin: BatchKinematics, frame_id: int) -> tu
     return r_joint @ frame.placement.rotation, p_joint + r_joint @ frame.placement.translation
 
 
-def frame_errors(model: pin.Model, kin: BatchKinematics, frame_id: int,
-                 target: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def frame_errors(model: pin.Model, kin: BatchKinematics, frame_id: int, target: np.ndarray,
+                 target_rotation: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World position (n, 3), m, of frame ``frame_id``, its distance (n,) to ``target`` (n, 3), m, and its rotation
-    angle (n,) from the world axes, rad (flat targets): :func:`frame_placement` and :func:`rotation_angle` fused."""
+    angle (n,) from ``target_rotation`` (n, 3, 3), rad (None: from the world axes, flat targets):
+    :func:`frame_placement` and :func:`rotation_angle` fused."""
     frame = model.frames[frame_id]
-    return _frame_errors(kin.rotation, kin.translation, frame.parentJoint, np.asarray(frame.placement.rotation),
-                         np.asarray(frame.placement.translation), np.ascontiguousarray(target, dtype=np.float64))
+    rot = kin.rotation
+    position, distance, angle = _frame_errors(rot, kin.translation, frame.parentJoint,
+                                              np.asarray(frame.placement.rotation),
+                                              np.asarray(frame.placement.translation),
+                                              np.ascontiguousarray(target, dtype=np.float64))
+    if target_rotation is not None:
+        frame_rot = rot[:, frame.parentJoint] @ np.asarray(frame.placement.rotation)
+        angle = rotation_angle(np.swapaxes(target_rotation, 1, 2) @ frame_rot)
+    return position, distance, angle
 
 
 @numba.njit(cache=True)
@@ -464,11 +472,13 @@ class LegSolver:
         self._buffers: tuple | None = None
 
     def solve(self, base_position: np.ndarray, base_rotation: np.ndarray, left_sole: np.ndarray,
-              left_rotation: np.ndarray, right_sole: np.ndarray, right_rotation: np.ndarray) -> LegsAndCom:
+              left_rotation: np.ndarray, right_sole: np.ndarray, right_rotation: np.ndarray,
+              base_quaternion: np.ndarray | None = None) -> LegsAndCom:
         """Legs for (n, 3) base positions, (n, 3, 3) base rotations and the sole targets (n, 3), (n, 3, 3), m.
 
-        The base quaternion of q is the template's (the gait keeps the waist upright); joints outside the legs keep
-        the template's values.
+        The base quaternion of q is ``base_quaternion`` (n, 4) (x, y, z, w), whose rotation must be
+        ``base_rotation`` (:func:`quat_to_rot`), or None: the template's (an upright waist, ``base_rotation`` its
+        identity); joints outside the legs keep the template's values.
         """
         n = base_position.shape[0]
         nj, nq = self.chain[0].size, self.q_template.size
@@ -479,6 +489,8 @@ class LegSolver:
         q, cs, overreach, rot, pos = self._buffers
         q[:] = self.q_template
         q[:, :3] = base_position
+        if base_quaternion is not None:
+            q[:, 3:7] = base_quaternion
         kinds, parents, idx_q, _, place_rot, place_pos = self.chain
         com = _legs_and_com(np.ascontiguousarray(base_position), np.ascontiguousarray(base_rotation),
                             np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),

@@ -20,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.gait.footsteps import step_poses
 from pipeline.gait.walk import StepTrajectory
+from pipeline.oracle.dynamics import sole_corners
 from pipeline.params import OracleParams
 from pipeline.viewer.html import write_page
 
@@ -103,9 +105,9 @@ def _line(points: np.ndarray, color: int, loop: bool = False):
     return g.LineLoop(geometry, material) if loop else g.Line(geometry, material)
 
 
-def _sole(center: np.ndarray, oracle: OracleParams) -> np.ndarray:
-    (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
-    corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]) + center
+def _sole(pose: np.ndarray, oracle: OracleParams) -> np.ndarray:
+    """(4, 3) corners of the sole at ``pose`` (x, y, yaw), 2 mm above the ground."""
+    corners = sole_corners(pose[:2], oracle.sole_x, oracle.sole_y, pose[2])
     return np.column_stack([corners, np.full(4, 0.002)])
 
 
@@ -169,7 +171,7 @@ def step_commands(traj: StepTrajectory, verdict: StepVerdict, oracle: OraclePara
               "zmp_reference": (np.column_stack([traj.zmp_ref, np.full(len(traj.zmp_ref), 0.003)]), REFERENCE)}
     for name, (points, color) in traces.items():
         commands.append(mc.SetObject(_line(points, color), path=ScenePath(("meshcat", "traces", name))).lower())
-    support, start, landing = (_sole(c, oracle) for c in (np.zeros(2), traj.step[:2], traj.step[2:]))
+    support, start, landing = (_sole(c, oracle) for c in (np.zeros(3), *step_poses(traj.step)))
     polygons = {"single_support": (support, SUPPORT), "double_support_before": (_hull(support, start), START),
                 "double_support_after": (_hull(support, landing), LANDING)}
     for name, (corners, color) in polygons.items():
@@ -196,9 +198,10 @@ def _translation(p: np.ndarray) -> np.ndarray:
 def caption(traj: StepTrajectory, verdict: StepVerdict) -> str:
     """The page's text: the step, f and its verdict, the limiting term, the closest pair and the ZMP's margin."""
     dt = traj.params.control_period
-    xs, ys, xe, ye = traj.step
+    (xs, ys, yaw_s), (xe, ye, yaw_e) = step_poses(traj.step)
     worst = int(np.argmin(verdict.zmp_margin))
-    lines = [f"step: swing sole ({xs:.3f}, {ys:.3f}) -> ({xe:.3f}, {ye:.3f}) m, support sole at the origin",
+    turn = f", yaw {yaw_s:.3f} -> {yaw_e:.3f} rad" if traj.step.size == 6 else ""
+    lines = [f"step: swing sole ({xs:.3f}, {ys:.3f}) -> ({xe:.3f}, {ye:.3f}) m{turn}, support sole at the origin",
              f"f = {verdict.f:.4f}: {'feasible' if verdict.f > 0 else 'INFEASIBLE'}; limiting term: "
              f"{verdict.limiting}",
              f"closest pair: {verdict.collision_pair[0]} / {verdict.collision_pair[1]}, "
@@ -214,5 +217,8 @@ def write_step_page(traj: StepTrajectory, path: str | Path, oracle: OracleParams
     """Judge ``traj`` and write its page to ``path``; returns (path, verdict)."""
     verdict = judge(traj, oracle, robot_name)
     commands = step_commands(traj, verdict, oracle, robot_name, fps)
-    title = f"blink step {traj.step[:2].round(2).tolist()} -> {traj.step[2:].round(2).tolist()}"
+    start, landing = step_poses(traj.step)
+    if traj.step.size == 4:
+        start, landing = start[:2], landing[:2]
+    title = f"blink step {start.round(2).tolist()} -> {landing.round(2).tolist()}"
     return write_page(path, commands, title=title, caption=caption(traj, verdict)), verdict

@@ -18,6 +18,27 @@ def test_trajectory_round_trip(tmp_path):
         assert f["q"].shape == (traj.t.size, 19)
 
 
+def test_turning_trajectory_round_trip(tmp_path):
+    traj = walk_step([0.0, 0.17, 0.1, 0.2, 0.2, 0.3])
+    back = load_trajectory(save_trajectory(traj, tmp_path / "t.h5"))
+    np.testing.assert_array_equal(back.step, traj.step)
+    np.testing.assert_array_equal(back.left_yaw_planned, traj.left_yaw_planned)
+    np.testing.assert_array_equal(back.base_yaw, traj.base_yaw)
+    np.testing.assert_array_equal(back.q, traj.q)
+
+
+def test_version_1_files_still_load(tmp_path):
+    path = save_trajectory(walk_step([0.0, 0.17, 0.1, 0.2]), tmp_path / "t.h5")
+    old = tmp_path / "v1.h5"  # an unsealed copy that says version 1, as blink <= 0.4 wrote them
+    with h5py.File(path) as src, h5py.File(old, "w") as dst:
+        for name in src:
+            src.copy(name, dst)
+        dst.attrs.update(src.attrs)
+        dst.attrs["schema_version"] = 1
+    back = load_trajectory(old)
+    assert back.left_yaw_planned is None and back.step.shape == (4,)
+
+
 def test_foreign_and_broken_files_are_rejected(tmp_path):
     foreign = tmp_path / "foreign.h5"
     with h5py.File(foreign, "w") as f:

@@ -114,3 +114,40 @@ def test_worst_band_is_the_numpy_minimum_with_nan_as_minus_infinity():
             rows = np.minimum(values - lower, upper - values).min(axis=1)
         rows = np.where(np.isnan(rows), -np.inf, rows)
         assert _worst_band(values, lower, upper) == (float(rows.min()), int(np.argmin(rows)))
+
+
+def _inside_support_sole(points, oracle):
+    (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
+    return (points[:, 0] > x0) & (points[:, 0] < x1) & (points[:, 1] > y0) & (points[:, 1] < y1)
+
+
+@pytest.mark.parametrize("yaw, corner", [(-0.4, "toe"), (0.4, "heel")])
+def test_a_turned_landing_collides_by_its_toe_or_heel(yaw, corner):
+    # Landing 15 cm beside the support sole: flat, the soles are 2.6 cm apart and the step is feasible; turned by
+    # 0.4 rad one corner of the landing sole (the inner toe turning in, the inner heel turning out) lies inside the
+    # support sole (geometry below, complex numbers), so the feet collide.
+    oracle = OracleParams()
+    (x0, x1), (y0, _) = oracle.sole_x, oracle.sole_y
+    local = np.array([x1 + 1j * y0, x0 + 1j * y0])  # inner toe, inner heel of the left sole
+    landing = (0.0 + 0.15j) + local * np.exp(1j * yaw)
+    inside = _inside_support_sole(np.column_stack([landing.real, landing.imag]), oracle)
+    assert inside.tolist() == ([True, False] if corner == "toe" else [False, True])
+    flat = evaluate([[0.0, 0.17, 0.0, 0.15]])
+    turned = evaluate([[0.0, 0.17, 0.0, 0.0, 0.15, yaw]])
+    assert flat.f[0] > 0
+    assert turned.f[0] < 0 and TERM_NAMES[turned.limiting[0]] == "collision"
+
+
+def test_turning_steps_without_yaw_have_the_f_of_steps_without_yaw_to_the_bit():
+    flat = evaluate([[0.0, 0.17, 0.2, 0.17], [0.1, 0.25, -0.1, 0.3]])
+    turning = evaluate([[0.0, 0.17, 0.0, 0.2, 0.17, 0.0], [0.1, 0.25, 0.0, -0.1, 0.3, 0.0]])
+    np.testing.assert_array_equal(turning.terms, flat.terms)
+    np.testing.assert_array_equal(turning.margins, flat.margins)
+
+
+def test_the_hip_yaw_limit_bounds_toe_in():
+    # Waist yaw = half the swing sole's: the left hip yaw turns by theta / 2; its limit -0.349 rad (URDF) allows
+    # toe-in down to about -0.70 rad, so -0.8 rad breaks the joint-position term.
+    r = evaluate([[0.0, 0.17, 0.0, 0.2, 0.17, -0.8]]).row(0)
+    assert r["limiting_term"] == "joint_position" and r["f"] < 0
+    assert r["margins"]["joint_position"] == pytest.approx(0.349065850399 - 0.4, abs=0.03)

@@ -21,7 +21,8 @@ from pipeline.oracle.feasibility import evaluate_trajectory
 from pipeline.params import TERM_NAMES, OracleParams
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
-STEPS = [[0.0, 0.17, 0.2, 0.17], [0.0, 0.17, 0.1, -0.05], [-0.1, 0.2, 0.15, 0.3]]
+STEPS = [[0.0, 0.17, 0.2, 0.17], [0.0, 0.17, 0.1, -0.05], [-0.1, 0.2, 0.15, 0.3],
+         [0.0, 0.17, 0.1, 0.2, 0.2, 0.35], [0.0, 0.17, 0.0, 0.0, 0.15, -0.4]]  # turning steps (#15)
 
 
 def polygon_distance(points, corners):
@@ -55,14 +56,18 @@ def independent_margins(robot, traj, oracle):
         world = data.oMi[1].act(pin.Force(tau[:6]))  # base wrench moved to the world origin
         zmp[k] = (-world.angular[1] / world.linear[2], world.angular[0] / world.linear[2])
 
-    def corners(center):
+    def corners(pose):
+        """A sole's corners at pose (x, y, yaw), turned as complex numbers."""
         (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
-        return np.asarray(center) + np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+        local = np.array([x0 + 1j * y0, x1 + 1j * y0, x1 + 1j * y1, x0 + 1j * y1]) * np.exp(1j * pose[2])
+        return np.column_stack([local.real + pose[0], local.imag + pose[1]])
 
+    step = traj.step
+    start, end = ((step[0], step[1], 0.0), (step[2], step[3], 0.0)) if step.size == 4 else (step[:3], step[3:])
     support = np.empty(q.shape[0])
-    for mask, pts in ((traj.phase <= Phase.TRANSFER_IN, np.vstack([corners([0, 0]), corners(traj.step[:2])])),
-                      (traj.phase == Phase.SWING, corners([0, 0])),
-                      (traj.phase >= Phase.TRANSFER_OUT, np.vstack([corners([0, 0]), corners(traj.step[2:])]))):
+    for mask, pts in ((traj.phase <= Phase.TRANSFER_IN, np.vstack([corners([0, 0, 0]), corners(start)])),
+                      (traj.phase == Phase.SWING, corners([0, 0, 0])),
+                      (traj.phase >= Phase.TRANSFER_OUT, np.vstack([corners([0, 0, 0]), corners(end)]))):
         support[mask] = polygon_distance(zmp[mask], pts)
     margins["zmp_support"] = support.min()
     deviation = np.linalg.norm(zmp - traj.zmp_ref, axis=1)
