@@ -98,6 +98,7 @@ model:
   test_budget: 400         # fresh uniform test steps with their true f
   test_seed: 1000          # never used for training (must differ from sample.seed)
   curve_points: 4
+  baseline_max: null       # the evaluate stage's SVC baseline trains on at most this many uniform samples (null: all)
   version: 0.4.0
   dvc_remote: null         # a DVC remote to push published models to
 

@@ -227,6 +227,8 @@ class SampleParams:
 
     The box contains the feasible steps of Talos (landing x_e in about [-0.3, 0.3] m, y_e in [0.13, 0.41] m for a
     start at (0, 0.17)) and a generous band of infeasible ones around them, including crossed feet (y < 0.1).
+    A box of 6 coordinates (x_s, y_s, theta_s, x_e, y_e, theta_e) samples turning steps (#15; yaws in rad,
+    ``presets/yaw.yaml``).
     """
 
     budget: int = 512
@@ -238,10 +240,10 @@ class SampleParams:
     in a crash)."""
     jobs: int = 2
     """Local worker processes."""
-    lower: tuple[float, float, float, float] = (-0.45, -0.05, -0.45, -0.05)
-    """m, lower corner of the box (x_s, y_s, x_e, y_e)."""
-    upper: tuple[float, float, float, float] = (0.45, 0.55, 0.45, 0.55)
-    """m, upper corner of the box."""
+    lower: tuple[float, ...] = (-0.45, -0.05, -0.45, -0.05)
+    """m, lower corner of the box (x_s, y_s, x_e, y_e), or (x_s, y_s, theta_s, x_e, y_e, theta_e) in m and rad."""
+    upper: tuple[float, ...] = (0.45, 0.55, 0.45, 0.55)
+    """m (and rad), upper corner of the box."""
     out: str = "data/samples.h5"
     """Output file."""
 
@@ -251,7 +253,10 @@ class SampleParams:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
         validation.positive_int("chunk_size", self.chunk_size, MAX_CHUNK, "a chunk is one task of one worker")
         validation.positive_int("jobs", self.jobs, MAX_JOBS)
-        lower, upper = validation.as_bounds(self.lower, self.upper, dim=4)
+        lower, upper = validation.as_bounds(self.lower, self.upper)
+        if lower.size not in (validation.STEP_DIM, validation.TURNING_STEP_DIM):
+            raise ValueError(f"the step box has 4 coordinates {validation.STEP_FIELDS} or 6 "
+                             f"{validation.TURNING_STEP_FIELDS}, got {lower.size}")
         object.__setattr__(self, "lower", tuple(lower.tolist()))
         object.__setattr__(self, "upper", tuple(upper.tolist()))
 
@@ -372,6 +377,10 @@ class ModelParams:
     """Seed of the test set: must differ from [sample].seed (never used for training)."""
     curve_points: int = 4
     """Points of the precision/recall-vs-samples curve."""
+    baseline_max: int | None = None
+    """The RBF SVC baseline of `blink evaluate` trains on at most this many uniform samples (None: as many as the
+    model's training samples). An SVC's fit grows with the square of its samples: at 300 000 (the yaw preset) it
+    would take hours; the comparison at equal budgets is ``benchmarks/bench_models.py``'s."""
     version: str = "0.1.0"
     """Version published by `blink publish`."""
     dvc_remote: str | None = None
@@ -412,6 +421,8 @@ class ModelParams:
         if not 0.0 < h < 1.0:
             raise ValueError(f"holdout must be in (0, 1), got {h}")
         validation.finite("threshold", self.threshold)
+        if self.baseline_max is not None:
+            validation.positive_int("baseline_max", self.baseline_max)
         for name in ("conservative_precision", "conservative_lower_bound"):
             v = validation.finite(name, getattr(self, name))
             if not 0.0 < v < 1.0:

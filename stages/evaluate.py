@@ -78,17 +78,18 @@ def run(params_path: str | Path | None = None, *, replace_stale: bool = False) -
     _, test = read_samples(TEST)
     test_x, test_f = test["x"], test["f"]
 
+    n_base = n_train if cfg.baseline_max is None else min(n_train, cfg.baseline_max)
     if not BASELINE.exists():
         shutil.copyfile(sample.out, BASELINE)
     _sample(
-        replace(sample, budget=max(n_train, read_samples(sample.out)[1]["f"].size), out=str(BASELINE)),
+        replace(sample, budget=max(n_base, read_samples(sample.out)[1]["f"].size), out=str(BASELINE)),
         gait,
         oracle,
         "baseline samples",
         replace_stale,
     )
     _, uniform = read_samples(BASELINE)
-    ux, uy = uniform["x"][:n_train], uniform["f"][:n_train]
+    ux, uy = uniform["x"][:n_base], uniform["f"][:n_base]
 
     predicted = evaluator.predict(test_x)
     model_report = classification_report(test_f, predicted, evaluator.threshold)
@@ -123,6 +124,7 @@ def run(params_path: str | Path | None = None, *, replace_stale: bool = False) -
         "operating_points": operating_points,
         "baseline_svc_uniform": base_report,
         "training_samples": n_train,
+        "baseline_samples": n_base,
         "training_uniform_samples": int(np.count_nonzero(train["source"] == 0)),
         "test_samples": int(test_f.size),
         "test_feasible_share": float(np.mean(test_f > 0)),

@@ -15,6 +15,7 @@ from pipeline.fileio import locks_output, output_lock, sha256_file
 from pipeline.model.evaluator import Evaluator, write_evaluator
 from pipeline.model.leaf_file import read_leaf_models
 from pipeline.model.leaf_models import evaluator_arrays
+from pipeline.model.registry import step_description
 from stages import main
 from stages.fit import MODELS, STEP_MODEL
 
@@ -57,8 +58,7 @@ def _export_npz(params_path: str | Path | None = None) -> dict:
     published = {
         "name": cfg.name,
         "robot": "talos",
-        "step_fields": ["x_s", "y_s", "x_e", "y_e"],
-        "units": "m, in the right (support) sole frame; left sole swings",
+        **step_description(len(params_mod.sample_params(params_path).lower)),
         "params": {k: all_params.get(k) for k in ("gait", "oracle", "sample", "refine", "model")},
         "blink_version": __version__,
     }  # no creation time: the same inputs give a byte-identical evaluator (the date is in the model card)

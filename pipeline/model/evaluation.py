@@ -94,12 +94,14 @@ def classifier_fitter(hip_offset: float, **setting):
 def learning_curve(X: np.ndarray, y: np.ndarray, fit, X_uniform: np.ndarray, y_uniform: np.ndarray,
                    test_x: np.ndarray, test_f: np.ndarray, sizes: list[int], threshold: float = 0.0) -> list[dict]:
     """Precision and recall of the model refitted on the first n samples (in the order the sampler drew them) by
-    ``fit(X, y) -> predict`` and of the SVC baseline on the first n uniform samples, for every n in ``sizes``."""
+    ``fit(X, y) -> predict`` and of the SVC baseline on the first n uniform samples (at most all of them:
+    ``svc_samples``), for every n in ``sizes``."""
     rows = []
     for n in sizes:
         ours = sign_metrics(test_f, fit(X[:n], y[:n])(test_x), threshold)
         base = sign_metrics(test_f, svc_baseline(X_uniform[:n], y_uniform[:n])(test_x))
-        rows.append({"samples": int(n), "tree": ours, "svc_uniform": base})
+        rows.append({"samples": int(n), "tree": ours, "svc_uniform": base,
+                     "svc_samples": int(min(n, len(y_uniform)))})
     return rows
 
 

@@ -37,7 +37,7 @@ import numpy as np
 
 from pipeline.fileio import make_readable
 from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, self_looping
-from pipeline.model.features import N_FEATURES, features_into
+from pipeline.model.features import N_FEATURES, N_TURNING_FEATURES, features_into, n_features
 
 SCHEMA = "blink.evaluator"
 SCHEMA_VERSION = 2
@@ -333,7 +333,7 @@ def _exact(points, out, step, feature, threshold, value, roots, depth, baseline,
     # pragma: no cover - compiled
     """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf), BLOCK queries at a
     time through each tree (:func:`pipeline.model.ensemble.decision_block`)."""
-    features = np.empty((BLOCK, N_FEATURES))
+    features = np.empty((BLOCK, N_FEATURES if points.shape[1] == 4 else N_TURNING_FEATURES))
     index = np.empty(BLOCK, dtype=np.int64)
     result = np.empty(BLOCK)
     count = 0
@@ -391,7 +391,9 @@ def _tree_problem(a: dict[str, np.ndarray]) -> str:
 
 class Evaluator:
     """A loaded evaluator. ``Evaluator.load(path)``, then ``predict(x)`` / ``feasible(x)`` for one step (4,) or a
-    batch (n, 4) of steps (x_s, y_s, x_e, y_e) in m."""
+    batch (n, 4) of steps (x_s, y_s, x_e, y_e) in m; a turning-step model (``dim`` 6, #15) takes (6,) or (n, 6)
+    steps (x_s, y_s, theta_s, x_e, y_e, theta_e) in m and rad, and refuses 4 numbers (a step without yaw is the
+    turning step with theta_s = theta_e = 0: say so explicitly)."""
 
     def __init__(self, arrays: dict[str, np.ndarray], header: dict[str, Any], checksum: str):
         self._a = arrays
@@ -407,7 +409,8 @@ class Evaluator:
         self._has_exact = bool(arrays["leaf_exact"].any())
         baseline = float(header["ensemble_baseline"])
         ensemble = Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
-                                                  "ens_value", "ens_roots")), baseline, N_FEATURES)
+                                                  "ens_value", "ens_roots")), baseline,
+                            n_features(self.dim) if self._has_exact else 0)
         tables = self_looping(ensemble) if self._has_exact else (np.zeros(0, np.int32), np.zeros(0, np.int32),
                                                                    np.zeros(0), np.zeros(0, np.int32))
         step, feature, threshold, depth = tables
@@ -493,9 +496,12 @@ class Evaluator:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
                 raise EvaluatorFileError(f"{path}: header {key} is not a finite number ({value!r})")
         if arrays["leaf_exact"].any():
+            if d not in (4, 6):
+                raise EvaluatorFileError(f"{path}: a model with exact leaves has dimension 4 or 6, not {d}")
             try:
                 Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right", "ens_value",
-                                               "ens_roots")), float(header["ensemble_baseline"]), N_FEATURES).check()
+                                               "ens_roots")), float(header["ensemble_baseline"]),
+                         n_features(d)).check()
             except ValueError as exc:
                 raise EvaluatorFileError(f"{path}: {exc}") from None
         return cls(arrays, header, stored)

@@ -39,6 +39,23 @@ def _git_commit(cwd: Path) -> str | None:
     return out.stdout.strip() or None if out.returncode == 0 else None
 
 
+def step_description(dim: int) -> dict:
+    """The header's ``step_fields`` and ``units`` of a model over steps of ``dim`` coordinates (4, or 6 with yaws)."""
+    if dim == 6:
+        return {"step_fields": ["x_s", "y_s", "theta_s", "x_e", "y_e", "theta_e"],
+                "units": "m and rad (yaw about z), in the right (support) sole frame; left sole swings"}
+    return {"step_fields": ["x_s", "y_s", "x_e", "y_e"],
+            "units": "m, in the right (support) sole frame; left sole swings"}
+
+
+def _query_text(dim: int) -> str:
+    if dim == 6:
+        return ("x = (x_s, y_s, theta_s, x_e, y_e, theta_e) in m and rad (left sole start and landing poses in the "
+                "right sole\nframe, yaw about z), one step or an (n, 6) batch.")
+    return ("x = (x_s, y_s, x_e, y_e) in m (left sole start and landing in the right sole frame), one step or an (n, "
+            "4) batch.")
+
+
 def _readme(card: dict) -> str:
     m = card.get("metrics", {}).get("model", {})
     lat = card.get("metrics", {}).get("latency", {})
@@ -55,7 +72,7 @@ def _readme(card: dict) -> str:
     return f"""# {card['name']} {card['version']}
 
 Footstep feasibility model of {card['robot']}: `Evaluator.load("{card['evaluator']}")`, then `feasible(x)` for
-x = (x_s, y_s, x_e, y_e) in m (left sole start and landing in the right sole frame), one step or an (n, 4) batch.
+{_query_text(len(card['step_box']['lower']))}
 
 * step box: lower {card['step_box']['lower']}, upper {card['step_box']['upper']} (outside: infeasible)
 * trained on {card['training']['samples']} walked steps (data sha256 {card['training']['data_sha256'][:16]}...)

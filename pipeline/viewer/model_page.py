@@ -80,7 +80,13 @@ def explorer_data(evaluator, samples_x: np.ndarray, samples_f: np.ndarray, sampl
                   sole_x: tuple[float, float] = (-0.108, 0.097),
                   sole_y: tuple[float, float] = (-0.062, 0.062)) -> ExplorerData:
     """The page's data for ``evaluator`` (a :class:`pipeline.model.evaluator.Evaluator`), its training samples
-    (x (n, 4), f (n,), terms (n, 7)) and test steps (x (m, 4), f (m,))."""
+    (x (n, 4), f (n,), terms (n, 7)) and test steps (x (m, 4), f (m,)).
+
+    A turning-step model (dim 6) is shown on its slice without yaw: landings asked with theta_s = theta_e = 0, and
+    the samples and test errors whose two yaws are within ``YAW_WINDOW`` of 0, drawn at their positions."""
+    if evaluator.dim == 6:
+        return _yaw_zero_slice(evaluator, samples_x, samples_f, samples_terms, test_x, test_f, starts=starts,
+                               landings=landings, max_samples=max_samples, seed=seed, sole_x=sole_x, sole_y=sole_y)
     lower, upper = np.asarray(evaluator.lower, dtype=float), np.asarray(evaluator.upper, dtype=float)
     sx, sy = (np.linspace(lower[i], upper[i], k) for i, k in zip((0, 1), starts))
     start_grid = np.array([(a, b) for b in sy for a in sx])
@@ -103,6 +109,33 @@ def explorer_data(evaluator, samples_x: np.ndarray, samples_f: np.ndarray, sampl
                                                                                                     start_grid),
         threshold=float(evaluator.threshold), conservative_threshold=float(evaluator.conservative_threshold),
         lower=lower, upper=upper, sole_x=tuple(sole_x), sole_y=tuple(sole_y))
+
+
+YAW_WINDOW = 0.05
+"""rad: the turning samples and test errors a page without yaw shows (both yaws within this of 0)."""
+
+
+class _YawZero:
+    """A turning-step evaluator seen on theta_s = theta_e = 0: 4-number queries, the position box."""
+
+    def __init__(self, evaluator):
+        self._evaluator = evaluator
+        self.dim = 4
+        self.lower, self.upper = evaluator.lower[[0, 1, 3, 4]], evaluator.upper[[0, 1, 3, 4]]
+        self.threshold, self.conservative_threshold = evaluator.threshold, evaluator.conservative_threshold
+
+    def predict(self, x):
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        zero = np.zeros(x.shape[0])
+        return self._evaluator.predict(np.column_stack([x[:, 0], x[:, 1], zero, x[:, 2], x[:, 3], zero]))
+
+
+def _yaw_zero_slice(evaluator, samples_x, samples_f, samples_terms, test_x, test_f, **kw) -> ExplorerData:
+    near = (np.abs(samples_x[:, 2]) <= YAW_WINDOW) & (np.abs(samples_x[:, 5]) <= YAW_WINDOW)
+    near_test = (np.abs(test_x[:, 2]) <= YAW_WINDOW) & (np.abs(test_x[:, 5]) <= YAW_WINDOW)
+    positions = [0, 1, 3, 4]
+    return explorer_data(_YawZero(evaluator), samples_x[near][:, positions], samples_f[near], samples_terms[near],
+                         test_x[near_test][:, positions], test_f[near_test], **kw)
 
 
 def _b64(array: np.ndarray, dtype) -> str:

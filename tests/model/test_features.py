@@ -49,3 +49,21 @@ def test_the_default_hip_offset_is_talos_pelvis_to_hip_distance():
     robot = load_robot("talos")
     assert ModelParams().hip_offset == pytest.approx(robot.left.hip[1], abs=1e-4)
     assert ModelParams().hip_offset == pytest.approx(-robot.right.hip[1], abs=1e-4)
+
+
+def test_turning_features_are_the_position_features_then_the_turned_toe_and_heel():
+    from pipeline.model.features import N_TURNING_FEATURES, SOLE_REACH, TURNING_NAMES
+
+    step = np.array([0.05, 0.2, -0.3, 0.25, 0.15, 0.35])  # x_s, y_s, theta_s, x_e, y_e, theta_e
+    turning = step_features(step, 0.085)[0]
+    assert turning.shape == (N_TURNING_FEATURES,)
+    np.testing.assert_array_equal(turning[:N_FEATURES], step_features(step[[0, 1, 3, 4]], 0.085)[0])
+    row = dict(zip(TURNING_NAMES, turning[N_FEATURES:]))
+    assert (row["theta_s"], row["theta_e"]) == (-0.3, 0.35) and row["dtheta"] == pytest.approx(0.65)
+    for end, (x, y, yaw) in (("landing", step[3:]), ("start", step[:3])):
+        toe = complex(x, y) + SOLE_REACH * np.exp(1j * yaw)  # independent: complex numbers
+        heel = complex(x, y) - SOLE_REACH * np.exp(1j * yaw)
+        for name, point in (("toe", toe), ("heel", heel)):
+            assert row[f"{end}_{name}_x"] == pytest.approx(point.real, abs=1e-15)
+            assert row[f"{end}_{name}_y"] == pytest.approx(point.imag, abs=1e-15)
+            assert row[f"{end}_{name}_radius"] == pytest.approx(abs(point), abs=1e-15)

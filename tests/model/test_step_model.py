@@ -54,3 +54,49 @@ def test_a_large_batch_split_over_the_cores_answers_as_small_batches(tmp_path):
     together = ev.predict(big)
     np.testing.assert_array_equal(together, small)
     assert np.isneginf(together).any() and (np.abs(together[np.isfinite(together)]) < CLIP).any()  # exact leaves ran
+
+
+def _gate_leaf(tree, x):
+    """The gate node each row of x ends in, descended here from its split arrays (x >= split goes right)."""
+    node = np.zeros(x.shape[0], dtype=np.int64)
+    while True:
+        inner = tree.children[node, 0] >= 0
+        if not inner.any():
+            return node
+        i = np.flatnonzero(inner)
+        right = x[i, tree.split_dim[node[i]]] >= tree.split_value[node[i]]
+        node[i] = tree.children[node[i], right.astype(np.int64)]
+
+
+TURN_LOWER = np.array([-0.45, -0.05, -0.4, -0.45, -0.05, -0.4])
+TURN_UPPER = np.array([0.45, 0.55, 0.4, 0.45, 0.55, 0.4])
+
+
+def _f_turning(x):  # the landing toe (0.1 m ahead along the turned sole) must stay out of the support sole's strip
+    toe_y = x[:, 4] + 0.1 * np.sin(x[:, 5])
+    return np.minimum(0.3 - np.hypot(x[:, 3], x[:, 4] - 0.085), toe_y - 0.08)
+
+
+def test_a_turning_step_model_answers_its_classifier_and_refuses_steps_without_yaw(tmp_path):
+    from pipeline.model.ensemble import decision_function
+    from pipeline.model.evaluator import Evaluator, write_evaluator
+    from pipeline.model.features import step_features
+
+    x = np.random.default_rng(3).uniform(TURN_LOWER, TURN_UPPER, (4000, 6))
+    model = fit_step_model(x, _f_turning(x), TURN_LOWER, TURN_UPPER, hip_offset=0.085, learning_rates=(0.2,),
+                           max_leaf_nodes=(15,), probes=32, max_leaves=2000)
+    path = tmp_path / "turning.npz"
+    write_evaluator(path, model.evaluator_arrays(TURN_LOWER, TURN_UPPER),
+                    {"dim": 6, "threshold": 0.0, **model.header(0.085)})
+    ev = Evaluator.load(path)
+    test = np.random.default_rng(4).uniform(TURN_LOWER, TURN_UPPER, (20000, 6))
+    got = ev.predict(test)
+    trees = np.clip(decision_function(model.ensemble, step_features(test, 0.085)), -CLIP, CLIP)
+    leaf = model.tree.leaf_row[_gate_leaf(model.tree, test)]
+    exact = model.tree.exact[leaf]  # where the gate asks the trees: their clipped log-odds, to the bit
+    assert exact.any() and not exact.all()
+    np.testing.assert_array_equal(got[exact], trees[exact])
+    assert np.mean((got > 0) == (_f_turning(test) > 0)) > 0.95
+    assert ev.predict(test[0]) == got[0]  # one query, the single-query path
+    with pytest.raises(ValueError, match="6 coordinates"):
+        ev.predict(test[0, [0, 1, 3, 4]])
