@@ -10,8 +10,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pipeline.gait.footsteps import step_poses  # noqa: E402
-
 
 def plot_step_trajectory(traj, path: str | Path) -> Path:
     """Four panels: ZMP/CoM over time per axis, top view, swing height and leg joints. Saved as PNG."""
@@ -29,7 +27,7 @@ def plot_step_trajectory(traj, path: str | Path) -> Path:
 
     ax = axes[0, 1]
     foot_l, foot_w = 0.2, 0.11  # drawing only; approximate Talos sole outline
-    start, landing = step_poses(traj.step)
+    start, landing = traj.swing_poses
     for (x, y, yaw), label in (((0.0, 0.0, 0.0), "support (right)"), (start, "swing start"),
                                (landing, "swing landing")):
         ax.add_patch(plt.Rectangle((x - foot_l / 2, y - foot_w / 2), foot_l, foot_w, fill=False, lw=1.5,

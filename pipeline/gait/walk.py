@@ -95,6 +95,11 @@ class StepTrajectory:
     """Joint placements of ``q`` computed on the way (not stored in files; None: compute them again)."""
 
     @property
+    def swing_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """The swing sole's start and landing poses (x, y, yaw) (3,) each, m, m, rad (yaw 0 without yaws)."""
+        return footsteps.step_poses(self.step)
+
+    @property
     def duration(self) -> float:
         """Trajectory duration, s."""
         return float(self.t[-1] - self.t[0])
