@@ -64,6 +64,35 @@ stages:
       - reports/f_slice.png:
           cache: false
 
+  yaw_slice:
+    cmd: python -m stages.yaw_slice
+    deps:
+      - pipeline/robot
+      - pipeline/gait
+      - pipeline/oracle
+      - pipeline/__init__.py
+      - pipeline/fileio.py
+      - pipeline/params.py
+      - pipeline/plots.py
+      - pipeline/progress.py
+      - pipeline/signals.py
+      - pipeline/storage.py
+      - pipeline/timing.py
+      - pipeline/validation.py
+      - stages/__init__.py
+      - stages/f_slice.py
+      - stages/yaw_slice.py
+    params:
+      - gait
+      - oracle
+      - slice
+      - sample.jobs
+    outs:
+      - data/yaw_slice.h5
+    plots:
+      - reports/yaw_slice.png:
+          cache: false
+
   sample:
     # persist: an interrupted run resumes from data/samples.h5.journal; a larger budget extends the file; another
     # seed or box sets it aside as data/samples.h5.stale.<k> (--replace-stale) and starts over.

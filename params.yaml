@@ -55,6 +55,10 @@ slice:
   x_e: [-0.45, 0.45]        # m
   y_e: [-0.05, 0.55]        # m
   resolution: [37, 31]      # grid points along x_e, y_e
+  landing_yaws: [-0.4, 0.0, 0.4]   # rad, turning slices (stage yaw_slice): one (x_e, y_e) grid per landing yaw
+  yaw_landing_y: 0.2        # m, landing y_e of the turning slice over (x_e, theta_e)
+  yaw_range: [-0.8, 0.8]    # rad, its theta_e range
+  yaw_resolution: 33        # grid points along theta_e
 
 # Adaptive refinement with the box tree (blink refine / dvc stage refine).
 refine:

@@ -423,10 +423,10 @@ def correct(
 
 @app.command()
 def run(params_file: Path | None = PARAMS_OPTION) -> None:
-    """Run the whole pipeline on the embedded default: walk a step, slice f, sample, refine, fit, export,
-    evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`)."""
-    for name in ("gait_demo", "f_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate", "publish",
-                 "record_walks", "bench_mpc"):
+    """Run the whole pipeline on the embedded default: walk a step, slice f (and turning steps), sample, refine, fit,
+    export, evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`)."""
+    for name in ("gait_demo", "f_slice", "yaw_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate",
+                 "publish", "record_walks", "bench_mpc"):
         _stage(name, params_file)
 
 

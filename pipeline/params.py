@@ -123,15 +123,30 @@ class SliceParams:
     """m, range of the landing y_e."""
     resolution: tuple[int, int] = (37, 31)
     """Grid points along x_e, y_e (at least 2 each)."""
+    landing_yaws: tuple[float, ...] = (-0.4, 0.0, 0.4)
+    """rad, landing yaws theta_e of the turning slices (stage ``yaw_slice``: one (x_e, y_e) grid each, theta_s 0)."""
+    yaw_landing_y: float = 0.2
+    """m, the landing y_e of the turning slice over (x_e, theta_e)."""
+    yaw_range: tuple[float, float] = (-0.8, 0.8)
+    """rad, range of theta_e of that slice."""
+    yaw_resolution: int = 33
+    """Grid points along theta_e (at least 2)."""
 
     def __post_init__(self) -> None:
-        for name in ("start", "x_e", "y_e"):
+        for name in ("start", "x_e", "y_e", "yaw_range"):
             object.__setattr__(self, name, _floats(name, getattr(self, name), 2))
         res = _sequence("resolution", self.resolution, 2)
         res = tuple(validation.positive_int("resolution", v) for v in res)
         if min(res) < 2:
             raise ValueError("resolution needs at least 2 x 2 points")
         object.__setattr__(self, "resolution", res)
+        yaws = tuple(validation.finite("landing_yaws", v) for v in _sequence("landing_yaws", self.landing_yaws))
+        if not yaws:
+            raise ValueError("landing_yaws needs at least one yaw")
+        object.__setattr__(self, "landing_yaws", yaws)
+        validation.finite("yaw_landing_y", self.yaw_landing_y)
+        if validation.positive_int("yaw_resolution", self.yaw_resolution) < 2:
+            raise ValueError("yaw_resolution needs at least 2 points")
 
 
 TERM_NAMES = (

@@ -105,6 +105,56 @@ def plot_f_slice(x_e: np.ndarray, y_e: np.ndarray, f: np.ndarray, limiting: np.n
     return path
 
 
+def plot_yaw_slice(s, term_names, oracle, path: str | Path) -> Path:
+    """Turning steps (#15): f over landings (x_e, y_e) at each landing yaw (top row) with the term that limits it
+    (bottom row), and over (x_e, theta_e) at one landing y_e (last column). ``s``: a
+    :class:`pipeline.oracle.slice_file.YawSlice`."""
+    from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    k = len(s.landing_yaws)
+    fig, axes = plt.subplots(2, k + 1, figsize=(4.2 * (k + 1), 8.4), constrained_layout=True, squeeze=False)
+    colors = plt.get_cmap("tab10").colors[: len(term_names)]
+    cmap, bounds = ListedColormap(colors), BoundaryNorm(np.arange(len(term_names) + 1) - 0.5, len(term_names))
+    panels = [(s.x_e, s.y_e, s.f[i], s.limiting[i], f"theta_e = {s.landing_yaws[i]:+.2f} rad", "y_e [m]")
+              for i in range(k)]
+    panels.append((s.x_e, s.yaws, s.yaw_f, s.yaw_limiting, f"y_e = {s.yaw_landing_y:.2f} m", "theta_e [rad]"))
+    finite_all = np.concatenate([np.ravel(p[2]) for p in panels])
+    vmax = max(float(np.nanmax(np.where(np.isfinite(finite_all), finite_all, np.nan))), 1e-3)
+    norm = TwoSlopeNorm(vmin=-1.0, vcenter=0.0, vmax=vmax)
+    for col, (gx, gy, f, limiting, title, ylabel) in enumerate(panels):
+        finite = np.where(np.isfinite(f), f, np.nan)
+        top, bottom = axes[0, col], axes[1, col]
+        mesh = top.pcolormesh(gx, gy, np.clip(finite, -1.0, vmax), cmap="RdYlGn", shading="nearest", norm=norm)
+        bottom.pcolormesh(gx, gy, limiting, cmap=cmap, norm=bounds, shading="nearest")
+        for ax in (top, bottom):
+            ax.contour(gx, gy, finite, levels=[0.0], colors="k", linewidths=1.5)
+            ax.set(xlabel="x_e [m]", ylabel=ylabel)
+        top.set_title(f"f, {title}")
+        bottom.set_title(f"limiting term, {title}")
+        if col < k:
+            for ax in (top, bottom):
+                ax.set_aspect("equal")
+                _draw_sole(ax, (0.0, 0.0), oracle, color="k", lw=2)
+                ax.add_patch(_turned_sole(s.start, oracle, color="b", lw=1.2, ls="--"))
+    fig.colorbar(mesh, ax=axes[0, :].tolist(), label="f (clipped at -1); black: f = 0", shrink=0.8)
+    axes[1, -1].legend(handles=[plt.Rectangle((0, 0), 1, 1, color=c) for c in colors], labels=list(term_names),
+                       fontsize=7, loc="upper right", framealpha=0.9)
+    fig.suptitle(f"turning steps from the swing start (x_s, y_s, theta_s) = ({s.start[0]:+.2f} m, {s.start[1]:+.2f} m, "
+                 f"{s.start[2]:+.2f} rad); support sole at the origin")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _turned_sole(pose, oracle, **kw):
+    (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
+    corners = np.array([x0 + 1j * y0, x1 + 1j * y0, x1 + 1j * y1, x0 + 1j * y1]) * np.exp(1j * pose[2])
+    corners += complex(pose[0], pose[1])
+    return plt.Polygon(np.column_stack([corners.real, corners.imag]), closed=True, fill=False, **kw)
+
+
 def plot_tree_slice(lower_nodes: np.ndarray, upper_nodes: np.ndarray, leaves: np.ndarray, X: np.ndarray, y: np.ndarray,
                     dims: tuple[int, int], fixed: dict[int, float], window: float, labels: tuple[str, str],
                     title: str, path: str | Path) -> Path:

@@ -23,12 +23,15 @@ DATA = Path("data/f_slice.h5")
 FIGURE = Path("reports/f_slice.png")
 
 
+def slice_inputs(params_path: str | Path | None = None) -> tuple:
+    """(params [slice], [gait], [oracle], [sample].jobs): what the slice stages read."""
+    return (params_mod.slice_params(params_path), params_mod.gait_params(params_path),
+            params_mod.oracle_params(params_path), params_mod.sample_params(params_path).jobs)
+
+
 def run(params_path: str | Path | None = None) -> dict:
     """Evaluate the grid of params [slice] with params [gait] [oracle] and [sample].jobs; write data and figure."""
-    cfg = params_mod.slice_params(params_path)
-    gait = params_mod.gait_params(params_path)
-    oracle = params_mod.oracle_params(params_path)
-    jobs = params_mod.sample_params(params_path).jobs
+    cfg, gait, oracle, jobs = slice_inputs(params_path)
     nx, ny = cfg.resolution
     x_e = np.linspace(*cfg.x_e, nx)
     y_e = np.linspace(*cfg.y_e, ny)

@@ -18,6 +18,7 @@ def tiny_params(repo_params: str) -> str:
     """params.yaml shrunk to a preset that runs the whole chain in well under a minute."""
     replacements = {
         "resolution: [37, 31]": "resolution: [3, 3]",
+        "yaw_resolution: 33": "yaw_resolution: 2",
         "  budget: 512\n  seed: 0\n  chunk_size: 32\n": "  budget: 48\n  seed: 0\n  chunk_size: 8\n",
         "  budget: 512              # new f evaluations chosen by the tree": "  budget: 24",
         "  batch: 16 ": "  batch: 8 ",

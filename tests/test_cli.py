@@ -145,7 +145,8 @@ def test_run_main_job(tmp_path):
     assert res.returncode == 0, res.stderr
     version = model_params(tmp_path / "params.yaml").version
     for rel in ("data/gait/default_step.h5", "reports/gait/summary.json", "reports/gait/default_step.png",
-                "reports/f_slice.png", "data/f_slice.h5", "data/samples.h5", "data/tree.h5", "models/talos_step.npz",
+                "reports/f_slice.png", "data/f_slice.h5", "reports/yaw_slice.png", "data/yaw_slice.h5",
+                "data/samples.h5", "data/tree.h5", "models/talos_step.npz",
                 "reports/metrics.json", f"models/registry/talos_step/{version}/model_card.json"):
         assert (tmp_path / rel).stat().st_size > 0, rel
     summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())

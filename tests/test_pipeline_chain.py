@@ -64,7 +64,7 @@ def test_dvc_repro_in_a_clone_of_the_repository(tmp_path):
     mpc = json.loads((work / "reports/mpc/summary.json").read_text())
     assert set(mpc) == {"straight", "straight_push", "turning", "turning_push", "lateral", "start_stop"}
     assert mpc["straight"]["solvers"]["pldp_exact"]["max_objective_gap"] < 1e-8
-    for figure in ("f_slice.png", "tree_slice.png", "tree_analytic.png", "precision_recall.png",
+    for figure in ("f_slice.png", "yaw_slice.png", "tree_slice.png", "tree_analytic.png", "precision_recall.png",
                    "gait/default_step.png", "mpc/fig5_time_per_qp_straight.png", "mpc/fig6_active_turning_push.png"):
         assert (work / "reports" / figure).stat().st_size > 0, figure
 

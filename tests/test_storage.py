@@ -48,6 +48,26 @@ def test_f_slice_round_trip_and_refusals(tmp_path):
         read_f_slice(tmp_path / "other.h5")
 
 
+def test_yaw_slice_round_trip_and_refusals(tmp_path):
+    import h5py
+
+    from pipeline.oracle.slice_file import YawSlice, read_yaw_slice, write_yaw_slice
+
+    s = YawSlice(np.array([0.0, 0.17, 0.1]), np.linspace(-0.4, 0.4, 3), np.linspace(0.0, 0.5, 2),
+                 np.array([-0.3, 0.3]), np.arange(12.0).reshape(2, 2, 3), np.ones((2, 2, 3), dtype=np.int8), 0.2,
+                 np.linspace(-0.8, 0.8, 4), np.arange(12.0).reshape(4, 3), np.zeros((4, 3), dtype=np.int8))
+    write_yaw_slice(tmp_path / "y.h5", s)
+    back = read_yaw_slice(tmp_path / "y.h5")
+    for name in ("start", "x_e", "y_e", "landing_yaws", "f", "limiting", "yaws", "yaw_f", "yaw_limiting"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(s, name))
+    assert back.yaw_landing_y == 0.2
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f.attrs["schema"] = "blink.f_slice"
+        f.attrs["schema_version"] = 1
+    with pytest.raises(ValueError, match="yaw slice"):
+        read_yaw_slice(tmp_path / "other.h5")
+
+
 def _samples_file(path):
     from pipeline.sampling.samples_file import ARRAYS, write_samples
 

@@ -1,7 +1,9 @@
-"""The f-slice file (``data/f_slice.h5``): f over a grid of landings (x_e, y_e) for one swing start.
+"""The f-slice files: ``data/f_slice.h5``, f over a grid of landings (x_e, y_e) for one swing start, and
+``data/yaw_slice.h5``, the same for turning steps at a few landing yaws and over (x_e, theta_e).
 
 Layout ``blink.f_slice`` v1: attributes ``start`` (2,) m and ``term_names``; datasets ``x_e`` (nx,), ``y_e`` (ny,) m,
-``f`` (ny, nx), ``limiting`` (ny, nx) term index, ``terms`` (ny, nx, 7). One writer and one reader.
+``f`` (ny, nx), ``limiting`` (ny, nx) term index, ``terms`` (ny, nx, 7). Layout ``blink.yaw_slice`` v1:
+:class:`YawSlice`. One writer and one reader each.
 """
 
 from __future__ import annotations
@@ -48,5 +50,56 @@ def read_f_slice(path: str | Path) -> FSlice:
         try:
             return FSlice(np.asarray(h5.attrs["start"]), *(np.asarray(h5[k]) for k in ("x_e", "y_e", "f", "limiting",
                                                                                          "terms")))
+        except KeyError as exc:
+            raise ValueError(f"{path}: missing {exc}") from None
+
+
+YAW_SLICE_SCHEMA = "blink.yaw_slice"
+YAW_SLICE_SCHEMA_VERSION = 1
+
+
+@dataclass(frozen=True)
+class YawSlice:
+    """f of turning steps from the swing start ``start`` (3,) (x_s, y_s, theta_s; m, rad) (#15):
+
+    * over landings (x_e, y_e) at each landing yaw of ``landing_yaws`` (k,) rad: ``f``, ``limiting`` (k, ny, nx);
+    * over (x_e, theta_e) at the landing y_e ``yaw_landing_y`` (m): ``yaw_f``, ``yaw_limiting`` (nt, nx) on
+      ``yaws`` (nt,) rad.
+    """
+
+    start: np.ndarray
+    x_e: np.ndarray
+    y_e: np.ndarray
+    landing_yaws: np.ndarray
+    f: np.ndarray
+    limiting: np.ndarray
+    yaw_landing_y: float
+    yaws: np.ndarray
+    yaw_f: np.ndarray
+    yaw_limiting: np.ndarray
+
+
+_YAW_ARRAYS = ("start", "x_e", "y_e", "landing_yaws", "f", "limiting", "yaws", "yaw_f", "yaw_limiting")
+
+
+def write_yaw_slice(path: str | Path, s: YawSlice) -> None:
+    """Write ``s`` to ``path`` atomically (layout ``blink.yaw_slice`` v1: the arrays of :class:`YawSlice` as datasets,
+    ``yaw_landing_y`` and ``term_names`` as attributes)."""
+    with atomic_h5(path) as h5:
+        h5.attrs["schema"] = YAW_SLICE_SCHEMA
+        h5.attrs["schema_version"] = YAW_SLICE_SCHEMA_VERSION
+        h5.attrs["yaw_landing_y"] = float(s.yaw_landing_y)
+        h5.attrs["term_names"] = list(TERM_NAMES)
+        for name in _YAW_ARRAYS:
+            h5[name] = getattr(s, name)
+
+
+def read_yaw_slice(path: str | Path) -> YawSlice:
+    """Read a file of :func:`write_yaw_slice`; ``ValueError`` naming the file for a foreign or incomplete one."""
+    with open_h5(path) as h5:
+        check_schema(h5, path, YAW_SLICE_SCHEMA, YAW_SLICE_SCHEMA_VERSION, "yaw slice")
+        try:
+            arrays = {name: np.asarray(h5[name]) for name in _YAW_ARRAYS}
+            return YawSlice(yaw_landing_y=float(h5.attrs["yaw_landing_y"]), **arrays)
         except KeyError as exc:
             raise ValueError(f"{path}: missing {exc}") from None
