@@ -63,7 +63,7 @@ def main() -> None:
         t0 = time.perf_counter()
         batch = min(max(1000, X.shape[0] // 10), args.budget - X.shape[0])
         # the pool's seed is (seed, samples so far): a resumed run draws the pools an uninterrupted one draws
-        pool = lower + (upper - lower) * np.random.default_rng([args.seed, X.shape[0]]).random((args.pool, 4))
+        pool = lower + (upper - lower) * np.random.default_rng([args.seed, X.shape[0]]).random((args.pool, lower.size))
         pick = uncertainty_order(X, f, pool)[:batch]
         t1 = time.perf_counter()
         values = evaluate_parallel(pool[pick], gait, oracle, jobs=args.jobs, chunk_size=-(-batch // args.jobs)).f

@@ -90,7 +90,7 @@ def main() -> None:
     ap.add_argument("--steps", default=None, help="a samples file whose steps are timed too")
     args = ap.parse_args()
     ev = release_model() if args.model is None else Evaluator.load(args.model)
-    sets = {"uniform": ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, 4))}
+    sets = {"uniform": ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))}
     if args.steps:
         sets["test file"] = read_samples(args.steps)[1]["x"]
     with tempfile.TemporaryDirectory() as tmp:

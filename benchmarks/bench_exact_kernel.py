@@ -130,7 +130,7 @@ def main() -> None:
                 float(h["ensemble_baseline"]), float(h["hip_offset"]), float(h["clip"]))
     old_gate = tuple(a[k] for k in ("lower", "upper", "split_dim", "split_value", "children", "leaf_row", "center",
                                     "inv_half_width", "coef", "leaf_exact"))
-    sets = {"uniform": ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, 4))}
+    sets = {"uniform": ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))}
     if args.steps:
         sets["test file"] = read_samples(args.steps)[1]["x"]
     for name, steps in sets.items():

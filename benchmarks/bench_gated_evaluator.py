@@ -151,7 +151,7 @@ def main() -> None:
         for name, ev in models:
             steps = sets[set_name]
             if steps is None:
-                steps = ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, 4))
+                steps = ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))
             batch, every, single = speed(ev, steps)
             rows[(set_name, name)] = (batch, single)
             base_batch, base_single = rows[(set_name, models[0][0])]

@@ -117,9 +117,9 @@ def steps(X, y, lower, upper):
     model = fit_step_model(X, y, lower, upper, hip_offset=HIP_OFFSET)
     path = Path(tempfile.mkdtemp()) / "steps.npz"
     write_evaluator(path, model.evaluator_arrays(lower, upper),
-                    {"dim": 4, "threshold": 0.0, **model.header(HIP_OFFSET)})
+                    {"dim": int(lower.size), "threshold": 0.0, **model.header(HIP_OFFSET)})
     ev = Evaluator.load(path)
-    uniform = lower + (upper - lower) * np.random.default_rng(12345).random((1_000_000, 4))
+    uniform = lower + (upper - lower) * np.random.default_rng(12345).random((1_000_000, lower.size))
     ev.predict(uniform[:10])
     t1 = time.perf_counter()
     ev.predict(uniform)

@@ -47,11 +47,13 @@ TURNING_STEP_NAMES = ("xs", "ys", "ths", "xe", "ye", "the")
 STEP_METAVAR = "XS YS XE YE | XS YS THS XE YE THE"
 STEP_HELP = ("Swing (left) sole start and landing, m, in the support (right) sole frame; with 6 numbers also its yaw "
              "at the start and at the landing, rad (a turning step).")
-YAW_START = typer.Option(None, "--yaw-start", help="Swing sole yaw at the start, rad (with 4 numbers; default 0).")
-YAW_END = typer.Option(None, "--yaw-end", help="Swing sole yaw at the landing, rad (with 4 numbers; default 0).")
+YAW_START = typer.Option(None, "--yaw-start", metavar="RAD",
+                         help="Swing sole yaw at the start, rad (with 4 numbers; default 0).")
+YAW_END = typer.Option(None, "--yaw-end", metavar="RAD",
+                       help="Swing sole yaw at the landing, rad (with 4 numbers; default 0).")
 
 
-def _step_args(values: list[str], yaw_start: float | None, yaw_end: float | None) -> list[float]:
+def _step_args(values: list[str], yaw_start: str | None, yaw_end: str | None) -> list[float]:
     """The step of the command line: 4 numbers (plus --yaw-start/--yaw-end: a turning step) or 6."""
     if len(values) == 6:
         if yaw_start is not None or yaw_end is not None:
@@ -63,14 +65,16 @@ def _step_args(values: list[str], yaw_start: float | None, yaw_end: float | None
     xs, ys, xe, ye = _float_args(values, STEP_NAMES)
     if yaw_start is None and yaw_end is None:
         return [xs, ys, xe, ye]
-    return [xs, ys, yaw_start or 0.0, xe, ye, yaw_end or 0.0]
+    yaw_s, yaw_e = _float_args(["0" if yaw_start is None else yaw_start, "0" if yaw_end is None else yaw_end],
+                               ("--yaw-start", "--yaw-end"))
+    return [xs, ys, yaw_s, xe, ye, yaw_e]
 
 
 @app.command(context_settings=NUMERIC_ARGS)
 def gait(
     coords: list[str] = typer.Argument(..., metavar=STEP_METAVAR, help=STEP_HELP),
-    yaw_start: float | None = YAW_START,
-    yaw_end: float | None = YAW_END,
+    yaw_start: str | None = YAW_START,
+    yaw_end: str | None = YAW_END,
     out: Path | None = typer.Option(None, "--out", help="Save the trajectory to this HDF5 file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     params_file: Path | None = typer.Option(
@@ -106,8 +110,8 @@ def gait(
 @app.command("show", context_settings=NUMERIC_ARGS)
 def show(
     coords: list[str] = typer.Argument(None, metavar=f"[{STEP_METAVAR}]", help=STEP_HELP),
-    yaw_start: float | None = YAW_START,
-    yaw_end: float | None = YAW_END,
+    yaw_start: str | None = YAW_START,
+    yaw_end: str | None = YAW_END,
     trajectory: Path | None = typer.Option(
         None, "--trajectory", help="Show this saved step trajectory (blink gait --out) instead of walking a step."
     ),
@@ -126,6 +130,8 @@ def show(
 
     if (trajectory is None) == (not coords):
         fail("give either the step XS YS XE YE (or XS YS THS XE YE THE) or --trajectory FILE.h5")
+    if trajectory is not None and (yaw_start is not None or yaw_end is not None):
+        fail("--yaw-start and --yaw-end go with a step, not with --trajectory (the file holds its step)")
     step = _step_args(coords, yaw_start, yaw_end) if coords else None
     try:
         oracle = params_mod.oracle_params(params_file)
@@ -162,8 +168,8 @@ def show(
 @app.command("f", context_settings=NUMERIC_ARGS)
 def feasibility(
     coords: list[str] = typer.Argument(..., metavar=STEP_METAVAR, help=STEP_HELP),
-    yaw_start: float | None = YAW_START,
-    yaw_end: float | None = YAW_END,
+    yaw_start: str | None = YAW_START,
+    yaw_end: str | None = YAW_END,
     as_json: bool = typer.Option(False, "--json", help="Print f and all terms as JSON."),
     robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
     params_file: Path | None = typer.Option(

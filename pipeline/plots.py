@@ -194,9 +194,10 @@ def plot_learning_curve(curve: list[dict], path: str | Path) -> Path:
     """Precision and recall of "feasible" answers against the number of training samples, tree vs baseline."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    n = [row["samples"] for row in curve]
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     for key, label, style in (("tree", "tree + leaf models", "-o"), ("svc_uniform", "RBF SVC, uniform samples", "--s")):
+        # the SVC at the samples it trained on ([model].baseline_max may cap them)
+        n = [row.get("svc_samples", row["samples"]) if key == "svc_uniform" else row["samples"] for row in curve]
         ax.plot(n, [row[key]["precision"] for row in curve], style, color="tab:blue", label=f"precision, {label}")
         ax.plot(n, [row[key]["recall"] for row in curve], style, color="tab:orange", label=f"recall, {label}")
     ax.set(xlabel="training samples (f evaluations)", ylabel="rate on the test steps", ylim=(0, 1.02),

@@ -44,6 +44,12 @@ def as_steps(steps: Any, turning: bool = False) -> np.ndarray:
         row, col = np.argwhere(bad)[0]
         fields = STEP_FIELDS if arr.shape[1] == STEP_DIM else TURNING_STEP_FIELDS
         raise ValueError(f"step {row} has a non-finite {fields[col]} = {arr[row, col]}")
+    if arr.shape[1] == TURNING_STEP_DIM:
+        wide = np.abs(arr[:, [2, 5]]) > math.pi
+        if wide.any():
+            row, col = np.argwhere(wide)[0]
+            raise ValueError(f"step {row} has {('theta_s', 'theta_e')[col]} = {arr[row, 2 + 3 * col]}: yaws are in "
+                             "rad, within [-pi, pi]")
     return arr
 
 

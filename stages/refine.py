@@ -36,13 +36,19 @@ def run(params_path: str | Path | None = None, *, backend: str = "loky", schedul
 
 
 def draw_slice(tree_path: Path, start) -> Path:
-    """reports/tree_slice.png from a tree file."""
+    """reports/tree_slice.png from a tree file: the landings (x_e, y_e) of the swing start ``start``; for a tree of
+    turning steps, without yaw (theta_s = theta_e = 0)."""
     _, nodes, samples = read_tree(tree_path)
     width = 0.25 * (nodes.upper[0] - nodes.lower[0])[:2].min()
-    return plot_tree_slice(nodes.lower, nodes.upper, nodes.leaves, samples["x"], samples["f"], (2, 3),
-                           {0: float(start[0]), 1: float(start[1])}, width, ("x_e [m]", "y_e [m]"),
+    fixed = {0: float(start[0]), 1: float(start[1])}
+    dims, turning = (2, 3), ""
+    if nodes.lower.shape[1] == 6:  # x_s, y_s, theta_s, x_e, y_e, theta_e
+        dims, turning = (3, 4), f" and both yaws within {width:.2f} rad of 0"
+        fixed |= {2: 0.0, 5: 0.0}
+    return plot_tree_slice(nodes.lower, nodes.upper, nodes.leaves, samples["x"], samples["f"], dims, fixed, width,
+                           ("x_e [m]", "y_e [m]"),
                            f"real f: leaves cutting (x_s, y_s) = ({start[0]:+.2f}, {start[1]:+.2f}); samples with "
-                           f"x_s, y_s within {width:.2f} m of it", FIGURE)
+                           f"x_s, y_s within {width:.2f} m of it{turning}", FIGURE)
 
 
 def describe(s: RefineSummary) -> str:

@@ -206,3 +206,14 @@ def test_correct_prints_every_decision_and_writes_the_report(tmp_path):
     assert f"true f > 0 for {n} of {n} executed steps" in summary and "ZMP inside" in summary
     doc = json.loads((tmp_path / "c" / "correct.json").read_text())
     assert doc["all_true_f_positive"] and doc["walk"]["zmp_inside_every_sample"] and doc["corrected"] >= 3
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("f", "0", "0.17", "0.2", "0.2", "--yaw-end", "abc"), "--yaw-end must be a number"),
+    (("f", "0", "0.17", "0", "0.2", "0.2", "20"), "yaws are in rad"),
+    (("show", "--trajectory", "t.h5", "--yaw-end", "0.3"), "not with --trajectory"),
+])
+def test_turning_step_bad_input_one_line_exit_2(tmp_path, args, needle):
+    res = blink(*args, cwd=tmp_path)
+    assert res.returncode == 2 and needle in res.stderr, res.stderr
+    assert res.stderr.strip().count("\n") == 0 and "Traceback" not in res.stderr

@@ -1,7 +1,8 @@
 """Step trajectory files (``blink.step_trajectory`` version 2): one reader and one writer.
 
-Version 2 adds a turning step's ``left_yaw_planned`` and ``base_yaw`` datasets (written only for turning steps,
-whose ``step`` attribute has 6 numbers); version-1 files (steps without yaw) still load.
+Version 2 holds a turning step (a ``step`` attribute of 6 numbers) and, when one of its yaws is not 0, its
+``left_yaw_planned`` and ``base_yaw`` datasets; steps of 4 numbers are written as version 1, readable by earlier
+blink versions.
 
 Written by ``blink gait --out FILE.h5`` and the ``gait`` stage (``data/gait/default_step.h5``); layout in
 ``docs/data_formats.md``.
@@ -32,11 +33,12 @@ TRAJECTORY_DATASETS = (
 
 
 def save_trajectory(traj: StepTrajectory, path: str | Path, joint_names: list[str] | None = None) -> Path:
-    """Write a :class:`pipeline.gait.walk.StepTrajectory` to ``path`` (layout ``blink.step_trajectory`` v1)."""
+    """Write a :class:`pipeline.gait.walk.StepTrajectory` to ``path`` (layout ``blink.step_trajectory`` v1, or v2
+    for a turning step)."""
     path = Path(path)
     with atomic_h5(path) as f:
         f.attrs["schema"] = TRAJECTORY_SCHEMA
-        f.attrs["schema_version"] = TRAJECTORY_SCHEMA_VERSION
+        f.attrs["schema_version"] = TRAJECTORY_SCHEMA_VERSION if traj.step.size == 6 else 1
         f.attrs["blink_version"] = __version__
         f.attrs["step"] = traj.step
         f.attrs["ik_iterations"] = traj.ik_iterations
@@ -58,12 +60,14 @@ def load_trajectory(path: str | Path) -> StepTrajectory:
     with open_h5(path) as f:
         check_schema(f, path, TRAJECTORY_SCHEMA, (1, TRAJECTORY_SCHEMA_VERSION), "step trajectory")
         step = np.asarray(f.attrs["step"], dtype=np.float64)
-        turning = TURNING_DATASETS if step.shape == (6,) else ()
+        widths = ((4,),) if int(f.attrs["schema_version"]) == 1 else ((4,), (6,))
+        if step.shape not in widths:
+            raise ValueError(f"{path}: the step attribute must hold {' or '.join(str(w[0]) for w in widths)} numbers "
+                             f"in a version-{int(f.attrs['schema_version'])} file, got shape {step.shape}")
+        turning = TURNING_DATASETS if step.shape == (6,) and np.any(step[[2, 5]] != 0.0) else ()
         missing = [name for name in (*TRAJECTORY_DATASETS, *turning) if name not in f]
         if missing:
             raise ValueError(f"{path}: missing dataset(s) {', '.join(missing)}")
-        if step.shape not in ((4,), (6,)):
-            raise ValueError(f"{path}: the step attribute must hold 4 or 6 numbers, got shape {step.shape}")
         arrays = {name: np.asarray(f[name]) for name in (*TRAJECTORY_DATASETS, *turning)}
         return StepTrajectory(
             step=step,

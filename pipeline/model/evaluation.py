@@ -122,6 +122,7 @@ def headline(metrics: dict) -> dict:
     out["batch_steps_per_s"] = metrics["latency"]["batch_steps_per_s"]
     for key in ("training_samples", "test_samples"):
         out[key] = metrics[key]
+    out["baseline_samples"] = metrics.get("baseline_samples", metrics["training_samples"])
     return out
 
 

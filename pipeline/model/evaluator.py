@@ -40,7 +40,9 @@ from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, self_loopin
 from pipeline.model.features import N_FEATURES, N_TURNING_FEATURES, features_into, n_features
 
 SCHEMA = "blink.evaluator"
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+"""Version 3: models of turning steps (dim 6, their classifier on the turning features of
+:mod:`pipeline.model.features`); models of dimension 4 are written as version 2, readable by earlier blink."""
 ARRAYS = ("split_dim", "split_value", "children", "leaf_row", "center", "inv_half_width", "coef", "lower", "upper",
           "leaf_exact", "ens_feature", "ens_threshold", "ens_left", "ens_right", "ens_value", "ens_roots")
 _DTYPES = {"split_dim": np.int32, "children": np.int32, "leaf_row": np.int32, "leaf_exact": np.uint8,
@@ -80,7 +82,7 @@ def write_evaluator(path: str | Path, arrays: dict[str, np.ndarray], header: dic
     if "leaf_exact" not in arrays:  # leaf models
         arrays, header = _without_classifier(arrays, header)
     arrays = {k: np.ascontiguousarray(arrays[k], dtype=_DTYPES.get(k, np.float64)) for k in ARRAYS}
-    header = {**header, "schema": SCHEMA, "schema_version": SCHEMA_VERSION}
+    header = {**header, "schema": SCHEMA, "schema_version": SCHEMA_VERSION if int(header["dim"]) == 6 else 2}
     header_bytes = json.dumps(header, sort_keys=True).encode()
     checksum = _checksum(header_bytes, arrays)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -470,9 +472,9 @@ class Evaluator:
         if header.get("schema") != SCHEMA:
             raise EvaluatorFileError(f"{path}: not a blink evaluator (schema {header.get('schema')!r})")
         version = header.get("schema_version")
-        if version not in (1, SCHEMA_VERSION) or (version == 1) != (names == ARRAYS_V1):
+        if version not in (1, 2, SCHEMA_VERSION) or (version == 1) != (names == ARRAYS_V1):
             raise EvaluatorFileError(
-                f"{path}: evaluator schema version {version!r}, this blink reads 1 and {SCHEMA_VERSION}")
+                f"{path}: evaluator schema version {version!r}, this blink reads 1 to {SCHEMA_VERSION}")
         actual = _checksum(header_bytes, arrays, names)
         if actual != stored:
             raise EvaluatorFileError(f"{path}: checksum mismatch (file {stored[:12]}..., content {actual[:12]}...): "
@@ -482,6 +484,9 @@ class Evaluator:
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
                 raise EvaluatorFileError(f"{path}: header {key} is not a number ({value!r})")
         d = int(header["dim"])
+        if (d == 6) != (version == SCHEMA_VERSION):
+            raise EvaluatorFileError(f"{path}: a version-{version} evaluator of dimension {d} (turning-step models, "
+                                     f"dimension 6, are version {SCHEMA_VERSION})")
         if arrays["coef"].shape[1] != 1 + d + d * (d + 1) // 2 or arrays["center"].shape[1] != d:
             raise EvaluatorFileError(f"{path}: inconsistent shapes for dimension {d}")
         if version == 1:

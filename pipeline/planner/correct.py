@@ -96,6 +96,9 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
                 iterations: int = 10, conservative: bool = True) -> Correction:
     """Walk the hand's ``velocity`` (s, 2) m/s, one step per entry, alternating feet (left first), correcting every
     desired landing the model rejects (:func:`correct_step`)."""
+    if getattr(model, "lower", np.zeros(0)).size != 4:
+        raise ValueError("the online correction needs a model of the 4-D step space (x_s, y_s, x_e, y_e); "
+                         "turning-step models are not supported by it yet")
     velocity = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
     validation.positive("period", period)
     feet = np.array([[0.0, stance_width], [0.0, 0.0]])

@@ -27,6 +27,17 @@ def test_turning_trajectory_round_trip(tmp_path):
     np.testing.assert_array_equal(back.q, traj.q)
 
 
+def test_a_turning_step_without_yaw_round_trips_and_a_flat_step_stays_version_1(tmp_path):
+    traj = walk_step([0.0, 0.17, 0.0, 0.2, 0.17, 0.0])  # `blink gait ... --yaw-end 0`
+    path = save_trajectory(traj, tmp_path / "t.h5")
+    back = load_trajectory(path)
+    assert back.step.tolist() == [0.0, 0.17, 0.0, 0.2, 0.17, 0.0] and back.left_yaw_planned is None
+    with h5py.File(path) as f:
+        assert f.attrs["schema_version"] == 2
+    with h5py.File(save_trajectory(walk_step([0.0, 0.17, 0.2, 0.17]), tmp_path / "flat.h5")) as f:
+        assert f.attrs["schema_version"] == 1  # readable by blink before turning steps
+
+
 def test_version_1_files_still_load(tmp_path):
     path = save_trajectory(walk_step([0.0, 0.17, 0.1, 0.2]), tmp_path / "t.h5")
     old = tmp_path / "v1.h5"  # an unsealed copy that says version 1, as blink <= 0.4 wrote them

@@ -92,3 +92,13 @@ def test_compiled_base_rotations_equal_the_array_formula():
     np.testing.assert_array_equal(quat_to_rot(q), quat_to_rot(q[None])[0])
     for k in range(0, 300, 37):
         np.testing.assert_allclose(quat_to_rot(q)[k], pin.Quaternion(q[k]).toRotationMatrix(), atol=1e-14)
+
+
+def test_sole_corners_turn_about_the_sole_frame():
+    # a corner (x, y) of the sole frame turned by yaw about the frame's origin, as complex numbers
+    yaw, center = 0.3, np.array([0.1, 0.2])
+    got = D.sole_corners(center, (-0.108, 0.097), (-0.062, 0.062), yaw)
+    local = np.array([-0.108 - 0.062j, 0.097 - 0.062j, 0.097 + 0.062j, -0.108 + 0.062j]) * np.exp(1j * yaw)
+    np.testing.assert_allclose(got, np.column_stack([local.real, local.imag]) + center, atol=1e-15)
+    flat = D.sole_corners(center, (-0.108, 0.097), (-0.062, 0.062))
+    np.testing.assert_array_equal(D.sole_corners(center, (-0.108, 0.097), (-0.062, 0.062), 0.0), flat)

@@ -17,7 +17,7 @@ from pipeline.gait.footsteps import Phase
 from pipeline.gait.walk import walk_step
 from pipeline.oracle import dynamics
 from pipeline.oracle.collision import default_pairs
-from pipeline.oracle.feasibility import evaluate_trajectory
+from pipeline.oracle.feasibility import evaluate_trajectory, support_polygon_margin
 from pipeline.params import TERM_NAMES, OracleParams
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
@@ -70,6 +70,7 @@ def independent_margins(robot, traj, oracle):
                       (traj.phase >= Phase.TRANSFER_OUT, np.vstack([corners([0, 0, 0]), corners(end)]))):
         support[mask] = polygon_distance(zmp[mask], pts)
     margins["zmp_support"] = support.min()
+    margins["zmp_support_per_tick"] = support  # every phase's polygon, the turned ones of double support included
     deviation = np.linalg.norm(zmp - traj.zmp_ref, axis=1)
     margins["zmp_max_deviation"] = oracle.zmp_max_deviation - deviation.max()
     margins["zmp_rms_deviation"] = oracle.zmp_rms_deviation - np.sqrt(np.mean(deviation**2))
@@ -113,6 +114,12 @@ def test_terms_equal_an_independent_computation(robot, step):
     assert traj.ik_converged
     margins, _, _ = evaluate_trajectory(traj, oracle)
     expected = independent_margins(robot, traj, oracle)
+    # the support margin at every tick (not only the worst one, often in single support): the turned polygons of
+    # double support are checked too
+    v, a = dynamics.finite_difference_derivatives(traj.q, traj.params.control_period)
+    zmp, _ = dynamics.multibody_zmp(robot.model, traj.q, v, a)
+    np.testing.assert_allclose(support_polygon_margin(traj, zmp, oracle), expected.pop("zmp_support_per_tick"),
+                               atol=1e-9)
     for name, value in expected.items():
         # collision: the trajectory search is exact to its tolerance
         tol = oracle.collision_tolerance if name == "collision" else 1e-9
