@@ -484,9 +484,9 @@ class Evaluator:
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
                 raise EvaluatorFileError(f"{path}: header {key} is not a number ({value!r})")
         d = int(header["dim"])
-        if (d == 6) != (version == SCHEMA_VERSION):
-            raise EvaluatorFileError(f"{path}: a version-{version} evaluator of dimension {d} (turning-step models, "
-                                     f"dimension 6, are version {SCHEMA_VERSION})")
+        if version == SCHEMA_VERSION and d != 6:
+            raise EvaluatorFileError(f"{path}: a version-{version} evaluator of dimension {d} (version {version} is "
+                                     "for turning-step models, dimension 6)")
         if arrays["coef"].shape[1] != 1 + d + d * (d + 1) // 2 or arrays["center"].shape[1] != d:
             raise EvaluatorFileError(f"{path}: inconsistent shapes for dimension {d}")
         if version == 1:
