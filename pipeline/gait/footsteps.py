@@ -76,6 +76,29 @@ def step_poses(step: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     raise ValueError(f"a step has 4 or 6 coordinates, got shape {step.shape}")
 
 
+def relative_step(support, swing_start, landing, swing: str = "left") -> np.ndarray:
+    """The turning step (6,) (x_s, y_s, theta_s, x_e, y_e, theta_e) of world sole poses (x, y, yaw) (3,) each (m, m,
+    rad): the swing sole's start and landing seen from the support sole, yaws wrapped to [-pi, pi).
+
+    The model's steps swing the left sole from the right one; a ``swing="right"`` step (the left sole supports) is
+    its mirror image (y -> -y, yaw -> -yaw), the robot being left-right symmetric, so one model answers both feet.
+    """
+    if swing not in ("left", "right"):
+        raise ValueError(f"swing must be 'left' or 'right', got {swing!r}")
+    poses = np.array([support, swing_start, landing], dtype=np.float64)
+    if poses.shape != (3, 3) or not np.all(np.isfinite(poses)):
+        raise ValueError("support, swing_start and landing must be finite poses (x, y, yaw)")
+    c, s = np.cos(poses[0, 2]), np.sin(poses[0, 2])
+    out = np.empty(6)
+    for k, pose in enumerate(poses[1:]):
+        dx, dy = pose[0] - poses[0, 0], pose[1] - poses[0, 1]
+        yaw = (pose[2] - poses[0, 2] + np.pi) % (2 * np.pi) - np.pi
+        out[3 * k: 3 * k + 3] = (c * dx + s * dy, -s * dx + c * dy, yaw)
+    if swing == "right":
+        out[[1, 2, 4, 5]] *= -1.0
+    return out
+
+
 def yaw_rotations(yaw: np.ndarray) -> np.ndarray:
     """(n, 3, 3) rotations about z by ``yaw`` (n,), rad."""
     c, s = np.cos(yaw), np.sin(yaw)

@@ -53,3 +53,24 @@ def test_phases_and_zmp_reference():
     np.testing.assert_allclose(plan.left_sole[-1], [0.25, 0.2, 0.0])
     assert plan.left_sole[:, 2].max() == pytest.approx(p.swing_height, abs=1e-4)
     np.testing.assert_array_equal(plan.right_sole, 0.0)
+
+
+def test_relative_step_of_world_poses_and_its_mirror_for_the_right_foot():
+    from pipeline.gait.footsteps import relative_step
+
+    # independent: poses as complex numbers, the support frame's inverse applied by a division
+    support, start, landing = (1.0, 2.0, 0.5), (0.8, 2.3, 0.4), (1.1, 2.4, 0.9)
+    z0 = complex(*support[:2])
+    expected = []
+    for x, y, yaw in (start, landing):
+        rel = (complex(x, y) - z0) / np.exp(1j * support[2])
+        expected += [rel.real, rel.imag, yaw - support[2]]
+    np.testing.assert_allclose(relative_step(support, start, landing), expected, atol=1e-15)
+    # the right foot swinging from the left one: the mirror image of the same geometry
+    mirrored = [(x, -y, -yaw) for x, y, yaw in (support, start, landing)]
+    np.testing.assert_allclose(relative_step(*mirrored, swing="right"), expected, atol=1e-15)
+    # yaws wrap: a landing turned by 2 pi more is the same step
+    turned = (landing[0], landing[1], landing[2] + 2 * np.pi)
+    np.testing.assert_allclose(relative_step(support, start, turned), expected, atol=1e-12)
+    with pytest.raises(ValueError, match="swing"):
+        relative_step(support, start, landing, swing="middle")
