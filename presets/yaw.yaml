@@ -1,7 +1,7 @@
 # The `yaw` preset, issue #15's recipe: turning steps x = (x_s, y_s, theta_s, x_e, y_e, theta_e) (m, rad),
 # `blink run --params presets/yaw.yaml` (resumable; run it in a folder or clone of its own: it writes the same
-# data/ and reports/ paths as the 4-D presets). 10 000 uniform samples of the 6-D step box, 190 000 chosen by
-# uncertainty sampling, the step model (its turning features) on all 200 000, evaluated on 20 000 fresh uniform
+# data/ and reports/ paths as the 4-D presets). 10 000 uniform samples of the 6-D step box, 290 000 chosen by
+# uncertainty sampling, the step model (its turning features) on all 300 000, evaluated on 20 000 fresh uniform
 # test steps. The yaws span [-0.4, 0.4] rad (23 deg): the per-step turn of footstep planners, and inside the hip
 # yaw joint's reach (the waist turns by half the swing sole's yaw; Talos's hip yaw limit 0.349 rad inwards allows
 # toe-in to about -0.7 rad). Only the differences from params.yaml: the loader deep-merges these sections.
@@ -13,7 +13,7 @@ sample:
   upper: [0.45, 0.55, 0.4, 0.45, 0.55, 0.4]
 
 refine:
-  budget: 190000           # new f evaluations chosen by the sampler
+  budget: 290000           # new f evaluations chosen by the sampler (300 000 in all: #15's budget)
   rule: active             # uncertainty sampling (pipeline.sampling.active)
   seed: 4243
 
