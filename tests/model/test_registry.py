@@ -112,6 +112,27 @@ def test_the_shipped_release_verifies_and_agrees_with_the_true_f_on_the_readme_s
     np.testing.assert_array_equal(model.feasible(steps)[clear], f[clear] > 0)
 
 
+def test_the_shipped_turning_release_agrees_with_the_true_f_on_turning_steps():
+    """#15: the 6-D model ships too (schema version 3); on turning steps walked here by the real oracle (toe turned
+    in and out, landings along a line at 0.2 rad, turned starts) it answers what f says away from the frontier, and
+    it refuses a step of 4 numbers."""
+    from pipeline.model import release_folder, release_model
+    from pipeline.oracle.feasibility import evaluate
+
+    model = release_model("talos_step_yaw")
+    card = json.loads((release_folder("talos_step_yaw") / "model_card.json").read_text())
+    assert model.dim == 6 and card["training"]["samples"] <= 300_000
+    steps = np.array([[0.0, 0.17, 0.0, 0.2, 0.17, 0.3], [0.0, 0.17, 0.0, 0.0, 0.15, -0.4],
+                      [0.0, 0.17, 0.0, 0.0, 0.15, 0.4], [0.1, 0.2, 0.2, 0.3, 0.22, 0.35]]
+                     + [[0.0, 0.17, 0.0, xe, 0.2, 0.2] for xe in (-0.3, -0.15, 0.0, 0.15, 0.3, 0.4)])
+    f = evaluate(steps).f
+    clear = np.abs(f) > 0.05
+    assert clear.sum() >= 8 and (f[clear] > 0).any() and (f[clear] < 0).any()
+    np.testing.assert_array_equal(model.feasible(steps)[clear], f[clear] > 0)
+    with pytest.raises(ValueError, match="6 coordinates"):
+        model.feasible([0.0, 0.17, 0.2, 0.17])
+
+
 def test_unknown_shipped_releases_are_a_clear_error():
     from pipeline.model import release_model
 
