@@ -55,9 +55,12 @@ def plot_step_trajectory(traj, path: str | Path) -> Path:
     return path
 
 
-def _draw_sole(ax, center, oracle, **kw) -> None:
+def _draw_sole(ax, center, oracle, yaw: float = 0.0, **kw) -> None:
+    """The sole rectangle of ``oracle`` with its frame at ``center`` (2,), m, turned by ``yaw``, rad."""
     (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
-    ax.add_patch(plt.Rectangle((center[0] + x0, center[1] + y0), x1 - x0, y1 - y0, fill=False, **kw))
+    corners = np.array([x0 + 1j * y0, x1 + 1j * y0, x1 + 1j * y1, x0 + 1j * y1]) * np.exp(1j * yaw)
+    corners += complex(center[0], center[1])
+    ax.add_patch(plt.Polygon(np.column_stack([corners.real, corners.imag]), closed=True, fill=False, **kw))
 
 
 def plot_f_slice(x_e: np.ndarray, y_e: np.ndarray, f: np.ndarray, limiting: np.ndarray, start, term_names,
@@ -137,7 +140,7 @@ def plot_yaw_slice(s, term_names, oracle, path: str | Path) -> Path:
             for ax in (top, bottom):
                 ax.set_aspect("equal")
                 _draw_sole(ax, (0.0, 0.0), oracle, color="k", lw=2)
-                ax.add_patch(_turned_sole(s.start, oracle, color="b", lw=1.2, ls="--"))
+                _draw_sole(ax, s.start[:2], oracle, s.start[2], color="b", lw=1.2, ls="--")
     fig.colorbar(mesh, ax=axes[0, :].tolist(), label="f (clipped at -1); black: f = 0", shrink=0.8)
     axes[1, -1].legend(handles=[plt.Rectangle((0, 0), 1, 1, color=c) for c in colors], labels=list(term_names),
                        fontsize=7, loc="upper right", framealpha=0.9)
@@ -146,13 +149,6 @@ def plot_yaw_slice(s, term_names, oracle, path: str | Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
-
-
-def _turned_sole(pose, oracle, **kw):
-    (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
-    corners = np.array([x0 + 1j * y0, x1 + 1j * y0, x1 + 1j * y1, x0 + 1j * y1]) * np.exp(1j * pose[2])
-    corners += complex(pose[0], pose[1])
-    return plt.Polygon(np.column_stack([corners.real, corners.imag]), closed=True, fill=False, **kw)
 
 
 def plot_tree_slice(lower_nodes: np.ndarray, upper_nodes: np.ndarray, leaves: np.ndarray, X: np.ndarray, y: np.ndarray,

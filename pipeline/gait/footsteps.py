@@ -99,14 +99,6 @@ def relative_step(support, swing_start, landing, swing: str = "left") -> np.ndar
     return out
 
 
-def yaw_rotations(yaw: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) rotations about z by ``yaw`` (n,), rad."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    out = np.zeros((np.size(yaw), 3, 3))
-    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1], out[:, 2, 2] = c, -s, s, c, 1.0
-    return out
-
-
 def phase_boundaries(params: GaitParams) -> np.ndarray:
     """(6,) start times of the phases and end of the trajectory, s."""
     durations = [params.initial_rest, params.double_support, params.single_support, params.double_support,

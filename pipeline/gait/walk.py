@@ -237,7 +237,7 @@ def walk_step(
         base_quat = np.zeros((n, 4))
         base_quat[:, 2], base_quat[:, 3] = np.sin(0.5 * plan.base_yaw), np.cos(0.5 * plan.base_yaw)
         base_rot = kinematics.quat_to_rot(base_quat)
-        left_rot = footsteps.yaw_rotations(plan.left_yaw)
+        left_rot = kinematics.rot_z(plan.left_yaw)
         base = com_plan - base_rot @ model.base_to_com
     else:
         base = com_plan - model.base_to_com
