@@ -16,6 +16,10 @@ STEP_FIELDS = ("x_s", "y_s", "x_e", "y_e")
 TURNING_STEP_DIM = 6
 TURNING_STEP_FIELDS = ("x_s", "y_s", "theta_s", "x_e", "y_e", "theta_e")
 """A turning step: the swing sole's start and landing positions (m) and yaws (rad, counter-clockwise about z)."""
+TURNING_YAW_COLUMNS = (2, 5)
+"""Columns of theta_s and theta_e in a turning step."""
+TURNING_POSITION_COLUMNS = (0, 1, 3, 4)
+"""Columns of (x_s, y_s, x_e, y_e) in a turning step."""
 
 
 def as_steps(steps: Any, turning: bool = False) -> np.ndarray:
@@ -45,10 +49,11 @@ def as_steps(steps: Any, turning: bool = False) -> np.ndarray:
         fields = STEP_FIELDS if arr.shape[1] == STEP_DIM else TURNING_STEP_FIELDS
         raise ValueError(f"step {row} has a non-finite {fields[col]} = {arr[row, col]}")
     if arr.shape[1] == TURNING_STEP_DIM:
-        wide = np.abs(arr[:, [2, 5]]) > math.pi
+        yaws = arr[:, list(TURNING_YAW_COLUMNS)]
+        wide = np.abs(yaws) > math.pi
         if wide.any():
             row, col = np.argwhere(wide)[0]
-            raise ValueError(f"step {row} has {('theta_s', 'theta_e')[col]} = {arr[row, 2 + 3 * col]}: yaws are in "
+            raise ValueError(f"step {row} has {('theta_s', 'theta_e')[col]} = {yaws[row, col]}: yaws are in "
                              "rad, within [-pi, pi]")
     return arr
 

@@ -15,6 +15,7 @@ from pipeline.plots import plot_tree_slice
 from pipeline.progress import tree_progress
 from pipeline.sampling.refinement import RefineSummary, run_refinement
 from pipeline.sampling.tree_file import read_tree
+from pipeline.validation import TURNING_YAW_COLUMNS
 from stages import main
 
 FIGURE = Path("reports/tree_slice.png")
@@ -44,7 +45,7 @@ def draw_slice(tree_path: Path, start) -> Path:
     dims, turning = (2, 3), ""
     if nodes.lower.shape[1] == 6:  # x_s, y_s, theta_s, x_e, y_e, theta_e
         dims, turning = (3, 4), f" and both yaws within {width:.2f} rad of 0"
-        fixed |= {2: 0.0, 5: 0.0}
+        fixed |= dict.fromkeys(TURNING_YAW_COLUMNS, 0.0)
     return plot_tree_slice(nodes.lower, nodes.upper, nodes.leaves, samples["x"], samples["f"], dims, fixed, width,
                            ("x_e [m]", "y_e [m]"),
                            f"real f: leaves cutting (x_s, y_s) = ({start[0]:+.2f}, {start[1]:+.2f}); samples with "

@@ -19,6 +19,7 @@ from pipeline import __version__
 from pipeline.gait.walk import StepTrajectory
 from pipeline.params import GaitParams, as_dict
 from pipeline.storage import atomic_h5, check_schema, open_h5
+from pipeline.validation import TURNING_YAW_COLUMNS
 
 TRAJECTORY_SCHEMA = "blink.step_trajectory"
 TRAJECTORY_SCHEMA_VERSION = 2
@@ -64,7 +65,7 @@ def load_trajectory(path: str | Path) -> StepTrajectory:
         if step.shape not in widths:
             raise ValueError(f"{path}: the step attribute must hold {' or '.join(str(w[0]) for w in widths)} numbers "
                              f"in a version-{int(f.attrs['schema_version'])} file, got shape {step.shape}")
-        turning = TURNING_DATASETS if step.shape == (6,) and np.any(step[[2, 5]] != 0.0) else ()
+        turning = TURNING_DATASETS if step.shape == (6,) and np.any(step[list(TURNING_YAW_COLUMNS)] != 0.0) else ()
         missing = [name for name in (*TRAJECTORY_DATASETS, *turning) if name not in f]
         if missing:
             raise ValueError(f"{path}: missing dataset(s) {', '.join(missing)}")

@@ -49,11 +49,6 @@ def n_features(dim: int) -> int:
     raise ValueError(f"steps have 4 or 6 coordinates, got {dim}")
 
 
-def feature_names(dim: int) -> tuple[str, ...]:
-    """Names of the features of a step of ``dim`` coordinates, in order."""
-    return NAMES if n_features(dim) == N_FEATURES else (*NAMES, *TURNING_NAMES)
-
-
 @numba.njit(cache=True)
 def features_into(step, hip_offset, out):  # pragma: no cover - compiled
     """The features of one step (4,) into out (N_FEATURES,), in the order of ``NAMES``, or of a turning step (6,)

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.params import TERM_NAMES
+from pipeline.validation import TURNING_POSITION_COLUMNS, TURNING_YAW_COLUMNS
 from pipeline.viewer.html import ERROR_COUNTER, write_text
 
 FIRST_START = (0.0, 0.17)
@@ -121,7 +122,8 @@ class _YawZero:
     def __init__(self, evaluator):
         self._evaluator = evaluator
         self.dim = 4
-        self.lower, self.upper = evaluator.lower[[0, 1, 3, 4]], evaluator.upper[[0, 1, 3, 4]]
+        positions = list(TURNING_POSITION_COLUMNS)
+        self.lower, self.upper = evaluator.lower[positions], evaluator.upper[positions]
         self.threshold, self.conservative_threshold = evaluator.threshold, evaluator.conservative_threshold
 
     def predict(self, x):
@@ -131,9 +133,9 @@ class _YawZero:
 
 
 def _yaw_zero_slice(evaluator, samples_x, samples_f, samples_terms, test_x, test_f, **kw) -> ExplorerData:
-    near = (np.abs(samples_x[:, 2]) <= YAW_WINDOW) & (np.abs(samples_x[:, 5]) <= YAW_WINDOW)
-    near_test = (np.abs(test_x[:, 2]) <= YAW_WINDOW) & (np.abs(test_x[:, 5]) <= YAW_WINDOW)
-    positions = [0, 1, 3, 4]
+    yaws, positions = list(TURNING_YAW_COLUMNS), list(TURNING_POSITION_COLUMNS)
+    near = np.all(np.abs(samples_x[:, yaws]) <= YAW_WINDOW, axis=1)
+    near_test = np.all(np.abs(test_x[:, yaws]) <= YAW_WINDOW, axis=1)
     return explorer_data(_YawZero(evaluator), samples_x[near][:, positions], samples_f[near], samples_terms[near],
                          test_x[near_test][:, positions], test_f[near_test], **kw)
 
