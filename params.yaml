@@ -84,8 +84,9 @@ model:
   name: talos_step
   kind: steps              # steps: boosted trees on step features behind a box-tree gate | leaves: the paper's leaf models
   hip_offset: 0.085        # m, Talos's pelvis-to-hip-joint distance (features of kind steps)
-  learning_rate: [0.1, 0.2]    # kind steps: grid, 3-fold cross-validation on the samples (best F1)
-  max_leaf_nodes: [31, 63]     # kind steps: leaves per boosted tree, grid
+  learning_rate: [0.1, 0.2, 0.3]  # kind steps: grid, 3-fold cross-validation on the samples (best F1)
+  max_leaf_nodes: [31, 63]  # kind steps: leaves per boosted tree, grid
+  max_depth: 8             # kind steps: levels per tree at most (null: no limit): an exact query's cost
   gate_probes: 256         # kind steps: classifier queries per gate box
   gate_exact_volume: 0.02  # kind steps: split the gate until its uncertain boxes cover at most this share of the box
   gate_max_leaves: 100000  # kind steps: ... or until it has this many leaves
@@ -103,7 +104,7 @@ model:
   test_seed: 1000          # never used for training (must differ from sample.seed)
   curve_points: 4
   baseline_max: null       # the evaluate stage's SVC baseline trains on at most this many uniform samples (null: all)
-  version: 0.4.0
+  version: 0.5.0
   dvc_remote: null         # a DVC remote to push published models to
 
 # Walking LMPC and the solver benchmark (stages record_walks, bench_mpc; pipeline.mpc).

@@ -355,10 +355,13 @@ class ModelParams:
     paper's leaf models in the refinement tree (pipeline.model.leaf_models)."""
     hip_offset: float = 0.085
     """m, lateral pelvis-to-hip-joint distance (Talos; features of kind steps)."""
-    learning_rate: float | tuple[float, ...] = (0.1, 0.2)
+    learning_rate: float | tuple[float, ...] = (0.1, 0.2, 0.3)
     """kind steps: boosting learning rate; a list is a grid (3-fold cross-validation on the samples, best F1)."""
     max_leaf_nodes: int | tuple[int, ...] = (31, 63)
     """kind steps: leaves per boosted tree; a list is a grid (as learning_rate)."""
+    max_depth: int | None = 8
+    """kind steps: levels per boosted tree at most (None: no limit). The evaluator descends each of the 100 trees
+    to its deepest leaf, so an exact query costs about trees x depth steps (docs/results.md, session 10)."""
     gate_probes: int = 256
     """kind steps: classifier queries per gate box."""
     gate_exact_volume: float = 0.02
@@ -414,6 +417,8 @@ class ModelParams:
         if not nodes or any(validation.positive_int("max_leaf_nodes", n) < 2 for n in nodes):
             raise ValueError(f"max_leaf_nodes must be >= 2 or a non-empty list of such, got {self.max_leaf_nodes!r}")
         object.__setattr__(self, "max_leaf_nodes", tuple(int(n) for n in nodes))
+        if self.max_depth is not None:
+            validation.positive_int("max_depth", self.max_depth)
         validation.positive_int("gate_probes", self.gate_probes)
         v = validation.finite("gate_exact_volume", self.gate_exact_volume)
         if not 0.0 <= v <= 1.0:

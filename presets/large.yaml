@@ -15,5 +15,5 @@ refine:
 
 model:
   test_budget: 20000       # fresh uniform test steps with their true f
-  test_seed: 990001        # the fresh test set of docs/results.md
+  test_seed: 990003        # a test set never looked at before release 0.5.0 (0.4.0 was tested on 990001)
   curve_points: 5

@@ -20,6 +20,8 @@ refine:
 model:
   name: talos_step_yaw
   test_budget: 20000       # fresh uniform 6-D test steps with their true f
-  test_seed: 990101        # never used for training or selection
+  test_seed: 990102        # never looked at before release 0.5.0 (0.4.0 was tested on 990101)
+  conservative_precision: 0.995    # the second operating point in 6-D: 99.9 % held-out cost 13 points of recall
+  conservative_lower_bound: 0.99   # in 0.4.0 (87.1 %); this one sits between it and the default
   curve_points: 3
   baseline_max: 50000      # the evaluate stage's SVC sanity baseline (the field comparison: bench_models.py)

@@ -51,6 +51,7 @@ def _fit_steps(cfg, tree_path: Path, tree_sha256: str, identity: dict, nodes, sa
     lower, upper = nodes.lower[0], nodes.upper[0]
     model = fit_step_model(samples["x"], samples["f"], lower, upper, hip_offset=cfg.hip_offset,
                            learning_rates=cfg.learning_rate, max_leaf_nodes=cfg.max_leaf_nodes,
+                           max_depth=cfg.max_depth,
                            probes=cfg.gate_probes, exact_volume=cfg.gate_exact_volume,
                            max_leaves=cfg.gate_max_leaves, conservative_precision=cfg.conservative_precision,
                            conservative_lower_bound=cfg.conservative_lower_bound, seed=cfg.seed)
@@ -107,8 +108,9 @@ def describe(r: dict) -> str:
         cv = next((row for row in r["cross_validation"] if all(row[k] == v for k, v in s.items())), None)
         chosen = (f"cross-validated F1 {cv['f1']:.4f}, best of {len(r['cross_validation'])} settings" if cv else
                   "too few samples of one kind to cross-validate: the first setting")
+        depth = "" if s.get("max_depth") is None else f", at most {s['max_depth']} deep"
         return (f"step model: boosted trees (learning rate {s['learning_rate']:g}, {s['max_leaf_nodes']} leaves per "
-                f"tree; {chosen}) from {r['samples']} "
+                f"tree{depth}; {chosen}) from {r['samples']} "
                 f"samples behind a gate of {r['leaves']} boxes ({r['exact_leaves']} exact, "
                 f"{100 * r['exact_volume']:.1f} % of the step box); conservative threshold "
                 f"{r['conservative_threshold']:.4g} (out-of-fold)")

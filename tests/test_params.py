@@ -69,9 +69,11 @@ def test_model_grid_params():
     p = ModelParams(clip=[1.0, 0.1], min_samples=[None, 60])
     assert p.clip == (1.0, 0.1) and p.min_samples == (None, 60)
     for kwargs, message in (({"clip": []}, "non-empty"), ({"clip": [0.1, -1.0]}, "clip must be > 0"),
-                            ({"min_samples": [0]}, "positive integer"), ({"min_samples": []}, "non-empty")):
+                            ({"min_samples": [0]}, "positive integer"), ({"min_samples": []}, "non-empty"),
+                            ({"max_depth": 0}, "max_depth"), ({"max_depth": 2.5}, "max_depth")):
         with pytest.raises(ValueError, match=message):
             ModelParams(**kwargs)
+    assert ModelParams(max_depth=None).max_depth is None
 
 
 def test_demo_slice_and_mpc_sections(tmp_path):

@@ -23,11 +23,13 @@ class StepClassifier:
         learning_rate: boosting shrinkage, in (0, 1].
         max_iter: boosting rounds (trees), >= 1.
         max_leaf_nodes: leaves per tree, >= 2.
+        max_depth: levels per tree at most (None: no limit, the leaf count alone bounds the tree). The compiled
+            evaluator descends every tree as deep as its deepest leaf, so the depth bound is its cost per query.
         seed: seed of the estimator's random choices.
     """
 
     def __init__(self, hip_offset: float, *, learning_rate: float = 0.1, max_iter: int = 100,
-                 max_leaf_nodes: int = 63, seed: int = 0):
+                 max_leaf_nodes: int = 63, max_depth: int | None = None, seed: int = 0):
         self.hip_offset = validation.positive("hip_offset", hip_offset)
         self.learning_rate = validation.positive("learning_rate", learning_rate)
         if self.learning_rate > 1:
@@ -36,6 +38,7 @@ class StepClassifier:
         self.max_leaf_nodes = validation.positive_int("max_leaf_nodes", max_leaf_nodes)
         if self.max_leaf_nodes < 2:
             raise ValueError(f"max_leaf_nodes must be at least 2, got {max_leaf_nodes}")
+        self.max_depth = None if max_depth is None else validation.positive_int("max_depth", max_depth)
         self.seed = validation.non_negative_int("seed", seed)
         self._model = None
 
@@ -51,7 +54,8 @@ class StepClassifier:
             raise ValueError("fit needs feasible and infeasible steps; the samples hold only one kind")
         self._model = HistGradientBoostingClassifier(
             learning_rate=self.learning_rate, max_iter=self.max_iter, max_leaf_nodes=self.max_leaf_nodes,
-            early_stopping=False, random_state=self.seed).fit(step_features(x, self.hip_offset), labels)
+            max_depth=self.max_depth, early_stopping=False,
+            random_state=self.seed).fit(step_features(x, self.hip_offset), labels)
         return self
 
     def decision_function(self, x) -> np.ndarray:

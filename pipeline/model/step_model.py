@@ -2,7 +2,7 @@
 
 1. :class:`pipeline.model.classifier.StepClassifier` on every walked sample (label f > 0), its learning rate and
    leaf count chosen by 3-fold stratified cross-validation on those samples (best mean F1; ties: the earlier in the
-   grid);
+   grid), every tree at most ``max_depth`` levels deep (the evaluator's cost per exact query is trees x depth);
 2. the out-of-fold log-odds of the chosen setting give the conservative operating point
    (:func:`pipeline.model.metrics.conservative_threshold`): held-out samples never seen by the fold's model, from the
    training distribution (uniform + tree samples, most of them near the frontier, harder than uniform steps);
@@ -33,7 +33,7 @@ class StepModel:
     Attributes:
         tree: the gate (box tree in the evaluator's layout).
         ensemble: the classifier's trees.
-        setting: the chosen ``{"learning_rate", "max_leaf_nodes"}``.
+        setting: the chosen ``{"learning_rate", "max_leaf_nodes", "max_depth"}``.
         cross_validation: one row per grid setting: its mean F1, precision and recall over the folds.
         conservative_threshold: the second operating point (inf: none qualifies).
         held_out_conservative: confusion counts of the out-of-fold log-odds at that threshold (as a dict).
@@ -56,7 +56,8 @@ class StepModel:
 
 
 def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, hip_offset: float,
-                   learning_rates=(0.1, 0.2), max_leaf_nodes=(31, 63), probes: int = 256,
+                   learning_rates=(0.1, 0.2, 0.3), max_leaf_nodes=(31, 63), max_depth: int | None = 8,
+                   probes: int = 256,
                    exact_volume: float = 0.02, max_leaves: int = 100_000, conservative_precision: float = 0.999,
                    conservative_lower_bound: float = 0.995, seed: int = 0) -> StepModel:
     """Fit the model of the module docstring on walked steps x (n, 4) (m) with their f (n,)."""
@@ -70,7 +71,7 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
         raise ValueError("the samples hold only feasible or only infeasible steps: sample more (or a larger box)")
     table: list[dict] = []
     if minority < 2:  # too few of one kind to cross-validate: the first setting, no held-out threshold
-        setting = {"learning_rate": learning_rates[0], "max_leaf_nodes": max_leaf_nodes[0]}
+        setting = {"learning_rate": learning_rates[0], "max_leaf_nodes": max_leaf_nodes[0], "max_depth": max_depth}
         conservative, held_out = float("inf"), {}
     else:
         folds = list(StratifiedKFold(min(3, minority), shuffle=True, random_state=seed).split(x, labels))
@@ -79,17 +80,18 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
             for leaf_nodes in max_leaf_nodes:
                 oof = np.empty(f.size)
                 for train, held in folds:
-                    clf = StepClassifier(hip_offset, learning_rate=lr, max_leaf_nodes=leaf_nodes, seed=seed)
+                    clf = StepClassifier(hip_offset, learning_rate=lr, max_leaf_nodes=leaf_nodes, max_depth=max_depth,
+                                         seed=seed)
                     oof[held] = clf.fit(x[train], f[train]).decision_function(x[held])
                 per_fold = [confusion(f[held], oof[held]) for _, held in folds]
-                row = {"learning_rate": lr, "max_leaf_nodes": leaf_nodes,
+                row = {"learning_rate": lr, "max_leaf_nodes": leaf_nodes, "max_depth": max_depth,
                        "f1": float(np.nanmean([c.f1 for c in per_fold])),
                        "precision": float(np.nanmean([c.precision.value for c in per_fold])),
                        "recall": float(np.nanmean([c.recall.value for c in per_fold]))}
                 table.append(row)
                 if best is None or row["f1"] > best["f1"]:
                     best, best_oof = row, oof
-        setting = {"learning_rate": best["learning_rate"], "max_leaf_nodes": best["max_leaf_nodes"]}
+        setting = {k: best[k] for k in ("learning_rate", "max_leaf_nodes", "max_depth")}
         clipped = np.clip(best_oof, -CLIP, CLIP)
         conservative = conservative_threshold(f, clipped, conservative_precision, conservative_lower_bound)
         held_out = confusion(f, clipped, conservative).as_dict()

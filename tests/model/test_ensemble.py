@@ -69,11 +69,26 @@ def test_a_table_with_a_backward_child_is_refused(fitted):
         dataclasses.replace(ens, left=left).check()
 
 
+@pytest.mark.parametrize("max_depth", [3, 5])
+def test_max_depth_bounds_every_tree_and_the_compiled_trees_still_agree(max_depth):
+    # The depth of each tree is counted on the copied node table (children after parents), not asked of sklearn.
+    x = np.random.default_rng(4).uniform(LOWER, UPPER, (3000, 4))
+    clf = StepClassifier(0.085, max_iter=20, max_leaf_nodes=31, max_depth=max_depth).fit(x, _disc(x))
+    ens = clf.ensemble()
+    depth = self_looping(ens)[3]
+    assert depth.max() <= max_depth and depth.max() == max_depth  # the 31-leaf budget needs every allowed level
+    probe = np.random.default_rng(5).uniform(LOWER, UPPER, (2000, 4))
+    np.testing.assert_allclose(decision_function(ens, step_features(probe, 0.085)), clf.decision_function(probe),
+                               rtol=0, atol=1e-12)
+
+
 def test_fit_needs_both_classes_and_valid_parameters():
     x = np.zeros((10, 4))
     with pytest.raises(ValueError, match="feasible and infeasible"):
         StepClassifier(0.085).fit(x, np.ones(10))
     with pytest.raises(ValueError, match="learning_rate"):
         StepClassifier(0.085, learning_rate=2.0)
+    with pytest.raises(ValueError, match="max_depth"):
+        StepClassifier(0.085, max_depth=0)
     with pytest.raises(RuntimeError, match="fit first"):
         StepClassifier(0.085).decision_function(x)

@@ -17,7 +17,8 @@ def test_recipe_on_an_analytic_frontier():
     model = fit_step_model(x, _f(x), LOWER, UPPER, hip_offset=0.085, learning_rates=(0.1, 0.2),
                            max_leaf_nodes=(15, 31), probes=64, max_leaves=3000)
     assert len(model.cross_validation) == 4
-    assert model.setting in [{k: r[k] for k in ("learning_rate", "max_leaf_nodes")} for r in model.cross_validation]
+    assert model.setting in [{k: r[k] for k in ("learning_rate", "max_leaf_nodes", "max_depth")}
+                             for r in model.cross_validation]
     best = max(r["f1"] for r in model.cross_validation)
     assert next(r for r in model.cross_validation
                 if r["learning_rate"] == model.setting["learning_rate"]
