@@ -9,7 +9,7 @@ import pytest
 
 from pipeline.model import release_model
 from pipeline.model.c_export import c_header, write_c_header
-from pipeline.model.evaluator import Evaluator, write_evaluator
+from pipeline.model.evaluator import Evaluator, _predict, write_evaluator
 
 DRIVER = r"""
 #include <stdio.h>
@@ -17,12 +17,12 @@ DRIVER = r"""
 int main(int argc, char **argv)
 {
     FILE *in, *out;
-    double x[4], row[3];
+    double x[MODEL_DIM], row[3];
     if (argc != 3) return 2;
     in = fopen(argv[1], "rb");
     out = fopen(argv[2], "wb");
     if (!in || !out) return 1;
-    while (fread(x, sizeof(double), 4, in) == 4) {
+    while (fread(x, sizeof(double), MODEL_DIM, in) == MODEL_DIM) {
         row[0] = MODEL_f(x);
         row[1] = MODEL_feasible(x);
         row[2] = MODEL_feasible_conservative(x);
@@ -39,28 +39,34 @@ def _compiled_answers(evaluator: Evaluator, steps: np.ndarray, folder, name: str
     cc = shutil.which("cc")
     assert cc is not None, "a C compiler (cc) is needed: .ci/run installs gcc"
     write_c_header(evaluator, folder / f"{name}.h")
-    (folder / "driver.c").write_text(DRIVER.replace("MODEL", name))
+    (folder / "driver.c").write_text(DRIVER.replace("MODEL_DIM", f"{name.upper()}_DIM").replace("MODEL", name))
     build = subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", "-o",
                             str(folder / "driver"), str(folder / "driver.c"), "-lm"], capture_output=True, text=True)
     assert build.returncode == 0, build.stderr[-3000:]
     np.ascontiguousarray(steps, dtype=np.float64).tofile(folder / "in.bin")
     subprocess.run([str(folder / "driver"), str(folder / "in.bin"), str(folder / "out.bin")], check=True)
-    return np.fromfile(folder / "out.bin").reshape(-1, 3)
+    out = np.fromfile(folder / "out.bin").reshape(-1, 3)
+    assert out.shape[0] == steps.shape[0]
+    return out
 
 
 def _steps(ev: Evaluator, n: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    inside = rng.uniform(ev.lower, ev.upper, (n, 4))
-    around = rng.uniform(ev.lower - 0.05, ev.upper + 0.05, (n // 10, 4))  # outside the box too: -inf
+    inside = rng.uniform(ev.lower, ev.upper, (n, ev.dim))
+    around = rng.uniform(ev.lower - 0.05, ev.upper + 0.05, (n // 10, ev.dim))  # outside the box too: -inf
     return np.concatenate([inside, around, [ev.lower, ev.upper]])
 
 
-def test_the_release_in_c_answers_bit_for_bit(tmp_path):
-    ev = release_model()
+@pytest.mark.parametrize("name", ["talos_step", "talos_step_yaw"])
+def test_the_release_in_c_answers_bit_for_bit(tmp_path, name):
+    ev = release_model(name)
     steps = _steps(ev, 100_000, 11)
-    got = _compiled_answers(ev, steps, tmp_path, "talos_step")
+    got = _compiled_answers(ev, steps, tmp_path, name)
     expected = ev.predict(steps)
     assert np.isneginf(expected).sum() > 1000 and np.isfinite(expected).sum() > 90_000
+    gate = np.empty(steps.shape[0])
+    _predict(steps, *ev._batch_args, gate)  # the gate alone: NaN in its exact leaves
+    assert np.isnan(gate).sum() > 1000  # many queries reach the trees and the features
     np.testing.assert_array_equal(got[:, 0], expected)
     np.testing.assert_array_equal(got[:, 1].astype(bool), ev.feasible(steps))
     np.testing.assert_array_equal(got[:, 2].astype(bool), ev.feasible(steps, conservative=True))
