@@ -354,6 +354,46 @@ def _exact(points, out, step, feature, threshold, value, roots, depth, baseline,
             count = 0
 
 
+TREE_GROUP = 8
+"""Trees :func:`exact_one` descends together for one query: independent chains of loads overlap."""
+
+
+@numba.njit(cache=True)
+def exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+    # pragma: no cover - compiled
+    """clip(classifier log-odds of one step x (d,)): the trees of ``_exact``, ``TREE_GROUP`` at a time, each past
+    its deepest leaf staying on it, the values added in tree order (the same bits as the blocked descent)."""
+    features = np.empty(N_FEATURES if x.shape[0] == 4 else N_TURNING_FEATURES)
+    features_into(x, hip_offset, features)
+    acc = baseline
+    node = np.empty(TREE_GROUP, dtype=np.int64)
+    trees = roots.shape[0]
+    for first in range(0, trees, TREE_GROUP):
+        count = min(TREE_GROUP, trees - first)
+        steps = 0
+        for j in range(count):
+            node[j] = roots[first + j]
+            steps = max(steps, depth[first + j])
+        for _ in range(steps):
+            for j in range(count):
+                n = node[j]
+                node[j] = step[n] + (features[feature[n]] > threshold[n])
+        for j in range(count):
+            acc += value[node[j]]
+    return min(clip, max(-clip, acc))
+
+
+@numba.njit(cache=True)
+def value_one(x, box, nodes, split_value, leaves, step, feature, threshold, value, roots, depth, baseline, hip_offset,
+              clip):  # pragma: no cover - compiled
+    """f_hat of one finite step x (d,) (-inf outside the box), for compiled callers (``Evaluator.kernel``): the gate,
+    then the trees in an exact leaf."""
+    v = _gate_value(x, box, nodes, split_value, leaves)
+    if v != v:
+        return exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip)
+    return v
+
+
 @numba.njit(cache=True, parallel=True)
 def _exact_parallel(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
     # pragma: no cover - compiled
@@ -418,8 +458,10 @@ class Evaluator:
         step, feature, threshold, depth = tables
         self._exact_args = (step, feature, threshold, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
                             float(header["hip_offset"]), float(header["clip"]))
-        self._one_out = np.empty(1)
         self._one_shape = (self.dim,)
+        self.kernel = (*self._args, *self._exact_args)
+        """The tables of :func:`value_one`: ``value_one(x, *evaluator.kernel)`` is ``predict(x)`` for one finite
+        step x (d,) inside numba-compiled code (a planner's inner loop, :mod:`pipeline.planner.correct`)."""
 
     @staticmethod
     def _pack(a: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
@@ -521,24 +563,17 @@ class Evaluator:
         Raises ``ValueError`` for a wrong number of coordinates or non-finite coordinates.
         """
         if type(x) is np.ndarray and x.shape == self._one_shape and x.dtype == np.float64:
-            value = _predict_one(x, *self._args)  # the common single query: no conversion, no copy
-            if value == -2.0 and not np.all(np.isfinite(x)):
-                raise ValueError("queries must be finite numbers")
-            arr = np.ascontiguousarray(x).reshape(1, self.dim) if value != value else None
+            point = x  # the common single query: no conversion, no copy
         else:
             arr = self._queries(x)
             if arr.ndim == 2:
                 return self._batch(np.ascontiguousarray(arr))
-            arr = np.ascontiguousarray(arr).reshape(1, self.dim)
-            out = self._one_out
-            if _predict(arr, *self._batch_args, out):
-                raise ValueError("queries must be finite numbers")
-            value = out[0]
+            point = np.ascontiguousarray(arr)
+        value = _predict_one(point, *self._args)
+        if value == -2.0 and not np.all(np.isfinite(point)):
+            raise ValueError("queries must be finite numbers")
         if value != value:  # an exact leaf: the classifier's trees answer
-            out = self._one_out
-            out[0] = value
-            _exact(arr, out, *self._exact_args)
-            value = out[0]
+            value = exact_one(point, *self._exact_args)
         return float(value)
 
     def _queries(self, x) -> np.ndarray:
@@ -577,8 +612,9 @@ class Evaluator:
         """f_hat > threshold (bool for one step, (n,) bool array for a batch); False outside the box.
 
         ``conservative=True`` uses the model's second operating point (``conservative_threshold``, chosen on held-out
-        samples for a precision of 99.9 % with a one-sided 95 % lower bound of 99.5 %): fewer steps accepted, fewer
-        wrongly. A model without one accepts nothing conservatively.
+        samples for a precision target with a one-sided 95 % lower bound, by default 99.9 % and 99.5 %; the model
+        card states the model's own): fewer steps accepted, fewer wrongly. A model without one accepts nothing
+        conservatively.
         """
         f = self.predict(x)
         return f > (self.conservative_threshold if conservative else self.threshold)

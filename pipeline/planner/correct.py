@@ -10,12 +10,15 @@ for two step periods (a step moves the feet's midpoint by half the swing sole's 
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from pipeline import validation
+from pipeline.model.evaluator import value_one
 from pipeline.planner.astar import LEFT, RIGHT, Plan, acceptance_threshold
 
 NOMINAL_LANDINGS = np.array([(x, y) for x in np.arange(-0.10, 0.201, 0.05) for y in (0.15, 0.20, 0.25, 0.30)])
@@ -31,38 +34,72 @@ without it)."""
 def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL_LANDINGS, iterations: int = 10,
                  conservative: bool = True, backoff: float = BACKOFF) -> tuple[np.ndarray, float, int]:
     """The step (4,) itself if the model accepts it; else, among ``nominal_landings`` (k, 2) from the same swing
-    start (one batch), the accepted one closest to the desired landing, and from it the accepted step closest to
-    the desired one on the segment between them, to 2^-iterations of the segment, then ``backoff`` m back toward
-    the nominal landing (if that point is accepted too). Returns (step (4,), its f_hat, model queries).
+    start, the accepted one closest to the desired landing (asked nearest first, up to the first accepted), and
+    from it the accepted step closest to the desired one on the segment between them, to 2^-iterations of it,
+    then ``backoff`` m back toward the nominal landing (if that point is accepted too). Returns (step (4,), its
+    f_hat, model queries). One compiled call (:func:`_correct` over the evaluator's tables, ``Evaluator.kernel``):
+    no Python between the queries.
     ``ValueError`` if no nominal landing is accepted."""
     threshold = acceptance_threshold(model, conservative)
-    value = model.predict(step)
-    if value > threshold:
-        return step, float(value), 1
-    candidates = np.column_stack([np.broadcast_to(step[:2], nominal_landings.shape), nominal_landings])
-    values = model.predict(candidates)
-    ok = np.flatnonzero(values > threshold)
-    if ok.size == 0:
+    step = np.ascontiguousarray(step, dtype=np.float64)
+    if step.shape != (4,) or not np.all(np.isfinite(step)):
+        raise ValueError(f"a step to correct is 4 finite numbers (x_s, y_s, x_e, y_e), got {step.tolist()}")
+    nominal_landings = np.ascontiguousarray(nominal_landings, dtype=np.float64).reshape(-1, 2)
+    validation.positive_int("iterations", iterations)
+    validation.non_negative("backoff", backoff)
+    offset = nominal_landings - step[2:]
+    order = np.argsort(np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2), kind="stable")  # nearest first, ties by index
+    best = np.empty(4)
+    value, queries = _correct(step, nominal_landings[order], iterations, backoff, threshold, best, *model.kernel)
+    if queries < 0:
         raise ValueError(f"no nominal landing is accepted from the swing start {step[:2].tolist()}: nothing to "
                          "correct toward")
-    pick = ok[np.argmin(np.linalg.norm(nominal_landings[ok] - step[2:], axis=1))]
-    nominal, nominal_value = candidates[pick], float(values[pick])
-    lo, hi, best, best_value = 0.0, 1.0, nominal, nominal_value  # t = 0: nominal (accepted), 1: rejected
+    return best, float(value), int(queries)
+
+
+@numba.njit(cache=True)
+def _correct(step, nominal_landings, iterations, backoff, threshold, best, *kernel):  # pragma: no cover - compiled
+    """:func:`correct_step` into ``best`` (4,), the nominal landings (k, 2) sorted nearest to the desired one first
+    (the first accepted is the closest); returns (its f_hat, queries), queries -1 when none is accepted."""
+    value = value_one(step, *kernel)
+    best[:] = step
+    if value > threshold:
+        return value, 1
+    k = nominal_landings.shape[0]
+    trial = step.copy()
+    pick, nominal_value = -1, 0.0
+    for i in range(k):
+        trial[2], trial[3] = nominal_landings[i, 0], nominal_landings[i, 1]
+        v = value_one(trial, *kernel)
+        if v > threshold:
+            pick, nominal_value = i, v
+            break
+    if pick < 0:
+        return np.nan, -1
+    nominal = step.copy()
+    nominal[2], nominal[3] = nominal_landings[pick, 0], nominal_landings[pick, 1]
+    best[:] = nominal
+    best_value = nominal_value
+    lo, hi = 0.0, 1.0  # t = 0: nominal (accepted), 1: rejected
     for _ in range(iterations):
         t = 0.5 * (lo + hi)
-        trial = nominal + t * (step - nominal)
-        v = model.predict(trial)
+        for j in range(4):
+            trial[j] = nominal[j] + t * (step[j] - nominal[j])
+        v = value_one(trial, *kernel)
         if v > threshold:
-            lo, best, best_value = t, trial, float(v)
+            lo, best_value = t, v
+            best[:] = trial
         else:
             hi = t
-    length = float(np.linalg.norm(step[2:] - nominal[2:]))
+    length = math.sqrt((step[2] - nominal[2]) ** 2 + (step[3] - nominal[3]) ** 2)
     back = max(0.0, lo - backoff / length) if length > 0 else 0.0
-    safer = nominal + back * (step - nominal)
-    safer_value = model.predict(safer)
-    if safer_value > threshold:
-        best, best_value = safer, float(safer_value)
-    return best, best_value, 2 + len(nominal_landings) + iterations
+    for j in range(4):
+        trial[j] = nominal[j] + back * (step[j] - nominal[j])
+    v = value_one(trial, *kernel)
+    if v > threshold:
+        best_value = v
+        best[:] = trial
+    return best_value, 3 + pick + iterations
 
 
 def guided_reference(duration: float = 15.0, period: float = 0.88) -> tuple[np.ndarray, np.ndarray]:

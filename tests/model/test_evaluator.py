@@ -266,3 +266,19 @@ def test_batch_descent_from_the_jump_table_lands_in_the_root_descents_leaf(fitte
     np.testing.assert_array_equal(batch, single)
     np.testing.assert_allclose(batch, predict(models, nodes, X), rtol=1e-12, atol=1e-12)
     assert np.unique(locate(nodes.split_dim, nodes.split_value, nodes.children, X)).size > 50  # many leaves
+
+
+@pytest.mark.parametrize("name", ["talos_step", "talos_step_yaw"])
+def test_single_queries_and_the_compiled_entry_answer_the_batch_bit_for_bit(name):
+    from pipeline.model import release_model
+    from pipeline.model.evaluator import value_one
+
+    ev = release_model(name)
+    steps = np.random.default_rng(21).uniform(ev.lower - 0.02, ev.upper + 0.02, (3000, ev.dim))
+    batch = ev.predict(steps)
+    single = np.array([ev.predict(s) for s in steps])
+    compiled = np.array([value_one(s, *ev.kernel) for s in steps])
+    assert np.isin(batch, (-3.0, 3.0, -np.inf)).mean() < 0.97  # the trees answer a good share of them
+    np.testing.assert_array_equal(single, batch)
+    np.testing.assert_array_equal(compiled, batch)
+    np.testing.assert_array_equal(ev.predict(steps[:5].tolist()), batch[:5])  # lists take the converting path

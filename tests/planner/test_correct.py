@@ -23,11 +23,16 @@ def test_an_accepted_step_is_kept_and_a_rejected_one_moved_onto_the_segment(mode
     assert model.predict(far) <= model.conservative_threshold
     step, value, queries = correct_step(model, far)
     assert np.array_equal(step[:2], far[:2]) and value > model.conservative_threshold
-    assert model.predict(step) == value and queries == 2 + len(NOMINAL_LANDINGS) + 10
-    # on the segment from an accepted nominal landing to the desired one
+    assert model.predict(step) == value
+    # on the segment from the accepted nominal landing closest to the desired one
     ok = model.predict(np.c_[np.tile(far[:2], (len(NOMINAL_LANDINGS), 1)), NOMINAL_LANDINGS])
-    nominal = NOMINAL_LANDINGS[ok > model.conservative_threshold]
-    nominal = nominal[np.argmin(np.linalg.norm(nominal - far[2:], axis=1))]
+    distance = np.linalg.norm(NOMINAL_LANDINGS - far[2:], axis=1)
+    pick = np.flatnonzero(ok > model.conservative_threshold)[np.argmin(distance[ok > model.conservative_threshold])]
+    nominal = NOMINAL_LANDINGS[pick]
+    # asked: the step, the nominal landings nearer than the pick (all rejected) and the pick, 10 bisection steps and
+    # the back-off point
+    nearer = np.sum((distance < distance[pick]) | ((distance == distance[pick]) & (np.arange(distance.size) < pick)))
+    assert queries == 1 + nearer + 1 + 10 + 1 and nearer < len(NOMINAL_LANDINGS) - 1
     d, e = far[2:] - nominal, step[2:] - nominal
     assert abs(d[0] * e[1] - d[1] * e[0]) < 1e-12 and 0 <= e @ d <= d @ d
 
