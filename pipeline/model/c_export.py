@@ -30,7 +30,7 @@ import numpy as np
 
 from pipeline.fileio import make_readable
 from pipeline.model.ensemble import Ensemble, self_looping
-from pipeline.model.evaluator import Evaluator
+from pipeline.model.evaluator import Evaluator, jump_table
 from pipeline.model.features import HIP_FACTORS, N_FEATURES, SOLE_REACH, n_features
 
 _KIND_CONSTANT, _KIND_POLYNOMIAL, _KIND_EXACT = -1, -2, -3
@@ -117,6 +117,9 @@ def c_header(evaluator: Evaluator, name: str) -> str:
         descend = "node->left + (x[node->kind] >= node->value)"
     else:
         descend = "(x[node->kind] >= node->value ? node->right : node->left)"
+    jump, scale, bounds, side = jump_table(np.stack([a["lower"], a["upper"]]).astype(np.float64),
+                                           np.column_stack([a["split_dim"], a["children"]]).astype(np.int32),
+                                           np.asarray(a["split_value"], dtype=np.float64))
     guard = f"BLINK_{up}_H"
     box = "\n".join(f"#define {up}_LOWER_{i} {float(a['lower'][i]).hex()}\n#define {up}_UPPER_{i} "
                     f"{float(a['upper'][i]).hex()}" for i in range(d))
@@ -151,6 +154,19 @@ typedef struct {{ double value; int32_t kind, left, right, row; }} {name}_node_t
 static const {name}_node_t {name}_nodes[{m}] = {{
 {_structs(value, kind, a['children'][:, 0], a['children'][:, 1], row)}
 }};
+/* where the gate's descent starts: the box cut into {side} cells per axis (boundaries {name}_bounds, cells per
+   metre {name}_scale), each cell's start node the deepest node every point of the cell passes (as the Python
+   evaluator's batches start: pipeline.model.evaluator.jump_table) */
+static const int32_t {name}_jump[{jump.size}] = {{
+{_ints(jump)}
+}};
+static const double {name}_bounds[{d}][{side + 1}] = {{
+{_wrap(["{" + _hex(r).strip() + "}" for r in bounds], 1)}
+}};
+static const double {name}_scale[{d}] = {{
+{_hex(scale)}
+}};
+
 /* polynomial leaves: center ({d}), inv_half_width ({d}), coefficients of (1, u_i, u_i u_j for i <= j) */
 static const double {name}_poly[{poly.shape[0]}][{p}] = {{
 {_wrap(["{" + _hex(r).strip() + "}" for r in poly], 1)}
@@ -229,14 +245,26 @@ static inline double {name}_f(const double *x)
 {{
     const double lower[{d}] = {{{", ".join(f"{up}_LOWER_{i}" for i in range(d))}}};
     const double upper[{d}] = {{{", ".join(f"{up}_UPPER_{i}" for i in range(d))}}};
-    const {name}_node_t *node = {name}_nodes;
-    int i;
+    const {name}_node_t *node;
+    int i, cell = 0, stride = 1;
     for (i = 0; i < {d}; ++i)
         if (!isfinite(x[i]))
             return NAN;
     for (i = 0; i < {d}; ++i)
         if (!(lower[i] <= x[i] && x[i] <= upper[i]))
             return -INFINITY;
+    for (i = 0; i < {d}; ++i) {{  /* the start cell: from the scale, moved where rounding put it across a boundary */
+        int c = (int)((x[i] - {name}_bounds[i][0]) * {name}_scale[i]);
+        if (c > {side - 1})
+            c = {side - 1};
+        while (c > 0 && x[i] < {name}_bounds[i][c])
+            --c;
+        while (c < {side - 1} && x[i] >= {name}_bounds[i][c + 1])
+            ++c;
+        cell += c * stride;
+        stride *= {side};
+    }}
+    node = {name}_nodes + {name}_jump[cell];
     while (node->left >= 0)
         node = {name}_nodes + {descend};
     if (node->kind == {_KIND_CONSTANT})
