@@ -17,17 +17,17 @@ were admissible, found with far fewer expansions). The search stops at the goal 
 
 from __future__ import annotations
 
-import heapq
-import itertools
-import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from pipeline import validation
+from pipeline.planner.search import LEFT, RIGHT, search
 
-LEFT, RIGHT = 0, 1
+__all__ = ["LEFT", "RIGHT", "DistanceField", "Obstacle", "Plan", "PlannerParams", "acceptance_threshold",
+           "goal_distance", "plan"]
+
 MAX_GRID_SIDE = 2000
 """Cells per side of the heuristic's distance field at most (100 m at 5 cm)."""
 
@@ -209,103 +209,36 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
     stride = 0.5 * float(np.hypot(np.abs(lattice[:, 0]).max(), lattice[:, 1].max()))  # midpoint travel per step
     quantum = min(prm.forward[2], prm.lateral[2]) / 2
 
-    def keys(feet: np.ndarray, swing: int) -> list[tuple]:
-        """The lattice keys of states (k, 2, 2) whose next swing foot is ``swing``."""
-        return [(*row, swing) for row in np.round(feet.reshape(-1, 4) / quantum).astype(int).tolist()]
-
     field = goal_distance(goal_xy, feet0, obstacles, prm.grid, grow=max(abs(v) for v in (*prm.sole_x, *prm.sole_y)))
 
     scale = prm.weight / stride
-
-    def heuristic(feet: np.ndarray) -> np.ndarray:
-        """(k,) for states (k, 2, 2)."""
-        mid = 0.5 * (feet[:, 0] + feet[:, 1])
-        around = field(mid)
-        straight = np.hypot(mid[:, 0] - goal_xy[0], mid[:, 1] - goal_xy[1])  # the midpoint over a grown obstacle
-        return scale * np.where(np.isfinite(around), around, straight)
-
     if not np.isfinite(field(feet0.mean(axis=0)[None])[0]):
         empty = np.zeros((0, 4))
         return Plan(feet=feet0[None], swing=np.zeros(0, dtype=int), steps=empty, f_hat=np.zeros(0), reached=False,
                     reason="the goal is walled in: no way around the obstacles from the start", expansions=0,
                     checks=0, seconds=0.0, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)
-    model.predict(np.zeros((2, 4)) + model.lower)  # compiled kernels loaded before the clock starts
     threshold = acceptance_threshold(model, prm.conservative)
-    t0 = time.perf_counter()
-    counter = itertools.count()
-    start_states = [(feet0, LEFT), (feet0, RIGHT)]
-    frontier = []
-    parent: dict[tuple, tuple | None] = {}
-    data: dict[tuple, tuple] = {}
-    cost: dict[tuple, float] = {}
-    for feet, swing in start_states:
-        k = keys(feet[None], swing)[0]
-        h0 = float(heuristic(feet[None])[0])
-        parent[k], data[k], cost[k] = None, (feet, swing, None, np.nan), 0.0
-        heapq.heappush(frontier, (h0, h0, next(counter), 0.0, k))
-    expansions = checks = 0
-    table: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # swing-start offset -> (steps (k, 4), f_hat (k,))
     grown = _grown(obstacles, prm)
-    found = None
-    while frontier:
-        _, _, _, g, k = heapq.heappop(frontier)
-        if g > cost[k]:
-            continue  # a stale entry: this state was reached more cheaply since
-        feet, swing, _, _ = data[k]
-        if math.hypot(0.5 * (feet[0, 0] + feet[1, 0]) - goal_xy[0], 0.5 * (feet[0, 1] + feet[1, 1]) - goal_xy[1]) \
-                <= prm.goal_tolerance:
-            found = k
-            break
-        if expansions >= prm.max_expansions:
-            break
-        expansions += 1
-        support = feet[1 - swing]
-        side = 1.0 if swing == LEFT else -1.0  # the model's y axis points from the support to the swing foot
-        start_rel = (feet[swing] - support) * [1.0, side]
-        world = support + lattice * [1.0, side]  # the lattice's landings (dx, |dy|) on the swing side
-        free = ~_sole_overlaps(world, grown)
-        if not free.any():
-            continue
-        # The transitions from this swing start, in the model's frame: the same for every state whose swing foot
-        # sits at this offset from its support (a previous landing of the lattice, mirrored), so they are asked
-        # to the model once per offset (about 90 of them) and not once per expansion.
-        start_key = tuple(np.round(start_rel / quantum).astype(int).tolist())
-        if start_key not in table:
-            x_all = np.column_stack([np.broadcast_to(start_rel, lattice.shape), lattice])
-            table[start_key] = (x_all, np.asarray(model.predict(x_all), dtype=np.float64))
-            checks += len(lattice)
-        x_all, values_all = table[start_key]
-        x, values = x_all[free], values_all[free]
-        ok = values > threshold
-        landings, steps, accepted = world[free][ok], x[ok], values[ok]
-        if not len(landings):
-            continue
-        new_feet = np.repeat(feet[None], len(landings), axis=0)
-        new_feet[:, swing] = landings
-        moved = landings - feet[swing]
-        costs = (cost[k] + 1.0 + 0.5 * np.hypot(moved[:, 0], moved[:, 1])).tolist()
-        hs = heuristic(new_feet).tolist()
-        for j, nk in enumerate(keys(new_feet, 1 - swing)):
-            c = costs[j]
-            if c < cost.get(nk, np.inf):
-                cost[nk], parent[nk], data[nk] = c, k, (new_feet[j], 1 - swing, steps[j], float(accepted[j]))
-                heapq.heappush(frontier, (c + hs[j], hs[j], next(counter), c, nk))  # ties: nearer the goal first
+    args = [feet0, goal_xy, np.ascontiguousarray(lattice), float(quantum), np.ascontiguousarray(grown, dtype=float),
+            field.origin, float(field.cell), np.ascontiguousarray(field.distance), float(scale),
+            float(prm.goal_tolerance), 0, threshold, *model.kernel]
+    search(*args)  # no expansion: the compiled search loaded before the clock starts
+    args[10] = int(prm.max_expansions)
+    t0 = time.perf_counter()
+    found, expansions, checks, _, feet, swing_of, parent, cost, steps, values = search(*args)
     seconds = time.perf_counter() - t0
-    if found is None:
+    if found < 0:
         reason = ("node budget exhausted" if expansions >= prm.max_expansions
                   else "no accepted transition leads on (the goal is out of the model's reach)")
-        k = min(cost, key=lambda n: np.linalg.norm(data[n][0].mean(axis=0) - goal_xy))  # the closest state
+        k = int(np.argmin(np.linalg.norm(feet.mean(axis=1) - goal_xy, axis=1)))  # the closest state
     else:
-        reason, k = "", found
+        reason, k = "", int(found)
     chain = []
-    while k is not None:
+    while k >= 0:
         chain.append(k)
-        k = parent[k]
+        k = int(parent[k])
     chain.reverse()
-    feet = np.array([data[n][0] for n in chain])
     moved = chain[1:]
-    return Plan(feet=feet, swing=np.array([1 - data[n][1] for n in moved], dtype=int),
-                steps=np.array([data[n][2] for n in moved]).reshape(-1, 4),
-                f_hat=np.array([data[n][3] for n in moved]), reached=found is not None, reason=reason,
-                expansions=expansions, checks=checks, seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])),
-                obstacles=obstacles)
+    return Plan(feet=feet[chain], swing=1 - swing_of[moved].astype(int), steps=steps[moved].reshape(-1, 4),
+                f_hat=values[moved], reached=found >= 0, reason=reason, expansions=int(expansions),
+                checks=int(checks), seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)

@@ -37,20 +37,22 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
     start, the accepted one closest to the desired landing (asked nearest first, up to the first accepted), and
     from it the accepted step closest to the desired one on the segment between them, to 2^-iterations of it,
     then ``backoff`` m back toward the nominal landing (if that point is accepted too). Returns (step (4,), its
-    f_hat, model queries). One compiled call (:func:`_correct` over the evaluator's tables, ``Evaluator.kernel``):
-    no Python between the queries.
+    f_hat, model queries). A rejected step is corrected in one compiled call (:func:`_correct` over the evaluator's
+    tables, ``Evaluator.kernel``): no Python between the queries.
     ``ValueError`` if no nominal landing is accepted."""
     threshold = acceptance_threshold(model, conservative)
-    step = np.ascontiguousarray(step, dtype=np.float64)
-    if step.shape != (4,) or not np.all(np.isfinite(step)):
-        raise ValueError(f"a step to correct is 4 finite numbers (x_s, y_s, x_e, y_e), got {step.tolist()}")
+    step = np.asarray(step, dtype=np.float64)
+    if step.shape != (4,):
+        raise ValueError(f"a step to correct is 4 numbers (x_s, y_s, x_e, y_e), got shape {step.shape}")
+    value = model.predict(step)  # ValueError for non-finite numbers
+    if value > threshold:  # kept: one query, no more work
+        return step, float(value), 1
     nominal_landings = np.ascontiguousarray(nominal_landings, dtype=np.float64).reshape(-1, 2)
     validation.positive_int("iterations", iterations)
     validation.non_negative("backoff", backoff)
-    offset = nominal_landings - step[2:]
-    order = np.argsort(np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2), kind="stable")  # nearest first, ties by index
     best = np.empty(4)
-    value, queries = _correct(step, nominal_landings[order], iterations, backoff, threshold, best, *model.kernel)
+    value, queries = _correct(np.ascontiguousarray(step), nominal_landings, iterations, backoff, threshold, best,
+                              *model.kernel)
     if queries < 0:
         raise ValueError(f"no nominal landing is accepted from the swing start {step[:2].tolist()}: nothing to "
                          "correct toward")
@@ -59,25 +61,28 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
 
 @numba.njit(cache=True)
 def _correct(step, nominal_landings, iterations, backoff, threshold, best, *kernel):  # pragma: no cover - compiled
-    """:func:`correct_step` into ``best`` (4,), the nominal landings (k, 2) sorted nearest to the desired one first
-    (the first accepted is the closest); returns (its f_hat, queries), queries -1 when none is accepted."""
-    value = value_one(step, *kernel)
+    """The correction of a rejected ``step`` (4,) into ``best`` (4,): the nominal landings (k, 2) asked nearest to
+    the desired landing first (ties: in their order), so that the first accepted is the closest; returns (its f_hat,
+    queries, the step's own included), queries -1 when none is accepted."""
     best[:] = step
-    if value > threshold:
-        return value, 1
+    distance = np.empty(nominal_landings.shape[0])
+    for i in range(distance.size):
+        distance[i] = math.sqrt((nominal_landings[i, 0] - step[2]) ** 2 + (nominal_landings[i, 1] - step[3]) ** 2)
+    order = np.argsort(distance, kind="mergesort")  # stable
     k = nominal_landings.shape[0]
     trial = step.copy()
     pick, nominal_value = -1, 0.0
-    for i in range(k):
+    for rank in range(k):
+        i = order[rank]
         trial[2], trial[3] = nominal_landings[i, 0], nominal_landings[i, 1]
         v = value_one(trial, *kernel)
         if v > threshold:
-            pick, nominal_value = i, v
+            pick, nominal_value = rank, v
             break
     if pick < 0:
         return np.nan, -1
     nominal = step.copy()
-    nominal[2], nominal[3] = nominal_landings[pick, 0], nominal_landings[pick, 1]
+    nominal[2], nominal[3] = nominal_landings[order[pick], 0], nominal_landings[order[pick], 1]
     best[:] = nominal
     best_value = nominal_value
     lo, hi = 0.0, 1.0  # t = 0: nominal (accepted), 1: rejected
@@ -119,7 +124,8 @@ def guided_reference(duration: float = 15.0, period: float = 0.88) -> tuple[np.n
 class Correction:
     """A guided walk: ``desired`` and ``executed`` (s, 2) landings (world, m), the executed steps as a
     :class:`pipeline.planner.astar.Plan` (``plan``), ``corrected`` (s,) bool, ``decision_us`` (s,) time per
-    decision, µs, ``queries`` (s,) model queries per decision."""
+    decision, µs, ``queries`` (s,) model queries per decision, ``requested`` (s, 4) the desired steps in the
+    model's frame (x_s, y_s, x_e, y_e, m; a right-foot step mirrored), as :func:`correct_step` was asked."""
 
     desired: np.ndarray
     executed: np.ndarray
@@ -127,6 +133,7 @@ class Correction:
     corrected: np.ndarray
     decision_us: np.ndarray
     queries: np.ndarray
+    requested: np.ndarray
 
 
 def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width: float = 0.17,
@@ -139,7 +146,7 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
     velocity = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
     validation.positive("period", period)
     feet = np.array([[0.0, stance_width], [0.0, 0.0]])
-    history, swing_of, steps, values = [feet.copy()], [], [], []
+    history, swing_of, steps, values, requested = [feet.copy()], [], [], [], []
     desired_all, executed_all, corrected, times, queries = [], [], [], [], []
     swing = LEFT
     model.predict(np.c_[np.zeros((len(NOMINAL_LANDINGS), 1)), np.full((len(NOMINAL_LANDINGS), 1), stance_width),
@@ -152,6 +159,7 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
         desired = mid_goal + [0.0, side * stance_width / 2]
         to_model = np.array([1.0, side])
         step = np.r_[(feet[swing] - support) * to_model, (desired - support) * to_model]
+        requested.append(step)
         t0 = time.perf_counter()
         chosen, value, asked = correct_step(model, step, NOMINAL_LANDINGS, iterations, conservative)
         times.append(1e6 * (time.perf_counter() - t0))
@@ -171,4 +179,4 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
                 f_hat=np.array(values), reached=True, reason="", expansions=0, checks=int(np.sum(queries)),
                 seconds=float(np.sum(times)) * 1e-6, goal=tuple(history[-1].mean(axis=0).tolist()))
     return Correction(np.array(desired_all), np.array(executed_all), plan, np.array(corrected),
-                      np.array(times), np.array(queries))
+                      np.array(times), np.array(queries), np.array(requested).reshape(-1, 4))

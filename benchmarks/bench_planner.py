@@ -1,0 +1,282 @@
+"""Time the model's two planning uses (#16): the footstep planner around two obstacles and the online correction.
+
+    python benchmarks/bench_planner.py [--model PATH ...] [--repeats 9]
+
+For every model (default: the newest shipped ``talos_step`` release, and the previous one as a baseline):
+
+* **planner**: ``pipeline.planner.plan`` from standing to (3, 0.085) m around the README's two obstacles, the
+  median and fastest of ``--repeats`` searches (the search's own clock, ``Plan.seconds``), and the transition checks
+  per second, against the previous implementation (kept below: the same search in Python), interleaved, with a
+  check that both find the same plan; then the model alone on a batch of 1 000 000 planner-like transitions
+  (checks per second, batched);
+* **correction**: the decisions of ``blink correct``'s scripted hand-guided walk (its requested steps), each timed
+  with today's compiled :func:`pipeline.planner.correct.correct_step` and with the previous implementation (kept
+  below: the same search in Python, one ``Evaluator.predict`` call per query), interleaved; the mean and max per
+  decision and their ratio; the largest difference between the two implementations' corrected steps (0 expected:
+  the same arithmetic).
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import itertools
+import math
+import time
+
+import numpy as np
+
+from pipeline import validation
+from pipeline.model.evaluator import Evaluator
+from pipeline.model.registry import SHIPPED, release_folder
+from pipeline.planner.astar import (
+    LEFT,
+    RIGHT,
+    Obstacle,
+    Plan,
+    PlannerParams,
+    _grown,
+    _overlaps,
+    _sole_overlaps,
+    acceptance_threshold,
+    goal_distance,
+    plan,
+)
+from pipeline.planner.correct import NOMINAL_LANDINGS, correct_step, guided_reference, guided_walk
+
+OBSTACLES = [Obstacle(0.8, -0.4, 1.2, 0.3), Obstacle(1.8, -0.1, 2.2, 0.6)]
+
+
+def correct_step_python(model, step, nominal_landings=NOMINAL_LANDINGS, iterations=10, conservative=True,
+                        backoff=0.03):
+    """The correction before it was compiled (session 9), for the ratio: every query one ``predict`` call."""
+    threshold = acceptance_threshold(model, conservative)
+    value = model.predict(step)
+    if value > threshold:
+        return step, float(value), 1
+    candidates = np.column_stack([np.broadcast_to(step[:2], nominal_landings.shape), nominal_landings])
+    values = model.predict(candidates)
+    ok = np.flatnonzero(values > threshold)
+    pick = ok[np.argmin(np.linalg.norm(nominal_landings[ok] - step[2:], axis=1))]
+    nominal, nominal_value = candidates[pick], float(values[pick])
+    lo, hi, best, best_value = 0.0, 1.0, nominal, nominal_value
+    for _ in range(iterations):
+        t = 0.5 * (lo + hi)
+        trial = nominal + t * (step - nominal)
+        v = model.predict(trial)
+        if v > threshold:
+            lo, best, best_value = t, trial, float(v)
+        else:
+            hi = t
+    length = float(np.linalg.norm(step[2:] - nominal[2:]))
+    back = max(0.0, lo - backoff / length) if length > 0 else 0.0
+    safer = nominal + back * (step - nominal)
+    safer_value = model.predict(safer)
+    if safer_value > threshold:
+        best, best_value = safer, float(safer_value)
+    return best, best_value, 2 + len(nominal_landings) + iterations
+
+
+def plan_python(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, float] = (3.0, 0.085),
+         obstacles: list[Obstacle] | None = None, params: PlannerParams | None = None,
+         stance_width: float = 0.17) -> Plan:
+    """The planner before its search was compiled (session 9), for the ratio: the same search in Python, one
+    model batch per new swing-start offset."""
+    prm = params or PlannerParams()
+    obstacles = list(obstacles or [])
+    if getattr(model, "lower", np.zeros(0)).size != 4:
+        raise ValueError("the planner needs a model of the 4-D step space (x_s, y_s, x_e, y_e)")
+    start = np.array([validation.finite("start x", start[0]), validation.finite("start y", start[1])])
+    goal_xy = np.array([validation.finite("goal x", goal[0]), validation.finite("goal y", goal[1])])
+    feet0 = np.array([start + [0.0, stance_width / 2], start - [0.0, stance_width / 2]])
+    if _overlaps(feet0, prm, obstacles).any():
+        raise ValueError("the start stance overlaps an obstacle")
+    for ob in obstacles:
+        if ob.xmin <= goal_xy[0] <= ob.xmax and ob.ymin <= goal_xy[1] <= ob.ymax:
+            raise ValueError(f"the goal ({goal_xy[0]:g}, {goal_xy[1]:g}) is inside an obstacle {ob}")
+    lattice = prm.landings()
+    stride = 0.5 * float(np.hypot(np.abs(lattice[:, 0]).max(), lattice[:, 1].max()))  # midpoint travel per step
+    quantum = min(prm.forward[2], prm.lateral[2]) / 2
+
+    def keys(feet: np.ndarray, swing: int) -> list[tuple]:
+        """The lattice keys of states (k, 2, 2) whose next swing foot is ``swing``."""
+        return [(*row, swing) for row in np.round(feet.reshape(-1, 4) / quantum).astype(int).tolist()]
+
+    field = goal_distance(goal_xy, feet0, obstacles, prm.grid, grow=max(abs(v) for v in (*prm.sole_x, *prm.sole_y)))
+
+    scale = prm.weight / stride
+
+    def heuristic(feet: np.ndarray) -> np.ndarray:
+        """(k,) for states (k, 2, 2)."""
+        mid = 0.5 * (feet[:, 0] + feet[:, 1])
+        around = field(mid)
+        straight = np.hypot(mid[:, 0] - goal_xy[0], mid[:, 1] - goal_xy[1])  # the midpoint over a grown obstacle
+        return scale * np.where(np.isfinite(around), around, straight)
+
+    if not np.isfinite(field(feet0.mean(axis=0)[None])[0]):
+        empty = np.zeros((0, 4))
+        return Plan(feet=feet0[None], swing=np.zeros(0, dtype=int), steps=empty, f_hat=np.zeros(0), reached=False,
+                    reason="the goal is walled in: no way around the obstacles from the start", expansions=0,
+                    checks=0, seconds=0.0, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)
+    model.predict(np.zeros((2, 4)) + model.lower)  # compiled kernels loaded before the clock starts
+    threshold = acceptance_threshold(model, prm.conservative)
+    t0 = time.perf_counter()
+    counter = itertools.count()
+    start_states = [(feet0, LEFT), (feet0, RIGHT)]
+    frontier = []
+    parent: dict[tuple, tuple | None] = {}
+    data: dict[tuple, tuple] = {}
+    cost: dict[tuple, float] = {}
+    for feet, swing in start_states:
+        k = keys(feet[None], swing)[0]
+        h0 = float(heuristic(feet[None])[0])
+        parent[k], data[k], cost[k] = None, (feet, swing, None, np.nan), 0.0
+        heapq.heappush(frontier, (h0, h0, next(counter), 0.0, k))
+    expansions = checks = 0
+    table: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # swing-start offset -> (steps (k, 4), f_hat (k,))
+    grown = _grown(obstacles, prm)
+    found = None
+    while frontier:
+        _, _, _, g, k = heapq.heappop(frontier)
+        if g > cost[k]:
+            continue  # a stale entry: this state was reached more cheaply since
+        feet, swing, _, _ = data[k]
+        if math.hypot(0.5 * (feet[0, 0] + feet[1, 0]) - goal_xy[0], 0.5 * (feet[0, 1] + feet[1, 1]) - goal_xy[1]) \
+                <= prm.goal_tolerance:
+            found = k
+            break
+        if expansions >= prm.max_expansions:
+            break
+        expansions += 1
+        support = feet[1 - swing]
+        side = 1.0 if swing == LEFT else -1.0  # the model's y axis points from the support to the swing foot
+        start_rel = (feet[swing] - support) * [1.0, side]
+        world = support + lattice * [1.0, side]  # the lattice's landings (dx, |dy|) on the swing side
+        free = ~_sole_overlaps(world, grown)
+        if not free.any():
+            continue
+        # The transitions from this swing start, in the model's frame: the same for every state whose swing foot
+        # sits at this offset from its support (a previous landing of the lattice, mirrored), so they are asked
+        # to the model once per offset (about 90 of them) and not once per expansion.
+        start_key = tuple(np.round(start_rel / quantum).astype(int).tolist())
+        if start_key not in table:
+            x_all = np.column_stack([np.broadcast_to(start_rel, lattice.shape), lattice])
+            table[start_key] = (x_all, np.asarray(model.predict(x_all), dtype=np.float64))
+            checks += len(lattice)
+        x_all, values_all = table[start_key]
+        x, values = x_all[free], values_all[free]
+        ok = values > threshold
+        landings, steps, accepted = world[free][ok], x[ok], values[ok]
+        if not len(landings):
+            continue
+        new_feet = np.repeat(feet[None], len(landings), axis=0)
+        new_feet[:, swing] = landings
+        moved = landings - feet[swing]
+        costs = (cost[k] + 1.0 + 0.5 * np.hypot(moved[:, 0], moved[:, 1])).tolist()
+        hs = heuristic(new_feet).tolist()
+        for j, nk in enumerate(keys(new_feet, 1 - swing)):
+            c = costs[j]
+            if c < cost.get(nk, np.inf):
+                cost[nk], parent[nk], data[nk] = c, k, (new_feet[j], 1 - swing, steps[j], float(accepted[j]))
+                heapq.heappush(frontier, (c + hs[j], hs[j], next(counter), c, nk))  # ties: nearer the goal first
+    seconds = time.perf_counter() - t0
+    if found is None:
+        reason = ("node budget exhausted" if expansions >= prm.max_expansions
+                  else "no accepted transition leads on (the goal is out of the model's reach)")
+        k = min(cost, key=lambda n: np.linalg.norm(data[n][0].mean(axis=0) - goal_xy))  # the closest state
+    else:
+        reason, k = "", found
+    chain = []
+    while k is not None:
+        chain.append(k)
+        k = parent[k]
+    chain.reverse()
+    feet = np.array([data[n][0] for n in chain])
+    moved = chain[1:]
+    return Plan(feet=feet, swing=np.array([1 - data[n][1] for n in moved], dtype=int),
+                steps=np.array([data[n][2] for n in moved]).reshape(-1, 4),
+                f_hat=np.array([data[n][3] for n in moved]), reached=found is not None, reason=reason,
+                expansions=expansions, checks=checks, seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])),
+                obstacles=obstacles)
+
+
+def planner_transitions(n: int, seed: int = 5) -> np.ndarray:
+    """n transitions of the kind the planner asks: swing start beside the support sole, landing within reach."""
+    rng = np.random.default_rng(seed)
+    start = np.column_stack([rng.uniform(-0.3, 0.3, n), rng.uniform(0.1, 0.45, n)])
+    landing = np.column_stack([rng.uniform(-0.2, 0.4, n), rng.uniform(0.15, 0.45, n)])
+    return np.column_stack([start, landing])
+
+
+def time_planner(model: Evaluator, repeats: int) -> dict:
+    seconds, previous, result = [], [], None
+    reference = plan_python(model, goal=(3.0, 0.085), obstacles=OBSTACLES)
+    for _ in range(repeats):  # interleaved: the search's own clock (Plan.seconds), both implementations
+        result = plan(model, goal=(3.0, 0.085), obstacles=OBSTACLES)
+        seconds.append(result.seconds)
+        previous.append(plan_python(model, goal=(3.0, 0.085), obstacles=OBSTACLES).seconds)
+    # the same plan: the same soles and f_hat to the bit; a step's swing start is the state's own offset, where
+    # the Python search kept the first state's of the same lattice offset (equal to within rounding)
+    same = (np.array_equal(result.feet, reference.feet) and np.allclose(result.steps, reference.steps, rtol=0,
+                                                                          atol=1e-12)
+            and np.array_equal(result.f_hat, reference.f_hat) and result.expansions == reference.expansions)
+    batch = planner_transitions(1_000_000)
+    model.predict(batch[:1000])
+    t0 = time.perf_counter()
+    model.feasible(batch, conservative=True)
+    batched = batch.shape[0] / (time.perf_counter() - t0)
+    return {"median_ms": 1e3 * float(np.median(seconds)), "min_ms": 1e3 * min(seconds), "steps": len(result.swing),
+            "previous_median_ms": 1e3 * float(np.median(previous)), "same_plan": same,
+            "expansions": result.expansions, "checks": result.checks,
+            "checks_per_s": result.checks / float(np.median(seconds)), "batched_checks_per_s": batched}
+
+
+def time_correction(model: Evaluator, requested: np.ndarray, repeats: int) -> dict:
+    new, old = np.zeros(len(requested)), np.zeros(len(requested))
+    difference = 0.0
+    for step_index, step in enumerate(requested):
+        ours, reference = correct_step(model, step)[0], correct_step_python(model, step)[0]  # warm, and compare
+        difference = max(difference, float(np.max(np.abs(ours - reference))))
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            correct_step(model, step)
+            t1 = time.perf_counter()
+            correct_step_python(model, step)
+            t2 = time.perf_counter()
+            new[step_index] += (t1 - t0) / repeats
+            old[step_index] += (t2 - t1) / repeats
+    return {"mean_us": 1e6 * new.mean(), "max_us": 1e6 * new.max(), "previous_mean_us": 1e6 * old.mean(),
+            "previous_max_us": 1e6 * old.max(), "ratio": old.mean() / new.mean(), "max_step_difference": difference}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", action="append", help="evaluator file(s) (default: the two newest releases)")
+    parser.add_argument("--repeats", type=int, default=9)
+    args = parser.parse_args()
+    paths = args.model
+    if not paths:
+        newest = release_folder("talos_step")
+        versions = sorted((p for p in newest.parent.iterdir() if p.is_dir()), key=lambda p: p.name)
+        paths = [str(v / "talos_step.npz") for v in versions[-2:]][::-1]
+    print(f"shipped releases under {SHIPPED}")
+    _, velocity = guided_reference()
+    for path in paths:
+        model = Evaluator.load(path)
+        requested = guided_walk(model, velocity).requested  # the walk's own decisions with this model
+        p = time_planner(model, args.repeats)
+        c = time_correction(model, requested, args.repeats)
+        print(f"{path}")
+        print(f"  planner around two obstacles: {p['median_ms']:.1f} ms median, {p['min_ms']:.1f} ms fastest "
+              f"({p['steps']} steps, {p['expansions']} expansions, {p['checks']} transition checks, "
+              f"{p['checks_per_s'] / 1e6:.2f} M/s in the search); previous implementation "
+              f"{p['previous_median_ms']:.1f} ms: {p['previous_median_ms'] / p['median_ms']:.1f}x, "
+              f"{'the same plan' if p['same_plan'] else 'A DIFFERENT PLAN'}; batched checks "
+              f"{p['batched_checks_per_s'] / 1e6:.2f} M/s")
+        print(f"  correction ({len(requested)} decisions): {c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max; "
+              f"previous implementation {c['previous_mean_us']:.1f} / {c['previous_max_us']:.1f} us: "
+              f"{c['ratio']:.2f}x; largest difference of the corrected steps {c['max_step_difference']:.1e} m")
+
+
+if __name__ == "__main__":
+    main()
