@@ -45,6 +45,8 @@ def _hex(values) -> str:
             out.append("INFINITY")
         elif v == -np.inf:
             out.append("-INFINITY")
+        elif v != v:
+            out.append("NAN")
         else:
             out.append(float(v).hex())
     return _wrap(out)
@@ -120,6 +122,8 @@ def c_header(evaluator: Evaluator, name: str) -> str:
     jump, scale, bounds, side = jump_table(np.stack([a["lower"], a["upper"]]).astype(np.float64),
                                            np.column_stack([a["split_dim"], a["children"]]).astype(np.int32),
                                            np.asarray(a["split_value"], dtype=np.float64))
+    # a cell inside one constant leaf answers from a table of its own (8 bytes a cell): no node is read
+    cell_value = np.where(kind[jump] == _KIND_CONSTANT, value[jump], np.nan)
     guard = f"BLINK_{up}_H"
     box = "\n".join(f"#define {up}_LOWER_{i} {float(a['lower'][i]).hex()}\n#define {up}_UPPER_{i} "
                     f"{float(a['upper'][i]).hex()}" for i in range(d))
@@ -159,6 +163,10 @@ static const {name}_node_t {name}_nodes[{m}] = {{
    evaluator's batches start: pipeline.model.evaluator.jump_table) */
 static const int32_t {name}_jump[{jump.size}] = {{
 {_ints(jump)}
+}};
+/* the f_hat of a cell that lies inside one constant leaf of the gate (NAN: descend from the cell's start node) */
+static const double {name}_cell_value[{jump.size}] = {{
+{_hex(cell_value)}
 }};
 static const double {name}_bounds[{d}][{side + 1}] = {{
 {_wrap(["{" + _hex(r).strip() + "}" for r in bounds], 1)}
@@ -264,6 +272,8 @@ static inline double {name}_f(const double *x)
         cell += c * stride;
         stride *= {side};
     }}
+    if ({name}_cell_value[cell] == {name}_cell_value[cell])
+        return {name}_cell_value[cell];
     node = {name}_nodes + {name}_jump[cell];
     while (node->left >= 0)
         node = {name}_nodes + {descend};
