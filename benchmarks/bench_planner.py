@@ -12,8 +12,9 @@ For every model (default: the newest shipped ``talos_step`` release, and the pre
 * **correction**: the decisions of ``blink correct``'s scripted hand-guided walk (its requested steps), each timed
   with today's compiled :func:`pipeline.planner.correct.correct_step` and with the previous implementation (kept
   below: the same search in Python, one ``Evaluator.predict`` call per query), interleaved; the mean and max per
-  decision and their ratio; the largest difference between the two implementations' corrected steps (0 expected:
-  the same arithmetic).
+  decision and their ratio, and the queries per decision; the largest difference between the two implementations'
+  corrected landings (today's bisection stops at 1 cm, the previous one halved the segment 10 times: both then move
+  3 cm back, so they differ by less than 1 cm).
 """
 
 from __future__ import annotations
@@ -233,10 +234,12 @@ def time_planner(model: Evaluator, repeats: int) -> dict:
 
 def time_correction(model: Evaluator, requested: np.ndarray, repeats: int) -> dict:
     new, old = np.zeros(len(requested)), np.zeros(len(requested))
-    difference = 0.0
+    difference, queries = 0.0, []
     for step_index, step in enumerate(requested):
-        ours, reference = correct_step(model, step)[0], correct_step_python(model, step)[0]  # warm, and compare
+        ours, _, asked = correct_step(model, step)
+        reference = correct_step_python(model, step)[0]  # warm, and compare
         difference = max(difference, float(np.max(np.abs(ours - reference))))
+        queries.append(asked)
         for _ in range(repeats):
             t0 = time.perf_counter()
             correct_step(model, step)
@@ -246,7 +249,8 @@ def time_correction(model: Evaluator, requested: np.ndarray, repeats: int) -> di
             new[step_index] += (t1 - t0) / repeats
             old[step_index] += (t2 - t1) / repeats
     return {"mean_us": 1e6 * new.mean(), "max_us": 1e6 * new.max(), "previous_mean_us": 1e6 * old.mean(),
-            "previous_max_us": 1e6 * old.max(), "ratio": old.mean() / new.mean(), "max_step_difference": difference}
+            "previous_max_us": 1e6 * old.max(), "ratio": old.mean() / new.mean(), "max_step_difference": difference,
+            "queries_mean": float(np.mean(queries))}
 
 
 def main() -> None:
@@ -273,7 +277,8 @@ def main() -> None:
               f"{p['previous_median_ms']:.1f} ms: {p['previous_median_ms'] / p['median_ms']:.1f}x, "
               f"{'the same plan' if p['same_plan'] else 'A DIFFERENT PLAN'}; batched checks "
               f"{p['batched_checks_per_s'] / 1e6:.2f} M/s")
-        print(f"  correction ({len(requested)} decisions): {c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max; "
+        print(f"  correction ({len(requested)} decisions, {c['queries_mean']:.1f} queries each on average): "
+              f"{c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max; "
               f"previous implementation {c['previous_mean_us']:.1f} / {c['previous_max_us']:.1f} us: "
               f"{c['ratio']:.2f}x; largest difference of the corrected steps {c['max_step_difference']:.1e} m")
 

@@ -1,6 +1,7 @@
 """Online footstep correction, the paper's Fig. 4 analogue: a hand-guided reference asks for a landing at every
 step; a landing the model rejects is corrected to the accepted one closest to it on the segment toward the closest
-accepted nominal landing (a small lattice near a step in place, one batch), found by bisection on the model.
+accepted nominal landing (a small lattice near a step in place, asked nearest first), found by bisection on the
+model to 1 cm, then moved 3 cm back toward the nominal landing; all of it in one compiled call.
 
 The scripted reference (:func:`guided_reference`) is a velocity of the hand (m/s) over time: walk forward, step
 sideways, then sudden pulls that ask for strides the robot cannot make. Each step lasts one step period; the
@@ -25,17 +26,21 @@ NOMINAL_LANDINGS = np.array([(x, y) for x in np.arange(-0.10, 0.201, 0.05) for y
 """Landings (x_e, y_e) relative to the support sole, m, that a correction falls back toward (near a step in place)."""
 
 
+RESOLUTION = 0.01
+"""m: the bisection stops when the interval between the accepted and the rejected landing is this short (the
+back-off below moves three times as far)."""
 BACKOFF = 0.03
 """m: a corrected landing is moved this far back from the model's frontier toward the nominal one. The bisection
 lands on the model's own frontier, where its errors are (a corrected step of the guided walk had f = -0.0003
 without it)."""
 
 
-def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL_LANDINGS, iterations: int = 10,
-                 conservative: bool = True, backoff: float = BACKOFF) -> tuple[np.ndarray, float, int]:
+def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL_LANDINGS,
+                 resolution: float = RESOLUTION, conservative: bool = True,
+                 backoff: float = BACKOFF) -> tuple[np.ndarray, float, int]:
     """The step (4,) itself if the model accepts it; else, among ``nominal_landings`` (k, 2) from the same swing
     start, the accepted one closest to the desired landing (asked nearest first, up to the first accepted), and
-    from it the accepted step closest to the desired one on the segment between them, to 2^-iterations of it,
+    from it the accepted step closest to the desired one on the segment between them, to ``resolution`` m,
     then ``backoff`` m back toward the nominal landing (if that point is accepted too). Returns (step (4,), its
     f_hat, model queries). A rejected step is corrected in one compiled call (:func:`_correct` over the evaluator's
     tables, ``Evaluator.kernel``): no Python between the queries.
@@ -48,10 +53,10 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
     if value > threshold:  # kept: one query, no more work
         return step, float(value), 1
     nominal_landings = np.ascontiguousarray(nominal_landings, dtype=np.float64).reshape(-1, 2)
-    validation.positive_int("iterations", iterations)
+    validation.positive("resolution", resolution)
     validation.non_negative("backoff", backoff)
     best = np.empty(4)
-    value, queries = _correct(np.ascontiguousarray(step), nominal_landings, iterations, backoff, threshold, best,
+    value, queries = _correct(np.ascontiguousarray(step), nominal_landings, resolution, backoff, threshold, best,
                               *model.kernel)
     if queries < 0:
         raise ValueError(f"no nominal landing is accepted from the swing start {step[:2].tolist()}: nothing to "
@@ -60,7 +65,7 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
 
 
 @numba.njit(cache=True)
-def _correct(step, nominal_landings, iterations, backoff, threshold, best, *kernel):  # pragma: no cover - compiled
+def _correct(step, nominal_landings, resolution, backoff, threshold, best, *kernel):  # pragma: no cover - compiled
     """The correction of a rejected ``step`` (4,) into ``best`` (4,): the nominal landings (k, 2) asked nearest to
     the desired landing first (ties: in their order), so that the first accepted is the closest; returns (its f_hat,
     queries, the step's own included), queries -1 when none is accepted."""
@@ -85,8 +90,11 @@ def _correct(step, nominal_landings, iterations, backoff, threshold, best, *kern
     nominal[2], nominal[3] = nominal_landings[order[pick], 0], nominal_landings[order[pick], 1]
     best[:] = nominal
     best_value = nominal_value
+    length = math.sqrt((step[2] - nominal[2]) ** 2 + (step[3] - nominal[3]) ** 2)
     lo, hi = 0.0, 1.0  # t = 0: nominal (accepted), 1: rejected
-    for _ in range(iterations):
+    asked = 0
+    while (hi - lo) * length > resolution:
+        asked += 1
         t = 0.5 * (lo + hi)
         for j in range(4):
             trial[j] = nominal[j] + t * (step[j] - nominal[j])
@@ -96,7 +104,6 @@ def _correct(step, nominal_landings, iterations, backoff, threshold, best, *kern
             best[:] = trial
         else:
             hi = t
-    length = math.sqrt((step[2] - nominal[2]) ** 2 + (step[3] - nominal[3]) ** 2)
     back = max(0.0, lo - backoff / length) if length > 0 else 0.0
     for j in range(4):
         trial[j] = nominal[j] + back * (step[j] - nominal[j])
@@ -104,7 +111,7 @@ def _correct(step, nominal_landings, iterations, backoff, threshold, best, *kern
     if v > threshold:
         best_value = v
         best[:] = trial
-    return best_value, 3 + pick + iterations
+    return best_value, 3 + pick + asked
 
 
 def guided_reference(duration: float = 15.0, period: float = 0.88) -> tuple[np.ndarray, np.ndarray]:
@@ -137,7 +144,7 @@ class Correction:
 
 
 def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width: float = 0.17,
-                iterations: int = 10, conservative: bool = True) -> Correction:
+                resolution: float = RESOLUTION, conservative: bool = True) -> Correction:
     """Walk the hand's ``velocity`` (s, 2) m/s, one step per entry, alternating feet (left first), correcting every
     desired landing the model rejects (:func:`correct_step`)."""
     if getattr(model, "lower", np.zeros(0)).size != 4:
@@ -161,7 +168,7 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
         step = np.r_[(feet[swing] - support) * to_model, (desired - support) * to_model]
         requested.append(step)
         t0 = time.perf_counter()
-        chosen, value, asked = correct_step(model, step, NOMINAL_LANDINGS, iterations, conservative)
+        chosen, value, asked = correct_step(model, step, NOMINAL_LANDINGS, resolution, conservative)
         times.append(1e6 * (time.perf_counter() - t0))
         landing = support + chosen[2:] * to_model
         corrected.append(bool(not np.array_equal(chosen, step)))

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pipeline.model import release_model
-from pipeline.planner.correct import NOMINAL_LANDINGS, correct_step, guided_reference, guided_walk
+from pipeline.planner.correct import NOMINAL_LANDINGS, RESOLUTION, correct_step, guided_reference, guided_walk
 from pipeline.planner.report import check_plan
 from pipeline.planner.walk import walk_plan
 
@@ -29,10 +29,11 @@ def test_an_accepted_step_is_kept_and_a_rejected_one_moved_onto_the_segment(mode
     distance = np.linalg.norm(NOMINAL_LANDINGS - far[2:], axis=1)
     pick = np.flatnonzero(ok > model.conservative_threshold)[np.argmin(distance[ok > model.conservative_threshold])]
     nominal = NOMINAL_LANDINGS[pick]
-    # asked: the step, the nominal landings nearer than the pick (all rejected) and the pick, 10 bisection steps and
-    # the back-off point
+    # asked: the step, the nominal landings nearer than the pick (all rejected) and the pick, the bisection's halvings
+    # of the segment down to RESOLUTION and the back-off point
     nearer = np.sum((distance < distance[pick]) | ((distance == distance[pick]) & (np.arange(distance.size) < pick)))
-    assert queries == 1 + nearer + 1 + 10 + 1 and nearer < len(NOMINAL_LANDINGS) - 1
+    halvings = int(np.ceil(np.log2(np.linalg.norm(far[2:] - nominal) / RESOLUTION)))
+    assert queries == 1 + nearer + 1 + halvings + 1 and nearer < len(NOMINAL_LANDINGS) - 1 and halvings >= 5
     d, e = far[2:] - nominal, step[2:] - nominal
     assert abs(d[0] * e[1] - d[1] * e[0]) < 1e-12 and 0 <= e @ d <= d @ d
 
