@@ -576,6 +576,17 @@ class Evaluator:
             value = exact_one(point, *self._exact_args)
         return float(value)
 
+    def warm(self) -> Evaluator:
+        """Load every compiled kernel (from numba's cache, or compile it) with one query each, so that the first
+        timed query of a planner or a benchmark does not pay for it; returns self."""
+        x = np.ascontiguousarray(self.lower, dtype=np.float64)
+        self.predict(x)
+        self.predict(np.stack([x, x]))
+        value_one(x, *self.kernel)
+        if self._has_exact:
+            exact_one(x, *self._exact_args)
+        return self
+
     def _queries(self, x) -> np.ndarray:
         """``x`` as a float array of one step (d,) or a batch (n, d); ``ValueError`` for anything else."""
         try:

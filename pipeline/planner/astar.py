@@ -222,6 +222,7 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
     args = [feet0, goal_xy, np.ascontiguousarray(lattice), float(quantum), np.ascontiguousarray(grown, dtype=float),
             field.origin, float(field.cell), np.ascontiguousarray(field.distance), float(scale),
             float(prm.goal_tolerance), 0, threshold, *model.kernel]
+    model.warm()
     search(*args)  # no expansion: the compiled search loaded before the clock starts
     args[10] = int(prm.max_expansions)
     t0 = time.perf_counter()

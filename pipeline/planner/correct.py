@@ -156,9 +156,10 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
     history, swing_of, steps, values, requested = [feet.copy()], [], [], [], []
     desired_all, executed_all, corrected, times, queries = [], [], [], [], []
     swing = LEFT
-    model.predict(np.c_[np.zeros((len(NOMINAL_LANDINGS), 1)), np.full((len(NOMINAL_LANDINGS), 1), stance_width),
-                        NOMINAL_LANDINGS])  # compiled kernels loaded before the first timed decision
-    model.predict(np.array([0.0, stance_width, 0.0, stance_width]))
+    model.warm()  # the compiled kernels loaded before the first timed decision, then a corrected step's own
+    best = np.empty(4)
+    _correct(np.array([0.0, stance_width, 2.0, stance_width]), NOMINAL_LANDINGS, resolution, BACKOFF,
+             acceptance_threshold(model, conservative), best, *model.kernel)
     for v in velocity:
         support = feet[1 - swing]
         side = 1.0 if swing == LEFT else -1.0

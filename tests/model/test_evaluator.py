@@ -282,3 +282,4 @@ def test_single_queries_and_the_compiled_entry_answer_the_batch_bit_for_bit(name
     np.testing.assert_array_equal(single, batch)
     np.testing.assert_array_equal(compiled, batch)
     np.testing.assert_array_equal(ev.predict(steps[:5].tolist()), batch[:5])  # lists take the converting path
+    assert ev.warm() is ev and np.array_equal(ev.predict(steps), batch)  # warming changes no answer
