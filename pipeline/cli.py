@@ -285,7 +285,9 @@ PARAMS_OPTION = typer.Option(None, "--params", help=f"Parameters file or preset 
 
 @app.command()
 def fit(params_file: Path | None = PARAMS_OPTION) -> None:
-    """Fit the local models in the leaves of data/tree.h5 (variants compared on held-out samples)."""
+    """Fit the footstep model on the walked samples of data/tree.h5: by default (model.kind: steps) boosted trees
+    on step features chosen by cross-validation, behind a box-tree gate; model.kind: leaves fits the paper's leaf
+    models instead."""
     _stage("fit", params_file)
 
 
