@@ -197,6 +197,7 @@ stages:
       - model.hip_offset
       - model.learning_rate
       - model.max_leaf_nodes
+      - model.max_depth
       - model.gate_probes
       - model.gate_exact_volume
       - model.gate_max_leaves
@@ -206,6 +207,7 @@ stages:
       - model.min_samples
       - model.holdout
       - model.selection_beta
+      - model.threshold
       - model.conservative_precision
       - model.conservative_lower_bound
       - model.seed

@@ -27,7 +27,6 @@ import time
 
 import numpy as np
 
-from pipeline import validation
 from pipeline.model.evaluator import Evaluator
 from pipeline.model.registry import SHIPPED, release_folder
 from pipeline.planner.astar import (
@@ -37,7 +36,6 @@ from pipeline.planner.astar import (
     Plan,
     PlannerParams,
     _grown,
-    _overlaps,
     _sole_overlaps,
     acceptance_threshold,
     goal_distance,
@@ -79,22 +77,14 @@ def correct_step_python(model, step, nominal_landings=NOMINAL_LANDINGS, iteratio
 
 
 def plan_python(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, float] = (3.0, 0.085),
-         obstacles: list[Obstacle] | None = None, params: PlannerParams | None = None,
-         stance_width: float = 0.17) -> Plan:
+                obstacles: list[Obstacle] | None = None, params: PlannerParams | None = None,
+                stance_width: float = 0.17) -> Plan:
     """The planner before its search was compiled (session 9), for the ratio: the same search in Python, one
     model batch per new swing-start offset."""
-    prm = params or PlannerParams()
+    prm = params or PlannerParams()  # the benchmark's input is valid: plan()'s checks are not repeated here
     obstacles = list(obstacles or [])
-    if getattr(model, "lower", np.zeros(0)).size != 4:
-        raise ValueError("the planner needs a model of the 4-D step space (x_s, y_s, x_e, y_e)")
-    start = np.array([validation.finite("start x", start[0]), validation.finite("start y", start[1])])
-    goal_xy = np.array([validation.finite("goal x", goal[0]), validation.finite("goal y", goal[1])])
-    feet0 = np.array([start + [0.0, stance_width / 2], start - [0.0, stance_width / 2]])
-    if _overlaps(feet0, prm, obstacles).any():
-        raise ValueError("the start stance overlaps an obstacle")
-    for ob in obstacles:
-        if ob.xmin <= goal_xy[0] <= ob.xmax and ob.ymin <= goal_xy[1] <= ob.ymax:
-            raise ValueError(f"the goal ({goal_xy[0]:g}, {goal_xy[1]:g}) is inside an obstacle {ob}")
+    goal_xy = np.array(goal, dtype=float)
+    feet0 = np.array([np.add(start, [0.0, stance_width / 2]), np.subtract(start, [0.0, stance_width / 2])])
     lattice = prm.landings()
     stride = 0.5 * float(np.hypot(np.abs(lattice[:, 0]).max(), lattice[:, 1].max()))  # midpoint travel per step
     quantum = min(prm.forward[2], prm.lateral[2]) / 2

@@ -82,3 +82,15 @@ def test_stage_deps_cover_its_code(name):
     assert f"stages/{cmd[2].split('.')[1]}.py" in files
     missing = sorted(f for f in files if not covered(f, dep_paths(stage)))
     assert missing == [], f"dvc.yaml stage {name}: add deps covering {missing}"
+
+
+@pytest.mark.parametrize("stage", ["fit"])
+def test_every_model_setting_the_stage_reads_is_a_dvc_param(stage):
+    """A ``cfg.<name>`` the stage's module reads from the model section is in its dvc.yaml ``params``, so that
+    ``dvc repro`` reruns the stage when it changes."""
+    import re
+
+    source = (REPO / "stages" / f"{stage}.py").read_text()
+    read = set(re.findall(r"\bcfg\.([a-z_]+)\b", source))
+    listed = {p.split(".", 1)[1] for p in STAGES[stage].get("params", []) if p.startswith("model.")}
+    assert "max_depth" in read and read - listed == set()

@@ -14,7 +14,8 @@ The generated ``<name>.h`` defines, with ``NAME`` the model name in upper case::
 Numbers are written as C99 hexadecimal floating constants (C99, or C++17 and later), so every double is the
 evaluator's bit for bit; the arithmetic is the evaluator's in the same order, so the answers agree to the last bits
 when the compiler does not fuse multiply-adds (``-std=c99`` does not; with GNU modes or ``-march=native`` add
-``-ffp-contract=off``, else polynomial leaves differ in the last bits). ``tests/model/test_c_export.py`` compiles a
+``-ffp-contract=off``, else polynomial leaves differ in the last bits; ``-ffast-math`` is not supported: it assumes
+no infinities, and the answer outside the box is -INFINITY). ``tests/model/test_c_export.py`` compiles a
 header with the system compiler and compares 100 000 steps. It needs ``<math.h>`` (``hypot``, and ``cos`` and
 ``sin`` for turning steps; link with ``-lm``) and ``<stdint.h>``. The arrays are ``static const``: include the
 header in one translation unit and call the functions from there (each unit that includes it gets its own copy of
@@ -45,8 +46,6 @@ def _hex(values) -> str:
             out.append("INFINITY")
         elif v == -np.inf:
             out.append("-INFINITY")
-        elif v != v:
-            out.append("NAN")
         else:
             out.append(float(v).hex())
     return _wrap(out)
@@ -122,8 +121,9 @@ def c_header(evaluator: Evaluator, name: str) -> str:
     jump, scale, bounds, side = jump_table(np.stack([a["lower"], a["upper"]]).astype(np.float64),
                                            np.column_stack([a["split_dim"], a["children"]]).astype(np.int32),
                                            np.asarray(a["split_value"], dtype=np.float64))
-    # a cell inside one constant leaf answers from a table of its own (8 bytes a cell): no node is read
-    cell_value = np.where(kind[jump] == _KIND_CONSTANT, value[jump], np.nan)
+    # a cell inside one constant leaf answers from tables of its own (a flag and 8 bytes a cell): no node is read
+    cell_constant = (kind[jump] == _KIND_CONSTANT).astype(np.int64)
+    cell_value = np.where(cell_constant != 0, value[jump], 0.0)
     guard = f"BLINK_{up}_H"
     box = "\n".join(f"#define {up}_LOWER_{i} {float(a['lower'][i]).hex()}\n#define {up}_UPPER_{i} "
                     f"{float(a['upper'][i]).hex()}" for i in range(d))
@@ -164,7 +164,11 @@ static const {name}_node_t {name}_nodes[{m}] = {{
 static const int32_t {name}_jump[{jump.size}] = {{
 {_ints(jump)}
 }};
-/* the f_hat of a cell that lies inside one constant leaf of the gate (NAN: descend from the cell's start node) */
+/* 1 where a cell lies inside one constant leaf of the gate, whose f_hat is the cell's value (an integer flag,
+   not a NAN value, so that -ffast-math cannot fold the test away); 0: descend from the cell's start node */
+static const unsigned char {name}_cell_constant[{jump.size}] = {{
+{_ints(cell_constant)}
+}};
 static const double {name}_cell_value[{jump.size}] = {{
 {_hex(cell_value)}
 }};
@@ -272,7 +276,7 @@ static inline double {name}_f(const double *x)
         cell += c * stride;
         stride *= {side};
     }}
-    if ({name}_cell_value[cell] == {name}_cell_value[cell])
+    if ({name}_cell_constant[cell])
         return {name}_cell_value[cell];
     node = {name}_nodes + {name}_jump[cell];
     while (node->left >= 0)

@@ -387,7 +387,7 @@ def exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_of
 def value_one(x, box, nodes, split_value, leaves, step, feature, threshold, value, roots, depth, baseline, hip_offset,
               clip):  # pragma: no cover - compiled
     """f_hat of one finite step x (d,) (-inf outside the box), for compiled callers (``Evaluator.kernel``): the gate,
-    then the trees in an exact leaf."""
+    then the trees in an exact leaf. x must be a float64 array (no conversion here; from Python, use ``predict``)."""
     v = _gate_value(x, box, nodes, split_value, leaves)
     if v != v:
         return exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip)
@@ -577,11 +577,15 @@ class Evaluator:
         return float(value)
 
     def warm(self) -> Evaluator:
-        """Load every compiled kernel (from numba's cache, or compile it) with one query each, so that the first
-        timed query of a planner or a benchmark does not pay for it; returns self."""
+        """Load the compiled kernels of ``predict`` (single, batch, and the parallel batch when numba has more than
+        one thread), ``gradient`` and ``value_one`` from numba's cache (or compile them), so that the first timed
+        query of a planner or a benchmark does not pay for it; returns self."""
         x = np.ascontiguousarray(self.lower, dtype=np.float64)
         self.predict(x)
         self.predict(np.stack([x, x]))
+        if numba.get_num_threads() > 1:
+            self.predict(np.broadcast_to(x, (PARALLEL_MIN, x.size)))
+        self.gradient(x)
         value_one(x, *self.kernel)
         if self._has_exact:
             exact_one(x, *self._exact_args)

@@ -49,12 +49,10 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
     step = np.asarray(step, dtype=np.float64)
     if step.shape != (4,):
         raise ValueError(f"a step to correct is 4 numbers (x_s, y_s, x_e, y_e), got shape {step.shape}")
+    resolution, backoff, nominal_landings = _checked(resolution, backoff, nominal_landings)
     value = model.predict(step)  # ValueError for non-finite numbers
     if value > threshold:  # kept: one query, no more work
         return step, float(value), 1
-    nominal_landings = np.ascontiguousarray(nominal_landings, dtype=np.float64).reshape(-1, 2)
-    validation.positive("resolution", resolution)
-    validation.non_negative("backoff", backoff)
     best = np.empty(4)
     value, queries = _correct(np.ascontiguousarray(step), nominal_landings, resolution, backoff, threshold, best,
                               *model.kernel)
@@ -62,6 +60,24 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL
         raise ValueError(f"no nominal landing is accepted from the swing start {step[:2].tolist()}: nothing to "
                          "correct toward")
     return best, float(value), int(queries)
+
+
+def _checked(resolution, backoff, nominal_landings) -> tuple[float, float, np.ndarray]:
+    """The correction's settings, checked: resolution (m, > 0), backoff (m, >= 0), nominal landings (k, 2) finite."""
+    resolution = validation.positive("resolution", resolution)
+    backoff = validation.non_negative("backoff", backoff)
+    try:
+        landings = np.ascontiguousarray(nominal_landings, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError("nominal_landings must be a (k, 2) array of landings (x_e, y_e), m") from None
+    if landings.ndim != 2 or landings.shape[1] != 2 or landings.shape[0] == 0 or not np.all(np.isfinite(landings)):
+        raise ValueError(f"nominal_landings must be a non-empty (k, 2) array of finite landings (x_e, y_e), m; got "
+                         f"shape {landings.shape}")
+    return resolution, backoff, landings
+
+
+MAX_HALVINGS = 60
+"""The bisection halves the segment at most this often (2^-60 of it), whatever the resolution asked."""
 
 
 @numba.njit(cache=True)
@@ -90,12 +106,14 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, best, *kern
     nominal[2], nominal[3] = nominal_landings[order[pick], 0], nominal_landings[order[pick], 1]
     best[:] = nominal
     best_value = nominal_value
-    length = math.sqrt((step[2] - nominal[2]) ** 2 + (step[3] - nominal[3]) ** 2)
+    length = math.hypot(step[2] - nominal[2], step[3] - nominal[3])
     lo, hi = 0.0, 1.0  # t = 0: nominal (accepted), 1: rejected
     asked = 0
-    while (hi - lo) * length > resolution:
-        asked += 1
+    while (hi - lo) * length > resolution and asked < MAX_HALVINGS:
         t = 0.5 * (lo + hi)
+        if t == lo or t == hi:  # the interval cannot shrink any more
+            break
+        asked += 1
         for j in range(4):
             trial[j] = nominal[j] + t * (step[j] - nominal[j])
         v = value_one(trial, *kernel)
@@ -152,6 +170,7 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
                          "turning-step models are not supported by it yet")
     velocity = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
     validation.positive("period", period)
+    resolution = _checked(resolution, BACKOFF, NOMINAL_LANDINGS)[0]
     feet = np.array([[0.0, stance_width], [0.0, 0.0]])
     history, swing_of, steps, values, requested = [feet.copy()], [], [], [], []
     desired_all, executed_all, corrected, times, queries = [], [], [], [], []

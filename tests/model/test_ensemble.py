@@ -76,7 +76,7 @@ def test_max_depth_bounds_every_tree_and_the_compiled_trees_still_agree(max_dept
     clf = StepClassifier(0.085, max_iter=20, max_leaf_nodes=31, max_depth=max_depth).fit(x, _disc(x))
     ens = clf.ensemble()
     depth = self_looping(ens)[3]
-    assert depth.max() <= max_depth and depth.max() == max_depth  # the 31-leaf budget needs every allowed level
+    assert depth.max() == max_depth  # never deeper, and the 31-leaf budget needs every allowed level
     probe = np.random.default_rng(5).uniform(LOWER, UPPER, (2000, 4))
     np.testing.assert_allclose(decision_function(ens, step_features(probe, 0.085)), clf.decision_function(probe),
                                rtol=0, atol=1e-12)

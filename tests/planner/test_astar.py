@@ -49,3 +49,35 @@ def test_refusals_and_no_plan_results(model):
     assert not far.reached and far.reason == "node budget exhausted" and far.expansions == 3
     with pytest.raises(ValueError, match="covers at most 100 m"):
         plan(model, start=(1e6, 0.0), goal=(0.5, 0.085))
+
+
+def _previous_planner():
+    """The Python search the compiled one replaced (session 9), kept in benchmarks/bench_planner.py."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_planner.py"
+    spec = importlib.util.spec_from_file_location("bench_planner", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("case", ["two obstacles", "open ground", "budget of 3", "at the goal", "one wall"])
+def test_the_compiled_search_finds_the_python_search_s_plan(model, case):
+    goal, obstacles, params = {
+        "two obstacles": ((3.0, 0.085), OBSTACLES, None),
+        "open ground": ((1.5, -0.6), [], None),
+        "budget of 3": ((3.0, 0.085), OBSTACLES, PlannerParams(max_expansions=3)),
+        "at the goal": ((0.02, 0.085), [], None),
+        "one wall": ((2.0, 0.0), [Obstacle(0.6, -1.0, 0.9, 0.5)], None),
+    }[case]
+    ours = plan(model, goal=goal, obstacles=obstacles, params=params)
+    reference = _previous_planner().plan_python(model, goal=goal, obstacles=obstacles, params=params)
+    assert (ours.reached, ours.reason, ours.expansions, ours.checks) == \
+        (reference.reached, reference.reason, reference.expansions, reference.checks)
+    np.testing.assert_array_equal(ours.feet, reference.feet)
+    np.testing.assert_array_equal(ours.swing, reference.swing)
+    np.testing.assert_array_equal(ours.f_hat, reference.f_hat)
+    # a swing start is the state's own offset; the Python search reused the first state's of the same lattice cell
+    np.testing.assert_allclose(ours.steps, reference.steps, rtol=0, atol=1e-12)

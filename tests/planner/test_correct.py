@@ -57,3 +57,20 @@ def test_the_guided_walk_executes_only_feasible_steps_and_is_walked_with_the_zmp
     f = check_plan(result.plan)  # the true f of every executed step, walked by the oracle
     assert np.all(f > 0), f
     assert walk_plan(result.plan).zmp_inside
+
+
+def test_absurd_requests_end_and_bad_settings_are_refused(model):
+    from pipeline.planner.correct import MAX_HALVINGS
+
+    for far in ([0.0, 0.17, 1e160, 0.17], [0.0, 0.17, 1e300, -1e300]):  # finite, but the segment is enormous
+        step, value, queries = correct_step(model, np.array(far))
+        assert value > model.conservative_threshold and queries <= 3 + len(NOMINAL_LANDINGS) + MAX_HALVINGS
+    step, value, queries = correct_step(model, np.array([0.0, 0.17, 0.9, 0.17]), resolution=1e-300)
+    assert value > model.conservative_threshold and queries <= 3 + len(NOMINAL_LANDINGS) + MAX_HALVINGS
+    assert correct_step(model, np.array([0.0, 0.17, 0.9, 0.17]), resolution="0.01")[2] > 3  # converted, as params are
+    for kwargs, needle in (({"resolution": np.nan}, "resolution"), ({"resolution": 0.0}, "resolution"),
+                           ({"backoff": -0.01}, "backoff"), ({"nominal_landings": np.zeros((3, 4))}, "nominal"),
+                           ({"nominal_landings": np.full((2, 2), np.nan)}, "nominal"),
+                           ({"nominal_landings": np.zeros((0, 2))}, "nominal")):
+        with pytest.raises(ValueError, match=needle):
+            correct_step(model, np.array([0.0, 0.17, 0.9, 0.17]), **kwargs)
