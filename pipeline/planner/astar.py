@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline import validation
-from pipeline.planner.search import LEFT, RIGHT, search
+from pipeline.planner.search import LEFT, RIGHT, field_many, search
 
 __all__ = ["LEFT", "RIGHT", "DistanceField", "Obstacle", "Plan", "PlannerParams", "acceptance_threshold",
            "goal_distance", "plan"]
@@ -145,11 +145,9 @@ class DistanceField:
     distance: np.ndarray
 
     def __call__(self, xy: np.ndarray) -> np.ndarray:
-        """The distance at points xy (k, 2) (the nearest cell; clipped to the grid), m."""
-        nx, ny = self.distance.shape
-        i = np.minimum(np.maximum(np.rint((xy[:, 0] - self.origin[0]) / self.cell).astype(np.int64), 0), nx - 1)
-        j = np.minimum(np.maximum(np.rint((xy[:, 1] - self.origin[1]) / self.cell).astype(np.int64), 0), ny - 1)
-        return self.distance[i, j]
+        """The distance at points xy (k, 2) (the nearest cell; clipped to the grid), m: the search's own lookup."""
+        return field_many(np.ascontiguousarray(xy, dtype=np.float64), np.asarray(self.origin, dtype=np.float64),
+                          float(self.cell), np.ascontiguousarray(self.distance, dtype=np.float64))
 
 
 def goal_distance(goal: np.ndarray, points: np.ndarray, obstacles: list[Obstacle], cell: float, grow: float,

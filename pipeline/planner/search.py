@@ -34,13 +34,29 @@ def _grow(a, size):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
+def field_at(x, y, origin, cell, distance):  # pragma: no cover - compiled
+    """The distance field (nx, ny) from ``origin`` (2,) by ``cell`` m at its cell nearest to (x, y), clipped to the
+    grid, m."""
+    i = min(max(int(np.rint((x - origin[0]) / cell)), 0), distance.shape[0] - 1)
+    j = min(max(int(np.rint((y - origin[1]) / cell)), 0), distance.shape[1] - 1)
+    return distance[i, j]
+
+
+@numba.njit(cache=True)
+def field_many(xy, origin, cell, distance):  # pragma: no cover - compiled
+    """:func:`field_at` of points xy (k, 2), (k,)."""
+    out = np.empty(xy.shape[0])
+    for k in range(xy.shape[0]):
+        out[k] = field_at(xy[k, 0], xy[k, 1], origin, cell, distance)
+    return out
+
+
+@numba.njit(cache=True, inline="always")
 def _heuristic(lx, ly, rx, ry, goal, origin, cell, distance, scale):  # pragma: no cover - compiled
     """The weighted heuristic of the state whose soles are (lx, ly), (rx, ry): the distance field at the feet's
-    midpoint (its nearest cell, clipped to the grid), or the straight distance where the field is inf."""
+    midpoint, or the straight distance where the field is inf."""
     mx, my = 0.5 * (lx + rx), 0.5 * (ly + ry)
-    i = min(max(int(np.rint((mx - origin[0]) / cell)), 0), distance.shape[0] - 1)
-    j = min(max(int(np.rint((my - origin[1]) / cell)), 0), distance.shape[1] - 1)
-    around = distance[i, j]
+    around = field_at(mx, my, origin, cell, distance)
     if np.isfinite(around):
         return scale * around
     return scale * math.hypot(mx - goal[0], my - goal[1])
