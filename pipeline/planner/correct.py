@@ -88,7 +88,7 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, best, *kern
     best[:] = step
     distance = np.empty(nominal_landings.shape[0])
     for i in range(distance.size):
-        distance[i] = math.sqrt((nominal_landings[i, 0] - step[2]) ** 2 + (nominal_landings[i, 1] - step[3]) ** 2)
+        distance[i] = math.hypot(nominal_landings[i, 0] - step[2], nominal_landings[i, 1] - step[3])  # no overflow
     order = np.argsort(distance, kind="mergesort")  # stable
     k = nominal_landings.shape[0]
     trial = step.copy()

@@ -26,7 +26,7 @@ def test_an_accepted_step_is_kept_and_a_rejected_one_moved_onto_the_segment(mode
     assert model.predict(step) == value
     # on the segment from the accepted nominal landing closest to the desired one
     ok = model.predict(np.c_[np.tile(far[:2], (len(NOMINAL_LANDINGS), 1)), NOMINAL_LANDINGS])
-    distance = np.linalg.norm(NOMINAL_LANDINGS - far[2:], axis=1)
+    distance = np.hypot(*(NOMINAL_LANDINGS - far[2:]).T)
     pick = np.flatnonzero(ok > model.conservative_threshold)[np.argmin(distance[ok > model.conservative_threshold])]
     nominal = NOMINAL_LANDINGS[pick]
     # asked: the step, the nominal landings nearer than the pick (all rejected) and the pick, the bisection's halvings
