@@ -22,8 +22,10 @@ stages:
       - pipeline/timing.py
       - pipeline/validation.py
       - stages/__init__.py
+      - stages/walking.py
       - stages/gait_demo.py
     params:
+      - robot
       - gait
       - demo
       - oracle
@@ -52,8 +54,10 @@ stages:
       - pipeline/timing.py
       - pipeline/validation.py
       - stages/__init__.py
+      - stages/walking.py
       - stages/f_slice.py
     params:
+      - robot
       - gait
       - oracle
       - slice
@@ -80,9 +84,11 @@ stages:
       - pipeline/timing.py
       - pipeline/validation.py
       - stages/__init__.py
+      - stages/walking.py
       - stages/f_slice.py
       - stages/yaw_slice.py
     params:
+      - robot
       - gait
       - oracle
       - slice
@@ -112,8 +118,10 @@ stages:
       - pipeline/timing.py
       - pipeline/validation.py
       - stages/__init__.py
+      - stages/walking.py
       - stages/sample.py
     params:
+      - robot
       - gait
       - oracle
       - sample
@@ -139,9 +147,11 @@ stages:
       - pipeline/timing.py
       - pipeline/validation.py
       - stages/__init__.py
+      - stages/walking.py
       - stages/refine.py
       - data/samples.h5
     params:
+      - robot
       - gait
       - oracle
       - refine
@@ -219,6 +229,7 @@ stages:
   export:
     cmd: python -m stages.export
     deps:
+      - pipeline/robot
       - pipeline/sampling
       - pipeline/model
       - pipeline/__init__.py
@@ -234,6 +245,7 @@ stages:
       - stages/export.py
       - data/fit
     params:
+      - robot
       - model.name
       - model.kind
       - model.threshold
@@ -259,12 +271,14 @@ stages:
       - pipeline/timing.py
       - pipeline/validation.py
       - stages/__init__.py
+      - stages/walking.py
       - stages/fit.py
       - stages/export.py
       - stages/evaluate.py
       - models/talos_step.npz
       - data/samples.h5
     params:
+      - robot
       - model.test_budget
       - model.test_seed
       - model.curve_points
@@ -307,6 +321,7 @@ stages:
       - pipeline/timing.py
       - pipeline/validation.py
       - stages/__init__.py
+      - stages/walking.py
       - stages/fit.py
       - stages/export.py
       - stages/evaluate.py
@@ -314,6 +329,7 @@ stages:
       - models/talos_step.npz
       - reports/metrics.json
     params:
+      - robot
       - model.name
       - model.version
       - model.dvc_remote

@@ -1,5 +1,10 @@
 # Parameters of every stage (read by stages/*.py, the blink CLI and dvc repro). SI units.
 
+# The robot every stage walks: a shipped description (pipeline/robot/descriptions/: talos, romeo) or the path of
+# a description file (robots/<name>.yaml; fields in pipeline/robot/description.py).
+robot:
+  name: talos
+
 # Gait generator (pipeline.params.GaitParams; defaults from the HRP-2 experiments of this line of work).
 gait:
   control_period: 0.005    # s
@@ -35,8 +40,8 @@ oracle:
   zmp_rms_deviation: 0.02          # m allowed (root mean square)
   zmp_rms_deviation_scale: 0.02    # m
   reach_scale: 0.05                # m
-  sole_x: [-0.108, 0.097]          # m, Talos sole contact patch in the sole frame
-  sole_y: [-0.062, 0.062]
+  sole_x: null                     # m, sole contact patch in the sole frame; null: the robot's (Talos: [-0.108, 0.097])
+  sole_y: null                     # m; null: the robot's (Talos: [-0.062, 0.062])
   collision_tolerance: 1.0e-5      # m
 
 # Uniform sampling of the step box (blink sample / dvc stage sample).
@@ -45,8 +50,8 @@ sample:
   seed: 0
   chunk_size: 32
   jobs: 2
-  lower: [-0.45, -0.05, -0.45, -0.05]   # m: x_s, y_s, x_e, y_e
-  upper: [0.45, 0.55, 0.45, 0.55]
+  lower: null        # m: x_s, y_s, x_e, y_e; null: the robot's step box (Talos: [-0.45, -0.05, -0.45, -0.05])
+  upper: null        # m; null: the robot's (Talos: [0.45, 0.55, 0.45, 0.55])
   out: data/samples.h5
 
 # f over landing positions for a fixed swing start (stage f_slice, reports/f_slice.png).

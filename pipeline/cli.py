@@ -70,6 +70,10 @@ def _step_args(values: list[str], yaw_start: str | None, yaw_end: str | None) ->
     return [xs, ys, yaw_s, xe, ye, yaw_e]
 
 
+ROBOT_OPTION = typer.Option(None, "--robot", help="Robot: a shipped description (talos, romeo) or the path of a "
+                            "description file (default: params [robot].name).")
+
+
 @app.command(context_settings=NUMERIC_ARGS)
 def gait(
     coords: list[str] = typer.Argument(..., metavar=STEP_METAVAR, help=STEP_HELP),
@@ -77,11 +81,12 @@ def gait(
     yaw_end: str | None = YAW_END,
     out: Path | None = typer.Option(None, "--out", help="Save the trajectory to this HDF5 file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+    robot: str | None = ROBOT_OPTION,
     params_file: Path | None = typer.Option(
-        None, "--params", help=f"Parameters file ([gait] section; {PARAMS_DEFAULT})."
+        None, "--params", help=f"Parameters file ([robot], [gait]; {PARAMS_DEFAULT})."
     ),
 ) -> None:
-    """Walk one step transition on Talos and print a summary."""
+    """Walk one step transition (on Talos unless --robot) and print a summary."""
     from pipeline import params as params_mod
     from pipeline.fileio import check_writable
     from pipeline.gait.summary import format_gait_summary
@@ -92,12 +97,14 @@ def gait(
     step = _step_args(coords, yaw_start, yaw_end)
     try:
         gait_params = params_mod.gait_params(params_file)
+        robot = params_mod.robot_params(params_file, name=robot).name
+        model = load_robot(robot)
         if out is not None:
             check_writable(Path(out).parent)  # before the walk, not after
-        traj = walk_step(step, gait_params)
-        summary = traj.summary()
+        traj = walk_step(step, gait_params, robot)
+        summary = {"robot": model.name, **traj.summary()}
         if out is not None:
-            save_trajectory(traj, out, configuration_names(load_robot().model))
+            save_trajectory(traj, out, configuration_names(model.model))
             summary["saved_to"] = str(out)
     except ValueError as exc:
         fail(str(exc))
@@ -119,8 +126,9 @@ def show(
     screenshot: Path | None = typer.Option(
         None, "--screenshot", help="Also save a PNG of the page as headless Chromium draws it (needs chromium)."
     ),
+    robot: str | None = ROBOT_OPTION,
     params_file: Path | None = typer.Option(
-        None, "--params", help=f"Parameters file ([gait], [oracle]; {PARAMS_DEFAULT})."
+        None, "--params", help=f"Parameters file ([robot], [gait], [oracle]; {PARAMS_DEFAULT})."
     ),
 ) -> None:
     """Walk one step (or read a saved one) and write a 3-D page of it: Talos's meshes animated, CoM and ZMP traces,
@@ -134,7 +142,9 @@ def show(
         fail("--yaw-start and --yaw-end go with a step, not with --trajectory (the file holds its step)")
     step = _step_args(coords, yaw_start, yaw_end) if coords else None
     try:
-        oracle = params_mod.oracle_params(params_file)
+        from stages.walking import robot_and_oracle
+
+        robot, oracle = robot_and_oracle(params_file, robot)
         gait_params = params_mod.gait_params(params_file)
         traj = None
         if trajectory is not None:
@@ -145,7 +155,7 @@ def show(
         if traj is None:
             from pipeline.gait.walk import walk_step
 
-            traj = walk_step(step, gait_params)
+            traj = walk_step(step, gait_params, robot)
         from pipeline.viewer.step_page import write_step_page
 
         if screenshot is not None:
@@ -154,7 +164,7 @@ def show(
             check_writable(Path(screenshot).parent)
             if chromium() is None:
                 raise ValueError("--screenshot needs Chromium (apt-get install chromium)")
-        path, verdict = write_step_page(traj, out, oracle)
+        path, verdict = write_step_page(traj, out, oracle, robot)
         if screenshot is not None:
             from pipeline.viewer.browser import render
 
@@ -171,9 +181,9 @@ def feasibility(
     yaw_start: str | None = YAW_START,
     yaw_end: str | None = YAW_END,
     as_json: bool = typer.Option(False, "--json", help="Print f and all terms as JSON."),
-    robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
+    robot: str | None = ROBOT_OPTION,
     params_file: Path | None = typer.Option(
-        None, "--params", help=f"Parameters file ([gait], [oracle]; {PARAMS_DEFAULT})."
+        None, "--params", help=f"Parameters file ([robot], [gait], [oracle]; {PARAMS_DEFAULT})."
     ),
 ) -> None:
     """Evaluate the feasibility f of one step transition (f > 0: feasible) and print its terms."""
@@ -182,8 +192,11 @@ def feasibility(
 
     step = _step_args(coords, yaw_start, yaw_end)
     try:
+        from stages.walking import robot_and_oracle
+
         gait_params = params_mod.gait_params(params_file)
-        batch = evaluate([step], gait_params, params_mod.oracle_params(params_file), robot)
+        robot, oracle = robot_and_oracle(params_file, robot)
+        batch = evaluate([step], gait_params, oracle, robot)
     except ValueError as exc:
         fail(str(exc))
     row = batch.row(0)
@@ -217,7 +230,7 @@ def sample(
         "--resume/--no-resume",
         help="Continue an interrupted run (default). --no-resume refuses to touch an existing file.",
     ),
-    robot: str = typer.Option("talos", "--robot", help="Robot model (example-robot-data name)."),
+    robot: str | None = ROBOT_OPTION,
     params_file: Path | None = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
 ) -> None:
     """Sample the step box uniformly with the real oracle into data/samples.h5 (parallel, resumable)."""
@@ -252,13 +265,14 @@ def refine(
     out: Path | None = typer.Option(None, "--out", help="Tree file (default data/tree.h5)."),
     backend: str = typer.Option("loky", "--backend", help="loky (local cores) or dask."),
     scheduler: str | None = typer.Option(None, "--scheduler", help="dask scheduler address."),
+    robot: str | None = ROBOT_OPTION,
     params_file: Path | None = typer.Option(None, "--params", help=f"Parameters file ({PARAMS_DEFAULT})."),
 ) -> None:
     """Grow the adaptive box tree from the samples with the real oracle (parallel, resumable)."""
     from stages import refine as stage
 
     try:
-        summary = stage.run(params_file, backend=backend, scheduler=scheduler, jobs=jobs, budget=budget,
+        summary = stage.run(params_file, backend=backend, scheduler=scheduler, jobs=jobs, robot=robot, budget=budget,
                             rule=rule, rho_boost=rho_boost, seed=seed, batch=batch,
                             samples=str(samples) if samples else None, out=str(out) if out else None)
     except ValueError as exc:
@@ -298,16 +312,17 @@ def export(
     model: Path | None = typer.Option(None, "--model", help="With --format c: the evaluator to convert (default: "
                                       "the one exported now, models/<name>.npz)."),
     out: Path | None = typer.Option(None, "--out", help="With --format c: the header (default: beside the model)."),
+    robot: str | None = ROBOT_OPTION,
 ) -> None:
     """Write the compact evaluator models/<name>.npz (numpy + numba to load, checksummed), or with --format c a
     dependency-free C99 header of an evaluator for C and C++ planners."""
-    _stage("export", params_file, format=format, model=model, out=out)
+    _stage("export", params_file, format=format, model=model, out=out, robot=robot)
 
 
 @app.command("evaluate")
-def evaluate_model(params_file: Path | None = PARAMS_OPTION) -> None:
+def evaluate_model(params_file: Path | None = PARAMS_OPTION, robot: str | None = ROBOT_OPTION) -> None:
     """Measure the evaluator on fresh uniform test steps against the true f, beside an RBF SVC baseline."""
-    _stage("evaluate", params_file)
+    _stage("evaluate", params_file, robot=robot)
 
 
 @app.command()
@@ -430,12 +445,14 @@ def correct(
 
 
 @app.command()
-def run(params_file: Path | None = PARAMS_OPTION) -> None:
+def run(params_file: Path | None = PARAMS_OPTION, robot: str | None = ROBOT_OPTION) -> None:
     """Run the whole pipeline on the embedded default: walk a step, slice f (and turning steps), sample, refine, fit,
-    export, evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`)."""
+    export, evaluate, publish; record walks and benchmark the MPC solvers (the same stages as `dvc repro`).
+    ``--robot`` goes to every stage that walks a robot."""
+    walking = ("gait_demo", "f_slice", "yaw_slice", "sample", "refine", "export", "evaluate")
     for name in ("gait_demo", "f_slice", "yaw_slice", "sample", "refine", "tree_demo", "fit", "export", "evaluate",
                  "publish", "record_walks", "bench_mpc"):
-        _stage(name, params_file)
+        _stage(name, params_file, **({"robot": robot} if name in walking and robot is not None else {}))
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """Typed, validated parameters, read from ``params.yaml`` (or a preset, or any file given with ``--params``).
 
-Each section of a params file maps to one frozen dataclass (:data:`SECTIONS`: gait, demo, oracle, sample, slice,
-refine, model, mpc). ``from_mapping`` validates every field and rejects unknown or missing keys, and
+Each section of a params file maps to one frozen dataclass (:data:`SECTIONS`: robot, gait, demo, oracle, sample,
+slice, refine, model, mpc). ``from_mapping`` validates every field and rejects unknown or missing keys, and
 :func:`load_yaml` refuses unknown sections and checks every section of the file whichever one a stage reads, so a
 typo is a one-line error rather than a silently ignored setting. A missing file given by path is an error; without
 a path, ``./params.yaml`` is read if it exists (else every default applies). Presets hold only their differences,
@@ -98,6 +98,19 @@ class GaitParams:
     def duration(self) -> float:
         """Total duration of one step trajectory, s."""
         return self.initial_rest + 2 * self.double_support + self.single_support + self.final_rest
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The robot every stage walks (``--robot`` on the command line)."""
+
+    name: str = "talos"
+    """A shipped robot description (``talos``, ``romeo``: pipeline/robot/descriptions/) or the path of a
+    description file (``robots/<name>.yaml``)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ValueError(f"name must be a robot name or the path of a robot description, got {self.name!r}")
 
 
 @dataclass(frozen=True)
@@ -198,10 +211,11 @@ class OracleParams:
     """m."""
     reach_scale: float = 0.05
     """m; the reach margin is how far each hip-ankle distance stays inside [|thigh - shank|, thigh + shank]."""
-    sole_x: tuple[float, float] = (-0.108, 0.097)
-    """m, sole contact patch along x in the sole frame (Talos: mesh vertices of leg_*_6_link at the sole plane)."""
-    sole_y: tuple[float, float] = (-0.062, 0.062)
-    """m, sole contact patch along y in the sole frame."""
+    sole_x: tuple[float, float] | None = None
+    """m, sole contact patch along x in the sole frame; None: the robot description's (Talos: (-0.108, 0.097),
+    the mesh vertices of leg_*_6_link at the sole plane)."""
+    sole_y: tuple[float, float] | None = None
+    """m, sole contact patch along y in the sole frame; None: the robot description's (Talos: (-0.062, 0.062))."""
     collision_tolerance: float = 1e-5
     """m, accuracy of the minimum hull distance over the trajectory."""
 
@@ -209,6 +223,9 @@ class OracleParams:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in ("sole_x", "sole_y"):
+                if value is None:
+                    continue
+                value = _sequence(f.name, value, 2)
                 lo, hi = (validation.finite(f.name, v) for v in value)
                 if not lo < 0.0 < hi:
                     raise ValueError(f"{f.name} must be (negative, positive) around the sole frame, got {value}")
@@ -255,10 +272,11 @@ class SampleParams:
     in a crash)."""
     jobs: int = 2
     """Local worker processes."""
-    lower: tuple[float, ...] = (-0.45, -0.05, -0.45, -0.05)
-    """m, lower corner of the box (x_s, y_s, x_e, y_e), or (x_s, y_s, theta_s, x_e, y_e, theta_e) in m and rad."""
-    upper: tuple[float, ...] = (0.45, 0.55, 0.45, 0.55)
-    """m (and rad), upper corner of the box."""
+    lower: tuple[float, ...] | None = None
+    """m, lower corner of the box (x_s, y_s, x_e, y_e), or (x_s, y_s, theta_s, x_e, y_e, theta_e) in m and rad;
+    None: the robot description's step box (Talos: (-0.45, -0.05, -0.45, -0.05))."""
+    upper: tuple[float, ...] | None = None
+    """m (and rad), upper corner of the box; None: the robot description's (Talos: (0.45, 0.55, 0.45, 0.55))."""
     out: str = "data/samples.h5"
     """Output file."""
 
@@ -268,6 +286,10 @@ class SampleParams:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
         validation.positive_int("chunk_size", self.chunk_size, MAX_CHUNK, "a chunk is one task of one worker")
         validation.positive_int("jobs", self.jobs, MAX_JOBS)
+        if (self.lower is None) != (self.upper is None):
+            raise ValueError("give both lower and upper, or neither (the robot's step box)")
+        if self.lower is None:
+            return
         lower, upper = validation.as_bounds(self.lower, self.upper)
         if lower.size not in (validation.STEP_DIM, validation.TURNING_STEP_DIM):
             raise ValueError(f"the step box has 4 coordinates {validation.STEP_FIELDS} or 6 "
@@ -569,8 +591,9 @@ class MPCParams:
         object.__setattr__(self, "walks", walks)
 
 
-SECTIONS: dict[str, type] = {"gait": GaitParams, "demo": DemoParams, "oracle": OracleParams, "sample": SampleParams,
-                             "slice": SliceParams, "refine": RefineParams, "model": ModelParams, "mpc": MPCParams}
+SECTIONS: dict[str, type] = {"robot": RobotParams, "gait": GaitParams, "demo": DemoParams, "oracle": OracleParams,
+                             "sample": SampleParams, "slice": SliceParams, "refine": RefineParams,
+                             "model": ModelParams, "mpc": MPCParams}
 """The sections of a params file and their dataclasses."""
 
 
@@ -668,6 +691,11 @@ def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str
         else:
             out[key] = value
     return out
+
+
+def robot_params(path: str | Path | None = None, **overrides: Any) -> RobotParams:
+    """The ``robot`` section of ``path`` as :class:`RobotParams`, with non-None ``overrides`` applied."""
+    return _with_overrides(RobotParams, path, "robot", overrides)
 
 
 def gait_params(path: str | Path | None = None) -> GaitParams:

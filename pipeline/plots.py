@@ -56,7 +56,10 @@ def plot_step_trajectory(traj, path: str | Path) -> Path:
 
 
 def _draw_sole(ax, center, oracle, yaw: float = 0.0, **kw) -> None:
-    """The sole rectangle of ``oracle`` with its frame at ``center`` (2,), m, turned by ``yaw``, rad."""
+    """The sole rectangle of ``oracle`` with its frame at ``center`` (2,), m, turned by ``yaw``, rad (an oracle with
+    the robot's sole patch filled in: :func:`pipeline.oracle.feasibility.robot_oracle`)."""
+    if oracle.sole_x is None or oracle.sole_y is None:
+        raise ValueError("the plot needs the sole patch: pass robot_oracle(oracle, robot)")
     (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
     corners = np.array([x0 + 1j * y0, x1 + 1j * y0, x1 + 1j * y1, x0 + 1j * y1]) * np.exp(1j * yaw)
     corners += complex(center[0], center[1])

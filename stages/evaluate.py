@@ -39,6 +39,7 @@ from pipeline.model.registry import release_card
 from pipeline.oracle.feasibility import evaluate as evaluate_f
 from pipeline.plots import plot_learning_curve
 from pipeline.progress import sample_progress
+from pipeline.robot.model import load_robot
 from pipeline.sampling.samples_file import read_samples
 from pipeline.sampling.tree import default_k_max
 from pipeline.sampling.tree_file import read_tree
@@ -46,6 +47,7 @@ from pipeline.sampling.uniform import run_sampling
 from pipeline.viewer.model_page import explorer_data, write_model_page
 from stages import main
 from stages.export import model_path
+from stages.walking import robot_and_oracle
 
 TEST = Path("data/test_samples.h5")
 BASELINE = Path("data/baseline_samples.h5")
@@ -56,25 +58,31 @@ FIGURE = Path("reports/precision_recall.png")
 EXPLORER = Path("reports/model.html")
 
 
-def _sample(params, gait, oracle, label: str, replace_stale: bool):
-    return run_sampling(params, gait, oracle, progress=lambda total, already: sample_progress(label, total, already),
+def _sample(params, gait, oracle, robot: str, label: str, replace_stale: bool):
+    return run_sampling(params, gait, oracle, robot=robot,
+                        progress=lambda total, already: sample_progress(label, total, already),
                         replace_stale=replace_stale)
 
 
-def run(params_path: str | Path | None = None, *, replace_stale: bool = False) -> dict:
+def run(params_path: str | Path | None = None, *, robot: str | None = None, replace_stale: bool = False) -> dict:
     """Measure the exported evaluator; ``replace_stale``: test or baseline samples of other settings are set aside
     instead of refused (``dvc repro``)."""
     cfg = params_mod.model_params(params_path)
     sample = params_mod.sample_params(params_path)
-    gait, oracle = params_mod.gait_params(params_path), params_mod.oracle_params(params_path)
+    gait = params_mod.gait_params(params_path)
+    robot, oracle = robot_and_oracle(params_path, robot)
     if cfg.test_seed == sample.seed:
         raise ValueError(f"[model].test_seed {cfg.test_seed} is the training seed [sample].seed: pick another one")
     evaluator = Evaluator.load(model_path(params_path))
+    model_robot = evaluator.header.get("robot", "talos")
+    if model_robot != load_robot(robot).name:
+        raise ValueError(f"{model_path(params_path)} is a model of {model_robot}, the params walk "
+                         f"{load_robot(robot).name}: its test steps would be another robot's")
     tree_identity, nodes, train = read_tree(params_mod.refine_params(params_path).out)
     n_train = int(train["f"].size)
 
-    _sample(replace(sample, budget=cfg.test_budget, seed=cfg.test_seed, out=str(TEST)), gait, oracle, "test set",
-            replace_stale)
+    _sample(replace(sample, budget=cfg.test_budget, seed=cfg.test_seed, out=str(TEST)), gait, oracle, robot,
+            "test set", replace_stale)
     _, test = read_samples(TEST)
     test_x, test_f = test["x"], test["f"]
 
@@ -85,6 +93,7 @@ def run(params_path: str | Path | None = None, *, replace_stale: bool = False) -
         replace(sample, budget=max(n_base, read_samples(sample.out)[1]["f"].size), out=str(BASELINE)),
         gait,
         oracle,
+        robot,
         "baseline samples",
         replace_stale,
     )
@@ -96,9 +105,9 @@ def run(params_path: str | Path | None = None, *, replace_stale: bool = False) -
     operating_points = {"default": confusion(test_f, predicted, evaluator.threshold).as_dict(),
                         "conservative": confusion(test_f, predicted, evaluator.conservative_threshold).as_dict()}
     base_report = classification_report(test_f, svc_baseline(ux, uy)(test_x))
-    evaluate_f(test_x[:1], gait, oracle)  # model loading and compiled caches, not timed
+    evaluate_f(test_x[:1], gait, oracle, robot)  # model loading and compiled caches, not timed
     t0 = time.perf_counter()
-    evaluate_f(test_x[:5], gait, oracle)
+    evaluate_f(test_x[:5], gait, oracle, robot)
     oracle_ms = (time.perf_counter() - t0) / 5 * 1e3
     lat = latency(evaluator, test_x)
     lat["oracle_ms_per_step"] = oracle_ms

@@ -28,22 +28,23 @@ FORMATS = ("npz", "c")
 
 
 def run(params_path: str | Path | None = None, *, format: str = "npz", model: str | Path | None = None,
-        out: str | Path | None = None) -> dict:
-    """``format`` npz: export models/<name>.npz from the fit. ``format`` c: also write the C99 header of an evaluator
+        out: str | Path | None = None, robot: str | None = None) -> dict:
+    """``format`` npz: export models/<name>.npz from the fit, its header naming the robot (params [robot] or
+    ``robot``). ``format`` c: also write the C99 header of an evaluator
     (``model``, default: the one just exported) to ``out`` (default: models/<stem of the model>.h)."""
     if format not in FORMATS:
         raise ValueError(f"unknown format {format!r}; choose npz or c")
     if format == "npz":
         if model is not None or out is not None:
             raise ValueError("--model and --out go with --format c (the npz goes to models/<name>.npz)")
-        return _export_npz(params_path)
+        return _export_npz(params_path, robot)
     from pipeline.model.c_export import write_c_header
 
     stem = Path(model).stem if model is not None else model_path(params_path).stem
     target = Path(out) if out is not None else Path("models") / f"{stem}.h"
     if target.suffix != ".h" or not target.stem.isidentifier():
         raise ValueError(f"{target}: a C header's name is a C identifier followed by .h")
-    result = {} if model is not None else _export_npz(params_path)
+    result = {} if model is not None else _export_npz(params_path, robot)
     source = Path(model) if model is not None else result["path"]
     evaluator = Evaluator.load(source)
     with output_lock(target):
@@ -51,15 +52,18 @@ def run(params_path: str | Path | None = None, *, format: str = "npz", model: st
     return {**result, "header": target, "source": source, "checksum": evaluator.checksum}
 
 
-@locks_output(lambda params_path=None: model_path(params_path))
-def _export_npz(params_path: str | Path | None = None) -> dict:
+@locks_output(lambda params_path=None, robot=None: model_path(params_path))
+def _export_npz(params_path: str | Path | None = None, robot: str | None = None) -> dict:
+    from pipeline.robot.model import load_robot
+
     cfg = params_mod.model_params(params_path)
     all_params = params_mod.load_yaml(params_path)
+    robot = load_robot(params_mod.robot_params(params_path, name=robot).name)
     published = {
         "name": cfg.name,
-        "robot": "talos",
-        **step_description(len(params_mod.sample_params(params_path).lower)),
-        "params": {k: all_params.get(k) for k in ("gait", "oracle", "sample", "refine", "model")},
+        "robot": robot.name,
+        "robot_model": robot.card(),
+        "params": {k: all_params.get(k) for k in ("robot", "gait", "oracle", "sample", "refine", "model")},
         "blink_version": __version__,
     }  # no creation time: the same inputs give a byte-identical evaluator (the date is in the model card)
     out = model_path(params_path)
@@ -67,7 +71,8 @@ def _export_npz(params_path: str | Path | None = None) -> dict:
         if not STEP_MODEL.exists():
             raise ValueError(f"{STEP_MODEL} does not exist: run `blink fit` first (with model.kind steps)")
         fitted = Evaluator.load(STEP_MODEL)
-        header = {**fitted.header, **published, "threshold": cfg.threshold}
+        header = {**fitted.header, **published, **step_description(int(fitted.lower.size)),
+                  "threshold": cfg.threshold}
         header.pop("schema", None)
         header.pop("schema_version", None)
         checksum = write_evaluator(out, fitted.arrays(), header)
@@ -81,6 +86,7 @@ def _export_npz(params_path: str | Path | None = None) -> dict:
         "threshold": cfg.threshold,
         "conservative_threshold": leaf.conservative_threshold if np.isfinite(leaf.conservative_threshold) else None,
         **published,
+        **step_description(int(models.center.shape[1])),
         "kind": "leaves",
         "variant": models.variant,
         "fit_setting": leaf.fit_setting,

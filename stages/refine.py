@@ -17,19 +17,21 @@ from pipeline.sampling.refinement import RefineSummary, run_refinement
 from pipeline.sampling.tree_file import read_tree
 from pipeline.validation import TURNING_YAW_COLUMNS
 from stages import main
+from stages.walking import robot_and_oracle
 
 FIGURE = Path("reports/tree_slice.png")
 
 
 def run(params_path: str | Path | None = None, *, backend: str = "loky", scheduler: str | None = None,
-        jobs: int | None = None, replace_stale: bool = False, **overrides) -> RefineSummary:
-    """Read params [refine] [gait] [oracle] [sample].jobs, refine, draw the slice figure; return the summary.
+        jobs: int | None = None, robot: str | None = None, replace_stale: bool = False,
+        **overrides) -> RefineSummary:
+    """Read params [robot] [refine] [gait] [oracle] [sample].jobs, refine, draw the slice figure; return the summary.
     ``replace_stale``: a tree or journal of other settings is set aside instead of refused (``dvc repro``)."""
     cfg = params_mod.refine_params(params_path, **overrides)
     gait = params_mod.gait_params(params_path)
-    oracle = params_mod.oracle_params(params_path)
+    robot, oracle = robot_and_oracle(params_path, robot)
     jobs = jobs or params_mod.sample_params(params_path).jobs
-    summary = run_refinement(cfg, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler,
+    summary = run_refinement(cfg, gait, oracle, jobs=jobs, robot=robot, backend=backend, scheduler=scheduler,
                              progress=lambda total, already: tree_progress("refining f", total),
                              replace_stale=replace_stale)
     draw_slice(summary.path, params_mod.slice_params(params_path).start)

@@ -11,18 +11,17 @@ from pipeline import params as params_mod
 from pipeline.progress import sample_progress
 from pipeline.sampling.uniform import SamplingSummary, run_sampling
 from stages import main
+from stages.walking import robot_and_oracle
 
 
 def run(params_path: str | Path | None = None, *, backend: str = "loky", scheduler: str | None = None,
-        robot: str = "talos", replace_stale: bool = False, **overrides) -> SamplingSummary:
-    """Read params [sample] [gait] [oracle] (``overrides`` replace [sample] entries), sample, return the summary.
-    ``replace_stale``: a file or journal of other settings is set aside instead of refused (``dvc repro``)."""
+        robot: str | None = None, replace_stale: bool = False, **overrides) -> SamplingSummary:
+    """Read params [robot] [sample] [gait] [oracle] (``overrides`` replace [sample] entries, ``robot`` [robot].name),
+    sample, return the summary. ``replace_stale``: a file or journal of other settings is set aside instead of
+    refused (``dvc repro``)."""
     sample = params_mod.sample_params(params_path, **overrides)
     gait = params_mod.gait_params(params_path)
-    oracle = params_mod.oracle_params(params_path)
-    from pipeline.robot.model import load_robot
-
-    load_robot(robot)  # an unknown robot is bad input: refused before anything is written
+    robot, oracle = robot_and_oracle(params_path, robot)  # an unknown robot: refused before anything is written
     return run_sampling(sample, gait, oracle, robot=robot, backend=backend, scheduler=scheduler,
                         progress=lambda total, already: sample_progress("sampling f", total, already),
                         replace_stale=replace_stale)

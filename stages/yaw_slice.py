@@ -24,9 +24,9 @@ DATA = Path("data/yaw_slice.h5")
 FIGURE = Path("reports/yaw_slice.png")
 
 
-def run(params_path: str | Path | None = None) -> dict:
+def run(params_path: str | Path | None = None, *, robot: str | None = None) -> dict:
     """Evaluate the turning grids of params [slice] with [gait] [oracle] and [sample].jobs; write data and figure."""
-    cfg, gait, oracle, jobs = slice_inputs(params_path)
+    cfg, gait, oracle, jobs, robot = slice_inputs(params_path, robot)
     nx, ny = cfg.resolution
     x_e, y_e = np.linspace(*cfg.x_e, nx), np.linspace(*cfg.y_e, ny)
     yaws = np.linspace(*cfg.yaw_range, cfg.yaw_resolution)
@@ -39,7 +39,7 @@ def run(params_path: str | Path | None = None) -> dict:
     start = np.array([*cfg.start, 0.0])
     steps = np.column_stack([np.broadcast_to(start, (landings.shape[0], 3)), landings])
     with console.status(f"yaw slice: {steps.shape[0]} turning steps on {jobs} workers"):
-        batch = evaluate_parallel(steps, gait, oracle, jobs=jobs)
+        batch = evaluate_parallel(steps, gait, oracle, jobs=jobs, robot=robot)
     k, cut = landing_yaws.size, landing_yaws.size * gx.size
     result = YawSlice(start=start, x_e=x_e, y_e=y_e, landing_yaws=landing_yaws,
                       f=batch.f[:cut].reshape(k, ny, nx), limiting=batch.limiting[:cut].reshape(k, ny, nx),

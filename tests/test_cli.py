@@ -27,7 +27,7 @@ def blink(*args, cwd=None):
     )
 
 
-@pytest.mark.parametrize("command, words", [("gait", "[gait] section"), ("publish", "params [model].version"),
+@pytest.mark.parametrize("command, words", [("gait", "[robot], [gait]"), ("publish", "params [model].version"),
                                             ("record-walks", "params [mpc]")])
 def test_help_keeps_bracketed_words(command, words):
     # Issue #20: rich markup used to eat "[gait]" and the like from the help strings.

@@ -49,7 +49,7 @@ def test_without_a_path_the_local_params_yaml_or_the_defaults(tmp_path, monkeypa
 
 
 @pytest.mark.parametrize("text, message", [
-    ("gait:\n  swing_height: 0.05\nmodle:\n  name: x\n", r"unknown section\(s\) modle; known: gait, demo"),
+    ("gait:\n  swing_height: 0.05\nmodle:\n  name: x\n", r"unknown section\(s\) modle; known: robot, gait, demo"),
     ("model:\n  nmae: x\n", r"\[model\]: unknown key\(s\) nmae"),  # read by gait_params: every section is checked
     ("mpc:\n  lmpc: 3\n", r"\[mpc\]: lmpc must be a mapping"),
     ("- gait\n", "expected a mapping of sections"),

@@ -39,19 +39,15 @@ import numpy as np
 from pipeline.robot.kinematics import BatchKinematics
 from pipeline.robot.model import load_robot
 
-LEFT_LEG = tuple(f"leg_left_{i}_link_0" for i in (3, 4, 5, 6))  # thigh, shank, ankle, foot
-RIGHT_LEG = tuple(f"leg_right_{i}_link_0" for i in (3, 4, 5, 6))
-WAIST = "base_link_0"
-LOWER_LEGS = tuple(f"leg_{side}_{i}_link_0" for side in ("left", "right") for i in (4, 5, 6))
 
+def default_pairs(robot_name: str = "talos") -> list[tuple[str, str]]:
+    """The leg pairs of the robot's description: for Talos, left leg x right leg (thigh, shank, ankle, foot: 16
+    pairs) and the waist x both lower legs (6 pairs).
 
-def default_pairs() -> list[tuple[str, str]]:
-    """Left leg x right leg (thigh, shank, ankle, foot: 16 pairs) and the waist x both lower legs (6 pairs).
-
-    The hip links (leg_*_1, leg_*_2) are left out: they touch the waist by construction and cannot reach the
-    other leg. The waist is checked against the shank, ankle and foot of both legs (a knee raised high).
+    The hip links are left out: they touch the waist by construction and cannot reach the other leg. The waist is
+    checked against the shank, ankle and foot of both legs (a knee raised high).
     """
-    return [(a, b) for a in LEFT_LEG for b in RIGHT_LEG] + [(WAIST, b) for b in LOWER_LEGS]
+    return list(load_robot(robot_name).description.collision.pairs())
 
 
 @dataclass
@@ -160,7 +156,7 @@ def collision_checker(robot_name: str = "talos", pairs: tuple[tuple[str, str], .
     """Build (once per process) the convex collision pairs of ``robot_name``."""
     robot = load_robot(robot_name)
     geom_model = robot.collision_model
-    pairs = list(pairs) if pairs is not None else default_pairs()
+    pairs = list(pairs) if pairs is not None else default_pairs(robot_name)
     body: dict[str, dict] = {}
     for name in {n for pair in pairs for n in pair}:
         gid = geom_model.getGeometryId(name)

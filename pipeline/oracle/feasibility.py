@@ -19,6 +19,7 @@ and f = min_i t_i: f > 0 feasible. Every term, its worst tick and the limiting t
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 
@@ -140,8 +141,19 @@ def _worst_band_kernel(values, lower, upper):  # pragma: no cover - compiled
     return worst, tick
 
 
-def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: OracleParams) -> np.ndarray:
-    """(n,) signed distance, m, of ``zmp`` (n, 2) to the support polygon of each tick (> 0 inside)."""
+def robot_oracle(oracle: OracleParams, robot: str = "talos") -> OracleParams:
+    """``oracle`` with the robot description's sole patch where it gives none (``sole_x`` / ``sole_y`` None)."""
+    if oracle.sole_x is not None and oracle.sole_y is not None:
+        return oracle
+    model = load_robot(robot)
+    return dataclasses.replace(oracle, sole_x=oracle.sole_x or model.sole_x, sole_y=oracle.sole_y or model.sole_y)
+
+
+def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: OracleParams,
+                           robot: str = "talos") -> np.ndarray:
+    """(n,) signed distance, m, of ``zmp`` (n, 2) to the support polygon of each tick (> 0 inside); the soles are
+    ``oracle``'s patch, or ``robot``'s if it gives none."""
+    oracle = robot_oracle(oracle, robot)
     right = dynamics.sole_corners(np.zeros(2), oracle.sole_x, oracle.sole_y)
     start_pose, end_pose = step_poses(traj.step)  # (x, y, yaw): the swing sole turned in a turning step
     start = dynamics.sole_corners(start_pose[:2], oracle.sole_x, oracle.sole_y, start_pose[2])
@@ -192,6 +204,7 @@ def evaluate_trajectory(traj: StepTrajectory, oracle: OracleParams, robot_name: 
     ``timings``: if a dict is given, wall time per part is added to it, s (``benchmarks/bench_f.py``).
     """
     robot = load_robot(robot_name)
+    oracle = robot_oracle(oracle, robot_name)
     model = robot.model
     dt = traj.params.control_period
     margins = np.empty(len(TERM_NAMES))
@@ -211,7 +224,7 @@ def evaluate_trajectory(traj: StepTrajectory, oracle: OracleParams, robot_name: 
 
     with timed(timings, "multi-body ZMP"):
         zmp, _ = dynamics.multibody_zmp(model, traj.q, v, a)
-        margins[3], ticks[3] = _worst(support_polygon_margin(traj, zmp, oracle))
+        margins[3], ticks[3] = _worst(support_polygon_margin(traj, zmp, oracle, robot_name))
         deviation = np.linalg.norm(zmp - traj.zmp_ref, axis=1)
         deviation = np.where(np.isnan(deviation), np.inf, deviation)
         worst_dev = int(np.argmax(deviation))
@@ -248,8 +261,7 @@ def evaluate(
     """
     x = validation.as_steps(steps, turning=True)
     gait = gait or GaitParams()
-    oracle = oracle or OracleParams()
-    load_robot(robot)  # unknown robot: ValueError now, not one error per step
+    oracle = robot_oracle(oracle or OracleParams(), robot)  # unknown robot: ValueError now, not one per step
     n, k = x.shape[0], len(TERM_NAMES)
     out = dict(
         f=np.empty(n), terms=np.empty((n, k)), margins=np.empty((n, k)), ticks=np.full((n, k), NO_TICK, dtype=np.int64),

@@ -116,8 +116,10 @@ def evaluate_chunks(
 
 
 def evaluate_parallel(steps: np.ndarray, gait: GaitParams, oracle: OracleParams, *, jobs: int = 1,
-                      chunk_size: int = 16, backend: str = "loky", scheduler: str | None = None) -> FeasibilityBatch:
-    """f for all ``steps`` (n, 4), in order, evaluated in parallel chunks."""
+                      chunk_size: int = 16, backend: str = "loky", scheduler: str | None = None,
+                      robot: str = "talos") -> FeasibilityBatch:
+    """f for all ``steps`` (n, 4) of ``robot``, in order, evaluated in parallel chunks."""
     chunks = [(i, steps[s: s + chunk_size]) for i, s in enumerate(range(0, steps.shape[0], chunk_size))]
-    results = dict(evaluate_chunks(chunks, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler))
+    results = dict(evaluate_chunks(chunks, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler,
+                                   robot=robot))
     return FeasibilityBatch.concatenate([results[i] for i in range(len(chunks))])

@@ -29,7 +29,7 @@ def solve_tick(
     Returns (q (nq,), residual (max abs task error, m or rad), iterations).
     """
     model, data = robot.model, robot.model.createData()
-    base = model.getFrameId("base_link")
+    base = 1  # the free-flyer joint: the waist
     targets = [
         (robot.left_sole_frame, pin.SE3(np.eye(3), left_sole)),
         (robot.right_sole_frame, pin.SE3(np.eye(3), right_sole)),
@@ -44,9 +44,9 @@ def solve_tick(
             err = pin.log6(target.actInv(data.oMf[frame])).vector  # local-frame pose error
             errs.append(err)
             jacs.append(pin.Jlog6(target.actInv(data.oMf[frame])) @ pin.getFrameJacobian(model, data, frame, pin.LOCAL))
-        rot_err = pin.log3(data.oMf[base].rotation)
+        rot_err = pin.log3(data.oMi[base].rotation)
         errs.append(rot_err)
-        jacs.append(pin.Jlog3(data.oMf[base].rotation) @ pin.getFrameJacobian(model, data, base, pin.LOCAL)[3:])
+        jacs.append(pin.Jlog3(data.oMi[base].rotation) @ pin.getJointJacobian(model, data, base, pin.LOCAL)[3:])
         com_now = pin.centerOfMass(model, data, q)
         errs.append(com_now - com)
         jacs.append(pin.jacobianCenterOfMass(model, data, q))

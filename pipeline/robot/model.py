@@ -1,8 +1,8 @@
-"""The robot model: full Talos from example-robot-data, upper body locked, 12 leg joints + free flyer free.
+"""The robot model: built from a robot description (:mod:`pipeline.robot.description`), upper body locked.
 
-The upper body (torso, arms, head, grippers) is locked in the reference posture ``q0`` with
-``pinocchio.buildReducedModel``, so masses, inertias and the CoM are the real robot's (90.27 kg), while the
-unknowns are the free flyer (base_link = waist) and the 12 ``leg_*`` joints: nq = 19, nv = 18.
+Every joint but the free flyer and the twelve leg joints of the description is locked in the reference posture
+with ``pinocchio.buildReducedModel``, so masses, inertias and the CoM are the real robot's (Talos: 90.27 kg),
+while the unknowns are the free flyer (the waist) and the 12 leg joints: nq = 19, nv = 18.
 
 World frame convention of the whole project: the right (support) sole frame at rest is the world origin, z up.
 """
@@ -10,13 +10,31 @@ World frame convention of the whole project: the right (support) sole frame at r
 from __future__ import annotations
 
 import functools
+import hashlib
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-SUPPORTED_ROBOTS = ("talos",)
+from pipeline.robot.description import (
+    TALOS_LEG_LENGTH,
+    TALOS_STEP_BOX,
+    RobotDescription,
+    read_description,
+    shipped_names,
+)
+
 LEG_AXES = ("z", "x", "y", "y", "y", "x")  # hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll
+POSTURE_TOLERANCE = 1e-9
+"""m, how close a solved reference posture puts the CoM over the mid-feet point along x."""
+FLAT_HEIGHT, FLAT_TILT = 1e-3, 0.01
+"""m and rad: the soles of a reference posture are flat on one plane to these (Talos's q0: 0 m and 1.7 mrad)."""
+
+
+def supported_robots() -> tuple[str, ...]:
+    """The robots blink ships descriptions of (any other robot: the path of its description file)."""
+    return shipped_names()
 
 
 @dataclass(frozen=True)
@@ -33,25 +51,36 @@ class LegGeometry:
     ankle_to_sole: float  # ankle centre to sole frame, m
     q_index: np.ndarray  # (6,) indices of the leg joints in the configuration vector q
 
+    @property
+    def length(self) -> float:
+        """m, hip centre to sole with the leg straight."""
+        return self.thigh + self.shank + self.ankle_to_sole
+
 
 @dataclass(frozen=True)
 class RobotModel:
-    """A loaded robot with everything the gait generator needs; built once per process.
+    """A loaded robot with everything the gait generator and the oracle need; built once per process.
 
     Attributes:
-        name: robot name as given to example-robot-data.
-        model: reduced Pinocchio model (nq = 19, nv = 18 for Talos).
-        collision_model: the matching reduced Pinocchio ``GeometryModel`` (all SRDF pairs as loaded).
-        q_ref: (nq,) reference configuration (``q0`` of example-robot-data, reduced), base at its q0 height.
+        name: robot name (the description's).
+        description: the description it was built from.
+        model: reduced Pinocchio model (nq = 19, nv = 18).
+        collision_model: the matching reduced Pinocchio ``GeometryModel``.
+        q_ref: (nq,) reference configuration (reduced), base at its reference height.
         left, right: leg geometry for the closed-form IK.
-        left_sole_frame, right_sole_frame: frame ids of ``left_sole_link`` and ``right_sole_link``.
+        left_sole_frame, right_sole_frame: frame ids of the sole frames.
         mass: total mass, kg.
         com_height: CoM height above the soles in ``q_ref``, m.
         base_to_com: (3,) CoM minus base position in ``q_ref``, m (the waist-CoM offset).
         feet_width: lateral distance between the two sole frames in ``q_ref``, m.
+        sole_x, sole_y: the sole contact rectangle in the sole frame, m.
+        step_box: ((4,), (4,)) lower and upper corner of the sampling box (x_s, y_s, x_e, y_e), m.
+        source: where the model came from (``example-robot-data talos`` or the URDF path).
+        urdf_sha256: SHA-256 of the URDF file's bytes.
     """
 
     name: str
+    description: RobotDescription
     model: pin.Model
     collision_model: pin.GeometryModel
     q_ref: np.ndarray
@@ -63,6 +92,11 @@ class RobotModel:
     com_height: float
     base_to_com: np.ndarray
     feet_width: float
+    sole_x: tuple[float, float]
+    sole_y: tuple[float, float]
+    step_box: tuple[tuple[float, ...], tuple[float, ...]]
+    source: str
+    urdf_sha256: str
 
     @property
     def nq(self) -> int:
@@ -76,33 +110,107 @@ class RobotModel:
         q[:3] -= data.oMf[self.right_sole_frame].translation
         return q
 
+    def card(self) -> dict:
+        """The robot's entry of a model card: name, source, URDF hash, mass, CoM height."""
+        return {"name": self.name, "source": self.source, "urdf_sha256": self.urdf_sha256,
+                "mass_kg": round(self.mass, 4), "com_height_m": round(self.com_height, 4)}
 
-def _leg_geometry(model: pin.Model, side: str) -> LegGeometry:
-    ids = [model.getJointId(f"leg_{side}_{i}_joint") for i in range(1, 7)]
-    if any(j >= model.njoints for j in ids):
-        raise ValueError(f"robot model has no leg_{side}_1..6 joints")
-    for j, axis in zip(ids, LEG_AXES):
+
+@dataclass(frozen=True)
+class _FullModel:
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    visual_model: pin.GeometryModel
+    q0: np.ndarray
+    urdf: Path
+    source: str
+
+
+def _load_full(d: RobotDescription) -> _FullModel:
+    """The description's unreduced model, its geometry models and reference posture, with a free flyer."""
+    if d.source.example_robot_data is not None:
+        from example_robot_data import robots_loader  # heavy import, only when a robot is really needed
+
+        loader_cls = robots_loader.ROBOTS.get(d.source.example_robot_data)
+        if loader_cls is None:
+            raise ValueError(f"{d.path}: source.example_robot_data: example-robot-data has no robot "
+                             f"{d.source.example_robot_data!r}")
+        loader = loader_cls()
+        r = loader.robot
+        return _FullModel(r.model, r.collision_model, r.visual_model, np.asarray(r.q0, dtype=np.float64),
+                          Path(loader.df_path), f"example-robot-data {d.source.example_robot_data}")
+    dirs = [str(p) for p in d.source.package_dirs]
+    try:
+        model, collision, visual = pin.buildModelsFromUrdf(str(d.source.urdf), dirs, pin.JointModelFreeFlyer())
+    except (RuntimeError, ValueError) as exc:
+        raise ValueError(f"{d.path}: source.urdf: Pinocchio cannot load {d.source.urdf}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+    q0 = pin.neutral(model)
+    if d.source.srdf is not None:
+        pin.loadReferenceConfigurations(model, str(d.source.srdf), False)
+        states = dict(model.referenceConfigurations)
+        state = d.reference_posture.state or ("half_sitting" if "half_sitting" in states else None)
+        if state is not None:
+            if state not in states:
+                raise ValueError(f"{d.path}: reference_posture.state: the SRDF has no state {state!r} "
+                                 f"(it has {', '.join(states) or 'none'})")
+            q0 = np.asarray(states[state], dtype=np.float64)
+    return _FullModel(model, collision, visual, q0, Path(d.source.urdf), str(d.source.urdf))
+
+
+def _joint_id(model: pin.Model, name: str, field: str) -> int:
+    if not model.existJointName(name):
+        raise ValueError(f"{field}: the model has no joint {name!r}")
+    return model.getJointId(name)
+
+
+def _add_sole_frames(model: pin.Model, d: RobotDescription) -> None:
+    """Add ``<side>_sole_blink`` frames where a sole is an ankle frame plus an offset (in place)."""
+    for side, sole in (("left", d.left_sole), ("right", d.right_sole)):
+        if not model.existFrame(sole.frame):
+            raise ValueError(f"{d.path}: soles.{side}: the model has no frame {sole.frame!r}")
+        if any(sole.offset):
+            parent = model.frames[model.getFrameId(sole.frame)]
+            placement = parent.placement * pin.SE3(np.eye(3), np.array(sole.offset))
+            model.addFrame(pin.Frame(f"{side}_sole_blink", parent.parentJoint, model.getFrameId(sole.frame),
+                                     placement, pin.FrameType.OP_FRAME))
+
+
+def _sole_frame_name(d: RobotDescription, side: str) -> str:
+    sole = d.left_sole if side == "left" else d.right_sole
+    return f"{side}_sole_blink" if any(sole.offset) else sole.frame
+
+
+def _leg_geometry(model: pin.Model, joints: tuple[str, ...], sole_frame: str, side: str) -> LegGeometry:
+    """The leg's closed-form IK geometry, or ``ValueError`` saying which condition of the closed form fails."""
+    field = f"legs.{side}"
+    ids = [_joint_id(model, name, f"{field}[{i}]") for i, name in enumerate(joints)]
+    for i, (j, axis) in enumerate(zip(ids, LEG_AXES)):
         kind = model.joints[j].shortname()
         if kind != f"JointModelR{axis.upper()}":
-            raise ValueError(
-                f"leg_{side} joint {model.names[j]} is {kind}; the closed-form leg IK needs R{axis.upper()}"
-            )
+            raise ValueError(f"{field}[{i}]: joint {model.names[j]} is {kind}; the closed-form leg IK needs "
+                             f"R{axis.upper()} (hip yaw-roll-pitch, knee, ankle pitch-roll) and no numeric leg "
+                             "IK ships yet")
+    for i in range(1, 6):
+        if model.parents[ids[i]] != ids[i - 1]:
+            raise ValueError(f"{field}[{i}]: joint {model.names[ids[i]]} is not the child of {model.names[ids[i-1]]}")
     place = [model.jointPlacements[j] for j in ids]
-    for p in place:
+    for i, p in enumerate(place):
         if not np.allclose(p.rotation, np.eye(3)):
-            raise ValueError("the closed-form leg IK needs leg joint frames parallel to the base frame")
+            raise ValueError(f"{field}[{i}]: the closed-form leg IK needs leg joint frames parallel to the base "
+                             f"frame ({model.names[ids[i]]} is rotated)")
     off = [p.translation for p in place]
     if not (np.allclose(off[1], 0) and np.allclose(off[2], 0) and np.allclose(off[5], 0)):
-        raise ValueError("the closed-form leg IK needs concurrent hip axes and concurrent ankle axes")
+        raise ValueError(f"{field}: the closed-form leg IK needs concurrent hip axes and concurrent ankle axes")
     if not (np.allclose(off[3][:2], 0) and np.allclose(off[4][:2], 0)):
-        raise ValueError("the closed-form leg IK needs knee and ankle straight below the hip")
-    if model.parents[ids[0]] != 1:
-        raise ValueError("the legs must hang from the free-flyer (base) joint")
-    sole = model.frames[model.getFrameId(f"{side}_sole_link")]
+        raise ValueError(f"{field}: the closed-form leg IK needs knee and ankle straight below the hip")
+    if model.parents[ids[0]] != 1 or model.joints[1].shortname() != "JointModelFreeFlyer":
+        raise ValueError(f"{field}[0]: the legs must hang from the free-flyer (base) joint")
+    sole = model.frames[model.getFrameId(sole_frame)]
     if sole.parentJoint != ids[5] or not np.allclose(sole.placement.rotation, np.eye(3)) or not np.allclose(
         sole.placement.translation[:2], 0
     ):
-        raise ValueError(f"{side}_sole_link must be straight below the {side} ankle")
+        raise ValueError(f"soles.{side}: {sole_frame} must be straight below the {side} ankle, parallel to it")
     return LegGeometry(
         hip=off[0].copy(),
         thigh=float(-off[3][2]),
@@ -112,67 +220,170 @@ def _leg_geometry(model: pin.Model, side: str) -> LegGeometry:
     )
 
 
+def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: LegGeometry, knee: float,
+                    where: str) -> np.ndarray:
+    """``q`` with the legs bent by ``knee`` rad, soles flat under the hips, base upright and the CoM over the
+    mid-feet point along x (to :data:`POSTURE_TOLERANCE`)."""
+    from pipeline.robot import kinematics  # kinematics imports LegGeometry from here
+
+    a, b = left.thigh, left.shank
+    reach = np.sqrt(a * a + b * b + 2 * a * b * np.cos(knee))  # hip-ankle distance with the knee bent by knee
+    solver = kinematics.LegSolver(model, left, right, q)
+    flat = np.eye(3)[None]
+    soles = [np.array([[0.0, leg.hip[1], 0.0]]) for leg in (left, right)]
+    base_x, com_x = 0.0, np.inf
+    for _ in range(50):
+        dx = base_x + left.hip[0]
+        base_z = left.ankle_to_sole + np.sqrt(reach * reach - dx * dx) - left.hip[2]
+        base = np.array([[base_x, 0.0, base_z]])
+        sol = solver.solve(base, flat, soles[0], flat, soles[1], flat)
+        if sol.overreach.max() > 1e-12:
+            raise ValueError(f"{where}: the solved reference posture is out of the legs' reach")
+        com_x = float(sol.com[0, 0])
+        if abs(com_x) <= POSTURE_TOLERANCE:
+            break
+        base_x -= com_x  # the CoM follows the base with a gain close to 1
+    else:
+        raise ValueError(f"{where}: the CoM could not be put over the feet (|x| = {abs(com_x):.2e} m left)")
+    out = solver.configurations()[0].copy()
+    for leg in (left, right):
+        lo, hi = model.lowerPositionLimit[leg.q_index], model.upperPositionLimit[leg.q_index]
+        bad = np.flatnonzero((out[leg.q_index] < lo) | (out[leg.q_index] > hi))
+        if bad.size:
+            j = model.names[[i for i in range(1, model.njoints) if model.joints[i].idx_q == leg.q_index[bad[0]]][0]]
+            raise ValueError(f"{where}: the solved reference posture puts {j} at {out[leg.q_index[bad[0]]]:.3f} rad, "
+                             "outside its limits")
+    return out
+
+
+def _sole_patch_from_mesh(model: pin.Model, geometry: pin.GeometryModel, q: np.ndarray, sole_frame: int,
+                          name: str, height: float, where: str) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The rectangle, in the sole frame, around the vertices of collision geometry ``name`` that lie within
+    ``height`` m of its lowest vertex (its footprint), made symmetric in y by keeping the narrower side: both soles
+    share one rectangle, so a footprint wider outside than inside (Romeo's) gives up its outer part (conservative:
+    a smaller support polygon)."""
+    if not geometry.existGeometryName(name):
+        raise ValueError(f"{where}: the model has no collision geometry {name!r}")
+    obj = geometry.geometryObjects[geometry.getGeometryId(name)]
+    mesh = obj.geometry
+    mesh.buildConvexRepresentation(False)
+    hull = mesh.convex
+    verts = np.array(hull.points()) if hasattr(hull, "points") else np.array(
+        [hull.point(i) for i in range(hull.num_points)])
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    to_sole = data.oMf[sole_frame].actInv(data.oMi[obj.parentJoint] * obj.placement)
+    local = verts @ to_sole.rotation.T + to_sole.translation
+    low = local[local[:, 2] <= local[:, 2].min() + height]
+    x, y = (float(low[:, 0].min()), float(low[:, 0].max())), (float(low[:, 1].min()), float(low[:, 1].max()))
+    if not (x[0] < 0 < x[1] and y[0] < 0 < y[1]):
+        raise ValueError(f"{where}: the footprint of {name} does not surround the sole frame (x {x}, y {y} m)")
+    half = min(-y[0], y[1])
+    return x, (-half, half)
+
+
+def _locked_joints(model: pin.Model, legs: tuple[str, ...]) -> list[int]:
+    """The joints locked at the reference posture: all but the free flyer and the leg joints."""
+    return [j for j in range(2, model.njoints) if model.names[j] not in legs]
+
+
+def _reduced_q(full: pin.Model, reduced: pin.Model, q_full: np.ndarray) -> np.ndarray:
+    """The entries of ``q_full`` of the joints kept in ``reduced``."""
+    q = np.zeros(reduced.nq)
+    for j in range(1, reduced.njoints):
+        jf = full.getJointId(reduced.names[j])
+        nq_j = reduced.joints[j].nq
+        q[reduced.joints[j].idx_q : reduced.joints[j].idx_q + nq_j] = q_full[
+            full.joints[jf].idx_q : full.joints[jf].idx_q + nq_j
+        ]
+    return q
+
+
 @functools.lru_cache(maxsize=4)
 def load_robot(name: str = "talos") -> RobotModel:
-    """Load ``name`` from example-robot-data with the upper body locked at ``q0``; cached per process.
+    """The robot of a shipped description (``'talos'``, ``'romeo'``) or of a description file, upper body locked
+    at the reference posture; cached per process.
 
-    Raises ``ValueError`` for robots other than the supported ones (the closed-form leg IK relies on the
-    Talos/HRP-2 leg layout: concurrent hip yaw-roll-pitch axes, knee pitch, concurrent ankle pitch-roll axes).
+    Raises ``ValueError`` (one line naming the description's field) for an unknown robot, a description whose names
+    are not in the model, or legs outside the closed-form IK's layout (concurrent hip yaw-roll-pitch axes, knee
+    pitch, concurrent ankle pitch-roll axes, sole straight below the ankle).
     """
-    if name not in SUPPORTED_ROBOTS:
-        raise ValueError(f"unknown robot {name!r}; supported: {', '.join(SUPPORTED_ROBOTS)}")
-    import example_robot_data  # heavy import, only when a robot is really needed
-
-    full = example_robot_data.load(name)
-    q0 = np.asarray(full.q0, dtype=np.float64)
-    model, (collision_model,) = pin.buildReducedModel(full.model, [full.collision_model], _locked_joints(full.model),
-                                                      q0)
-    q_ref = np.zeros(model.nq)
-    for j in range(1, model.njoints):
-        jf = full.model.getJointId(model.names[j])
-        nq_j = model.joints[j].nq
-        q_ref[model.joints[j].idx_q : model.joints[j].idx_q + nq_j] = q0[
-            full.model.joints[jf].idx_q : full.model.joints[jf].idx_q + nq_j
-        ]
+    d = read_description(name)
+    full = _load_full(d)
+    fmodel = full.model
+    if fmodel.joints[1].shortname() != "JointModelFreeFlyer":
+        raise ValueError(f"{d.path}: source: the model's first joint must be a free flyer")
+    legs = (*d.left_leg, *d.right_leg)
+    for side, joints in (("left", d.left_leg), ("right", d.right_leg)):
+        for i, joint in enumerate(joints):
+            _joint_id(fmodel, joint, f"{d.path}: legs.{side}[{i}]")
+    _add_sole_frames(fmodel, d)
+    for geom in {n for pair in d.collision.pairs() for n in pair} | (
+            {d.sole_patch.from_mesh} if d.sole_patch.from_mesh else set()):
+        if not full.collision_model.existGeometryName(geom):
+            raise ValueError(f"{d.path}: collision: the model has no collision geometry {geom!r}")
+    model, (collision_model,) = pin.buildReducedModel(fmodel, [full.collision_model], _locked_joints(fmodel, legs),
+                                                      full.q0)
+    q_ref = _reduced_q(fmodel, model, full.q0)
+    lf, rf = (model.getFrameId(_sole_frame_name(d, s)) for s in ("left", "right"))
+    try:
+        left = _leg_geometry(model, d.left_leg, _sole_frame_name(d, "left"), "left")
+        right = _leg_geometry(model, d.right_leg, _sole_frame_name(d, "right"), "right")
+    except ValueError as exc:
+        raise ValueError(f"{d.path}: {exc}") from None
+    if d.reference_posture.kind == "solved":
+        q_ref = _solved_posture(model, q_ref, left, right, d.reference_posture.knee, f"{d.path}: reference_posture")
     data = model.createData()
     pin.framesForwardKinematics(model, data, q_ref)
     com = pin.centerOfMass(model, data, q_ref)
-    lf, rf = model.getFrameId("left_sole_link"), model.getFrameId("right_sole_link")
-    sole_z = 0.5 * (data.oMf[lf].translation[2] + data.oMf[rf].translation[2])
+    lz, rz = data.oMf[lf].translation[2], data.oMf[rf].translation[2]
+    tilt = max(float(np.linalg.norm(pin.log3(data.oMf[f].rotation))) for f in (lf, rf))
+    if abs(lz - rz) > FLAT_HEIGHT or tilt > FLAT_TILT:
+        raise ValueError(f"{d.path}: reference_posture: the soles are not flat on one plane in the reference "
+                         "posture (use kind: solved)")
+    if d.sole_patch.from_mesh:
+        sole_x, sole_y = _sole_patch_from_mesh(model, collision_model, q_ref, lf, d.sole_patch.from_mesh,
+                                               d.sole_patch.mesh_height, f"{d.path}: sole_patch.from_mesh")
+    else:
+        sole_x, sole_y = d.sole_patch.x, d.sole_patch.y
+    if d.step_box is not None:
+        box = d.step_box
+    else:
+        scale = left.length / TALOS_LEG_LENGTH
+        box = tuple(tuple(round(v * scale, 3) for v in corner) for corner in TALOS_STEP_BOX)
     return RobotModel(
-        name=name,
+        name=d.name,
+        description=d,
         model=model,
         collision_model=collision_model,
         q_ref=q_ref,
-        left=_leg_geometry(model, "left"),
-        right=_leg_geometry(model, "right"),
+        left=left,
+        right=right,
         left_sole_frame=lf,
         right_sole_frame=rf,
         mass=float(sum(inertia.mass for inertia in model.inertias)),
-        com_height=float(com[2] - sole_z),
+        com_height=float(com[2] - 0.5 * (lz + rz)),
         base_to_com=com - q_ref[:3],
         feet_width=float(data.oMf[lf].translation[1] - data.oMf[rf].translation[1]),
+        sole_x=sole_x,
+        sole_y=sole_y,
+        step_box=box,
+        source=full.source,
+        urdf_sha256=hashlib.sha256(full.urdf.read_bytes()).hexdigest(),
     )
-
-
-def _locked_joints(model: pin.Model) -> list[int]:
-    """The joints locked at q0: all but the free flyer and the ``leg_*`` joints."""
-    names = model.names
-    return [j for j in range(1, model.njoints) if names[j] != "root_joint" and not names[j].startswith("leg_")]
 
 
 @functools.lru_cache(maxsize=2)
 def load_visual_model(name: str = "talos") -> pin.GeometryModel:
     """The robot's visual meshes attached to the reduced model of :func:`load_robot` (same joints, same order), for
-    the viewer; ``ValueError`` for an unsupported robot."""
-    if name not in SUPPORTED_ROBOTS:
-        raise ValueError(f"unknown robot {name!r}; supported: {', '.join(SUPPORTED_ROBOTS)}")
-    import example_robot_data
-
-    full = example_robot_data.load(name)
-    model, (visual_model,) = pin.buildReducedModel(full.model, [full.visual_model], _locked_joints(full.model),
-                                                   np.asarray(full.q0, dtype=np.float64))
-    if list(model.names) != list(load_robot(name).model.names):
+    the viewer; ``ValueError`` for an unknown robot."""
+    robot = load_robot(name)
+    d = robot.description
+    full = _load_full(d)
+    _add_sole_frames(full.model, d)
+    model, (visual_model,) = pin.buildReducedModel(full.model, [full.visual_model],
+                                                   _locked_joints(full.model, (*d.left_leg, *d.right_leg)), full.q0)
+    if list(model.names) != list(robot.model.names):
         raise ValueError(f"{name}: the visual model's joints differ from the robot model's")
     return visual_model
 

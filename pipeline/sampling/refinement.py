@@ -23,7 +23,7 @@ import numpy as np
 
 from pipeline import validation
 from pipeline.fileio import locks_output, set_aside
-from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR
+from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR, robot_oracle
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import MAX_JOBS, GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.sampling.active import active_refine
@@ -86,6 +86,7 @@ def run_refinement(
     jobs = validation.positive_int("jobs", jobs, MAX_JOBS)
     check_backend(backend, scheduler)
     sample_identity, initial = read_samples(params.samples)
+    oracle = robot_oracle(oracle, robot)  # the robot's sole patch if the params give none
     if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:
         raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
     oracle_now = {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()}
@@ -146,7 +147,7 @@ def run_refinement(
             state["resumed"] += 1
         else:
             batch = evaluate_parallel(points, gait, oracle, jobs=jobs, chunk_size=max(1, -(-points.shape[0] // jobs)),
-                                      backend=backend, scheduler=scheduler)
+                                      backend=backend, scheduler=scheduler, robot=robot)
             rows = batch_rows(batch)
             while pending:
                 pending.pop().result()  # a failed write (disk full...) stops the run here

@@ -19,6 +19,7 @@ refused with a message naming what differs.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import math
 import shutil
@@ -30,9 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.fileio import locks_output, set_aside
-from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR, FeasibilityBatch
+from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR, FeasibilityBatch, robot_oracle
 from pipeline.oracle.parallel import check_backend, evaluate_chunks
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams, SampleParams, as_dict
+from pipeline.robot.model import load_robot
 from pipeline.sampling.samples_file import (
     ARRAYS,
     CHUNK_SCHEMA,
@@ -49,6 +51,14 @@ def chunk_steps(seed: int, index: int, chunk_size: int, lower: np.ndarray, upper
     rng = np.random.default_rng(np.random.SeedSequence([seed, index]))
     u = rng.random((chunk_size, lower.size))[:count]
     return lower + (upper - lower) * u
+
+
+def robot_box(params: SampleParams, robot: str = "talos") -> SampleParams:
+    """``params`` with the robot description's step box where it gives none (``lower`` / ``upper`` None)."""
+    if params.lower is not None:
+        return params
+    lower, upper = load_robot(robot).step_box
+    return dataclasses.replace(params, lower=lower, upper=upper)
 
 
 def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, robot: str) -> dict:
@@ -169,6 +179,7 @@ def run_sampling(
     """
     start = time.perf_counter()
     check_backend(backend, scheduler)
+    params, oracle = robot_box(params, robot), robot_oracle(oracle, robot)  # the robot's box and soles if not given
     store = SampleStore(params.out)
     identity = run_identity(params, gait, oracle, robot)
     old_identity, old = store.existing()

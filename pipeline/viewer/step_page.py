@@ -59,9 +59,11 @@ def judge(traj: StepTrajectory, oracle: OracleParams, robot_name: str = "talos")
     """The oracle's terms of ``traj`` with the per-tick multi-body ZMP and the closest collision pair."""
     from pipeline.oracle import dynamics
     from pipeline.oracle.collision import collision_checker
-    from pipeline.oracle.feasibility import evaluate_trajectory, support_polygon_margin
+    from pipeline.oracle.feasibility import evaluate_trajectory, robot_oracle, support_polygon_margin
     from pipeline.robot import kinematics
     from pipeline.robot.model import load_robot
+
+    oracle = robot_oracle(oracle, robot_name)
 
     model = load_robot(robot_name).model
     _, ticks, terms = evaluate_trajectory(traj, oracle, robot_name)
@@ -128,8 +130,10 @@ def step_commands(traj: StepTrajectory, verdict: StepVerdict, oracle: OraclePara
     import pinocchio as pin
     from meshcat.path import Path as ScenePath
 
+    from pipeline.oracle.feasibility import robot_oracle
     from pipeline.robot.model import load_robot, load_visual_model
 
+    oracle = robot_oracle(oracle, robot_name)
     model, visual = load_robot(robot_name).model, load_visual_model(robot_name)
     data, gdata = model.createData(), pin.GeometryData(visual)
     dt = traj.params.control_period
@@ -214,7 +218,11 @@ def caption(traj: StepTrajectory, verdict: StepVerdict) -> str:
 
 def write_step_page(traj: StepTrajectory, path: str | Path, oracle: OracleParams, robot_name: str = "talos",
                     fps: float = 30.0) -> tuple[Path, StepVerdict]:
-    """Judge ``traj`` and write its page to ``path``; returns (path, verdict)."""
+    """Judge ``traj`` and write its page to ``path``; returns (path, verdict). ``oracle`` without a sole patch
+    takes the robot's."""
+    from pipeline.oracle.feasibility import robot_oracle
+
+    oracle = robot_oracle(oracle, robot_name)
     verdict = judge(traj, oracle, robot_name)
     commands = step_commands(traj, verdict, oracle, robot_name, fps)
     start, landing = step_poses(traj.step)

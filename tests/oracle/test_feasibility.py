@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pipeline.oracle import feasibility
-from pipeline.oracle.feasibility import STATUS_ERROR, evaluate
+from pipeline.oracle.feasibility import STATUS_ERROR, evaluate, robot_oracle
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
@@ -126,7 +126,7 @@ def test_a_turned_landing_collides_by_its_toe_or_heel(yaw, corner):
     # Landing 15 cm beside the support sole: flat, the soles are 2.6 cm apart and the step is feasible; turned by
     # 0.4 rad one corner of the landing sole (the inner toe turning in, the inner heel turning out) lies inside the
     # support sole (geometry below, complex numbers), so the feet collide.
-    oracle = OracleParams()
+    oracle = robot_oracle(OracleParams())  # Talos's sole patch
     (x0, x1), (y0, _) = oracle.sole_x, oracle.sole_y
     local = np.array([x1 + 1j * y0, x0 + 1j * y0])  # inner toe, inner heel of the left sole
     landing = (0.0 + 0.15j) + local * np.exp(1j * yaw)

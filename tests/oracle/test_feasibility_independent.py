@@ -58,7 +58,7 @@ def independent_margins(robot, traj, oracle):
 
     def corners(pose):
         """A sole's corners at pose (x, y, yaw), turned as complex numbers."""
-        (x0, x1), (y0, y1) = oracle.sole_x, oracle.sole_y
+        (x0, x1), (y0, y1) = oracle.sole_x or robot.sole_x, oracle.sole_y or robot.sole_y
         local = np.array([x0 + 1j * y0, x1 + 1j * y0, x1 + 1j * y1, x0 + 1j * y1]) * np.exp(1j * pose[2])
         return np.column_stack([local.real + pose[0], local.imag + pose[1]])
 

@@ -117,7 +117,8 @@ def test_foreign_or_broken_file_is_refused(tmp_path):
 def test_bad_sample_params(tmp_path):
     for kw, needle in ((dict(budget=0), "budget"), (dict(budget=2.5), "budget"),
                        (dict(lower=(0, 0, 0, 1), upper=(1, 1, 1, 1)), "dimension 3"),
-                       (dict(lower=(0, 0, 0)), "same length"), (dict(seed=-1), "seed")):
+                       (dict(lower=(0, 0, 0), upper=(1, 1, 1, 1)), "same length"),
+                       (dict(lower=(0, 0, 0, 0)), "both lower and upper"), (dict(seed=-1), "seed")):
         with pytest.raises(ValueError, match=needle):
             _params(tmp_path, **kw)
 
