@@ -1,8 +1,10 @@
 """Self-collision distances between the legs (and the waist against the legs) with coal, on convex hulls.
 
 Approximation (stated; hulls against meshes in ``tests/oracle/test_collision.py``, timings in
-``benchmarks/bench_f.py``): each link's collision mesh is replaced by
-its convex hull (coal ``buildConvexRepresentation``). A hull contains its mesh, so the hull distance is never
+``benchmarks/bench_f.py``): each link's collision mesh is replaced by its convex hull: the mesh itself where it
+is convex (Talos's: coal ``buildConvexRepresentation``), else the hull coal computes with qhull
+(``buildConvexHull``; Romeo's meshes are not convex, and coal's support search on a non-convex vertex set stops at
+local maxima: two overlapping feet came out 3 cm apart). A hull contains its mesh, so the hull distance is never
 larger than the mesh distance: the approximation is conservative (it can only call a step infeasible too early).
 Mesh-to-mesh distance costs ~16 ms per configuration for the leg pairs; hulls cost ~3 us per pair.
 
@@ -145,6 +147,13 @@ class CollisionChecker:
         return np.array([[self.distance_at(rot, pos, k, i, mesh) for i in range(p)] for k in range(n)])
 
 
+def _is_convex(vertices: np.ndarray) -> bool:
+    """Whether every vertex (m, 3) is a vertex of the convex hull (the mesh is its own hull)."""
+    import scipy.spatial
+
+    return scipy.spatial.ConvexHull(vertices).vertices.size == np.unique(vertices, axis=0).shape[0]
+
+
 def _bounding_sphere(vertices: np.ndarray) -> tuple[np.ndarray, float]:
     """Centre and radius of a sphere containing ``vertices`` (m, 3): the bounding-box centre (not minimal)."""
     center = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
@@ -165,6 +174,8 @@ def collision_checker(robot_name: str = "talos", pairs: tuple[tuple[str, str], .
         obj = geom_model.geometryObjects[gid]
         mesh = obj.geometry
         mesh.buildConvexRepresentation(False)
+        if not _is_convex(np.array(mesh.vertices())):
+            mesh.buildConvexHull(True, "Qt")  # a true hull: its vertices' support search is exact
         hull = mesh.convex
         if hasattr(hull, "points"):
             verts = np.array(hull.points())

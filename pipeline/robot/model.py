@@ -265,11 +265,7 @@ def _sole_patch_from_mesh(model: pin.Model, geometry: pin.GeometryModel, q: np.n
     if not geometry.existGeometryName(name):
         raise ValueError(f"{where}: the model has no collision geometry {name!r}")
     obj = geometry.geometryObjects[geometry.getGeometryId(name)]
-    mesh = obj.geometry
-    mesh.buildConvexRepresentation(False)
-    hull = mesh.convex
-    verts = np.array(hull.points()) if hasattr(hull, "points") else np.array(
-        [hull.point(i) for i in range(hull.num_points)])
+    verts = np.array(obj.geometry.vertices())
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     to_sole = data.oMf[sole_frame].actInv(data.oMi[obj.parentJoint] * obj.placement)
