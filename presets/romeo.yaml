@@ -36,3 +36,4 @@ model:
   test_budget: 20000
   test_seed: 990201        # fresh uniform test steps, never looked at before the release
   curve_points: 5
+  baseline_max: 20000      # the evaluate stage's SVC sanity baseline
