@@ -1,8 +1,8 @@
 # The `romeo` preset, issue #14: the footstep model of Romeo (40.5 kg, legs 0.68 m hip to sole against Talos's
 # 0.81 m) with the large preset's recipe: `blink run --params presets/romeo.yaml` (resumable; run it in a folder or
 # clone of its own: it writes the same data/ and reports/ paths as the other presets). The robot's description
-# (pipeline/robot/descriptions/romeo.yaml) gives its legs, soles, collision pairs and the step box (Talos's scaled
-# by the leg length); this file gives the settings its physics needs. Only the differences from params.yaml.
+# (pipeline/robot/descriptions/romeo.yaml) gives its legs, soles, collision pairs and the step box (around its
+# feasible steps); this file gives the settings its physics needs. Only the differences from params.yaml.
 base: ../params.yaml
 
 robot:
@@ -19,8 +19,9 @@ demo:
 
 slice:
   start: [0.0, 0.192]
-  x_e: [-0.376, 0.376]     # the step box's landing range
-  y_e: [-0.042, 0.46]
+  x_e: [-0.3, 0.3]         # the step box's landing range (pipeline/robot/descriptions/romeo.yaml)
+  y_e: [0.0, 0.4]
+  resolution: [31, 21]     # 2 cm grid, as Talos's
 
 sample:
   budget: 5000

@@ -47,6 +47,11 @@ F_VERSION = 1
 alters f's values: it is part of every samples file's identity and of every tree's, so samples of two definitions
 are never mixed (files written before it was recorded were made by version 1)."""
 NO_TICK = -1
+TERM_FLOOR = -1e6
+"""The lowest value of a normalised term: a term whose margin is NaN or -inf (a multi-body ZMP that broke down when
+the IK could not follow, 2 of Romeo's first 5 000 uniform samples) is this, so f stays finite for the tree and the
+models. F_VERSION stays 1: of 540 000 Talos samples (the large and yaw presets' trees and test sets, 100 000 uniform
+4-D steps) none was non-finite and the lowest was -55.5."""
 
 
 @dataclass(frozen=True)
@@ -241,7 +246,7 @@ def evaluate_trajectory(traj: StepTrajectory, oracle: OracleParams, robot_name: 
 
     safety, scale = oracle.safety_and_scale()
     terms = (margins - safety) / scale
-    terms = np.where(np.isnan(terms), -np.inf, terms)
+    terms = np.where(np.isnan(terms), TERM_FLOOR, np.maximum(terms, TERM_FLOOR))
     return margins, ticks, terms
 
 

@@ -7,6 +7,8 @@ convex hull, the reach from Pinocchio's joint placements. Only the walked trajec
 differences (tested in test_dynamics.py) are shared.
 """
 
+from pathlib import Path
+
 import coal
 import numpy as np
 import pinocchio as pin
@@ -18,9 +20,18 @@ from pipeline.gait.walk import walk_step
 from pipeline.oracle import dynamics
 from pipeline.oracle.collision import default_pairs
 from pipeline.oracle.feasibility import evaluate_trajectory, support_polygon_margin
-from pipeline.params import TERM_NAMES, OracleParams
+from pipeline.params import TERM_NAMES, gait_params, oracle_params
+from pipeline.robot.model import load_robot
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
+PRESETS = {"talos": None, "romeo": "presets/romeo.yaml"}
+REPO = Path(__file__).resolve().parents[2]
+
+
+def robot_params(robot_name):
+    """(gait, oracle) of a robot's preset (Romeo: its swing height and velocity safety), the sole patch unset."""
+    preset = PRESETS[robot_name] and REPO / PRESETS[robot_name]
+    return gait_params(preset), oracle_params(preset)
 STEPS = [[0.0, 0.17, 0.2, 0.17], [0.0, 0.17, 0.1, -0.05], [-0.1, 0.2, 0.15, 0.3],
          [0.0, 0.17, 0.1, 0.2, 0.2, 0.35], [0.0, 0.17, 0.0, 0.0, 0.15, -0.4]]  # turning steps (#15)
 
@@ -40,7 +51,7 @@ def polygon_distance(points, corners):
     return np.array(out)
 
 
-def independent_margins(robot, traj, oracle):
+def independent_margins(robot, traj, oracle, robot_name="talos"):
     model, data = robot.model, robot.model.createData()
     q, dt = traj.q, traj.params.control_period
     lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
@@ -77,11 +88,14 @@ def independent_margins(robot, traj, oracle):
 
     geom = robot.collision_model
     geom_data = pin.GeometryData(geom)
-    ids = [(geom.getGeometryId(x), geom.getGeometryId(y)) for x, y in default_pairs()]
+    ids = [(geom.getGeometryId(x), geom.getGeometryId(y)) for x, y in default_pairs(robot_name)]
     hulls = {}
     for i in {i for pair in ids for i in pair}:
         mesh = geom.geometryObjects[i].geometry
         mesh.buildConvexRepresentation(False)
+        verts = np.array(mesh.vertices())
+        if scipy.spatial.ConvexHull(verts).vertices.size < np.unique(verts, axis=0).shape[0]:
+            mesh.buildConvexHull(True, "Qt")  # a non-convex mesh: its hull (coal's search needs convex vertex sets)
         hulls[i] = mesh.convex
     request = coal.DistanceRequest()
     request.enable_signed_distance = True
@@ -96,7 +110,8 @@ def independent_margins(robot, traj, oracle):
 
     reach = np.inf
     for side in ("left", "right"):
-        hip, knee, ankle = (model.getJointId(f"leg_{side}_{i}_joint") for i in (1, 4, 5))
+        legs = robot.description.left_leg if side == "left" else robot.description.right_leg
+        hip, knee, ankle = (model.getJointId(legs[i]) for i in (0, 3, 4))
         for k in range(q.shape[0]):
             pin.forwardKinematics(model, data, q[k])
             thigh = np.linalg.norm(data.oMi[knee].translation - data.oMi[hip].translation)
@@ -107,19 +122,23 @@ def independent_margins(robot, traj, oracle):
     return margins
 
 
-@pytest.mark.parametrize("step", STEPS)
-def test_terms_equal_an_independent_computation(robot, step):
-    oracle = OracleParams()
-    traj = walk_step(step)
+ROMEO_STEPS = [[0.0, 0.192, 0.15, 0.192], [0.0, 0.192, 0.05, 0.05], [0.0, 0.192, 0.1, 0.0, 0.25, 0.2]]
+
+
+@pytest.mark.parametrize("robot_name, step", [("talos", s) for s in STEPS] + [("romeo", s) for s in ROMEO_STEPS])
+def test_terms_equal_an_independent_computation(robot_name, step):
+    robot = load_robot(robot_name)
+    gait, oracle = robot_params(robot_name)
+    traj = walk_step(step, gait, robot_name)
     assert traj.ik_converged
-    margins, _, _ = evaluate_trajectory(traj, oracle)
-    expected = independent_margins(robot, traj, oracle)
+    margins, _, _ = evaluate_trajectory(traj, oracle, robot_name)
+    expected = independent_margins(robot, traj, oracle, robot_name)
     # the support margin at every tick (not only the worst one, often in single support): the turned polygons of
     # double support are checked too
     v, a = dynamics.finite_difference_derivatives(traj.q, traj.params.control_period)
     zmp, _ = dynamics.multibody_zmp(robot.model, traj.q, v, a)
-    np.testing.assert_allclose(support_polygon_margin(traj, zmp, oracle), expected.pop("zmp_support_per_tick"),
-                               atol=1e-9)
+    np.testing.assert_allclose(support_polygon_margin(traj, zmp, oracle, robot_name),
+                               expected.pop("zmp_support_per_tick"), atol=1e-9)
     for name, value in expected.items():
         # collision: the trajectory search is exact to its tolerance
         tol = oracle.collision_tolerance if name == "collision" else 1e-9

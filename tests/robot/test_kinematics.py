@@ -2,8 +2,16 @@
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from pipeline.robot import kinematics as K
+from pipeline.robot.model import load_robot
+
+
+@pytest.fixture(params=["talos", "romeo"], scope="module")
+def any_robot(request):
+    """Each robot whose legs take the closed-form IK (Romeo's layout checked by load_robot, not assumed)."""
+    return load_robot(request.param)
 
 
 def _random_configurations(robot, rng, n=40, base_rotation=True):
@@ -17,12 +25,14 @@ def _random_configurations(robot, rng, n=40, base_rotation=True):
     return q
 
 
-def test_forward_kinematics_and_com_match_pinocchio(robot, rng):
+def test_forward_kinematics_and_com_match_pinocchio(any_robot, rng):
+    robot = any_robot
     model, data = robot.model, robot.model.createData()
     q = _random_configurations(robot, rng)
     kin = K.forward_kinematics(model, q)
     com = K.center_of_mass(model, kin)
-    for frame in (robot.left_sole_frame, robot.right_sole_frame, model.getFrameId("base_link")):
+    waist = max(f for f in range(model.nframes) if model.frames[f].parentJoint == 1)  # a frame on the base
+    for frame in (robot.left_sole_frame, robot.right_sole_frame, waist):
         rot, pos = K.frame_placement(model, kin, frame)
         for i in range(q.shape[0]):
             pin.framesForwardKinematics(model, data, q[i])
@@ -32,9 +42,10 @@ def test_forward_kinematics_and_com_match_pinocchio(robot, rng):
         np.testing.assert_allclose(com[i], pin.centerOfMass(model, data, q[i]), atol=1e-12)
 
 
-def test_leg_ik_inverts_forward_kinematics(robot, rng):
+def test_leg_ik_inverts_forward_kinematics(any_robot, rng):
     # Walking-range legs: knee bent (away from the straight/folded singularities) and the hip above the ankle
     # in the sole frame, the branch the closed form picks (ankle roll in (-pi/2, pi/2)).
+    robot = any_robot
     q = _random_configurations(robot, rng, n=200)
     for leg in (robot.left, robot.right):
         i = leg.q_index
@@ -56,7 +67,8 @@ def test_leg_ik_inverts_forward_kinematics(robot, rng):
         np.testing.assert_allclose(joints, q[:, leg.q_index], atol=1e-9)
 
 
-def test_leg_ik_reports_overreach(robot):
+def test_leg_ik_reports_overreach(any_robot):
+    robot = any_robot
     n = 3
     base = np.tile(robot.q_ref[:3], (n, 1))
     eye = np.broadcast_to(np.eye(3), (n, 3, 3))
@@ -72,7 +84,7 @@ def test_leg_ik_reports_overreach(robot):
     assert joints[2, 3] == 0.0  # knee straight when clamped
     # The reachable one is exactly reached.
     q = np.tile(robot.q_ref, (n, 1))
-    q[:, 7:13] = joints
+    q[:, leg.q_index] = joints
     _, pos = K.frame_placement(robot.model, K.forward_kinematics(robot.model, q), robot.left_sole_frame)
     np.testing.assert_allclose(pos[0], sole[0], atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(pos[2] - sole[2]), 0.2 * length, atol=1e-12)

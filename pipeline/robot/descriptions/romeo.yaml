@@ -20,4 +20,7 @@ collision:                 # thigh, shank, foot of each leg (Romeo's collision m
   right_leg: [RHipPitchLink_0, RKneePitchLink_0, r_ankle_0]
   waist: body_0
   waist_against: [LKneePitchLink_0, l_ankle_0, RKneePitchLink_0, r_ankle_0]
-# step_box: derived, Talos's times the leg length (0.6784 m) / 0.812 m
+step_box:                  # m: x_s, y_s, x_e, y_e. Talos's box scaled by the leg length (x +-0.376, y -0.042..0.46) held
+  lower: [-0.3, 0.0, -0.3, 0.0]   # 1.1 % feasible steps; the feasible ones of its 5 000 uniform samples span x_s
+  upper: [0.3, 0.4, 0.3, 0.4]     # -0.08..0.19, y_s 0.11..0.26, x_e -0.04..0.18, y_e 0.11..0.27: this box keeps
+                                  # a 0.1 m infeasible band around them

@@ -1,0 +1,117 @@
+"""Robot descriptions: the shipped ones load, bad ones get one line naming the field, a solved posture is what it
+says (checked with Pinocchio directly)."""
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pipeline.robot.description import DESCRIPTIONS_DIR, read_description, shipped_names
+from pipeline.robot.model import load_robot
+
+TALOS = (DESCRIPTIONS_DIR / "talos.yaml").read_text()
+ROMEO = (DESCRIPTIONS_DIR / "romeo.yaml").read_text()
+
+
+def test_shipped_robots():
+    assert {"talos", "romeo"} <= set(shipped_names())
+
+
+def test_talos_pairs_are_the_leg_layout():
+    # Written out by hand: thigh, shank, ankle, foot of the left leg against those of the right one, and the waist
+    # against the shank, ankle and foot of both legs.
+    left = [f"leg_left_{i}_link_0" for i in (3, 4, 5, 6)]
+    right = [f"leg_right_{i}_link_0" for i in (3, 4, 5, 6)]
+    lower = [f"leg_{s}_{i}_link_0" for s in ("left", "right") for i in (4, 5, 6)]
+    expected = [(a, b) for a in left for b in right] + [("base_link_0", b) for b in lower]
+    assert list(read_description("talos").collision.pairs()) == expected
+
+
+def test_talos_card_names_its_source(robot):
+    card = robot.card()
+    assert card["name"] == "talos" and card["source"] == "example-robot-data talos"
+    assert len(card["urdf_sha256"]) == 64 and card["mass_kg"] == pytest.approx(90.272, abs=1e-3)
+
+
+def _write(tmp_path: Path, text: str) -> str:
+    path = tmp_path / "robot.yaml"
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("leg_left_3_joint, leg_left_4", "leg_left_9_joint, leg_left_4", r"legs.left\[2\]: the model has no joint"),
+    ("left: [leg_left_1_joint, ", "left: [", r"legs.left must be a list of 6 names, got 5 items"),
+    ("  left: left_sole_link", "  left: left_foot_frame", r"soles.left: the model has no frame 'left_foot_frame'"),
+    ("  waist: base_link_0", "  waist: pelvis_0", r"collision: the model has no collision geometry 'pelvis_0'"),
+    ("schema: blink.robot", "schema: blink.robots", r"schema must be blink.robot"),
+    ("name: talos\n", "name: talos\ncolour: red\n", r"unknown key\(s\) colour"),
+    ("  x: [-0.108, 0.097]", "  x: [0.01, 0.097]", r"sole_patch.x must be \[negative, positive\]"),
+    ("  example_robot_data: talos", "  example_robot_data: talos3000", r"example-robot-data has no robot"),
+])
+def test_bad_descriptions_name_the_field(tmp_path, old, new, message):
+    assert old in TALOS
+    path = _write(tmp_path, TALOS.replace(old, new))
+    with pytest.raises(ValueError, match=message) as info:
+        load_robot(path)
+    assert "\n" not in str(info.value) and str(path) in str(info.value)
+
+
+def test_an_unreachable_reference_posture_is_refused(tmp_path):
+    # Romeo's knee bends to 2.007 rad at most: a posture with the knees at 2.5 rad cannot be made.
+    path = _write(tmp_path, ROMEO.replace("knee: 0.75", "knee: 2.5"))
+    with pytest.raises(ValueError, match=r"reference_posture: .*KneePitch at 2.500 rad, outside its limits"):
+        load_robot(path)
+
+
+def test_unknown_robot():
+    with pytest.raises(ValueError, match="unknown robot 'asimo'; shipped: .*romeo.*talos"):
+        read_description("asimo")
+
+
+def test_romeo_solved_posture_is_what_it_says():
+    robot = load_robot("romeo")
+    model, data = robot.model, robot.model.createData()
+    q = robot.reference_configuration()
+    pin.framesForwardKinematics(model, data, q)
+    com = pin.centerOfMass(model, data, q)
+    left, right = data.oMf[robot.left_sole_frame], data.oMf[robot.right_sole_frame]
+    # soles flat on the ground plane under the hips (0.096 m each side of the pelvis; the right sole is the world
+    # origin), the CoM over their midpoint
+    for sole, y in ((left, 0.192), (right, 0.0)):
+        np.testing.assert_allclose(sole.rotation, np.eye(3), atol=1e-12)
+        np.testing.assert_allclose(sole.translation, [0.0, y, 0.0], atol=1e-12)
+    assert abs(com[0]) < 1e-9 and abs(com[1] - 0.096) < 1e-9
+    assert robot.com_height == pytest.approx(com[2], abs=1e-12)
+    knee = [model.joints[model.getJointId(n)].idx_q for n in ("LKneePitch", "RKneePitch")]
+    np.testing.assert_allclose(q[knee], 0.75, atol=1e-12)
+    assert robot.mass == pytest.approx(40.529, abs=1e-3)  # example-robot-data's Romeo
+
+
+def test_a_step_box_not_given_is_talos_scaled_by_the_leg_length(tmp_path):
+    text = ROMEO[: ROMEO.index("step_box:")]
+    robot = load_robot(_write(tmp_path, text))
+    scale = (0.32 + 0.29 + 0.0684) / (0.38 + 0.325 + 0.107)  # Romeo's thigh, shank, ankle to sole over Talos's
+    np.testing.assert_allclose(robot.step_box, np.round(np.array([[-0.45, -0.05, -0.45, -0.05],
+                                                                   [0.45, 0.55, 0.45, 0.55]]) * scale, 3))
+
+
+def test_romeo_sole_patch_is_its_foot_print():
+    # The lowest vertices of the foot mesh, read here with Pinocchio's geometry placements: every one lies in the
+    # patch along x, and the patch is the narrower side of the foot's y extent, mirrored.
+    robot = load_robot("romeo")
+    model, geom = robot.model, robot.collision_model
+    data, gdata = model.createData(), pin.GeometryData(geom)
+    q = robot.reference_configuration()
+    pin.framesForwardKinematics(model, data, q)
+    pin.updateGeometryPlacements(model, data, geom, gdata, q)
+    gid = geom.getGeometryId("l_ankle_0")
+    verts = np.array(geom.geometryObjects[gid].geometry.vertices())
+    world = verts @ gdata.oMg[gid].rotation.T + gdata.oMg[gid].translation
+    local = (world - data.oMf[robot.left_sole_frame].translation) @ data.oMf[robot.left_sole_frame].rotation
+    low = local[local[:, 2] <= local[:, 2].min() + 0.005]
+    assert robot.sole_x == pytest.approx((low[:, 0].min(), low[:, 0].max()), abs=1e-9)
+    half = min(-low[:, 1].min(), low[:, 1].max())
+    assert robot.sole_y == pytest.approx((-half, half), abs=1e-9)
+    assert 0.15 < robot.sole_x[1] - robot.sole_x[0] < 0.25 and 0.08 < 2 * half < 0.14  # a foot, not a shin
