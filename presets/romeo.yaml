@@ -34,7 +34,7 @@ refine:
 model:
   name: romeo_step
   hip_offset: 0.096        # m, Romeo's hip centres are 0.096 m from the pelvis (Talos 0.085)
-  test_budget: 20000
+  test_budget: 50000        # 2 % of Romeo's box is feasible: 50 000 fresh steps hold about 1 000 feasible ones
   test_seed: 990201        # fresh uniform test steps, never looked at before the release
   curve_points: 5
   baseline_max: 20000      # the evaluate stage's SVC sanity baseline
