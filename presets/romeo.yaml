@@ -35,6 +35,8 @@ model:
   name: romeo_step
   hip_offset: 0.096        # m, Romeo's hip centres are 0.096 m from the pelvis (Talos 0.085)
   test_budget: 50000        # 2 % of Romeo's box is feasible: 50 000 fresh steps hold about 1 000 feasible ones
-  test_seed: 990201        # fresh uniform test steps, never looked at before the release
+  test_seed: 990202        # fresh uniform test steps, never looked at before the release (990201: the first fit's)
+  conservative_precision: 0.995    # the second operating point, as the yaw model's: 99.9 % held-out gave 100.0 %
+  conservative_lower_bound: 0.99   # precision and 94.96 % recall on seed 990201, the default 98.98 % and 99.35 %
   curve_points: 5
   baseline_max: 20000      # the evaluate stage's SVC sanity baseline

@@ -167,9 +167,12 @@ def _com_base_jacobian(robot_name: str) -> np.ndarray:
 
 
 def _leg_solver(robot: RobotModel) -> kinematics.LegSolver:
-    """Both-leg IK + CoM of ``robot`` with an upright base at the template quaternion (new buffers each call)."""
+    """Both-leg IK + CoM of ``robot`` with an upright base at the template quaternion (new buffers each call); a
+    numeric leg IK starts from the reference posture's legs (its knee branch)."""
     template = np.zeros(robot.nq)
     template[3:7] = (0.0, 0.0, 0.0, 1.0)
+    for leg in (robot.left, robot.right):
+        template[leg.q_index] = robot.q_ref[leg.q_index]
     return kinematics.LegSolver(robot.model, robot.left, robot.right, template)
 
 

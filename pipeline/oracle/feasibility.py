@@ -175,13 +175,26 @@ def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: Oracle
 
 
 def reach_margin(traj: StepTrajectory, robot: RobotModel) -> np.ndarray:
-    """(n,) m by which both hip-ankle distances asked of the IK stay inside [|thigh - shank|, thigh + shank]."""
+    """(n,) m by which both hip-ankle distances asked of the IK stay inside [|thigh - shank|, thigh + shank].
+
+    A leg outside the closed form (its hip axes do not meet) has no fixed thigh: its margin is the hip-knee-ankle
+    triangle's at each tick, min(|hk| + |ka| - |ha|, |ha| - ||hk| - |ka||) with h, k, a the origins of its first,
+    fourth and fifth joints (0 with the knee straight), from the trajectory's joint placements.
+    """
     q = np.ascontiguousarray(traj.q)
     base_rot = kinematics.quat_to_rot(q[:, 3:7])
     out = np.full(traj.t.size, np.inf)
+    kin = None
     for leg, sole in ((robot.left, traj.left_sole_planned), (robot.right, traj.right_sole_planned)):
-        _reach_margin(q, base_rot, np.ascontiguousarray(sole, dtype=np.float64), np.asarray(leg.hip, np.float64),
-                      float(leg.ankle_to_sole), float(leg.thigh), float(leg.shank), out)
+        if leg.closed_form:
+            _reach_margin(q, base_rot, np.ascontiguousarray(sole, dtype=np.float64), np.asarray(leg.hip, np.float64),
+                          float(leg.ankle_to_sole), float(leg.thigh), float(leg.shank), out)
+            continue
+        if kin is None:
+            kin = traj.kinematics if traj.kinematics is not None else kinematics.forward_kinematics(robot.model, q)
+        hip, knee, ankle = (kin.translation[:, leg.joint_ids[i]] for i in (0, 3, 4))
+        hk, ka, ha = (np.linalg.norm(b - a, axis=1) for a, b in ((hip, knee), (knee, ankle), (hip, ankle)))
+        np.minimum(out, np.minimum(hk + ka - ha, ha - np.abs(hk - ka)), out=out)
     return out
 
 

@@ -80,14 +80,26 @@ class SolePatch:
 
 
 @dataclass(frozen=True)
+class CollisionBox:
+    """A collision volume the model lacks (Unitree G1's feet carry only four 5 mm spheres): a box of ``size``
+    (3,) m centred at ``center`` (3,) m in ``frame``, axes parallel to it."""
+
+    name: str
+    frame: str
+    size: tuple[float, float, float]
+    center: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class LegCollisions:
     """Collision geometries of the legs: every left-leg x right-leg pair, and the waist against ``waist_against``
-    (the lower legs: a knee raised high)."""
+    (the lower legs: a knee raised high); ``boxes`` are added to the model's collision geometries first."""
 
     left_leg: tuple[str, ...]
     right_leg: tuple[str, ...]
     waist: str | None = None
     waist_against: tuple[str, ...] = ()
+    boxes: tuple[CollisionBox, ...] = ()
 
     def pairs(self) -> tuple[tuple[str, str], ...]:
         """The checked pairs, left x right first, then waist x each of ``waist_against``."""
@@ -246,13 +258,24 @@ def _parse(data: Any, path: Path) -> RobotDescription:
             raise ValueError("sole_patch: give both x and y")
         sole_patch = SolePatch(x=_interval("sole_patch.x", patch["x"]), y=_interval("sole_patch.y", patch["y"]))
 
-    col = _mapping("collision", d["collision"], {"left_leg", "right_leg", "waist", "waist_against"},
+    col = _mapping("collision", d["collision"], {"left_leg", "right_leg", "waist", "waist_against", "boxes"},
                    {"left_leg", "right_leg"})
+    boxes = []
+    for name, box in _mapping("collision.boxes", col.get("boxes", {}), set(col.get("boxes", {}))).items():
+        where = f"collision.boxes.{name}"
+        b = _mapping(where, box, {"frame", "size", "center"}, {"frame", "size", "center"})
+        size = tuple(validation.positive(f"{where}.size", v) for v in _list(f"{where}.size", b["size"]))
+        center = tuple(validation.finite(f"{where}.center", v) for v in _list(f"{where}.center", b["center"]))
+        if len(size) != 3 or len(center) != 3:
+            raise ValueError(f"{where}: size and center are [x, y, z] in m")
+        boxes.append(CollisionBox(_name(f"{where} (its name)", name), _name(f"{where}.frame", b["frame"]), size,
+                                  center))
     collision = LegCollisions(
         left_leg=_names("collision.left_leg", col["left_leg"]),
         right_leg=_names("collision.right_leg", col["right_leg"]),
         waist=_name("collision.waist", col["waist"]) if "waist" in col else None,
         waist_against=_names("collision.waist_against", col["waist_against"]) if "waist_against" in col else (),
+        boxes=tuple(boxes),
     )
     if collision.waist_against and collision.waist is None:
         raise ValueError("collision.waist_against needs collision.waist")

@@ -14,6 +14,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
+from pipeline.robot.leg_numeric import leg_ik_numeric_into
 from pipeline.robot.model import LegGeometry
 
 
@@ -469,6 +470,12 @@ class LegSolver:
         self.lengths = np.array([[leg.thigh, leg.shank, leg.ankle_to_sole] for leg in (left, right)])
         self.columns = np.array([left.q_index, right.q_index], dtype=np.int64)
         self.q_template = np.asarray(q_template, dtype=np.float64)
+        legs = (left, right)
+        self.numeric = np.array([not leg.closed_form for leg in legs])
+        self.chain = (*self.chain, *(np.ascontiguousarray(np.array([getattr(leg, f) for leg in legs]), dtype=t)
+                                     for f, t in (("chain_rot", np.float64), ("chain_pos", np.float64),
+                                                  ("axes", np.int64), ("tip_rot", np.float64),
+                                                  ("tip_pos", np.float64))))
         self._buffers: tuple | None = None
 
     def solve(self, base_position: np.ndarray, base_rotation: np.ndarray, left_sole: np.ndarray,
@@ -482,21 +489,25 @@ class LegSolver:
         """
         n = base_position.shape[0]
         nj, nq = self.chain[0].size, self.q_template.size
+        sequential = False
         if self._buffers is None or self._buffers[0].shape[0] != n:
             cs = np.empty((n, nq, 2))
             cs[..., 0], cs[..., 1] = np.cos(self.q_template), np.sin(self.q_template)  # joints outside the legs
-            self._buffers = (np.empty((n, nq)), cs, np.empty((n, 2)), np.empty((n, nj, 3, 3)), np.empty((n, nj, 3)))
-        q, cs, overreach, rot, pos = self._buffers
+            theta = np.repeat(self.q_template[self.columns][:, None, :], n, axis=1)  # (2, n, 6), writable
+            self._buffers = (np.empty((n, nq)), cs, np.empty((n, 2)), np.empty((n, nj, 3, 3)), np.empty((n, nj, 3)),
+                             theta)
+            sequential = True  # numeric legs: each tick from the previous one; later calls from their own last
+        q, cs, overreach, rot, pos, theta = self._buffers
         q[:] = self.q_template
         q[:, :3] = base_position
         if base_quaternion is not None:
             q[:, 3:7] = base_quaternion
-        kinds, parents, idx_q, _, place_rot, place_pos = self.chain
+        kinds, parents, idx_q, _, place_rot, place_pos, *legs = self.chain
         com = _legs_and_com(np.ascontiguousarray(base_position), np.ascontiguousarray(base_rotation),
                             np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
                             np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips,
                             self.lengths, self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot,
-                            place_pos, self.masses, self.levers, rot, pos)
+                            place_pos, self.masses, self.levers, rot, pos, self.numeric, *legs, theta, sequential)
         return LegsAndCom(overreach, BatchKinematics(rot, pos), com)
 
     def configurations(self) -> np.ndarray:
@@ -509,12 +520,17 @@ class LegSolver:
 
 @numba.njit(cache=True)
 def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
-                  overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot,
-                  pos):  # pragma: no cover - compiled
+                  overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
+                  chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, sequential):  # pragma: no cover - compiled
     for side in range(2):
         sole_pos = left_pos if side == 0 else right_pos
         sole_rot = left_rot if side == 0 else right_rot
-        _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hips[side], lengths[side, 0], lengths[side, 1],
-                     lengths[side, 2], columns[side], cs, side, overreach)
+        if numeric[side]:
+            leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot[side], chain_pos[side],
+                                axes[side], tip_rot[side], tip_pos[side], columns[side], theta[side], sequential,
+                                cs, side, overreach)
+        else:
+            _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hips[side], lengths[side, 0], lengths[side, 1],
+                         lengths[side, 2], columns[side], cs, side, overreach)
     _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
     return _center_of_mass(rot, pos, masses, levers)

@@ -39,10 +39,14 @@ def supported_robots() -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class LegGeometry:
-    """Closed-form-IK description of one leg (all in metres, in the base frame with the base upright).
+    """One leg (all in metres, in the base frame with the base upright).
 
-    The three hip axes meet at ``hip``; the two ankle axes meet at the ankle point; the sole frame is
-    ``ankle_to_sole`` below the ankle point and parallel to the last link.
+    ``closed_form``: the three hip axes meet at ``hip``, the two ankle axes at the ankle point, the sole frame is
+    ``ankle_to_sole`` below the ankle point and parallel to the last link: the closed-form IK applies. Otherwise
+    (``ik_note`` says why) the numeric IK of :mod:`pipeline.robot.leg_numeric` walks the chain; ``hip`` is then the
+    first joint's origin and ``thigh``, ``shank``, ``ankle_to_sole`` the distances between the first, fourth and fifth
+    joint origins and the sole at zero angles (the solved posture's bounds; the oracle's reach margin measures the
+    hip-knee-ankle triangle of each tick instead).
     """
 
     hip: np.ndarray  # (3,) hip centre in the base frame, m
@@ -50,6 +54,14 @@ class LegGeometry:
     shank: float  # knee axis to ankle centre, m
     ankle_to_sole: float  # ankle centre to sole frame, m
     q_index: np.ndarray  # (6,) indices of the leg joints in the configuration vector q
+    chain_rot: np.ndarray  # (6, 3, 3) joint placement rotations, each in its parent's frame (the base for the first)
+    chain_pos: np.ndarray  # (6, 3) joint placement translations, m
+    axes: np.ndarray  # (6,) joint axes, 0 x, 1 y, 2 z, in the joint frames
+    tip_rot: np.ndarray  # (3, 3) sole frame in the last joint's frame
+    tip_pos: np.ndarray  # (3,) m
+    joint_ids: np.ndarray | None = None  # (6,) Pinocchio joint ids of the leg joints
+    closed_form: bool = True
+    ik_note: str = ""
 
     @property
     def length(self) -> float:
@@ -176,48 +188,94 @@ def _add_sole_frames(model: pin.Model, d: RobotDescription) -> None:
                                      placement, pin.FrameType.OP_FRAME))
 
 
+def _add_collision_boxes(model: pin.Model, geometry: pin.GeometryModel, d: RobotDescription) -> None:
+    """Add the description's boxes to ``geometry`` (in place), each as the convex mesh of its 8 corners, so the
+    collision checker treats it like any link mesh."""
+    import coal
+
+    for box in d.collision.boxes:
+        if not model.existFrame(box.frame):
+            raise ValueError(f"{d.path}: collision.boxes.{box.name}.frame: the model has no frame {box.frame!r}")
+        if geometry.existGeometryName(box.name):
+            continue  # loaded twice in one process (the visual model's reduction): already there
+        half = 0.5 * np.array(box.size)
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half + box.center
+        faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6), (0, 2, 6),
+                 (0, 6, 4), (1, 5, 7), (1, 7, 3)]
+        mesh = coal.BVHModelOBBRSS()
+        mesh.beginModel(12, 8)
+        mesh.addVertices(corners)
+        mesh.addTriangles(np.array(faces, dtype=np.int64))
+        mesh.endModel()
+        frame = model.frames[model.getFrameId(box.frame)]
+        geometry.addGeometryObject(pin.GeometryObject(box.name, frame.parentJoint, model.getFrameId(box.frame),
+                                                      frame.placement, mesh))
+
+
 def _sole_frame_name(d: RobotDescription, side: str) -> str:
     sole = d.left_sole if side == "left" else d.right_sole
     return f"{side}_sole_blink" if any(sole.offset) else sole.frame
 
 
+_AXIS = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+
+
 def _leg_geometry(model: pin.Model, joints: tuple[str, ...], sole_frame: str, side: str) -> LegGeometry:
-    """The leg's closed-form IK geometry, or ``ValueError`` saying which condition of the closed form fails."""
+    """The leg's chain, closed-form where its layout allows it; ``ValueError`` for a leg that is no chain of six
+    revolute joints from the base to the sole."""
     field = f"legs.{side}"
     ids = [_joint_id(model, name, f"{field}[{i}]") for i, name in enumerate(joints)]
-    for i, (j, axis) in enumerate(zip(ids, LEG_AXES)):
+    for i, j in enumerate(ids):
         kind = model.joints[j].shortname()
-        if kind != f"JointModelR{axis.upper()}":
-            raise ValueError(f"{field}[{i}]: joint {model.names[j]} is {kind}; the closed-form leg IK needs "
-                             f"R{axis.upper()} (hip yaw-roll-pitch, knee, ankle pitch-roll) and no numeric leg "
-                             "IK ships yet")
+        if kind not in _AXIS:
+            raise ValueError(f"{field}[{i}]: joint {model.names[j]} is {kind}; a leg joint turns about its x, y or z "
+                             "axis")
+    if model.parents[ids[0]] != 1 or model.joints[1].shortname() != "JointModelFreeFlyer":
+        raise ValueError(f"{field}[0]: the legs must hang from the free-flyer (base) joint")
     for i in range(1, 6):
         if model.parents[ids[i]] != ids[i - 1]:
             raise ValueError(f"{field}[{i}]: joint {model.names[ids[i]]} is not the child of {model.names[ids[i-1]]}")
+    sole = model.frames[model.getFrameId(sole_frame)]
+    if sole.parentJoint != ids[5]:
+        raise ValueError(f"soles.{side}: {sole_frame} must be on the last leg joint {model.names[ids[5]]}")
     place = [model.jointPlacements[j] for j in ids]
+    chain = dict(
+        q_index=np.array([model.joints[j].idx_q for j in ids]), joint_ids=np.array(ids, dtype=np.int64),
+        chain_rot=np.array([p.rotation for p in place]), chain_pos=np.array([p.translation for p in place]),
+        axes=np.array([_AXIS[model.joints[j].shortname()] for j in ids], dtype=np.int64),
+        tip_rot=sole.placement.rotation.copy(), tip_pos=sole.placement.translation.copy(),
+    )
+    off = [p.translation for p in place]
+    note = _closed_form_failure(model, ids, place, sole)
+    if not note:
+        return LegGeometry(hip=off[0].copy(), thigh=float(-off[3][2]), shank=float(-off[4][2]),
+                           ankle_to_sole=float(-sole.placement.translation[2]), **chain)
+    origins, pos, rot = [], np.zeros(3), np.eye(3)  # joint origins at zero angles, base frame
+    for p in place:
+        pos, rot = pos + rot @ p.translation, rot @ p.rotation
+        origins.append(pos)
+    tip = pos + rot @ sole.placement.translation
+    return LegGeometry(hip=origins[0].copy(), thigh=float(np.linalg.norm(origins[3] - origins[0])),
+                       shank=float(np.linalg.norm(origins[4] - origins[3])),
+                       ankle_to_sole=float(np.linalg.norm(tip - origins[4])), closed_form=False, ik_note=note, **chain)
+
+
+def _closed_form_failure(model: pin.Model, ids: list[int], place: list, sole) -> str:
+    """Why the closed-form leg IK does not apply to this chain ('' if it does)."""
+    for i, (j, axis) in enumerate(zip(ids, LEG_AXES)):
+        if model.joints[j].shortname() != f"JointModelR{axis.upper()}":
+            return f"joint {i} ({model.names[j]}) does not turn about {axis} (yaw-roll-pitch, knee, pitch-roll)"
     for i, p in enumerate(place):
         if not np.allclose(p.rotation, np.eye(3)):
-            raise ValueError(f"{field}[{i}]: the closed-form leg IK needs leg joint frames parallel to the base "
-                             f"frame ({model.names[ids[i]]} is rotated)")
+            return f"the frame of {model.names[ids[i]]} is not parallel to the base"
     off = [p.translation for p in place]
     if not (np.allclose(off[1], 0) and np.allclose(off[2], 0) and np.allclose(off[5], 0)):
-        raise ValueError(f"{field}: the closed-form leg IK needs concurrent hip axes and concurrent ankle axes")
+        return "the hip axes or the ankle axes do not meet in a point"
     if not (np.allclose(off[3][:2], 0) and np.allclose(off[4][:2], 0)):
-        raise ValueError(f"{field}: the closed-form leg IK needs knee and ankle straight below the hip")
-    if model.parents[ids[0]] != 1 or model.joints[1].shortname() != "JointModelFreeFlyer":
-        raise ValueError(f"{field}[0]: the legs must hang from the free-flyer (base) joint")
-    sole = model.frames[model.getFrameId(sole_frame)]
-    if sole.parentJoint != ids[5] or not np.allclose(sole.placement.rotation, np.eye(3)) or not np.allclose(
-        sole.placement.translation[:2], 0
-    ):
-        raise ValueError(f"soles.{side}: {sole_frame} must be straight below the {side} ankle, parallel to it")
-    return LegGeometry(
-        hip=off[0].copy(),
-        thigh=float(-off[3][2]),
-        shank=float(-off[4][2]),
-        ankle_to_sole=float(-sole.placement.translation[2]),
-        q_index=np.array([model.joints[j].idx_q for j in ids]),
-    )
+        return "the knee or the ankle is not straight below the hip"
+    if not np.allclose(sole.placement.rotation, np.eye(3)) or not np.allclose(sole.placement.translation[:2], 0):
+        return "the sole is not straight below the ankle, parallel to it"
+    return ""
 
 
 def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: LegGeometry, knee: float,
@@ -226,17 +284,40 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
     mid-feet point along x (to :data:`POSTURE_TOLERANCE`)."""
     from pipeline.robot import kinematics  # kinematics imports LegGeometry from here
 
+    closed = left.closed_form and right.closed_form
     a, b = left.thigh, left.shank
     reach = np.sqrt(a * a + b * b + 2 * a * b * np.cos(knee))  # hip-ankle distance with the knee bent by knee
+    q = q.copy()
+    if not closed:  # the numeric IK's first guess: knee bent, the pitch joints before and after it share the bend
+        for leg in (left, right):
+            pitch = [i for i in range(6) if leg.axes[i] == 1 and i != KNEE]
+            q[leg.q_index] = 0.0
+            q[leg.q_index[KNEE]] = knee
+            for i in pitch:
+                q[leg.q_index[i]] = -0.5 * knee
     solver = kinematics.LegSolver(model, left, right, q)
     flat = np.eye(3)[None]
-    soles = [np.array([[0.0, leg.hip[1], 0.0]]) for leg in (left, right)]
+    soles = [np.array([[0.0, leg.hip[1], 0.0]]) if leg.closed_form else _straight_sole(leg) for leg in (left, right)]
     base_x, com_x = 0.0, np.inf
+
+    def solve(base_z: float):
+        return solver.solve(np.array([[base_x, 0.0, base_z]]), flat, soles[0], flat, soles[1], flat)
+
     for _ in range(50):
-        dx = base_x + left.hip[0]
-        base_z = left.ankle_to_sole + np.sqrt(reach * reach - dx * dx) - left.hip[2]
-        base = np.array([[base_x, 0.0, base_z]])
-        sol = solver.solve(base, flat, soles[0], flat, soles[1], flat)
+        if closed:
+            dx = base_x + left.hip[0]
+            sol = solve(left.ankle_to_sole + np.sqrt(reach * reach - dx * dx) - left.hip[2])
+        else:  # the base height that bends the left knee by `knee`: bisection (lower base, more bend)
+            low, high = 0.5 * _straight_height(left), _straight_height(left)
+            for _ in range(60):
+                mid = 0.5 * (low + high)
+                sol = solve(mid)
+                bend = solver.configurations()[0, left.q_index[KNEE]]
+                if sol.overreach.max() > 0 or bend <= knee:  # out of reach or not bent enough: lower the base
+                    high = mid
+                else:
+                    low = mid
+            sol = solve(0.5 * (low + high))
         if sol.overreach.max() > 1e-12:
             raise ValueError(f"{where}: the solved reference posture is out of the legs' reach")
         com_x = float(sol.com[0, 0])
@@ -254,6 +335,27 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
             raise ValueError(f"{where}: the solved reference posture puts {j} at {out[leg.q_index[bad[0]]]:.3f} rad, "
                              "outside its limits")
     return out
+
+
+KNEE = 3
+"""Index of the knee among a leg's six joints (hip joints first, then the knee, then the ankle's)."""
+
+
+def _straight_sole(leg: LegGeometry) -> np.ndarray:
+    """(1, 3) where the straight leg (zero angles) puts its sole, on the ground plane (z = 0), base frame."""
+    pos, rot = np.zeros(3), np.eye(3)
+    for r, t in zip(leg.chain_rot, leg.chain_pos):
+        pos, rot = pos + rot @ t, rot @ r
+    tip = pos + rot @ leg.tip_pos
+    return np.array([[tip[0], tip[1], 0.0]])
+
+
+def _straight_height(leg: LegGeometry) -> float:
+    """m, the base's height above the sole with the leg straight (zero angles)."""
+    pos, rot = np.zeros(3), np.eye(3)
+    for r, t in zip(leg.chain_rot, leg.chain_pos):
+        pos, rot = pos + rot @ t, rot @ r
+    return float(-(pos + rot @ leg.tip_pos)[2])
 
 
 def _sole_patch_from_mesh(model: pin.Model, geometry: pin.GeometryModel, q: np.ndarray, sole_frame: int,
@@ -314,6 +416,7 @@ def load_robot(name: str = "talos") -> RobotModel:
         for i, joint in enumerate(joints):
             _joint_id(fmodel, joint, f"{d.path}: legs.{side}[{i}]")
     _add_sole_frames(fmodel, d)
+    _add_collision_boxes(fmodel, full.collision_model, d)
     for geom in {n for pair in d.collision.pairs() for n in pair} | (
             {d.sole_patch.from_mesh} if d.sole_patch.from_mesh else set()):
         if not full.collision_model.existGeometryName(geom):

@@ -24,7 +24,7 @@ from pipeline.params import TERM_NAMES, gait_params, oracle_params
 from pipeline.robot.model import load_robot
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
-PRESETS = {"talos": None, "romeo": "presets/romeo.yaml"}
+PRESETS = {"talos": None, "romeo": "presets/romeo.yaml", "g1": "presets/g1.yaml"}
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -125,7 +125,11 @@ def independent_margins(robot, traj, oracle, robot_name="talos"):
 ROMEO_STEPS = [[0.0, 0.192, 0.15, 0.192], [0.0, 0.192, 0.05, 0.05], [0.0, 0.192, 0.1, 0.0, 0.25, 0.2]]
 
 
-@pytest.mark.parametrize("robot_name, step", [("talos", s) for s in STEPS] + [("romeo", s) for s in ROMEO_STEPS])
+G1_STEPS = [[0.0, 0.18, 0.15, 0.18], [0.0, 0.18, -0.1, 0.25]]
+
+
+@pytest.mark.parametrize("robot_name, step", [("talos", s) for s in STEPS] + [("romeo", s) for s in ROMEO_STEPS]
+                         + [("g1", s) for s in G1_STEPS])
 def test_terms_equal_an_independent_computation(robot_name, step):
     robot = load_robot(robot_name)
     gait, oracle = robot_params(robot_name)

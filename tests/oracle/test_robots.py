@@ -17,10 +17,11 @@ from tests.oracle.test_feasibility_independent import polygon_distance, robot_pa
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
 # nominal step, a step across the support leg, a step beyond the reach of the leg, per robot (m; feet start
-# under the hips: Talos 0.17 m apart, Romeo 0.192 m)
+# under the hips: Talos 0.17 m apart, Romeo 0.192 m; G1 0.18 m, narrower than its straight legs' 0.237 m)
 STEPS = {
     "talos": ([0.0, 0.17, 0.2, 0.17], [0.0, 0.17, 0.05, -0.12], [0.0, 0.17, 0.45, 0.17]),
     "romeo": ([0.0, 0.192, 0.15, 0.192], [0.0, 0.192, 0.05, -0.12], [0.0, 0.192, 0.376, 0.192]),
+    "g1": ([0.0, 0.18, 0.15, 0.18], [0.0, 0.18, 0.05, -0.12], [0.0, 0.18, 0.384, 0.18]),
 }
 
 

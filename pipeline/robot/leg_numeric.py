@@ -1,0 +1,198 @@
+"""Numeric inverse kinematics of one six-joint leg, for legs outside the closed form (hip axes that do not meet,
+tilted joint frames: Unitree G1), compiled and vectorised over the ticks of a trajectory.
+
+Levenberg-Marquardt on the six joint angles with the geometric Jacobian of the chain in the base frame: position
+error of the sole (m) and the rotation error vee((R R_target^T - R_target R^T) / 2) (rad, the sine of the angle
+about its axis: zero exactly where R = R_target). Steps are capped at ``MAX_STEP`` and the knee keeps its side, so a
+target out of reach ends at the closest pose of the bent branch, its remaining error reported as the overreach (as
+the closed form's clamped knee does). Each tick
+starts from the previous tick's solution (``sequential``) or from its own previous solution (the gait's CoM loop
+moves the base by micrometres between calls), so one or two iterations usually reach ``TOLERANCE``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+TOLERANCE = 1e-12
+"""m and rad: a tick is solved when both sole errors are below this (the closed form's 1e-15 m is not reachable by
+iteration; 1e-12 m is far below every margin of f)."""
+MAX_ITERATIONS = 50
+DAMPING = 1e-12
+"""Smallest Levenberg-Marquardt damping of the normal equations, m^2 (the Jacobian's squared singular values of a
+walking leg are 1e-3 or more); it grows tenfold while a step fails to shrink the error, up to ``MAX_DAMPING``."""
+MAX_DAMPING = 1e4
+MAX_STEP = 0.2
+"""rad, the largest change of one joint in one iteration: no jump to another branch of the leg."""
+KNEE = 3
+"""Index of the knee among the six joints; it keeps the sign of its warm start (the reference posture's bend), so
+a stretched leg stops straight instead of folding the other way."""
+
+
+@numba.njit(cache=True)
+def _chain(th, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, rot, tmp, out_rot,
+           out_pos):  # pragma: no cover - compiled
+    """Sole rotation ``out_rot`` (3, 3) and position ``out_pos`` (3,) of the chain at angles ``th`` (6,), in the
+    base frame; the joint origins (6, 3) and axes (6, 3) into ``origins``, ``dirs`` (``rot``, ``tmp``: scratch)."""
+    px, py, pz = 0.0, 0.0, 0.0
+    for a in range(3):
+        for b in range(3):
+            rot[a, b] = 1.0 if a == b else 0.0
+    for j in range(6):
+        t = chain_pos[j]
+        px += rot[0, 0] * t[0] + rot[0, 1] * t[1] + rot[0, 2] * t[2]
+        py += rot[1, 0] * t[0] + rot[1, 1] * t[1] + rot[1, 2] * t[2]
+        pz += rot[2, 0] * t[0] + rot[2, 1] * t[1] + rot[2, 2] * t[2]
+        g = chain_rot[j]
+        for a in range(3):
+            for b in range(3):
+                tmp[a, b] = rot[a, 0] * g[0, b] + rot[a, 1] * g[1, b] + rot[a, 2] * g[2, b]
+        ax = axes[j]
+        origins[j, 0], origins[j, 1], origins[j, 2] = px, py, pz
+        for a in range(3):
+            dirs[j, a] = tmp[a, ax]
+        c, s = np.cos(th[j]), np.sin(th[j])
+        u, v = (ax + 1) % 3, (ax + 2) % 3  # R_axis turns the (u, v) plane: columns u, v mix, column ax stays
+        for a in range(3):
+            rot[a, ax] = tmp[a, ax]
+            rot[a, u] = tmp[a, u] * c + tmp[a, v] * s
+            rot[a, v] = -tmp[a, u] * s + tmp[a, v] * c
+    for a in range(3):
+        out_pos[a] = (px, py, pz)[a] + rot[a, 0] * tip_pos[0] + rot[a, 1] * tip_pos[1] + rot[a, 2] * tip_pos[2]
+        for b in range(3):
+            out_rot[a, b] = rot[a, 0] * tip_rot[0, b] + rot[a, 1] * tip_rot[1, b] + rot[a, 2] * tip_rot[2, b]
+
+
+@numba.njit(cache=True)
+def _errors(sole_rot, sole_pos, target_rot, target_pos, err):  # pragma: no cover - compiled
+    for a in range(3):
+        err[a] = sole_pos[a] - target_pos[a]
+    # E = R R_t^T, E[a, b] = sum_c R[a, c] R_t[b, c]: the vee of its skew part
+    for i, (a, b) in enumerate(((2, 1), (0, 2), (1, 0))):
+        v = 0.0
+        for c in range(3):
+            v += sole_rot[a, c] * target_rot[b, c] - sole_rot[b, c] * target_rot[a, c]
+        err[3 + i] = 0.5 * v
+    worst = 0.0
+    for a in range(6):
+        worst = max(worst, abs(err[a]))
+    return worst
+
+
+@numba.njit(cache=True)
+def _square(err):  # pragma: no cover - compiled
+    v = 0.0
+    for a in range(6):
+        v += err[a] * err[a]
+    return v
+
+
+@numba.njit(cache=True)
+def _solve_spd(a, b, x):  # pragma: no cover - compiled
+    """x with a x = b for a symmetric positive definite (6, 6) ``a`` (Cholesky; ``a`` is overwritten by its
+    factor)."""
+    n = b.size
+    low = a
+    for i in range(n):
+        for j in range(i + 1):
+            s = a[i, j]
+            for k in range(j):
+                s -= low[i, k] * low[j, k]
+            low[i, j] = np.sqrt(max(s, 1e-300)) if i == j else s / low[j, j]
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= low[i, k] * x[k]
+        x[i] = s / low[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= low[k, i] * x[k]
+        x[i] = s / low[i, i]
+
+
+@numba.njit(cache=True)
+def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain_pos, axes, tip_rot, tip_pos,
+                        columns, theta, sequential, cs, side, overreach):  # pragma: no cover - compiled
+    """Numeric IK of one leg at every tick: angles into ``theta`` (n, 6) (also the warm start), their (cos, sin)
+    into ``cs[:, columns]`` and the remaining sole error (0 when solved, else its largest component, m or rad) into
+    ``overreach[:, side]``.
+
+    ``sequential``: tick k starts from tick k - 1's solution (tick 0 from ``theta[0]``), else from ``theta[k]``.
+    """
+    n = base_pos.shape[0]
+    th, err, step = np.empty(6), np.empty(6), np.empty(6)
+    origins, dirs = np.empty((6, 3)), np.empty((6, 3))
+    jac, normal, rhs = np.empty((6, 6)), np.empty((6, 6)), np.empty(6)
+    scratch, tmp, rot, pos = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    target_rot, target_pos = np.empty((3, 3)), np.empty(3)
+    trial = np.empty(6)
+    knee_sign = np.sign(theta[0, KNEE])
+    for k in range(n):
+        start = k - 1 if sequential and k > 0 else k
+        for j in range(6):
+            th[j] = theta[start, j]
+        for a in range(3):  # the target in the base frame: R_b^T R_s, R_b^T (p_s - p_b)
+            target_pos[a] = base_rot[k, 0, a] * (sole_pos[k, 0] - base_pos[k, 0]) \
+                + base_rot[k, 1, a] * (sole_pos[k, 1] - base_pos[k, 1]) \
+                + base_rot[k, 2, a] * (sole_pos[k, 2] - base_pos[k, 2])
+            for b in range(3):
+                target_rot[a, b] = base_rot[k, 0, a] * sole_rot[k, 0, b] + base_rot[k, 1, a] * sole_rot[k, 1, b] \
+                    + base_rot[k, 2, a] * sole_rot[k, 2, b]
+        _chain(th, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
+        worst = _errors(rot, pos, target_rot, target_pos, err)
+        size = _square(err)
+        damping = DAMPING
+        for _ in range(MAX_ITERATIONS):
+            if worst <= TOLERANCE:
+                break
+            for j in range(6):
+                lx, ly, lz = pos[0] - origins[j, 0], pos[1] - origins[j, 1], pos[2] - origins[j, 2]
+                ax, ay, az = dirs[j, 0], dirs[j, 1], dirs[j, 2]
+                jac[0, j], jac[1, j], jac[2, j] = ay * lz - az * ly, az * lx - ax * lz, ax * ly - ay * lx
+                jac[3, j], jac[4, j], jac[5, j] = ax, ay, az
+            for i in range(6):
+                rhs[i] = 0.0
+                for r in range(6):
+                    rhs[i] += jac[r, i] * err[r]
+            accepted = False
+            while damping <= MAX_DAMPING:  # Levenberg-Marquardt: a step that does not shrink the error is refused
+                for i in range(6):
+                    for j in range(i + 1):
+                        v = 0.0
+                        for r in range(6):
+                            v += jac[r, i] * jac[r, j]
+                        normal[i, j] = normal[j, i] = v
+                    normal[i, i] += damping
+                _solve_spd(normal, rhs, step)
+                largest = 0.0
+                for j in range(6):
+                    largest = max(largest, abs(step[j]))
+                scale = MAX_STEP / largest if largest > MAX_STEP else 1.0
+                for j in range(6):
+                    trial[j] = th[j] - scale * step[j]
+                if knee_sign > 0.0 and trial[KNEE] < 0.0:  # stay on the reference posture's knee branch
+                    trial[KNEE] = 0.0
+                elif knee_sign < 0.0 and trial[KNEE] > 0.0:
+                    trial[KNEE] = 0.0
+                _chain(trial, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
+                worst_trial = _errors(rot, pos, target_rot, target_pos, err)
+                size_trial = _square(err)
+                if size_trial < size:
+                    accepted = True
+                    for j in range(6):
+                        th[j] = trial[j]
+                    worst, size = worst_trial, size_trial
+                    damping = max(DAMPING, 0.1 * damping)
+                    break
+                damping *= 10.0
+            if not accepted:  # no step shrinks the error: the closest pose the leg reaches
+                _chain(th, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
+                worst = _errors(rot, pos, target_rot, target_pos, err)
+                break
+        overreach[k, side] = worst if worst > TOLERANCE else 0.0
+        for j in range(6):
+            theta[k, j] = th[j]
+            cs[k, columns[j], 0] = np.cos(th[j])
+            cs[k, columns[j], 1] = np.sin(th[j])

@@ -1,0 +1,37 @@
+# The `g1` preset, issue #14: the footstep model of Unitree G1 (33.3 kg, legs 0.69 m hip to sole) with the large
+# preset's recipe: `blink run --params presets/g1.yaml` (resumable; run it in a folder or clone of its own: it writes
+# the same data/ and reports/ paths as the other presets). The robot's description
+# (pipeline/robot/descriptions/g1.yaml) gives its legs (numeric IK), soles, foot boxes and the step box; this file
+# gives the settings its physics needs. Only the differences from params.yaml.
+base: ../params.yaml
+
+robot:
+  name: g1
+
+gait:
+  swing_height: 0.05       # m, as Romeo's (a leg of 0.69 m against Talos's 0.81 m)
+
+demo:
+  step: [0.0, 0.18, 0.15, 0.18]   # m: feet 0.18 m apart (at its straight-leg 0.237 m, the ankle roll joints,
+                                  # +-0.26 rad, leave 4 cm of their limit to shift the weight)
+
+slice:
+  start: [0.0, 0.18]
+  x_e: [-0.384, 0.384]     # the step box's landing range
+  y_e: [-0.043, 0.47]
+
+sample:
+  budget: 5000
+
+refine:
+  budget: 95000
+  rule: active
+  seed: 4245
+
+model:
+  name: g1_step
+  hip_offset: 0.0645       # m, G1's hip pitch joints are 0.0645 m from the pelvis
+  test_budget: 20000
+  test_seed: 990301        # fresh uniform test steps, never looked at before the release
+  curve_points: 5
+  baseline_max: 20000      # the evaluate stage's SVC sanity baseline
