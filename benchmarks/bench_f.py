@@ -6,7 +6,11 @@ interleaved with the current code so that both see the same machine load. Printe
 the ratio, where the current time goes, and how far the two f are apart (max |difference|, sign flips) on uniform
 steps of the box and on steps near f = 0 (found by bisection between feasible and infeasible uniform steps).
 
+``--robots talos,romeo,g1`` instead times f per robot (#14), each on uniform steps of its own box with its preset's
+settings, interleaved chunk by chunk in one process, and prints each robot's median against Talos's.
+
     python benchmarks/bench_f.py [--uniform 1000] [--frontier 300] [--baseline REV] [--jobs 2]
+    python benchmarks/bench_f.py --robots talos,romeo,g1 [--uniform 300]
 """
 
 from __future__ import annotations
@@ -25,10 +29,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from pipeline.oracle.feasibility import evaluate  # noqa: E402
+from pipeline import params as params_mod  # noqa: E402
+from pipeline.oracle.feasibility import evaluate, robot_oracle  # noqa: E402
 from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
 from pipeline.params import GaitParams, OracleParams, SampleParams  # noqa: E402
-from pipeline.sampling.uniform import chunk_steps  # noqa: E402
+from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 BASELINE = "682ee10"  # the layout commit: the oracle of the 2010-rule model, before it was compiled
@@ -66,14 +71,49 @@ def frontier_steps(uniform: np.ndarray, f: np.ndarray, count: int, iterations: i
     return 0.5 * (a + b)
 
 
+PRESETS = {"talos": None, "romeo": REPO / "presets/romeo.yaml", "g1": REPO / "presets/g1.yaml"}
+
+
+def per_robot(robots: list[str], count: int) -> None:
+    """Median f per robot on ``count`` uniform steps of its box, interleaved, against Talos's (the first)."""
+    setups = {}
+    for name in robots:
+        preset = PRESETS.get(name)
+        gait = params_mod.gait_params(preset)
+        oracle = robot_oracle(params_mod.oracle_params(preset), name)
+        box = robot_box(params_mod.sample_params(preset), name)
+        steps = chunk_steps(123, 0, count, np.array(box.lower), np.array(box.upper), count)
+        evaluate(steps[:2], gait, oracle, name)  # JIT and caches
+        setups[name] = (gait, oracle, steps)
+    times: dict[str, list[float]] = {name: [] for name in robots}
+    parts: dict[str, dict[str, float]] = {name: {} for name in robots}
+    for start in range(0, count, CHUNK):
+        for name, (gait, oracle, steps) in setups.items():
+            for s in steps[start:start + CHUNK]:
+                t0 = time.perf_counter()
+                evaluate(s[None], gait, oracle, name, timings=parts[name])
+                times[name].append(time.perf_counter() - t0)
+    reference = statistics.median(times[robots[0]])
+    print(f"f per robot, {count} uniform steps of each robot's box, one core, interleaved chunks of {CHUNK}")
+    for name in robots:
+        med = statistics.median(times[name])
+        top = sorted(parts[name].items(), key=lambda kv: -kv[1])[:3]
+        where = ", ".join(f"{k} {v / count * 1e3:.2f} ms" for k, v in top)
+        print(f"  {name:6s} median {med * 1e3:6.2f} ms per f  ({med / reference:.2f}x {robots[0]}; {where})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--uniform", type=int, default=1000, help="uniform steps of the box")
     ap.add_argument("--frontier", type=int, default=300, help="steps near f = 0")
     ap.add_argument("--baseline", default=BASELINE, help="git revision of the previous implementation")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--robots", default=None, help="comma-separated robots to time against the first (no baseline)")
     args = ap.parse_args()
-    box = SampleParams()
+    if args.robots:
+        per_robot(args.robots.split(","), args.uniform)
+        return
+    box = robot_box(SampleParams())  # Talos's step box
     uniform = chunk_steps(123, 0, args.uniform, np.array(box.lower), np.array(box.upper), args.uniform)
     evaluate(uniform[:2])  # JIT and caches
     f_uniform = evaluate(uniform).f

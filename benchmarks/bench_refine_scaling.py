@@ -31,7 +31,7 @@ from pipeline.params import SampleParams  # noqa: E402
 from pipeline.sampling import analytic  # noqa: E402
 from pipeline.sampling.samples_file import batch_rows, write_rows  # noqa: E402
 from pipeline.sampling.tree import refine  # noqa: E402
-from pipeline.sampling.uniform import chunk_steps  # noqa: E402
+from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
 MARKS = (10_000, 20_000, 50_000, 100_000)
 
@@ -44,7 +44,7 @@ def main() -> None:
     ap.add_argument("--measured", action="store_true", help="also measure the share with simulated workers")
     args = ap.parse_args()
 
-    box = SampleParams()
+    box = robot_box(SampleParams())  # Talos's step box
     steps = chunk_steps(11, 0, 60, np.array(box.lower), np.array(box.upper), 60)
     evaluate(steps[:2])
     t0 = time.perf_counter()

@@ -18,7 +18,7 @@ import numpy as np
 
 from pipeline.oracle.feasibility import evaluate
 from pipeline.params import TERM_NAMES, SampleParams
-from pipeline.sampling.uniform import chunk_steps
+from pipeline.sampling.uniform import chunk_steps, robot_box
 
 
 def bisect(a: np.ndarray, b: np.ndarray, tolerance: float = 1e-4) -> np.ndarray:
@@ -37,7 +37,7 @@ def main() -> None:
     ap.add_argument("--half-length", type=float, default=0.001, help="m")
     ap.add_argument("--seed", type=int, default=5)
     args = ap.parse_args()
-    box = SampleParams()
+    box = robot_box(SampleParams())  # Talos's step box
     rng = np.random.default_rng(args.seed)
     uniform = chunk_steps(args.seed, 0, 4000, np.array(box.lower), np.array(box.upper), 4000)
     f = evaluate(uniform).f

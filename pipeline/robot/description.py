@@ -60,8 +60,9 @@ class SoleFrame:
 @dataclass(frozen=True)
 class ReferencePosture:
     """``kind`` ``model``: the model's reference posture (example-robot-data's ``q0``, from the SRDF; a URDF robot:
-    the SRDF state ``state``, or zero). ``solved``: soles flat at (0, +-hip lateral offset, 0) under the hips, base
-    upright, knees bent by ``knee`` rad, base moved along x until the CoM is over the mid-feet point."""
+    the SRDF state ``state``, or zero). ``solved``: soles flat at (0, +-hip lateral offset, 0) under the hips (where
+    the straight legs put them, for legs outside the closed form), base upright, the left knee bent by ``knee`` rad
+    (the right one as the same base height gives), base moved until the CoM is over the mid-feet point."""
 
     kind: str = "model"
     knee: float | None = None

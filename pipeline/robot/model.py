@@ -24,10 +24,11 @@ from pipeline.robot.description import (
     read_description,
     shipped_names,
 )
+from pipeline.robot.leg_numeric import KNEE
 
 LEG_AXES = ("z", "x", "y", "y", "y", "x")  # hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll
 POSTURE_TOLERANCE = 1e-9
-"""m, how close a solved reference posture puts the CoM over the mid-feet point along x."""
+"""m, how close a solved reference posture puts the CoM over the mid-feet point (x and y)."""
 FLAT_HEIGHT, FLAT_TILT = 1e-3, 0.01
 """m and rad: the soles of a reference posture are flat on one plane to these (Talos's q0: 0 m and 1.7 mrad)."""
 
@@ -280,8 +281,8 @@ def _closed_form_failure(model: pin.Model, ids: list[int], place: list, sole) ->
 
 def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: LegGeometry, knee: float,
                     where: str) -> np.ndarray:
-    """``q`` with the legs bent by ``knee`` rad, soles flat under the hips, base upright and the CoM over the
-    mid-feet point along x (to :data:`POSTURE_TOLERANCE`)."""
+    """``q`` with the legs bent by ``knee`` rad, soles flat under the hips (where the straight legs put them, for a
+    leg outside the closed form), base upright and the CoM over the mid-feet point (to :data:`POSTURE_TOLERANCE`)."""
     from pipeline.robot import kinematics  # kinematics imports LegGeometry from here
 
     closed = left.closed_form and right.closed_form
@@ -298,14 +299,15 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
     solver = kinematics.LegSolver(model, left, right, q)
     flat = np.eye(3)[None]
     soles = [np.array([[0.0, leg.hip[1], 0.0]]) if leg.closed_form else _straight_sole(leg) for leg in (left, right)]
-    base_x, com_x = 0.0, np.inf
+    mid_feet = 0.5 * (soles[0][0, :2] + soles[1][0, :2])
+    base_xy, com_off = np.zeros(2), np.full(2, np.inf)
 
     def solve(base_z: float):
-        return solver.solve(np.array([[base_x, 0.0, base_z]]), flat, soles[0], flat, soles[1], flat)
+        return solver.solve(np.array([[*base_xy, base_z]]), flat, soles[0], flat, soles[1], flat)
 
     for _ in range(50):
         if closed:
-            dx = base_x + left.hip[0]
+            dx = base_xy[0] + left.hip[0]
             sol = solve(left.ankle_to_sole + np.sqrt(reach * reach - dx * dx) - left.hip[2])
         else:  # the base height that bends the left knee by `knee`: bisection (lower base, more bend)
             low, high = 0.5 * _straight_height(left), _straight_height(left)
@@ -320,12 +322,12 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
             sol = solve(0.5 * (low + high))
         if sol.overreach.max() > 1e-12:
             raise ValueError(f"{where}: the solved reference posture is out of the legs' reach")
-        com_x = float(sol.com[0, 0])
-        if abs(com_x) <= POSTURE_TOLERANCE:
+        com_off = sol.com[0, :2] - mid_feet
+        if np.abs(com_off).max() <= POSTURE_TOLERANCE:
             break
-        base_x -= com_x  # the CoM follows the base with a gain close to 1
+        base_xy -= com_off  # the CoM follows the base with a gain close to 1
     else:
-        raise ValueError(f"{where}: the CoM could not be put over the feet (|x| = {abs(com_x):.2e} m left)")
+        raise ValueError(f"{where}: the CoM could not be put over the feet ({np.abs(com_off).max():.2e} m left)")
     out = solver.configurations()[0].copy()
     for leg in (left, right):
         lo, hi = model.lowerPositionLimit[leg.q_index], model.upperPositionLimit[leg.q_index]
@@ -337,25 +339,23 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
     return out
 
 
-KNEE = 3
-"""Index of the knee among a leg's six joints (hip joints first, then the knee, then the ankle's)."""
-
-
-def _straight_sole(leg: LegGeometry) -> np.ndarray:
-    """(1, 3) where the straight leg (zero angles) puts its sole, on the ground plane (z = 0), base frame."""
+def _straight_tip(leg: LegGeometry) -> np.ndarray:
+    """(3,) the sole's position, m, in the base frame with the leg straight (zero angles)."""
     pos, rot = np.zeros(3), np.eye(3)
     for r, t in zip(leg.chain_rot, leg.chain_pos):
         pos, rot = pos + rot @ t, rot @ r
-    tip = pos + rot @ leg.tip_pos
+    return pos + rot @ leg.tip_pos
+
+
+def _straight_sole(leg: LegGeometry) -> np.ndarray:
+    """(1, 3) where the straight leg puts its sole, on the ground plane (z = 0), base frame."""
+    tip = _straight_tip(leg)
     return np.array([[tip[0], tip[1], 0.0]])
 
 
 def _straight_height(leg: LegGeometry) -> float:
     """m, the base's height above the sole with the leg straight (zero angles)."""
-    pos, rot = np.zeros(3), np.eye(3)
-    for r, t in zip(leg.chain_rot, leg.chain_pos):
-        pos, rot = pos + rot @ t, rot @ r
-    return float(-(pos + rot @ leg.tip_pos)[2])
+    return float(-_straight_tip(leg)[2])
 
 
 def _sole_patch_from_mesh(model: pin.Model, geometry: pin.GeometryModel, q: np.ndarray, sole_frame: int,

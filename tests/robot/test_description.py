@@ -70,23 +70,36 @@ def test_unknown_robot():
         read_description("asimo")
 
 
-def test_romeo_solved_posture_is_what_it_says():
-    robot = load_robot("romeo")
+# Where the solved postures put the left sole (the right one is the world origin): Romeo's hips are 0.096 m each
+# side of the pelvis; G1's straight legs end 0.0645 + 0.052 + 0.0021 - 0.0001 = 0.1185 m out (its URDF's offsets).
+SOLVED = {"romeo": (0.192, ("LKneePitch", "RKneePitch"), 0.75), "g1": (0.237, ("left_knee_joint",
+                                                                             "right_knee_joint"), 0.9)}
+
+
+@pytest.mark.parametrize("name", sorted(SOLVED))
+def test_solved_postures_are_what_they_say(name):
+    width, knees, bend = SOLVED[name]
+    robot = load_robot(name)
     model, data = robot.model, robot.model.createData()
     q = robot.reference_configuration()
     pin.framesForwardKinematics(model, data, q)
     com = pin.centerOfMass(model, data, q)
     left, right = data.oMf[robot.left_sole_frame], data.oMf[robot.right_sole_frame]
-    # soles flat on the ground plane under the hips (0.096 m each side of the pelvis; the right sole is the world
-    # origin), the CoM over their midpoint
-    for sole, y in ((left, 0.192), (right, 0.0)):
-        np.testing.assert_allclose(sole.rotation, np.eye(3), atol=1e-12)
-        np.testing.assert_allclose(sole.translation, [0.0, y, 0.0], atol=1e-12)
-    assert abs(com[0]) < 1e-9 and abs(com[1] - 0.096) < 1e-9
+    # soles flat on the ground plane, the CoM over their midpoint, the knees bent as asked
+    for sole, y in ((left, width), (right, 0.0)):
+        np.testing.assert_allclose(sole.rotation, np.eye(3), atol=1e-9)
+        np.testing.assert_allclose(sole.translation[[0, 2]], 0.0, atol=1e-9)
+        assert sole.translation[1] == pytest.approx(y, abs=5e-5)  # the URDF offsets above, to their 4 digits
+    assert abs(com[0]) < 1e-9 and abs(com[1] - 0.5 * left.translation[1]) < 1e-6
     assert robot.com_height == pytest.approx(com[2], abs=1e-12)
-    knee = [model.joints[model.getJointId(n)].idx_q for n in ("LKneePitch", "RKneePitch")]
-    np.testing.assert_allclose(q[knee], 0.75, atol=1e-12)
-    assert robot.mass == pytest.approx(40.529, abs=1e-3)  # example-robot-data's Romeo
+    knee = [model.joints[model.getJointId(n)].idx_q for n in knees]
+    assert q[knee[0]] == pytest.approx(bend, abs=1e-9)  # the left knee exactly: the base height is solved for it
+    assert q[knee[1]] == pytest.approx(bend, abs=1e-4)  # the right one as that height gives (G1's CoM is 8e-5 m off)
+
+
+def test_robot_masses():  # example-robot-data's
+    assert load_robot("romeo").mass == pytest.approx(40.529, abs=1e-3)
+    assert load_robot("g1").mass == pytest.approx(33.341, abs=1e-3)
 
 
 def test_a_step_box_not_given_is_talos_scaled_by_the_leg_length(tmp_path):
