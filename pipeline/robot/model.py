@@ -325,7 +325,7 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
         com_off = sol.com[0, :2] - mid_feet
         if np.abs(com_off).max() <= POSTURE_TOLERANCE:
             break
-        base_xy -= com_off  # the CoM follows the base with a gain close to 1
+        base_xy -= np.where(np.abs(com_off) > POSTURE_TOLERANCE, com_off, 0.0)  # the CoM follows the base (gain ~1)
     else:
         raise ValueError(f"{where}: the CoM could not be put over the feet ({np.abs(com_off).max():.2e} m left)")
     out = solver.configurations()[0].copy()
