@@ -133,6 +133,30 @@ def test_the_shipped_turning_release_agrees_with_the_true_f_on_turning_steps():
         model.feasible([0.0, 0.17, 0.2, 0.17])
 
 
+@pytest.mark.parametrize("name, preset, width", [("romeo_step", "presets/romeo.yaml", 0.192)])
+def test_a_shipped_model_of_another_robot_agrees_with_its_true_f(name, preset, width):
+    """#14: the card names the robot, its model's source and its URDF's hash, which is the URDF blink loads today;
+    on steps walked here by that robot with its preset it answers what f says away from the frontier."""
+    from pathlib import Path
+
+    from pipeline import params as params_mod
+    from pipeline.model import release_folder, release_model
+    from pipeline.oracle.feasibility import evaluate
+    from pipeline.robot.model import load_robot
+
+    model = release_model(name)
+    card = json.loads((release_folder(name) / "model_card.json").read_text())
+    robot = load_robot(card["robot"])
+    assert card["robot_model"]["urdf_sha256"] == robot.urdf_sha256
+    assert card["robot_model"]["source"] == robot.source and card["training"]["samples"] <= 100_000
+    path = Path(__file__).resolve().parents[2] / preset
+    steps = np.array([[0.0, width, xe, ye] for xe in (-0.2, -0.05, 0.05, 0.15, 0.25) for ye in (0.05, width, 0.3)])
+    f = evaluate(steps, params_mod.gait_params(path), params_mod.oracle_params(path), card["robot"]).f
+    clear = np.abs(f) > 0.05
+    assert clear.sum() >= 8 and (f[clear] > 0).any() and (f[clear] < 0).any()
+    np.testing.assert_array_equal(model.feasible(steps)[clear], f[clear] > 0)
+
+
 def test_unknown_shipped_releases_are_a_clear_error():
     from pipeline.model import release_model
 
