@@ -34,4 +34,4 @@ model:
   test_budget: 20000
   test_seed: 990301        # fresh uniform test steps, never looked at before the release
   curve_points: 5
-  baseline_max: 20000      # the evaluate stage's SVC sanity baseline
+  baseline_max: 5000       # the evaluate stage's SVC sanity baseline: the uniform samples (G1's uniform f costs 29 ms)
