@@ -81,6 +81,22 @@ def test_sample_and_f_bad_input(tmp_path, args, needle):
     assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
 
 
+def test_other_robots_from_the_command_line(tmp_path):
+    """#14: a robot's preset or description file on the command line; a bad description is one line naming the
+    field, exit code 2."""
+    talos = (REPO / "pipeline/robot/descriptions/talos.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(talos.replace("leg_left_3_joint, leg_left_4", "leg_left_9_joint, leg_left_4"))
+    res = blink("f", "0", "0.17", "0.2", "0.17", "--robot", str(bad))
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "legs.left[2]: the model has no joint 'leg_left_9_joint'" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    res = blink("gait", "0", "0.192", "0.15", "0.192", "--params", str(REPO / "presets/romeo.yaml"), "--json")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["robot"] == "romeo" and summary["final_left_sole_m"] == pytest.approx([0.15, 0.192, 0.0], abs=1e-6)
+
+
 def test_gait_text_and_negative_coordinates():
     res = blink("gait", "0.0", "0.17", "0.05", "-0.05")
     assert res.returncode == 0, res.stderr
