@@ -1,6 +1,6 @@
 # Parameters of every stage (read by stages/*.py, the blink CLI and dvc repro). SI units.
 
-# The robot every stage walks: a shipped description (pipeline/robot/descriptions/: talos, romeo) or the path of
+# The robot every stage walks: a shipped description (pipeline/robot/descriptions/: talos, romeo, g1) or the path of
 # a description file (robots/<name>.yaml; fields in pipeline/robot/description.py).
 robot:
   name: talos

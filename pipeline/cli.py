@@ -70,7 +70,7 @@ def _step_args(values: list[str], yaw_start: str | None, yaw_end: str | None) ->
     return [xs, ys, yaw_s, xe, ye, yaw_e]
 
 
-ROBOT_OPTION = typer.Option(None, "--robot", help="Robot: a shipped description (talos, romeo) or the path of a "
+ROBOT_OPTION = typer.Option(None, "--robot", help="Robot: a shipped description (talos, romeo, g1) or the path of a "
                             "description file (default: params [robot].name).")
 
 
@@ -131,7 +131,7 @@ def show(
         None, "--params", help=f"Parameters file ([robot], [gait], [oracle]; {PARAMS_DEFAULT})."
     ),
 ) -> None:
-    """Walk one step (or read a saved one) and write a 3-D page of it: Talos's meshes animated, CoM and ZMP traces,
+    """Walk one step (or read a saved one) and write a 3-D page of it: the robot's meshes animated, CoM and ZMP traces,
     support polygons, and what fails when the step is infeasible. Opens from disk, no network."""
     from pipeline import params as params_mod
     from pipeline.fileio import check_writable
@@ -148,9 +148,15 @@ def show(
         gait_params = params_mod.gait_params(params_file)
         traj = None
         if trajectory is not None:
-            from pipeline.gait.trajectory_file import load_trajectory
+            from pipeline.gait.trajectory_file import load_trajectory, trajectory_joint_names
+            from pipeline.robot.model import configuration_names, load_robot
 
             traj = load_trajectory(trajectory)  # a bad file is refused before anything is written
+            names = trajectory_joint_names(trajectory)
+            model = load_robot(robot)
+            if names is not None and names != configuration_names(model.model):
+                raise ValueError(f"{trajectory} was walked by another robot than {model.name} (its joints: "
+                                 f"{', '.join(names[7:10])}, ...): give its --robot or --params")
         check_writable(Path(out).parent)
         if traj is None:
             from pipeline.gait.walk import walk_step

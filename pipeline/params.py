@@ -105,7 +105,7 @@ class RobotParams:
     """The robot every stage walks (``--robot`` on the command line)."""
 
     name: str = "talos"
-    """A shipped robot description (``talos``, ``romeo``: pipeline/robot/descriptions/) or the path of a
+    """A shipped robot description (``talos``, ``romeo``, ``g1``: pipeline/robot/descriptions/) or the path of a
     description file (``robots/<name>.yaml``)."""
 
     def __post_init__(self) -> None:

@@ -55,6 +55,14 @@ def save_trajectory(traj: StepTrajectory, path: str | Path, joint_names: list[st
     return path
 
 
+def trajectory_joint_names(path: str | Path) -> list[str] | None:
+    """The names of q's entries stored with a trajectory (:func:`save_trajectory`'s ``joint_names``), or None."""
+    path = Path(path)
+    with open_h5(path) as f:
+        check_schema(f, path, TRAJECTORY_SCHEMA, (1, TRAJECTORY_SCHEMA_VERSION), "step trajectory")
+        return json.loads(f.attrs["q_joint_names"]) if "q_joint_names" in f.attrs else None
+
+
 def load_trajectory(path: str | Path) -> StepTrajectory:
     """Read a trajectory written by :func:`save_trajectory`; ``ValueError`` for foreign or newer files."""
     path = Path(path)

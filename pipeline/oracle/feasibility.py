@@ -33,6 +33,7 @@ from pipeline.oracle import dynamics
 from pipeline.oracle.collision import collision_checker
 from pipeline.params import TERM_NAMES, GaitParams, OracleParams
 from pipeline.robot import kinematics
+from pipeline.robot.leg_numeric import KNEE
 from pipeline.robot.model import RobotModel, load_robot
 from pipeline.timing import timed
 
@@ -177,24 +178,22 @@ def support_polygon_margin(traj: StepTrajectory, zmp: np.ndarray, oracle: Oracle
 def reach_margin(traj: StepTrajectory, robot: RobotModel) -> np.ndarray:
     """(n,) m by which both hip-ankle distances asked of the IK stay inside [|thigh - shank|, thigh + shank].
 
-    A leg outside the closed form (its hip axes do not meet) has no fixed thigh: its margin is the hip-knee-ankle
-    triangle's at each tick, min(|hk| + |ka| - |ha|, |ha| - ||hk| - |ka||) with h, k, a the origins of its first,
-    fourth and fifth joints (0 with the knee straight), from the trajectory's joint placements.
+    A leg outside the closed form (its hip axes do not meet) has no hip centre: its margin is the same function of
+    its knee angle kappa, with the leg's thigh a and shank b (its first-to-fourth and fourth-to-fifth joint origins
+    at zero angles): d = sqrt(a^2 + b^2 + 2 a b cos kappa), min(a + b - d, d - |a - b|), 0 with the knee straight
+    (where its numeric IK stops a target out of reach) or folded.
     """
     q = np.ascontiguousarray(traj.q)
     base_rot = kinematics.quat_to_rot(q[:, 3:7])
     out = np.full(traj.t.size, np.inf)
-    kin = None
     for leg, sole in ((robot.left, traj.left_sole_planned), (robot.right, traj.right_sole_planned)):
         if leg.closed_form:
             _reach_margin(q, base_rot, np.ascontiguousarray(sole, dtype=np.float64), np.asarray(leg.hip, np.float64),
                           float(leg.ankle_to_sole), float(leg.thigh), float(leg.shank), out)
             continue
-        if kin is None:
-            kin = traj.kinematics if traj.kinematics is not None else kinematics.forward_kinematics(robot.model, q)
-        hip, knee, ankle = (kin.translation[:, leg.joint_ids[i]] for i in (0, 3, 4))
-        hk, ka, ha = (np.linalg.norm(b - a, axis=1) for a, b in ((hip, knee), (knee, ankle), (hip, ankle)))
-        np.minimum(out, np.minimum(hk + ka - ha, ha - np.abs(hk - ka)), out=out)
+        a, b = leg.thigh, leg.shank
+        d = np.sqrt(np.maximum(a * a + b * b + 2 * a * b * np.cos(q[:, leg.q_index[KNEE]]), 0.0))
+        np.minimum(out, np.minimum(a + b - d, d - abs(a - b)), out=out)
     return out
 
 

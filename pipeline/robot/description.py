@@ -262,7 +262,8 @@ def _parse(data: Any, path: Path) -> RobotDescription:
     col = _mapping("collision", d["collision"], {"left_leg", "right_leg", "waist", "waist_against", "boxes"},
                    {"left_leg", "right_leg"})
     boxes = []
-    for name, box in _mapping("collision.boxes", col.get("boxes", {}), set(col.get("boxes", {}))).items():
+    given = col.get("boxes") or {}
+    for name, box in _mapping("collision.boxes", given, set(given) if isinstance(given, dict) else set()).items():
         where = f"collision.boxes.{name}"
         b = _mapping(where, box, {"frame", "size", "center"}, {"frame", "size", "center"})
         size = tuple(validation.positive(f"{where}.size", v) for v in _list(f"{where}.size", b["size"]))

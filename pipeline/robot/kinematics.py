@@ -472,6 +472,7 @@ class LegSolver:
         self.q_template = np.asarray(q_template, dtype=np.float64)
         legs = (left, right)
         self.numeric = np.array([not leg.closed_form for leg in legs])
+        self.knee_sign = np.sign(self.q_template[self.columns[:, 3]])  # the knee keeps its reference side
         self.chain = (*self.chain, *(np.ascontiguousarray(np.array([getattr(leg, f) for leg in legs]), dtype=t)
                                      for f, t in (("chain_rot", np.float64), ("chain_pos", np.float64),
                                                   ("axes", np.int64), ("tip_rot", np.float64),
@@ -507,7 +508,8 @@ class LegSolver:
                             np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
                             np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips,
                             self.lengths, self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot,
-                            place_pos, self.masses, self.levers, rot, pos, self.numeric, *legs, theta, sequential)
+                            place_pos, self.masses, self.levers, rot, pos, self.numeric, *legs, theta, sequential,
+                            self.knee_sign)
         return LegsAndCom(overreach, BatchKinematics(rot, pos), com)
 
     def configurations(self) -> np.ndarray:
@@ -521,14 +523,15 @@ class LegSolver:
 @numba.njit(cache=True)
 def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                   overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
-                  chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, sequential):  # pragma: no cover - compiled
+                  chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, sequential,
+                  knee_sign):  # pragma: no cover - compiled
     for side in range(2):
         sole_pos = left_pos if side == 0 else right_pos
         sole_rot = left_rot if side == 0 else right_rot
         if numeric[side]:
             leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot[side], chain_pos[side],
                                 axes[side], tip_rot[side], tip_pos[side], columns[side], theta[side], sequential,
-                                cs, side, overreach)
+                                knee_sign[side], cs, side, overreach)
         else:
             _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hips[side], lengths[side, 0], lengths[side, 1],
                          lengths[side, 2], columns[side], cs, side, overreach)

@@ -114,12 +114,13 @@ def _solve_spd(a, b, x):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain_pos, axes, tip_rot, tip_pos,
-                        columns, theta, sequential, cs, side, overreach):  # pragma: no cover - compiled
+                        columns, theta, sequential, knee_sign, cs, side, overreach):  # pragma: no cover - compiled
     """Numeric IK of one leg at every tick: angles into ``theta`` (n, 6) (also the warm start), their (cos, sin)
     into ``cs[:, columns]`` and the remaining sole error (0 when solved, else its largest component, m or rad) into
     ``overreach[:, side]``.
 
     ``sequential``: tick k starts from tick k - 1's solution (tick 0 from ``theta[0]``), else from ``theta[k]``.
+    ``knee_sign``: the side the knee keeps (+1 or -1, the reference posture's; 0: free).
     """
     n = base_pos.shape[0]
     th, err, step = np.empty(6), np.empty(6), np.empty(6)
@@ -128,7 +129,6 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
     scratch, tmp, rot, pos = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     target_rot, target_pos = np.empty((3, 3)), np.empty(3)
     trial = np.empty(6)
-    knee_sign = np.sign(theta[0, KNEE])
     for k in range(n):
         start = k - 1 if sequential and k > 0 else k
         for j in range(6):

@@ -46,8 +46,7 @@ class LegGeometry:
     ``ankle_to_sole`` below the ankle point and parallel to the last link: the closed-form IK applies. Otherwise
     (``ik_note`` says why) the numeric IK of :mod:`pipeline.robot.leg_numeric` walks the chain; ``hip`` is then the
     first joint's origin and ``thigh``, ``shank``, ``ankle_to_sole`` the distances between the first, fourth and fifth
-    joint origins and the sole at zero angles (the solved posture's bounds; the oracle's reach margin measures the
-    hip-knee-ankle triangle of each tick instead).
+    joint origins and the sole at zero angles (the oracle's reach margin takes thigh and shank with the knee angle).
     """
 
     hip: np.ndarray  # (3,) hip centre in the base frame, m
@@ -148,6 +147,9 @@ def _load_full(d: RobotDescription) -> _FullModel:
         if loader_cls is None:
             raise ValueError(f"{d.path}: source.example_robot_data: example-robot-data has no robot "
                              f"{d.source.example_robot_data!r}")
+        if d.reference_posture.state is not None:
+            raise ValueError(f"{d.path}: reference_posture.state is for a URDF source with an SRDF (example-robot-data "
+                             "robots come in their own reference posture)")
         loader = loader_cls()
         r = loader.robot
         return _FullModel(r.model, r.collision_model, r.visual_model, np.asarray(r.q0, dtype=np.float64),
@@ -159,15 +161,23 @@ def _load_full(d: RobotDescription) -> _FullModel:
         raise ValueError(f"{d.path}: source.urdf: Pinocchio cannot load {d.source.urdf}: "
                          f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
     q0 = pin.neutral(model)
+    states: dict[str, np.ndarray] = {}
     if d.source.srdf is not None:
-        pin.loadReferenceConfigurations(model, str(d.source.srdf), False)
-        states = dict(model.referenceConfigurations)
-        state = d.reference_posture.state or ("half_sitting" if "half_sitting" in states else None)
-        if state is not None:
-            if state not in states:
-                raise ValueError(f"{d.path}: reference_posture.state: the SRDF has no state {state!r} "
-                                 f"(it has {', '.join(states) or 'none'})")
-            q0 = np.asarray(states[state], dtype=np.float64)
+        try:
+            pin.loadReferenceConfigurations(model, str(d.source.srdf), False)
+        except (RuntimeError, ValueError) as exc:
+            raise ValueError(f"{d.path}: source.srdf: Pinocchio cannot read {d.source.srdf}: "
+                             f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+        states = {e.key(): np.asarray(e.data(), dtype=np.float64) for e in model.referenceConfigurations}
+    state = d.reference_posture.state or ("half_sitting" if "half_sitting" in states else None)
+    if state is not None:
+        if state not in states:
+            raise ValueError(f"{d.path}: reference_posture.state: the SRDF has no state {state!r} "
+                             f"(it has {', '.join(states) or 'none'})")
+        q0 = states[state]
+    elif d.reference_posture.kind == "model":
+        raise ValueError(f"{d.path}: reference_posture: kind model needs a posture from the SRDF (source.srdf with "
+                         "a half_sitting state, or reference_posture.state); else use kind: solved")
     return _FullModel(model, collision, visual, q0, Path(d.source.urdf), str(d.source.urdf))
 
 
@@ -198,7 +208,8 @@ def _add_collision_boxes(model: pin.Model, geometry: pin.GeometryModel, d: Robot
         if not model.existFrame(box.frame):
             raise ValueError(f"{d.path}: collision.boxes.{box.name}.frame: the model has no frame {box.frame!r}")
         if geometry.existGeometryName(box.name):
-            continue  # loaded twice in one process (the visual model's reduction): already there
+            raise ValueError(f"{d.path}: collision.boxes.{box.name}: the model already has a collision geometry of "
+                             "that name")
         half = 0.5 * np.array(box.size)
         corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half + box.center
         faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1), (2, 3, 7), (2, 7, 6), (0, 2, 6),
@@ -308,6 +319,9 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
     for _ in range(50):
         if closed:
             dx = base_xy[0] + left.hip[0]
+            if abs(dx) >= reach:
+                raise ValueError(f"{where}: knees bent by {knee} rad leave the hips too low to put the CoM over the "
+                                 "feet")
             sol = solve(left.ankle_to_sole + np.sqrt(reach * reach - dx * dx) - left.hip[2])
         else:  # the base height that bends the left knee by `knee`: bisection (lower base, more bend)
             low, high = 0.5 * _straight_height(left), _straight_height(left)
@@ -380,6 +394,19 @@ def _sole_patch_from_mesh(model: pin.Model, geometry: pin.GeometryModel, q: np.n
     return x, (-half, half)
 
 
+def _check_collision_sides(model: pin.Model, geometry: pin.GeometryModel, d: RobotDescription, left: LegGeometry,
+                           right: LegGeometry) -> None:
+    """Each geometry of ``collision.left_leg`` / ``right_leg`` must hang from that leg (a right link among the left
+    ones would pair with itself and make every step collide)."""
+    for side, names, leg in (("left", d.collision.left_leg, left), ("right", d.collision.right_leg, right)):
+        joints = set(int(j) for j in leg.joint_ids)
+        for i, name in enumerate(names):
+            parent = geometry.geometryObjects[geometry.getGeometryId(name)].parentJoint
+            if parent not in joints:
+                raise ValueError(f"{d.path}: collision.{side}_leg[{i}]: {name} hangs from {model.names[parent]}, "
+                                 f"not from a joint of the {side} leg")
+
+
 def _locked_joints(model: pin.Model, legs: tuple[str, ...]) -> list[int]:
     """The joints locked at the reference posture: all but the free flyer and the leg joints."""
     return [j for j in range(2, model.njoints) if model.names[j] not in legs]
@@ -430,6 +457,7 @@ def load_robot(name: str = "talos") -> RobotModel:
         right = _leg_geometry(model, d.right_leg, _sole_frame_name(d, "right"), "right")
     except ValueError as exc:
         raise ValueError(f"{d.path}: {exc}") from None
+    _check_collision_sides(model, collision_model, d, left, right)
     if d.reference_posture.kind == "solved":
         q_ref = _solved_posture(model, q_ref, left, right, d.reference_posture.knee, f"{d.path}: reference_posture")
     data = model.createData()

@@ -112,6 +112,16 @@ def independent_margins(robot, traj, oracle, robot_name="talos"):
     for side in ("left", "right"):
         legs = robot.description.left_leg if side == "left" else robot.description.right_leg
         hip, knee, ankle = (model.getJointId(legs[i]) for i in (0, 3, 4))
+        leg = robot.left if side == "left" else robot.right
+        if not leg.closed_form:  # no hip centre: the knee angle's triangle, thigh and shank at zero angles
+            zero = q[0].copy()
+            zero[leg.q_index] = 0.0
+            pin.forwardKinematics(model, data, zero)
+            a = np.linalg.norm(data.oMi[knee].translation - data.oMi[hip].translation)
+            b = np.linalg.norm(data.oMi[ankle].translation - data.oMi[knee].translation)
+            d = np.sqrt(a * a + b * b + 2 * a * b * np.cos(q[:, model.joints[knee].idx_q]))
+            reach = min(reach, (a + b - d).min(), (d - abs(a - b)).min())
+            continue
         for k in range(q.shape[0]):
             pin.forwardKinematics(model, data, q[k])
             thigh = np.linalg.norm(data.oMi[knee].translation - data.oMi[hip].translation)

@@ -49,6 +49,11 @@ def _write(tmp_path: Path, text: str) -> str:
     ("name: talos\n", "name: talos\ncolour: red\n", r"unknown key\(s\) colour"),
     ("  x: [-0.108, 0.097]", "  x: [0.01, 0.097]", r"sole_patch.x must be \[negative, positive\]"),
     ("  example_robot_data: talos", "  example_robot_data: talos3000", r"example-robot-data has no robot"),
+    ("  waist: base_link_0", "  boxes: 3\n  waist: base_link_0", r"collision.boxes: expected a mapping"),
+    ("  waist: base_link_0", "  boxes: {base_link_0: {frame: base_link, size: [1, 1, 1], center: [0, 0, 0]}}\n"
+     "  waist: base_link_0", r"collision.boxes.base_link_0: the model already has a collision geometry"),
+    ("left_leg: [leg_left_3_link_0,", "left_leg: [leg_right_3_link_0,",
+     r"collision.left_leg\[0\]: leg_right_3_link_0 hangs from leg_right_3_joint, not from a joint of the left leg"),
 ])
 def test_bad_descriptions_name_the_field(tmp_path, old, new, message):
     assert old in TALOS
@@ -63,6 +68,44 @@ def test_an_unreachable_reference_posture_is_refused(tmp_path):
     path = _write(tmp_path, ROMEO.replace("knee: 0.75", "knee: 2.5"))
     with pytest.raises(ValueError, match=r"reference_posture: .*KneePitch at 2.500 rad, outside its limits"):
         load_robot(path)
+
+
+def _urdf_source(name: str, srdf: bool) -> str:
+    """The ``source:`` of a description that loads example-robot-data's files of ``name`` as a user's URDF."""
+    from example_robot_data import robots_loader
+
+    loader = robots_loader.ROBOTS[name]()
+    lines = [f"  urdf: {loader.df_path}", f"  package_dirs: [{Path(loader.model_path).parent.parent}]"]
+    if srdf:
+        lines.append(f"  srdf: {loader.srdf_path}")
+    return "source:\n" + "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("name, text, srdf", [("talos", TALOS, True), ("romeo", ROMEO, False)])
+def test_a_urdf_source_builds_the_same_robot(tmp_path, name, text, srdf):
+    # The URDF (and SRDF) that example-robot-data loads, given as files: the same model, posture and collision
+    # geometry (Talos's posture from the SRDF's half_sitting state, Romeo's solved).
+    old = f"source:\n  example_robot_data: {name}\n"
+    assert old in text
+    robot = load_robot(_write(tmp_path, text.replace(old, _urdf_source(name, srdf))))
+    shipped = load_robot(name)
+    np.testing.assert_array_equal(robot.q_ref, shipped.q_ref)
+    assert robot.mass == shipped.mass and robot.urdf_sha256 == shipped.urdf_sha256
+    assert robot.collision_model.ngeoms == shipped.collision_model.ngeoms
+    assert robot.source.endswith(".urdf")
+
+
+def test_bad_urdf_sources_name_the_field(tmp_path):
+    srdf = tmp_path / "bad.srdf"
+    srdf.write_text("<robot name='x'><group_state name='half_sitting' group='all'><joint name='nope' value='1'/>")
+    text = TALOS.replace("source:\n  example_robot_data: talos\n", _urdf_source("talos", False))
+    with pytest.raises(ValueError, match="reference_posture: kind model needs a posture from the SRDF"):
+        load_robot(_write(tmp_path, text))
+    text = text.replace("source:\n", f"source:\n  srdf: {srdf}\n")
+    with pytest.raises(ValueError, match="source.srdf: Pinocchio cannot read"):
+        load_robot(_write(tmp_path, text))
+    with pytest.raises(ValueError, match="reference_posture.state is for a URDF source"):
+        load_robot(_write(tmp_path, TALOS.replace("  kind: model", "  kind: model\n  state: half_sitting")))
 
 
 def test_unknown_robot():
