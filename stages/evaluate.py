@@ -129,6 +129,8 @@ def run(params_path: str | Path | None = None, *, robot: str | None = None, repl
     write_model_page(EXPLORER, explorer_data(evaluator, train["x"], train["f"], train["terms"], test_x, test_f,
                                              sole_x=oracle.sole_x, sole_y=oracle.sole_y))
     metrics = {
+        "name": evaluator.header.get("name", cfg.name),
+        "robot": model_robot,
         "model": model_report,
         "operating_points": operating_points,
         "baseline_svc_uniform": base_report,
@@ -157,19 +159,20 @@ def _operating_point(c: dict) -> str:
             f"{c['precision_lower']:.4f}), recall {c['recall']['value']:.4f}")
 
 
-def _release_note(training_samples: int) -> str:
-    """A pointer to the shipped release when this run's model learned from fewer steps (the quick main job)."""
+def _release_note(training_samples: int, name: str = "talos_step") -> str:
+    """A pointer to the shipped release ``name`` when this run's model (of its robot) learned from fewer steps (the
+    quick main job)."""
     try:
-        card = release_card("talos_step")
+        card = release_card(name)
     except ValueError:
         return ""
     samples, model = card["training"]["samples"] or 0, card["metrics"].get("model", {})
     if training_samples >= samples:
         return ""
-    return (f"\n  a quick model ({training_samples} training steps): the release model talos_step {card['version']} "
+    return (f"\n  a quick model ({training_samples} training steps): the release model {name} {card['version']} "
             f"({samples} steps, precision {model.get('precision', float('nan')):.4f} npv "
             f"{model.get('npv', float('nan')):.4f} recall {model.get('recall', float('nan')):.4f} on "
-            f"{model.get('n')} fresh steps) ships with blink: pipeline.model.release_model('talos_step')")
+            f"{model.get('n')} fresh steps) ships with blink: pipeline.model.release_model('{name}')")
 
 
 def describe(m: dict) -> str:
@@ -188,7 +191,7 @@ def describe(m: dict) -> str:
         f"  latency {m['latency']['single_query_us']:.2f} us per query, "
         f"{m['latency']['batch_steps_per_s'] / 1e6:.1f} M steps/s,"
         f" oracle {m['latency']['oracle_ms_per_step']:.1f} ms per step ({m['latency']['speedup_vs_oracle']:.0f}x)"
-        + _release_note(m["training_samples"])
+        + _release_note(m["training_samples"], m.get("name", "talos_step"))
     )
 
 

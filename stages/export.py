@@ -54,11 +54,22 @@ def run(params_path: str | Path | None = None, *, format: str = "npz", model: st
 
 @locks_output(lambda params_path=None, robot=None: model_path(params_path))
 def _export_npz(params_path: str | Path | None = None, robot: str | None = None) -> dict:
+    from pipeline.robot.description import shipped_names
     from pipeline.robot.model import load_robot
+    from pipeline.sampling.tree_file import read_sample_identity
 
     cfg = params_mod.model_params(params_path)
     all_params = params_mod.load_yaml(params_path)
     robot = load_robot(params_mod.robot_params(params_path, name=robot).name)
+    tree = Path(params_mod.refine_params(params_path).out)
+    if tree.exists():  # the robot the training steps were walked by, not only the one the params name
+        walked = load_robot(read_sample_identity(tree).get("robot", "talos")).name
+        if walked != robot.name:
+            raise ValueError(f"{tree} holds steps walked by {walked}, not {robot.name}: export would mislabel them")
+    other = [n for n in shipped_names() if n != robot.name and cfg.name.startswith(f"{n}_")]
+    if other:
+        raise ValueError(f"[model].name {cfg.name} names {other[0]}'s model, this one is {robot.name}'s: set "
+                         f"[model].name (e.g. {robot.name}_step)")
     published = {
         "name": cfg.name,
         "robot": robot.name,

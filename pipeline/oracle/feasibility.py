@@ -148,10 +148,20 @@ def _worst_band_kernel(values, lower, upper):  # pragma: no cover - compiled
 
 
 def robot_oracle(oracle: OracleParams, robot: str = "talos") -> OracleParams:
-    """``oracle`` with the robot description's sole patch where it gives none (``sole_x`` / ``sole_y`` None)."""
+    """``oracle`` with the robot description's sole patch where it gives none (``sole_x`` / ``sole_y`` None).
+
+    ``ValueError`` if a leg joint's velocity limit is not above ``joint_velocity_safety``: no step could ever be
+    feasible (Romeo's hip yaw, 0.32 rad/s, against the default 0.5 rad/s; its preset lowers the safety)."""
+    model = load_robot(robot)
+    speed = model.model.velocityLimit[6:]
+    slow = int(np.argmin(speed))
+    if speed[slow] <= oracle.joint_velocity_safety:
+        joint = model.model.names[2 + slow]
+        raise ValueError(f"{model.name}'s {joint} is limited to {speed[slow]:.3g} rad/s, not above [oracle]."
+                         f"joint_velocity_safety {oracle.joint_velocity_safety:g} rad/s: no step could be feasible "
+                         f"(use the robot's preset, presets/{model.name}.yaml, or lower the safety)")
     if oracle.sole_x is not None and oracle.sole_y is not None:
         return oracle
-    model = load_robot(robot)
     return dataclasses.replace(oracle, sole_x=oracle.sole_x or model.sole_x, sole_y=oracle.sole_y or model.sole_y)
 
 

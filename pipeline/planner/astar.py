@@ -111,6 +111,15 @@ class Plan:
         return self.checks / self.seconds if self.seconds > 0 else 0.0
 
 
+def check_talos_model(model) -> None:
+    """``ValueError`` for a model of another robot than Talos: the planner and the correction take Talos's stance,
+    check the steps with Talos's true f and walk them with its walking MPC."""
+    robot = getattr(model, "header", {}).get("robot", "talos")
+    if robot != "talos":
+        raise ValueError(f"the planner walks Talos (its stance, its true f, its walking MPC); this is a model of "
+                         f"{robot}")
+
+
 def acceptance_threshold(model, conservative: bool) -> float:
     """The f_hat a step must exceed: the model's conservative operating point if asked and the model has one, else
     its default threshold."""
@@ -195,6 +204,7 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
     obstacles = list(obstacles or [])
     if getattr(model, "lower", np.zeros(0)).size != 4:
         raise ValueError("the planner needs a model of the 4-D step space (x_s, y_s, x_e, y_e)")
+    check_talos_model(model)
     start = np.array([validation.finite("start x", start[0]), validation.finite("start y", start[1])])
     goal_xy = np.array([validation.finite("goal x", goal[0]), validation.finite("goal y", goal[1])])
     feet0 = np.array([start + [0.0, stance_width / 2], start - [0.0, stance_width / 2]])

@@ -20,7 +20,7 @@ import numpy as np
 
 from pipeline import validation
 from pipeline.model.evaluator import value_one
-from pipeline.planner.astar import LEFT, RIGHT, Plan, acceptance_threshold
+from pipeline.planner.astar import LEFT, RIGHT, Plan, acceptance_threshold, check_talos_model
 
 NOMINAL_LANDINGS = np.array([(x, y) for x in np.arange(-0.10, 0.201, 0.05) for y in (0.15, 0.20, 0.25, 0.30)])
 """Landings (x_e, y_e) relative to the support sole, m, that a correction falls back toward (near a step in place)."""
@@ -168,6 +168,7 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
     if getattr(model, "lower", np.zeros(0)).size != 4:
         raise ValueError("the online correction needs a model of the 4-D step space (x_s, y_s, x_e, y_e); "
                          "turning-step models are not supported by it yet")
+    check_talos_model(model)
     velocity = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
     validation.positive("period", period)
     resolution = _checked(resolution, BACKOFF, NOMINAL_LANDINGS)[0]

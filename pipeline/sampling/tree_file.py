@@ -62,6 +62,14 @@ def read_tree(path: str | Path) -> tuple[dict, TreeNodes, dict[str, np.ndarray]]
         return json.loads(f.attrs["identity"]), nodes, samples
 
 
+def read_sample_identity(path: str | Path) -> dict:
+    """The identity of the initial samples a tree file grew from (its robot, gait, oracle, box)."""
+    path = Path(path)
+    with open_h5(path) as f:
+        check_schema(f, path, TREE_SCHEMA, TREE_SCHEMA_VERSION, "tree")
+        return json.loads(f.attrs["sample_identity"])
+
+
 def write_tree(path: str | Path, identity: dict, sample_identity: dict, lower: np.ndarray, upper: np.ndarray,
                k_max: int, nodes: TreeNodes, samples: dict[str, np.ndarray]) -> None:
     """Write a tree file atomically: ``identity`` of the refinement run, ``sample_identity`` of its initial
