@@ -694,8 +694,12 @@ def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str
 
 
 def robot_params(path: str | Path | None = None, **overrides: Any) -> RobotParams:
-    """The ``robot`` section of ``path`` as :class:`RobotParams`, with non-None ``overrides`` applied."""
-    return _with_overrides(RobotParams, path, "robot", overrides)
+    """The ``robot`` section of ``path`` as :class:`RobotParams`, with non-None ``overrides`` applied (``name``: the
+    ``--robot`` option)."""
+    try:
+        return _with_overrides(RobotParams, path, "robot", overrides)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("(--name)", "(--robot)")) from None
 
 
 def gait_params(path: str | Path | None = None) -> GaitParams:

@@ -456,7 +456,8 @@ class LegsAndCom:
 
 
 class LegSolver:
-    """Closed-form IK of both legs and the CoM of the result, for whole trajectories, in one compiled call.
+    """IK of both legs (closed form, or numeric for legs outside it) and the CoM of the result, for whole
+    trajectories, in one compiled call.
 
     The buffers of the joint placements are allocated once per trajectory length and reused by every call
     (``solve`` returns views of them: copy what must outlive the next call).

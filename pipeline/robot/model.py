@@ -22,7 +22,6 @@ from pipeline.robot.description import (
     TALOS_STEP_BOX,
     RobotDescription,
     read_description,
-    shipped_names,
 )
 from pipeline.robot.leg_numeric import KNEE
 
@@ -31,11 +30,6 @@ POSTURE_TOLERANCE = 1e-9
 """m, how close a solved reference posture puts the CoM over the mid-feet point (x and y)."""
 FLAT_HEIGHT, FLAT_TILT = 1e-3, 0.01
 """m and rad: the soles of a reference posture are flat on one plane to these (Talos's q0: 0 m and 1.7 mrad)."""
-
-
-def supported_robots() -> tuple[str, ...]:
-    """The robots blink ships descriptions of (any other robot: the path of its description file)."""
-    return shipped_names()
 
 
 @dataclass(frozen=True)
@@ -79,7 +73,7 @@ class RobotModel:
         model: reduced Pinocchio model (nq = 19, nv = 18).
         collision_model: the matching reduced Pinocchio ``GeometryModel``.
         q_ref: (nq,) reference configuration (reduced), base at its reference height.
-        left, right: leg geometry for the closed-form IK.
+        left, right: the legs' geometry (closed-form or numeric IK).
         left_sole_frame, right_sole_frame: frame ids of the sole frames.
         mass: total mass, kg.
         com_height: CoM height above the soles in ``q_ref``, m.
@@ -262,11 +256,7 @@ def _leg_geometry(model: pin.Model, joints: tuple[str, ...], sole_frame: str, si
     if not note:
         return LegGeometry(hip=off[0].copy(), thigh=float(-off[3][2]), shank=float(-off[4][2]),
                            ankle_to_sole=float(-sole.placement.translation[2]), **chain)
-    origins, pos, rot = [], np.zeros(3), np.eye(3)  # joint origins at zero angles, base frame
-    for p in place:
-        pos, rot = pos + rot @ p.translation, rot @ p.rotation
-        origins.append(pos)
-    tip = pos + rot @ sole.placement.translation
+    origins, tip = _zero_pose(chain["chain_rot"], chain["chain_pos"], chain["tip_pos"])
     return LegGeometry(hip=origins[0].copy(), thigh=float(np.linalg.norm(origins[3] - origins[0])),
                        shank=float(np.linalg.norm(origins[4] - origins[3])),
                        ankle_to_sole=float(np.linalg.norm(tip - origins[4])), closed_form=False, ik_note=note, **chain)
@@ -353,12 +343,18 @@ def _solved_posture(model: pin.Model, q: np.ndarray, left: LegGeometry, right: L
     return out
 
 
+def _zero_pose(chain_rot: np.ndarray, chain_pos: np.ndarray, tip_pos: np.ndarray) -> tuple[list, np.ndarray]:
+    """The joint origins (6 of (3,)) and the sole position (3,), m, in the base frame with every angle zero."""
+    origins, pos, rot = [], np.zeros(3), np.eye(3)
+    for r, t in zip(chain_rot, chain_pos):
+        pos, rot = pos + rot @ t, rot @ r
+        origins.append(pos)
+    return origins, pos + rot @ tip_pos
+
+
 def _straight_tip(leg: LegGeometry) -> np.ndarray:
     """(3,) the sole's position, m, in the base frame with the leg straight (zero angles)."""
-    pos, rot = np.zeros(3), np.eye(3)
-    for r, t in zip(leg.chain_rot, leg.chain_pos):
-        pos, rot = pos + rot @ t, rot @ r
-    return pos + rot @ leg.tip_pos
+    return _zero_pose(leg.chain_rot, leg.chain_pos, leg.tip_pos)[1]
 
 
 def _straight_sole(leg: LegGeometry) -> np.ndarray:
@@ -426,12 +422,14 @@ def _reduced_q(full: pin.Model, reduced: pin.Model, q_full: np.ndarray) -> np.nd
 
 @functools.lru_cache(maxsize=4)
 def load_robot(name: str = "talos") -> RobotModel:
-    """The robot of a shipped description (``'talos'``, ``'romeo'``) or of a description file, upper body locked
-    at the reference posture; cached per process.
+    """The robot of a shipped description (``'talos'``, ``'romeo'``, ``'g1'``) or of a description file, upper body
+    locked at the reference posture; cached per process. Legs in the closed form's layout (concurrent hip
+    yaw-roll-pitch axes, knee pitch, concurrent ankle pitch-roll axes, sole straight below the ankle) take it, others
+    the numeric IK (``LegGeometry.ik_note`` says why).
 
     Raises ``ValueError`` (one line naming the description's field) for an unknown robot, a description whose names
-    are not in the model, or legs outside the closed-form IK's layout (concurrent hip yaw-roll-pitch axes, knee
-    pitch, concurrent ankle pitch-roll axes, sole straight below the ankle).
+    are not in the model, a leg that is no chain of six revolute x/y/z joints from the base, or a reference posture
+    that cannot be made.
     """
     d = read_description(name)
     full = _load_full(d)

@@ -7,7 +7,6 @@ convex hull, the reach from Pinocchio's joint placements. Only the walked trajec
 differences (tested in test_dynamics.py) are shared.
 """
 
-from pathlib import Path
 
 import coal
 import numpy as np
@@ -15,6 +14,7 @@ import pinocchio as pin
 import pytest
 import scipy.spatial
 
+from benchmarks.bench_f import PRESETS
 from pipeline.gait.footsteps import Phase
 from pipeline.gait.walk import walk_step
 from pipeline.oracle import dynamics
@@ -24,13 +24,9 @@ from pipeline.params import TERM_NAMES, gait_params, oracle_params
 from pipeline.robot.model import load_robot
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
-PRESETS = {"talos": None, "romeo": "presets/romeo.yaml", "g1": "presets/g1.yaml"}
-REPO = Path(__file__).resolve().parents[2]
-
-
-def robot_params(robot_name):
+def preset_params(robot_name):
     """(gait, oracle) of a robot's preset (Romeo: its swing height and velocity safety), the sole patch unset."""
-    preset = PRESETS[robot_name] and REPO / PRESETS[robot_name]
+    preset = PRESETS[robot_name]
     return gait_params(preset), oracle_params(preset)
 STEPS = [[0.0, 0.17, 0.2, 0.17], [0.0, 0.17, 0.1, -0.05], [-0.1, 0.2, 0.15, 0.3],
          [0.0, 0.17, 0.1, 0.2, 0.2, 0.35], [0.0, 0.17, 0.0, 0.0, 0.15, -0.4]]  # turning steps (#15)
@@ -142,7 +138,7 @@ G1_STEPS = [[0.0, 0.18, 0.15, 0.18], [0.0, 0.18, -0.1, 0.25]]
                          + [("g1", s) for s in G1_STEPS])
 def test_terms_equal_an_independent_computation(robot_name, step):
     robot = load_robot(robot_name)
-    gait, oracle = robot_params(robot_name)
+    gait, oracle = preset_params(robot_name)
     traj = walk_step(step, gait, robot_name)
     assert traj.ik_converged
     margins, _, _ = evaluate_trajectory(traj, oracle, robot_name)

@@ -13,7 +13,7 @@ from pipeline.oracle import dynamics
 from pipeline.oracle.feasibility import evaluate
 from pipeline.params import TERM_NAMES
 from pipeline.robot.model import load_robot
-from tests.oracle.test_feasibility_independent import polygon_distance, robot_params
+from tests.oracle.test_feasibility_independent import polygon_distance, preset_params
 
 T = {name: i for i, name in enumerate(TERM_NAMES)}
 # nominal step, a step across the support leg, a step beyond the reach of the leg, per robot (m; feet start
@@ -28,7 +28,7 @@ STEPS = {
 @pytest.mark.parametrize("robot_name", sorted(STEPS))
 def test_a_nominal_step_lands_within_limits_and_balanced(robot_name):
     robot = load_robot(robot_name)
-    gait, _ = robot_params(robot_name)
+    gait, _ = preset_params(robot_name)
     step = np.array(STEPS[robot_name][0])
     traj = walk_step(step, gait, robot_name)
     model, data = robot.model, robot.model.createData()
@@ -59,13 +59,13 @@ def test_a_nominal_step_lands_within_limits_and_balanced(robot_name):
                           (traj.phase == Phase.SWING, right),
                           (traj.phase >= Phase.TRANSFER_OUT, np.vstack([right, end]))):
         assert polygon_distance(zmp[mask], corners).min() > 0
-    _, oracle = robot_params(robot_name)
+    _, oracle = preset_params(robot_name)
     assert evaluate(step, gait, oracle, robot_name).f[0] > 0
 
 
 @pytest.mark.parametrize("robot_name", sorted(STEPS))
 def test_a_step_across_the_support_leg_collides(robot_name):
-    gait, oracle = robot_params(robot_name)
+    gait, oracle = preset_params(robot_name)
     batch = evaluate(STEPS[robot_name][1], gait, oracle, robot_name)
     assert batch.f[0] < 0 and batch.margins[0, T["collision"]] < 0  # the feet interpenetrate
 
@@ -73,7 +73,7 @@ def test_a_step_across_the_support_leg_collides(robot_name):
 @pytest.mark.parametrize("robot_name", sorted(STEPS))
 def test_a_step_beyond_reach_is_infeasible(robot_name):
     robot = load_robot(robot_name)
-    gait, oracle = robot_params(robot_name)
+    gait, oracle = preset_params(robot_name)
     step = STEPS[robot_name][2]
     # farther than the stretched leg reaches from the hip at the reference CoM height
     hip_height = robot.com_height - robot.base_to_com[2] + robot.left.hip[2]

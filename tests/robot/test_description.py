@@ -140,9 +140,9 @@ def test_solved_postures_are_what_they_say(name):
     assert q[knee[1]] == pytest.approx(bend, abs=1e-4)  # the right one as that height gives (G1's CoM is 8e-5 m off)
 
 
-def test_robot_masses():  # example-robot-data's
-    assert load_robot("romeo").mass == pytest.approx(40.529, abs=1e-3)
-    assert load_robot("g1").mass == pytest.approx(33.341, abs=1e-3)
+def test_robot_masses():  # the whole robots' (upper bodies locked, not dropped): issue #14's 40.5 kg and 33.3 kg
+    assert load_robot("romeo").mass == pytest.approx(40.5, abs=0.05)
+    assert load_robot("g1").mass == pytest.approx(33.3, abs=0.05)
 
 
 def test_a_step_box_not_given_is_talos_scaled_by_the_leg_length(tmp_path):
