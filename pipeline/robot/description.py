@@ -14,6 +14,7 @@ model and checks the names against it.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -126,19 +127,32 @@ class RobotDescription:
     path: Path | None = None
 
 
-def read_description(name_or_path: str | Path) -> RobotDescription:
-    """The description of a shipped robot (``'talos'``) or in a YAML file; ``ValueError`` (one line, naming the
-    field) if it is missing or malformed."""
+def description_path(name_or_path: str | Path) -> Path:
+    """The file of a shipped robot's description (``'talos'``) or the given path; ``ValueError`` if there is none."""
     text = str(name_or_path)
-    if text in shipped_names():
-        path = DESCRIPTIONS_DIR / f"{text}.yaml"
-    elif text.endswith((".yaml", ".yml")) or "/" in text:
+    shipped = DESCRIPTIONS_DIR / f"{text}.yaml"
+    if "/" not in text and shipped.is_file():
+        return shipped
+    if text.endswith((".yaml", ".yml")) or "/" in text:
         path = Path(text)
         if not path.is_file():
             raise ValueError(f"{path}: no such robot description file")
-    else:
-        raise ValueError(f"unknown robot {text!r}; shipped: {', '.join(shipped_names())} (or a description "
-                         "file robots/<name>.yaml)")
+        return path
+    raise ValueError(f"unknown robot {text!r}; shipped: {', '.join(shipped_names())} (or a description "
+                     "file robots/<name>.yaml)")
+
+
+def read_description(name_or_path: str | Path) -> RobotDescription:
+    """The description of a shipped robot (``'talos'``) or in a YAML file; ``ValueError`` (one line, naming the
+    field) if it is missing or malformed. Parsed once per version (modification time, size) of the file."""
+    path = description_path(name_or_path)
+    stat = path.stat()
+    return _read(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=16)
+def _read(file: str, mtime_ns: int, size: int) -> RobotDescription:
+    path = Path(file)
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:

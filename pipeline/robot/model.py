@@ -21,6 +21,7 @@ from pipeline.robot.description import (
     TALOS_LEG_LENGTH,
     TALOS_STEP_BOX,
     RobotDescription,
+    description_path,
     read_description,
 )
 from pipeline.robot.leg_numeric import KNEE
@@ -83,6 +84,8 @@ class RobotModel:
         step_box: ((4,), (4,)) lower and upper corner of the sampling box (x_s, y_s, x_e, y_e), m.
         source: where the model came from (``example-robot-data talos`` or the URDF path).
         urdf_sha256: SHA-256 of the URDF file's bytes.
+        description_sha256: SHA-256 of the description file's bytes, the URDF's hash and the SRDF's bytes: what
+            a samples file records, so that an edited description is never mixed into an earlier run.
     """
 
     name: str
@@ -103,6 +106,7 @@ class RobotModel:
     step_box: tuple[tuple[float, ...], tuple[float, ...]]
     source: str
     urdf_sha256: str
+    description_sha256: str
 
     @property
     def nq(self) -> int:
@@ -119,7 +123,8 @@ class RobotModel:
     def card(self) -> dict:
         """The robot's entry of a model card: name, source, URDF hash, mass, CoM height."""
         return {"name": self.name, "source": self.source, "urdf_sha256": self.urdf_sha256,
-                "mass_kg": round(self.mass, 4), "com_height_m": round(self.com_height, 4)}
+                "description_sha256": self.description_sha256, "mass_kg": round(self.mass, 4),
+                "com_height_m": round(self.com_height, 4)}
 
 
 @dataclass(frozen=True)
@@ -420,7 +425,6 @@ def _reduced_q(full: pin.Model, reduced: pin.Model, q_full: np.ndarray) -> np.nd
     return q
 
 
-@functools.lru_cache(maxsize=4)
 def load_robot(name: str = "talos") -> RobotModel:
     """The robot of a shipped description (``'talos'``, ``'romeo'``, ``'g1'``) or of a description file, upper body
     locked at the reference posture; cached per process. Legs in the closed form's layout (concurrent hip
@@ -429,8 +433,15 @@ def load_robot(name: str = "talos") -> RobotModel:
 
     Raises ``ValueError`` (one line naming the description's field) for an unknown robot, a description whose names
     are not in the model, a leg that is no chain of six revolute x/y/z joints from the base, or a reference posture
-    that cannot be made.
+    that cannot be made. A description file edited since it was loaded is loaded again.
     """
+    stat = description_path(name).stat()
+    return _load_robot(name, (stat.st_mtime_ns, stat.st_size))
+
+
+@functools.lru_cache(maxsize=8)
+def _load_robot(name: str, version: tuple[int, int]) -> RobotModel:
+    """:func:`load_robot` of ``name`` whose description file has ``version`` (mtime, size)."""
     d = read_description(name)
     full = _load_full(d)
     fmodel = full.model
@@ -471,6 +482,7 @@ def load_robot(name: str = "talos") -> RobotModel:
                                                d.sole_patch.mesh_height, f"{d.path}: sole_patch.from_mesh")
     else:
         sole_x, sole_y = d.sole_patch.x, d.sole_patch.y
+    urdf_sha256 = hashlib.sha256(full.urdf.read_bytes()).hexdigest()
     if d.step_box is not None:
         box = d.step_box
     else:
@@ -494,7 +506,10 @@ def load_robot(name: str = "talos") -> RobotModel:
         sole_y=sole_y,
         step_box=box,
         source=full.source,
-        urdf_sha256=hashlib.sha256(full.urdf.read_bytes()).hexdigest(),
+        urdf_sha256=urdf_sha256,
+        description_sha256=hashlib.sha256(b"".join((
+            d.path.read_bytes(), urdf_sha256.encode(),
+            d.source.srdf.read_bytes() if d.source.srdf is not None else b""))).hexdigest(),
     )
 
 

@@ -69,6 +69,7 @@ def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, r
         "lower": list(params.lower),
         "upper": list(params.upper),
         "robot": robot,
+        "robot_sha256": load_robot(robot).description_sha256,
         "gait": as_dict(gait),
         "oracle": {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()},
         "terms": list(TERM_NAMES),
@@ -76,9 +77,13 @@ def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, r
     }
 
 
-def with_f_version(identity: dict | None) -> dict | None:
-    """A stored samples identity with the f version it predates filled in (files made before it: version 1)."""
-    return None if identity is None else {"f_version": 1, **identity}
+def with_defaults(identity: dict | None) -> dict | None:
+    """A stored samples identity with the fields it predates filled in: f version 1, and the hash of its robot's
+    description as it is now (files made before robot descriptions, or before their hash was recorded)."""
+    if identity is None:
+        return None
+    robot_sha256 = identity.get("robot_sha256") or load_robot(identity.get("robot", "talos")).description_sha256
+    return {"f_version": 1, **identity, "robot_sha256": robot_sha256}
 
 
 def _differences(old: dict, new: dict) -> str:
@@ -184,8 +189,8 @@ def run_sampling(
     identity = run_identity(params, gait, oracle, robot)
     old_identity, old = store.existing()
     replaced = []
-    for label, other, path in (("the existing file", with_f_version(old_identity), store.path),
-                               ("its journal", with_f_version(store.journal_identity()), store.journal)):
+    for label, other, path in (("the existing file", with_defaults(old_identity), store.path),
+                               ("its journal", with_defaults(store.journal_identity()), store.journal)):
         if other is None or other == identity:
             continue
         if not replace_stale:

@@ -74,6 +74,22 @@ def test_refuses_other_settings_and_leaves_data_untouched(tmp_path):
     assert Path(p.out).read_bytes() == before
 
 
+def test_an_edited_robot_description_is_not_mixed_into_its_earlier_samples(tmp_path):
+    """#14: the samples file records a hash of the description (and URDF); edit the description, and resuming the
+    same file under the same robot path is refused, the file untouched."""
+    from pipeline.robot.description import DESCRIPTIONS_DIR
+
+    robot = tmp_path / "talos_copy.yaml"
+    robot.write_text((DESCRIPTIONS_DIR / "talos.yaml").read_text())
+    p = _params(tmp_path, budget=4)
+    run_sampling(p, QUICK_GAIT, OracleParams(), robot=str(robot))
+    before = Path(p.out).read_bytes()
+    robot.write_text(robot.read_text().replace("  x: [-0.108, 0.097]", "  x: [-0.1, 0.097]"))
+    with pytest.raises(ValueError, match="robot_sha256"):
+        run_sampling(_params(tmp_path, budget=8), QUICK_GAIT, OracleParams(), robot=str(robot))
+    assert Path(p.out).read_bytes() == before
+
+
 def test_replace_stale_sets_the_old_file_aside_and_starts_over(tmp_path):
     """What the DVC stages do (``--replace-stale``): the file of seed 7 is kept as samples.h5.stale.1 byte for byte,
     and the new file is the one a fresh run with seed 8 makes."""
