@@ -32,6 +32,8 @@ model:
   name: g1_step
   hip_offset: 0.0645       # m, G1's hip pitch joints are 0.0645 m from the pelvis
   test_budget: 20000
-  test_seed: 990301        # fresh uniform test steps, never looked at before the release
+  test_seed: 990302        # fresh uniform test steps, never looked at before the release (990301: the first fit's)
+  conservative_precision: 0.995    # the second operating point, as Romeo's and the yaw model's: 99.9 % held-out
+  conservative_lower_bound: 0.99   # gave 100.0 % precision and 93.52 % recall on seed 990301
   curve_points: 5
   baseline_max: 5000       # the evaluate stage's SVC sanity baseline: the uniform samples (G1's uniform f costs 29 ms)
