@@ -133,10 +133,12 @@ def test_the_shipped_turning_release_agrees_with_the_true_f_on_turning_steps():
         model.feasible([0.0, 0.17, 0.2, 0.17])
 
 
-@pytest.mark.parametrize("name, preset, width", [("romeo_step", "presets/romeo.yaml", 0.192)])
-def test_a_shipped_model_of_another_robot_agrees_with_its_true_f(name, preset, width):
+@pytest.mark.parametrize("name, preset, width, clear", [("romeo_step", "presets/romeo.yaml", 0.192, 0.05),
+                                                        ("g1_step", "presets/g1.yaml", 0.18, 0.02)])
+def test_a_shipped_model_of_another_robot_agrees_with_its_true_f(name, preset, width, clear):
     """#14: the card names the robot, its model's source and its URDF's hash, which is the URDF blink loads today;
-    on steps walked here by that robot with its preset it answers what f says away from the frontier."""
+    on steps walked here by that robot with its preset it answers what f says away from the frontier (|f| above
+    ``clear``: G1's ankle roll range caps its f at about 0.04)."""
     from pathlib import Path
 
     from pipeline import params as params_mod
@@ -152,9 +154,9 @@ def test_a_shipped_model_of_another_robot_agrees_with_its_true_f(name, preset, w
     path = Path(__file__).resolve().parents[2] / preset
     steps = np.array([[0.0, width, xe, ye] for xe in (-0.2, -0.05, 0.05, 0.15, 0.25) for ye in (0.05, width, 0.3)])
     f = evaluate(steps, params_mod.gait_params(path), params_mod.oracle_params(path), card["robot"]).f
-    clear = np.abs(f) > 0.05
-    assert clear.sum() >= 8 and (f[clear] > 0).any() and (f[clear] < 0).any()
-    np.testing.assert_array_equal(model.feasible(steps)[clear], f[clear] > 0)
+    away = np.abs(f) > clear
+    assert away.sum() >= 8 and (f[away] > 0).any() and (f[away] < 0).any()
+    np.testing.assert_array_equal(model.feasible(steps)[away], f[away] > 0)
 
 
 def test_unknown_shipped_releases_are_a_clear_error():
