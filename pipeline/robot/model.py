@@ -121,7 +121,7 @@ class RobotModel:
         return q
 
     def card(self) -> dict:
-        """The robot's entry of a model card: name, source, URDF hash, mass, CoM height."""
+        """The robot's entry of a model card: name, source, URDF and description hashes, mass, CoM height."""
         return {"name": self.name, "source": self.source, "urdf_sha256": self.urdf_sha256,
                 "description_sha256": self.description_sha256, "mass_kg": round(self.mass, 4),
                 "com_height_m": round(self.com_height, 4)}
