@@ -7,12 +7,16 @@ then solves the whole-body IK at every control tick (:mod:`pipeline.robot.kinema
 * the waist (base_link) is upright: roll = pitch = 0, imposed exactly, and yaw = 0, or for a turning step the mean
   of the two soles' yaws (:func:`pipeline.gait.footsteps.plan_step`);
 * both soles are placed by the closed-form 6-joint leg IK (flat, at their planned yaw), exact to machine precision
-  when reachable;
+  when reachable, or for legs outside it (Unitree G1) by the numeric leg IK of :mod:`pipeline.robot.leg_numeric`;
 * the whole-body CoM of the reduced Talos model (upper body locked at q0) follows the planned CoM
   (``com_tracking='com'``): the waist position is corrected with a Newton iteration on the CoM error, vectorised
   over all ticks, until the largest CoM error is below ``ik_tolerance``; or, with ``com_tracking='waist'``, the
   waist is held at its reference-posture offset from the planned CoM (the paper's waist-CoM constraint) and the
-  CoM deviation is reported.
+  CoM deviation is reported. With closed-form legs the whole trajectory is corrected until its worst tick converges
+  (the published models' f, bit for bit). A numeric leg IK costs microseconds per tick and re-solve, so its legs
+  go tick after tick in one compiled pass (:meth:`pipeline.robot.kinematics.LegSolver.track_com`): each tick starts
+  from the previous ticks' legs and base offset, extrapolated, and is corrected until its own CoM error is below
+  ``ik_tolerance``. Both end with every tick within ``ik_tolerance``, or report the residual.
 
 The result is a pure function of (step, params): one configuration of steps gives one and only one gamma.
 A placement the legs cannot reach is not an error: the knee is clamped, the trajectory is still produced and
@@ -234,6 +238,7 @@ def walk_step(
     iterations = 0
     jac_inv = np.linalg.inv(_com_base_jacobian(robot)) if params.com_tracking == "com" else None
     solver, flat = _leg_solver(model), _upright(n)
+    tick_by_tick = jac_inv is not None and not (model.left.closed_form and model.right.closed_form)
     base_rot, left_rot, base_quat = flat, flat, None
     if plan.turning:
         # The waist turned by base_yaw: its quaternion (x, y, z, w) and the rotation FK makes of it, bit for bit.
@@ -244,22 +249,31 @@ def walk_step(
         base = com_plan - base_rot @ model.base_to_com
     else:
         base = com_plan - model.base_to_com
-    while True:
+    if tick_by_tick:  # numeric legs
         with timed(timings, "leg IK + CoM"):
-            sol = solver.solve(base, base_rot, plan.left_sole, left_rot, plan.right_sole, flat, base_quat)
+            sol, base, corrections = solver.track_com(base, base_rot, plan.left_sole, left_rot, plan.right_sole, flat,
+                                                      base_quat, com_plan, jac_inv, params.ik_tolerance,
+                                                      params.ik_max_iterations)
         overreach, kin, com = sol.overreach, sol.kinematics, sol.com
-        com_err_vec = com_plan - com
-        com_error = np.linalg.norm(com_err_vec, axis=1)
-        if jac_inv is None or iterations >= params.ik_max_iterations:
-            break
-        if com_error.max() <= params.ik_tolerance:  # the same measure as the reported residual
-            break
-        if plan.turning:  # the robot turned by the waist's yaw: its Jacobian is R J R^T, the inverse R J^-1 R^T
-            local = np.einsum("nji,nj->ni", base_rot, com_err_vec)
-            base = base + np.einsum("nij,nj->ni", base_rot, local @ jac_inv.T)
-        else:
-            base = base + com_err_vec @ jac_inv.T
-        iterations += 1
+        com_error = np.linalg.norm(com_plan - com, axis=1)
+        iterations = int(corrections.max())
+    else:
+        while True:
+            with timed(timings, "leg IK + CoM"):
+                sol = solver.solve(base, base_rot, plan.left_sole, left_rot, plan.right_sole, flat, base_quat)
+            overreach, kin, com = sol.overreach, sol.kinematics, sol.com
+            com_err_vec = com_plan - com
+            com_error = np.linalg.norm(com_err_vec, axis=1)
+            if jac_inv is None or iterations >= params.ik_max_iterations:
+                break
+            if com_error.max() <= params.ik_tolerance:  # the same measure as the reported residual
+                break
+            if plan.turning:  # the robot turned by the waist's yaw: its Jacobian is R J R^T, the inverse R J^-1 R^T
+                local = np.einsum("nji,nj->ni", base_rot, com_err_vec)
+                base = base + np.einsum("nij,nj->ni", base_rot, local @ jac_inv.T)
+            else:
+                base = base + com_err_vec @ jac_inv.T
+            iterations += 1
     q = solver.configurations()
 
     with timed(timings, "residuals"):

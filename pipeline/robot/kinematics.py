@@ -14,7 +14,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from pipeline.robot.leg_numeric import leg_ik_numeric_into
+from pipeline.robot.leg_numeric import leg_ik_numeric_into, numeric_scratch
 from pipeline.robot.model import LegGeometry
 
 
@@ -171,25 +171,36 @@ def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos):  # prag
         for i in range(q.shape[1]):
             cs[k, i, 0] = np.cos(q[k, i])
             cs[k, i, 1] = np.sin(q[k, i])
-    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
+    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, identity_placements(place_rot), rot,
+                             pos, 0, n)
     return rot, pos
 
 
 @numba.njit(cache=True)
-def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos):  # pragma: no cover
-    """FK into (n, nj, 3, 3), (n, nj, 3); revolute joint i turns by the angle whose (cos, sin) is cs[k, i].
-
-    Products with the zeros and ones of identity placements and of single-axis rotations are skipped: the result
-    is the general product's to the bit (x * 1 + y * 0 + z * 0 = x), at about a third of the multiplications.
-    """
-    n, nj = q.shape[0], kinds.size
+def identity_placements(place_rot):  # pragma: no cover - compiled
+    """(nj,) bool: which joint placements (nj, 3, 3) have the identity rotation (their products are skipped)."""
+    nj = place_rot.shape[0]
     identity = np.ones(nj, dtype=np.bool_)
     for j in range(nj):
         for a in range(3):
             for b in range(3):
                 if place_rot[j, a, b] != (1.0 if a == b else 0.0):
                     identity[j] = False
-    for k in range(n):
+    return identity
+
+
+@numba.njit(cache=True)
+def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, identity, rot, pos, first,
+                             stop):  # pragma: no cover - compiled
+    """FK into (n, nj, 3, 3), (n, nj, 3) at the ticks first <= k < stop (the others keep their values); revolute
+    joint i turns by the angle whose (cos, sin) is cs[k, i]; ``identity``: the placements with the identity rotation
+    (:func:`identity_placements`).
+
+    Products with the zeros and ones of identity placements and of single-axis rotations are skipped: the result
+    is the general product's to the bit (x * 1 + y * 0 + z * 0 = x), at about a third of the multiplications.
+    """
+    nj = kinds.size
+    for k in range(first, stop):
         for a in range(3):
             pos[k, 0, a] = 0.0
             for b in range(3):
@@ -265,17 +276,22 @@ def _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos,
 def center_of_mass(model: pin.Model, kin: BatchKinematics) -> np.ndarray:
     """(n, 3) whole-body CoM, m, from batched joint placements."""
     masses, levers, _ = inertia_arrays(model)
-    return _center_of_mass(kin.rotation, kin.translation, masses, levers)
+    out = np.empty((kin.rotation.shape[0], 3))
+    n = out.shape[0]
+    _center_of_mass_into(kin.rotation, kin.translation, masses, levers, out, 0, n)
+    return out
 
 
 @numba.njit(cache=True)
-def _center_of_mass(rot, pos, masses, levers):  # pragma: no cover - compiled
-    n, nj = rot.shape[0], rot.shape[1]
+def _center_of_mass_into(rot, pos, masses, levers, out, first, stop):  # pragma: no cover - compiled
+    """(n, 3) CoM into ``out`` at the ticks first <= k < stop."""
+    nj = rot.shape[1]
     total = 0.0
     for j in range(nj):
         total += masses[j]
-    out = np.zeros((n, 3))
-    for k in range(n):
+    for k in range(first, stop):
+        for a in range(3):
+            out[k, a] = 0.0
         for j in range(nj):
             for a in range(3):
                 v = pos[k, j, a]
@@ -363,7 +379,7 @@ def leg_ik(
     _leg_ik_into(np.ascontiguousarray(base_position, f64), np.ascontiguousarray(base_rotation, f64),
                  np.ascontiguousarray(sole_position, f64), np.ascontiguousarray(sole_rotation, f64),
                  np.ascontiguousarray(leg.hip, f64), float(leg.thigh), float(leg.shank), float(leg.ankle_to_sole),
-                 np.arange(6), cs, 0, overreach)
+                 np.arange(6), cs, 0, overreach, 0, n, closed_form_scratch())
     return np.arctan2(cs[..., 1], cs[..., 0]), overreach[:, 0]
 
 
@@ -376,25 +392,25 @@ def _unit(c, s):  # pragma: no cover - compiled
     return c / h, s / h
 
 
+def closed_form_scratch() -> tuple:
+    """Work arrays of :func:`_leg_ik_into`, made once by the caller."""
+    return np.empty(3), np.empty(3), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+
+
 @numba.njit(cache=True)
 def _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hip_offset, a, b, ankle_to_sole, columns, cs, side,
-                 overreach):  # pragma: no cover - compiled
-    """Leg IK for every tick, written as (cos, sin) of each joint angle into ``cs[:, columns]`` (the angle is
-    atan2(sin, cos)) and the overreach into ``overreach[:, side]``.
+                 overreach, first, stop, work):  # pragma: no cover - compiled
+    """Leg IK at the ticks first <= k < stop, written as (cos, sin) of each joint angle into
+    ``cs[:, columns]`` (the angle is atan2(sin, cos)) and the overreach into ``overreach[:, side]``.
 
     No trigonometric call: every angle of the closed form is an atan2 (or an arccos) of known quantities, so its
     cosine and sine are those quantities normalised, and sums of angles follow from the addition formulas. The
     forward kinematics then uses the same (cos, sin), which is why the gait's IK + CoM loop costs a few square roots
     per joint.
     """
-    n = base_pos.shape[0]
     lo, hi = abs(a - b), a + b
-    hip = np.empty(3)
-    d = np.empty(3)
-    r = np.empty(3)
-    w = np.empty((3, 3))
-    m = np.empty((3, 3))
-    for k in range(n):
+    hip, d, r, w, m = work
+    for k in range(first, stop):
         for i in range(3):
             v = base_pos[k, i]
             for j in range(3):
@@ -478,7 +494,18 @@ class LegSolver:
                                      for f, t in (("chain_rot", np.float64), ("chain_pos", np.float64),
                                                   ("axes", np.int64), ("tip_rot", np.float64),
                                                   ("tip_pos", np.float64))))
+        self.identity = identity_placements(self.chain[4])
+        self.work = (numeric_scratch(), closed_form_scratch())
         self._buffers: tuple | None = None
+
+    def _allocate(self, n: int) -> None:
+        """Buffers for n ticks, the legs' angles and (cos, sin) at the template's."""
+        nj, nq = self.chain[0].size, self.q_template.size
+        cs = np.empty((n, nq, 2))
+        cs[..., 0], cs[..., 1] = np.cos(self.q_template), np.sin(self.q_template)  # joints outside the legs
+        theta = np.repeat(self.q_template[self.columns][:, None, :], n, axis=1)  # (2, n, 6), writable
+        self._buffers = (np.empty((n, nq)), cs, np.empty((n, 2)), np.empty((n, nj, 3, 3)), np.empty((n, nj, 3)),
+                         theta, np.empty((n, 3)))
 
     def solve(self, base_position: np.ndarray, base_rotation: np.ndarray, left_sole: np.ndarray,
               left_rotation: np.ndarray, right_sole: np.ndarray, right_rotation: np.ndarray,
@@ -490,28 +517,53 @@ class LegSolver:
         identity); joints outside the legs keep the template's values.
         """
         n = base_position.shape[0]
-        nj, nq = self.chain[0].size, self.q_template.size
         sequential = False
         if self._buffers is None or self._buffers[0].shape[0] != n:
-            cs = np.empty((n, nq, 2))
-            cs[..., 0], cs[..., 1] = np.cos(self.q_template), np.sin(self.q_template)  # joints outside the legs
-            theta = np.repeat(self.q_template[self.columns][:, None, :], n, axis=1)  # (2, n, 6), writable
-            self._buffers = (np.empty((n, nq)), cs, np.empty((n, 2)), np.empty((n, nj, 3, 3)), np.empty((n, nj, 3)),
-                             theta)
+            self._allocate(n)
             sequential = True  # numeric legs: each tick from the previous one; later calls from their own last
-        q, cs, overreach, rot, pos, theta = self._buffers
+        q, cs, overreach, rot, pos, theta, com = self._buffers
         q[:] = self.q_template
         q[:, :3] = base_position
         if base_quaternion is not None:
             q[:, 3:7] = base_quaternion
         kinds, parents, idx_q, _, place_rot, place_pos, *legs = self.chain
-        com = _legs_and_com(np.ascontiguousarray(base_position), np.ascontiguousarray(base_rotation),
-                            np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
-                            np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips,
-                            self.lengths, self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot,
-                            place_pos, self.masses, self.levers, rot, pos, self.numeric, *legs, theta, sequential,
-                            self.knee_sign)
-        return LegsAndCom(overreach, BatchKinematics(rot, pos), com)
+        _legs_and_com(np.ascontiguousarray(base_position), np.ascontiguousarray(base_rotation),
+                      np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
+                      np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips, self.lengths,
+                      self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot, place_pos, self.masses,
+                      self.levers, rot, pos, self.numeric, *legs, theta, sequential, self.knee_sign, com,
+                      self.identity, 0, n, *self.work)
+        return LegsAndCom(overreach, BatchKinematics(rot, pos), com.copy())
+
+    def track_com(self, base_position: np.ndarray, base_rotation: np.ndarray, left_sole: np.ndarray,
+                  left_rotation: np.ndarray, right_sole: np.ndarray, right_rotation: np.ndarray,
+                  base_quaternion: np.ndarray | None, com_target: np.ndarray, base_com_jacobian_inverse: np.ndarray,
+                  tolerance: float, max_iterations: int) -> tuple[LegsAndCom, np.ndarray, np.ndarray]:
+        """Legs whose whole-body CoM follows ``com_target`` (n, 3), m, tick after tick (the CoM correction of
+        :func:`pipeline.gait.walk.walk_step` done per tick in one compiled pass, for numeric legs).
+
+        The arguments are :meth:`solve`'s; ``base_position`` is the first guess of the base, corrected at each tick
+        by R J^-1 R^T (com_target - com) with ``base_com_jacobian_inverse`` J^-1 (3, 3) (d base / d CoM, base
+        upright) until the CoM is within ``tolerance``, m, or after ``max_iterations`` corrections. Returns the
+        solution, the bases (n, 3), m, and the corrections made per tick (n,).
+        """
+        n = base_position.shape[0]
+        self._allocate(n)  # tick 0 starts from the template's legs
+        q, cs, overreach, rot, pos, theta, com = self._buffers
+        q[:] = self.q_template
+        if base_quaternion is not None:
+            q[:, 3:7] = base_quaternion
+        kinds, parents, idx_q, _, place_rot, place_pos, *legs = self.chain
+        base, iterations = np.empty((n, 3)), np.empty(n, dtype=np.int64)
+        _track_com(np.ascontiguousarray(base_position), np.ascontiguousarray(base_rotation),
+                   np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
+                   np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips, self.lengths,
+                   self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot, place_pos, self.masses,
+                   self.levers, rot, pos, self.numeric, *legs, theta, self.knee_sign, com, self.identity,
+                   np.ascontiguousarray(com_target, dtype=np.float64),
+                   np.ascontiguousarray(base_com_jacobian_inverse, dtype=np.float64), float(tolerance),
+                   int(max_iterations), base, iterations, *self.work)
+        return LegsAndCom(overreach, BatchKinematics(rot, pos), com.copy()), base, iterations
 
     def configurations(self) -> np.ndarray:
         """(n, nq) configurations of the last :meth:`solve`: leg angles atan2(sin, cos) of its joint (cos, sin)."""
@@ -524,17 +576,106 @@ class LegSolver:
 @numba.njit(cache=True)
 def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                   overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
-                  chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, sequential,
-                  knee_sign):  # pragma: no cover - compiled
+                  chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, sequential, knee_sign, com, identity, first,
+                  stop, numeric_work, closed_work):  # pragma: no cover - compiled
     for side in range(2):
         sole_pos = left_pos if side == 0 else right_pos
         sole_rot = left_rot if side == 0 else right_rot
         if numeric[side]:
             leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot[side], chain_pos[side],
                                 axes[side], tip_rot[side], tip_pos[side], columns[side], theta[side], sequential,
-                                knee_sign[side], cs, side, overreach)
+                                knee_sign[side], cs, side, overreach, first, stop, numeric_work)
         else:
             _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hips[side], lengths[side, 0], lengths[side, 1],
-                         lengths[side, 2], columns[side], cs, side, overreach)
-    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, rot, pos)
-    return _center_of_mass(rot, pos, masses, levers)
+                         lengths[side, 2], columns[side], cs, side, overreach, first, stop, closed_work)
+    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, identity, rot, pos, first, stop)
+    _center_of_mass_into(rot, pos, masses, levers, com, first, stop)
+
+
+SECANT_MIN = 1e-9
+"""m: a base step shorter than this does not update the CoM correction's Jacobian (its CoM change would be mostly
+rounding)."""
+
+
+@numba.njit(cache=True)
+def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
+               overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric, chain_rot,
+               chain_pos, axes, tip_rot, tip_pos, theta, knee_sign, com, identity, com_plan, jac_inv, tolerance,
+               max_iterations, base, iterations, numeric_work, closed_work):  # pragma: no cover - compiled
+    """Legs and CoM tick after tick, each tick's base corrected until its CoM is within ``tolerance`` of
+    ``com_plan[k]`` (or ``max_iterations`` corrections): base += R J^-1 R^T (com_plan - com), R the base rotation.
+
+    Tick k starts with the base offset from ``base_init[k]`` that tick k - 1 ended with, and its legs from tick
+    k - 1's solution, so a tick usually needs one or two corrections of micrometres. The bases into ``base``
+    (n, 3), the corrections per tick into ``iterations`` (n,).
+    """
+    n = base_init.shape[0]
+    err, last_err, step, y, hy, sh = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    r = base_rot[0]  # h: d base / d CoM in the world frame, from R J^-1 R^T, then learnt along the walk (Broyden)
+    h = r @ jac_inv @ r.T
+    converged = np.zeros(n, dtype=np.bool_)
+    for k in range(n):
+        # The base's offset from its first guess, and the legs: extrapolated from the last two ticks where both
+        # converged (else carried from the last tick: an unreachable stretch must not extrapolate its drift).
+        order = 2 if k > 1 and converged[k - 1] and converged[k - 2] else (1 if k > 0 else 0)
+        for a in range(3):
+            if order == 2:
+                base[k, a] = base_init[k, a] + 2.0 * (base[k - 1, a] - base_init[k - 1, a]) \
+                    - (base[k - 2, a] - base_init[k - 2, a])
+            elif order == 1:
+                base[k, a] = base_init[k, a] + base[k - 1, a] - base_init[k - 1, a]
+            else:
+                base[k, a] = base_init[k, a]
+        for side in range(2):
+            for j in range(order and 6):
+                c = columns[side, j]
+                c1, s1 = cs[k - 1, c, 0], cs[k - 1, c, 1]
+                if order == 2:  # (cos, sin) as a unit complex number: z_k = z_{k-1}^2 conj(z_{k-2})
+                    theta[side, k, j] = 2.0 * theta[side, k - 1, j] - theta[side, k - 2, j]
+                    c2, s2 = cs[k - 2, c, 0], cs[k - 2, c, 1]
+                    cc, ss = c1 * c1 - s1 * s1, 2.0 * c1 * s1
+                    cs[k, c, 0], cs[k, c, 1] = cc * c2 + ss * s2, ss * c2 - cc * s2
+                else:
+                    theta[side, k, j] = theta[side, k - 1, j]
+                    cs[k, c, 0], cs[k, c, 1] = c1, s1
+        done = 0
+        while True:
+            for a in range(3):
+                q[k, a] = base[k, a]
+            _legs_and_com(base, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
+                          overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
+                          chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, False, knee_sign, com, identity, k,
+                          k + 1, numeric_work, closed_work)
+            sq = 0.0
+            for a in range(3):
+                err[a] = com_plan[k, a] - com[k, a]
+                sq += err[a] * err[a]
+            if overreach[k, 0] > 0.0 or overreach[k, 1] > 0.0:  # the legs do not follow the base: no correction
+                break
+            if done > 0:  # Broyden's update of the inverse Jacobian with the last step s and its CoM change y
+                ss = 0.0
+                for a in range(3):
+                    y[a] = last_err[a] - err[a]
+                    ss += step[a] * step[a]
+                if ss > SECANT_MIN * SECANT_MIN:
+                    denom = 0.0
+                    for a in range(3):
+                        hy[a] = h[a, 0] * y[0] + h[a, 1] * y[1] + h[a, 2] * y[2]
+                        denom += step[a] * hy[a]
+                    if denom != 0.0:
+                        for b in range(3):
+                            sh[b] = step[0] * h[0, b] + step[1] * h[1, b] + step[2] * h[2, b]
+                        for a in range(3):
+                            for b in range(3):
+                                h[a, b] += (step[a] - hy[a]) * sh[b] / denom
+            if np.sqrt(sq) <= tolerance:
+                converged[k] = True
+                break
+            if done >= max_iterations:
+                break
+            for a in range(3):
+                step[a] = h[a, 0] * err[0] + h[a, 1] * err[1] + h[a, 2] * err[2]
+                base[k, a] += step[a]
+                last_err[a] = err[a]
+            done += 1
+        iterations[k] = done

@@ -3,11 +3,14 @@ tilted joint frames: Unitree G1), compiled and vectorised over the ticks of a tr
 
 Levenberg-Marquardt on the six joint angles with the geometric Jacobian of the chain in the base frame: position
 error of the sole (m) and the rotation error vee((R R_target^T - R_target R^T) / 2) (rad, the sine of the angle
-about its axis: zero exactly where R = R_target). Steps are capped at ``MAX_STEP`` and the knee keeps its side, so a
-target out of reach ends at the closest pose of the bent branch, its remaining error reported as the overreach (as
-the closed form's clamped knee does). Each tick
-starts from the previous tick's solution (``sequential``) or from its own previous solution (the gait's CoM loop
-moves the base by micrometres between calls), so one or two iterations usually reach ``TOLERANCE``.
+about its axis: zero exactly where R = R_target). Steps are capped at ``MAX_STEP`` and the knee keeps its side: at
+its bound (straight) it is held there while the descent pushes it further, and the five other joints move on. A
+target out of reach therefore ends at the closest pose of the straight leg, found when an accepted step no longer
+shrinks the squared error by a relative ``STALL``; its remaining error is reported as the overreach (as the closed
+form's clamped knee does). Each tick starts from the previous tick's solution (``sequential``) or from its own
+previous solution (the gait's CoM loop moves the base by millimetres between calls), so one or two iterations
+usually reach ``TOLERANCE``. The chain is evaluated from the joints' (cos, sin), computed once per trial pose and
+kept with the angles, so a pose is never sent through the trigonometric functions twice.
 """
 
 from __future__ import annotations
@@ -15,6 +18,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+VERSION = 2
+"""Version of this IK's numerics, recorded with every sample it walks (``RobotModel.leg_ik``). 1: g1_step 0.1.0's
+(the knee clamped, 50 iterations on a target out of reach, the CoM corrected over the whole trajectory); 2: the knee
+held at its bound, ``STALL``, the CoM corrected tick by tick (:meth:`pipeline.robot.kinematics.LegSolver.track_com`).
+"""
 TOLERANCE = 1e-12
 """m and rad: a tick is solved when both sole errors are below this (the closed form's 1e-15 m is not reachable by
 iteration; 1e-12 m is far below every margin of f)."""
@@ -28,13 +36,17 @@ MAX_STEP = 0.2
 KNEE = 3
 """Index of the knee among the six joints; it keeps the sign of its warm start (the reference posture's bend), so
 a stretched leg stops straight instead of folding the other way."""
+STALL = 1e-12
+"""An accepted step that shrinks the squared error by less than this fraction ends the tick: the closest pose of a
+target out of reach (a reachable target's error falls quadratically, by many orders per step)."""
 
 
 @numba.njit(cache=True)
-def _chain(th, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, rot, tmp, out_rot,
+def _chain(cs6, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, rot, tmp, out_rot,
            out_pos):  # pragma: no cover - compiled
-    """Sole rotation ``out_rot`` (3, 3) and position ``out_pos`` (3,) of the chain at angles ``th`` (6,), in the
-    base frame; the joint origins (6, 3) and axes (6, 3) into ``origins``, ``dirs`` (``rot``, ``tmp``: scratch)."""
+    """Sole rotation ``out_rot`` (3, 3) and position ``out_pos`` (3,) of the chain whose joint j turns by the angle
+    of (cos, sin) ``cs6[j]`` (6, 2), in the base frame; the joint origins (6, 3) and axes (6, 3) into ``origins``,
+    ``dirs`` (``rot``, ``tmp``: scratch)."""
     px, py, pz = 0.0, 0.0, 0.0
     for a in range(3):
         for b in range(3):
@@ -52,7 +64,7 @@ def _chain(th, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, rot,
         origins[j, 0], origins[j, 1], origins[j, 2] = px, py, pz
         for a in range(3):
             dirs[j, a] = tmp[a, ax]
-        c, s = np.cos(th[j]), np.sin(th[j])
+        c, s = cs6[j, 0], cs6[j, 1]
         u, v = (ax + 1) % 3, (ax + 2) % 3  # R_axis turns the (u, v) plane: columns u, v mix, column ax stays
         for a in range(3):
             rot[a, ax] = tmp[a, ax]
@@ -112,27 +124,34 @@ def _solve_spd(a, b, x):  # pragma: no cover - compiled
         x[i] = s / low[i, i]
 
 
+def numeric_scratch() -> tuple:
+    """Work arrays of :func:`leg_ik_numeric_into`, made once by the caller (not per call: a tick-by-tick caller
+    would spend more time allocating them than solving)."""
+    return (np.empty(6), np.empty(6), np.empty(6), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 6)),
+            np.empty((6, 6)), np.empty(6), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3),
+            np.empty((3, 3)), np.empty(3), np.empty(6), np.empty((6, 2)), np.empty((6, 2)))
+
+
 @numba.njit(cache=True)
 def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain_pos, axes, tip_rot, tip_pos,
-                        columns, theta, sequential, knee_sign, cs, side, overreach):  # pragma: no cover - compiled
-    """Numeric IK of one leg at every tick: angles into ``theta`` (n, 6) (also the warm start), their (cos, sin)
-    into ``cs[:, columns]`` and the remaining sole error (0 when solved, else its largest component, m or rad) into
-    ``overreach[:, side]``.
+                        columns, theta, sequential, knee_sign, cs, side, overreach, first, stop,
+                        work):  # pragma: no cover - compiled
+    """Numeric IK of one leg at the ticks first <= k < stop: angles into ``theta`` (n, 6) (also the warm start), their
+    (cos, sin) into ``cs[:, columns]`` and the remaining sole error (0 when solved, else its largest component, m or
+    rad) into ``overreach[:, side]``.
 
-    ``sequential``: tick k starts from tick k - 1's solution (tick 0 from ``theta[0]``), else from ``theta[k]``.
-    ``knee_sign``: the side the knee keeps (+1 or -1, the reference posture's; 0: free).
+    ``sequential``: tick k starts from tick k - 1's solution (tick 0 from ``theta[0]``), else from ``theta[k]``; the
+    start's (cos, sin) are read from ``cs``, which must hold those of ``theta`` (the caller initialises both from
+    one posture; this function keeps them together). ``knee_sign``: the side the knee keeps (+1 or -1, the
+    reference posture's; 0: free). The other ticks keep their values. ``work``: :func:`numeric_scratch`.
     """
-    n = base_pos.shape[0]
-    th, err, step = np.empty(6), np.empty(6), np.empty(6)
-    origins, dirs = np.empty((6, 3)), np.empty((6, 3))
-    jac, normal, rhs = np.empty((6, 6)), np.empty((6, 6)), np.empty(6)
-    scratch, tmp, rot, pos = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
-    target_rot, target_pos = np.empty((3, 3)), np.empty(3)
-    trial = np.empty(6)
-    for k in range(n):
+    th, err, step, origins, dirs, jac, normal, rhs, scratch, tmp, rot, pos, target_rot, target_pos, trial, th_cs, \
+        trial_cs = work
+    for k in range(first, stop):
         start = k - 1 if sequential and k > 0 else k
         for j in range(6):
             th[j] = theta[start, j]
+            th_cs[j, 0], th_cs[j, 1] = cs[start, columns[j], 0], cs[start, columns[j], 1]
         for a in range(3):  # the target in the base frame: R_b^T R_s, R_b^T (p_s - p_b)
             target_pos[a] = base_rot[k, 0, a] * (sole_pos[k, 0] - base_pos[k, 0]) \
                 + base_rot[k, 1, a] * (sole_pos[k, 1] - base_pos[k, 1]) \
@@ -140,7 +159,7 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
             for b in range(3):
                 target_rot[a, b] = base_rot[k, 0, a] * sole_rot[k, 0, b] + base_rot[k, 1, a] * sole_rot[k, 1, b] \
                     + base_rot[k, 2, a] * sole_rot[k, 2, b]
-        _chain(th, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
+        _chain(th_cs, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
         worst = _errors(rot, pos, target_rot, target_pos, err)
         size = _square(err)
         damping = DAMPING
@@ -156,7 +175,13 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
                 rhs[i] = 0.0
                 for r in range(6):
                     rhs[i] += jac[r, i] * err[r]
-            accepted = False
+            # The knee at its bound, with the descent (-rhs) pushing it across: held there, the others move on.
+            held = knee_sign != 0.0 and th[KNEE] == 0.0 and knee_sign * rhs[KNEE] > 0.0
+            if held:
+                for r in range(6):
+                    jac[r, KNEE] = 0.0
+                rhs[KNEE] = 0.0
+            accepted = stalled = False
             while damping <= MAX_DAMPING:  # Levenberg-Marquardt: a step that does not shrink the error is refused
                 for i in range(6):
                     for j in range(i + 1):
@@ -165,6 +190,8 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
                             v += jac[r, i] * jac[r, j]
                         normal[i, j] = normal[j, i] = v
                     normal[i, i] += damping
+                if held:
+                    normal[KNEE, KNEE] = 1.0
                 _solve_spd(normal, rhs, step)
                 largest = 0.0
                 for j in range(6):
@@ -176,23 +203,27 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
                     trial[KNEE] = 0.0
                 elif knee_sign < 0.0 and trial[KNEE] > 0.0:
                     trial[KNEE] = 0.0
-                _chain(trial, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
+                for j in range(6):
+                    trial_cs[j, 0], trial_cs[j, 1] = np.cos(trial[j]), np.sin(trial[j])
+                _chain(trial_cs, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot,
+                       pos)
                 worst_trial = _errors(rot, pos, target_rot, target_pos, err)
                 size_trial = _square(err)
                 if size_trial < size:
                     accepted = True
+                    stalled = size - size_trial <= STALL * size
                     for j in range(6):
                         th[j] = trial[j]
+                        th_cs[j, 0], th_cs[j, 1] = trial_cs[j, 0], trial_cs[j, 1]
                     worst, size = worst_trial, size_trial
                     damping = max(DAMPING, 0.1 * damping)
                     break
                 damping *= 10.0
-            if not accepted:  # no step shrinks the error: the closest pose the leg reaches
-                _chain(th, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
-                worst = _errors(rot, pos, target_rot, target_pos, err)
+            if stalled or not accepted:  # no step shrinks the error (enough): the closest pose the leg reaches
                 break
         overreach[k, side] = worst if worst > TOLERANCE else 0.0
         for j in range(6):
             theta[k, j] = th[j]
-            cs[k, columns[j], 0] = np.cos(th[j])
-            cs[k, columns[j], 1] = np.sin(th[j])
+            c, s = th_cs[j, 0], th_cs[j, 1]
+            unit = 1.5 - 0.5 * (c * c + s * s)  # onto the unit circle: a start extrapolated by products drifts
+            cs[k, columns[j], 0], cs[k, columns[j], 1] = c * unit, s * unit

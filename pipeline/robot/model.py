@@ -25,6 +25,7 @@ from pipeline.robot.description import (
     read_description,
 )
 from pipeline.robot.leg_numeric import KNEE
+from pipeline.robot.leg_numeric import VERSION as LEG_NUMERIC_VERSION
 
 LEG_AXES = ("z", "x", "y", "y", "y", "x")  # hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll
 POSTURE_TOLERANCE = 1e-9
@@ -112,6 +113,14 @@ class RobotModel:
     def nq(self) -> int:
         return self.model.nq
 
+    @property
+    def leg_ik(self) -> str:
+        """Which leg IK walks this robot: ``'closed-form'``, or ``'numeric-<VERSION>'`` (the numeric IK's
+        :data:`pipeline.robot.leg_numeric.VERSION`, part of every samples file's identity: its f depends on it)."""
+        if self.left.closed_form and self.right.closed_form:
+            return "closed-form"
+        return f"numeric-{LEG_NUMERIC_VERSION}"
+
     def reference_configuration(self) -> np.ndarray:
         """(nq,) copy of the reference posture, base placed so the right sole frame is at the world origin."""
         q = self.q_ref.copy()
@@ -121,9 +130,9 @@ class RobotModel:
         return q
 
     def card(self) -> dict:
-        """The robot's entry of a model card: name, source, URDF and description hashes, mass, CoM height."""
+        """The robot's entry of a model card: name, source, URDF and description hashes, leg IK, mass, CoM height."""
         return {"name": self.name, "source": self.source, "urdf_sha256": self.urdf_sha256,
-                "description_sha256": self.description_sha256, "mass_kg": round(self.mass, 4),
+                "description_sha256": self.description_sha256, "leg_ik": self.leg_ik, "mass_kg": round(self.mass, 4),
                 "com_height_m": round(self.com_height, 4)}
 
 

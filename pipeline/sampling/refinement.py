@@ -26,11 +26,13 @@ from pipeline.fileio import locks_output, set_aside
 from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR, robot_oracle
 from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import MAX_JOBS, GaitParams, OracleParams, RefineParams, as_dict
+from pipeline.robot.model import load_robot
 from pipeline.sampling.active import active_refine
 from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_rows, read_samples, write_rows
 from pipeline.sampling.straddle import straddle_refine
 from pipeline.sampling.tree import BoxTree, refine
 from pipeline.sampling.tree_file import ROUND_SCHEMA, SOURCE_TREE, SOURCE_UNIFORM, read_tree, write_tree
+from pipeline.sampling.uniform import with_defaults
 
 
 @dataclass
@@ -89,6 +91,11 @@ def run_refinement(
     oracle = robot_oracle(oracle, robot)  # the robot's sole patch if the params give none
     if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:
         raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
+    stored, model = with_defaults(sample_identity), load_robot(robot)
+    if (stored["robot_sha256"], stored["leg_ik"]) != (model.description_sha256, model.leg_ik):
+        raise ValueError(f"{params.samples} was made with another description or leg IK of {robot} (leg IK "
+                         f"{stored['leg_ik']}, this blink walks it with {model.leg_ik}): its f and this run's would "
+                         "mean different things in one tree")
     oracle_now = {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()}
     sample_f_version = sample_identity.get("f_version", 1)  # files that predate the field: version 1
     if sample_f_version != F_VERSION:

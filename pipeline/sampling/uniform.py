@@ -70,6 +70,7 @@ def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, r
         "upper": list(params.upper),
         "robot": robot,
         "robot_sha256": load_robot(robot).description_sha256,
+        "leg_ik": load_robot(robot).leg_ik,
         "gait": as_dict(gait),
         "oracle": {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()},
         "terms": list(TERM_NAMES),
@@ -78,12 +79,16 @@ def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, r
 
 
 def with_defaults(identity: dict | None) -> dict | None:
-    """A stored samples identity with the fields it predates filled in: f version 1, and the hash of its robot's
-    description as it is now (files made before robot descriptions, or before their hash was recorded)."""
+    """A stored samples identity with the fields it predates filled in: f version 1, the hash of its robot's
+    description as it is now (files made before robot descriptions, or before their hash was recorded), and its leg
+    IK: the closed form where the robot has it, else the numeric IK's version 1 (files made before it was
+    recorded)."""
     if identity is None:
         return None
-    robot_sha256 = identity.get("robot_sha256") or load_robot(identity.get("robot", "talos")).description_sha256
-    return {"f_version": 1, **identity, "robot_sha256": robot_sha256}
+    robot = load_robot(identity.get("robot", "talos"))
+    robot_sha256 = identity.get("robot_sha256") or robot.description_sha256
+    leg_ik = identity.get("leg_ik") or ("closed-form" if robot.leg_ik == "closed-form" else "numeric-1")
+    return {"f_version": 1, **identity, "robot_sha256": robot_sha256, "leg_ik": leg_ik}
 
 
 def _differences(old: dict, new: dict) -> str:

@@ -93,3 +93,74 @@ def test_a_target_out_of_reach_ends_straight_and_reports_it(g1):
     knee = solver.configurations()[0, g1.left.q_index[3]]
     assert 0.0 <= knee < 0.05
     assert 0.1 < sol.overreach[0, 0] < 0.9
+
+
+def test_a_target_just_out_of_reach_ends_at_the_straight_legs_closest_pose(g1):
+    # The left sole asked 2 cm below where the stretched leg reaches, tilted 0.05 rad: no pose reaches it. The knee
+    # ends straight (to 1e-4 rad: the sole then lies within 1e-9 m of the straight leg's reach) and the five other
+    # joints where the squared sole error (m and rad, as the IK weighs it) is least, which scipy's least squares
+    # over those five joints with the knee at 0, from the same start, finds independently.
+    from scipy.optimize import least_squares
+
+    model, data = g1.model, g1.model.createData()
+    q = g1.reference_configuration()
+    leg = g1.left
+    q[leg.q_index] = 0.0
+    pin.framesForwardKinematics(model, data, q)
+    straight = data.oMf[g1.left_sole_frame]
+    target_pos = straight.translation - [0.0, 0.0, 0.02]
+    target_rot = pin.rpy.rpyToMatrix(0.05, 0.0, 0.0) @ straight.rotation
+    solver = _solver(g1, g1.left, g1.right, g1.q_ref)
+    eye = np.eye(3)[None]
+    right = data.oMf[g1.right_sole_frame]
+    sol = solver.solve(q[None, :3].copy(), eye, target_pos[None], target_rot[None], right.translation[None],
+                       right.rotation[None])
+    found = solver.configurations()[0]
+    assert 0.0 <= found[leg.q_index[3]] < 1e-4 and sol.overreach[0, 0] > 0.01
+
+    def residual(five):
+        qq = q.copy()
+        qq[leg.q_index] = np.insert(five, 3, 0.0)
+        pin.framesForwardKinematics(model, data, qq)
+        placed = data.oMf[g1.left_sole_frame]
+        skew = placed.rotation @ target_rot.T
+        return np.r_[placed.translation - target_pos, 0.5 * (skew - skew.T)[[2, 0, 1], [1, 2, 0]]]
+
+    start = np.delete(g1.q_ref[leg.q_index], 3)
+    best = least_squares(residual, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    ours = np.delete(found[leg.q_index], 3)
+    # within 1e-6 of the least squared error: the sole within ~1e-9 m of its closest pose
+    assert np.sum(residual(ours) ** 2) == pytest.approx(np.sum(best.fun ** 2), rel=1e-6)
+    np.testing.assert_allclose(ours, best.x, atol=1e-5)
+
+
+def test_tick_by_tick_com_tracking_reaches_the_trajectory_loops_fixed_point(g1):
+    # LegSolver.track_com (tick after tick, extrapolated starts, Broyden-corrected base) against the whole-
+    # trajectory loop written here with LegSolver.solve and the reference CoM Jacobian, both to 1e-11 m: the same
+    # bases and legs, and the CoM of Pinocchio's centerOfMass on the result at the plan.
+    from pipeline import params as params_mod
+    from pipeline.gait import walk
+
+    gait = params_mod.gait_params("presets/g1.yaml")
+    traj = walk.walk_step([0.0, 0.18, 0.15, 0.18], gait, "g1")
+    n, flat = traj.t.size, walk._upright(traj.t.size)
+    jac_inv = np.linalg.inv(walk._com_base_jacobian("g1"))
+    first = traj.com_planned - g1.base_to_com
+    tracked = walk._leg_solver(g1)
+    _, base_tracked, corrections = tracked.track_com(first, flat, traj.left_sole_planned, flat,
+                                                     traj.right_sole_planned, flat, None, traj.com_planned, jac_inv,
+                                                     1e-11, 50)
+    q_tracked = tracked.configurations().copy()
+    loop, base = walk._leg_solver(g1), first.copy()
+    for _ in range(50):
+        sol = loop.solve(base, flat, traj.left_sole_planned, flat, traj.right_sole_planned, flat)
+        error = traj.com_planned - sol.com
+        if np.abs(error).max() <= 1e-12:
+            break
+        base = base + error @ jac_inv.T
+    np.testing.assert_allclose(base_tracked, base, atol=1e-10)
+    np.testing.assert_allclose(q_tracked, loop.configurations(), atol=1e-9)
+    data = g1.model.createData()
+    for k in range(0, n, 37):
+        np.testing.assert_allclose(pin.centerOfMass(g1.model, data, q_tracked[k]), traj.com_planned[k], atol=1e-10)
+    assert corrections.max() <= 6  # the extrapolated starts and the learnt Jacobian: a few corrections per tick
