@@ -76,9 +76,12 @@ class GaitParams:
     'waist': the waist is held at its reference-posture offset from the planned CoM (paper's waist-CoM
     constraint), and the whole-body CoM deviation from the plan is reported."""
     ik_tolerance: float = 1e-6
-    """Convergence tolerance of the CoM correction, m (the leg IK itself is closed-form)."""
+    """Convergence tolerance of the CoM correction, m (the closed-form leg IK is exact; the numeric one converges to
+    1e-12). Numeric legs are corrected tick by tick: use 1e-9 there (presets/g1.yaml), at 1e-6 the ticks' leftover
+    errors differ and the finite-difference ZMP moves by up to 0.1 mm (docs/robots.md)."""
     ik_max_iterations: int = 20
-    """Iteration cap of the CoM correction; a trajectory that has not converged reports its residual."""
+    """Iteration cap of the CoM correction (whole-trajectory passes; per tick for numeric legs); a trajectory that
+    has not converged reports its residual."""
 
     def __post_init__(self) -> None:
         for name in ("control_period", "preview_horizon", "single_support", "double_support", "preview_q",

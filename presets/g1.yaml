@@ -10,7 +10,7 @@ robot:
 
 gait:
   swing_height: 0.05       # m, as Romeo's (a leg of 0.69 m against Talos's 0.81 m)
-  ik_tolerance: 1.0e-10    # m: G1's numeric legs track the CoM tick by tick; at 1e-6 each tick's leftover CoM error
+  ik_tolerance: 1.0e-9     # m: G1's numeric legs track the CoM tick by tick; at 1e-6 each tick's leftover CoM error
                            # differs from its neighbours' and the finite-difference ZMP moves by up to 0.1 mm
                            # (f by 2.5e-3); at 1e-10 f is within 4e-6 of a 1e-11 solve (docs/robots.md)
 

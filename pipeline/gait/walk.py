@@ -66,7 +66,9 @@ class StepTrajectory:
         com_error: (n,) |com - com_planned|, m.
         overreach: (n, 2) left/right hip-ankle distance outside the leg's reach, m (0 when reachable).
         ik_residual: (n,) max of the sole errors (m and rad) and, in 'com' tracking, the CoM error (m).
-        ik_iterations: CoM-correction iterations used (0 in 'waist' tracking).
+        ik_iterations: CoM corrections used (0 in 'waist' tracking): whole-trajectory passes with closed-form
+            legs; with numeric legs, which are corrected tick by tick, the most any tick took (``ik_max_iterations``
+            caps each tick).
         params: the gait parameters used.
         left_yaw_planned: (n,) planned left sole yaw, rad, of a turning step (None: 0 throughout).
         base_yaw: (n,) waist yaw, rad, of a turning step (None: 0 throughout).

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from pipeline.robot.leg_numeric import leg_ik_numeric_into, numeric_scratch
+from pipeline.robot.leg_numeric import KNEE, leg_ik_numeric_into, numeric_scratch
 from pipeline.robot.model import LegGeometry
 
 
@@ -490,6 +490,7 @@ class LegSolver:
         legs = (left, right)
         self.numeric = np.array([not leg.closed_form for leg in legs])
         self.knee_sign = np.sign(self.q_template[self.columns[:, 3]])  # the knee keeps its reference side
+        self.reference = np.ascontiguousarray(self.q_template[self.columns])  # (2, 6): numeric legs' second start
         self.chain = (*self.chain, *(np.ascontiguousarray(np.array([getattr(leg, f) for leg in legs]), dtype=t)
                                      for f, t in (("chain_rot", np.float64), ("chain_pos", np.float64),
                                                   ("axes", np.int64), ("tip_rot", np.float64),
@@ -531,8 +532,8 @@ class LegSolver:
                       np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
                       np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips, self.lengths,
                       self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot, place_pos, self.masses,
-                      self.levers, rot, pos, self.numeric, *legs, theta, sequential, self.knee_sign, com,
-                      self.identity, 0, n, *self.work)
+                      self.levers, rot, pos, self.numeric, *legs, theta, sequential, self.knee_sign, self.reference,
+                      True, com, self.identity, 0, n, *self.work)
         return LegsAndCom(overreach, BatchKinematics(rot, pos), com.copy())
 
     def track_com(self, base_position: np.ndarray, base_rotation: np.ndarray, left_sole: np.ndarray,
@@ -543,9 +544,11 @@ class LegSolver:
         :func:`pipeline.gait.walk.walk_step` done per tick in one compiled pass, for numeric legs).
 
         The arguments are :meth:`solve`'s; ``base_position`` is the first guess of the base, corrected at each tick
-        by R J^-1 R^T (com_target - com) with ``base_com_jacobian_inverse`` J^-1 (3, 3) (d base / d CoM, base
-        upright) until the CoM is within ``tolerance``, m, or after ``max_iterations`` corrections. Returns the
-        solution, the bases (n, 3), m, and the corrections made per tick (n,).
+        by R H R^T (com_target - com), R the tick's base rotation and H (3, 3) the inverse CoM Jacobian in the base
+        frame: ``base_com_jacobian_inverse`` (d base / d CoM at the reference posture), learnt along the walk by
+        Broyden's update (:func:`_track_com`), until the CoM is within ``tolerance``, m, or after ``max_iterations``
+        corrections of that tick. Returns the solution, the bases (n, 3), m, and the corrections made per tick
+        (n,).
         """
         n = base_position.shape[0]
         self._allocate(n)  # tick 0 starts from the template's legs
@@ -559,7 +562,8 @@ class LegSolver:
                    np.ascontiguousarray(left_sole), np.ascontiguousarray(left_rotation),
                    np.ascontiguousarray(right_sole), np.ascontiguousarray(right_rotation), self.hips, self.lengths,
                    self.columns, q, cs, overreach, kinds, parents, idx_q, place_rot, place_pos, self.masses,
-                   self.levers, rot, pos, self.numeric, *legs, theta, self.knee_sign, com, self.identity,
+                   self.levers, rot, pos, self.numeric, *legs, theta, self.knee_sign, self.reference, com,
+                   self.identity,
                    np.ascontiguousarray(com_target, dtype=np.float64),
                    np.ascontiguousarray(base_com_jacobian_inverse, dtype=np.float64), float(tolerance),
                    int(max_iterations), base, iterations, *self.work)
@@ -576,15 +580,16 @@ class LegSolver:
 @numba.njit(cache=True)
 def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                   overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
-                  chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, sequential, knee_sign, com, identity, first,
-                  stop, numeric_work, closed_work):  # pragma: no cover - compiled
+                  chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, sequential, knee_sign, reference, retry, com,
+                  identity, first, stop, numeric_work, closed_work):  # pragma: no cover - compiled
     for side in range(2):
         sole_pos = left_pos if side == 0 else right_pos
         sole_rot = left_rot if side == 0 else right_rot
         if numeric[side]:
             leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot[side], chain_pos[side],
                                 axes[side], tip_rot[side], tip_pos[side], columns[side], theta[side], sequential,
-                                knee_sign[side], cs, side, overreach, first, stop, numeric_work)
+                                knee_sign[side], reference[side], retry, cs, side, overreach, first, stop,
+                                numeric_work)
         else:
             _leg_ik_into(base_pos, base_rot, sole_pos, sole_rot, hips[side], lengths[side, 0], lengths[side, 1],
                          lengths[side, 2], columns[side], cs, side, overreach, first, stop, closed_work)
@@ -595,28 +600,38 @@ def _legs_and_com(base_pos, base_rot, left_pos, left_rot, right_pos, right_rot, 
 SECANT_MIN = 1e-9
 """m: a base step shorter than this does not update the CoM correction's Jacobian (its CoM change would be mostly
 rounding)."""
+UNREACHED_CORRECTIONS = 3
+"""Corrections of a tick whose legs do not reach their soles (the step is infeasible by reach): enough to keep its
+CoM within micrometres of its neighbours' (a jump would make the finite-difference ZMP meaningless), not enough to
+spend the iteration cap on a pose that cannot be reached."""
+SECANT_COSINE = 1e-3
+"""Broyden's update is skipped when the step and the Jacobian's image of its CoM change are this close to
+orthogonal (its denominator s^T H y would divide by almost nothing)."""
 
 
 @numba.njit(cache=True)
 def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric, chain_rot,
-               chain_pos, axes, tip_rot, tip_pos, theta, knee_sign, com, identity, com_plan, jac_inv, tolerance,
-               max_iterations, base, iterations, numeric_work, closed_work):  # pragma: no cover - compiled
+               chain_pos, axes, tip_rot, tip_pos, theta, knee_sign, reference, com, identity, com_plan, jac_inv,
+               tolerance, max_iterations, base, iterations, numeric_work, closed_work):  # pragma: no cover - compiled
     """Legs and CoM tick after tick, each tick's base corrected until its CoM is within ``tolerance`` of
-    ``com_plan[k]`` (or ``max_iterations`` corrections): base += R J^-1 R^T (com_plan - com), R the base rotation.
+    ``com_plan[k]`` (or after ``max_iterations`` corrections): base += R_k H (R_k^T (com_plan - com)), R_k the base
+    rotation of tick k and H (3, 3) the inverse CoM Jacobian in the base frame.
 
-    Tick k starts with the base offset from ``base_init[k]`` that tick k - 1 ended with, and its legs from tick
-    k - 1's solution, so a tick usually needs one or two corrections of micrometres. The bases into ``base``
-    (n, 3), the corrections per tick into ``iterations`` (n,).
+    Tick k starts from the base offset (from ``base_init[k]``) and the legs of ticks k - 1 and k - 2, extrapolated
+    linearly (carried from tick k - 1 when either did not converge, and the knee never extrapolated across its bound),
+    so a tick usually needs one or two corrections of micrometres. H starts as ``jac_inv`` (the reference posture's)
+    and is learnt along the walk by Broyden's update from each correction's step and CoM change. A tick whose legs do
+    not reach their soles (its first solve also tries the reference legs) is corrected with ``jac_inv`` at most
+    ``UNREACHED_CORRECTIONS`` times and teaches H nothing; H returns to ``jac_inv`` after a tick that did not
+    converge. The bases into ``base`` (n, 3), the corrections per tick into ``iterations`` (n,).
     """
     n = base_init.shape[0]
-    err, last_err, step, y, hy, sh = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    r = base_rot[0]  # h: d base / d CoM in the world frame, from R J^-1 R^T, then learnt along the walk (Broyden)
-    h = r @ jac_inv @ r.T
+    err, last_err, local, step, y, hy, sh = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), \
+        np.empty(3), np.empty(3)
+    h = jac_inv.copy()
     converged = np.zeros(n, dtype=np.bool_)
     for k in range(n):
-        # The base's offset from its first guess, and the legs: extrapolated from the last two ticks where both
-        # converged (else carried from the last tick: an unreachable stretch must not extrapolate its drift).
         order = 2 if k > 1 and converged[k - 1] and converged[k - 2] else (1 if k > 0 else 0)
         for a in range(3):
             if order == 2:
@@ -626,56 +641,67 @@ def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hi
                 base[k, a] = base_init[k, a] + base[k - 1, a] - base_init[k - 1, a]
             else:
                 base[k, a] = base_init[k, a]
-        for side in range(2):
-            for j in range(order and 6):
-                c = columns[side, j]
-                c1, s1 = cs[k - 1, c, 0], cs[k - 1, c, 1]
-                if order == 2:  # (cos, sin) as a unit complex number: z_k = z_{k-1}^2 conj(z_{k-2})
-                    theta[side, k, j] = 2.0 * theta[side, k - 1, j] - theta[side, k - 2, j]
-                    c2, s2 = cs[k - 2, c, 0], cs[k - 2, c, 1]
-                    cc, ss = c1 * c1 - s1 * s1, 2.0 * c1 * s1
-                    cs[k, c, 0], cs[k, c, 1] = cc * c2 + ss * s2, ss * c2 - cc * s2
-                else:
-                    theta[side, k, j] = theta[side, k - 1, j]
-                    cs[k, c, 0], cs[k, c, 1] = c1, s1
+        if order > 0:
+            for side in range(2):
+                for j in range(6):
+                    c = columns[side, j]
+                    c1, s1 = cs[k - 1, c, 0], cs[k - 1, c, 1]
+                    ahead = 2.0 * theta[side, k - 1, j] - theta[side, k - 2, j] if order == 2 else 0.0
+                    if order == 2 and not (j == KNEE and knee_sign[side] * ahead <= 0.0):
+                        # (cos, sin) as a unit complex number: z_k = z_{k-1}^2 conj(z_{k-2})
+                        theta[side, k, j] = ahead
+                        c2, s2 = cs[k - 2, c, 0], cs[k - 2, c, 1]
+                        cc, ss = c1 * c1 - s1 * s1, 2.0 * c1 * s1
+                        cs[k, c, 0], cs[k, c, 1] = cc * c2 + ss * s2, ss * c2 - cc * s2
+                    else:
+                        theta[side, k, j] = theta[side, k - 1, j]
+                        cs[k, c, 0], cs[k, c, 1] = c1, s1
+        r = base_rot[k]
         done = 0
+        learn = False
         while True:
             for a in range(3):
                 q[k, a] = base[k, a]
             _legs_and_com(base, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                           overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
-                          chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, False, knee_sign, com, identity, k,
-                          k + 1, numeric_work, closed_work)
+                          chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, False, knee_sign, reference, done == 0,
+                          com, identity, k, k + 1, numeric_work, closed_work)
             sq = 0.0
             for a in range(3):
                 err[a] = com_plan[k, a] - com[k, a]
                 sq += err[a] * err[a]
-            if overreach[k, 0] > 0.0 or overreach[k, 1] > 0.0:  # the legs do not follow the base: no correction
-                break
-            if done > 0:  # Broyden's update of the inverse Jacobian with the last step s and its CoM change y
+            for a in range(3):  # the error in the base frame
+                local[a] = r[0, a] * err[0] + r[1, a] * err[1] + r[2, a] * err[2]
+            reached = overreach[k, 0] == 0.0 and overreach[k, 1] == 0.0
+            if learn and reached:  # Broyden: H y = s for the last step s and its CoM change y (base frame)
                 ss = 0.0
                 for a in range(3):
-                    y[a] = last_err[a] - err[a]
+                    y[a] = last_err[a] - local[a]
                     ss += step[a] * step[a]
-                if ss > SECANT_MIN * SECANT_MIN:
-                    denom = 0.0
+                denom = hh = 0.0
+                for a in range(3):
+                    hy[a] = h[a, 0] * y[0] + h[a, 1] * y[1] + h[a, 2] * y[2]
+                    denom += step[a] * hy[a]
+                    hh += hy[a] * hy[a]
+                if ss > SECANT_MIN * SECANT_MIN and abs(denom) > SECANT_COSINE * np.sqrt(ss * hh):
+                    for b in range(3):
+                        sh[b] = step[0] * h[0, b] + step[1] * h[1, b] + step[2] * h[2, b]
                     for a in range(3):
-                        hy[a] = h[a, 0] * y[0] + h[a, 1] * y[1] + h[a, 2] * y[2]
-                        denom += step[a] * hy[a]
-                    if denom != 0.0:
                         for b in range(3):
-                            sh[b] = step[0] * h[0, b] + step[1] * h[1, b] + step[2] * h[2, b]
-                        for a in range(3):
-                            for b in range(3):
-                                h[a, b] += (step[a] - hy[a]) * sh[b] / denom
+                            h[a, b] += (step[a] - hy[a]) * sh[b] / denom
             if np.sqrt(sq) <= tolerance:
                 converged[k] = True
                 break
-            if done >= max_iterations:
+            if done >= (max_iterations if reached else min(max_iterations, UNREACHED_CORRECTIONS)):
                 break
+            gain = h if reached else jac_inv
             for a in range(3):
-                step[a] = h[a, 0] * err[0] + h[a, 1] * err[1] + h[a, 2] * err[2]
-                base[k, a] += step[a]
-                last_err[a] = err[a]
+                step[a] = gain[a, 0] * local[0] + gain[a, 1] * local[1] + gain[a, 2] * local[2]
+                last_err[a] = local[a]
+            for a in range(3):
+                base[k, a] += r[a, 0] * step[0] + r[a, 1] * step[1] + r[a, 2] * step[2]
+            learn = reached
             done += 1
         iterations[k] = done
+        if not converged[k]:
+            h[:] = jac_inv

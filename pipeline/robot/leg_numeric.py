@@ -36,9 +36,11 @@ MAX_STEP = 0.2
 KNEE = 3
 """Index of the knee among the six joints; it keeps the sign of its warm start (the reference posture's bend), so
 a stretched leg stops straight instead of folding the other way."""
-STALL = 1e-12
+STALL = 1e-6
 """An accepted step that shrinks the squared error by less than this fraction ends the tick: the closest pose of a
-target out of reach (a reachable target's error falls quadratically, by many orders per step)."""
+target out of reach, its squared error within about 1e-3 of the least (measured: 5e-4, 5 um of a 2 cm miss, where
+the knee creeps to straight; 1e-12 costs 2-3 times more iterations on such ticks). A reachable target's error falls
+quadratically, by orders of magnitude per step."""
 
 
 @numba.njit(cache=True)
@@ -103,7 +105,7 @@ def _square(err):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def _solve_spd(a, b, x):  # pragma: no cover - compiled
     """x with a x = b for a symmetric positive definite (6, 6) ``a`` (Cholesky; ``a`` is overwritten by its
-    factor)."""
+    factor, with the reciprocals of its diagonal on the diagonal: six divisions instead of 27)."""
     n = b.size
     low = a
     for i in range(n):
@@ -111,17 +113,17 @@ def _solve_spd(a, b, x):  # pragma: no cover - compiled
             s = a[i, j]
             for k in range(j):
                 s -= low[i, k] * low[j, k]
-            low[i, j] = np.sqrt(max(s, 1e-300)) if i == j else s / low[j, j]
+            low[i, j] = 1.0 / np.sqrt(max(s, 1e-300)) if i == j else s * low[j, j]
     for i in range(n):
         s = b[i]
         for k in range(i):
             s -= low[i, k] * x[k]
-        x[i] = s / low[i, i]
+        x[i] = s * low[i, i]
     for i in range(n - 1, -1, -1):
         s = x[i]
         for k in range(i + 1, n):
             s -= low[k, i] * x[k]
-        x[i] = s / low[i, i]
+        x[i] = s * low[i, i]
 
 
 def numeric_scratch() -> tuple:
@@ -129,12 +131,82 @@ def numeric_scratch() -> tuple:
     would spend more time allocating them than solving)."""
     return (np.empty(6), np.empty(6), np.empty(6), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 6)),
             np.empty((6, 6)), np.empty(6), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3),
-            np.empty((3, 3)), np.empty(3), np.empty(6), np.empty((6, 2)), np.empty((6, 2)))
+            np.empty((3, 3)), np.empty(3), np.empty(6), np.empty((6, 2)), np.empty((6, 2)), np.empty(6),
+            np.empty((6, 2)))
+
+
+@numba.njit(cache=True)
+def _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot, tip_pos, knee_sign,
+             work):  # pragma: no cover - compiled
+    """Levenberg-Marquardt from the angles ``th`` (6,) with (cos, sin) ``th_cs`` (6, 2), both updated in place, to
+    the target (base frame); returns the largest error component (m or rad) and the squared error of the end pose."""
+    _, err, step, origins, dirs, jac, normal, rhs, scratch, tmp, rot, pos, _, _, trial, _, trial_cs, _, _ = work
+    _chain(th_cs, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
+    worst = _errors(rot, pos, target_rot, target_pos, err)
+    size = _square(err)
+    damping = DAMPING
+    for _ in range(MAX_ITERATIONS):
+        if worst <= TOLERANCE:
+            break
+        for j in range(6):
+            lx, ly, lz = pos[0] - origins[j, 0], pos[1] - origins[j, 1], pos[2] - origins[j, 2]
+            ax, ay, az = dirs[j, 0], dirs[j, 1], dirs[j, 2]
+            jac[0, j], jac[1, j], jac[2, j] = ay * lz - az * ly, az * lx - ax * lz, ax * ly - ay * lx
+            jac[3, j], jac[4, j], jac[5, j] = ax, ay, az
+        for i in range(6):
+            rhs[i] = 0.0
+            for r in range(6):
+                rhs[i] += jac[r, i] * err[r]
+        # The knee at its bound (the clamp below writes exactly 0.0), with the descent (-rhs) pushing it across:
+        # held there, the others move on.
+        held = knee_sign != 0.0 and th[KNEE] == 0.0 and knee_sign * rhs[KNEE] > 0.0
+        if held:
+            for r in range(6):
+                jac[r, KNEE] = 0.0
+            rhs[KNEE] = 0.0
+        accepted = stalled = False
+        while damping <= MAX_DAMPING:  # Levenberg-Marquardt: a step that does not shrink the error is refused
+            for i in range(6):
+                for j in range(i + 1):
+                    v = 0.0
+                    for r in range(6):
+                        v += jac[r, i] * jac[r, j]
+                    normal[i, j] = normal[j, i] = v
+                normal[i, i] += damping
+            if held:
+                normal[KNEE, KNEE] = 1.0
+            _solve_spd(normal, rhs, step)
+            largest = 0.0
+            for j in range(6):
+                largest = max(largest, abs(step[j]))
+            scale = MAX_STEP / largest if largest > MAX_STEP else 1.0
+            for j in range(6):
+                trial[j] = th[j] - scale * step[j]
+            if knee_sign * trial[KNEE] < 0.0:  # stay on the reference posture's knee branch
+                trial[KNEE] = 0.0
+            for j in range(6):
+                trial_cs[j, 0], trial_cs[j, 1] = np.cos(trial[j]), np.sin(trial[j])
+            _chain(trial_cs, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
+            worst_trial = _errors(rot, pos, target_rot, target_pos, err)
+            size_trial = _square(err)
+            if size_trial < size:
+                accepted = True
+                stalled = size - size_trial <= STALL * size
+                for j in range(6):
+                    th[j] = trial[j]
+                    th_cs[j, 0], th_cs[j, 1] = trial_cs[j, 0], trial_cs[j, 1]
+                worst, size = worst_trial, size_trial
+                damping = max(DAMPING, 0.1 * damping)
+                break
+            damping *= 10.0
+        if stalled or not accepted:  # no step shrinks the error (enough): the closest pose from this start
+            break
+    return worst, size
 
 
 @numba.njit(cache=True)
 def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain_pos, axes, tip_rot, tip_pos,
-                        columns, theta, sequential, knee_sign, cs, side, overreach, first, stop,
+                        columns, theta, sequential, knee_sign, reference, retry, cs, side, overreach, first, stop,
                         work):  # pragma: no cover - compiled
     """Numeric IK of one leg at the ticks first <= k < stop: angles into ``theta`` (n, 6) (also the warm start), their
     (cos, sin) into ``cs[:, columns]`` and the remaining sole error (0 when solved, else its largest component, m or
@@ -143,10 +215,17 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
     ``sequential``: tick k starts from tick k - 1's solution (tick 0 from ``theta[0]``), else from ``theta[k]``; the
     start's (cos, sin) are read from ``cs``, which must hold those of ``theta`` (the caller initialises both from
     one posture; this function keeps them together). ``knee_sign``: the side the knee keeps (+1 or -1, the
-    reference posture's; 0: free). The other ticks keep their values. ``work``: :func:`numeric_scratch`.
+    reference posture's; 0: free). With ``retry``, a tick that does not reach its target from its warm start (a
+    straight knee can stall short of a reachable target) is solved again from ``reference`` (6,) (the reference
+    posture's legs), unless its sole is beyond the links laid end to end, and keeps the closer of the two poses. The
+    other ticks keep their values. ``work``: :func:`numeric_scratch`.
     """
-    th, err, step, origins, dirs, jac, normal, rhs, scratch, tmp, rot, pos, target_rot, target_pos, trial, th_cs, \
-        trial_cs = work
+    th, target_rot, target_pos, th_cs, best, best_cs = work[0], work[12], work[13], work[15], work[17], work[18]
+    # No pose puts the sole farther from the first joint's origin (fixed in the base frame) than the chain's links
+    # laid end to end: beyond that a tick is out of reach from any start, and is not tried again.
+    reach = np.sqrt(tip_pos[0] ** 2 + tip_pos[1] ** 2 + tip_pos[2] ** 2)
+    for j in range(1, 6):
+        reach += np.sqrt(chain_pos[j, 0] ** 2 + chain_pos[j, 1] ** 2 + chain_pos[j, 2] ** 2)
     for k in range(first, stop):
         start = k - 1 if sequential and k > 0 else k
         for j in range(6):
@@ -159,68 +238,22 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
             for b in range(3):
                 target_rot[a, b] = base_rot[k, 0, a] * sole_rot[k, 0, b] + base_rot[k, 1, a] * sole_rot[k, 1, b] \
                     + base_rot[k, 2, a] * sole_rot[k, 2, b]
-        _chain(th_cs, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
-        worst = _errors(rot, pos, target_rot, target_pos, err)
-        size = _square(err)
-        damping = DAMPING
-        for _ in range(MAX_ITERATIONS):
-            if worst <= TOLERANCE:
-                break
+        worst, size = _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot, tip_pos,
+                               knee_sign, work)
+        far = (target_pos[0] - chain_pos[0, 0]) ** 2 + (target_pos[1] - chain_pos[0, 1]) ** 2 \
+            + (target_pos[2] - chain_pos[0, 2]) ** 2 > reach * reach
+        if retry and worst > TOLERANCE and not far:  # again from the reference legs; the closer pose is kept
             for j in range(6):
-                lx, ly, lz = pos[0] - origins[j, 0], pos[1] - origins[j, 1], pos[2] - origins[j, 2]
-                ax, ay, az = dirs[j, 0], dirs[j, 1], dirs[j, 2]
-                jac[0, j], jac[1, j], jac[2, j] = ay * lz - az * ly, az * lx - ax * lz, ax * ly - ay * lx
-                jac[3, j], jac[4, j], jac[5, j] = ax, ay, az
-            for i in range(6):
-                rhs[i] = 0.0
-                for r in range(6):
-                    rhs[i] += jac[r, i] * err[r]
-            # The knee at its bound, with the descent (-rhs) pushing it across: held there, the others move on.
-            held = knee_sign != 0.0 and th[KNEE] == 0.0 and knee_sign * rhs[KNEE] > 0.0
-            if held:
-                for r in range(6):
-                    jac[r, KNEE] = 0.0
-                rhs[KNEE] = 0.0
-            accepted = stalled = False
-            while damping <= MAX_DAMPING:  # Levenberg-Marquardt: a step that does not shrink the error is refused
-                for i in range(6):
-                    for j in range(i + 1):
-                        v = 0.0
-                        for r in range(6):
-                            v += jac[r, i] * jac[r, j]
-                        normal[i, j] = normal[j, i] = v
-                    normal[i, i] += damping
-                if held:
-                    normal[KNEE, KNEE] = 1.0
-                _solve_spd(normal, rhs, step)
-                largest = 0.0
+                best[j], best_cs[j, 0], best_cs[j, 1] = th[j], th_cs[j, 0], th_cs[j, 1]
+                th[j] = reference[j]
+                th_cs[j, 0], th_cs[j, 1] = np.cos(reference[j]), np.sin(reference[j])
+            worst_again, size_again = _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot,
+                                               tip_pos, knee_sign, work)
+            if size_again < size:
+                worst = worst_again
+            else:
                 for j in range(6):
-                    largest = max(largest, abs(step[j]))
-                scale = MAX_STEP / largest if largest > MAX_STEP else 1.0
-                for j in range(6):
-                    trial[j] = th[j] - scale * step[j]
-                if knee_sign > 0.0 and trial[KNEE] < 0.0:  # stay on the reference posture's knee branch
-                    trial[KNEE] = 0.0
-                elif knee_sign < 0.0 and trial[KNEE] > 0.0:
-                    trial[KNEE] = 0.0
-                for j in range(6):
-                    trial_cs[j, 0], trial_cs[j, 1] = np.cos(trial[j]), np.sin(trial[j])
-                _chain(trial_cs, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot,
-                       pos)
-                worst_trial = _errors(rot, pos, target_rot, target_pos, err)
-                size_trial = _square(err)
-                if size_trial < size:
-                    accepted = True
-                    stalled = size - size_trial <= STALL * size
-                    for j in range(6):
-                        th[j] = trial[j]
-                        th_cs[j, 0], th_cs[j, 1] = trial_cs[j, 0], trial_cs[j, 1]
-                    worst, size = worst_trial, size_trial
-                    damping = max(DAMPING, 0.1 * damping)
-                    break
-                damping *= 10.0
-            if stalled or not accepted:  # no step shrinks the error (enough): the closest pose the leg reaches
-                break
+                    th[j], th_cs[j, 0], th_cs[j, 1] = best[j], best_cs[j, 0], best_cs[j, 1]
         overreach[k, side] = worst if worst > TOLERANCE else 0.0
         for j in range(6):
             theta[k, j] = th[j]

@@ -89,9 +89,9 @@ def run_refinement(
     check_backend(backend, scheduler)
     sample_identity, initial = read_samples(params.samples)
     oracle = robot_oracle(oracle, robot)  # the robot's sole patch if the params give none
-    if sample_identity["gait"] != as_dict(gait) or sample_identity["robot"] != robot:
-        raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
     stored, model = with_defaults(sample_identity), load_robot(robot)
+    if sample_identity["gait"] != as_dict(gait) or stored["robot"] != robot:
+        raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
     if (stored["robot_sha256"], stored["leg_ik"]) != (model.description_sha256, model.leg_ik):
         raise ValueError(f"{params.samples} was made with another description or leg IK of {robot} (leg IK "
                          f"{stored['leg_ik']}, this blink walks it with {model.leg_ik}): its f and this run's would "

@@ -79,16 +79,17 @@ def run_identity(params: SampleParams, gait: GaitParams, oracle: OracleParams, r
 
 
 def with_defaults(identity: dict | None) -> dict | None:
-    """A stored samples identity with the fields it predates filled in: f version 1, the hash of its robot's
-    description as it is now (files made before robot descriptions, or before their hash was recorded), and its leg
-    IK: the closed form where the robot has it, else the numeric IK's version 1 (files made before it was
-    recorded)."""
+    """A stored samples identity with the fields it predates filled in: f version 1, its robot (Talos: files made
+    before other robots), the hash of its robot's description as it is now (files made before robot descriptions, or
+    before their hash was recorded), and its leg IK: the closed form where the robot has it, else the numeric IK's
+    version 1 (files made before it was recorded)."""
     if identity is None:
         return None
-    robot = load_robot(identity.get("robot", "talos"))
+    name = identity.get("robot", "talos")  # files made before other robots: Talos's
+    robot = load_robot(name)
     robot_sha256 = identity.get("robot_sha256") or robot.description_sha256
     leg_ik = identity.get("leg_ik") or ("closed-form" if robot.leg_ik == "closed-form" else "numeric-1")
-    return {"f_version": 1, **identity, "robot_sha256": robot_sha256, "leg_ik": leg_ik}
+    return {"f_version": 1, **identity, "robot": name, "robot_sha256": robot_sha256, "leg_ik": leg_ik}
 
 
 def _differences(old: dict, new: dict) -> str:

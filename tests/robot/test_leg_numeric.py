@@ -48,9 +48,11 @@ def test_numeric_ik_inverts_pinocchio_forward_kinematics(g1):
     start = q + rng.uniform(-0.05, 0.05, q.shape) * (np.arange(g1.nq) >= 7)
     solver = _solver(g1, g1.left, g1.right, start[0])
     solver.solve(q[:, :3], K.quat_to_rot(q[:, 3:7]), *soles["left"], *soles["right"])  # allocates, tick by tick
-    theta = solver._buffers[5]  # the warm starts: each tick from its own perturbed answer
+    theta, cs = solver._buffers[5], solver._buffers[1]  # the warm starts: each tick from its own perturbed answer
     for side, leg in enumerate((g1.left, g1.right)):
         theta[side] = start[:, leg.q_index]
+        cs[:, leg.q_index, 0], cs[:, leg.q_index, 1] = np.cos(start[:, leg.q_index]), np.sin(start[:, leg.q_index])
+    assert np.abs(solver.configurations()[:, 7:] - q[:, 7:]).max() > 0.01  # the starts really are off
     sol = solver.solve(q[:, :3], K.quat_to_rot(q[:, 3:7]), *soles["left"], *soles["right"])
     np.testing.assert_array_equal(sol.overreach, 0.0)
     np.testing.assert_allclose(solver.configurations()[:, 7:], q[:, 7:], atol=1e-9)
@@ -97,9 +99,10 @@ def test_a_target_out_of_reach_ends_straight_and_reports_it(g1):
 
 def test_a_target_just_out_of_reach_ends_at_the_straight_legs_closest_pose(g1):
     # The left sole asked 2 cm below where the stretched leg reaches, tilted 0.05 rad: no pose reaches it. The knee
-    # ends straight (to 1e-4 rad: the sole then lies within 1e-9 m of the straight leg's reach) and the five other
+    # ends straight (to 1e-3 rad: the sole then lies within 1e-7 m of the straight leg's reach) and the five other
     # joints where the squared sole error (m and rad, as the IK weighs it) is least, which scipy's least squares
-    # over those five joints with the knee at 0, from the same start, finds independently.
+    # over those five joints with the knee at 0, from the same start, finds independently (the IK stops when a step
+    # gains less than leg_numeric.STALL = 1e-6 of the squared error: within 1e-3 of its least value).
     from scipy.optimize import least_squares
 
     model, data = g1.model, g1.model.createData()
@@ -116,7 +119,7 @@ def test_a_target_just_out_of_reach_ends_at_the_straight_legs_closest_pose(g1):
     sol = solver.solve(q[None, :3].copy(), eye, target_pos[None], target_rot[None], right.translation[None],
                        right.rotation[None])
     found = solver.configurations()[0]
-    assert 0.0 <= found[leg.q_index[3]] < 1e-4 and sol.overreach[0, 0] > 0.01
+    assert 0.0 <= found[leg.q_index[3]] < 1e-3 and sol.overreach[0, 0] > 0.01
 
     def residual(five):
         qq = q.copy()
@@ -129,9 +132,8 @@ def test_a_target_just_out_of_reach_ends_at_the_straight_legs_closest_pose(g1):
     start = np.delete(g1.q_ref[leg.q_index], 3)
     best = least_squares(residual, start, xtol=1e-15, ftol=1e-15, gtol=1e-15)
     ours = np.delete(found[leg.q_index], 3)
-    # within 1e-6 of the least squared error: the sole within ~1e-9 m of its closest pose
-    assert np.sum(residual(ours) ** 2) == pytest.approx(np.sum(best.fun ** 2), rel=1e-6)
-    np.testing.assert_allclose(ours, best.x, atol=1e-5)
+    assert np.sum(residual(ours) ** 2) == pytest.approx(np.sum(best.fun ** 2), rel=1e-3)
+    np.testing.assert_allclose(ours, best.x, atol=1e-3)
 
 
 def test_tick_by_tick_com_tracking_reaches_the_trajectory_loops_fixed_point(g1):

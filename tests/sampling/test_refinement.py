@@ -222,3 +222,39 @@ def test_a_tree_made_before_the_rule_setting_existed_is_still_complete(samples, 
     with pytest.raises(ValueError, match="other settings"):  # but not for another rule
         run_refinement(_refine_params(samples, path, rule="straddle"), QUICK_GAIT, OracleParams())
     assert path.read_bytes() == before
+
+
+def test_samples_that_predate_the_leg_ik_and_robot_fields_are_talos_closed_form(samples, tmp_path):
+    """Files made before samples recorded their robot or leg IK were Talos's, closed form: still refined, and still
+    resumed by ``blink sample`` as the same run."""
+    import json
+
+    old = tmp_path / "old.h5"
+    old.write_bytes(samples.read_bytes())
+    with edit_sealed(old) as f:
+        identity = json.loads(f.attrs["identity"])
+        assert identity["leg_ik"] == "closed-form" and identity["robot"] == "talos"
+        for key in ("leg_ik", "robot", "robot_sha256"):
+            del identity[key]
+        f.attrs["identity"] = json.dumps(identity, sort_keys=True)
+    run_refinement(_refine_params(old, tmp_path / "t.h5", budget=4), QUICK_GAIT, OracleParams())
+    summary = run_sampling(SampleParams(budget=24, seed=3, chunk_size=8, jobs=1, out=str(old)), QUICK_GAIT,
+                           OracleParams())
+    assert summary.evaluated == 0  # recognised as complete, not refused
+
+
+def test_samples_of_another_leg_ik_are_refused(samples, tmp_path):
+    """A samples file walked by another leg IK (a G1 file of numeric IK version 1, say) is not refined into a tree of
+    this blink's f: refine checks the samples' description hash and leg IK against the robot's."""
+    import json
+
+    old = tmp_path / "old.h5"
+    old.write_bytes(samples.read_bytes())
+    with edit_sealed(old) as f:
+        identity = json.loads(f.attrs["identity"])
+        f.attrs["identity"] = json.dumps({**identity, "leg_ik": "numeric-1"}, sort_keys=True)
+    with pytest.raises(ValueError, match="leg IK numeric-1, this blink walks it with closed-form"):
+        run_refinement(_refine_params(old, tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
+    with pytest.raises(ValueError, match="leg_ik"):
+        run_sampling(SampleParams(budget=28, seed=3, chunk_size=8, jobs=1, out=str(old)), QUICK_GAIT, OracleParams())
+    assert not (tmp_path / "t.h5").exists()
