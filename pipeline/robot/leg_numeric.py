@@ -36,6 +36,13 @@ MAX_STEP = 0.2
 KNEE = 3
 """Index of the knee among the six joints; it keeps the sign of its warm start (the reference posture's bend), so
 a stretched leg stops straight instead of folding the other way."""
+UNREACHED_ITERATIONS = 2
+"""Levenberg-Marquardt steps of a tick that its first solve found out of reach, each time the CoM correction moves
+its base (by micrometres): its pose follows, continuous, without converging again to the closest pose."""
+RETRY_BEND = 0.2
+"""rad: a tick whose knee stalled straight short of its target is tried again from the same pose with the knee bent
+by this much. At a straight knee the leg's length is stationary in the knee angle (its first derivative is zero),
+so no step of the descent bends it back for a target that has come within reach."""
 STALL = 1e-6
 """An accepted step that shrinks the squared error by less than this fraction ends the tick: the closest pose of a
 target out of reach, its squared error within about 1e-3 of the least (measured: 5e-4, 5 um of a 2 cm miss, where
@@ -136,16 +143,17 @@ def numeric_scratch() -> tuple:
 
 
 @numba.njit(cache=True)
-def _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot, tip_pos, knee_sign,
+def _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot, tip_pos, knee_sign, iterations,
              work):  # pragma: no cover - compiled
     """Levenberg-Marquardt from the angles ``th`` (6,) with (cos, sin) ``th_cs`` (6, 2), both updated in place, to
-    the target (base frame); returns the largest error component (m or rad) and the squared error of the end pose."""
+    the target (base frame), at most ``iterations`` steps; returns the largest error component (m or rad) and the
+    squared error of the end pose."""
     _, err, step, origins, dirs, jac, normal, rhs, scratch, tmp, rot, pos, _, _, trial, _, trial_cs, _, _ = work
     _chain(th_cs, chain_rot, chain_pos, axes, tip_rot, tip_pos, origins, dirs, scratch, tmp, rot, pos)
     worst = _errors(rot, pos, target_rot, target_pos, err)
     size = _square(err)
     damping = DAMPING
-    for _ in range(MAX_ITERATIONS):
+    for _ in range(iterations):
         if worst <= TOLERANCE:
             break
         for j in range(6):
@@ -215,9 +223,10 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
     ``sequential``: tick k starts from tick k - 1's solution (tick 0 from ``theta[0]``), else from ``theta[k]``; the
     start's (cos, sin) are read from ``cs``, which must hold those of ``theta`` (the caller initialises both from
     one posture; this function keeps them together). ``knee_sign``: the side the knee keeps (+1 or -1, the
-    reference posture's; 0: free). With ``retry``, a tick that does not reach its target from its warm start (a
-    straight knee can stall short of a reachable target) is solved again from ``reference`` (6,) (the reference
-    posture's legs), unless its sole is beyond the links laid end to end, and keeps the closer of the two poses. The
+    reference posture's; 0: free). With ``retry``, a tick that does not reach its target from its warm start is
+    solved again, unless its sole is beyond the links laid end to end, and keeps the closer of the two poses: from
+    the stalled pose with the knee bent by ``RETRY_BEND`` when it stalled straight (a straight knee cannot bend back
+    for a target within reach), else from ``reference`` (6,) (the reference posture's legs). The
     other ticks keep their values. ``work``: :func:`numeric_scratch`.
     """
     th, target_rot, target_pos, th_cs, best, best_cs = work[0], work[12], work[13], work[15], work[17], work[18]
@@ -238,17 +247,25 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
             for b in range(3):
                 target_rot[a, b] = base_rot[k, 0, a] * sole_rot[k, 0, b] + base_rot[k, 1, a] * sole_rot[k, 1, b] \
                     + base_rot[k, 2, a] * sole_rot[k, 2, b]
+        # a tick found out of reach by its first solve (``retry``), solved again after its base moved by
+        # micrometres: a few steps keep its pose continuous, converging it costs dozens
+        cap = MAX_ITERATIONS if retry or overreach[k, side] == 0.0 else UNREACHED_ITERATIONS
         worst, size = _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot, tip_pos,
-                               knee_sign, work)
+                               knee_sign, cap, work)
         far = (target_pos[0] - chain_pos[0, 0]) ** 2 + (target_pos[1] - chain_pos[0, 1]) ** 2 \
             + (target_pos[2] - chain_pos[0, 2]) ** 2 > reach * reach
-        if retry and worst > TOLERANCE and not far:  # again from the reference legs; the closer pose is kept
+        if retry and worst > TOLERANCE and not far:  # again from a bent knee; the closer pose is kept
+            straight = th[KNEE] == 0.0
             for j in range(6):
                 best[j], best_cs[j, 0], best_cs[j, 1] = th[j], th_cs[j, 0], th_cs[j, 1]
-                th[j] = reference[j]
-                th_cs[j, 0], th_cs[j, 1] = np.cos(reference[j]), np.sin(reference[j])
+                if not straight:
+                    th[j] = reference[j]
+                    th_cs[j, 0], th_cs[j, 1] = np.cos(reference[j]), np.sin(reference[j])
+            if straight:  # the stalled pose with its knee bent: the saddle of the straight knee left behind
+                th[KNEE] = knee_sign * RETRY_BEND
+                th_cs[KNEE, 0], th_cs[KNEE, 1] = np.cos(th[KNEE]), np.sin(th[KNEE])
             worst_again, size_again = _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot,
-                                               tip_pos, knee_sign, work)
+                                               tip_pos, knee_sign, MAX_ITERATIONS, work)
             if size_again < size:
                 worst = worst_again
             else:
