@@ -136,7 +136,7 @@ def test_the_shipped_turning_release_agrees_with_the_true_f_on_turning_steps():
 @pytest.mark.parametrize("name, preset, width, clear", [("romeo_step", "presets/romeo.yaml", 0.192, 0.05),
                                                         ("g1_step", "presets/g1.yaml", 0.18, 0.02)])
 def test_a_shipped_model_of_another_robot_agrees_with_its_true_f(name, preset, width, clear):
-    """#14: the card names the robot, its model's source and its URDF's hash, which is the URDF blink loads today;
+    """#14: the card names the robot, its model's source, its URDF's hash (the URDF blink loads today) and its leg IK;
     on steps walked here by that robot with its preset it answers what f says away from the frontier (|f| above
     ``clear``: G1's ankle roll range caps its f at about 0.04)."""
     from pathlib import Path
@@ -151,6 +151,7 @@ def test_a_shipped_model_of_another_robot_agrees_with_its_true_f(name, preset, w
     robot = load_robot(card["robot"])
     assert card["robot_model"]["urdf_sha256"] == robot.urdf_sha256
     assert card["robot_model"]["source"] == robot.source and card["training"]["samples"] <= 100_000
+    assert card["robot_model"].get("leg_ik", robot.leg_ik) == robot.leg_ik  # walked by the IK blink runs today
     path = Path(__file__).resolve().parents[2] / preset
     steps = np.array([[0.0, width, xe, ye] for xe in (-0.2, -0.05, 0.05, 0.15, 0.25) for ye in (0.05, width, 0.3)])
     f = evaluate(steps, params_mod.gait_params(path), params_mod.oracle_params(path), card["robot"]).f
