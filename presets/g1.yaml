@@ -12,7 +12,7 @@ gait:
   swing_height: 0.05       # m, as Romeo's (a leg of 0.69 m against Talos's 0.81 m)
   ik_tolerance: 1.0e-9     # m: G1's numeric legs track the CoM tick by tick; at 1e-6 each tick's leftover CoM error
                            # differs from its neighbours' and the finite-difference ZMP moves by up to 0.1 mm
-                           # (f by 2.5e-3); at 1e-10 f is within 4e-6 of a 1e-11 solve (docs/robots.md)
+                           # (f by 2.4e-3); at 1e-9 f is within 9.7e-7 of a 1e-11 m solve (docs/robots.md)
 
 demo:
   step: [0.0, 0.18, 0.15, 0.18]   # m: feet 0.18 m apart (at its straight-leg 0.237 m, the ankle roll joints,

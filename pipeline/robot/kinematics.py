@@ -621,10 +621,14 @@ def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hi
     Tick k starts from the base offset (from ``base_init[k]``) and the legs of ticks k - 1 and k - 2, extrapolated
     linearly (carried from tick k - 1 when either did not converge, and the knee never extrapolated across its bound),
     so a tick usually needs one or two corrections of micrometres. H starts as ``jac_inv`` (the reference posture's)
-    and is learnt along the walk by Broyden's update from each correction's step and CoM change. A tick whose legs do
-    not reach their soles (its first solve also tries the reference legs) is corrected with ``jac_inv`` at most
-    ``UNREACHED_CORRECTIONS`` times and teaches H nothing; H returns to ``jac_inv`` after a tick that did not
-    converge. The bases into ``base`` (n, 3), the corrections per tick into ``iterations`` (n,).
+    and is learnt along the walk by Broyden's update from each correction's step and CoM change, from solves whose
+    legs reach their soles only. A tick whose legs do not reach their soles at its first solve (which also tries
+    again from a bent knee) is out of reach: it is corrected with ``jac_inv`` at most ``UNREACHED_CORRECTIONS``
+    times, its legs following with a few descent steps. A tick reached at its first solve keeps the full treatment
+    (every solve may try again, up to ``max_iterations`` corrections) even where a correction moves its soles out of
+    reach for a while. A correction that leaves the CoM farther from the plan is halved, and H returns to
+    ``jac_inv`` (also after a tick that did not converge). The bases into ``base`` (n, 3),
+    the corrections per tick into ``iterations`` (n,).
     """
     n = base_init.shape[0]
     err, last_err, local, step, y, hy, sh = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), \
@@ -658,14 +662,16 @@ def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hi
                         cs[k, c, 0], cs[k, c, 1] = c1, s1
         r = base_rot[k]
         done = 0
-        learn = False
+        learn = first_reached = False
+        last_sq = np.inf
         while True:
             for a in range(3):
                 q[k, a] = base[k, a]
+            retry = done == 0 or first_reached
             _legs_and_com(base, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                           overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
-                          chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, False, knee_sign, reference, done == 0,
-                          com, identity, k, k + 1, numeric_work, closed_work)
+                          chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, False, knee_sign, reference, retry, com,
+                          identity, k, k + 1, numeric_work, closed_work)
             sq = 0.0
             for a in range(3):
                 err[a] = com_plan[k, a] - com[k, a]
@@ -673,6 +679,18 @@ def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hi
             for a in range(3):  # the error in the base frame
                 local[a] = r[0, a] * err[0] + r[1, a] * err[1] + r[2, a] * err[2]
             reached = overreach[k, 0] == 0.0 and overreach[k, 1] == 0.0
+            if done == 0:
+                first_reached = reached
+            limit = max_iterations if first_reached else min(max_iterations, UNREACHED_CORRECTIONS)
+            if done > 0 and sq > last_sq and done < limit:  # the last correction made it worse: back to half of it,
+                h[:] = jac_inv  # with the reference Jacobian from now on
+                for a in range(3):
+                    step[a] *= 0.5
+                for a in range(3):
+                    base[k, a] -= r[a, 0] * step[0] + r[a, 1] * step[1] + r[a, 2] * step[2]
+                learn = False
+                done += 1
+                continue
             if learn and reached:  # Broyden: H y = s for the last step s and its CoM change y (base frame)
                 ss = 0.0
                 for a in range(3):
@@ -692,9 +710,10 @@ def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hi
             if np.sqrt(sq) <= tolerance:
                 converged[k] = True
                 break
-            if done >= (max_iterations if reached else min(max_iterations, UNREACHED_CORRECTIONS)):
+            if done >= limit:
                 break
             gain = h if reached else jac_inv
+            last_sq = sq
             for a in range(3):
                 step[a] = gain[a, 0] * local[0] + gain[a, 1] * local[1] + gain[a, 2] * local[2]
                 last_err[a] = local[a]

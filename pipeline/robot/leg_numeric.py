@@ -18,11 +18,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-VERSION = 2
+VERSION = 3
 """Version of this IK's numerics, recorded with every sample it walks (``RobotModel.leg_ik``). 1: g1_step 0.1.0's
-(the knee clamped, 50 iterations on a target out of reach, the CoM corrected over the whole trajectory); 2: the knee
-held at its bound, ``STALL``, the CoM corrected tick by tick (:meth:`pipeline.robot.kinematics.LegSolver.track_com`).
-"""
+(the knee clamped, 50 iterations on a target out of reach, the CoM corrected over the whole trajectory); 3: the knee
+held at its bound, ``STALL``, a stalled tick tried again from a bent knee, the CoM corrected tick by tick
+(:meth:`pipeline.robot.kinematics.LegSolver.track_com`). 2 was an unreleased step between them."""
 TOLERANCE = 1e-12
 """m and rad: a tick is solved when both sole errors are below this (the closed form's 1e-15 m is not reachable by
 iteration; 1e-12 m is far below every margin of f)."""
@@ -37,8 +37,9 @@ KNEE = 3
 """Index of the knee among the six joints; it keeps the sign of its warm start (the reference posture's bend), so
 a stretched leg stops straight instead of folding the other way."""
 UNREACHED_ITERATIONS = 2
-"""Levenberg-Marquardt steps of a tick that its first solve found out of reach, each time the CoM correction moves
-its base (by micrometres): its pose follows, continuous, without converging again to the closest pose."""
+"""Levenberg-Marquardt steps of a tick that its first solve found out of reach (solved again without ``retry``)
+each time the CoM correction moves its base: its pose follows, continuous, without converging again to the closest
+pose."""
 RETRY_BEND = 0.2
 """rad: a tick whose knee stalled straight short of its target is tried again from the same pose with the knee bent
 by this much. At a straight knee the leg's length is stationary in the knee angle (its first derivative is zero),

@@ -151,7 +151,8 @@ def test_a_shipped_model_of_another_robot_agrees_with_its_true_f(name, preset, w
     robot = load_robot(card["robot"])
     assert card["robot_model"]["urdf_sha256"] == robot.urdf_sha256
     assert card["robot_model"]["source"] == robot.source and card["training"]["samples"] <= 100_000
-    assert card["robot_model"].get("leg_ik", robot.leg_ik) == robot.leg_ik  # walked by the IK blink runs today
+    recorded = card["robot_model"].get("leg_ik", "closed-form" if robot.leg_ik == "closed-form" else "numeric-1")
+    assert recorded == robot.leg_ik  # walked by the leg IK blink runs today (cards before the field: version 1)
     path = Path(__file__).resolve().parents[2] / preset
     steps = np.array([[0.0, width, xe, ye] for xe in (-0.2, -0.05, 0.05, 0.15, 0.25) for ye in (0.05, width, 0.3)])
     f = evaluate(steps, params_mod.gait_params(path), params_mod.oracle_params(path), card["robot"]).f

@@ -166,3 +166,57 @@ def test_tick_by_tick_com_tracking_reaches_the_trajectory_loops_fixed_point(g1):
     for k in range(0, n, 37):
         np.testing.assert_allclose(pin.centerOfMass(g1.model, data, q_tracked[k]), traj.com_planned[k], atol=1e-10)
     assert corrections.max() <= 6  # the extrapolated starts and the learnt Jacobian: a few corrections per tick
+
+
+def test_a_straight_knee_bends_back_for_a_target_within_reach(g1):
+    # The straight knee is a saddle of the leg's length: a descent started straight cannot bend it. Soles placed by
+    # Pinocchio from bent legs (knee 0.002 to 0.4 rad: 1 um to 2 cm inside the straight leg's reach), the IK started
+    # from the straight leg: every one is reached, the knee bent.
+    model, data = g1.model, g1.model.createData()
+    knees = np.array([0.002, 0.01, 0.05, 0.2, 0.4])
+    q = np.tile(g1.reference_configuration(), (knees.size, 1))
+    for leg in (g1.left, g1.right):
+        q[:, leg.q_index] = 0.0
+        q[:, leg.q_index[3]] = knees
+        q[:, leg.q_index[2]], q[:, leg.q_index[4]] = -0.5 * knees, -0.5 * knees  # the sole stays flat-ish
+    soles = {side: (np.empty((knees.size, 3)), np.empty((knees.size, 3, 3))) for side in ("left", "right")}
+    for k in range(knees.size):
+        pin.framesForwardKinematics(model, data, q[k])
+        for side, frame in (("left", g1.left_sole_frame), ("right", g1.right_sole_frame)):
+            soles[side][0][k], soles[side][1][k] = data.oMf[frame].translation, data.oMf[frame].rotation
+    straight = g1.q_ref.copy()
+    for leg in (g1.left, g1.right):
+        straight[leg.q_index] = 0.0
+    sols = []
+    for k in range(knees.size):  # each on its own, from the straight leg
+        fresh = _solver(g1, g1.left, g1.right, straight)
+        fresh.knee_sign[:] = 1.0  # the reference posture's side (the straight template has none)
+        sols.append((fresh.solve(q[k:k + 1, :3], K.quat_to_rot(q[k:k + 1, 3:7]), soles["left"][0][k:k + 1],
+                                 soles["left"][1][k:k + 1], soles["right"][0][k:k + 1], soles["right"][1][k:k + 1]),
+                     fresh.configurations()[0]))
+    for sol, found in sols:
+        np.testing.assert_array_equal(sol.overreach, 0.0)
+        assert found[g1.left.q_index[3]] > 0.0 and found[g1.right.q_index[3]] > 0.0
+
+
+def test_a_tick_pushed_out_of_reach_by_a_correction_is_not_left_straight(g1):
+    # A review's case: a landing 0.2585849 m ahead, at the edge of G1's reach. The whole-trajectory loop written
+    # here (LegSolver.solve, every tick tried again from a bent knee, to 1e-11 m) reaches every tick; so must the
+    # tick-by-tick correction (it once left ticks 403-404 straight and 0.3 mm short after a correction had moved
+    # their base out of reach).
+    from pipeline import params as params_mod
+    from pipeline.gait import walk
+
+    gait = params_mod.gait_params("presets/g1.yaml")
+    traj = walk.walk_step([0.0, 0.18, 0.2585849, 0.18], gait, "g1")
+    flat = walk._upright(traj.t.size)
+    jac_inv = np.linalg.inv(walk._com_base_jacobian("g1"))
+    loop, base = walk._leg_solver(g1), traj.com_planned - g1.base_to_com
+    for _ in range(60):
+        sol = loop.solve(base, flat, traj.left_sole_planned, flat, traj.right_sole_planned, flat)
+        error = traj.com_planned - sol.com
+        if np.abs(error).max() <= 1e-11:
+            break
+        base = base + error @ jac_inv.T
+    np.testing.assert_array_equal(np.flatnonzero(traj.overreach.max(axis=1) > 0),
+                                  np.flatnonzero(sol.overreach.max(axis=1) > 0))
