@@ -92,10 +92,12 @@ def run_refinement(
     stored, model = with_defaults(sample_identity), load_robot(robot)
     if sample_identity["gait"] != as_dict(gait) or stored["robot"] != robot:
         raise ValueError(f"{params.samples} was made with other gait parameters or robot than this run's")
-    if (stored["robot_sha256"], stored["leg_ik"]) != (model.description_sha256, model.leg_ik):
-        raise ValueError(f"{params.samples} was made with another description or leg IK of {robot} (leg IK "
-                         f"{stored['leg_ik']}, this blink walks it with {model.leg_ik}): its f and this run's would "
-                         "mean different things in one tree")
+    if stored["leg_ik"] != model.leg_ik:
+        raise ValueError(f"{params.samples} was walked by leg IK {stored['leg_ik']}, this blink walks {robot} with "
+                         f"{model.leg_ik}: its f and this run's would mean different things in one tree")
+    if stored["robot_sha256"] != model.description_sha256:
+        raise ValueError(f"{params.samples} was made with another description (or URDF) of {robot} than today's: its "
+                         "f and this run's would mean different things in one tree")
     oracle_now = {k: list(v) if isinstance(v, tuple) else v for k, v in as_dict(oracle).items()}
     sample_f_version = sample_identity.get("f_version", 1)  # files that predate the field: version 1
     if sample_f_version != F_VERSION:

@@ -253,8 +253,12 @@ def test_samples_of_another_leg_ik_are_refused(samples, tmp_path):
     with edit_sealed(old) as f:
         identity = json.loads(f.attrs["identity"])
         f.attrs["identity"] = json.dumps({**identity, "leg_ik": "numeric-1"}, sort_keys=True)
-    with pytest.raises(ValueError, match="leg IK numeric-1, this blink walks it with closed-form"):
+    with pytest.raises(ValueError, match="walked by leg IK numeric-1, this blink walks talos with closed-form"):
         run_refinement(_refine_params(old, tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
     with pytest.raises(ValueError, match="leg_ik"):
         run_sampling(SampleParams(budget=28, seed=3, chunk_size=8, jobs=1, out=str(old)), QUICK_GAIT, OracleParams())
+    with edit_sealed(old) as f:  # the leg IK right, the description's hash not
+        f.attrs["identity"] = json.dumps({**identity, "robot_sha256": "0" * 64}, sort_keys=True)
+    with pytest.raises(ValueError, match="another description"):
+        run_refinement(_refine_params(old, tmp_path / "t.h5"), QUICK_GAIT, OracleParams())
     assert not (tmp_path / "t.h5").exists()
