@@ -601,9 +601,9 @@ SECANT_MIN = 1e-9
 """m: a base step shorter than this does not update the CoM correction's Jacobian (its CoM change would be mostly
 rounding)."""
 UNREACHED_CORRECTIONS = 3
-"""Corrections of a tick whose legs do not reach their soles (the step is infeasible by reach): enough to keep its
-CoM within micrometres of its neighbours' (a jump would make the finite-difference ZMP meaningless), not enough to
-spend the iteration cap on a pose that cannot be reached."""
+"""Corrections of a tick whose legs do not reach their soles at its first solve (the step is infeasible by reach):
+enough to keep its CoM continuous with its neighbours' (measured within 1e-7 to 3e-5 m; without them the jump made
+the finite-difference ZMP meaningless), not enough to spend the iteration cap on a pose that cannot be reached."""
 SECANT_COSINE = 1e-3
 """Broyden's update is skipped when the step and the Jacobian's image of its CoM change are this close to
 orthogonal (its denominator s^T H y would divide by almost nothing)."""

@@ -24,6 +24,24 @@ def _solver(robot, left, right, q_start):
     return K.LegSolver(robot.model, left, right, template)
 
 
+def _trajectory_loop(robot, traj, tolerance, passes):
+    """The whole-trajectory CoM loop (the closed-form robots' one) written here with ``LegSolver.solve``: every tick
+    solved again at each pass, the base moved by the reference posture's CoM Jacobian, until the largest CoM error
+    component is below ``tolerance``, m. Returns the solver, its last solution and the bases (n, 3)."""
+    from pipeline.gait import walk
+
+    flat = walk._upright(traj.t.size)
+    jac_inv = np.linalg.inv(walk._com_base_jacobian(robot.name))
+    loop, base = walk._leg_solver(robot), traj.com_planned - robot.base_to_com
+    for _ in range(passes):
+        sol = loop.solve(base, flat, traj.left_sole_planned, flat, traj.right_sole_planned, flat)
+        error = traj.com_planned - sol.com
+        if np.abs(error).max() <= tolerance:
+            break
+        base = base + error @ jac_inv.T
+    return loop, sol, base
+
+
 def test_g1_is_outside_the_closed_form(g1):
     for leg in (g1.left, g1.right):
         assert not leg.closed_form and "hip_pitch" in leg.ik_note
@@ -153,13 +171,7 @@ def test_tick_by_tick_com_tracking_reaches_the_trajectory_loops_fixed_point(g1):
                                                      traj.right_sole_planned, flat, None, traj.com_planned, jac_inv,
                                                      1e-11, 50)
     q_tracked = tracked.configurations().copy()
-    loop, base = walk._leg_solver(g1), first.copy()
-    for _ in range(50):
-        sol = loop.solve(base, flat, traj.left_sole_planned, flat, traj.right_sole_planned, flat)
-        error = traj.com_planned - sol.com
-        if np.abs(error).max() <= 1e-12:
-            break
-        base = base + error @ jac_inv.T
+    loop, _, base = _trajectory_loop(g1, traj, 1e-12, 50)
     np.testing.assert_allclose(base_tracked, base, atol=1e-10)
     np.testing.assert_allclose(q_tracked, loop.configurations(), atol=1e-9)
     data = g1.model.createData()
@@ -209,14 +221,6 @@ def test_a_tick_pushed_out_of_reach_by_a_correction_is_not_left_straight(g1):
 
     gait = params_mod.gait_params("presets/g1.yaml")
     traj = walk.walk_step([0.0, 0.18, 0.2585849, 0.18], gait, "g1")
-    flat = walk._upright(traj.t.size)
-    jac_inv = np.linalg.inv(walk._com_base_jacobian("g1"))
-    loop, base = walk._leg_solver(g1), traj.com_planned - g1.base_to_com
-    for _ in range(60):
-        sol = loop.solve(base, flat, traj.left_sole_planned, flat, traj.right_sole_planned, flat)
-        error = traj.com_planned - sol.com
-        if np.abs(error).max() <= 1e-11:
-            break
-        base = base + error @ jac_inv.T
+    _, sol, _ = _trajectory_loop(g1, traj, 1e-11, 60)
     np.testing.assert_array_equal(np.flatnonzero(traj.overreach.max(axis=1) > 0),
                                   np.flatnonzero(sol.overreach.max(axis=1) > 0))
