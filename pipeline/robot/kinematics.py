@@ -145,6 +145,11 @@ def _build_chain_arrays(model: pin.Model) -> tuple:
     )
 
 
+def identity_arrays(model: pin.Model) -> np.ndarray:
+    """(njoints,) bool: the joint placements of ``model`` with the identity rotation (:func:`identity_placements`)."""
+    return cached_model_arrays(model, "identity", lambda m: identity_placements(chain_arrays(m)[4]))
+
+
 def inertia_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(njoints,) body masses, kg; (njoints, 3) CoM levers, m, and (njoints, 3, 3) rotational inertias about the
     CoM, kg m^2, all in the joint frames."""
@@ -157,12 +162,12 @@ def forward_kinematics(model: pin.Model, q: np.ndarray) -> BatchKinematics:
     """World placement of every joint for the configurations ``q`` (n, nq) of a free-flyer + revolute model."""
     q = np.ascontiguousarray(np.atleast_2d(q), dtype=np.float64)
     kinds, parents, idx_q, _, place_rot, place_pos = chain_arrays(model)
-    rot, pos = _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos)
+    rot, pos = _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos, identity_arrays(model))
     return BatchKinematics(rot, pos)
 
 
 @numba.njit(cache=True)
-def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos):  # pragma: no cover - compiled
+def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos, identity):  # pragma: no cover - compiled
     n, nj = q.shape[0], kinds.size
     rot = np.empty((n, nj, 3, 3))
     pos = np.empty((n, nj, 3))
@@ -171,8 +176,7 @@ def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos):  # prag
         for i in range(q.shape[1]):
             cs[k, i, 0] = np.cos(q[k, i])
             cs[k, i, 1] = np.sin(q[k, i])
-    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, identity_placements(place_rot), rot,
-                             pos, 0, n)
+    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, identity, rot, pos, 0, n)
     return rot, pos
 
 
@@ -495,7 +499,7 @@ class LegSolver:
                                      for f, t in (("chain_rot", np.float64), ("chain_pos", np.float64),
                                                   ("axes", np.int64), ("tip_rot", np.float64),
                                                   ("tip_pos", np.float64))))
-        self.identity = identity_placements(self.chain[4])
+        self.identity = identity_arrays(model)
         self.work = (numeric_scratch(), closed_form_scratch())
         self._buffers: tuple | None = None
 

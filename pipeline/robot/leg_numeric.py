@@ -8,8 +8,9 @@ its bound (straight) it is held there while the descent pushes it further, and t
 target out of reach therefore ends at the closest pose of the straight leg, found when an accepted step no longer
 shrinks the squared error by a relative ``STALL``; its remaining error is reported as the overreach (as the closed
 form's clamped knee does). Each tick starts from the previous tick's solution (``sequential``) or from its own
-previous solution (the gait's CoM loop moves the base by millimetres between calls), so one or two iterations
-usually reach ``TOLERANCE``. The chain is evaluated from the joints' (cos, sin), computed once per trial pose and
+previous solution (the tick-by-tick CoM correction of :meth:`pipeline.robot.kinematics.LegSolver.track_com` moves
+the base by micrometres between calls, after an extrapolated first guess), so one or two iterations usually reach
+``TOLERANCE``. The chain is evaluated from the joints' (cos, sin), computed once per trial pose and
 kept with the angles, so a pose is never sent through the trigonometric functions twice.
 """
 
