@@ -367,12 +367,29 @@ def _obstacles(extra: list[str]) -> list[tuple[float, ...]]:
     return out
 
 
+MODEL_OPTION = typer.Option(None, "--model", help="Evaluator file (default: the shipped release --release).")
+RELEASE_OPTION = typer.Option(None, "--release", metavar="NAME",
+                              help="A shipped release by name, its newest version: talos_step (the default) or "
+                                   "talos_step_yaw (turning steps).")
+
+
+def _planner_model(model_path: Path | None, release: str | None):
+    """The model a planner command asks: the file ``--model``, or the shipped release ``--release`` (default
+    talos_step); ``ValueError`` for both."""
+    from pipeline.model import Evaluator, release_model
+
+    if model_path is not None and release is not None:
+        raise ValueError("give either --model (a file) or --release (a shipped release's name), not both")
+    return Evaluator.load(model_path) if model_path is not None else release_model(release or "talos_step")
+
+
 @app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
 def plan(
     ctx: typer.Context,
     goal: tuple[float, float] = typer.Option(..., "--goal", help="Goal of the feet's midpoint X Y, m."),
     start: tuple[float, float] = typer.Option((0.0, 0.085), "--start", help="Start of the feet's midpoint X Y, m."),
-    model_path: Path | None = typer.Option(None, "--model", help="Evaluator file (default: the shipped release)."),
+    model_path: Path | None = MODEL_OPTION,
+    release: str | None = RELEASE_OPTION,
     check: bool = typer.Option(True, "--check/--no-check", help="Walk every planned step with the real oracle."),
     walk: bool = typer.Option(True, "--walk/--no-walk", help="Walk the plan with the LMPC and PLDP (2 iterations)."),
     out: Path = typer.Option(Path("reports/plan"), "--out", help="Report folder (plan.json, plan.png)."),
@@ -380,7 +397,7 @@ def plan(
     """Plan footsteps to a goal around obstacles with the model (weighted A*), check them with the true f.
     Obstacles: --obstacle XMIN YMIN XMAX YMAX (m, repeatable), forbidden ground rectangles."""
     from pipeline.fileio import check_writable
-    from pipeline.model import Evaluator, EvaluatorFileError, release_model
+    from pipeline.model import EvaluatorFileError
     from pipeline.planner import Obstacle
     from pipeline.planner import plan as plan_steps
     from pipeline.planner.report import check_plan, write_plan_report
@@ -388,7 +405,7 @@ def plan(
 
     try:
         check_writable(out)  # before the search, not after
-        model = release_model() if model_path is None else Evaluator.load(model_path)
+        model = _planner_model(model_path, release)
         obstacles = [Obstacle(*o) for o in _obstacles(list(ctx.args))]
         result = plan_steps(model, start=start, goal=goal, obstacles=obstacles)
         true_f = check_plan(result) if check and result.reached else None
@@ -416,21 +433,24 @@ def plan(
 
 @app.command()
 def correct(
-    model_path: Path | None = typer.Option(None, "--model", help="Evaluator file (default: the shipped release)."),
+    model_path: Path | None = MODEL_OPTION,
+    release: str | None = RELEASE_OPTION,
     out: Path = typer.Option(Path("reports/correct"), "--out", help="Report folder (correct.json, correct.png)."),
 ) -> None:
-    """Walk a scripted hand-guided reference (forward, sideways, sudden pulls), correcting online every landing
-    the model rejects; check the executed steps with the true f and walk them with the LMPC and PLDP."""
+    """Walk a scripted hand-guided reference (forward, sideways, sudden pulls; with a turning-step model also a turn
+    in place, a curve and a sudden twist), correcting online every landing the model rejects; check the executed
+    steps with the true f and walk them with the LMPC and PLDP."""
     from pipeline.fileio import check_writable
-    from pipeline.model import Evaluator, EvaluatorFileError, release_model
+    from pipeline.model import EvaluatorFileError
     from pipeline.planner.correct import guided_reference, guided_walk
     from pipeline.planner.report import check_plan, write_correction_report
     from pipeline.planner.walk import walk_plan
 
     try:
         check_writable(out)
-        model = release_model() if model_path is None else Evaluator.load(model_path)
-        times, velocity = guided_reference()
+        model = _planner_model(model_path, release)
+        turning = model.lower.size == 6
+        times, velocity = guided_reference(turn=turning)
         result = guided_walk(model, velocity)
         true_f = check_plan(result.plan)
         walked = walk_plan(result.plan)
@@ -440,8 +460,10 @@ def correct(
     for i, foot in enumerate(result.plan.swing):
         d, e = result.desired[i], result.executed[i]
         mark = "corrected" if result.corrected[i] else "kept     "
-        typer.echo(f"{i + 1:3d} {('left', 'right')[foot]:5s} desired ({d[0]:+.3f}, {d[1]:+.3f}) {mark} -> "
-                   f"({e[0]:+.3f}, {e[1]:+.3f}) m  {result.decision_us[i]:6.1f} us  f {true_f[i]:+.3f}")
+        dy, ey = (f", {result.desired_yaw[i]:+.3f}", f", {result.executed_yaw[i]:+.3f}") if turning else ("", "")
+        typer.echo(f"{i + 1:3d} {('left', 'right')[foot]:5s} desired ({d[0]:+.3f}, {d[1]:+.3f}{dy}) {mark} -> "
+                   f"({e[0]:+.3f}, {e[1]:+.3f}{ey}) {'m, rad' if turning else 'm'}  {result.decision_us[i]:6.1f} us  "
+                   f"f {true_f[i]:+.3f}")
     inside = "inside" if walked.zmp_inside else "OUTSIDE"
     typer.echo(f"{int(result.corrected.sum())} of {len(true_f)} landings corrected; decision "
                f"{result.decision_us.mean():.1f} us mean, {result.decision_us.max():.1f} us max; true f > 0 for "

@@ -240,25 +240,35 @@ def plot_active_difference(exact: np.ndarray, diffs: dict[str, np.ndarray], walk
     return path
 
 
+def _sole_outline(x: float, y: float, yaw: float, sole_x, sole_y) -> np.ndarray:
+    """(4, 2) the corners of the sole rectangle ``sole_x`` x ``sole_y`` (m, in the sole frame) at the pose (x, y,
+    yaw), m."""
+    local = np.array([[sole_x[0], sole_y[0]], [sole_x[1], sole_y[0]], [sole_x[1], sole_y[1]], [sole_x[0], sole_y[1]]])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([x, y]) + local @ np.array([[c, s], [-s, c]])
+
+
 def plot_footstep_plan(feet: np.ndarray, swing: np.ndarray, obstacles: np.ndarray, goal, sole_x, sole_y,
                        title: str, path: str | Path, com: np.ndarray | None = None,
-                       zmp: np.ndarray | None = None, desired: np.ndarray | None = None) -> Path:
+                       zmp: np.ndarray | None = None, desired: np.ndarray | None = None,
+                       yaw: np.ndarray | None = None, desired_yaw: np.ndarray | None = None) -> Path:
     """Top view of a footstep plan: obstacles (k, 4) as (xmin, ymin, xmax, ymax), every landing's sole rectangle
-    (feet (s + 1, 2, 2) left/right positions after each step, swing (s,) the foot that moved), the feet's midpoint
-    path and the goal, and if given the walked CoM and ZMP (K, 2) and the desired landings (s, 2) that were
-    corrected to the drawn ones, m."""
+    (feet (s + 1, 2, 2) left/right positions after each step, turned by ``yaw`` (s + 1, 2) rad if given, swing (s,)
+    the foot that moved), the feet's midpoint path and the goal, and if given the walked CoM and ZMP (K, 2) and the
+    desired landings (s, 2) that were corrected to the drawn ones (their sole outlines too when ``desired_yaw``
+    (s,) rad is given), m."""
+    yaw = np.zeros(np.shape(feet)[:2]) if yaw is None else np.asarray(yaw)
     fig, ax = plt.subplots(figsize=(10, 5), constrained_layout=True)
     for xmin, ymin, xmax, ymax in np.reshape(obstacles, (-1, 4)):
         ax.add_patch(plt.Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, color="0.4", alpha=0.6))
     colors = ("tab:green", "tab:red")
     for foot in (0, 1):  # the start stance
-        x, y = feet[0, foot]
-        ax.add_patch(plt.Rectangle((x + sole_x[0], y + sole_y[0]), sole_x[1] - sole_x[0], sole_y[1] - sole_y[0],
-                                   fill=False, lw=1.5, color=colors[foot], ls="--"))
+        outline = _sole_outline(*feet[0, foot], yaw[0, foot], sole_x, sole_y)
+        ax.add_patch(plt.Polygon(outline, closed=True, fill=False, lw=1.5, color=colors[foot], ls="--"))
     for i, foot in enumerate(swing):
         x, y = feet[i + 1, foot]
-        ax.add_patch(plt.Rectangle((x + sole_x[0], y + sole_y[0]), sole_x[1] - sole_x[0], sole_y[1] - sole_y[0],
-                                   fill=False, lw=1.2, color=colors[foot]))
+        outline = _sole_outline(x, y, yaw[i + 1, foot], sole_x, sole_y)
+        ax.add_patch(plt.Polygon(outline, closed=True, fill=False, lw=1.2, color=colors[foot]))
         ax.annotate(str(i + 1), (x, y), fontsize=6, ha="center", va="center")
     mid = feet.mean(axis=1)
     ax.plot(mid[:, 0], mid[:, 1], "k-", lw=0.8, label="feet midpoint")
@@ -268,7 +278,13 @@ def plot_footstep_plan(feet: np.ndarray, swing: np.ndarray, obstacles: np.ndarra
         ax.plot(com[:, 0], com[:, 1], color="tab:orange", lw=1.5, label="CoM (walked, PLDP)")
     if desired is not None:
         landed = np.array([feet[i + 1, foot] for i, foot in enumerate(swing)])
+        landed_yaw = np.array([yaw[i + 1, foot] for i, foot in enumerate(swing)])
         moved = np.linalg.norm(desired - landed, axis=1) > 1e-9
+        if desired_yaw is not None:
+            moved |= np.abs(np.asarray(desired_yaw) - landed_yaw) > 1e-9
+            for i in np.flatnonzero(moved):
+                ax.add_patch(plt.Polygon(_sole_outline(*desired[i], desired_yaw[i], sole_x, sole_y), closed=True,
+                                         fill=False, lw=0.6, color="0.3", ls=":"))
         ax.plot(desired[moved, 0], desired[moved, 1], "kx", ms=6, label="desired landing (corrected)")
         for a, b in zip(desired[moved], landed[moved]):
             ax.annotate("", b, a, arrowprops={"arrowstyle": "->", "lw": 0.6})

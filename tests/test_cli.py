@@ -224,6 +224,20 @@ def test_correct_prints_every_decision_and_writes_the_report(tmp_path):
     assert doc["all_true_f_positive"] and doc["walk"]["zmp_inside_every_sample"] and doc["corrected"] >= 3
 
 
+def test_correct_with_the_turning_release_turns_and_refuses_two_models(tmp_path):
+    res = blink("correct", "--release", "talos_step_yaw", "--out", str(tmp_path / "c"), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "m, rad" in res.stdout and "ZMP inside" in res.stdout.strip().splitlines()[-2]
+    doc = json.loads((tmp_path / "c" / "correct.json").read_text())
+    assert doc["all_true_f_positive"] and doc["walk"]["zmp_inside_every_sample"]
+    assert max(abs(s["executed_yaw_rad"]) for s in doc["steps"]) > 0.5
+    assert any(s["hand_yaw_rate_rad_s"] != 0 for s in doc["steps"])
+    for args, needle in ((("--release", "talos_step", "--model", "m.npz"), "not both"),
+                         (("--release", "nope"), "no shipped release named 'nope'")):
+        bad = blink("correct", *args, cwd=tmp_path)
+        assert bad.returncode == 2 and needle in bad.stderr and bad.stderr.strip().count("\n") == 0
+
+
 @pytest.mark.parametrize("args, needle", [
     (("f", "0", "0.17", "0.2", "0.2", "--yaw-end", "abc"), "--yaw-end must be a number"),
     (("f", "0", "0.17", "0", "0.2", "0.2", "20"), "yaws are in rad"),

@@ -99,6 +99,23 @@ def relative_step(support, swing_start, landing, swing: str = "left") -> np.ndar
     return out
 
 
+def world_pose(support, relative, swing: str = "left") -> np.ndarray:
+    """The world pose (x, y, yaw) (3,) (m, m, rad, yaw wrapped to [-pi, pi)) of a sole pose ``relative`` (3,) seen
+    from the ``support`` sole (world pose (3,)): the inverse of :func:`relative_step` for one pose, mirrored
+    (y -> -y, yaw -> -yaw) for a ``swing="right"`` step."""
+    if swing not in ("left", "right"):
+        raise ValueError(f"swing must be 'left' or 'right', got {swing!r}")
+    poses = [np.asarray(pose, dtype=np.float64) for pose in (support, relative)]
+    if any(pose.shape != (3,) or not np.all(np.isfinite(pose)) for pose in poses):
+        raise ValueError("support and relative must be finite poses (x, y, yaw)")
+    x, y, yaw = poses[1]
+    if swing == "right":
+        y, yaw = -y, -yaw
+    sx, sy, syaw = poses[0]
+    c, s = np.cos(syaw), np.sin(syaw)
+    return np.array([sx + c * x - s * y, sy + s * x + c * y, (syaw + yaw + np.pi) % (2 * np.pi) - np.pi])
+
+
 def phase_boundaries(params: GaitParams) -> np.ndarray:
     """(6,) start times of the phases and end of the trajectory, s."""
     durations = [params.initial_rest, params.double_support, params.single_support, params.double_support,

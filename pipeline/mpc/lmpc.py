@@ -170,37 +170,53 @@ def walk_plan(kind: str, params: LMPCParams, duration: float = 10.0, step_length
     return FootstepPlan(np.array(starts), np.array(centers), np.array(yaws), np.array(halves), np.array(vels))
 
 
+def _rotation(yaw: float) -> np.ndarray:
+    """(2, 2) the rotation by ``yaw`` rad."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
 def footprint_plan(feet: np.ndarray, swing: np.ndarray, params: LMPCParams, single_support: float = 0.7,
-                   double_support: float = 0.1, stand: float = 1.0) -> FootstepPlan:
-    """The support rectangles of a footstep sequence (both soles at yaw 0): ``feet`` (s + 1, 2, 2) the (left,
-    right) sole positions after each step (row 0: the start stance), ``swing`` (s,) the foot that moves at each step
-    (0 left, 1 right), m. Standing on both feet for ``stand`` s (the bounding rectangle of both soles: when they
-    are staggered it holds more than their convex hull, so a ZMP check against it is looser there), then one step
-    per single + double support period, the support switching in the middle of the double support (as
-    :func:`walk_plan`), and standing again on the final stance. The velocity reference of a step is its feet's
-    midpoint displacement over the step period."""
+                   double_support: float = 0.1, stand: float = 1.0, yaw: np.ndarray | None = None) -> FootstepPlan:
+    """The support rectangles of a footstep sequence: ``feet`` (s + 1, 2, 2) the (left, right) sole positions after
+    each step (row 0: the start stance), ``swing`` (s,) the foot that moves at each step (0 left, 1 right), m;
+    ``yaw`` (s + 1, 2) the soles' yaws, rad (None: all 0). Standing on both feet for ``stand`` s (the bounding
+    rectangle of both soles in the frame of their mean yaw: when they are staggered or turned it holds more than
+    their convex hull, so a ZMP check against it is looser there), then one step per single + double support
+    period, the support switching in the middle of the double support (as :func:`walk_plan`), and standing again
+    on the final stance. The velocity reference of a step is its feet's midpoint displacement over the step
+    period."""
     feet, swing = np.asarray(feet, dtype=np.float64), np.asarray(swing, dtype=int)
     if feet.ndim != 3 or feet.shape[1:] != (2, 2) or swing.shape != (feet.shape[0] - 1,):
         raise ValueError(f"feet must be (s + 1, 2, 2) and swing (s,), got {feet.shape} and {swing.shape}")
+    yaw = np.zeros(feet.shape[:2]) if yaw is None else np.asarray(yaw, dtype=np.float64)
+    if yaw.shape != feet.shape[:2] or not np.all(np.isfinite(yaw)):
+        raise ValueError(f"yaw must be a finite (s + 1, 2) array like feet's first two axes, got {yaw.shape}")
     half_foot = np.array([params.foot_length / 2, params.foot_width / 2])
+    corners = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]]) * half_foot  # (4, 2) in the sole's frame
     period = single_support + double_support
-    starts, centers, halves, vels = [], [], [], []
+    starts, centers, yaws, halves, vels = [], [], [], [], []
 
-    def both(stance: np.ndarray, t0: float) -> None:
-        lo, hi = stance.min(axis=0) - half_foot, stance.max(axis=0) + half_foot
+    def both(stance: np.ndarray, stance_yaw: np.ndarray, t0: float) -> None:
+        mean = float(stance_yaw[1] + 0.5 * ((stance_yaw[0] - stance_yaw[1] + np.pi) % (2 * np.pi) - np.pi))
+        to_mean = _rotation(mean).T  # world -> the frame of the mean yaw
+        points = np.vstack([(pos + corners @ _rotation(theta).T) @ to_mean.T  # the soles' corners in that frame
+                            for pos, theta in zip(stance, stance_yaw)])
+        lo, hi = points.min(axis=0), points.max(axis=0)
         starts.append(t0)
-        centers.append(0.5 * (lo + hi))
+        centers.append(_rotation(mean) @ (0.5 * (lo + hi)))
+        yaws.append(mean)
         halves.append(0.5 * (hi - lo))
         vels.append([0.0, 0.0])
 
-    both(feet[0], -1.0)
+    both(feet[0], yaw[0], -1.0)
     t = stand + double_support / 2
     for i, s in enumerate(swing):
         starts.append(t)
         centers.append(feet[i][1 - s])  # the support sole while the other swings
+        yaws.append(yaw[i][1 - s])
         halves.append(half_foot)
         vels.append((feet[i + 1].mean(axis=0) - feet[i].mean(axis=0)) / period)
         t += period
-    both(feet[-1], t)
-    n = len(starts)
-    return FootstepPlan(np.array(starts), np.array(centers), np.zeros(n), np.array(halves), np.array(vels))
+    both(feet[-1], yaw[-1], t)
+    return FootstepPlan(np.array(starts), np.array(centers), np.array(yaws), np.array(halves), np.array(vels))

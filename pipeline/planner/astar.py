@@ -89,7 +89,8 @@ class Plan:
 
     ``feet``: (s + 1, 2, 2) the (left, right) sole positions after each step (row 0: the start), m; ``swing``: (s,)
     the foot that moved at each step (0 left, 1 right); ``steps``: (s, 4) each transition in the model's frame (x_s,
-    y_s, x_e, y_e: swing start and landing in the support-sole frame, mirrored for right-foot steps); ``f_hat``:
+    y_s, x_e, y_e: swing start and landing in the support-sole frame, mirrored for right-foot steps; (s, 6) with the
+    yaws theta_s, theta_e for a turning-step model, and ``yaw`` the soles' yaws); ``f_hat``:
     (s,) the model's value of each; ``reached``: whether the goal was reached, else ``reason``; ``expansions``,
     ``checks`` (transitions asked to the model) and ``seconds``.
     """
@@ -105,6 +106,13 @@ class Plan:
     seconds: float
     goal: tuple[float, float] = (0.0, 0.0)
     obstacles: list[Obstacle] = field(default_factory=list)
+    yaw: np.ndarray | None = None
+    """(s + 1, 2) the (left, right) soles' yaws after each step, rad (a turning-step model's plan); None: all 0."""
+
+    @property
+    def sole_yaw(self) -> np.ndarray:
+        """(s + 1, 2) the soles' yaws after each step, rad (zeros when the plan does not turn)."""
+        return np.zeros(self.feet.shape[:2]) if self.yaw is None else self.yaw
 
     @property
     def checks_per_second(self) -> float:

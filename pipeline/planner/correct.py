@@ -3,10 +3,17 @@ step; a landing the model rejects is corrected to the accepted one closest to it
 accepted nominal landing (a small lattice near a step in place, asked nearest first), found by bisection on the
 model to 1 cm, then moved 3 cm back toward the nominal landing; all of it in one compiled call.
 
-The scripted reference (:func:`guided_reference`) is a velocity of the hand (m/s) over time: walk forward, step
-sideways, then sudden pulls that ask for strides the robot cannot make. Each step lasts one step period; the
-desired landing puts the swing sole where the stance (soles ``stance_width`` apart) would be after the hand moved
-for two step periods (a step moves the feet's midpoint by half the swing sole's displacement).
+With a turning-step model (6-D: the soles' yaws) the landing's yaw is corrected too: the nominal landings are the
+lattice at five yaws, and distances along the landing's yaw count :func:`yaw_length` m per rad, the model box's
+forward range over its yaw range (Talos's yaw box: 0.9 m over 0.8 rad, 1.125 m/rad), so that 1 cm of the
+bisection is about 0.009 rad and the 3 cm back-off about 0.027 rad of yaw.
+
+The scripted reference (:func:`guided_reference`) is a velocity of the hand over time, in the stance's heading
+frame (forward, leftward m/s, and a yaw rate rad/s): walk forward, step sideways, then sudden pulls that ask for
+strides the robot cannot make; with ``turn`` also a turn in place, a curve and a sudden twist. Each step lasts one
+step period; the desired landing puts the swing sole where the stance (soles ``stance_width`` apart, both at the
+stance's heading) would be after the hand moved for two step periods (a step moves the feet's midpoint by half the
+swing sole's displacement).
 """
 
 from __future__ import annotations
@@ -19,11 +26,17 @@ import numba
 import numpy as np
 
 from pipeline import validation
+from pipeline.gait.footsteps import relative_step, world_pose
 from pipeline.model.evaluator import value_one
 from pipeline.planner.astar import LEFT, RIGHT, Plan, acceptance_threshold, check_talos_model
 
 NOMINAL_LANDINGS = np.array([(x, y) for x in np.arange(-0.10, 0.201, 0.05) for y in (0.15, 0.20, 0.25, 0.30)])
 """Landings (x_e, y_e) relative to the support sole, m, that a correction falls back toward (near a step in place)."""
+NOMINAL_YAWS = (-0.3, -0.15, 0.0, 0.15, 0.3)
+"""Landing yaws relative to the support sole, rad, of the nominal landings of a turning-step model (inside the
+release's +-0.4 rad)."""
+NOMINAL_TURNING_LANDINGS = np.array([(x, y, yaw) for x, y in NOMINAL_LANDINGS for yaw in NOMINAL_YAWS])
+"""Landings (x_e, y_e, theta_e) (m, m, rad) a turning-step model's correction falls back toward."""
 
 
 RESOLUTION = 0.01
@@ -35,43 +48,72 @@ lands on the model's own frontier, where its errors are (a corrected step of the
 without it)."""
 
 
-def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray = NOMINAL_LANDINGS,
+def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = None,
                  resolution: float = RESOLUTION, conservative: bool = True,
                  backoff: float = BACKOFF) -> tuple[np.ndarray, float, int]:
-    """The step (4,) itself if the model accepts it; else, among ``nominal_landings`` (k, 2) from the same swing
-    start, the accepted one closest to the desired landing (asked nearest first, up to the first accepted), and
-    from it the accepted step closest to the desired one on the segment between them, to ``resolution`` m,
-    then ``backoff`` m back toward the nominal landing (if that point is accepted too). Returns (step (4,), its
-    f_hat, model queries). A rejected step is corrected in one compiled call (:func:`_correct` over the evaluator's
-    tables, ``Evaluator.kernel``): no Python between the queries.
+    """The step itself if the model accepts it; else, among ``nominal_landings`` from the same swing start, the
+    accepted one closest to the desired landing (asked nearest first, up to the first accepted), and from it the
+    accepted step closest to the desired one on the segment between them, to ``resolution`` m, then ``backoff``
+    m back toward the nominal landing (if that point is accepted too). Returns (step, its f_hat, model queries).
+
+    A step is (x_s, y_s, x_e, y_e) (4,) for a model of the 4-D step space, (x_s, y_s, theta_s, x_e, y_e, theta_e)
+    (6,) for a turning-step model; ``nominal_landings`` (k, 2) landings (x_e, y_e), or (k, 3) (x_e, y_e,
+    theta_e) for a turning-step model (default :data:`NOMINAL_LANDINGS`, :data:`NOMINAL_TURNING_LANDINGS`); a yaw
+    counts :func:`yaw_length` m per rad in the distances. A rejected step is corrected in one compiled call
+    (:func:`_correct` over the evaluator's tables, ``Evaluator.kernel``): no Python between the queries.
     ``ValueError`` if no nominal landing is accepted."""
     threshold = acceptance_threshold(model, conservative)
+    dim = int(np.asarray(model.lower).size)
     step = np.asarray(step, dtype=np.float64)
-    if step.shape != (4,):
-        raise ValueError(f"a step to correct is 4 numbers (x_s, y_s, x_e, y_e), got shape {step.shape}")
-    resolution, backoff, nominal_landings = _checked(resolution, backoff, nominal_landings)
-    value = model.predict(step)  # ValueError for non-finite numbers
-    if value > threshold:  # kept: one query, no more work
-        return step, float(value), 1
-    best = np.empty(4)
-    value, queries = _correct(np.ascontiguousarray(step), nominal_landings, resolution, backoff, threshold, best,
-                              *model.kernel)
-    if queries < 0:
-        raise ValueError(f"no nominal landing is accepted from the swing start {step[:2].tolist()}: nothing to "
-                         "correct toward")
-    return best, float(value), int(queries)
+    if step.shape != (dim,):
+        names = "x_s, y_s, x_e, y_e" if dim == 4 else "x_s, y_s, theta_s, x_e, y_e, theta_e"
+        raise ValueError(f"a step to correct with this model is {dim} numbers ({names}), got shape {step.shape}")
+    if nominal_landings is None:  # the module's own landings need no check
+        nominal_landings = NOMINAL_LANDINGS if dim == 4 else NOMINAL_TURNING_LANDINGS
+        if not (resolution is RESOLUTION and backoff is BACKOFF):  # the defaults need none either
+            resolution = validation.positive("resolution", resolution)
+            backoff = validation.non_negative("backoff", backoff)
+    else:
+        resolution, backoff, nominal_landings = _checked(resolution, backoff, nominal_landings, dim // 2)
+    best = np.empty(dim)
+    weights = _WEIGHTS_4D if dim == 4 else np.array([1.0, 1.0, yaw_length(model)])
+    value, queries = _correct(np.ascontiguousarray(step), nominal_landings, weights, resolution, backoff, threshold,
+                              best, *model.kernel)
+    if queries == NOT_FINITE:
+        raise ValueError("a step to correct must be finite numbers")
+    if queries == NO_NOMINAL:
+        raise ValueError(f"no nominal landing is accepted from the swing start {step[:dim // 2].tolist()}: nothing "
+                         "to correct toward")
+    return (step, float(value), 1) if queries == 1 else (best, float(value), int(queries))
 
 
-def _checked(resolution, backoff, nominal_landings) -> tuple[float, float, np.ndarray]:
-    """The correction's settings, checked: resolution (m, > 0), backoff (m, >= 0), nominal landings (k, 2) finite."""
+def yaw_length(model) -> float:
+    """m per rad: how much a landing yaw counts in a correction's distances, the model box's forward landing range
+    over its landing yaw range (a turning-step model; Talos's yaw release: 1.125 m/rad)."""
+    lower, upper = np.asarray(model.lower, dtype=np.float64), np.asarray(model.upper, dtype=np.float64)
+    if lower.size != 6:
+        raise ValueError("a yaw length needs a turning-step model (6-D: x_s, y_s, theta_s, x_e, y_e, theta_e)")
+    return float((upper[3] - lower[3]) / (upper[5] - lower[5]))
+
+
+_WEIGHTS_4D = np.array([1.0, 1.0])
+NOT_FINITE, NO_NOMINAL = -2, -1
+"""The query counts :func:`_correct` returns for a non-finite step and when no nominal landing is accepted."""
+
+
+def _checked(resolution, backoff, nominal_landings, width: int = 2) -> tuple[float, float, np.ndarray]:
+    """The correction's settings, checked: resolution (m, > 0), backoff (m, >= 0), nominal landings (k, width)
+    finite."""
     resolution = validation.positive("resolution", resolution)
     backoff = validation.non_negative("backoff", backoff)
+    names = "(x_e, y_e), m" if width == 2 else "(x_e, y_e, theta_e), m and rad"
     try:
         landings = np.ascontiguousarray(nominal_landings, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError("nominal_landings must be a (k, 2) array of landings (x_e, y_e), m") from None
-    if landings.ndim != 2 or landings.shape[1] != 2 or landings.shape[0] == 0 or not np.all(np.isfinite(landings)):
-        raise ValueError(f"nominal_landings must be a non-empty (k, 2) array of finite landings (x_e, y_e), m; got "
+        raise ValueError(f"nominal_landings must be a (k, {width}) array of landings {names}") from None
+    if landings.ndim != 2 or landings.shape[1] != width or landings.shape[0] == 0 or \
+            not np.all(np.isfinite(landings)):
+        raise ValueError(f"nominal_landings must be a non-empty (k, {width}) array of finite landings {names}; got "
                          f"shape {landings.shape}")
     return resolution, backoff, landings
 
@@ -80,33 +122,52 @@ MAX_HALVINGS = 60
 """The bisection halves the segment at most this often (2^-60 of it), whatever the resolution asked."""
 
 
+@numba.njit(cache=True, inline="always")
+def _distance(a, b, offset, weights):  # pragma: no cover - compiled
+    """The weighted distance between ``a`` (h,) and ``b[offset:offset + h]``, without overflow."""
+    acc = 0.0
+    for j in range(weights.size):
+        acc = math.hypot(acc, weights[j] * (a[j] - b[offset + j]))
+    return acc
+
+
 @numba.njit(cache=True)
-def _correct(step, nominal_landings, resolution, backoff, threshold, best, *kernel):  # pragma: no cover - compiled
-    """The correction of a rejected ``step`` (4,) into ``best`` (4,): the nominal landings (k, 2) asked nearest to
-    the desired landing first (ties: in their order), so that the first accepted is the closest; returns (its f_hat,
-    queries, the step's own included), queries -1 when none is accepted."""
+def _correct(step, nominal_landings, weights, resolution, backoff, threshold, best, *kernel):
+    # pragma: no cover - compiled
+    """The decision on ``step`` (2h,), into ``best`` (2h,): the step if accepted (1 query); else the nominal
+    landings (k, h) asked nearest to the desired landing (``step[h:]``, distances weighted by ``weights`` (h,))
+    first (ties: in their order), so that the first accepted is the closest, then the bisection and the back-off.
+    Returns (f_hat of ``best``, queries, the step's own included); queries :data:`NO_NOMINAL` when no nominal
+    landing is accepted, :data:`NOT_FINITE` for a non-finite step."""
+    h = nominal_landings.shape[1]
     best[:] = step
+    for j in range(step.size):
+        if not np.isfinite(step[j]):
+            return np.nan, NOT_FINITE
+    value = value_one(step, *kernel)
+    if value > threshold:  # kept: one query, no more work
+        return value, 1
     distance = np.empty(nominal_landings.shape[0])
     for i in range(distance.size):
-        distance[i] = math.hypot(nominal_landings[i, 0] - step[2], nominal_landings[i, 1] - step[3])  # no overflow
+        distance[i] = _distance(nominal_landings[i], step, h, weights)
     order = np.argsort(distance, kind="mergesort")  # stable
     k = nominal_landings.shape[0]
     trial = step.copy()
     pick, nominal_value = -1, 0.0
     for rank in range(k):
         i = order[rank]
-        trial[2], trial[3] = nominal_landings[i, 0], nominal_landings[i, 1]
+        trial[h:] = nominal_landings[i]
         v = value_one(trial, *kernel)
         if v > threshold:
             pick, nominal_value = rank, v
             break
     if pick < 0:
-        return np.nan, -1
+        return np.nan, NO_NOMINAL
     nominal = step.copy()
-    nominal[2], nominal[3] = nominal_landings[order[pick], 0], nominal_landings[order[pick], 1]
+    nominal[h:] = nominal_landings[order[pick]]
     best[:] = nominal
     best_value = nominal_value
-    length = math.hypot(step[2] - nominal[2], step[3] - nominal[3])
+    length = _distance(nominal[h:], step, h, weights)
     lo, hi = 0.0, 1.0  # t = 0: nominal (accepted), 1: rejected
     asked = 0
     while (hi - lo) * length > resolution and asked < MAX_HALVINGS:
@@ -114,7 +175,7 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, best, *kern
         if t == lo or t == hi:  # the interval cannot shrink any more
             break
         asked += 1
-        for j in range(4):
+        for j in range(step.size):
             trial[j] = nominal[j] + t * (step[j] - nominal[j])
         v = value_one(trial, *kernel)
         if v > threshold:
@@ -123,7 +184,7 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, best, *kern
         else:
             hi = t
     back = max(0.0, lo - backoff / length) if length > 0 else 0.0
-    for j in range(4):
+    for j in range(step.size):
         trial[j] = nominal[j] + back * (step[j] - nominal[j])
     v = value_one(trial, *kernel)
     if v > threshold:
@@ -132,25 +193,41 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, best, *kern
     return best_value, 3 + pick + asked
 
 
-def guided_reference(duration: float = 15.0, period: float = 0.88) -> tuple[np.ndarray, np.ndarray]:
-    """The scripted hand: (times (s,), velocity (s, 2) m/s) at each step: walk forward at 0.2 m/s, step left at
-    0.15 m/s, a sudden pull forward at 0.7 m/s, one to the right at 0.5 m/s, then forward at 0.25 m/s."""
-    t = np.arange(0.0, duration, period)
-    v = np.zeros((t.size, 2))
-    v[t < 4.0] = [0.2, 0.0]
-    v[(t >= 4.0) & (t < 7.0)] = [0.0, 0.15]
-    v[(t >= 7.0) & (t < 8.6)] = [0.7, 0.0]
-    v[(t >= 8.6) & (t < 10.2)] = [0.0, -0.5]
-    v[t >= 10.2] = [0.25, 0.0]
+def guided_reference(duration: float | None = None, period: float = 0.88,
+                     turn: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The scripted hand: (times (s,), velocity (s, 3)) at each step, the velocity in the stance's heading frame
+    (forward m/s, leftward m/s, yaw rate rad/s).
+
+    Without ``turn`` (15 s by default): walk forward at 0.2 m/s, step left at 0.15 m/s, a sudden pull forward at
+    0.7 m/s, one to the right at 0.5 m/s, then forward at 0.25 m/s. With ``turn`` (a turning-step model; 20 s):
+    forward at 0.2 m/s, left at 0.15 m/s, a turn in place to the left at 0.35 rad/s (the stance asked to turn 0.62
+    rad in two steps), a pull forward at 0.7 m/s, one to the right at 0.5 m/s, a curve (0.25 m/s, -0.25 rad/s),
+    then a sudden twist in place to the right at 0.9 rad/s."""
+    duration = (20.0 if turn else 15.0) if duration is None else validation.positive("duration", duration)
+    t = np.arange(0.0, duration, validation.positive("period", period))
+    v = np.zeros((t.size, 3))
+    if not turn:
+        v[t < 4.0] = [0.2, 0.0, 0.0]
+        v[(t >= 4.0) & (t < 7.0)] = [0.0, 0.15, 0.0]
+        v[(t >= 7.0) & (t < 8.6)] = [0.7, 0.0, 0.0]
+        v[(t >= 8.6) & (t < 10.2)] = [0.0, -0.5, 0.0]
+        v[t >= 10.2] = [0.25, 0.0, 0.0]
+        return t, v
+    schedule = ((0.0, [0.2, 0.0, 0.0]), (3.5, [0.0, 0.15, 0.0]), (6.0, [0.0, 0.0, 0.35]), (9.5, [0.7, 0.0, 0.0]),
+                (11.1, [0.0, -0.5, 0.0]), (12.7, [0.25, 0.0, -0.25]), (17.0, [0.0, 0.0, -0.9]))
+    for start, velocity in schedule:
+        v[t >= start] = velocity
     return t, v
 
 
 @dataclass
 class Correction:
-    """A guided walk: ``desired`` and ``executed`` (s, 2) landings (world, m), the executed steps as a
-    :class:`pipeline.planner.astar.Plan` (``plan``), ``corrected`` (s,) bool, ``decision_us`` (s,) time per
-    decision, µs, ``queries`` (s,) model queries per decision, ``requested`` (s, 4) the desired steps in the
-    model's frame (x_s, y_s, x_e, y_e, m; a right-foot step mirrored), as :func:`correct_step` was asked."""
+    """A guided walk: ``desired`` and ``executed`` (s, 2) landings (world, m) and their yaws ``desired_yaw``,
+    ``executed_yaw`` (s,) rad, the executed steps as a :class:`pipeline.planner.astar.Plan` (``plan``),
+    ``corrected`` (s,) bool, ``decision_us`` (s,) time per decision, µs, ``queries`` (s,) model queries per decision,
+    ``requested`` (s, d) the desired steps in the model's frame (x_s, y_s, x_e, y_e, m, or with a turning-step
+    model x_s, y_s, theta_s, x_e, y_e, theta_e, m and rad; a right-foot step mirrored), as :func:`correct_step` was
+    asked."""
 
     desired: np.ndarray
     executed: np.ndarray
@@ -159,39 +236,59 @@ class Correction:
     decision_us: np.ndarray
     queries: np.ndarray
     requested: np.ndarray
+    desired_yaw: np.ndarray
+    executed_yaw: np.ndarray
+
+
+def _heading(feet: np.ndarray) -> float:
+    """The stance's heading, rad: the mean of the two soles' yaws (feet (2, 3) poses), taken the short way round."""
+    return float(feet[1, 2] + 0.5 * ((feet[0, 2] - feet[1, 2] + np.pi) % (2 * np.pi) - np.pi))
 
 
 def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width: float = 0.17,
                 resolution: float = RESOLUTION, conservative: bool = True) -> Correction:
-    """Walk the hand's ``velocity`` (s, 2) m/s, one step per entry, alternating feet (left first), correcting every
-    desired landing the model rejects (:func:`correct_step`)."""
-    if getattr(model, "lower", np.zeros(0)).size != 4:
-        raise ValueError("the online correction needs a model of the 4-D step space (x_s, y_s, x_e, y_e); "
-                         "turning-step models are not supported by it yet")
+    """Walk the hand's ``velocity`` (s, 3) (forward m/s, leftward m/s, yaw rate rad/s in the stance's heading
+    frame; (s, 2): no yaw rate), one step per entry, alternating feet (left first), correcting every desired
+    landing the model rejects (:func:`correct_step`). A yaw rate needs a turning-step model."""
+    dim = int(np.asarray(getattr(model, "lower", np.zeros(0))).size)
+    if dim not in (4, 6):
+        raise ValueError("the online correction needs a model of the step space (4-D, or 6-D with the soles' yaws)")
     check_talos_model(model)
-    velocity = np.asarray(velocity, dtype=np.float64).reshape(-1, 2)
+    velocity = np.asarray(velocity, dtype=np.float64)
+    if velocity.ndim != 2 or velocity.shape[1] not in (2, 3) or not np.all(np.isfinite(velocity)):
+        raise ValueError(f"velocity must be a finite (s, 2) or (s, 3) array, got shape {velocity.shape}")
+    if velocity.shape[1] == 2:
+        velocity = np.c_[velocity, np.zeros(len(velocity))]
+    if dim == 4 and np.any(velocity[:, 2] != 0):
+        raise ValueError("a reference that turns (a yaw rate) needs a turning-step model (6-D); this model has no yaw")
     validation.positive("period", period)
-    resolution = _checked(resolution, BACKOFF, NOMINAL_LANDINGS)[0]
-    feet = np.array([[0.0, stance_width], [0.0, 0.0]])
+    if resolution is not RESOLUTION:
+        resolution = validation.positive("resolution", resolution)
+    position = [0, 1, 3, 4] if dim == 4 else slice(None)  # a 4-D model's step: the turning step without yaws
+    feet = np.array([[0.0, stance_width, 0.0], [0.0, 0.0, 0.0]])  # (left, right) sole poses (x, y, yaw)
     history, swing_of, steps, values, requested = [feet.copy()], [], [], [], []
     desired_all, executed_all, corrected, times, queries = [], [], [], [], []
     swing = LEFT
     model.warm()  # the compiled kernels loaded before the first timed decision, then a corrected step's own
-    best = np.empty(4)
-    _correct(np.array([0.0, stance_width, 2.0, stance_width]), NOMINAL_LANDINGS, resolution, BACKOFF,
-             acceptance_threshold(model, conservative), best, *model.kernel)
+    correct_step(model, np.array([0.0, stance_width, 0.0, 2.0, stance_width, 0.0])[position], None, resolution,
+                 conservative)  # a 2 m stride: corrected
     for v in velocity:
         support = feet[1 - swing]
         side = 1.0 if swing == LEFT else -1.0
-        mid_goal = feet.mean(axis=0) + 2 * period * v  # where the hand takes the stance in two steps
-        desired = mid_goal + [0.0, side * stance_width / 2]
-        to_model = np.array([1.0, side])
-        step = np.r_[(feet[swing] - support) * to_model, (desired - support) * to_model]
+        heading = _heading(feet)
+        c, s = math.cos(heading), math.sin(heading)
+        mid_goal = feet[:, :2].mean(axis=0) + 2 * period * np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+        goal_heading = heading + 2 * period * v[2]  # where the hand takes the stance in two steps
+        offset = side * stance_width / 2
+        desired = np.array([mid_goal[0] - math.sin(goal_heading) * offset,
+                            mid_goal[1] + math.cos(goal_heading) * offset, goal_heading])
+        name = "left" if swing == LEFT else "right"
+        step = relative_step(support, feet[swing], desired, swing=name)[position]
         requested.append(step)
         t0 = time.perf_counter()
-        chosen, value, asked = correct_step(model, step, NOMINAL_LANDINGS, resolution, conservative)
+        chosen, value, asked = correct_step(model, step, None, resolution, conservative)
         times.append(1e6 * (time.perf_counter() - t0))
-        landing = support + chosen[2:] * to_model
+        landing = world_pose(support, chosen[3:] if dim == 6 else np.r_[chosen[2:], 0.0], swing=name)
         corrected.append(bool(not np.array_equal(chosen, step)))
         desired_all.append(desired)
         executed_all.append(landing)
@@ -203,8 +300,12 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
         steps.append(chosen)
         values.append(value)
         swing = RIGHT if swing == LEFT else LEFT
-    plan = Plan(feet=np.array(history), swing=np.array(swing_of, dtype=int), steps=np.array(steps).reshape(-1, 4),
+    poses = np.array(history)
+    plan = Plan(feet=poses[:, :, :2], swing=np.array(swing_of, dtype=int), steps=np.array(steps).reshape(-1, dim),
                 f_hat=np.array(values), reached=True, reason="", expansions=0, checks=int(np.sum(queries)),
-                seconds=float(np.sum(times)) * 1e-6, goal=tuple(history[-1].mean(axis=0).tolist()))
-    return Correction(np.array(desired_all), np.array(executed_all), plan, np.array(corrected),
-                      np.array(times), np.array(queries), np.array(requested).reshape(-1, 4))
+                seconds=float(np.sum(times)) * 1e-6, goal=tuple(poses[-1, :, :2].mean(axis=0).tolist()),
+                yaw=poses[:, :, 2] if dim == 6 else None)
+    desired_all, executed_all = np.array(desired_all).reshape(-1, 3), np.array(executed_all).reshape(-1, 3)
+    return Correction(desired_all[:, :2], executed_all[:, :2], plan, np.array(corrected), np.array(times),
+                      np.array(queries), np.array(requested).reshape(-1, dim), desired_all[:, 2],
+                      executed_all[:, 2])

@@ -13,6 +13,11 @@ from pipeline.planner.astar import Plan, PlannerParams
 from pipeline.plots import plot_footstep_plan
 
 
+def _transition_names(dim: int) -> tuple[str, ...]:
+    """The names of a transition's coordinates in the model's frame: 4 (x_s, y_s, x_e, y_e) or 6 (with yaws)."""
+    return ("x_s", "y_s", "x_e", "y_e") if dim == 4 else ("x_s", "y_s", "theta_s", "x_e", "y_e", "theta_e")
+
+
 def check_plan(plan: Plan, gait=None, oracle=None) -> np.ndarray:
     """(s,) the true f of every planned step (the real oracle walks each one; ~13 ms a step)."""
     from pipeline.oracle.feasibility import evaluate
@@ -29,7 +34,8 @@ def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | No
     folder.mkdir(parents=True, exist_ok=True)
     names = ("left", "right")
     steps = [{"index": i + 1, "foot": names[int(s)], "landing_m": plan.feet[i + 1][int(s)].tolist(),
-              "transition": dict(zip(("x_s", "y_s", "x_e", "y_e"), plan.steps[i].tolist())),
+              **({} if plan.yaw is None else {"landing_yaw_rad": float(plan.yaw[i + 1][int(s)])}),
+              "transition": dict(zip(_transition_names(plan.steps.shape[1]), plan.steps[i].tolist())),
               "f_hat": float(plan.f_hat[i]), **({} if true_f is None else {"f": float(true_f[i])})}
              for i, s in enumerate(plan.swing)]
     doc = {"reached": plan.reached, "reason": plan.reason, "goal_m": list(plan.goal),
@@ -48,7 +54,7 @@ def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | No
              else f"no plan: {plan.reason} (closest state shown)")
     png = plot_footstep_plan(plan.feet, plan.swing, obstacles, plan.goal, prm.sole_x, prm.sole_y, title,
                              folder / "plan.png", None if walk is None else walk.com,
-                             None if walk is None else walk.zmp)
+                             None if walk is None else walk.zmp, yaw=plan.yaw)
     return {"json": json_path, "png": png}
 
 
@@ -61,8 +67,12 @@ def write_correction_report(correction, folder: str | Path, true_f: np.ndarray, 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     c, names = correction, ("left", "right")
-    steps = [{"index": i + 1, "time_s": float(times[i]), "hand_velocity_m_s": velocity[i].tolist(),
+    turning = c.plan.yaw is not None
+    steps = [{"index": i + 1, "time_s": float(times[i]), "hand_velocity_m_s": velocity[i][:2].tolist(),
+              "hand_yaw_rate_rad_s": float(velocity[i][2]) if len(velocity[i]) > 2 else 0.0,
               "foot": names[int(s)], "desired_m": c.desired[i].tolist(), "executed_m": c.executed[i].tolist(),
+              **({"desired_yaw_rad": float(c.desired_yaw[i]), "executed_yaw_rad": float(c.executed_yaw[i])}
+                 if turning else {}),
               "corrected": bool(c.corrected[i]), "decision_us": float(c.decision_us[i]),
               "model_queries": int(c.queries[i]), "f_hat": float(c.plan.f_hat[i]), "f": float(true_f[i])}
              for i, s in enumerate(c.plan.swing)]
@@ -76,5 +86,6 @@ def write_correction_report(correction, folder: str | Path, true_f: np.ndarray, 
     title = (f"hand-guided walk: {len(steps)} steps, {doc['corrected']} corrected by the model, "
              f"min true f {true_f.min():+.3f}")
     png = plot_footstep_plan(c.plan.feet, c.plan.swing, np.zeros((0, 4)), c.plan.goal, prm.sole_x, prm.sole_y,
-                             title, folder / "correct.png", walk.com, walk.zmp, desired=c.desired)
+                             title, folder / "correct.png", walk.com, walk.zmp, desired=c.desired, yaw=c.plan.yaw,
+                             desired_yaw=c.desired_yaw if turning else None)
     return {"json": json_path, "png": png}

@@ -1,5 +1,5 @@
 """Walk a footstep plan with the walking MPC: the LMPC with PLDP in the loop (warm start, the paper's 2 iterations
-per QP), and the ZMP checked against the support rectangle at every sample."""
+per QP), and the ZMP checked against the support rectangle (turned with its sole) at every sample."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ class PlannedWalk:
     """The closed-loop walk of a plan: ``time`` (K,) s the control instants, ``com`` (K, 2) m the CoM at each,
     ``zmp`` (K, 2) m the ZMP one period later (after the instant's jerk), ``support`` the rectangles
     (:class:`pipeline.mpc.lmpc.FootstepPlan`), ``zmp_excess`` (K,) m: how far that ZMP lies outside the support
-    rectangle of its time (<= 0: inside), ``iterations`` (K,) PLDP iterations per QP."""
+    rectangle of its time, in the rectangle's frame (<= 0: inside), ``iterations`` (K,) PLDP iterations per QP."""
 
     time: np.ndarray
     com: np.ndarray
@@ -45,7 +45,7 @@ def walk_plan(plan: Plan, params: LMPCParams | None = None, max_iter: int | None
     single_support = gait.single_support if single_support is None else single_support
     double_support = gait.double_support if double_support is None else double_support
     prm = params or LMPCParams()
-    support = footprint_plan(plan.feet, plan.swing, prm, single_support, double_support, stand)
+    support = footprint_plan(plan.feet, plan.swing, prm, single_support, double_support, stand, yaw=plan.yaw)
     duration = float(support.start[-1]) + prm.horizon * prm.period
     solver = None
     iterations = []
@@ -61,5 +61,8 @@ def walk_plan(plan: Plan, params: LMPCParams | None = None, max_iter: int | None
     walk, _ = run_walk(WalkSpec("plan", "footprints", None, duration), prm, solve, plan=support,
                        start=plan.feet[0].mean(axis=0))
     k = support.at(walk.time + prm.period)  # the rectangle when the ZMP of each instant is reached
-    excess = np.max(np.abs(walk.zmp - support.center[k]) - support.half_size[k], axis=1)
+    c, s = np.cos(support.yaw[k]), np.sin(support.yaw[k])
+    d = walk.zmp - support.center[k]
+    local = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)  # in the rectangle's frame
+    excess = np.max(np.abs(local) - support.half_size[k], axis=1)
     return PlannedWalk(walk.time, walk.state[:, 0, :], walk.zmp, support, excess, np.array(iterations))

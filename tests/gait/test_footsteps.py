@@ -74,3 +74,23 @@ def test_relative_step_of_world_poses_and_its_mirror_for_the_right_foot():
     np.testing.assert_allclose(relative_step(support, start, turned), expected, atol=1e-12)
     with pytest.raises(ValueError, match="swing"):
         relative_step(support, start, landing, swing="middle")
+
+
+def test_world_pose_places_a_relative_pose_and_inverts_relative_step():
+    from pipeline.gait.footsteps import relative_step, world_pose
+
+    # independent: the support frame applied as a complex multiplication
+    support, relative = (1.0, 2.0, 0.5), (0.1, 0.25, 0.3)
+    z = complex(*support[:2]) + complex(*relative[:2]) * np.exp(1j * support[2])
+    np.testing.assert_allclose(world_pose(support, relative), [z.real, z.imag, 0.8], atol=1e-15)
+    # the right foot: the mirror image (the support's own pose mirrored too)
+    mirrored = world_pose((1.0, -2.0, -0.5), relative, swing="right")
+    np.testing.assert_allclose(mirrored, [z.real, -z.imag, -0.8], atol=1e-15)
+    start, landing = (0.8, 2.3, 0.4), (1.1, 2.4, 3.0)
+    for swing in ("left", "right"):
+        step = relative_step(support, start, landing, swing=swing)
+        np.testing.assert_allclose(world_pose(support, step[3:], swing=swing), landing, atol=1e-12)
+    assert world_pose(support, (0.0, 0.0, 3.0))[2] < -np.pi + 0.5  # 3.5 rad wraps to 3.5 - 2 pi
+    for bad in ((0.0, 0.0), (np.nan, 0.0, 0.0)):
+        with pytest.raises(ValueError, match="finite poses"):
+            world_pose(support, bad)

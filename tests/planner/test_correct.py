@@ -74,3 +74,67 @@ def test_absurd_requests_end_and_bad_settings_are_refused(model):
                            ({"nominal_landings": np.zeros((0, 2))}, "nominal")):
         with pytest.raises(ValueError, match=needle):
             correct_step(model, np.array([0.0, 0.17, 0.9, 0.17]), **kwargs)
+
+
+@pytest.fixture(scope="module")
+def yaw_model():
+    return release_model("talos_step_yaw")
+
+
+def test_a_turning_step_is_corrected_in_position_and_yaw_toward_the_closest_accepted_nominal_landing(yaw_model):
+    from pipeline.planner.correct import NOMINAL_TURNING_LANDINGS, yaw_length
+
+    m = yaw_model
+    # theory: the yaw counts the box's forward range over its yaw range, 0.9 m over 0.8 rad
+    assert yaw_length(m) == pytest.approx(0.9 / 0.8)
+    kept = np.array([0.0, 0.17, 0.0, 0.1, 0.2, 0.2])
+    step, value, queries = correct_step(m, kept)
+    assert np.array_equal(step, kept) and queries == 1 and value > m.conservative_threshold
+    twist = np.array([0.0, 0.17, 0.0, 0.05, 0.2, 0.7])  # a 0.7 rad turn: outside the model's +-0.4 rad
+    assert m.predict(twist) <= m.conservative_threshold
+    step, value, queries = correct_step(m, twist)
+    assert np.array_equal(step[:3], twist[:3]) and value > m.conservative_threshold and m.predict(step) == value
+    assert 0.3 <= step[5] < 0.4  # turned as far as the model lets it, short of its frontier
+    # the nominal landing it started from: the accepted one nearest in the weighted distance, computed here
+    starts = np.tile(twist[:3], (len(NOMINAL_TURNING_LANDINGS), 1))
+    ok = m.predict(np.c_[starts, NOMINAL_TURNING_LANDINGS]) > m.conservative_threshold
+    gap = (NOMINAL_TURNING_LANDINGS - twist[3:]) * [1.0, 1.0, 0.9 / 0.8]
+    distance = np.sqrt(np.sum(gap**2, axis=1))
+    nominal = NOMINAL_TURNING_LANDINGS[np.flatnonzero(ok)[np.argmin(distance[ok])]]
+    d, e = twist[3:] - nominal, step[3:] - nominal
+    assert np.linalg.norm(np.cross(d, e)) < 1e-12 and 0 <= e @ d <= d @ d  # on the segment between them
+    with pytest.raises(ValueError, match="6 numbers"):
+        correct_step(m, kept[[0, 1, 3, 4]])
+    with pytest.raises(ValueError, match="finite"):
+        correct_step(m, np.r_[kept[:5], np.nan])
+    with pytest.raises(ValueError, match=r"\(k, 3\)"):
+        correct_step(m, kept, nominal_landings=np.zeros((3, 2)))
+
+
+def test_the_turning_guided_walk_turns_executes_only_feasible_steps_and_keeps_the_zmp_in_turned_soles(yaw_model):
+    times, velocity = guided_reference(turn=True)
+    assert velocity.shape == (len(times), 3) and np.any(velocity[:, 2] > 0) and np.any(velocity[:, 2] < 0)
+    result = guided_walk(yaw_model, velocity)
+    yaw = result.plan.sole_yaw
+    assert result.plan.steps.shape == (len(velocity), 6) and result.corrected.sum() >= 5
+    assert yaw.max() > 1.0 and np.any(np.abs(result.desired_yaw - result.executed_yaw) > 0.1)  # turned, corrected
+    # every relative yaw inside the model's box, and the kept steps landed where they were asked
+    assert np.all(np.abs(result.plan.steps[:, [2, 5]]) <= 0.4)
+    kept = ~result.corrected
+    np.testing.assert_allclose(result.executed[kept], result.desired[kept], atol=1e-12)
+    np.testing.assert_allclose(result.executed_yaw[kept], result.desired_yaw[kept], atol=1e-12)
+    f = check_plan(result.plan)  # the true f of every executed turning step, walked by the oracle
+    assert np.all(f > 0), f
+    walked = walk_plan(result.plan)
+    assert walked.zmp_inside and walked.iterations.max() <= 2
+    assert np.any(np.abs(walked.support.yaw) > 0.5)  # the LMPC's support rectangles turned with the soles
+
+
+def test_a_model_without_yaw_refuses_a_turning_reference(model):
+    _, velocity = guided_reference(turn=True)
+    with pytest.raises(ValueError, match="turning-step model"):
+        guided_walk(model, velocity)
+    with pytest.raises(ValueError, match="4 numbers"):
+        correct_step(model, np.zeros(6))
+    _, straight = guided_reference()
+    assert np.array_equal(guided_walk(model, straight[:, :2]).executed, guided_walk(model, straight).executed)

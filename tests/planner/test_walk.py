@@ -1,6 +1,7 @@
 """A footstep plan walked by the LMPC with PLDP in the loop: the ZMP stays in the support at every sample."""
 
 import numpy as np
+import pytest
 
 from pipeline.model import release_model
 from pipeline.mpc.lmpc import footprint_plan
@@ -20,6 +21,24 @@ def test_footprint_plan_rectangles_and_times():
     np.testing.assert_allclose(sp.center[3], [0.3, 0.085])  # final stance: soles at (0.2, 0.17) and (0.4, 0)
     np.testing.assert_allclose(sp.half_size[3], [0.2, 0.17 / 2 + 0.05])
     np.testing.assert_allclose(sp.velocity[1], [0.1 / 0.8, 0.0])  # the midpoint moves 0.1 m in a step
+
+
+def test_footprint_plan_turns_the_rectangles_with_the_soles():
+    feet = np.array([[[0.0, 0.17], [0.0, 0.0]], [[0.1, 0.2], [0.0, 0.0]]])
+    yaw = np.array([[0.0, 0.0], [0.4, 0.0]])
+    prm = LMPCParams()
+    sp = footprint_plan(feet, np.array([0]), prm, yaw=yaw)
+    assert sp.yaw[1] == 0.0 and sp.yaw[2] == pytest.approx(0.2)  # single support: the right sole; then the mean
+    # independent: the soles' corners as complex numbers, seen from the final rectangle's frame
+    half = complex(prm.foot_length / 2, prm.foot_width / 2)
+    corners = [complex(*p) + c * np.exp(1j * t) for p, t in zip(feet[1], yaw[1])
+               for c in (half, half.conjugate(), -half, -half.conjugate())]
+    local = (np.array(corners) - complex(*sp.center[2])) * np.exp(-1j * sp.yaw[2])
+    for axis, values in enumerate((local.real, local.imag)):
+        assert np.max(np.abs(values)) == pytest.approx(sp.half_size[2][axis], abs=1e-12)  # tight on both sides
+        assert np.max(values) == pytest.approx(-np.min(values), abs=1e-12)  # and centred
+    with pytest.raises(ValueError, match="yaw"):
+        footprint_plan(feet, np.array([0]), prm, yaw=np.zeros(3))
 
 
 def test_a_plan_around_obstacles_is_walked_with_the_zmp_inside_every_support():
