@@ -15,6 +15,13 @@ For every model (default: the newest shipped ``talos_step`` release, and the pre
   decision and their ratio, and the queries per decision; the largest difference between the two implementations'
   corrected landings (today's bisection stops at 1 cm, the previous one halved the segment 10 times: both then move
   3 cm back, so they differ by less than 1 cm).
+
+Then the turning-step release (``talos_step_yaw``, newest; ``--no-turning`` skips it): the planner on four scenes
+with a goal yaw (around the two obstacles facing +y and facing 0.4 rad, open ground to (1, 1.5) facing +y, a half
+turn in place),
+median of ``--repeats`` searches, against the 4-D model's plan of the two-obstacle scene timed in the same loop;
+and the decisions of the turning guided walk (``guided_reference(turn=True)``), mean and max per decision, against
+the 4-D walk's decisions timed in the same loop.
 """
 
 from __future__ import annotations
@@ -243,10 +250,45 @@ def time_correction(model: Evaluator, requested: np.ndarray, repeats: int) -> di
             "queries_mean": float(np.mean(queries))}
 
 
+TURNING_SCENES = (("two obstacles, facing +y", (3.0, 0.085), OBSTACLES, math.pi / 2),
+                  ("two obstacles, facing 0.4 rad", (3.0, 0.085), OBSTACLES, 0.4),
+                  ("open ground to (1, 1.5), facing +y", (1.0, 1.5), [], math.pi / 2),
+                  ("half turn in place", (0.0, 0.085), [], math.pi))
+
+
+def time_turning(turning: Evaluator, flat: Evaluator, repeats: int) -> None:
+    """Print the turning planner's scenes and the turning guided walk's decisions, each against the 4-D model's
+    counterpart timed in the same loop."""
+    for name, goal, obstacles, goal_yaw in TURNING_SCENES:
+        ours, base, result = [], [], None
+        for _ in range(repeats):
+            result = plan(turning, goal=goal, obstacles=obstacles, goal_yaw=goal_yaw)
+            ours.append(result.seconds)
+            base.append(plan(flat, goal=(3.0, 0.085), obstacles=OBSTACLES).seconds)
+        ms, base_ms = 1e3 * float(np.median(ours)), 1e3 * float(np.median(base))
+        print(f"  turning planner, {name}: {ms:.1f} ms median ({len(result.swing)} steps, {result.expansions} "
+              f"expansions, {result.checks} transition checks, {'reached' if result.reached else 'NOT reached'}); "
+              f"the 4-D plan around two obstacles {base_ms:.1f} ms in the same loop: {ms / base_ms:.2f}x")
+    decisions = guided_walk(turning, guided_reference(turn=True)[1]).requested
+    flat_decisions = guided_walk(flat, guided_reference()[1]).requested
+    times = {"turning": np.zeros(len(decisions)), "4-D": np.zeros(len(flat_decisions))}
+    for _ in range(repeats):
+        for label, model, steps in (("turning", turning, decisions), ("4-D", flat, flat_decisions)):
+            for i, step in enumerate(steps):
+                t0 = time.perf_counter()
+                correct_step(model, step)
+                times[label][i] += (time.perf_counter() - t0) / repeats
+    t, f = 1e6 * times["turning"], 1e6 * times["4-D"]
+    print(f"  turning correction ({len(decisions)} decisions): {t.mean():.1f} us mean, {t.max():.1f} us max; the 4-D "
+          f"walk's {len(flat_decisions)} decisions in the same loop {f.mean():.1f} / {f.max():.1f} us: "
+          f"{t.mean() / f.mean():.2f}x")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", action="append", help="evaluator file(s) (default: the two newest releases)")
     parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--no-turning", action="store_true", help="skip the turning-step release")
     args = parser.parse_args()
     paths = args.model
     if not paths:
@@ -271,6 +313,11 @@ def main() -> None:
               f"{c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max; "
               f"previous implementation {c['previous_mean_us']:.1f} / {c['previous_max_us']:.1f} us: "
               f"{c['ratio']:.2f}x; largest difference of the corrected steps {c['max_step_difference']:.1e} m")
+
+    if not args.no_turning:
+        yaw = release_folder("talos_step_yaw")
+        print(f"{yaw / 'talos_step_yaw.npz'}")
+        time_turning(Evaluator.load(yaw / "talos_step_yaw.npz"), Evaluator.load(paths[0]), args.repeats)
 
 
 if __name__ == "__main__":

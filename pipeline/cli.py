@@ -387,6 +387,9 @@ def _planner_model(model_path: Path | None, release: str | None):
 def plan(
     ctx: typer.Context,
     goal: tuple[float, float] = typer.Option(..., "--goal", help="Goal of the feet's midpoint X Y, m."),
+    goal_yaw: float | None = typer.Option(None, "--goal-yaw", metavar="RAD",
+                                          help="Heading the stance ends with, rad (a turning-step model: --release "
+                                               "talos_step_yaw)."),
     start: tuple[float, float] = typer.Option((0.0, 0.085), "--start", help="Start of the feet's midpoint X Y, m."),
     model_path: Path | None = MODEL_OPTION,
     release: str | None = RELEASE_OPTION,
@@ -407,7 +410,7 @@ def plan(
         check_writable(out)  # before the search, not after
         model = _planner_model(model_path, release)
         obstacles = [Obstacle(*o) for o in _obstacles(list(ctx.args))]
-        result = plan_steps(model, start=start, goal=goal, obstacles=obstacles)
+        result = plan_steps(model, start=start, goal=goal, obstacles=obstacles, goal_yaw=goal_yaw)
         true_f = check_plan(result) if check and result.reached else None
         walked = walk_plan(result) if walk and result.reached else None
         paths = write_plan_report(result, out, true_f=true_f, walk=walked)
@@ -416,8 +419,9 @@ def plan(
     for i, foot in enumerate(result.swing):
         x, y = result.feet[i + 1][foot]
         f = "" if true_f is None else f"  f {true_f[i]:+.3f}"
-        typer.echo(f"{i + 1:3d} {('left', 'right')[foot]:5s} -> ({x:+.3f}, {y:+.3f}) m  "
-                   f"f_hat {result.f_hat[i]:+.3f}{f}")
+        pose = f"({x:+.3f}, {y:+.3f}) m" if result.yaw is None else \
+            f"({x:+.3f}, {y:+.3f}, {result.yaw[i + 1][foot]:+.3f}) m, rad"
+        typer.echo(f"{i + 1:3d} {('left', 'right')[foot]:5s} -> {pose}  f_hat {result.f_hat[i]:+.3f}{f}")
     status = (f"{len(result.swing)} steps" if result.reached else f"no plan: {result.reason}")
     checked = "" if true_f is None else f"; true f > 0 for {int((true_f > 0).sum())} of {len(true_f)} steps"
     typer.echo(f"{status}; {result.expansions} expansions, {result.checks} transition checks in "

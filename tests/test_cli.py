@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pipeline.gait.trajectory_file import load_trajectory
@@ -212,6 +213,18 @@ def test_plan_prints_checked_steps_and_writes_the_report(tmp_path):
     (tmp_path / "a_file").write_text("x")
     unwritable = blink("plan", "--goal", "1", "0.085", "--out", str(tmp_path / "a_file"), cwd=tmp_path)
     assert unwritable.returncode == 2 and "cannot write there" in unwritable.stderr
+
+
+def test_plan_with_the_turning_release_reaches_a_goal_yaw(tmp_path):
+    res = blink("plan", "--release", "talos_step_yaw", "--goal", "1", "1.5", "--goal-yaw", "1.5708", "--out",
+                str(tmp_path / "plan"), cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads((tmp_path / "plan" / "plan.json").read_text())
+    assert doc["reached"] and doc["all_true_f_positive"] and doc["walk"]["zmp_inside_every_sample"]
+    assert abs(np.mean([s["landing_yaw_rad"] for s in doc["steps"][-2:]]) - 1.5708) <= 0.15
+    assert set(doc["steps"][0]["transition"]) == {"x_s", "y_s", "theta_s", "x_e", "y_e", "theta_e"}
+    bad = blink("plan", "--goal", "1", "0", "--goal-yaw", "0.5", cwd=tmp_path)
+    assert bad.returncode == 2 and "needs a turning-step model" in bad.stderr
 
 
 def test_correct_prints_every_decision_and_writes_the_report(tmp_path):

@@ -13,6 +13,11 @@ sole's half extent; :func:`goal_distance`) over the most a step moves the midpoi
 landing offset), times ``weight`` (weighted A*: a plan at most ``weight`` times the cheapest if the heuristic
 were admissible, found with far fewer expansions). The search stops at the goal (midpoint within
 ``goal_tolerance``), or with a reason: no transition leads on, or the node budget is spent.
+
+A turning-step model (6-D) turns the soles: the lattice's landings also turn by up to ``max_turn`` steps of
+``yaw_step`` rad relative to the support sole, toward the goal yaw if one is given, once the feet are within
+``blend`` m of the goal (a sole never turns away from it; farther away, or without a goal yaw, the soles keep yaw
+0), the heuristic adding the turn still to make; the compiled search is :mod:`pipeline.planner.search_turning`.
 """
 
 from __future__ import annotations
@@ -66,6 +71,17 @@ class PlannerParams:
     """Cell of the heuristic's distance field, m."""
     conservative: bool = True
     """Accept a transition at the model's conservative operating point (if it has one)."""
+    yaw_step: float = 0.15
+    """rad: a turning-step model's plan turns a landing by multiples of this relative to the support sole..."""
+    max_turn: int = 2
+    """...up to this many each way (0.3 rad: inside the yaw release's +-0.4 rad)."""
+    turn_weight: float = 0.2
+    """Cost per rad a swing sole turns (a step costs 1), so that a plan turns only where it helps."""
+    yaw_tolerance: float = 0.15
+    """rad: how close the stance's heading (the soles' mean yaw) must come to a goal yaw, when one is given."""
+    blend: float = 1.0
+    """m: a turning plan's soles keep the start's heading until the feet's midpoint is this close to the goal
+    (along the heuristic's distance field), then turn toward the goal yaw."""
 
     def __post_init__(self) -> None:
         for name in ("forward", "lateral"):
@@ -75,12 +91,23 @@ class PlannerParams:
         validation.positive("weight", self.weight)
         validation.positive("goal_tolerance", self.goal_tolerance)
         validation.positive_int("max_expansions", self.max_expansions)
+        validation.positive("yaw_step", self.yaw_step)
+        validation.non_negative("turn_weight", self.turn_weight)
+        validation.positive("yaw_tolerance", self.yaw_tolerance)
+        validation.non_negative("blend", self.blend)
+        if not (isinstance(self.max_turn, int) and self.max_turn >= 0):
+            raise ValueError(f"max_turn must be a whole number >= 0, got {self.max_turn!r}")
 
     def landings(self) -> np.ndarray:
         """(k, 2) landing offsets (dx, |dy|) of the lattice, m."""
         fx = np.arange(self.forward[0], self.forward[1] + 1e-9, self.forward[2])
         fy = np.arange(self.lateral[0], self.lateral[1] + 1e-9, self.lateral[2])
         return np.array([(x, y) for x in fx for y in fy])
+
+    def turning_landings(self) -> np.ndarray:
+        """(k, 3) landing offsets (dx, |dy| m, yaw steps) of a turning-step model's lattice."""
+        turns = range(-self.max_turn, self.max_turn + 1)
+        return np.array([(x, y, float(k)) for x, y in self.landings() for k in turns])
 
 
 @dataclass
@@ -203,16 +230,24 @@ def goal_distance(goal: np.ndarray, points: np.ndarray, obstacles: list[Obstacle
 
 def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, float] = (3.0, 0.085),
          obstacles: list[Obstacle] | None = None, params: PlannerParams | None = None,
-         stance_width: float = 0.17) -> Plan:
+         stance_width: float = 0.17, goal_yaw: float | None = None) -> Plan:
     """Plan footsteps from standing with the feet's midpoint at ``start`` (soles ``stance_width`` apart along y,
     yaw 0) to a midpoint within ``params.goal_tolerance`` of ``goal``, around ``obstacles``; ``model``: an
-    :class:`pipeline.model.Evaluator` of the 4-D step space. ``ValueError`` for a goal or start inside an obstacle or
-    a model of another dimension."""
+    :class:`pipeline.model.Evaluator` of the 4-D step space, or of the 6-D one with the soles' yaws (the plan then
+    turns the soles: :mod:`pipeline.planner.search_turning`; ``goal_yaw`` rad, if given, is the heading the stance
+    must end with, within ``params.yaw_tolerance``). ``ValueError`` for a goal or start inside an obstacle, a model
+    of another dimension, or a goal yaw with a 4-D model."""
     prm = params or PlannerParams()
     obstacles = list(obstacles or [])
-    if getattr(model, "lower", np.zeros(0)).size != 4:
-        raise ValueError("the planner needs a model of the 4-D step space (x_s, y_s, x_e, y_e)")
+    dim = int(np.asarray(getattr(model, "lower", np.zeros(0))).size)
+    if dim not in (4, 6):
+        raise ValueError("the planner needs a model of the step space (4-D x_s, y_s, x_e, y_e, or 6-D with the "
+                         "soles' yaws)")
     check_talos_model(model)
+    if goal_yaw is not None:
+        if dim == 4:
+            raise ValueError("a goal yaw needs a turning-step model (6-D); this model's soles stay at yaw 0")
+        goal_yaw = validation.finite("goal yaw", goal_yaw)
     start = np.array([validation.finite("start x", start[0]), validation.finite("start y", start[1])])
     goal_xy = np.array([validation.finite("goal x", goal[0]), validation.finite("goal y", goal[1])])
     feet0 = np.array([start + [0.0, stance_width / 2], start - [0.0, stance_width / 2]])
@@ -229,11 +264,14 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
 
     scale = prm.weight / stride
     if not np.isfinite(field(feet0.mean(axis=0)[None])[0]):
-        empty = np.zeros((0, 4))
+        empty = np.zeros((0, dim))
         return Plan(feet=feet0[None], swing=np.zeros(0, dtype=int), steps=empty, f_hat=np.zeros(0), reached=False,
                     reason="the goal is walled in: no way around the obstacles from the start", expansions=0,
-                    checks=0, seconds=0.0, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)
+                    checks=0, seconds=0.0, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles,
+                    yaw=np.zeros((1, 2)) if dim == 6 else None)
     threshold = acceptance_threshold(model, prm.conservative)
+    if dim == 6:
+        return _plan_turning(model, feet0, goal_xy, goal_yaw, obstacles, prm, field, scale, quantum, threshold)
     grown = _grown(obstacles, prm)
     args = [feet0, goal_xy, np.ascontiguousarray(lattice), float(quantum), np.ascontiguousarray(grown, dtype=float),
             field.origin, float(field.cell), np.ascontiguousarray(field.distance), float(scale),
@@ -244,6 +282,17 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
     t0 = time.perf_counter()
     found, expansions, checks, _, feet, swing_of, parent, cost, steps, values = search(*args)
     seconds = time.perf_counter() - t0
+    reason, chain = _chain(found, expansions, prm, feet, goal_xy, parent)
+    moved = chain[1:]
+    return Plan(feet=feet[chain], swing=1 - swing_of[moved].astype(int), steps=steps[moved].reshape(-1, 4),
+                f_hat=values[moved], reached=found >= 0, reason=reason, expansions=int(expansions),
+                checks=int(checks), seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)
+
+
+def _chain(found: int, expansions: int, prm: PlannerParams, feet: np.ndarray, goal_xy: np.ndarray,
+           parent: np.ndarray) -> tuple[str, list[int]]:
+    """(the reason there is no plan, '' when found; the states from a start to the goal, or to the state whose
+    midpoint is closest to the goal) of a search's result."""
     if found < 0:
         reason = ("node budget exhausted" if expansions >= prm.max_expansions
                   else "no accepted transition leads on (the goal is out of the model's reach)")
@@ -255,7 +304,32 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
         chain.append(k)
         k = int(parent[k])
     chain.reverse()
+    return reason, chain
+
+
+def _plan_turning(model, feet0, goal_xy, goal_yaw, obstacles, prm, field, scale, quantum, threshold) -> Plan:
+    """:func:`plan` with a turning-step model: the compiled search of :mod:`pipeline.planner.search_turning`."""
+    from pipeline.planner.search_turning import search_turning
+
+    raw = np.array([[ob.xmin, ob.xmax, ob.ymin, ob.ymax] for ob in obstacles], dtype=float).reshape(-1, 4).T
+    sole = np.array([*prm.sole_x, *prm.sole_y], dtype=float)
+    turn_rate = prm.max_turn * prm.yaw_step  # rad: the most a step turns the stance's heading
+    turn_scale = float(prm.weight / turn_rate) if turn_rate > 0 else 0.0
+    args = [feet0, goal_xy, np.nan if goal_yaw is None else float(goal_yaw), float(prm.yaw_tolerance),
+            np.ascontiguousarray(prm.turning_landings()), float(quantum), float(prm.yaw_step),
+            float(prm.turn_weight), turn_scale, float(prm.blend), np.ascontiguousarray(raw), sole, field.origin,
+            float(field.cell), np.ascontiguousarray(field.distance), float(scale), float(prm.goal_tolerance), 0,
+            threshold, *model.kernel]
+    model.warm()
+    search_turning(*args)  # no expansion: the compiled search loaded before the clock starts
+    args[17] = int(prm.max_expansions)
+    t0 = time.perf_counter()
+    found, expansions, checks, _, cells, yaws, swing_of, parent, _, steps, values = search_turning(*args)
+    seconds = time.perf_counter() - t0
+    feet = feet0[None] + cells * quantum
+    reason, chain = _chain(found, expansions, prm, feet, goal_xy, parent)
     moved = chain[1:]
-    return Plan(feet=feet[chain], swing=1 - swing_of[moved].astype(int), steps=steps[moved].reshape(-1, 4),
+    return Plan(feet=feet[chain], swing=1 - swing_of[moved].astype(int), steps=steps[moved].reshape(-1, 6),
                 f_hat=values[moved], reached=found >= 0, reason=reason, expansions=int(expansions),
-                checks=int(checks), seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles)
+                checks=int(checks), seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles,
+                yaw=yaws[chain] * prm.yaw_step)
