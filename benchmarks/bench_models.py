@@ -21,7 +21,7 @@ samples only:
   query speed (one core: a batch of 10^6 uniform steps, and the median of 20 000 single queries).
 
     python benchmarks/bench_models.py --test NAME=TEST.h5 [--test NAME=TEST.h5 ...] NAME=TRAIN.h5[:N] ...
-        [--models leaves,hgb,svc,steps] [--json OUT.json]
+        [--models leaves,hgb,svc,steps] [--json OUT.json] [--params PRESET]
 
 The test files must come from a seed and distribution never used for training or selection (e.g. `blink sample
 --seed 777001 --budget 20000 --out test.h5`).
@@ -105,19 +105,31 @@ def svc(X, y, lower, upper):
     return (lambda x: model.decision_function(scaler.transform(x))), search.best_params_
 
 
-HIP_OFFSET = 0.085  # m, Talos (tests/model/test_features.py checks it against the robot model)
+RECIPE = {"hip_offset": 0.085}
+"""The step model's recipe: Talos's hip offset (m; tests/model/test_features.py checks it against the robot model)
+and fit_step_model's defaults, or a preset's model section with ``--params``."""
+
+
+def recipe_of(params_path: str) -> dict:
+    """fit_step_model's arguments from a params file's model section (a robot's hip offset, its grid and gate)."""
+    from pipeline.params import model_params
+
+    cfg = model_params(params_path)
+    return {"hip_offset": cfg.hip_offset, "learning_rates": cfg.learning_rate, "max_leaf_nodes": cfg.max_leaf_nodes,
+            "max_depth": cfg.max_depth, "probes": cfg.gate_probes, "exact_volume": cfg.gate_exact_volume,
+            "max_leaves": cfg.gate_max_leaves, "seed": cfg.seed}
 
 
 def classifier_of(model):
     """The step model's classifier alone (its compiled trees), to count where the gate differs from it."""
-    return lambda x: decision_function(model.ensemble, step_features(x, HIP_OFFSET))
+    return lambda x: decision_function(model.ensemble, step_features(x, RECIPE["hip_offset"]))
 
 
 def steps(X, y, lower, upper):
-    model = fit_step_model(X, y, lower, upper, hip_offset=HIP_OFFSET)
+    model = fit_step_model(X, y, lower, upper, **RECIPE)
     path = Path(tempfile.mkdtemp()) / "steps.npz"
     write_evaluator(path, model.evaluator_arrays(lower, upper),
-                    {"dim": int(lower.size), "threshold": 0.0, **model.header(HIP_OFFSET)})
+                    {"dim": int(lower.size), "threshold": 0.0, **model.header(RECIPE["hip_offset"])})
     ev = Evaluator.load(path)
     uniform = lower + (upper - lower) * np.random.default_rng(12345).random((1_000_000, lower.size))
     ev.predict(uniform[:10])
@@ -156,7 +168,13 @@ def main() -> None:
     ap.add_argument("--svc-max", type=int, default=20000, help="skip svc above this many samples")
     ap.add_argument("--leaves-max", type=int, default=20000, help="skip leaves above this many samples")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--params", default=None,
+                    help="a params file or preset whose model section gives the steps model's recipe (e.g. "
+                         "presets/g1.yaml: G1's hip offset); default Talos's")
     args = ap.parse_args()
+    if args.params is not None:
+        RECIPE.clear()
+        RECIPE.update(recipe_of(args.params))
     tests = {}
     for spec in args.test:
         name, _, path = spec.partition("=")
