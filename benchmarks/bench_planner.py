@@ -18,9 +18,9 @@ For every model (default: the newest shipped ``talos_step`` release, and the pre
 
 Then the turning-step release (``talos_step_yaw``, newest; ``--no-turning`` skips it): the planner on four scenes
 with a goal yaw (around the two obstacles facing +y and facing 0.4 rad, open ground to (1, 1.5) facing +y, a half
-turn in place), median of ``--repeats`` searches, against the 4-D model's plan of the two-obstacle scene timed in the same loop;
-and the decisions of the turning guided walk (``guided_reference(turn=True)``), mean and max per decision, against
-the 4-D walk's decisions timed in the same loop.
+turn in place), median of ``--repeats`` searches, against the 4-D model's plan of the two-obstacle scene timed in
+the same loop; and the decisions of the turning guided walk (``guided_reference(turn=True)``), mean and max per
+decision, against the 4-D walk's decisions timed in the same loop.
 """
 
 from __future__ import annotations

@@ -22,6 +22,7 @@ A turning-step model (6-D) turns the soles: the lattice's landings also turn by 
 
 from __future__ import annotations
 
+import numbers
 import time
 from dataclasses import dataclass, field
 
@@ -95,8 +96,9 @@ class PlannerParams:
         validation.non_negative("turn_weight", self.turn_weight)
         validation.positive("yaw_tolerance", self.yaw_tolerance)
         validation.non_negative("blend", self.blend)
-        if not (isinstance(self.max_turn, int) and self.max_turn >= 0):
+        if isinstance(self.max_turn, bool) or not isinstance(self.max_turn, numbers.Integral) or self.max_turn < 0:
             raise ValueError(f"max_turn must be a whole number >= 0, got {self.max_turn!r}")
+        object.__setattr__(self, "max_turn", int(self.max_turn))
 
     def landings(self) -> np.ndarray:
         """(k, 2) landing offsets (dx, |dy|) of the lattice, m."""
@@ -134,7 +136,8 @@ class Plan:
     goal: tuple[float, float] = (0.0, 0.0)
     obstacles: list[Obstacle] = field(default_factory=list)
     yaw: np.ndarray | None = None
-    """(s + 1, 2) the (left, right) soles' yaws after each step, rad (a turning-step model's plan); None: all 0."""
+    """(s + 1, 2) the (left, right) soles' yaws after each step, rad in [-pi, pi) (a turning-step model's plan);
+    None: all 0."""
 
     @property
     def sole_yaw(self) -> np.ndarray:
@@ -247,7 +250,9 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
     if goal_yaw is not None:
         if dim == 4:
             raise ValueError("a goal yaw needs a turning-step model (6-D); this model's soles stay at yaw 0")
-        goal_yaw = validation.finite("goal yaw", goal_yaw)
+        if prm.max_turn == 0:
+            raise ValueError("a goal yaw needs a lattice that turns (PlannerParams.max_turn >= 1)")
+        goal_yaw = float((validation.finite("goal yaw", goal_yaw) + np.pi) % (2 * np.pi) - np.pi)  # [-pi, pi)
     start = np.array([validation.finite("start x", start[0]), validation.finite("start y", start[1])])
     goal_xy = np.array([validation.finite("goal x", goal[0]), validation.finite("goal y", goal[1])])
     feet0 = np.array([start + [0.0, stance_width / 2], start - [0.0, stance_width / 2]])
@@ -332,4 +337,4 @@ def _plan_turning(model, feet0, goal_xy, goal_yaw, obstacles, prm, field, scale,
     return Plan(feet=feet[chain], swing=1 - swing_of[moved].astype(int), steps=steps[moved].reshape(-1, 6),
                 f_hat=values[moved], reached=found >= 0, reason=reason, expansions=int(expansions),
                 checks=int(checks), seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles,
-                yaw=yaws[chain] * prm.yaw_step)
+                yaw=(yaws[chain] * prm.yaw_step + np.pi) % (2 * np.pi) - np.pi)

@@ -240,6 +240,16 @@ class Correction:
     executed_yaw: np.ndarray
 
 
+MAX_TURN_ASKED = math.pi / 2
+"""rad: the most the guided walk's desired stance turns from the current heading (a hand turning faster is clamped
+to it; the model's +-0.4 rad per step corrects it further)."""
+
+
+def _wrapped(yaw: float) -> float:
+    """``yaw`` wrapped to [-pi, pi), rad (as :func:`pipeline.gait.footsteps.world_pose` wraps)."""
+    return float((yaw + np.pi) % (2 * np.pi) - np.pi)
+
+
 def _heading(feet: np.ndarray) -> float:
     """The stance's heading, rad: the mean of the two soles' yaws (feet (2, 3) poses), taken the short way round."""
     return float(feet[1, 2] + 0.5 * ((feet[0, 2] - feet[1, 2] + np.pi) % (2 * np.pi) - np.pi))
@@ -249,7 +259,8 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
                 resolution: float = RESOLUTION, conservative: bool = True) -> Correction:
     """Walk the hand's ``velocity`` (s, 3) (forward m/s, leftward m/s, yaw rate rad/s in the stance's heading
     frame; (s, 2): no yaw rate), one step per entry, alternating feet (left first), correcting every desired
-    landing the model rejects (:func:`correct_step`). A yaw rate needs a turning-step model."""
+    landing the model rejects (:func:`correct_step`). A yaw rate needs a turning-step model; the desired stance
+    turns at most :data:`MAX_TURN_ASKED` from the current heading. Yaws are wrapped to [-pi, pi)."""
     dim = int(np.asarray(getattr(model, "lower", np.zeros(0))).size)
     if dim not in (4, 6):
         raise ValueError("the online correction needs a model of the step space (4-D, or 6-D with the soles' yaws)")
@@ -278,10 +289,12 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
         heading = _heading(feet)
         c, s = math.cos(heading), math.sin(heading)
         mid_goal = feet[:, :2].mean(axis=0) + 2 * period * np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
-        goal_heading = heading + 2 * period * v[2]  # where the hand takes the stance in two steps
+        # where the hand takes the stance in two steps, at most a quarter turn away (a faster hand would ask for a
+        # turn past half a turn relative to the support, which reads as a turn the other way)
+        goal_heading = heading + min(MAX_TURN_ASKED, max(-MAX_TURN_ASKED, 2 * period * v[2]))
         offset = side * stance_width / 2
         desired = np.array([mid_goal[0] - math.sin(goal_heading) * offset,
-                            mid_goal[1] + math.cos(goal_heading) * offset, goal_heading])
+                            mid_goal[1] + math.cos(goal_heading) * offset, _wrapped(goal_heading)])
         name = "left" if swing == LEFT else "right"
         step = relative_step(support, feet[swing], desired, swing=name)[position]
         requested.append(step)

@@ -4,8 +4,10 @@ The weighted A* of :mod:`pipeline.planner.search` with the soles' yaws in the st
 that a transition is a function of a few integers and the model's answers can be kept in a table without
 approximation: each sole's position is its start position plus integers times ``quantum`` m, and its yaw an
 integer times ``yaw_step`` rad. Expanding a state places each lattice landing (dx, |dy|, k) in the support sole's
-frame (mirrored for the right foot), rounds the landing's world position to the swing sole's position lattice and
-gives it the support's yaw plus k yaw steps (mirrored); the transition asked to the model is the exact turning
+frame (mirrored for the right foot), rounds the landing's world position to the swing sole's position lattice
+(so a landing lies up to ``quantum`` / 2 from the lattice's offset per axis: with the 0.17 m stance, not a
+multiple of 2.5 cm, every lateral offset comes out 5 mm short at yaw 0) and gives it the support's yaw plus k yaw
+steps (mirrored); the transition asked to the model is the exact turning
 step (x_s, y_s, theta_s, x_e, y_e, theta_e) between the rounded poses. It depends only on the swing start's offset
 from the support (integers), the support's yaw (an integer) and the foot, so it is asked once per such key.
 

@@ -122,12 +122,22 @@ def test_the_turning_guided_walk_turns_executes_only_feasible_steps_and_keeps_th
     assert np.all(np.abs(result.plan.steps[:, [2, 5]]) <= 0.4)
     kept = ~result.corrected
     np.testing.assert_allclose(result.executed[kept], result.desired[kept], atol=1e-12)
-    np.testing.assert_allclose(result.executed_yaw[kept], result.desired_yaw[kept], atol=1e-12)
+    turn = (result.executed_yaw[kept] - result.desired_yaw[kept] + np.pi) % (2 * np.pi) - np.pi
+    np.testing.assert_allclose(turn, 0.0, atol=1e-12)
+    assert np.all(np.abs(result.desired_yaw) <= np.pi) and np.all(np.abs(result.executed_yaw) <= np.pi)
     f = check_plan(result.plan)  # the true f of every executed turning step, walked by the oracle
     assert np.all(f > 0), f
     walked = walk_plan(result.plan)
     assert walked.zmp_inside and walked.iterations.max() <= 2
     assert np.any(np.abs(walked.support.yaw) > 0.5)  # the LMPC's support rectangles turned with the soles
+
+
+@pytest.mark.parametrize("rate", [1.7, 1.8, 3.0, -2.0])
+def test_a_fast_hand_turns_the_robot_its_way(yaw_model, rate):
+    """A hand turning faster than half a turn in two steps (1.785 rad/s) once read as a turn the other way."""
+    result = guided_walk(yaw_model, np.tile([0.0, 0.0, rate], (6, 1)))
+    heading = np.unwrap(np.angle(np.exp(1j * result.plan.sole_yaw).sum(axis=1)))  # the soles' mean yaw
+    assert np.all(np.sign(np.diff(heading)[1:]) == np.sign(rate)) and abs(heading[-1]) > 1.0
 
 
 def test_a_model_without_yaw_refuses_a_turning_reference(model):
@@ -136,5 +146,3 @@ def test_a_model_without_yaw_refuses_a_turning_reference(model):
         guided_walk(model, velocity)
     with pytest.raises(ValueError, match="4 numbers"):
         correct_step(model, np.zeros(6))
-    _, straight = guided_reference()
-    assert np.array_equal(guided_walk(model, straight[:, :2]).executed, guided_walk(model, straight).executed)

@@ -19,6 +19,16 @@ def model():
     return release_model("talos_step_yaw")
 
 
+def _heading(yaws):
+    """The stance's heading of sole yaws (2,): their mean the short way round, rad."""
+    return float(np.angle(np.exp(1j * np.asarray(yaws)).sum()))
+
+
+def _gap(a, b):
+    """|a - b| the short way round, rad."""
+    return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
+
+
 def _corners(x, y, yaw, sole):
     """(4,) complex corners of the sole rectangle (xmin, xmax, ymin, ymax) at the pose."""
     local = np.array([complex(sole[0], sole[2]), complex(sole[1], sole[2]), complex(sole[1], sole[3]),
@@ -64,12 +74,12 @@ def test_a_turning_plan_reaches_the_goal_yaw_with_steps_the_real_oracle_finds_fe
     prm = PlannerParams()
     assert p.reached and p.steps.shape == (len(p.swing), 6)
     assert np.linalg.norm(p.feet[-1].mean(axis=0) - [1.0, 1.5]) <= prm.goal_tolerance
-    assert abs(p.sole_yaw[-1].mean() - goal_yaw) <= prm.yaw_tolerance
+    assert _gap(_heading(p.sole_yaw[-1]), goal_yaw) <= prm.yaw_tolerance
     names = ("left", "right")
     for i, s in enumerate(p.swing):  # each step is the transition between the plan's world poses
         poses = [np.r_[p.feet[k][foot], p.sole_yaw[k][foot]] for k, foot in ((i, 1 - s), (i, s), (i + 1, s))]
         np.testing.assert_allclose(p.steps[i], relative_step(*poses, swing=names[s]), atol=1e-12)
-        gap = abs(p.sole_yaw[i + 1][s] - p.sole_yaw[i][1 - s])
+        gap = _gap(p.sole_yaw[i + 1][s], p.sole_yaw[i][1 - s])
         assert gap <= prm.max_turn * prm.yaw_step + 1e-12  # within the lattice's turn
     assert np.all(p.f_hat > model.conservative_threshold)
     f = check_plan(p)
@@ -80,7 +90,7 @@ def test_a_turning_plan_reaches_the_goal_yaw_with_steps_the_real_oracle_finds_fe
 
 def test_a_turning_plan_around_obstacles_keeps_its_turned_soles_off_them(model):
     p = plan(model, goal=(3.0, 0.085), obstacles=OBSTACLES, goal_yaw=0.4)
-    assert p.reached and abs(p.sole_yaw[-1].mean() - 0.4) <= PlannerParams().yaw_tolerance
+    assert p.reached and _gap(_heading(p.sole_yaw[-1]), 0.4) <= PlannerParams().yaw_tolerance
     sole = (*PlannerParams().sole_x, *PlannerParams().sole_y)
     for i, s in enumerate(p.swing):
         outline = _corners(*p.feet[i + 1][s], p.sole_yaw[i + 1][s], sole)
@@ -95,7 +105,7 @@ def test_a_turning_plan_around_obstacles_keeps_its_turned_soles_off_them(model):
 
 def test_turning_in_place_and_refusals(model):
     p = plan(model, goal=(0.0, 0.085), goal_yaw=np.pi)
-    assert p.reached and abs(abs(p.sole_yaw[-1].mean()) - np.pi) <= PlannerParams().yaw_tolerance
+    assert p.reached and _gap(_heading(p.sole_yaw[-1]), np.pi) <= PlannerParams().yaw_tolerance
     assert np.all(np.abs(p.steps[:, [2, 5]]) <= 0.3 + 1e-12)  # every relative yaw inside the lattice's turn
     with pytest.raises(ValueError, match="turning-step model"):
         plan(release_model(), goal=(1.0, 0.085), goal_yaw=0.5)
@@ -103,3 +113,12 @@ def test_turning_in_place_and_refusals(model):
         plan(model, goal=(1.0, 0.085), goal_yaw=np.nan)
     with pytest.raises(ValueError, match="max_turn"):
         PlannerParams(max_turn=-1)
+    with pytest.raises(ValueError, match="max_turn"):
+        PlannerParams(max_turn=True)
+    assert PlannerParams(max_turn=np.int64(1)).max_turn == 1
+    with pytest.raises(ValueError, match="turns"):
+        plan(model, goal=(1.0, 0.085), goal_yaw=0.5, params=PlannerParams(max_turn=0))
+    # a goal yaw is an angle: 2 pi more is the same goal, and the plan's yaws are wrapped
+    again = plan(model, goal=(0.0, 0.085), goal_yaw=3 * np.pi)
+    np.testing.assert_array_equal(again.feet, p.feet)
+    assert np.all(np.abs(again.sole_yaw) <= np.pi)
