@@ -14,7 +14,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 # "": pipeline/__init__.py
-SHARED = ("", "validation", "fileio", "params", "storage", "progress", "plots", "timing", "signals")
+SHARED = ("", "validation", "angles", "fileio", "params", "storage", "progress", "plots", "timing", "signals")
 RANK = {**dict.fromkeys(SHARED, 0), "robot": 1, "gait": 2, "oracle": 3, "sampling": 4, "model": 5, "planner": 6,
         "viewer": 6}
 PARTS = set(RANK) | {"mpc", "cli"}

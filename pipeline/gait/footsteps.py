@@ -22,6 +22,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from pipeline.angles import wrap
 from pipeline.params import GaitParams
 
 
@@ -92,7 +93,7 @@ def relative_step(support, swing_start, landing, swing: str = "left") -> np.ndar
     out = np.empty(6)
     for k, pose in enumerate(poses[1:]):
         dx, dy = pose[0] - poses[0, 0], pose[1] - poses[0, 1]
-        yaw = (pose[2] - poses[0, 2] + np.pi) % (2 * np.pi) - np.pi
+        yaw = wrap(pose[2] - poses[0, 2])
         out[3 * k: 3 * k + 3] = (c * dx + s * dy, -s * dx + c * dy, yaw)
     if swing == "right":
         out[[1, 2, 4, 5]] *= -1.0
@@ -113,7 +114,7 @@ def world_pose(support, relative, swing: str = "left") -> np.ndarray:
         y, yaw = -y, -yaw
     sx, sy, syaw = poses[0]
     c, s = np.cos(syaw), np.sin(syaw)
-    return np.array([sx + c * x - s * y, sy + s * x + c * y, (syaw + yaw + np.pi) % (2 * np.pi) - np.pi])
+    return np.array([sx + c * x - s * y, sy + s * x + c * y, wrap(syaw + yaw)])
 
 
 def phase_boundaries(params: GaitParams) -> np.ndarray:

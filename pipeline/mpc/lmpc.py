@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.angles import mean_yaw
 from pipeline.mpc.qp import QP
 from pipeline.params import WALK_PLANS, LMPCParams
 
@@ -198,7 +199,7 @@ def footprint_plan(feet: np.ndarray, swing: np.ndarray, params: LMPCParams, sing
     starts, centers, yaws, halves, vels = [], [], [], [], []
 
     def both(stance: np.ndarray, stance_yaw: np.ndarray, t0: float) -> None:
-        mean = float(stance_yaw[1] + 0.5 * ((stance_yaw[0] - stance_yaw[1] + np.pi) % (2 * np.pi) - np.pi))
+        mean = mean_yaw(stance_yaw[0], stance_yaw[1])
         to_mean = _rotation(mean).T  # world -> the frame of the mean yaw
         points = np.vstack([(pos + corners @ _rotation(theta).T) @ to_mean.T  # the soles' corners in that frame
                             for pos, theta in zip(stance, stance_yaw)])

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline import validation
+from pipeline.angles import wrap
 from pipeline.planner.search import LEFT, RIGHT, field_many, search
 
 __all__ = ["LEFT", "RIGHT", "DistanceField", "Obstacle", "Plan", "PlannerParams", "acceptance_threshold",
@@ -252,7 +253,7 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
             raise ValueError("a goal yaw needs a turning-step model (6-D); this model's soles stay at yaw 0")
         if prm.max_turn == 0:
             raise ValueError("a goal yaw needs a lattice that turns (PlannerParams.max_turn >= 1)")
-        goal_yaw = float((validation.finite("goal yaw", goal_yaw) + np.pi) % (2 * np.pi) - np.pi)  # [-pi, pi)
+        goal_yaw = float(wrap(validation.finite("goal yaw", goal_yaw)))
     start = np.array([validation.finite("start x", start[0]), validation.finite("start y", start[1])])
     goal_xy = np.array([validation.finite("goal x", goal[0]), validation.finite("goal y", goal[1])])
     feet0 = np.array([start + [0.0, stance_width / 2], start - [0.0, stance_width / 2]])
@@ -337,4 +338,4 @@ def _plan_turning(model, feet0, goal_xy, goal_yaw, obstacles, prm, field, scale,
     return Plan(feet=feet[chain], swing=1 - swing_of[moved].astype(int), steps=steps[moved].reshape(-1, 6),
                 f_hat=values[moved], reached=found >= 0, reason=reason, expansions=int(expansions),
                 checks=int(checks), seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles,
-                yaw=(yaws[chain] * prm.yaw_step + np.pi) % (2 * np.pi) - np.pi)
+                yaw=wrap(yaws[chain] * prm.yaw_step))

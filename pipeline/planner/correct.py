@@ -26,6 +26,7 @@ import numba
 import numpy as np
 
 from pipeline import validation
+from pipeline.angles import mean_yaw, wrap
 from pipeline.gait.footsteps import relative_step, world_pose
 from pipeline.model.evaluator import value_one
 from pipeline.planner.astar import LEFT, RIGHT, Plan, acceptance_threshold, check_talos_model
@@ -245,14 +246,6 @@ MAX_TURN_ASKED = math.pi / 2
 to it; the model's +-0.4 rad per step corrects it further)."""
 
 
-def _wrapped(yaw: float) -> float:
-    """``yaw`` wrapped to [-pi, pi), rad (as :func:`pipeline.gait.footsteps.world_pose` wraps)."""
-    return float((yaw + np.pi) % (2 * np.pi) - np.pi)
-
-
-def _heading(feet: np.ndarray) -> float:
-    """The stance's heading, rad: the mean of the two soles' yaws (feet (2, 3) poses), taken the short way round."""
-    return float(feet[1, 2] + 0.5 * ((feet[0, 2] - feet[1, 2] + np.pi) % (2 * np.pi) - np.pi))
 
 
 def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width: float = 0.17,
@@ -286,7 +279,7 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
     for v in velocity:
         support = feet[1 - swing]
         side = 1.0 if swing == LEFT else -1.0
-        heading = _heading(feet)
+        heading = mean_yaw(feet[0, 2], feet[1, 2])  # the stance's
         c, s = math.cos(heading), math.sin(heading)
         mid_goal = feet[:, :2].mean(axis=0) + 2 * period * np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
         # where the hand takes the stance in two steps, at most a quarter turn away (a faster hand would ask for a
@@ -294,7 +287,7 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
         goal_heading = heading + min(MAX_TURN_ASKED, max(-MAX_TURN_ASKED, 2 * period * v[2]))
         offset = side * stance_width / 2
         desired = np.array([mid_goal[0] - math.sin(goal_heading) * offset,
-                            mid_goal[1] + math.cos(goal_heading) * offset, _wrapped(goal_heading)])
+                            mid_goal[1] + math.cos(goal_heading) * offset, float(wrap(goal_heading))])
         name = "left" if swing == LEFT else "right"
         step = relative_step(support, feet[swing], desired, swing=name)[position]
         requested.append(step)

@@ -139,7 +139,7 @@ def search_turning(start, goal, goal_yaw, yaw_tolerance, lattice, quantum, yaw_s
         near = math.hypot(0.5 * (lx + rx) - goal[0], 0.5 * (ly + ry) - goal[1]) <= goal_tolerance
         if near and goal_yaw == goal_yaw:
             heading = 0.5 * (lyaw + ryaw)
-            near = abs((heading - goal_yaw + np.pi) % (2 * np.pi) - np.pi) <= yaw_tolerance
+            near = _yaw_gap(heading, goal_yaw) <= yaw_tolerance
         if near:
             found = s
             break
