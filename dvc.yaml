@@ -1,9 +1,10 @@
 # One stage = one `blink` command = one module of stages/. Run with `dvc repro` (pip install dvc). Stages that keep
 # resumable outputs get --replace-stale: an output of other params is renamed <name>.stale.<k> instead of refused
 # (DVC has it in its cache), so `dvc exp run -S sample.seed=1` works.
-# Code deps: the subpackages and the shared modules (pipeline/__init__, fileio, params, plots, progress, signals,
-# storage, timing, validation) each stage imports, and the stage modules; tests/test_dvc_deps.py checks that they
-# cover every pipeline/ and stages/ file each stage imports (so editing pipeline/mpc reruns the MPC stages only).
+# Code deps: the subpackages and the shared modules (pipeline/__init__, angles, fileio, params, plots, progress,
+# signals, storage, timing, validation) each stage imports, and the stage modules; tests/test_dvc_deps.py checks
+# that they cover every pipeline/ and stages/ file each stage imports (so editing pipeline/mpc reruns the MPC stages
+# only).
 stages:
   gait:
     cmd: python -m stages.gait_demo
@@ -13,6 +14,7 @@ stages:
       - pipeline/oracle
       - pipeline/viewer
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -45,6 +47,7 @@ stages:
       - pipeline/gait
       - pipeline/oracle
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -75,6 +78,7 @@ stages:
       - pipeline/gait
       - pipeline/oracle
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -109,6 +113,7 @@ stages:
       - pipeline/oracle
       - pipeline/sampling
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -138,6 +143,7 @@ stages:
       - pipeline/oracle
       - pipeline/sampling
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -262,6 +268,7 @@ stages:
       - pipeline/model
       - pipeline/viewer
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -312,6 +319,7 @@ stages:
       - pipeline/model
       - pipeline/viewer
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -341,6 +349,7 @@ stages:
     deps:
       - pipeline/mpc
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
@@ -360,6 +369,7 @@ stages:
     deps:
       - pipeline/mpc
       - pipeline/__init__.py
+      - pipeline/angles.py
       - pipeline/fileio.py
       - pipeline/params.py
       - pipeline/plots.py
