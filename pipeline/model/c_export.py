@@ -113,6 +113,10 @@ def c_header(evaluator: Evaluator, name: str) -> str:
     baseline = float(h.get("ensemble_baseline", 0.0))
     p = 2 * d + a["coef"].shape[1]
     group_depth = np.array([depth[i: i + GROUP].max() for i in range(0, depth.size, GROUP)])
+    full_groups = len(ens["roots"]) // GROUP
+
+    def descend_tree(n: str) -> str:
+        return f"{n} = {name}_ens[{n}].step + (features[{name}_ens[{n}].feature] > {name}_ens[{n}].threshold)"
     inner = ~leaf
     if np.all(a["children"][inner, 1] == a["children"][inner, 0] + 1):  # siblings side by side: no branch
         descend = "node->left + (x[node->kind] >= node->value)"
@@ -234,21 +238,24 @@ static inline double {name}_classifier(const double *x)
 {{
     double features[{n_features(d)}];
     double acc = {baseline.hex()};
+    int g, s;
     {name}_features(x, features);
-    int g, j, s;
     /* {GROUP} trees at a time: their descents are independent chains of loads that overlap (a tree past its
-       deepest leaf stays on it), and the values are added in tree order, as the Python evaluator adds them */
-    for (g = 0; g * {GROUP} < {len(ens['roots'])}; ++g) {{
-        int32_t node[{GROUP}];
-        const int count = {len(ens['roots'])} - g * {GROUP} < {GROUP} ? {len(ens['roots'])} - g * {GROUP} : {GROUP};
-        for (j = 0; j < count; ++j)
-            node[j] = {name}_ens_roots[g * {GROUP} + j];
-        for (s = 0; s < {name}_ens_group_depth[g]; ++s)
-            for (j = 0; j < count; ++j)
-                node[j] = {name}_ens[node[j]].step
-                          + (features[{name}_ens[node[j]].feature] > {name}_ens[node[j]].threshold);
-        for (j = 0; j < count; ++j)
-            acc += {name}_ens_value[node[j]];
+       deepest leaf stays on it), each in a variable of its own; the values are added in tree order, as the Python
+       evaluator adds them */
+    for (g = 0; g < {full_groups}; ++g) {{
+        const int32_t *root = {name}_ens_roots + g * {GROUP};
+        int32_t {", ".join(f"n{j} = root[{j}]" for j in range(GROUP))};
+        for (s = 0; s < {name}_ens_group_depth[g]; ++s) {{
+{chr(10).join(f"            {descend_tree(f'n{j}')};" for j in range(GROUP))}
+        }}
+{chr(10).join(f"        acc += {name}_ens_value[n{j}];" for j in range(GROUP))}
+    }}
+    for (g = {full_groups * GROUP}; g < {len(ens['roots'])}; ++g) {{  /* the last, partial group: tree by tree */
+        int32_t n0 = {name}_ens_roots[g];
+        for (s = 0; s < {name}_ens_group_depth[g / {GROUP}]; ++s)
+            {descend_tree('n0')};
+        acc += {name}_ens_value[n0];
     }}
     return acc < -{clip.hex()} ? -{clip.hex()} : (acc > {clip.hex()} ? {clip.hex()} : acc);
 }}

@@ -145,14 +145,28 @@ def self_looping(ensemble: Ensemble) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 BLOCK = 8
-"""Feature vectors :func:`decision_block` descends a tree with at once: independent chains of loads overlap."""
+"""Feature vectors :func:`decision_block` descends a tree with at once: independent chains of loads overlap (its
+full-block kernel is written for 8)."""
+
+
+@numba.njit(cache=True, inline="always")
+def descent_step(features, node, step, feature, threshold):  # pragma: no cover - compiled
+    """One branch-free descent step of a self-looping tree (:func:`self_looping`)."""
+    return step[node] + (features[feature[node]] > threshold[node])
 
 
 @numba.njit(cache=True)
 def decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, out):
     # pragma: no cover - compiled
     """out[j] = log-odds of features[j] (BLOCK, n_features) for j < count <= BLOCK, all of them through each tree
-    together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`)."""
+    together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`).
+
+    A full block keeps its BLOCK descents in eight scalars (:func:`descend_eight`); a partial block (the last of
+    a batch) loops over an array. Both add the trees' values in
+    tree order, so they give the same bits."""
+    if count == BLOCK:
+        _decision_full_block(features, step, feature, threshold, value, roots, depth, baseline, out)
+        return
     node = np.empty(BLOCK, dtype=np.int64)
     acc = np.full(BLOCK, baseline)
     for t in range(roots.shape[0]):
@@ -160,9 +174,41 @@ def decision_block(features, count, step, feature, threshold, value, roots, dept
             node[j] = roots[t]
         for _ in range(depth[t]):
             for j in range(count):
-                n = node[j]
-                node[j] = step[n] + (features[j, feature[n]] > threshold[n])
+                node[j] = descent_step(features[j], node[j], step, feature, threshold)
         for j in range(count):
             acc[j] += value[node[j]]
     for j in range(count):
         out[j] = acc[j]
+
+
+@numba.njit(cache=True, inline="always")
+def descend_eight(f0, f1, f2, f3, f4, f5, f6, f7, n0, n1, n2, n3, n4, n5, n6, n7, steps, step, feature, threshold):
+    # pragma: no cover - compiled
+    """Eight independent descents of ``steps`` branch-free steps each, node n_j with feature vector f_j, kept in
+    scalars (registers: no store and reload of a node index between two steps of a chain); returns the 8 nodes."""
+    for _ in range(steps):
+        n0 = descent_step(f0, n0, step, feature, threshold)
+        n1 = descent_step(f1, n1, step, feature, threshold)
+        n2 = descent_step(f2, n2, step, feature, threshold)
+        n3 = descent_step(f3, n3, step, feature, threshold)
+        n4 = descent_step(f4, n4, step, feature, threshold)
+        n5 = descent_step(f5, n5, step, feature, threshold)
+        n6 = descent_step(f6, n6, step, feature, threshold)
+        n7 = descent_step(f7, n7, step, feature, threshold)
+    return n0, n1, n2, n3, n4, n5, n6, n7
+
+
+@numba.njit(cache=True)
+def _decision_full_block(features, step, feature, threshold, value, roots, depth, baseline, out):
+    # pragma: no cover - compiled
+    """:func:`decision_block` for count == BLOCK == 8: every tree descended by the 8 vectors together."""
+    f0, f1, f2, f3, f4, f5, f6, f7 = (features[0], features[1], features[2], features[3], features[4], features[5],
+                                      features[6], features[7])
+    acc = np.full(BLOCK, baseline)
+    for t in range(roots.shape[0]):
+        r = roots[t]
+        nodes = descend_eight(f0, f1, f2, f3, f4, f5, f6, f7, r, r, r, r, r, r, r, r, depth[t], step, feature,
+                              threshold)
+        for j in range(BLOCK):
+            acc[j] += value[nodes[j]]
+    out[:BLOCK] = acc

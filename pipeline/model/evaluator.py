@@ -36,7 +36,7 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
-from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, self_looping
+from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, descend_eight, descent_step, self_looping
 from pipeline.model.features import N_FEATURES, N_TURNING_FEATURES, features_into, n_features
 
 SCHEMA = "blink.evaluator"
@@ -109,10 +109,11 @@ GATE_BLOCK = 8
 """Queries that descend the gate together (independent chains of loads overlap)."""
 PARALLEL_MIN = 1 << 16
 """Batches at least this large are split over the cores (``numba.prange``); smaller ones run on one core."""
-JUMP_BITS = 16
+JUMP_BITS = 18
 """A batch query starts its descent from a table of grid cells of the box, 2 ** (JUMP_BITS // d) per side (2 ** 16
-cells for d = 4): the deepest node whose box holds the whole cell, so the first levels of the descent are one
-lookup."""
+cells for d = 4, 2 ** 18 for d = 6: 1 MB of start nodes): the deepest node whose box holds the whole cell, so the
+first levels of the descent are one lookup. (6-D batches with 4 cells per side instead: 1.6x the gate's time per
+query, ``benchmarks/bench_gated_evaluator.py``.)"""
 
 
 def jump_table(box: np.ndarray, nodes: np.ndarray, split_value: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -355,7 +356,8 @@ def _exact(points, out, step, feature, threshold, value, roots, depth, baseline,
 
 
 TREE_GROUP = 8
-"""Trees :func:`exact_one` descends together for one query: independent chains of loads overlap."""
+"""Trees :func:`exact_one` descends together for one query: independent chains of loads overlap (a full group
+keeps its descents in eight scalars, as :func:`pipeline.model.ensemble.decision_block` does)."""
 
 
 @numba.njit(cache=True)
@@ -366,20 +368,22 @@ def exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_of
     features = np.empty(N_FEATURES if x.shape[0] == 4 else N_TURNING_FEATURES)
     features_into(x, hip_offset, features)
     acc = baseline
-    node = np.empty(TREE_GROUP, dtype=np.int64)
     trees = roots.shape[0]
-    for first in range(0, trees, TREE_GROUP):
-        count = min(TREE_GROUP, trees - first)
+    full = trees - trees % TREE_GROUP
+    for first in range(0, full, TREE_GROUP):
         steps = 0
-        for j in range(count):
-            node[j] = roots[first + j]
+        for j in range(TREE_GROUP):
             steps = max(steps, depth[first + j])
-        for _ in range(steps):
-            for j in range(count):
-                n = node[j]
-                node[j] = step[n] + (features[feature[n]] > threshold[n])
-        for j in range(count):
-            acc += value[node[j]]
+        r = roots[first: first + TREE_GROUP]
+        nodes = descend_eight(features, features, features, features, features, features, features, features, r[0],
+                              r[1], r[2], r[3], r[4], r[5], r[6], r[7], steps, step, feature, threshold)
+        for j in range(TREE_GROUP):
+            acc += value[nodes[j]]
+    for t in range(full, trees):  # the last, partial group: one tree after the other
+        node = roots[t]
+        for _ in range(depth[t]):
+            node = descent_step(features, node, step, feature, threshold)
+        acc += value[node]
     return min(clip, max(-clip, acc))
 
 

@@ -42,6 +42,22 @@ def test_blocked_descent_equals_scikit_learn(fitted, count):
     assert np.all(np.isnan(out[count:]))
 
 
+@pytest.mark.parametrize("trees", [3, 8, 13, 40])
+def test_one_query_through_groups_of_trees_equals_scikit_learn(fitted, trees):
+    # exact_one descends eight trees at a time, each in a variable of its own, and the rest one by one: tree counts
+    # below, at and between multiples of eight. The reference for the first trees of the forest: scikit-learn's
+    # staged decision function.
+    from pipeline.model.evaluator import exact_one
+
+    ens = fitted.ensemble()
+    step, feature, threshold, depth = self_looping(ens)
+    x = np.random.default_rng(6).uniform(LOWER, UPPER, (200, 4))
+    staged = list(fitted._model.staged_decision_function(step_features(x, 0.085)))[trees - 1]
+    ours = [exact_one(s, step, feature, threshold, ens.value, ens.roots[:trees], depth[:trees], ens.baseline, 0.085,
+                      np.inf) for s in x]
+    np.testing.assert_allclose(ours, staged, rtol=0, atol=1e-12)
+
+
 def test_self_looping_depth_is_the_deepest_leaf():
     # Two trees by hand (breadth-first): a stump (depth 1) and a chain root -> (leaf, inner) -> (leaf, leaf) (depth 2).
     from pipeline.model.ensemble import Ensemble
