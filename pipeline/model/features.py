@@ -49,6 +49,14 @@ def n_features(dim: int) -> int:
     raise ValueError(f"steps have 4 or 6 coordinates, got {dim}")
 
 
+@numba.njit(cache=True, inline="always")
+def radius(a, b):  # pragma: no cover - compiled
+    """sqrt(a^2 + b^2), m: the features' distances. Not ``math.hypot``: it guards against overflow that lengths of a
+    metre cannot reach, at about 7x the cost (13 of them were most of a turning step's features); the two differ
+    in the last bit of about one radius in six (``tests/model/test_features.py``)."""
+    return math.sqrt(a * a + b * b)
+
+
 @numba.njit(cache=True)
 def features_into(step, hip_offset, out):  # pragma: no cover - compiled
     """The features of one step (4,) into out (N_FEATURES,), in the order of ``NAMES``, or of a turning step (6,)
@@ -61,18 +69,18 @@ def features_into(step, hip_offset, out):  # pragma: no cover - compiled
     out[0], out[1], out[2], out[3] = xs, ys, xe, ye
     dx, dy = xe - xs, ye - ys
     out[4], out[5], out[6], out[7] = dx, dy, 0.5 * (xe + xs), 0.5 * (ye + ys)
-    out[8], out[9], out[10] = math.hypot(xe, ye), math.hypot(xs, ys), math.hypot(dx, dy)
+    out[8], out[9], out[10] = radius(xe, ye), radius(xs, ys), radius(dx, dy)
     k = 11
     for factor in (0.5, 1.0, 1.5):
         h = factor * hip_offset
-        out[k], out[k + 1] = math.hypot(xe, ye - h), math.hypot(xs, ys - h)
+        out[k], out[k + 1] = radius(xe, ye - h), radius(xs, ys - h)
         k += 2
     # distance from the support-sole origin to the swing path (the segment start -> landing)
     dd = dx * dx + dy * dy
     t = 0.0
     if dd > 0.0:
         t = min(1.0, max(0.0, -(xs * dx + ys * dy) / dd))
-    out[k] = math.hypot(xs + t * dx, ys + t * dy)
+    out[k] = radius(xs + t * dx, ys + t * dy)
     out[k + 1] = min(ys, ye)
 
 
@@ -88,7 +96,7 @@ def _turning_into(xs, ys, yaw_s, xe, ye, yaw_e, out):  # pragma: no cover - comp
         for sign in (1.0, -1.0):  # toe, heel
             px, py = x + sign * cx, y + sign * cy
             out[k], out[k + 1] = px, py
-            out[r] = math.hypot(px, py)
+            out[r] = radius(px, py)
             k += 2
             r += 1
 

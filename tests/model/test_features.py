@@ -67,3 +67,19 @@ def test_turning_features_are_the_position_features_then_the_turned_toe_and_heel
             assert row[f"{end}_{name}_x"] == pytest.approx(point.real, abs=1e-15)
             assert row[f"{end}_{name}_y"] == pytest.approx(point.imag, abs=1e-15)
             assert row[f"{end}_{name}_radius"] == pytest.approx(abs(point), abs=1e-15)
+
+
+def test_radius_is_hypot_to_one_unit_in_the_last_place():
+    # The features' sqrt(a^2 + b^2) against the standard library's hypot (the independent reference) on lengths of
+    # the step box and on tiny and exact cases.
+    import math
+
+    from pipeline.model.features import radius
+
+    rng = np.random.default_rng(8)
+    pairs = np.concatenate([rng.uniform(-1.0, 1.0, (20000, 2)), rng.uniform(-1e-6, 1e-6, (2000, 2)),
+                            [[0.0, 0.0], [3.0, 4.0], [-0.3, 0.4], [0.0, -0.25]]])
+    ours = np.array([radius(a, b) for a, b in pairs])
+    reference = np.array([math.hypot(a, b) for a, b in pairs])
+    assert np.all(np.abs(ours - reference) <= np.spacing(reference))
+    assert ours[-4:].tolist() == [0.0, 5.0, 0.5, 0.25]
