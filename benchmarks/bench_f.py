@@ -34,13 +34,13 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from revision import REPO, worktree  # noqa: E402
 
 from pipeline import params as params_mod  # noqa: E402
 from pipeline.oracle.feasibility import evaluate, robot_oracle  # noqa: E402
 from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
 from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
 BASELINE = "682ee10"  # the layout commit: the oracle of the 2010-rule model, before it was compiled
 CHUNK = 20
 
@@ -145,38 +145,31 @@ def main() -> None:
     steps = np.vstack([uniform, frontier_steps(uniform, f_uniform, args.frontier, walk=walk)])
     kinds = np.array(["uniform"] * len(uniform) + ["frontier"] * (len(steps) - len(uniform)))
 
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "baseline"
-        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), args.baseline],
-                       check=True, capture_output=True)
-        try:
-            np.save(Path(tmp) / "first.npy", steps[:1])
-            # the baseline reads its own revision's preset (the settings its models were built with)
-            old_preset = tree / Path(preset).relative_to(REPO) if preset else ""
-            server = subprocess.Popen([sys.executable, "-c", SERVER, args.robot, str(old_preset),
-                                       str(Path(tmp) / "first.npy")], cwd=tree, stdin=subprocess.PIPE,
-                                      stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
-            assert server.stdout.readline().strip() == "ready"
-            f_new, t_new, f_old, t_old = [], [], [], []
-            parts: dict[str, float] = {}
-            for start in range(0, len(steps), CHUNK):
-                chunk = steps[start:start + CHUNK]
-                path = Path(tmp) / f"chunk{start}.npy"
-                np.save(path, chunk)
-                server.stdin.write(f"{path}\n")
-                server.stdin.flush()
-                answer = json.loads(server.stdout.readline())
-                f_old += answer["f"]
-                t_old += answer["t"]
-                for s in chunk:
-                    t0 = time.perf_counter()
-                    f_new.append(float(evaluate(s[None], gait, oracle, args.robot, timings=parts).f[0]))
-                    t_new.append(time.perf_counter() - t0)
-            server.stdin.close()
-            server.wait()
-        finally:
-            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=False,
-                           capture_output=True)
+    with tempfile.TemporaryDirectory() as tmp, worktree(args.baseline) as tree:
+        np.save(Path(tmp) / "first.npy", steps[:1])
+        # the baseline reads its own revision's preset (the settings its models were built with)
+        old_preset = tree / Path(preset).relative_to(REPO) if preset else ""
+        server = subprocess.Popen([sys.executable, "-c", SERVER, args.robot, str(old_preset),
+                                   str(Path(tmp) / "first.npy")], cwd=tree, stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
+        assert server.stdout.readline().strip() == "ready"
+        f_new, t_new, f_old, t_old = [], [], [], []
+        parts: dict[str, float] = {}
+        for start in range(0, len(steps), CHUNK):
+            chunk = steps[start:start + CHUNK]
+            path = Path(tmp) / f"chunk{start}.npy"
+            np.save(path, chunk)
+            server.stdin.write(f"{path}\n")
+            server.stdin.flush()
+            answer = json.loads(server.stdout.readline())
+            f_old += answer["f"]
+            t_old += answer["t"]
+            for s in chunk:
+                t0 = time.perf_counter()
+                f_new.append(float(evaluate(s[None], gait, oracle, args.robot, timings=parts).f[0]))
+                t_new.append(time.perf_counter() - t0)
+        server.stdin.close()
+        server.wait()
 
     f_new, f_old = np.array(f_new), np.array(f_old)
     med_new, med_old = statistics.median(t_new), statistics.median(t_old)

@@ -5,19 +5,30 @@ answers with its classifier's trees.
 
     python benchmarks/bench_gated_evaluator.py NAME=MODEL.npz [NAME=MODEL.npz ...] [--steps TEST.h5] [--root]
     python benchmarks/bench_gated_evaluator.py release=pipeline/model/releases/talos_step/0.4.0/talos_step.npz --root
+    python benchmarks/bench_gated_evaluator.py yaw=pipeline/model/releases/talos_step_yaw/0.5.0/talos_step_yaw.npz \
+        --baseline 90e292c [--rounds 3]
 
 The first file is the baseline of the printed ratios. ``--root`` puts first, as the baseline, the first file with
 every batch query descending the gate from its root (e71d965's gate kernel, copied here); its exact leaves and
-single queries are the current ones.
+single queries are the current ones. ``--baseline REV`` times the same files with the evaluator of a git revision
+(a temporary worktree, in a subprocess), alternately with the current one, ``--rounds`` times, and prints the
+medians side by side: an evaluator change measured against the previous one on the same machine in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
+from revision import worktree
 
 from pipeline.model import evaluator as evaluator_module
 from pipeline.model.evaluator import GATE_BLOCK, Evaluator, _leaf_value
@@ -134,24 +145,65 @@ def exact_share(ev: Evaluator, steps: np.ndarray) -> float:
     return float(np.mean(a["leaf_exact"][leaf] > 0))
 
 
+def steps_of(ev: Evaluator, steps_file: str | None) -> np.ndarray:
+    """The queried steps: 1 000 000 uniform steps of the model's box (seed 0), or the steps of a samples file."""
+    if steps_file:
+        return read_samples(steps_file)[1]["x"]
+    return ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))
+
+
+def against_revision(specs: list[str], steps_file: str | None, revision: str, rounds: int) -> None:
+    """Each file timed with ``revision``'s evaluator and with the current one, alternately, ``rounds`` times."""
+    specs = [f"{s.partition('=')[0]}={Path(s.partition('=')[2]).resolve()}" for s in specs]
+    extra = ["--steps", str(Path(steps_file).resolve())] if steps_file else []
+    times: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
+    with worktree(revision) as tree:
+        for r in range(rounds):
+            for who in ("previous", "current") if r % 2 == 0 else ("current", "previous"):
+                if who == "previous":
+                    out = subprocess.run([sys.executable, __file__, "--serve", *specs, *extra], cwd=tree, check=True,
+                                         capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
+                    answers = json.loads(out.stdout.strip().splitlines()[-1])
+                else:
+                    answers = {spec.partition("=")[0]: speed(ev, steps_of(ev, steps_file)) for spec in specs
+                               for ev in [Evaluator.load(spec.partition("=")[2])]}
+                for name, answer in answers.items():
+                    times.setdefault((name, who), []).append(tuple(answer))
+            print(f"round {r + 1} of {rounds} done", flush=True)
+    print(f"{'steps file' if steps_file else 'uniform steps'}; median of {rounds} rounds; previous = {revision}")
+    for spec in specs:
+        name = spec.partition("=")[0]
+        old = [statistics.median(v) for v in zip(*times[(name, "previous")])]
+        new = [statistics.median(v) for v in zip(*times[(name, "current")])]
+        print(f"{name:12s} batch on one core {old[0] / 1e6:6.2f} -> {new[0] / 1e6:6.2f} M steps/s "
+              f"({new[0] / old[0]:4.2f}x); on {numba.config.NUMBA_NUM_THREADS} cores {old[1] / 1e6:6.2f} -> "
+              f"{new[1] / 1e6:6.2f} M steps/s ({new[1] / old[1]:4.2f}x); single {old[2]:5.2f} -> {new[2]:5.2f} us "
+              f"({old[2] / new[2]:4.2f}x)", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("models", nargs="+", help="NAME=PATH")
     ap.add_argument("--steps", default=None, help="a samples file whose steps are queried too")
     ap.add_argument("--root", action="store_true", help="baseline: the first file without its jump table")
+    ap.add_argument("--baseline", default=None, help="git revision whose evaluator is timed beside the current one")
+    ap.add_argument("--rounds", type=int, default=3, help="alternate rounds with --baseline")
+    ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)  # the --baseline subprocess
     args = ap.parse_args()
+    if args.serve:
+        print(json.dumps({spec.partition("=")[0]: speed(ev, steps_of(ev, args.steps)) for spec in args.models
+                          for ev in [Evaluator.load(spec.partition("=")[2])]}))
+        return
+    if args.baseline:
+        against_revision(args.models, args.steps, args.baseline, args.rounds)
+        return
     models = [(spec.partition("=")[0], Evaluator.load(spec.partition("=")[2])) for spec in args.models]
     if args.root:
         models.insert(0, (f"{models[0][0]}/root", RootDescent(models[0][1])))
-    sets = {"uniform": None}
-    if args.steps:
-        sets["test file"] = read_samples(args.steps)[1]["x"]
     rows = {}
-    for set_name in sets:
+    for set_name, steps_file in [("uniform", None)] + ([("test file", args.steps)] if args.steps else []):
         for name, ev in models:
-            steps = sets[set_name]
-            if steps is None:
-                steps = ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))
+            steps = steps_of(ev, steps_file)
             batch, every, single = speed(ev, steps)
             rows[(set_name, name)] = (batch, single)
             base_batch, base_single = rows[(set_name, models[0][0])]

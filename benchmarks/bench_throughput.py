@@ -22,11 +22,11 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from revision import REPO, worktree
 
 from pipeline.sampling.samples_file import read_samples
 from pipeline.sampling.tree_file import read_tree
 
-REPO = Path(__file__).resolve().parents[1]
 BASELINE = "e71d965"  # the last commit before this benchmark's f (session 7's end)
 RATE = re.compile(r"([0-9.]+) samples/s\s*$")
 
@@ -54,47 +54,40 @@ def main() -> None:
     args = ap.parse_args()
     rules = [r for r in args.rules.split(",") if r]
     rates: dict[tuple[str, str], list[float]] = {}
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, worktree(args.baseline) as tree:
         tmp = Path(tmp)
-        tree = tmp / "baseline"
-        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(tree), args.baseline],
-                       check=True, capture_output=True)
-        try:
-            for name, cwd in (("previous", tree), ("current", REPO)):  # untimed: fill each revision's numba cache
-                warm = tmp / f"warm_{name}"
-                warm.mkdir()
-                blink(cwd, "sample", "--budget", str(4 * args.jobs), "--seed", "1", "--out", str(warm / "s.h5"),
-                      "--jobs", str(args.jobs))
-                for rule in rules:
-                    blink(cwd, "refine", "--rule", rule, "--budget", str(4 * args.jobs), "--samples",
-                          str(warm / "s.h5"), "--out", str(warm / f"t_{rule}.h5"), "--jobs", str(args.jobs))
-            for repeat in range(args.repeats):
-                order = [("previous", tree), ("current", REPO)]
-                for name, cwd in order if repeat % 2 == 0 else order[::-1]:
-                    out = tmp / f"{name}{repeat}"
-                    out.mkdir()
-                    jobs = ["--jobs", str(args.jobs)]
-                    samples = out / "samples.h5"
-                    rates.setdefault((name, "sample"), []).append(
-                        blink(cwd, "sample", "--budget", str(args.budget), "--seed", "424250", "--out", str(samples),
-                              *jobs))
-                    for rule in rules:
-                        rates.setdefault((name, f"refine {rule}"), []).append(
-                            blink(cwd, "refine", "--rule", rule, "--budget", str(args.refine), "--samples",
-                                  str(samples), "--out", str(out / f"tree_{rule}.h5"), *jobs))
-                    print(f"repeat {repeat} {name:8s} " + ", ".join(
-                        f"{cmd} {vals[-1]:.1f}/s" for (n, cmd), vals in rates.items() if n == name), flush=True)
-            previous, current = tmp / "previous0", tmp / "current0"
-            x_old, x_new = read_samples(previous / "samples.h5")[1], read_samples(current / "samples.h5")[1]
-            same = [f"sample: x identical {np.array_equal(x_old['x'], x_new['x'])}, "
-                    f"max |f - f_previous| {np.abs(x_old['f'] - x_new['f']).max():.1e}"]
+        for name, cwd in (("previous", tree), ("current", REPO)):  # untimed: fill each revision's numba cache
+            warm = tmp / f"warm_{name}"
+            warm.mkdir()
+            blink(cwd, "sample", "--budget", str(4 * args.jobs), "--seed", "1", "--out", str(warm / "s.h5"),
+                  "--jobs", str(args.jobs))
             for rule in rules:
-                t_old = read_tree(previous / f"tree_{rule}.h5")[2]
-                t_new = read_tree(current / f"tree_{rule}.h5")[2]
-                same.append(f"refine {rule}: x identical {np.array_equal(t_old['x'], t_new['x'])}")
-        finally:
-            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=False,
-                           capture_output=True)
+                blink(cwd, "refine", "--rule", rule, "--budget", str(4 * args.jobs), "--samples",
+                      str(warm / "s.h5"), "--out", str(warm / f"t_{rule}.h5"), "--jobs", str(args.jobs))
+        for repeat in range(args.repeats):
+            order = [("previous", tree), ("current", REPO)]
+            for name, cwd in order if repeat % 2 == 0 else order[::-1]:
+                out = tmp / f"{name}{repeat}"
+                out.mkdir()
+                jobs = ["--jobs", str(args.jobs)]
+                samples = out / "samples.h5"
+                rates.setdefault((name, "sample"), []).append(
+                    blink(cwd, "sample", "--budget", str(args.budget), "--seed", "424250", "--out", str(samples),
+                          *jobs))
+                for rule in rules:
+                    rates.setdefault((name, f"refine {rule}"), []).append(
+                        blink(cwd, "refine", "--rule", rule, "--budget", str(args.refine), "--samples",
+                              str(samples), "--out", str(out / f"tree_{rule}.h5"), *jobs))
+                print(f"repeat {repeat} {name:8s} " + ", ".join(
+                    f"{cmd} {vals[-1]:.1f}/s" for (n, cmd), vals in rates.items() if n == name), flush=True)
+        previous, current = tmp / "previous0", tmp / "current0"
+        x_old, x_new = read_samples(previous / "samples.h5")[1], read_samples(current / "samples.h5")[1]
+        same = [f"sample: x identical {np.array_equal(x_old['x'], x_new['x'])}, "
+                f"max |f - f_previous| {np.abs(x_old['f'] - x_new['f']).max():.1e}"]
+        for rule in rules:
+            t_old = read_tree(previous / f"tree_{rule}.h5")[2]
+            t_new = read_tree(current / f"tree_{rule}.h5")[2]
+            same.append(f"refine {rule}: x identical {np.array_equal(t_old['x'], t_new['x'])}")
     print(f"{args.jobs} workers, sample --budget {args.budget}, refine --budget {args.refine} from those samples; "
           f"median of {args.repeats} runs each:")
     for cmd in ["sample", *(f"refine {r}" for r in rules)]:
