@@ -126,15 +126,17 @@ def decision_function(ensemble: Ensemble, features: np.ndarray) -> np.ndarray:
 
 
 def self_looping(ensemble: Ensemble) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The tables of :func:`decision_block`: (step (N,) int32, feature (N,) int32, threshold (N,) float64, depth
+    """The tables of :func:`decision_block`: (step (N,) uint32, feature (N,) uint32, threshold (N,) float64, depth
     (T,) int32). A leaf's step is its own index with threshold +inf, so a descent that goes on past a leaf stays on
-    it; ``depth`` is the depth of each tree's deepest leaf (the number of descent steps that reaches every leaf)."""
+    it; ``depth`` is the depth of each tree's deepest leaf (the number of descent steps that reaches every leaf).
+    The indices are unsigned because numba indexes an array with a signed integer only after a test for a negative
+    index (wrap-around), one per load: a single query through the trees takes 1.4x as long with int32 tables."""
     e = ensemble
     n = e.feature.shape[0]
     leaf = e.left < 0
-    step = np.where(leaf, np.arange(n), e.left).astype(np.int32)
+    step = np.where(leaf, np.arange(n), e.left).astype(np.uint32)
     threshold = np.where(leaf, np.inf, e.threshold)
-    feature = np.where(leaf, 0, e.feature).astype(np.int32)
+    feature = np.where(leaf, 0, e.feature).astype(np.uint32)
     depth_of = np.zeros(n, dtype=np.int64)
     for node in range(n):  # children come after their parents (breadth-first, checked by Ensemble.check)
         if not leaf[node]:
@@ -151,8 +153,9 @@ full-block kernel is written for 8)."""
 
 @numba.njit(cache=True, inline="always")
 def descent_step(features, node, step, feature, threshold):  # pragma: no cover - compiled
-    """One branch-free descent step of a self-looping tree (:func:`self_looping`)."""
-    return step[node] + (features[feature[node]] > threshold[node])
+    """One branch-free descent step of a self-looping tree (:func:`self_looping`'s unsigned tables): the next node,
+    uint64."""
+    return step[node] + np.uint64(features[feature[node]] > threshold[node])
 
 
 @numba.njit(cache=True)
@@ -167,11 +170,11 @@ def decision_block(features, count, step, feature, threshold, value, roots, dept
     if count == BLOCK:
         _decision_full_block(features, step, feature, threshold, value, roots, depth, baseline, out)
         return
-    node = np.empty(BLOCK, dtype=np.int64)
+    node = np.empty(BLOCK, dtype=np.uint64)
     acc = np.full(BLOCK, baseline)
     for t in range(roots.shape[0]):
         for j in range(count):
-            node[j] = roots[t]
+            node[j] = np.uint64(roots[t])
         for _ in range(depth[t]):
             for j in range(count):
                 node[j] = descent_step(features[j], node[j], step, feature, threshold)
@@ -206,7 +209,7 @@ def _decision_full_block(features, step, feature, threshold, value, roots, depth
                                       features[6], features[7])
     acc = np.full(BLOCK, baseline)
     for t in range(roots.shape[0]):
-        r = roots[t]
+        r = np.uint64(roots[t])
         nodes = descend_eight(f0, f1, f2, f3, f4, f5, f6, f7, r, r, r, r, r, r, r, r, depth[t], step, feature,
                               threshold)
         for j in range(BLOCK):

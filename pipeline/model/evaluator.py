@@ -375,12 +375,13 @@ def exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_of
         for j in range(TREE_GROUP):
             steps = max(steps, depth[first + j])
         r = roots[first: first + TREE_GROUP]
-        nodes = descend_eight(features, features, features, features, features, features, features, features, r[0],
-                              r[1], r[2], r[3], r[4], r[5], r[6], r[7], steps, step, feature, threshold)
+        nodes = descend_eight(features, features, features, features, features, features, features, features,
+                              np.uint64(r[0]), np.uint64(r[1]), np.uint64(r[2]), np.uint64(r[3]), np.uint64(r[4]),
+                              np.uint64(r[5]), np.uint64(r[6]), np.uint64(r[7]), steps, step, feature, threshold)
         for j in range(TREE_GROUP):
             acc += value[nodes[j]]
     for t in range(full, trees):  # the last, partial group: one tree after the other
-        node = roots[t]
+        node = np.uint64(roots[t])
         for _ in range(depth[t]):
             node = descent_step(features, node, step, feature, threshold)
         acc += value[node]
@@ -457,7 +458,7 @@ class Evaluator:
         ensemble = Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
                                                   "ens_value", "ens_roots")), baseline,
                             n_features(self.dim) if self._has_exact else 0)
-        tables = self_looping(ensemble) if self._has_exact else (np.zeros(0, np.int32), np.zeros(0, np.int32),
+        tables = self_looping(ensemble) if self._has_exact else (np.zeros(0, np.uint32), np.zeros(0, np.uint32),
                                                                    np.zeros(0), np.zeros(0, np.int32))
         step, feature, threshold, depth = tables
         self._exact_args = (step, feature, threshold, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
