@@ -103,9 +103,10 @@ def c_header(evaluator: Evaluator, name: str) -> str:
     if ens["roots"].size == 0:  # a leaf-model file: one empty tree, never reached
         ens = {k: np.array(v) for k, v in
                {"feature": [0], "threshold": [0.0], "left": [-1], "right": [-1], "value": [0.0], "roots": [0]}.items()}
-    step, loop_feature, loop_threshold, depth = self_looping(
+    table, depth = self_looping(
         Ensemble(*(np.asarray(ens[k]) for k in ("feature", "threshold", "left", "right", "value", "roots")),
                  baseline=float(h.get("ensemble_baseline", 0.0)), n_features=n_features(d)))
+    step, loop_feature, loop_threshold = table["step"], table["feature"], table["threshold"]
     conservative = h.get("conservative_threshold")
     threshold = float(h.get("threshold", 0.0))
     hip = float(h.get("hip_offset", 1.0))

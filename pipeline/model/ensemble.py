@@ -125,25 +125,34 @@ def decision_function(ensemble: Ensemble, features: np.ndarray) -> np.ndarray:
     return out
 
 
-def self_looping(ensemble: Ensemble) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The tables of :func:`decision_block`: (step (N,) uint32, feature (N,) uint32, threshold (N,) float64, depth
-    (T,) int32). A leaf's step is its own index with threshold +inf, so a descent that goes on past a leaf stays on
-    it; ``depth`` is the depth of each tree's deepest leaf (the number of descent steps that reaches every leaf).
-    The indices are unsigned because numba indexes an array with a signed integer only after a test for a negative
-    index (wrap-around), one per load: a single query through the trees takes 1.4x as long with int32 tables."""
+TREE_NODE = np.dtype([("threshold", np.float64), ("step", np.uint32), ("feature", np.uint32)])
+"""A node of the descent table (16 bytes: one load brings all a step needs): go to ``step`` + (x[feature] >
+threshold). The indices are unsigned because numba indexes an array with a signed integer only after a test for a
+negative index (wrap-around)."""
+
+
+def self_looping(ensemble: Ensemble) -> tuple[np.ndarray, np.ndarray]:
+    """The tables of :func:`decision_block`: (table (N,) of ``TREE_NODE``, depth (T,) int32). A leaf's step is its
+    own index with threshold +inf, so a descent that goes on past a leaf stays on it; ``depth`` is the depth of each
+    tree's deepest leaf (the number of descent steps that reaches every leaf).
+
+    One table of 16-byte nodes, not three arrays: a single query through the trees takes 1.4x less (measured with
+    the gate's queries in between, which evict the tree tables from the caches), and a compiled caller passes one
+    array instead of three."""
     e = ensemble
     n = e.feature.shape[0]
     leaf = e.left < 0
-    step = np.where(leaf, np.arange(n), e.left).astype(np.uint32)
-    threshold = np.where(leaf, np.inf, e.threshold)
-    feature = np.where(leaf, 0, e.feature).astype(np.uint32)
+    table = np.empty(n, dtype=TREE_NODE)
+    table["step"] = np.where(leaf, np.arange(n), e.left)
+    table["threshold"] = np.where(leaf, np.inf, e.threshold)
+    table["feature"] = np.where(leaf, 0, e.feature)
     depth_of = np.zeros(n, dtype=np.int64)
     for node in range(n):  # children come after their parents (breadth-first, checked by Ensemble.check)
         if not leaf[node]:
             depth_of[e.left[node]] = depth_of[e.right[node]] = depth_of[node] + 1
     ends = np.r_[e.roots[1:], n]
     depth = np.array([depth_of[a:b].max() for a, b in zip(e.roots, ends)], dtype=np.int32)
-    return step, feature, threshold, depth
+    return table, depth
 
 
 BLOCK = 8
@@ -152,14 +161,14 @@ full-block kernel is written for 8)."""
 
 
 @numba.njit(cache=True, inline="always")
-def descent_step(features, node, step, feature, threshold):  # pragma: no cover - compiled
-    """One branch-free descent step of a self-looping tree (:func:`self_looping`'s unsigned tables): the next node,
-    uint64."""
-    return step[node] + np.uint64(features[feature[node]] > threshold[node])
+def descent_step(features, node, table):  # pragma: no cover - compiled
+    """One branch-free descent step of a self-looping tree (:func:`self_looping`'s table): the next node, uint64."""
+    at = table[node]
+    return np.uint64(at.step) + np.uint64(features[at.feature] > at.threshold)
 
 
 @numba.njit(cache=True)
-def decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, out):
+def decision_block(features, count, table, value, roots, depth, baseline, out):
     # pragma: no cover - compiled
     """out[j] = log-odds of features[j] (BLOCK, n_features) for j < count <= BLOCK, all of them through each tree
     together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`).
@@ -168,7 +177,7 @@ def decision_block(features, count, step, feature, threshold, value, roots, dept
     a batch) loops over an array. Both add the trees' values in
     tree order, so they give the same bits."""
     if count == BLOCK:
-        _decision_full_block(features, step, feature, threshold, value, roots, depth, baseline, out)
+        _decision_full_block(features, table, value, roots, depth, baseline, out)
         return
     node = np.empty(BLOCK, dtype=np.uint64)
     acc = np.full(BLOCK, baseline)
@@ -177,7 +186,7 @@ def decision_block(features, count, step, feature, threshold, value, roots, dept
             node[j] = np.uint64(roots[t])
         for _ in range(depth[t]):
             for j in range(count):
-                node[j] = descent_step(features[j], node[j], step, feature, threshold)
+                node[j] = descent_step(features[j], node[j], table)
         for j in range(count):
             acc[j] += value[node[j]]
     for j in range(count):
@@ -185,24 +194,24 @@ def decision_block(features, count, step, feature, threshold, value, roots, dept
 
 
 @numba.njit(cache=True, inline="always")
-def descend_eight(f0, f1, f2, f3, f4, f5, f6, f7, n0, n1, n2, n3, n4, n5, n6, n7, steps, step, feature, threshold):
+def descend_eight(f0, f1, f2, f3, f4, f5, f6, f7, n0, n1, n2, n3, n4, n5, n6, n7, steps, table):
     # pragma: no cover - compiled
     """Eight independent descents of ``steps`` branch-free steps each, node n_j with feature vector f_j, kept in
     scalars (registers: no store and reload of a node index between two steps of a chain); returns the 8 nodes."""
     for _ in range(steps):
-        n0 = descent_step(f0, n0, step, feature, threshold)
-        n1 = descent_step(f1, n1, step, feature, threshold)
-        n2 = descent_step(f2, n2, step, feature, threshold)
-        n3 = descent_step(f3, n3, step, feature, threshold)
-        n4 = descent_step(f4, n4, step, feature, threshold)
-        n5 = descent_step(f5, n5, step, feature, threshold)
-        n6 = descent_step(f6, n6, step, feature, threshold)
-        n7 = descent_step(f7, n7, step, feature, threshold)
+        n0 = descent_step(f0, n0, table)
+        n1 = descent_step(f1, n1, table)
+        n2 = descent_step(f2, n2, table)
+        n3 = descent_step(f3, n3, table)
+        n4 = descent_step(f4, n4, table)
+        n5 = descent_step(f5, n5, table)
+        n6 = descent_step(f6, n6, table)
+        n7 = descent_step(f7, n7, table)
     return n0, n1, n2, n3, n4, n5, n6, n7
 
 
 @numba.njit(cache=True)
-def _decision_full_block(features, step, feature, threshold, value, roots, depth, baseline, out):
+def _decision_full_block(features, table, value, roots, depth, baseline, out):
     # pragma: no cover - compiled
     """:func:`decision_block` for count == BLOCK == 8: every tree descended by the 8 vectors together."""
     f0, f1, f2, f3, f4, f5, f6, f7 = (features[0], features[1], features[2], features[3], features[4], features[5],
@@ -210,8 +219,7 @@ def _decision_full_block(features, step, feature, threshold, value, roots, depth
     acc = np.full(BLOCK, baseline)
     for t in range(roots.shape[0]):
         r = np.uint64(roots[t])
-        nodes = descend_eight(f0, f1, f2, f3, f4, f5, f6, f7, r, r, r, r, r, r, r, r, depth[t], step, feature,
-                              threshold)
+        nodes = descend_eight(f0, f1, f2, f3, f4, f5, f6, f7, r, r, r, r, r, r, r, r, depth[t], table)
         for j in range(BLOCK):
             acc[j] += value[nodes[j]]
     out[:BLOCK] = acc

@@ -36,7 +36,15 @@ import numba
 import numpy as np
 
 from pipeline.fileio import make_readable
-from pipeline.model.ensemble import BLOCK, Ensemble, decision_block, descend_eight, descent_step, self_looping
+from pipeline.model.ensemble import (
+    BLOCK,
+    TREE_NODE,
+    Ensemble,
+    decision_block,
+    descend_eight,
+    descent_step,
+    self_looping,
+)
 from pipeline.model.features import N_FEATURES, N_TURNING_FEATURES, features_into, n_features
 
 SCHEMA = "blink.evaluator"
@@ -217,13 +225,14 @@ def _leaf_value(x, node, nodes, split_value, leaves):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True, inline="always")
-def _gate_value(x, box, nodes, split_value, leaves):  # pragma: no cover - compiled
-    """f_hat of one step x (d,) from the gate's tables: -inf outside the box, NaN in an exact leaf (the caller
-    checks that the coordinates are finite)."""
+def _gate_value(x, box, nodes, split_value, leaves, jump, scale, bounds, side):  # pragma: no cover - compiled
+    """f_hat of one step x (d,) from the gate's tables, the descent started from the jump table (:func:`jump_table`)
+    as the batches start it: -inf outside the box, NaN in an exact leaf (the caller checks that the coordinates are
+    finite)."""
     for i in range(x.shape[0]):
         if not (box[0, i] <= x[i] <= box[1, i]):
             return -np.inf
-    node = 0
+    node = _start_node(x, jump, scale, bounds, side)
     while nodes[node, 1] >= 0:
         node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
     return _leaf_value(x, node, nodes, split_value, leaves)
@@ -322,17 +331,17 @@ def _predict_parallel(points, box, nodes, split_value, leaves, jump, scale, boun
 
 
 @numba.njit(cache=True)
-def _predict_one(x, box, nodes, split_value, leaves):  # pragma: no cover - compiled
+def _predict_one(x, box, nodes, split_value, leaves, jump, scale, bounds, side):  # pragma: no cover - compiled
     """f_hat of one step x (d,): NaN in an exact leaf, -inf outside the box, and -2.0 for non-finite coordinates
     (the caller tells that sentinel from a leaf's own -2.0 by checking x: a compiled function cannot raise cheaply)."""
     for i in range(x.shape[0]):
         if not np.isfinite(x[i]):
             return -2.0
-    return _gate_value(x, box, nodes, split_value, leaves)
+    return _gate_value(x, box, nodes, split_value, leaves, jump, scale, bounds, side)
 
 
 @numba.njit(cache=True)
-def _exact(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+def _exact(points, out, table, value, roots, depth, baseline, hip_offset, clip):
     # pragma: no cover - compiled
     """out[k] = clip(classifier log-odds of points[k]) wherever out[k] is NaN (an exact leaf), BLOCK queries at a
     time through each tree (:func:`pipeline.model.ensemble.decision_block`)."""
@@ -349,7 +358,7 @@ def _exact(points, out, step, feature, threshold, value, roots, depth, baseline,
             index[count] = k
             count += 1
         if count == BLOCK or (k == n and count > 0):
-            decision_block(features, count, step, feature, threshold, value, roots, depth, baseline, result)
+            decision_block(features, count, table, value, roots, depth, baseline, result)
             for j in range(count):
                 out[index[j]] = min(clip, max(-clip, result[j]))
             count = 0
@@ -361,7 +370,7 @@ keeps its descents in eight scalars, as :func:`pipeline.model.ensemble.decision_
 
 
 @numba.njit(cache=True)
-def exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+def exact_one(x, table, value, roots, depth, baseline, hip_offset, clip):
     # pragma: no cover - compiled
     """clip(classifier log-odds of one step x (d,)): the trees of ``_exact``, ``TREE_GROUP`` at a time, each past
     its deepest leaf staying on it, the values added in tree order (the same bits as the blocked descent)."""
@@ -377,37 +386,37 @@ def exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_of
         r = roots[first: first + TREE_GROUP]
         nodes = descend_eight(features, features, features, features, features, features, features, features,
                               np.uint64(r[0]), np.uint64(r[1]), np.uint64(r[2]), np.uint64(r[3]), np.uint64(r[4]),
-                              np.uint64(r[5]), np.uint64(r[6]), np.uint64(r[7]), steps, step, feature, threshold)
+                              np.uint64(r[5]), np.uint64(r[6]), np.uint64(r[7]), steps, table)
         for j in range(TREE_GROUP):
             acc += value[nodes[j]]
     for t in range(full, trees):  # the last, partial group: one tree after the other
         node = np.uint64(roots[t])
         for _ in range(depth[t]):
-            node = descent_step(features, node, step, feature, threshold)
+            node = descent_step(features, node, table)
         acc += value[node]
     return min(clip, max(-clip, acc))
 
 
 @numba.njit(cache=True)
-def value_one(x, box, nodes, split_value, leaves, step, feature, threshold, value, roots, depth, baseline, hip_offset,
-              clip):  # pragma: no cover - compiled
+def value_one(x, box, nodes, split_value, leaves, jump, scale, bounds, side, table, value, roots, depth, baseline,
+              hip_offset, clip):  # pragma: no cover - compiled
     """f_hat of one finite step x (d,) (-inf outside the box), for compiled callers (``Evaluator.kernel``): the gate,
     then the trees in an exact leaf. x must be a float64 array (no conversion here; from Python, use ``predict``)."""
-    v = _gate_value(x, box, nodes, split_value, leaves)
+    v = _gate_value(x, box, nodes, split_value, leaves, jump, scale, bounds, side)
     if v != v:
-        return exact_one(x, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip)
+        return exact_one(x, table, value, roots, depth, baseline, hip_offset, clip)
     return v
 
 
 @numba.njit(cache=True, parallel=True)
-def _exact_parallel(points, out, step, feature, threshold, value, roots, depth, baseline, hip_offset, clip):
+def _exact_parallel(points, out, table, value, roots, depth, baseline, hip_offset, clip):
     # pragma: no cover - compiled
     """``_exact`` over chunks of 4096 queries on every core."""
     n = points.shape[0]
     chunks = (n + 4095) // 4096
     for c in numba.prange(chunks):
         lo, hi = c * 4096, min(n, (c + 1) * 4096)
-        _exact(points[lo:hi], out[lo:hi], step, feature, threshold, value, roots, depth, baseline, hip_offset, clip)
+        _exact(points[lo:hi], out[lo:hi], table, value, roots, depth, baseline, hip_offset, clip)
 
 
 def _tree_problem(a: dict[str, np.ndarray]) -> str:
@@ -458,13 +467,11 @@ class Evaluator:
         ensemble = Ensemble(*(arrays[k] for k in ("ens_feature", "ens_threshold", "ens_left", "ens_right",
                                                   "ens_value", "ens_roots")), baseline,
                             n_features(self.dim) if self._has_exact else 0)
-        tables = self_looping(ensemble) if self._has_exact else (np.zeros(0, np.uint32), np.zeros(0, np.uint32),
-                                                                   np.zeros(0), np.zeros(0, np.int32))
-        step, feature, threshold, depth = tables
-        self._exact_args = (step, feature, threshold, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
+        table, depth = self_looping(ensemble) if self._has_exact else (np.zeros(0, TREE_NODE), np.zeros(0, np.int32))
+        self._exact_args = (table, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
                             float(header["hip_offset"]), float(header["clip"]))
         self._one_shape = (self.dim,)
-        self.kernel = (*self._args, *self._exact_args)
+        self.kernel = (*self._batch_args, *self._exact_args)
         """The tables of :func:`value_one`: ``value_one(x, *evaluator.kernel)`` is ``predict(x)`` for one finite
         step x (d,) inside numba-compiled code (a planner's inner loop, :mod:`pipeline.planner.correct`)."""
 
@@ -574,7 +581,7 @@ class Evaluator:
             if arr.ndim == 2:
                 return self._batch(np.ascontiguousarray(arr))
             point = np.ascontiguousarray(arr)
-        value = _predict_one(point, *self._args)
+        value = _predict_one(point, *self._batch_args)
         if value == -2.0 and not np.all(np.isfinite(point)):
             raise ValueError("queries must be finite numbers")
         if value != value:  # an exact leaf: the classifier's trees answer

@@ -35,9 +35,9 @@ def test_blocked_descent_equals_scikit_learn(fitted, count):
     features = np.zeros((BLOCK, step_features(x, 0.085).shape[1]))
     features[:count] = step_features(x, 0.085)
     ens = fitted.ensemble()
-    step, feature, threshold, depth = self_looping(ens)
+    table, depth = self_looping(ens)
     out = np.full(BLOCK, np.nan)
-    decision_block(features, count, step, feature, threshold, ens.value, ens.roots, depth, ens.baseline, out)
+    decision_block(features, count, table, ens.value, ens.roots, depth, ens.baseline, out)
     np.testing.assert_allclose(out[:count], fitted.decision_function(x), rtol=0, atol=1e-12)
     assert np.all(np.isnan(out[count:]))
 
@@ -50,10 +50,10 @@ def test_one_query_through_groups_of_trees_equals_scikit_learn(fitted, trees):
     from pipeline.model.evaluator import exact_one
 
     ens = fitted.ensemble()
-    step, feature, threshold, depth = self_looping(ens)
+    table, depth = self_looping(ens)
     x = np.random.default_rng(6).uniform(LOWER, UPPER, (200, 4))
     staged = list(fitted._model.staged_decision_function(step_features(x, 0.085)))[trees - 1]
-    ours = [exact_one(s, step, feature, threshold, ens.value, ens.roots[:trees], depth[:trees], ens.baseline, 0.085,
+    ours = [exact_one(s, table, ens.value, ens.roots[:trees], depth[:trees], ens.baseline, 0.085,
                       np.inf) for s in x]
     np.testing.assert_allclose(ours, staged, rtol=0, atol=1e-12)
 
@@ -66,9 +66,9 @@ def test_self_looping_depth_is_the_deepest_leaf():
     ens = Ensemble(np.zeros(8, np.int32), np.zeros(8), left, np.where(left >= 0, left + 1, -1).astype(np.int32),
                    np.zeros(8), np.array([0, 3], dtype=np.int32), 0.0, 1)
     ens.check()
-    step, _, threshold, depth = self_looping(ens)
+    table, depth = self_looping(ens)
     assert depth.tolist() == [1, 2]
-    assert step[1] == 1 and threshold[1] == np.inf and step[3] == 4
+    assert table["step"][1] == 1 and table["threshold"][1] == np.inf and table["step"][3] == 4
 
 
 def test_the_classifier_learns_the_frontier(fitted):
@@ -91,7 +91,7 @@ def test_max_depth_bounds_every_tree_and_the_compiled_trees_still_agree(max_dept
     x = np.random.default_rng(4).uniform(LOWER, UPPER, (3000, 4))
     clf = StepClassifier(0.085, max_iter=20, max_leaf_nodes=31, max_depth=max_depth).fit(x, _disc(x))
     ens = clf.ensemble()
-    depth = self_looping(ens)[3]
+    depth = self_looping(ens)[1]
     assert depth.max() == max_depth  # never deeper, and the 31-leaf budget needs every allowed level
     probe = np.random.default_rng(5).uniform(LOWER, UPPER, (2000, 4))
     np.testing.assert_allclose(decision_function(ens, step_features(probe, 0.085)), clf.decision_function(probe),
