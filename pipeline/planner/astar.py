@@ -22,6 +22,7 @@ A turning-step model (6-D) turns the soles: the lattice's landings also turn by 
 
 from __future__ import annotations
 
+import math
 import numbers
 import time
 from dataclasses import dataclass, field
@@ -163,7 +164,7 @@ def acceptance_threshold(model, conservative: bool) -> float:
     """The f_hat a step must exceed: the model's conservative operating point if asked and the model has one, else
     its default threshold."""
     cons = getattr(model, "conservative_threshold", None)
-    return float(cons) if conservative and cons is not None and np.isfinite(cons) else float(model.threshold)
+    return float(cons) if conservative and cons is not None and math.isfinite(cons) else float(model.threshold)
 
 
 def _overlaps(centers: np.ndarray, prm: PlannerParams, obstacles: list[Obstacle]) -> np.ndarray:

@@ -64,7 +64,7 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
     (:func:`_correct` over the evaluator's tables, ``Evaluator.kernel``): no Python between the queries.
     ``ValueError`` if no nominal landing is accepted."""
     threshold = acceptance_threshold(model, conservative)
-    dim = int(np.asarray(model.lower).size)
+    dim = model.dim
     step = np.asarray(step, dtype=np.float64)
     if step.shape != (dim,):
         names = "x_s, y_s, x_e, y_e" if dim == 4 else "x_s, y_s, theta_s, x_e, y_e, theta_e"
@@ -76,10 +76,8 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
             backoff = validation.non_negative("backoff", backoff)
     else:
         resolution, backoff, nominal_landings = _checked(resolution, backoff, nominal_landings, dim // 2)
-    best = np.empty(dim)
-    weights = _WEIGHTS_4D if dim == 4 else np.array([1.0, 1.0, yaw_length(model)])
-    value, queries = _correct(np.ascontiguousarray(step), nominal_landings, weights, resolution, backoff, threshold,
-                              best, *model.kernel)
+    value, queries, best = _correct(np.ascontiguousarray(step), nominal_landings, resolution, backoff, threshold,
+                                    *model.kernel)
     if queries == NOT_FINITE:
         raise ValueError("a step to correct must be finite numbers")
     if queries == NO_NOMINAL:
@@ -90,14 +88,14 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
 
 def yaw_length(model) -> float:
     """m per rad: how much a landing yaw counts in a correction's distances, the model box's forward landing range
-    over its landing yaw range (a turning-step model; Talos's yaw release: 1.125 m/rad)."""
+    over its landing yaw range (a turning-step model; Talos's yaw release: 1.125 m/rad). :func:`_correct` computes
+    the same ratio from the evaluator's box."""
     lower, upper = np.asarray(model.lower, dtype=np.float64), np.asarray(model.upper, dtype=np.float64)
     if lower.size != 6:
         raise ValueError("a yaw length needs a turning-step model (6-D: x_s, y_s, theta_s, x_e, y_e, theta_e)")
     return float((upper[3] - lower[3]) / (upper[5] - lower[5]))
 
 
-_WEIGHTS_4D = np.array([1.0, 1.0])
 NOT_FINITE, NO_NOMINAL = -2, -1
 """The query counts :func:`_correct` returns for a non-finite step and when no nominal landing is accepted."""
 
@@ -124,33 +122,37 @@ MAX_HALVINGS = 60
 
 
 @numba.njit(cache=True, inline="always")
-def _distance(a, b, offset, weights):  # pragma: no cover - compiled
-    """The weighted distance between ``a`` (h,) and ``b[offset:offset + h]``, without overflow."""
+def _squared_distance(a, b, offset, yaw_weight):  # pragma: no cover - compiled
+    """The squared distance between a landing ``a`` (h,) and ``b[offset:offset + h]``, m^2, a yaw (the third
+    coordinate when h = 3) counting ``yaw_weight`` m per rad."""
     acc = 0.0
-    for j in range(weights.size):
-        acc = math.hypot(acc, weights[j] * (a[j] - b[offset + j]))
+    for j in range(a.size):
+        difference = (a[j] - b[offset + j]) * (yaw_weight if j == 2 else 1.0)
+        acc += difference * difference
     return acc
 
 
 @numba.njit(cache=True)
-def _correct(step, nominal_landings, weights, resolution, backoff, threshold, best, *kernel):
+def _correct(step, nominal_landings, resolution, backoff, threshold, *kernel):
     # pragma: no cover - compiled
-    """The decision on ``step`` (2h,), into ``best`` (2h,): the step if accepted (1 query); else the nominal
-    landings (k, h) asked nearest to the desired landing (``step[h:]``, distances weighted by ``weights`` (h,))
-    first (ties: in their order), so that the first accepted is the closest, then the bisection and the back-off.
-    Returns (f_hat of ``best``, queries, the step's own included); queries :data:`NO_NOMINAL` when no nominal
-    landing is accepted, :data:`NOT_FINITE` for a non-finite step."""
+    """The decision on ``step`` (2h,): the step if accepted (1 query); else the nominal landings (k, h) asked
+    nearest to the desired landing (``step[h:]``; a yaw counts :func:`yaw_length` m per rad, from the box
+    ``kernel[0]``) first (ties: in their order), so that the first accepted is the closest, then the bisection and
+    the back-off. Returns (f_hat of the chosen step, queries, the step's own included, the chosen step (2h,));
+    queries :data:`NO_NOMINAL` when no nominal landing is accepted, :data:`NOT_FINITE` for a non-finite step."""
     h = nominal_landings.shape[1]
-    best[:] = step
+    best = step.copy()
     for j in range(step.size):
         if not np.isfinite(step[j]):
-            return np.nan, NOT_FINITE
+            return np.nan, NOT_FINITE, best
     value = value_one(step, *kernel)
     if value > threshold:  # kept: one query, no more work
-        return value, 1
+        return value, 1, best
+    box = kernel[0]
+    yaw_weight = (box[1, 3] - box[0, 3]) / (box[1, 5] - box[0, 5]) if h == 3 else 1.0
     distance = np.empty(nominal_landings.shape[0])
     for i in range(distance.size):
-        distance[i] = _distance(nominal_landings[i], step, h, weights)
+        distance[i] = _squared_distance(nominal_landings[i], step, h, yaw_weight)
     order = np.argsort(distance, kind="mergesort")  # stable
     k = nominal_landings.shape[0]
     trial = step.copy()
@@ -163,12 +165,12 @@ def _correct(step, nominal_landings, weights, resolution, backoff, threshold, be
             pick, nominal_value = rank, v
             break
     if pick < 0:
-        return np.nan, NO_NOMINAL
+        return np.nan, NO_NOMINAL, best
     nominal = step.copy()
     nominal[h:] = nominal_landings[order[pick]]
     best[:] = nominal
     best_value = nominal_value
-    length = _distance(nominal[h:], step, h, weights)
+    length = math.sqrt(_squared_distance(nominal[h:], step, h, yaw_weight))
     lo, hi = 0.0, 1.0  # t = 0: nominal (accepted), 1: rejected
     asked = 0
     while (hi - lo) * length > resolution and asked < MAX_HALVINGS:
@@ -191,7 +193,7 @@ def _correct(step, nominal_landings, weights, resolution, backoff, threshold, be
     if v > threshold:
         best_value = v
         best[:] = trial
-    return best_value, 3 + pick + asked
+    return best_value, 3 + pick + asked, best
 
 
 def guided_reference(duration: float | None = None, period: float = 0.88,
