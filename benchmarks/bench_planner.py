@@ -11,10 +11,10 @@ For every model (default: the newest shipped ``talos_step`` release, and the pre
   (checks per second, batched);
 * **correction**: the decisions of ``blink correct``'s scripted hand-guided walk (its requested steps), each timed
   with today's compiled :func:`pipeline.planner.correct.correct_step` and with the previous implementation (kept
-  below: the same search in Python, one ``Evaluator.predict`` call per query), interleaved; the mean and max per
-  decision and their ratio, and the queries per decision; the largest difference between the two implementations'
-  corrected landings (today's bisection stops at 1 cm, the previous one halved the segment 10 times: both then move
-  3 cm back, so they differ by less than 1 cm).
+  below: the same search in Python, one ``Evaluator.predict`` call per query), interleaved; the mean and max over
+  the decisions (each decision: the median of its repeats) and their ratio, and the queries per decision; the
+  largest difference between the two implementations' corrected landings (today's bisection stops at 1 cm, the
+  previous one halved the segment 10 times: both then move 3 cm back, so they differ by less than 1 cm).
 
 Then the turning-step release (``talos_step_yaw``, newest; ``--no-turning`` skips it): the planner on four scenes
 with a goal yaw (around the two obstacles facing +y and facing 0.4 rad, open ground to (1, 1.5) facing +y, a half
@@ -229,24 +229,26 @@ def time_planner(model: Evaluator, repeats: int) -> dict:
 
 
 def time_correction(model: Evaluator, requested: np.ndarray, repeats: int) -> dict:
-    new, old = np.zeros(len(requested)), np.zeros(len(requested))
+    """Each decision timed ``repeats`` times with both implementations, interleaved; per decision the median of
+    its repeats (a decision's cost, not the machine's hiccups), then the mean and max over the decisions."""
+    new, old = np.zeros((repeats, len(requested))), np.zeros((repeats, len(requested)))
     difference, queries = 0.0, []
     for step_index, step in enumerate(requested):
         ours, _, asked = correct_step(model, step)
         reference = correct_step_python(model, step)[0]  # warm, and compare
         difference = max(difference, float(np.max(np.abs(ours - reference))))
         queries.append(asked)
-        for _ in range(repeats):
+        for r in range(repeats):
             t0 = time.perf_counter()
             correct_step(model, step)
             t1 = time.perf_counter()
             correct_step_python(model, step)
             t2 = time.perf_counter()
-            new[step_index] += (t1 - t0) / repeats
-            old[step_index] += (t2 - t1) / repeats
+            new[r, step_index], old[r, step_index] = t1 - t0, t2 - t1
+    new, old = np.median(new, axis=0), np.median(old, axis=0)
     return {"mean_us": 1e6 * new.mean(), "max_us": 1e6 * new.max(), "previous_mean_us": 1e6 * old.mean(),
             "previous_max_us": 1e6 * old.max(), "ratio": old.mean() / new.mean(), "max_step_difference": difference,
-            "queries_mean": float(np.mean(queries))}
+            "queries_mean": float(np.mean(queries)), "queries_max": int(np.max(queries))}
 
 
 TURNING_SCENES = (("two obstacles, facing +y", (3.0, 0.085), OBSTACLES, math.pi / 2),
@@ -270,14 +272,14 @@ def time_turning(turning: Evaluator, flat: Evaluator, repeats: int) -> None:
               f"the 4-D plan around two obstacles {base_ms:.1f} ms in the same loop: {ms / base_ms:.2f}x")
     decisions = guided_walk(turning, guided_reference(turn=True)[1]).requested
     flat_decisions = guided_walk(flat, guided_reference()[1]).requested
-    times = {"turning": np.zeros(len(decisions)), "4-D": np.zeros(len(flat_decisions))}
-    for _ in range(repeats):
+    times = {"turning": np.zeros((repeats, len(decisions))), "4-D": np.zeros((repeats, len(flat_decisions)))}
+    for r in range(repeats):
         for label, model, steps in (("turning", turning, decisions), ("4-D", flat, flat_decisions)):
             for i, step in enumerate(steps):
                 t0 = time.perf_counter()
                 correct_step(model, step)
-                times[label][i] += (time.perf_counter() - t0) / repeats
-    t, f = 1e6 * times["turning"], 1e6 * times["4-D"]
+                times[label][r, i] = time.perf_counter() - t0
+    t, f = 1e6 * np.median(times["turning"], axis=0), 1e6 * np.median(times["4-D"], axis=0)
     print(f"  turning correction ({len(decisions)} decisions): {t.mean():.1f} us mean, {t.max():.1f} us max; the 4-D "
           f"walk's {len(flat_decisions)} decisions in the same loop {f.mean():.1f} / {f.max():.1f} us: "
           f"{t.mean() / f.mean():.2f}x")
@@ -308,7 +310,8 @@ def main() -> None:
               f"{p['previous_median_ms']:.1f} ms: {p['previous_median_ms'] / p['median_ms']:.1f}x, "
               f"{'the same plan' if p['same_plan'] else 'A DIFFERENT PLAN'}; batched checks "
               f"{p['batched_checks_per_s'] / 1e6:.2f} M/s")
-        print(f"  correction ({len(requested)} decisions, {c['queries_mean']:.1f} queries each on average): "
+        print(f"  correction ({len(requested)} decisions, {c['queries_mean']:.1f} queries each on average, at most "
+              f"{c['queries_max']}; per decision the median of {args.repeats} repeats): "
               f"{c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max; "
               f"previous implementation {c['previous_mean_us']:.1f} / {c['previous_max_us']:.1f} us: "
               f"{c['ratio']:.2f}x; largest difference of the corrected steps {c['max_step_difference']:.1e} m")
