@@ -34,13 +34,13 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from revision import REPO, worktree  # noqa: E402
 
 from pipeline import params as params_mod  # noqa: E402
 from pipeline.oracle.feasibility import evaluate, robot_oracle  # noqa: E402
 from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
 from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
+REPO = Path(__file__).resolve().parents[1]
 BASELINE = "682ee10"  # the layout commit: the oracle of the 2010-rule model, before it was compiled
 CHUNK = 20
 
@@ -144,6 +144,8 @@ def main() -> None:
     f_uniform = walk(uniform).f
     steps = np.vstack([uniform, frontier_steps(uniform, f_uniform, args.frontier, walk=walk)])
     kinds = np.array(["uniform"] * len(uniform) + ["frontier"] * (len(steps) - len(uniform)))
+
+    from revision import worktree  # here: the tests import this module as benchmarks.bench_f
 
     with tempfile.TemporaryDirectory() as tmp, worktree(args.baseline) as tree:
         np.save(Path(tmp) / "first.npy", steps[:1])
