@@ -4,7 +4,8 @@ header's way), and the same with each node's next step and feature packed in one
 
     python benchmarks/bench_exact_layouts.py [MODEL.npz]     (default: the shipped 4-D release)
 
-docs/results.md (session 9): no layout is faster in numba (3.4-4.2 us per exact query either way).
+docs/results.md (session 9): no layout is faster in numba (3.4-4.2 us per exact query either way). Since session 14
+"today's" kernel reads one table of 16-byte nodes with unsigned indices (pipeline.model.ensemble.self_looping).
 """
 
 import sys
@@ -91,7 +92,9 @@ def main() -> None:
     _predict(x, *ev._batch_args, gate)
     exact = np.ascontiguousarray(x[np.isnan(gate)])
     print(f"{exact.shape[0]} exact queries ({exact.shape[0] / x.shape[0]:.1%} of uniform steps), one core")
-    step, feature, threshold, value, roots, depth, baseline, hip, clip = ev._exact_args
+    table, value, roots, depth, baseline, hip, clip = ev._exact_args
+    step, feature = table["step"].astype(np.int64), table["feature"].astype(np.int64)  # the session-9 layouts
+    threshold = np.ascontiguousarray(table["threshold"])
     order = np.argsort(-depth, kind="stable").astype(np.int64)
     gdepth = np.array([depth[order[g * 8:(g + 1) * 8]].max() for g in range((roots.size + 7) // 8)], dtype=np.int64)
     records = np.column_stack([step, feature]).astype(np.int32)

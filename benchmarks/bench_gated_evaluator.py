@@ -28,7 +28,6 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from revision import worktree
 
 from pipeline.model import evaluator as evaluator_module
 from pipeline.model.evaluator import GATE_BLOCK, Evaluator, _leaf_value
@@ -156,13 +155,17 @@ def against_revision(specs: list[str], steps_file: str | None, revision: str, ro
     """Each file timed with ``revision``'s evaluator and with the current one, alternately, ``rounds`` times."""
     specs = [f"{s.partition('=')[0]}={Path(s.partition('=')[2]).resolve()}" for s in specs]
     extra = ["--steps", str(Path(steps_file).resolve())] if steps_file else []
+    from revision import worktree  # here, so that the module imports as benchmarks.bench_gated_evaluator too
+
     times: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
     with worktree(revision) as tree:
         for r in range(rounds):
             for who in ("previous", "current") if r % 2 == 0 else ("current", "previous"):
                 if who == "previous":
-                    out = subprocess.run([sys.executable, __file__, "--serve", *specs, *extra], cwd=tree, check=True,
+                    out = subprocess.run([sys.executable, __file__, "--serve", *specs, *extra], cwd=tree,
                                          capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
+                    if out.returncode != 0:
+                        raise SystemExit(f"the evaluator of {revision} failed:\n{out.stderr}")
                     answers = json.loads(out.stdout.strip().splitlines()[-1])
                 else:
                     answers = {spec.partition("=")[0]: speed(ev, steps_of(ev, steps_file)) for spec in specs
@@ -195,6 +198,8 @@ def main() -> None:
                           for ev in [Evaluator.load(spec.partition("=")[2])]}))
         return
     if args.baseline:
+        if args.root or args.rounds < 1:
+            ap.error("--baseline takes no --root, and --rounds must be at least 1")
         against_revision(args.models, args.steps, args.baseline, args.rounds)
         return
     models = [(spec.partition("=")[0], Evaluator.load(spec.partition("=")[2])) for spec in args.models]

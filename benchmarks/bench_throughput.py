@@ -22,11 +22,11 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from revision import REPO, worktree
 
 from pipeline.sampling.samples_file import read_samples
 from pipeline.sampling.tree_file import read_tree
 
+REPO = Path(__file__).resolve().parents[1]
 BASELINE = "e71d965"  # the last commit before this benchmark's f (session 7's end)
 RATE = re.compile(r"([0-9.]+) samples/s\s*$")
 
@@ -54,6 +54,8 @@ def main() -> None:
     args = ap.parse_args()
     rules = [r for r in args.rules.split(",") if r]
     rates: dict[tuple[str, str], list[float]] = {}
+    from revision import worktree  # here, so that the module imports as benchmarks.bench_throughput too
+
     with tempfile.TemporaryDirectory() as tmp, worktree(args.baseline) as tree:
         tmp = Path(tmp)
         for name, cwd in (("previous", tree), ("current", REPO)):  # untimed: fill each revision's numba cache

@@ -55,7 +55,7 @@ def main() -> None:
             clf = StepClassifier(hip, learning_rate=rate, max_iter=trees, max_leaf_nodes=63, max_depth=depth)
             clf.fit(x[train], f[train])
             per_fold.append(confusion(f[held], clf.decision_function(x[held])))
-            steps.append(int(self_looping(clf.ensemble())[3].sum()))
+            steps.append(int(self_looping(clf.ensemble())[1].sum()))
         print(f"  {trees} trees, depth {'none' if depth is None else depth:>4}, learning rate {rate}: CV F1 "
               f"{np.mean([c.f1 for c in per_fold]):.4f}, precision {np.mean([c.precision.value for c in per_fold]):.4f}"
               f", recall {np.mean([c.recall.value for c in per_fold]):.4f}; {np.mean(steps):.0f} steps per exact query "

@@ -14,7 +14,8 @@ The generated ``<name>.h`` defines, with ``NAME`` the model name in upper case::
 Numbers are written as C99 hexadecimal floating constants (C99, or C++17 and later), so every double is the
 evaluator's bit for bit; the arithmetic is the evaluator's in the same order, so the answers agree to the last bits
 when the compiler does not fuse multiply-adds (``-std=c99`` does not; with GNU modes or ``-march=native`` add
-``-ffp-contract=off``, else polynomial leaves differ in the last bits; ``-ffast-math`` is not supported: it assumes
+``-ffp-contract=off``, else the features' radii and polynomial leaves differ in the last bits, and a feature a bit
+off can take the other branch of a tree; ``-ffast-math`` is not supported: it assumes
 no infinities, and the answer outside the box is -INFINITY). ``tests/model/test_c_export.py`` compiles a
 header with the system compiler and compares 100 000 steps. It needs ``<math.h>`` (``sqrt``, and ``cos`` and
 ``sin`` for turning steps; link with ``-lm``) and ``<stdint.h>``. The arrays are ``static const``: include the

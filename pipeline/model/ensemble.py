@@ -156,8 +156,8 @@ def self_looping(ensemble: Ensemble) -> tuple[np.ndarray, np.ndarray]:
 
 
 BLOCK = 8
-"""Feature vectors :func:`decision_block` descends a tree with at once: independent chains of loads overlap (its
-full-block kernel is written for 8)."""
+"""Feature vectors :func:`decision_block` descends a tree with at once: independent chains of loads overlap. Fixed:
+its full-block kernel is written out for eight (:func:`descend_eight`)."""
 
 
 @numba.njit(cache=True, inline="always")

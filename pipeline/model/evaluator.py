@@ -118,15 +118,15 @@ GATE_BLOCK = 8
 PARALLEL_MIN = 1 << 16
 """Batches at least this large are split over the cores (``numba.prange``); smaller ones run on one core."""
 JUMP_BITS = 18
-"""A batch query starts its descent from a table of grid cells of the box, 2 ** (JUMP_BITS // d) per side (2 ** 16
-cells for d = 4, 2 ** 18 for d = 6: 1 MB of start nodes): the deepest node whose box holds the whole cell, so the
-first levels of the descent are one lookup. (6-D batches with 4 cells per side instead: 1.6x the gate's time per
-query, ``benchmarks/bench_gated_evaluator.py``.)"""
+"""A query (batch or single) starts its descent from a table of grid cells of the box, 2 ** (JUMP_BITS // d) per
+side (2 ** 16 cells for d = 4, 2 ** 18 for d = 6: 1 MB of start nodes): the deepest node whose box holds the whole
+cell, so the first levels of the descent are one lookup. (6-D batches with 4 cells per side instead: 1.6x the
+gate's time per query, ``benchmarks/bench_gated_evaluator.py``.)"""
 
 
 def jump_table(box: np.ndarray, nodes: np.ndarray, split_value: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The batch kernels' start nodes: jump (cells,) int32, scale (d,) cells per metre, bounds (d, side + 1) the
-    cells' boundaries along each axis, m, and side, the cells per axis.
+    """The gate's start nodes, for batches and single queries: jump (cells,) int32, scale (d,) cells per metre,
+    bounds (d, side + 1) the cells' boundaries along each axis, m, and side, the cells per axis.
 
     A point x belongs to the cell c with bounds[i, c_i] <= x_i < bounds[i, c_i + 1] (the last cell closed at the
     box's upper side), and a cell's start node is where the descent of every point of the cell still takes one
@@ -366,7 +366,8 @@ def _exact(points, out, table, value, roots, depth, baseline, hip_offset, clip):
 
 TREE_GROUP = 8
 """Trees :func:`exact_one` descends together for one query: independent chains of loads overlap (a full group
-keeps its descents in eight scalars, as :func:`pipeline.model.ensemble.decision_block` does)."""
+keeps its descents in eight scalars, as :func:`pipeline.model.ensemble.decision_block` does). Fixed: the kernel
+is written out for eight (:func:`pipeline.model.ensemble.descend_eight`)."""
 
 
 @numba.njit(cache=True)

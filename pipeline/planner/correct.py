@@ -138,8 +138,9 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, *kernel):
     """The decision on ``step`` (2h,): the step if accepted (1 query); else the nominal landings (k, h) asked
     nearest to the desired landing (``step[h:]``; a yaw counts :func:`yaw_length` m per rad, from the box
     ``kernel[0]``) first (ties: in their order), so that the first accepted is the closest, then the bisection and
-    the back-off. Returns (f_hat of the chosen step, queries, the step's own included, the chosen step (2h,));
-    queries :data:`NO_NOMINAL` when no nominal landing is accepted, :data:`NOT_FINITE` for a non-finite step."""
+    the back-off. Returns (f_hat of the chosen step, the number of queries (the step's own included), the chosen
+    step (2h,)); the number is :data:`NO_NOMINAL` when no nominal landing is accepted, :data:`NOT_FINITE` for a
+    non-finite step."""
     h = nominal_landings.shape[1]
     best = step.copy()
     for j in range(step.size):

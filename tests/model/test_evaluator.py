@@ -239,10 +239,10 @@ def test_gradient_matches_finite_differences_inside_each_leaf(fitted):
         ev.gradient([np.nan, 0.2, 0.0, 0.2])
 
 
-def test_batch_descent_from_the_jump_table_lands_in_the_root_descents_leaf(fitted):
-    """Batches start at a grid cell's node (pipeline.model.evaluator.jump_table); single queries descend from the
-    root. On points lying on the splits themselves, one float either side of them, and on the grid's cell
-    boundaries, both give the same answer to the bit, and the leaf models' own (leaf_models.predict)."""
+def test_descents_from_the_jump_table_land_in_the_root_descents_leaf(fitted):
+    """Batches and single queries start at a grid cell's node (pipeline.model.evaluator.jump_table). On points
+    lying on the splits themselves, one float either side of them, and on the grid's cell boundaries, both give
+    the same answer to the bit, and the leaf models' own (leaf_models.predict, a descent from the root)."""
     from pipeline.model.evaluator import JUMP_BITS
     from pipeline.model.leaf_models import locate
 
@@ -266,6 +266,47 @@ def test_batch_descent_from_the_jump_table_lands_in_the_root_descents_leaf(fitte
     np.testing.assert_array_equal(batch, single)
     np.testing.assert_allclose(batch, predict(models, nodes, X), rtol=1e-12, atol=1e-12)
     assert np.unique(locate(nodes.split_dim, nodes.split_value, nodes.children, X)).size > 50  # many leaves
+
+
+@pytest.mark.parametrize("name", ["talos_step", "talos_step_yaw"])
+def test_a_release_answers_as_a_descent_from_the_root(name):
+    # The reference descends the gate from its root (leaf_models.locate, numpy), answers a constant leaf with its
+    # value and an exact leaf with the trees through the plain per-tree loop (ensemble.decision_function, itself
+    # tested against scikit-learn): on split values, one float either side, the jump table's cell boundaries (4-D:
+    # 16 per side, 6-D: 8) and random points, in batches and single queries.
+    from pipeline.model import release_model
+    from pipeline.model.ensemble import Ensemble, decision_function
+    from pipeline.model.evaluator import JUMP_BITS
+    from pipeline.model.features import n_features, step_features
+    from pipeline.model.leaf_models import locate
+
+    ev = release_model(name)
+    a, d = ev.arrays(), ev.dim
+    lower, upper = a["lower"], a["upper"]
+    rng = np.random.default_rng(12)
+    inner = np.flatnonzero(a["children"][:, 0] >= 0)
+    side = 1 << (JUMP_BITS // d)
+    cuts = [(int(a["split_dim"][i]), float(a["split_value"][i])) for i in rng.choice(inner, 600, replace=False)]
+    cuts += [(k, float(lower[k] + c * (upper[k] - lower[k]) / side)) for k in range(d) for c in range(side + 1)]
+    rows = [lower + (upper - lower) * rng.random(d) for _ in range(3000)]
+    for k, value in cuts:
+        for v in (np.nextafter(value, -np.inf), value, np.nextafter(value, np.inf)):
+            x = lower + (upper - lower) * rng.random(d)
+            x[k] = min(max(v, lower[k]), upper[k])
+            rows.append(x)
+    X = np.array(rows)
+    leaf_row = a["leaf_row"][locate(a["split_dim"], a["split_value"], a["children"], X)]
+    exact = a["leaf_exact"][leaf_row] != 0
+    assert np.all(exact | np.all(a["coef"][leaf_row, 1:] == 0.0, axis=1))  # the releases: constants and trees
+    ens = Ensemble(*(a[f"ens_{k}"] for k in ("feature", "threshold", "left", "right", "value", "roots")),
+                   float(ev.header["ensemble_baseline"]), n_features(d))
+    clip = float(ev.header["clip"])
+    reference = a["coef"][leaf_row, 0].copy()
+    reference[exact] = np.clip(decision_function(ens, step_features(X[exact], float(ev.header["hip_offset"]))),
+                               -clip, clip)
+    assert 0.05 < exact.mean() < 0.95
+    np.testing.assert_allclose(ev.predict(X), reference, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([ev.predict(x) for x in X[::7]], reference[::7], rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", ["talos_step", "talos_step_yaw"])
