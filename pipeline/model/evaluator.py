@@ -232,10 +232,16 @@ def _gate_value(x, box, nodes, split_value, leaves, jump, scale, bounds, side): 
     for i in range(x.shape[0]):
         if not (box[0, i] <= x[i] <= box[1, i]):
             return -np.inf
-    node = _start_node(x, jump, scale, bounds, side)
+    return _leaf_value(x, _descend(x, _start_node(x, jump, scale, bounds, side), nodes, split_value), nodes,
+                       split_value, leaves)
+
+
+@numba.njit(cache=True, inline="always")
+def _descend(x, node, nodes, split_value):  # pragma: no cover - compiled
+    """The gate leaf of x (d,) below ``node``."""
     while nodes[node, 1] >= 0:
         node = nodes[node, 1 + (x[nodes[node, 0]] >= split_value[node])]
-    return _leaf_value(x, node, nodes, split_value, leaves)
+    return node
 
 
 @numba.njit(cache=True)
@@ -331,13 +337,18 @@ def _predict_parallel(points, box, nodes, split_value, leaves, jump, scale, boun
 
 
 @numba.njit(cache=True)
-def _predict_one(x, box, nodes, split_value, leaves, jump, scale, bounds, side):  # pragma: no cover - compiled
+def _predict_one(x, box, nodes, split_value, leaves):  # pragma: no cover - compiled
     """f_hat of one step x (d,): NaN in an exact leaf, -inf outside the box, and -2.0 for non-finite coordinates
-    (the caller tells that sentinel from a leaf's own -2.0 by checking x: a compiled function cannot raise cheaply)."""
+    (the caller tells that sentinel from a leaf's own -2.0 by checking x: a compiled function cannot raise cheaply).
+    The descent starts from the root, not from the jump table: from Python, four more arguments cost more to pass
+    (~0.2 us, ``benchmarks/bench_gated_evaluator.py``) than the levels they skip; the leaf is the same."""
     for i in range(x.shape[0]):
         if not np.isfinite(x[i]):
             return -2.0
-    return _gate_value(x, box, nodes, split_value, leaves, jump, scale, bounds, side)
+    for i in range(x.shape[0]):
+        if not (box[0, i] <= x[i] <= box[1, i]):
+            return -np.inf
+    return _leaf_value(x, _descend(x, 0, nodes, split_value), nodes, split_value, leaves)
 
 
 @numba.njit(cache=True)
@@ -582,7 +593,7 @@ class Evaluator:
             if arr.ndim == 2:
                 return self._batch(np.ascontiguousarray(arr))
             point = np.ascontiguousarray(arr)
-        value = _predict_one(point, *self._batch_args)
+        value = _predict_one(point, *self._args)
         if value == -2.0 and not np.all(np.isfinite(point)):
             raise ValueError("queries must be finite numbers")
         if value != value:  # an exact leaf: the classifier's trees answer
