@@ -36,13 +36,13 @@ int main(int argc, char **argv)
     double *x, acc = 0.0, best = 1e30;
     if (argc != 3) return 2;
     n = atol(argv[2]);
-    x = malloc(sizeof(double) * 4 * n);
+    x = malloc(sizeof(double) * MODEL_DIM * n);
     in = fopen(argv[1], "rb");
-    if (!x || !in || fread(x, sizeof(double), 4 * n, in) != (size_t)(4 * n)) return 1;
+    if (!x || !in || fread(x, sizeof(double), MODEL_DIM * n, in) != (size_t)(MODEL_DIM * n)) return 1;
     for (r = 0; r < 5; ++r) {
         struct timespec t0, t1;
         clock_gettime(CLOCK_MONOTONIC, &t0);
-        for (i = 0; i < n; ++i) acc += model_feasible(x + 4 * i);
+        for (i = 0; i < n; ++i) acc += model_feasible(x + MODEL_DIM * i);
         clock_gettime(CLOCK_MONOTONIC, &t1);
         double s = (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec);
         if (s < best) best = s;
