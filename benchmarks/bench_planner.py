@@ -16,6 +16,10 @@ For every model (default: the newest shipped ``talos_step`` release, and the pre
   largest difference between the two implementations' corrected landings (today's bisection stops at 1 cm, the
   previous one halved the segment 10 times: both then move 3 cm back, so they differ by less than 1 cm).
 
+``--baseline REV [--rounds 3]`` instead times the guided walks' decisions (4-D and turning releases, each alone in
+its loop) and the 4-D plan with that git revision's pipeline (a temporary worktree, in a subprocess) and with
+today's, alternately, and prints the medians side by side.
+
 Then the turning-step release (``talos_step_yaw``, newest; ``--no-turning`` skips it): the planner on four scenes
 with a goal yaw (around the two obstacles facing +y and facing 0.4 rad, open ground to (1, 1.5) facing +y, a half
 turn in place), median of ``--repeats`` searches, against the 4-D model's plan of the two-obstacle scene timed in
@@ -28,7 +32,11 @@ from __future__ import annotations
 import argparse
 import heapq
 import itertools
+import json
 import math
+import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -285,12 +293,75 @@ def time_turning(turning: Evaluator, flat: Evaluator, repeats: int) -> None:
           f"{t.mean() / f.mean():.2f}x")
 
 
+def walk_decisions(repeats: int) -> dict[str, float]:
+    """The guided walks' decisions of the newest 4-D and turning releases, alone in their loop (no other
+    implementation in between): per decision the median of ``repeats``; the mean and max over the decisions, us,
+    and the 4-D plan around the two obstacles, median ms."""
+    out = {}
+    for name, turn in (("talos_step", False), ("talos_step_yaw", True)):
+        model = Evaluator.load(release_folder(name) / f"{name}.npz")
+        steps = guided_walk(model, guided_reference(turn=turn)[1]).requested
+        for step in steps:
+            correct_step(model, step)
+        times = np.zeros((repeats, len(steps)))
+        for r in range(repeats):
+            for i, step in enumerate(steps):
+                t0 = time.perf_counter()
+                correct_step(model, step)
+                times[r, i] = time.perf_counter() - t0
+        per_decision = 1e6 * np.median(times, axis=0)
+        out[f"{name} mean"], out[f"{name} max"] = float(per_decision.mean()), float(per_decision.max())
+        if not turn:
+            out["plan ms"] = 1e3 * float(np.median([plan(model, goal=(3.0, 0.085), obstacles=OBSTACLES).seconds
+                                                    for _ in range(repeats)]))
+    return out
+
+
+def against_revision(revision: str, rounds: int, repeats: int) -> None:
+    """:func:`walk_decisions` with ``revision``'s pipeline (a worktree, in a subprocess) and with today's,
+    alternately, ``rounds`` times; medians side by side."""
+    from revision import worktree  # here, so that the module imports as benchmarks.bench_planner too
+
+    runs: dict[str, list[dict[str, float]]] = {"previous": [], "current": []}
+    with worktree(revision) as tree:
+        for r in range(rounds):
+            for who in ("previous", "current") if r % 2 == 0 else ("current", "previous"):
+                if who == "current":
+                    runs[who].append(walk_decisions(repeats))
+                    continue
+                out = subprocess.run([sys.executable, __file__, "--serve", "--repeats", str(repeats)], cwd=tree,
+                                     capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
+                if out.returncode != 0:
+                    raise SystemExit(f"the pipeline of {revision} failed:\n{out.stderr}")
+                runs[who].append(json.loads(out.stdout.strip().splitlines()[-1]))
+            print(f"round {r + 1} of {rounds} done", flush=True)
+    print(f"median of {rounds} rounds; previous = {revision}; per decision the median of {repeats} repeats")
+    for key in runs["current"][0]:
+        old = float(np.median([run[key] for run in runs["previous"]]))
+        new = float(np.median([run[key] for run in runs["current"]]))
+        unit = "ms" if key.endswith("ms") else "us"
+        label = key.replace(" ms", "") if unit == "ms" else f"{key} per decision"
+        print(f"  {label:32s} {old:7.1f} -> {new:7.1f} {unit} ({old / new:4.2f}x)", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", action="append", help="evaluator file(s) (default: the two newest releases)")
     parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--no-turning", action="store_true", help="skip the turning-step release")
+    parser.add_argument("--baseline", default=None, help="git revision: its guided-walk decisions and 4-D plan "
+                        "timed beside today's, alternately")
+    parser.add_argument("--rounds", type=int, default=3, help="alternate rounds with --baseline")
+    parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)  # the --baseline subprocess
     args = parser.parse_args()
+    if args.serve:
+        print(json.dumps(walk_decisions(args.repeats)))
+        return
+    if args.baseline:
+        if args.rounds < 1:
+            parser.error("--rounds must be at least 1")
+        against_revision(args.baseline, args.rounds, args.repeats)
+        return
     paths = args.model
     if not paths:
         newest = release_folder("talos_step")
