@@ -2,16 +2,20 @@
 query of the compiled header (a loop over 1 000 000 steps held in memory, best of 5), of the Python evaluator's
 single queries and of its batches (one core).
 
-    python benchmarks/bench_c_export.py [--model MODEL.npz] [--steps TEST.h5]
+    python benchmarks/bench_c_export.py [--model MODEL.npz] [--steps TEST.h5] [--baseline REV]
 
 Default model: the shipped release. ``--steps``: a samples file whose steps are timed too (e.g. planner steps).
+``--baseline REV``: also the header that git revision's exporter writes for the same model (a temporary worktree,
+in a subprocess), compiled the same way and timed alternately with today's, three times each; medians.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -21,6 +25,7 @@ import numpy as np
 
 from pipeline.model import Evaluator, release_model
 from pipeline.model.c_export import write_c_header
+from pipeline.model.registry import release_folder
 from pipeline.sampling.samples_file import read_samples
 
 TIMER = r"""
@@ -53,18 +58,45 @@ int main(int argc, char **argv)
 """
 
 
-def c_ns_per_query(ev: Evaluator, steps: np.ndarray, folder: Path) -> float:
+def compiled_timer(ev: Evaluator, folder: Path, header: Path | None = None) -> Path:
+    """The timing program of ``header`` (default: today's header of ``ev``), built in ``folder``."""
     cc = shutil.which("cc")
     if cc is None:
         raise SystemExit("no C compiler (cc) on this machine")
-    write_c_header(ev, folder / "model.h")
+    folder.mkdir(parents=True, exist_ok=True)
+    if header is None:
+        write_c_header(ev, folder / "model.h")
+    else:
+        shutil.copy(header, folder / "model.h")
     (folder / "timer.c").write_text(TIMER)
     subprocess.run([cc, "-std=c99", "-O2", "-o", str(folder / "timer"), str(folder / "timer.c"), "-lm"], check=True)
+    return folder / "timer"
+
+
+def time_timer(timer: Path, ev: Evaluator, steps: np.ndarray, folder: Path) -> float:
+    """ns per query of a built timer on ``steps``, checked against the evaluator's answers."""
     np.ascontiguousarray(steps).tofile(folder / "steps.bin")
-    out = subprocess.run([str(folder / "timer"), str(folder / "steps.bin"), str(len(steps))], check=True,
+    out = subprocess.run([str(timer), str(folder / "steps.bin"), str(len(steps))], check=True,
                          capture_output=True, text=True).stdout.split()
     assert int(float(out[1])) == int(ev.feasible(steps).sum()) * 5  # the C answers are the evaluator's
     return float(out[0])
+
+
+def c_ns_per_query(ev: Evaluator, steps: np.ndarray, folder: Path) -> float:
+    return time_timer(compiled_timer(ev, folder), ev, steps, folder)
+
+
+def previous_header(revision: str, model: str, folder: Path) -> Path:
+    """The header ``revision``'s exporter writes for the evaluator file ``model``."""
+    from revision import worktree  # here, so that the module imports as benchmarks.bench_c_export too
+
+    out = folder / "previous.h"
+    with worktree(revision) as tree:
+        subprocess.run([sys.executable, "-c", "import sys; from pipeline.model.evaluator import Evaluator; "
+                        "from pipeline.model.c_export import write_c_header; "
+                        "write_c_header(Evaluator.load(sys.argv[1]), sys.argv[2], name='model')", model, str(out)],
+                       cwd=tree, check=True, env={**os.environ, "PYTHONPATH": str(tree)})
+    return out
 
 
 def python_times(ev: Evaluator, steps: np.ndarray, singles: int = 20000) -> tuple[float, float]:
@@ -88,8 +120,24 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default=None, help="evaluator file (default: the shipped release)")
     ap.add_argument("--steps", default=None, help="a samples file whose steps are timed too")
+    ap.add_argument("--baseline", default=None, help="git revision whose header is timed beside today's")
     args = ap.parse_args()
     ev = release_model() if args.model is None else Evaluator.load(args.model)
+    if args.baseline:
+        model = str(Path(args.model).resolve()) if args.model else str(release_folder("talos_step") / "talos_step.npz")
+        steps = ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))
+        with tempfile.TemporaryDirectory() as tmp:
+            tmp = Path(tmp)
+            timers = {"previous": compiled_timer(ev, tmp / "previous", previous_header(args.baseline, model, tmp)),
+                      "current": compiled_timer(ev, tmp / "current")}
+            times: dict[str, list[float]] = {"previous": [], "current": []}
+            for r in range(3):
+                for who in ("previous", "current") if r % 2 == 0 else ("current", "previous"):
+                    times[who].append(time_timer(timers[who], ev, steps, tmp))
+        old, new = np.median(times["previous"]), np.median(times["current"])
+        print(f"uniform steps, C: {args.baseline}'s header {old:.1f} ns per query, today's {new:.1f} ns "
+              f"({old / new:.2f}x); medians of 3 alternate runs, each the best of 5 loops over 1 000 000 steps")
+        return
     sets = {"uniform": ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))}
     if args.steps:
         sets["test file"] = read_samples(args.steps)[1]["x"]
