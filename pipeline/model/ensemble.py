@@ -174,8 +174,7 @@ def decision_block(features, count, table, value, roots, depth, baseline, out):
     together, a fixed number of branch-free steps per tree (the tables of :func:`self_looping`).
 
     A full block keeps its BLOCK descents in eight scalars (:func:`descend_eight`); a partial block (the last of
-    a batch) loops over an array. Both add the trees' values in
-    tree order, so they give the same bits."""
+    a batch) loops over an array. Both add the trees' values in tree order, so they give the same bits."""
     if count == BLOCK:
         _decision_full_block(features, table, value, roots, depth, baseline, out)
         return
