@@ -12,10 +12,8 @@ in a subprocess), compiled the same way and timed alternately with today's, thre
 from __future__ import annotations
 
 import argparse
-import os
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -88,14 +86,13 @@ def c_ns_per_query(ev: Evaluator, steps: np.ndarray, folder: Path) -> float:
 
 def previous_header(revision: str, model: str, folder: Path) -> Path:
     """The header ``revision``'s exporter writes for the evaluator file ``model``."""
-    from revision import worktree  # here, so that the module imports as benchmarks.bench_c_export too
+    from revision import python_in, worktree  # here: the module imports as benchmarks.* too
 
     out = folder / "previous.h"
     with worktree(revision) as tree:
-        subprocess.run([sys.executable, "-c", "import sys; from pipeline.model.evaluator import Evaluator; "
-                        "from pipeline.model.c_export import write_c_header; "
-                        "write_c_header(Evaluator.load(sys.argv[1]), sys.argv[2], name='model')", model, str(out)],
-                       cwd=tree, check=True, env={**os.environ, "PYTHONPATH": str(tree)})
+        python_in(tree, "-c", "import sys; from pipeline.model.evaluator import Evaluator; "
+                  "from pipeline.model.c_export import write_c_header; "
+                  "write_c_header(Evaluator.load(sys.argv[1]), sys.argv[2], name='model')", model, str(out))
     return out
 
 
@@ -124,6 +121,8 @@ def main() -> None:
     args = ap.parse_args()
     ev = release_model() if args.model is None else Evaluator.load(args.model)
     if args.baseline:
+        from revision import alternate
+
         model = str(Path(args.model).resolve()) if args.model else str(release_folder("talos_step") / "talos_step.npz")
         steps = ev.lower + (ev.upper - ev.lower) * np.random.default_rng(0).random((1_000_000, ev.dim))
         with tempfile.TemporaryDirectory() as tmp:
@@ -131,9 +130,8 @@ def main() -> None:
             timers = {"previous": compiled_timer(ev, tmp / "previous", previous_header(args.baseline, model, tmp)),
                       "current": compiled_timer(ev, tmp / "current")}
             times: dict[str, list[float]] = {"previous": [], "current": []}
-            for r in range(3):
-                for who in ("previous", "current") if r % 2 == 0 else ("current", "previous"):
-                    times[who].append(time_timer(timers[who], ev, steps, tmp))
+            for _, who in alternate(3):
+                times[who].append(time_timer(timers[who], ev, steps, tmp))
         old, new = np.median(times["previous"]), np.median(times["current"])
         print(f"uniform steps, C: {args.baseline}'s header {old:.1f} ns per query, today's {new:.1f} ns "
               f"({old / new:.2f}x); medians of 3 alternate runs, each the best of 5 loops over 1 000 000 steps")

@@ -19,10 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -155,24 +152,20 @@ def against_revision(specs: list[str], steps_file: str | None, revision: str, ro
     """Each file timed with ``revision``'s evaluator and with the current one, alternately, ``rounds`` times."""
     specs = [f"{s.partition('=')[0]}={Path(s.partition('=')[2]).resolve()}" for s in specs]
     extra = ["--steps", str(Path(steps_file).resolve())] if steps_file else []
-    from revision import worktree  # here, so that the module imports as benchmarks.bench_gated_evaluator too
+    from revision import alternate, python_in, worktree  # here: the module imports as benchmarks.* too
 
     times: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
     with worktree(revision) as tree:
-        for r in range(rounds):
-            for who in ("previous", "current") if r % 2 == 0 else ("current", "previous"):
-                if who == "previous":
-                    out = subprocess.run([sys.executable, __file__, "--serve", *specs, *extra], cwd=tree,
-                                         capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
-                    if out.returncode != 0:
-                        raise SystemExit(f"the evaluator of {revision} failed:\n{out.stderr}")
-                    answers = json.loads(out.stdout.strip().splitlines()[-1])
-                else:
-                    answers = {spec.partition("=")[0]: speed(ev, steps_of(ev, steps_file)) for spec in specs
-                               for ev in [Evaluator.load(spec.partition("=")[2])]}
-                for name, answer in answers.items():
-                    times.setdefault((name, who), []).append(tuple(answer))
-            print(f"round {r + 1} of {rounds} done", flush=True)
+        for r, who in alternate(rounds):
+            if who == "previous":
+                answers = json.loads(python_in(tree, __file__, "--serve", *specs, *extra).strip().splitlines()[-1])
+            else:
+                answers = {spec.partition("=")[0]: speed(ev, steps_of(ev, steps_file)) for spec in specs
+                           for ev in [Evaluator.load(spec.partition("=")[2])]}
+            for name, answer in answers.items():
+                times.setdefault((name, who), []).append(tuple(answer))
+            if len(times.get((name, "previous"), [])) == len(times.get((name, "current"), [])):
+                print(f"round {r + 1} of {rounds} done", flush=True)
     print(f"{'steps file' if steps_file else 'uniform steps'}; median of {rounds} rounds; previous = {revision}")
     for spec in specs:
         name = spec.partition("=")[0]

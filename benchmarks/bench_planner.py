@@ -34,9 +34,6 @@ import heapq
 import itertools
 import json
 import math
-import os
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -320,21 +317,18 @@ def walk_decisions(repeats: int) -> dict[str, float]:
 def against_revision(revision: str, rounds: int, repeats: int) -> None:
     """:func:`walk_decisions` with ``revision``'s pipeline (a worktree, in a subprocess) and with today's,
     alternately, ``rounds`` times; medians side by side."""
-    from revision import worktree  # here, so that the module imports as benchmarks.bench_planner too
+    from revision import alternate, python_in, worktree  # here: the module imports as benchmarks.* too
 
     runs: dict[str, list[dict[str, float]]] = {"previous": [], "current": []}
     with worktree(revision) as tree:
-        for r in range(rounds):
-            for who in ("previous", "current") if r % 2 == 0 else ("current", "previous"):
-                if who == "current":
-                    runs[who].append(walk_decisions(repeats))
-                    continue
-                out = subprocess.run([sys.executable, __file__, "--serve", "--repeats", str(repeats)], cwd=tree,
-                                     capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
-                if out.returncode != 0:
-                    raise SystemExit(f"the pipeline of {revision} failed:\n{out.stderr}")
-                runs[who].append(json.loads(out.stdout.strip().splitlines()[-1]))
-            print(f"round {r + 1} of {rounds} done", flush=True)
+        for r, who in alternate(rounds):
+            if who == "current":
+                runs[who].append(walk_decisions(repeats))
+            else:
+                out = python_in(tree, __file__, "--serve", "--repeats", str(repeats))
+                runs[who].append(json.loads(out.strip().splitlines()[-1]))
+            if len(runs["previous"]) == len(runs["current"]):
+                print(f"round {r + 1} of {rounds} done", flush=True)
     print(f"median of {rounds} rounds; previous = {revision}; per decision the median of {repeats} repeats")
     for key in runs["current"][0]:
         old = float(np.median([run[key] for run in runs["previous"]]))
