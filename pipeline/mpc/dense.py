@@ -40,326 +40,33 @@ pays the factorisation once; :func:`solve_problem` takes and returns qpsolvers' 
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import scipy.linalg
 
-from pipeline.mpc.dual import gi_checked
+from pipeline.mpc.dense_kernel import (
+    _STATUS_BAD_P,
+    _STATUS_BAD_SIDE,
+    _STATUS_EMPTY_ROW,
+    _STATUS_NAN_BOUND,
+    _STATUS_NO_START,
+    _solve,
+)
 from pipeline.mpc.pldp import (
     STATUS_INFEASIBLE,
     STATUS_ITERATION_LIMIT,
     STATUS_OPTIMAL,
     InfeasibleQPError,
     Solution,
-    _chol_append,
-    _dot,
-    _gram_solve,
-    _ldp,
-    _matvec,
 )
 
 __all__ = ["STATUS_ITERATION_LIMIT", "STATUS_OPTIMAL", "DenseSolver", "InfeasibleQPError", "solve_problem",
            "solve_qp"]
 
-_BIG = 1e300
-"""Infinite bounds inside the kernel (the ratio test never reaches them)."""
 _PAIRING_MAX_ROWS = 4000
 """Above this many rows the parallel-row search (an m x m product) is skipped: rows are kept as given."""
 _CACHE_SIZE = 8
 _DUAL_MAX_ROWS = 2000
 """Merged rows up to which the solver keeps K = C C^T (32 MB at 2 000) for the dual start."""
-_STATUS_NO_START = 7
-"""The elastic phase found neither a feasible point nor an infeasibility proof, or the answer is not feasible:
-the Python side referees with a linear program and, if it finds a point, solves again from it."""
-_STATUS_BAD_P, _STATUS_NAN_BOUND, _STATUS_EMPTY_ROW, _STATUS_BAD_SIDE = 4, 5, 6, 8
-"""Input errors found by the compiled call (p not finite, a NaN bound, a row with lb > ub, a warm start's side
-other than +-1)."""
-
-
-@numba.njit(cache=True)
-def _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub):  # pragma: no cover - compiled
-    """Bounds (m,) of the merged rows: row r is user row prim[r] and, if sec[r] >= 0, user row sec[r] = scale[r]
-    times it; +-inf becomes +-_BIG. Two intervals that meet at one value but cross by rounding (the division by
-    the scale) become that equality. Returns the first merged row whose interval is empty, or -1."""
-    empty = -1
-    for r in range(prim.size):
-        lo, hi = lb_user[prim[r]], ub_user[prim[r]]
-        o = sec[r]
-        if o >= 0:
-            k = scale[r]
-            lo2, hi2 = (lb_user[o] / k, ub_user[o] / k) if k > 0 else (ub_user[o] / k, lb_user[o] / k)
-            lo, hi = max(lo, lo2), min(hi, hi2)
-        lb[r], ub[r] = max(lo, -_BIG), min(hi, _BIG)
-        if lb[r] > ub[r]:
-            if lb[r] - ub[r] <= 1e-12 * max(1.0, abs(lb[r]), abs(ub[r])):
-                lb[r] = ub[r] = 0.5 * (lb[r] + ub[r])  # two rows meeting at one value, apart by rounding
-            elif empty < 0:
-                empty = r
-    return empty
-
-
-@numba.njit(cache=True)
-def _project(C, lb, ub, v, w_idx, w_side, n_w, lg, cw):  # pragma: no cover - compiled
-    """Project v (in place) onto {c_i v = bound_i, i in W}; rows dependent on earlier ones leave W. Returns n_w."""
-    n = C.shape[1]
-    g_row = np.empty(n_w)
-    res = np.empty(n_w)
-    y = np.empty(n_w)
-    lam = np.empty(n_w)
-    k = 0
-    for i in range(n_w):
-        row = w_idx[i]
-        for j in range(n):
-            cw[k, j] = C[row, j]
-        for j in range(k):
-            g_row[j] = _dot(cw[j, :n], cw[k, :n])
-        if _chol_append(lg, k, g_row, _dot(cw[k, :n], cw[k, :n])):
-            w_idx[k], w_side[k] = row, w_side[i]
-            res[k] = _dot(cw[k, :n], v) - (ub[row] if w_side[i] > 0 else lb[row])
-            k += 1
-    if k > 0:
-        _gram_solve(lg, k, res, y, lam)
-        for i in range(k):
-            for j in range(n):
-                v[j] -= lam[i] * cw[i, j]
-    return k
-
-
-@numba.njit(cache=True)
-def _farkas(C, lb, ub, w_idx, w_side, mult, k, m, rho):  # pragma: no cover - compiled
-    """Whether the elastic phase's KKT point (sigma > 0) proves the rows infeasible (Farkas' lemma, to rounding):
-    y = mult / rho >= 0 on the rows' bounds (side c_i v <= side b_i) with r = sum y_i side_i c_i = 0 to 1e-9 of
-    sum y_i |c_i| and g = sum y_i side_i b_i < 0 beyond 1e-9 of sum y_i |b_i|: then sum y_i side_i c_i v <= g
-    cannot hold (r = (v0 - v) / rho shrinks as rho grows)."""
-    n = C.shape[1]
-    r = np.zeros(n)
-    g, row_scale, bound_scale = 0.0, 0.0, 0.0
-    for i in range(k):
-        row = w_idx[i]
-        if row >= m:
-            continue
-        y = mult[i] / rho
-        if y < 0.0:
-            return False
-        side = w_side[i]
-        bound = ub[row] if side > 0 else lb[row]
-        if abs(bound) >= _BIG:
-            return False
-        g += y * side * bound
-        bound_scale += y * abs(bound)
-        for j in range(n):
-            r[j] += y * side * C[row, j]
-            row_scale += y * abs(C[row, j])
-    largest = 0.0
-    for j in range(n):
-        largest = max(largest, abs(r[j]))
-    return g < -1e-9 * bound_scale and largest <= 1e-9 * row_scale
-
-
-@numba.njit(cache=True)
-def _trivial_rows(m):  # pragma: no cover - compiled
-    """The D of C = D C: row r of C is 1 x row r (the walk kernel's two-term rows, second term zero)."""
-    d_index = np.empty((m, 2), dtype=np.int64)
-    d_coef = np.zeros((m, 2))
-    for r in range(m):
-        d_index[r, 0], d_index[r, 1] = r, r
-        d_coef[r, 0] = 1.0
-    return d_index, d_coef
-
-
-@numba.njit(cache=True)
-def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side,
-                  max_iter, exact, tol, dual):  # pragma: no cover - compiled
-    """The solve on the merged rows: bounds, start, the dual (Goldfarb-Idnani) solve if ``dual`` and, if it is
-    not taken or its optimum fails its check, the elastic phase if needed and the kernel on the QP; u = L^{-T} v.
-
-    Returns (u, status, iterations, active rows, sides, multipliers); status
-    STATUS_INFEASIBLE with the rows at fault (and their sides and certificate weights) as the active set."""
-    m, n = C.shape
-    lb, ub = np.empty(m), np.empty(m)
-    empty = _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub)
-    none = np.empty((0, 0))
-    if empty >= 0:
-        rows = np.array([empty, empty], dtype=np.int64)
-        return (np.zeros(n), STATUS_INFEASIBLE, 0, rows, np.array([-1, 1], dtype=np.int64), np.ones(2))
-    v0 = -_matvec(Linv, p, np.empty(n))
-    v = _matvec(LT, u_start, np.empty(n)) if u_start.size == n else v0.copy()
-    cap = min(m, n)
-    w_idx = np.empty(cap + 1, dtype=np.int64)
-    w_side = np.empty(cap + 1, dtype=np.int64)
-    in_w = np.zeros(m, dtype=np.bool_)
-    k = 0
-    for r in range(m):  # equality rows first: they never leave
-        if lb[r] == ub[r] and k < cap:
-            w_idx[k], w_side[k] = r, 1
-            in_w[r] = True
-            k += 1
-    for i in range(start_idx.size):
-        r = start_idx[i]
-        if 0 <= r < m and not in_w[r] and k < cap and (start_side[i] > 0 and ub[r] < _BIG
-                                                      or start_side[i] < 0 and lb[r] > -_BIG):
-            w_idx[k], w_side[k] = r, start_side[i]
-            in_w[r] = True
-            k += 1
-    if dual and u_start.size != n and K.shape[0] == m:
-        v_dual, mult_dual = np.empty(n), np.empty(cap + 1)
-        w_dual, s_dual = w_idx.copy(), w_side.copy()
-        ok, _, iterations, k_dual = gi_checked(C, K, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual, mult_dual)
-        if ok:
-            return (_matvec(LinvT, v_dual, np.empty(n)), STATUS_OPTIMAL, iterations, w_dual[:k_dual].copy(),
-                    s_dual[:k_dual].copy(), mult_dual[:k_dual].copy())
-    lg = np.empty((cap + 1, cap + 1))
-    cw = np.empty((cap + 1, n + 1))
-    k = _project(C, lb, ub, v, w_idx, w_side, k, lg, cw)
-    cv = _matvec(C, v, np.empty(m))
-    s = np.zeros(m)
-    violated = False
-    for r in range(m):
-        # A violated row is relaxed a little past its bound, to a point inside its interval at a distance
-        # distinct for each row, so that at sigma = 1 no row sits on a bound and the rows reach their bounds at
-        # distinct sigma: a start on a degenerate vertex (every relaxed row active at once) makes the primal
-        # active set cycle.
-        frac = 0.5 * (r + 1) / m
-        if cv[r] > ub[r] + 1e-12 * (1.0 + abs(ub[r])):
-            s[r] = cv[r] - ub[r] + frac * min(cv[r] - ub[r], ub[r] - lb[r])
-            violated = True
-        elif cv[r] < lb[r] - 1e-12 * (1.0 + abs(lb[r])):
-            s[r] = cv[r] - lb[r] - frac * min(lb[r] - cv[r], ub[r] - lb[r])
-            violated = True
-    mult = np.empty(cap + 1)
-    elastic_iterations = 0
-    if violated:
-        # The elastic problem in units of alpha = max(1, |v0|, |v|) (v = alpha w), so that rho and the
-        # certificate's residuals do not depend on the scale of p and the bounds.
-        alpha = 1.0
-        for j in range(n):
-            alpha = max(alpha, abs(v0[j]), abs(v[j]))
-        C1 = np.zeros((m + 1, n + 1))
-        C1[:m, :n] = C
-        C1[:m, n] = -s / alpha
-        C1[m, n] = 1.0
-        lb1, ub1 = np.empty(m + 1), np.empty(m + 1)
-        for r in range(m):
-            lb1[r] = lb[r] / alpha if lb[r] > -_BIG else -_BIG
-            ub1[r] = ub[r] / alpha if ub[r] < _BIG else _BIG
-        lb1[m], ub1[m] = 0.0, _BIG
-        v1 = np.empty(n + 1)
-        v1[:n], v1[n] = v / alpha, 1.0
-        v01 = np.empty(n + 1)
-        v01[:n] = v0 / alpha
-        rho = 1e3 * (1.0 + _dot(v01[:n], v01[:n]) + _dot(v1[:n], v1[:n]))
-        d1_index, d1_coef = _trivial_rows(m + 1)
-        cap1 = min(m + 1, n + 1)
-        cw1, lg1, mult1 = np.empty((cap1, n + 1)), np.empty((cap1, cap1)), np.empty(cap1)
-        w1_idx, w1_side = np.empty(cap1, dtype=np.int64), np.empty(cap1, dtype=np.int64)
-        w1_idx[:k], w1_side[:k] = w_idx[:k], w_side[:k]
-        k1 = k
-        found = False
-        for _ in range(4):  # rho from ~1e3 to ~1e15 (a certificate needs rho >> |v0 - v| |v|, in units of alpha)
-            v01[n] = -rho
-            cv1 = _matvec(C1, v1, np.empty(m + 1))
-            status, it, k1 = _ldp(C1, none, d1_index, d1_coef, lb1, ub1, v01, v01, v1, cv1, w1_idx, w1_side, k1,
-                                  20 * (n + m + 1), True, tol, lg1, cw1, none, mult1, m)
-            elastic_iterations += it
-            if v1[n] <= 1e-14:  # sigma reached 0 (the kernel stopped at its bound): a feasible point of the QP
-                found = True
-                break
-            if status != STATUS_ITERATION_LIMIT and _farkas(C, lb1, ub1, w1_idx, w1_side, mult1, k1, m, rho):
-                j = 0  # the rows at fault: the working set's rows with positive multipliers
-                for i in range(k1):
-                    if w1_idx[i] < m and mult1[i] > 0.0:
-                        w1_idx[j], w1_side[j], mult1[j] = w1_idx[i], w1_side[i], mult1[i] / rho
-                        j += 1
-                return (np.zeros(n), STATUS_INFEASIBLE, elastic_iterations, w1_idx[:j].copy(), w1_side[:j].copy(),
-                        mult1[:j].copy())
-            rho *= 1e4
-        if not found:  # neither a feasible point nor a proof: the caller referees (a linear program)
-            return (np.zeros(n), _STATUS_NO_START, elastic_iterations, w1_idx[:0].copy(), w1_side[:0].copy(),
-                    mult1[:0].copy())
-        v = v1[:n] * alpha
-        k = 0
-        for i in range(k1):  # the working set without sigma's bound
-            if w1_idx[i] < m:
-                w_idx[k], w_side[k] = w1_idx[i], w1_side[i]
-                k += 1
-    d_index, d_coef = _trivial_rows(m)
-    cv = _matvec(C, v, np.empty(m))
-    status, it, k = _ldp(C, none, d_index, d_coef, lb, ub, v0, v0, v, cv, w_idx, w_side, k, max_iter, exact, tol,
-                         lg, cw[:, :n].copy(), none, mult)
-    cv = _matvec(C, v, np.empty(m))
-    vnorm = np.sqrt(_dot(v, v))
-    for r in range(m):  # the answer is feasible (in distance: a row's scale does not matter), or the caller referees
-        norm = np.sqrt(_dot(C[r], C[r]))
-        bound = ub[r] if cv[r] > ub[r] else lb[r]  # the side it is nearer to crossing
-        if norm == 0.0:
-            bad_row = lb[r] > 0.0 or ub[r] < 0.0
-        else:
-            bad_row = max(cv[r] - ub[r], lb[r] - cv[r]) / norm > 1e-9 * (1.0 + vnorm + abs(bound) / norm)
-        if bad_row:
-            return (np.zeros(n), _STATUS_NO_START, it + elastic_iterations, w_idx[:0].copy(), w_side[:0].copy(),
-                    mult[:0].copy())
-    u = _matvec(LinvT, v, np.empty(n))
-    return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy()
-
-
-@numba.njit(cache=True)
-def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_sides, max_iter, exact, tol, dual, out_u,
-           out_rows, out_sides, out_mult):  # pragma: no cover - compiled
-    """One call in the user's rows: input checks, the warm start's rows to merged rows, :func:`_solve_merged`,
-    and its active set back to the user's rows (of two merged rows, the one that sets the active bound; the first
-    on a tie) with their own sides and multipliers. ``consts``: the solver's (Linv, LinvT, LT, C, prim, sec, scale,
-    factor_of). Writes u and the k active rows, sides and multipliers to the ``out_`` arrays (returning arrays
-    would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for _STATUS_BAD_P /
-    _STATUS_NAN_BOUND / _STATUS_EMPTY_ROW, ``bad`` is the offending entry."""
-    Linv, LinvT, LT, C, K, prim, sec, scale, factor_of = consts
-    n = p.size
-    for i in range(n):
-        if not np.isfinite(p[i]):
-            return _STATUS_BAD_P, 0, 0, i
-    for o in range(lb_user.size):
-        if np.isnan(lb_user[o]) or np.isnan(ub_user[o]):
-            return _STATUS_NAN_BOUND, 0, 0, o
-        if lb_user[o] > ub_user[o]:
-            return _STATUS_EMPTY_ROW, 0, 0, o
-    start_idx = np.empty(start_rows.size, dtype=np.int64)
-    start_side = np.empty(start_rows.size, dtype=np.int64)
-    for i in range(start_rows.size):
-        if start_sides[i] != 1 and start_sides[i] != -1:
-            return _STATUS_BAD_SIDE, 0, 0, i
-        o = start_rows[i]
-        inside = 0 <= o < merged_of.size
-        start_idx[i] = merged_of[o] if inside else -1
-        start_side[i] = start_sides[i] * (1 if inside and factor_of[o] > 0 else -1)
-    u, status, iterations, rows, sides, mult = _solve_merged(
-        Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact,
-        tol, dual)
-    out_u[:] = u
-    for i in range(rows.size):
-        r = rows[i]
-        o, o2 = prim[r], sec[r]
-        lo, hi = lb_user[o], ub_user[o]
-        lo2, hi2 = -np.inf, np.inf
-        if o2 >= 0:
-            k = scale[r]
-            lo2, hi2 = (lb_user[o2] / k, ub_user[o2] / k) if k > 0 else (ub_user[o2] / k, lb_user[o2] / k)
-        lam = sides[i] * mult[i]  # the signed multiplier of the merged row
-        lo_m, hi_m = max(lo, lo2), min(hi, hi2)
-        if hi_m - lo_m <= 1e-12 * max(1.0, abs(lo_m), abs(hi_m)):  # an equality (one row, or two that meet)
-            if lb_user[o] == ub_user[o] or (o2 >= 0 and lb_user[o2] == ub_user[o2]):
-                if lb_user[o] != ub_user[o]:
-                    o = o2  # the user's equality row, with its signed multiplier
-                out_rows[i], out_sides[i], out_mult[i] = o, 1, lam / factor_of[o]
-                continue
-            side = 1 if lam >= 0.0 else -1  # two inequalities: the bound whose multiplier is >= 0
-        else:
-            side = sides[i]
-        if o2 >= 0 and ((side > 0 and hi2 < hi) or (side < 0 and lo2 > lo)):
-            o = o2  # of two merged rows, the one that sets the active bound (the first on a tie)
-        f = factor_of[o]
-        out_rows[i] = o
-        out_sides[i] = -side if f < 0 else side
-        out_mult[i] = abs(lam) / abs(f)
-    return status, iterations, rows.size, -1
 
 
 def _parallel_rows(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
