@@ -35,7 +35,12 @@ point it returns is feasible. Parallel rows whose bounds meet at one value (an e
 inequalities) become an equality; its multiplier goes back to whichever row's bound it holds.
 
 :func:`solve_qp` keeps the last few solvers by the bytes of (Q, A), so a loop over a QP sequence that calls it
-pays the factorisation once; :func:`solve_problem` takes and returns qpsolvers' ``Problem`` and ``Solution``.
+pays the factorisation once (the most recent solver's matrices are compared with the call's inside the compiled
+call, bit for bit); :func:`solve_problem` takes and returns qpsolvers' ``Problem`` and ``Solution``.
+
+A call hands its arrays to the compiled kernel as they are when they are C-contiguous float64 (int64 for a
+warm start's rows); anything else (lists, other dtypes, strided or read-only arrays) is copied into that form
+first, at ~2 us. The solver's constants travel as two flat buffers (:func:`pipeline.mpc.dense_kernel.pack`).
 """
 
 from __future__ import annotations
@@ -45,11 +50,16 @@ import scipy.linalg
 
 from pipeline.mpc.dense_kernel import (
     _STATUS_BAD_P,
+    _STATUS_BAD_SHAPE,
     _STATUS_BAD_SIDE,
+    _STATUS_BAD_WARM,
     _STATUS_EMPTY_ROW,
     _STATUS_NAN_BOUND,
     _STATUS_NO_START,
+    _STATUS_OTHER_MATRICES,
     _solve,
+    _unpack,
+    pack,
 )
 from pipeline.mpc.pldp import (
     STATUS_INFEASIBLE,
@@ -67,6 +77,8 @@ _PAIRING_MAX_ROWS = 4000
 _CACHE_SIZE = 8
 _DUAL_MAX_ROWS = 2000
 """Merged rows up to which the solver keeps K = C C^T (32 MB at 2 000) for the dual start."""
+_NO_MATRIX, _NO_START, _NO_ROWS = np.empty((0, 0)), np.empty(0), np.empty(0, dtype=np.int64)
+"""The compiled call's empty arguments: no matrices to check, no start point, no start rows."""
 
 
 def _parallel_rows(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -121,7 +133,7 @@ class DenseSolver:
         scale = max(np.abs(Q).max(), 1e-300)
         if np.abs(Q - Q.T).max() > 1e-10 * scale:
             raise ValueError(f"Q must be symmetric (largest |Q - Q^T| = {np.abs(Q - Q.T).max():.3g})")
-        self.Q_bytes = Q.tobytes()  # the caller's Q, for the cache; the factor is of its symmetric part
+        Q_user = Q  # the caller's Q, kept for the cache; the factor is of its symmetric part
         Q = 0.5 * (Q + Q.T)
         smallest = float(np.linalg.eigvalsh(Q)[0])
         if smallest < -1e-12 * scale:
@@ -135,8 +147,6 @@ class DenseSolver:
             raise ValueError(f"Q is singular (smallest eigenvalue {smallest:.3g}): PLDP needs Q positive definite "
                              "(a strictly convex QP); add a small multiple of the identity")
         self.n, self.m_user = n, A.shape[0]
-        self.A_bytes = A.tobytes()
-        self._Q_shape, self._A_shape = Q.shape, A.shape
         if pair_rows:
             self.prim, self.sec, self.scale, self.merged_of, self.factor_of = _parallel_rows(A)
         else:
@@ -145,17 +155,17 @@ class DenseSolver:
             self.merged_of, self.factor_of = np.arange(m), np.ones(m)
         self.tol = tol
         self.Linv = np.ascontiguousarray(scipy.linalg.solve_triangular(L, np.eye(n), lower=True))
-        self.LinvT = np.ascontiguousarray(self.Linv.T)
-        self.LT = np.ascontiguousarray(L.T)
         self.C = np.ascontiguousarray((A[self.prim] @ self.Linv.T).reshape(self.prim.size, n))
         # K = C C^T for the dual start's Gram entries (one lookup instead of an n-term product), up to
         # _DUAL_MAX_ROWS rows (m^2 doubles); beyond, the elastic start alone
-        self.K = self.C @ self.C.T if self.m <= _DUAL_MAX_ROWS else np.empty((0, 0))
-        self._consts = (self.Linv, self.LinvT, self.LT, self.C, self.K, self.prim, self.sec, self.scale,
-                        self.factor_of)
+        K = self.C @ self.C.T if self.m <= _DUAL_MAX_ROWS else np.empty((0, 0))
+        self._consts, self._index = pack(Q_user, A, self.Linv, np.ascontiguousarray(L.T), self.C, K, self.prim,
+                                         self.sec, self.scale, self.merged_of, self.factor_of)
+        views = _unpack(self._consts, self._index)  # read-only views of the buffers: Q and A as given, and K
+        self.Q, self.A, self.K = views[3], views[4], views[10]
+        self.Q.flags.writeable = self.A.flags.writeable = self.K.flags.writeable = False
         self._cap = min(self.m, n) + 2  # the working set, or the rows at fault of an infeasible QP
-        self._no_start = np.empty(0)
-        self._no_rows = np.empty(0, dtype=np.int64)
+        self._max_iter = 10 * (n + self.m)
 
     @property
     def m(self) -> int:
@@ -163,9 +173,9 @@ class DenseSolver:
         return self.C.shape[0]
 
     def matches(self, Q: np.ndarray, A: np.ndarray) -> bool:
-        """Whether this solver is the one for (Q, A) (same shapes and bytes)."""
-        return (Q.shape == self._Q_shape and A.shape == self._A_shape and Q.tobytes() == self.Q_bytes
-                and A.tobytes() == self.A_bytes)
+        """Whether this solver is the one for (Q, A) (same shapes and entries)."""
+        return Q.shape == self.Q.shape and A.shape == self.A.shape and np.array_equal(Q, self.Q) \
+            and np.array_equal(A, self.A)
 
     def solve(self, p: np.ndarray, lb: np.ndarray, ub: np.ndarray, *, warm_start: Solution | np.ndarray | None = None,
               max_iter: int | None = None, exact: bool = True) -> Solution:
@@ -177,47 +187,79 @@ class DenseSolver:
         :class:`InfeasibleQPError` (with ``rows``) if the constraints cannot all hold, ``ValueError`` for bad
         input.
         """
-        p = np.asarray(p, dtype=np.float64)
-        lb, ub = np.asarray(lb, dtype=np.float64), np.asarray(ub, dtype=np.float64)
-        if p.shape != (self.n,) or lb.shape != (self.m_user,) or ub.shape != (self.m_user,):
-            raise ValueError(f"shapes do not match: p {p.shape} for n = {self.n}, lb {lb.shape} and ub {ub.shape} "
-                             f"for m = {self.m_user}")
-        u_start, start_rows, start_sides = self._no_start, self._no_rows, self._no_rows
+        return self._solve(False, _NO_MATRIX, _NO_MATRIX, p, lb, ub, warm_start, max_iter, exact)
+
+    def _solve(self, check, Q, A, p, lb, ub, warm_start, max_iter, exact) -> Solution | None:
+        """:meth:`solve`, checking first (in the compiled call, if ``check``) that (Q, A) are this solver's: None
+        if they are not. The fast path hands the arguments to the compiled call as they are;
+        anything its signature refuses (a list, another dtype, a strided or read-only array) is converted and
+        validated by :meth:`_converted`, and the call made again."""
+        u_start, start_rows, start_sides = _NO_START, _NO_ROWS, _NO_ROWS
         if isinstance(warm_start, Solution):  # its active set, from the unconstrained optimum (see the module)
             if warm_start.active is not None and warm_start.sides is not None:
-                start_rows = np.asarray(warm_start.active, dtype=np.int64)
-                start_sides = np.asarray(warm_start.sides, dtype=np.int64)
-                if start_rows.shape != start_sides.shape or start_rows.ndim != 1:
-                    raise ValueError("warm_start: a Solution whose active and sides differ in shape")
+                start_rows, start_sides = warm_start.active, warm_start.sides
         elif warm_start is not None:
-            u_start = np.asarray(warm_start, dtype=np.float64)
-        if u_start.size and (u_start.shape != (self.n,) or not np.all(np.isfinite(u_start))):
-            raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
-        u, rows, sides, mult = np.empty(self.n), np.empty(self._cap, np.int64), np.empty(self._cap, np.int64), \
-            np.empty(self._cap)
-        dual = exact and max_iter is None  # an iteration limit asks for a feasible point: the primal start
+            u_start = warm_start
+        dual = bool(exact) and max_iter is None  # an iteration limit asks for a feasible point: the primal start
         if max_iter is None:
-            max_iter = 10 * (self.n + self.m)
-        elif not isinstance(max_iter, (int, np.integer)) or isinstance(max_iter, bool) or max_iter < 0:
-            raise ValueError(f"max_iter must be a non-negative integer, got {max_iter!r}")
-        status, iterations, k, bad = _solve(self._consts, self.merged_of, lb, ub, p, u_start, start_rows, start_sides,
-                                            max_iter, exact, self.tol, dual, u, rows, sides, mult)
+            max_iter = self._max_iter
+        elif type(max_iter) is not int or max_iter < 0:  # (a bool is not an int here)
+            if not isinstance(max_iter, (int, np.integer)) or isinstance(max_iter, bool) or max_iter < 0:
+                raise ValueError(f"max_iter must be a non-negative integer, got {max_iter!r}")
+            max_iter = int(max_iter)
+        out_f, out_i = np.empty(self.n + self._cap), np.empty(2 * self._cap, dtype=np.int64)
+        args = [check, Q, A, p, lb, ub, u_start, start_rows, start_sides, max_iter, exact]
+        try:
+            status, iterations, k, bad = _solve(self._consts, self._index, *args, self.tol, dual, out_f, out_i)
+        except TypeError:
+            args = self._converted(*args)
+            status, iterations, k, bad = _solve(self._consts, self._index, *args, self.tol, dual, out_f, out_i)
+        if status == _STATUS_OTHER_MATRICES:
+            return None
         if status == _STATUS_NO_START:  # the elastic phase could not decide: a linear program referees
-            start = _lp_point(np.frombuffer(self.A_bytes).reshape(self._A_shape), lb, ub)
+            lb, ub = args[4], args[5]
+            start = _lp_point(self.A, np.asarray(lb, dtype=np.float64), np.asarray(ub, dtype=np.float64))
             if start is None:
                 raise InfeasibleQPError("the constraints cannot all hold (a linear program finds no point; the "
                                         "rows at fault were not identified)")
-            status, more, k, bad = _solve(self._consts, self.merged_of, lb, ub, p, start, self._no_rows,
-                                          self._no_rows, max_iter, exact, self.tol, False, u, rows, sides, mult)
+            args[6:9] = start, _NO_ROWS, _NO_ROWS
+            status, more, k, bad = _solve(self._consts, self._index, *args, self.tol, False, out_f, out_i)
             iterations += more
         if status >= STATUS_INFEASIBLE:
-            self._raise(status, rows[:k], sides[:k], bad, lb, ub, iterations)
-        return Solution(u, rows[:k], sides[:k], iterations, status, mult[:k])
+            self._raise(status, out_i[:k], out_i[k:2 * k], bad, iterations, *args[3:7])
+        n = self.n
+        return Solution(out_f[:n], out_i[:k], out_i[k:2 * k], iterations, status, out_f[n:n + k])
 
     @staticmethod
-    def _raise(status: int, rows: np.ndarray, sides: np.ndarray, bad: int, lb: np.ndarray, ub: np.ndarray,
-               iterations: int) -> None:
+    def _converted(check, Q, A, p, lb, ub, u_start, start_rows, start_sides, max_iter, exact) -> list:
+        """The arguments of a call the compiled signature refused, as C-contiguous float64 / int64 arrays and
+        Python scalars, or a ``ValueError`` naming the one that cannot be."""
+        def array(x, dtype, ndim, name):
+            try:
+                out = np.array(x, dtype=dtype, order="C")  # a copy: also of a read-only array
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be a numeric array, got {type(x).__name__}") from None
+            if out.ndim != ndim:
+                raise ValueError(f"shapes do not match: {name} has shape {out.shape}, a {ndim}-D array is needed")
+            return out
+
+        Q, A = (array(Q, np.float64, 2, "Q"), array(A, np.float64, 2, "A")) if check else (_NO_MATRIX, _NO_MATRIX)
+        p, lb, ub = (array(x, np.float64, 1, name) for x, name in ((p, "p"), (lb, "lb"), (ub, "ub")))
+        u_start = array(u_start, np.float64, 1, "warm_start")
+        start_rows = array(start_rows, np.int64, 1, "warm_start.active")
+        start_sides = array(start_sides, np.int64, 1, "warm_start.sides")
+        return [bool(check), Q, A, p, lb, ub, u_start, start_rows, start_sides, max_iter, bool(exact)]
+
+    def _raise(self, status: int, rows: np.ndarray, sides: np.ndarray, bad: int, iterations: int, p, lb, ub,
+               u_start) -> None:
         """The one-line error of a failed call."""
+        if status == _STATUS_BAD_SHAPE:
+            raise ValueError(f"shapes do not match: p {np.shape(p)} for n = {self.n}, lb {np.shape(lb)} and ub "
+                             f"{np.shape(ub)} for m = {self.m_user}")
+        if status == _STATUS_BAD_WARM:
+            if np.size(u_start):
+                raise ValueError(f"warm_start must be a finite ({self.n},) point or a Solution of this QP's size")
+            raise ValueError("warm_start: a Solution whose active and sides differ in shape")
         if status == _STATUS_BAD_P:
             raise ValueError(f"p has non-finite entries (p[{bad}])")
         if status == _STATUS_BAD_SIDE:
@@ -276,10 +318,13 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
     point u. Raises :class:`InfeasibleQPError` (with ``rows``) if the constraints cannot all hold; ``max_iter``
     stops early at a feasible point (status ``STATUS_ITERATION_LIMIT``).
     """
-    Q, A = np.asarray(Q, dtype=np.float64), np.asarray(A, dtype=np.float64)
-    if Q.ndim != 2 or A.ndim != 2:
-        raise ValueError(f"shapes do not match: Q {Q.shape} and A {A.shape} must be matrices")
-    solution = cached_solver(Q, A).solve(p, lb, ub, warm_start=warm_start, max_iter=max_iter, exact=exact)
+    # the most recent solver first, its (Q, A) compared inside the compiled call (a sequence's hot path)
+    solution = _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact) if _SOLVERS else None
+    if solution is None:
+        Q, A = np.asarray(Q, dtype=np.float64), np.asarray(A, dtype=np.float64)
+        if Q.ndim != 2 or A.ndim != 2:
+            raise ValueError(f"shapes do not match: Q {Q.shape} and A {A.shape} must be matrices")
+        solution = cached_solver(Q, A).solve(p, lb, ub, warm_start=warm_start, max_iter=max_iter, exact=exact)
     return solution if return_solution else solution.u
 
 

@@ -25,9 +25,13 @@ _BIG = 1e300
 _STATUS_NO_START = 7
 """The elastic phase found neither a feasible point nor an infeasibility proof, or the answer is not feasible:
 the Python side referees with a linear program and, if it finds a point, solves again from it."""
-_STATUS_BAD_P, _STATUS_NAN_BOUND, _STATUS_EMPTY_ROW, _STATUS_BAD_SIDE = 4, 5, 6, 8
+_STATUS_BAD_P, _STATUS_NAN_BOUND, _STATUS_EMPTY_ROW, _STATUS_BAD_SIDE, _STATUS_BAD_SHAPE, _STATUS_BAD_WARM = \
+    4, 5, 6, 8, 10, 11
 """Input errors found by the compiled call (p not finite, a NaN bound, a row with lb > ub, a warm start's side
-other than +-1)."""
+other than +-1, p or a bound of the wrong size, a warm start point of the wrong size or not finite or a Solution
+whose active and sides differ in size)."""
+_STATUS_OTHER_MATRICES = 9
+"""The call was asked to check (Q, A) and they are not the solver's (:func:`pipeline.mpc.dense.solve_qp`)."""
 
 
 @numba.njit(cache=True)
@@ -122,25 +126,36 @@ def _trivial_rows(m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side,
-                  max_iter, exact, tol, dual):  # pragma: no cover - compiled
+def _solve_merged(Linv, LinvT, LT, C, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx,
+                  start_side, max_iter, exact, tol, dual, u, out_idx, out_side,
+                  out_mult):  # pragma: no cover - compiled
     """The solve on the merged rows: bounds, start, the dual (Goldfarb-Idnani) solve if ``dual`` and, if it is
     not taken or its optimum fails its check, the elastic phase if needed and the kernel on the QP; u = L^{-T} v.
 
-    Returns (u, status, iterations, active rows, sides, multipliers); status
-    STATUS_INFEASIBLE with the rows at fault (and their sides and certificate weights) as the active set."""
+    Writes u (n,) and the final working set (its merged rows, sides and multipliers: ``out_idx``, ``out_side``,
+    ``out_mult``, (min(m, n) + 2,) each) and returns (status, iterations, k); status STATUS_INFEASIBLE with the
+    rows at fault (and their sides and certificate weights) as the working set."""
     m, n = C.shape
-    lb, ub = np.empty(m), np.empty(m)
+    cap = min(m, n)
+    work = np.empty(2 * m + 3 * n + cap + 1)  # one allocation for the hot path's vectors
+    lb, ub, v0, v = work[:m], work[m:2 * m], work[2 * m:2 * m + n], work[2 * m + n:2 * m + 2 * n]
+    v_dual, mult_dual = work[2 * m + 2 * n:2 * m + 3 * n], work[2 * m + 3 * n:]
+    iwork = np.empty(4 * (cap + 1), dtype=np.int64)
+    w_idx, w_side = iwork[:cap + 1], iwork[cap + 1:2 * (cap + 1)]
+    w_dual, s_dual = iwork[2 * (cap + 1):3 * (cap + 1)], iwork[3 * (cap + 1):]
     empty = _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub)
     none = np.empty((0, 0))
     if empty >= 0:
-        rows = np.array([empty, empty], dtype=np.int64)
-        return (np.zeros(n), STATUS_INFEASIBLE, 0, rows, np.array([-1, 1], dtype=np.int64), np.ones(2))
-    v0 = -_matvec(Linv, p, np.empty(n))
-    v = _matvec(LT, u_start, np.empty(n)) if u_start.size == n else v0.copy()
-    cap = min(m, n)
-    w_idx = np.empty(cap + 1, dtype=np.int64)
-    w_side = np.empty(cap + 1, dtype=np.int64)
+        u[:] = 0.0
+        out_idx[0], out_idx[1], out_side[0], out_side[1], out_mult[0], out_mult[1] = empty, empty, -1, 1, 1.0, 1.0
+        return STATUS_INFEASIBLE, 0, 2
+    _matvec(Linv, p, v0)
+    for j in range(n):
+        v0[j] = -v0[j]
+    if u_start.size == n:
+        _matvec(LT, u_start, v)
+    else:
+        v[:] = v0
     in_w = np.zeros(m, dtype=np.bool_)
     k = 0
     for r in range(m):  # equality rows first: they never leave
@@ -156,12 +171,14 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
             in_w[r] = True
             k += 1
     if dual and u_start.size != n and K.shape[0] == m:
-        v_dual, mult_dual = np.empty(n), np.empty(cap + 1)
-        w_dual, s_dual = w_idx.copy(), w_side.copy()
-        ok, _, iterations, k_dual = gi_checked(C, K, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual, mult_dual)
+        w_dual[:k], s_dual[:k] = w_idx[:k], w_side[:k]
+        ok, _, iterations, k_dual = gi_checked(C, K, norms, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual,
+                                               mult_dual)
         if ok:
-            return (_matvec(LinvT, v_dual, np.empty(n)), STATUS_OPTIMAL, iterations, w_dual[:k_dual].copy(),
-                    s_dual[:k_dual].copy(), mult_dual[:k_dual].copy())
+            _matvec(LinvT, v_dual, u)
+            out_idx[:k_dual], out_side[:k_dual], out_mult[:k_dual] = w_dual[:k_dual], s_dual[:k_dual], \
+                mult_dual[:k_dual]
+            return STATUS_OPTIMAL, iterations, k_dual
     lg = np.empty((cap + 1, cap + 1))
     cw = np.empty((cap + 1, n + 1))
     k = _project(C, lb, ub, v, w_idx, w_side, k, lg, cw)
@@ -224,12 +241,13 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
                     if w1_idx[i] < m and mult1[i] > 0.0:
                         w1_idx[j], w1_side[j], mult1[j] = w1_idx[i], w1_side[i], mult1[i] / rho
                         j += 1
-                return (np.zeros(n), STATUS_INFEASIBLE, elastic_iterations, w1_idx[:j].copy(), w1_side[:j].copy(),
-                        mult1[:j].copy())
+                u[:] = 0.0
+                out_idx[:j], out_side[:j], out_mult[:j] = w1_idx[:j], w1_side[:j], mult1[:j]
+                return STATUS_INFEASIBLE, elastic_iterations, j
             rho *= 1e4
         if not found:  # neither a feasible point nor a proof: the caller referees (a linear program)
-            return (np.zeros(n), _STATUS_NO_START, elastic_iterations, w1_idx[:0].copy(), w1_side[:0].copy(),
-                    mult1[:0].copy())
+            u[:] = 0.0
+            return _STATUS_NO_START, elastic_iterations, 0
         v = v1[:n] * alpha
         k = 0
         for i in range(k1):  # the working set without sigma's bound
@@ -250,59 +268,140 @@ def _solve_merged(Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, 
         else:
             bad_row = max(cv[r] - ub[r], lb[r] - cv[r]) / norm > 1e-9 * (1.0 + vnorm + abs(bound) / norm)
         if bad_row:
-            return (np.zeros(n), _STATUS_NO_START, it + elastic_iterations, w_idx[:0].copy(), w_side[:0].copy(),
-                    mult[:0].copy())
-    u = _matvec(LinvT, v, np.empty(n))
-    return u, status, it + elastic_iterations, w_idx[:k].copy(), w_side[:k].copy(), mult[:k].copy()
+            u[:] = 0.0
+            return _STATUS_NO_START, it + elastic_iterations, 0
+    _matvec(LinvT, v, u)
+    out_idx[:k], out_side[:k], out_mult[:k] = w_idx[:k], w_side[:k], mult[:k]
+    return status, it + elastic_iterations, k
+
+
+def pack(Q: np.ndarray, A: np.ndarray, Linv: np.ndarray, LT: np.ndarray, C: np.ndarray, K: np.ndarray,
+         prim: np.ndarray, sec: np.ndarray, scale: np.ndarray, merged_of: np.ndarray,
+         factor_of: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A solver's constants as the two flat buffers :func:`_solve` reads (one float64, one int64: two arguments
+    instead of ten, ~1 us less per call): Q (n, n) and A (m_user, n) as given (the matrices a call is checked
+    against), L^{-1}, L^{-T}, L^T (n, n), C (m, n), K (m, m) or (0, 0), the rows' norms sqrt(K_rr) (m,) (or
+    empty), the merged rows' prim, sec, scale (m,), merged_of and factor_of (m_user,); see :func:`_unpack`."""
+    n, (m_user, m) = Q.shape[0], (A.shape[0], C.shape[0])
+    norms = np.sqrt(np.diag(K)) if K.size else np.empty(0)
+    consts = np.concatenate([Q.ravel(), A.ravel(), Linv.ravel(), Linv.T.ravel(), LT.ravel(), C.ravel(), K.ravel(),
+                             norms, scale, factor_of]).astype(np.float64)
+    index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of]).astype(np.int64)
+    return consts, index
 
 
 @numba.njit(cache=True)
-def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_sides, max_iter, exact, tol, dual, out_u,
-           out_rows, out_sides, out_mult):  # pragma: no cover - compiled
+def _unpack(consts, index):  # pragma: no cover - compiled
+    """The views of :func:`pack`'s buffers: (n, m, m_user, Q, A, Linv, LinvT, LT, C, K, norms, scale, factor_of,
+    prim, sec, merged_of)."""
+    n, m, m_user, m_k = index[0], index[1], index[2], index[3]
+    o = 0
+    Q = consts[o:o + n * n].reshape((n, n))
+    o += n * n
+    A = consts[o:o + m_user * n].reshape((m_user, n))
+    o += m_user * n
+    Linv = consts[o:o + n * n].reshape((n, n))
+    o += n * n
+    LinvT = consts[o:o + n * n].reshape((n, n))
+    o += n * n
+    LT = consts[o:o + n * n].reshape((n, n))
+    o += n * n
+    C = consts[o:o + m * n].reshape((m, n))
+    o += m * n
+    K = consts[o:o + m_k * m_k].reshape((m_k, m_k))
+    o += m_k * m_k
+    norms = consts[o:o + m_k]
+    o += m_k
+    scale = consts[o:o + m]
+    o += m
+    factor_of = consts[o:o + m_user]
+    prim, sec, merged_of = index[4:4 + m], index[4 + m:4 + 2 * m], index[4 + 2 * m:4 + 2 * m + m_user]
+    return n, m, m_user, Q, A, Linv, LinvT, LT, C, K, norms, scale, factor_of, prim, sec, merged_of
+
+
+@numba.njit(cache=True)
+def _same_bits(a, b):  # pragma: no cover - compiled
+    """Whether the float64 arrays a and b (same size, contiguous) hold the same bits (as the bytes of two arrays
+    compare; -0.0 is not 0.0): an integer OR of XORs, which LLVM vectorises (3.4x a loop that exits at the first
+    difference, measured on 10 800 entries)."""
+    x, y = a.view(np.int64), b.view(np.int64)
+    d = 0
+    for i in range(x.size):
+        d |= x[i] ^ y[i]
+    return d == 0
+
+
+_F1, _F2, _I1 = numba.float64[::1], numba.float64[:, ::1], numba.int64[::1]
+
+
+@numba.njit((_F1, _I1, numba.boolean, _F2, _F2, _F1, _F1, _F1, _F1, _I1, _I1, numba.int64, numba.boolean,
+             numba.float64, numba.boolean, _F1, _I1), cache=True)
+def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start, start_rows, start_sides, max_iter,
+           exact, tol, dual, out_f, out_i):  # pragma: no cover - compiled
     """One call in the user's rows: input checks, the warm start's rows to merged rows, :func:`_solve_merged`,
     and its active set back to the user's rows (of two merged rows, the one that sets the active bound; the first
-    on a tie) with their own sides and multipliers. ``consts``: the solver's (Linv, LinvT, LT, C, prim, sec, scale,
-    factor_of). Writes u and the k active rows, sides and multipliers to the ``out_`` arrays (returning arrays
-    would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for _STATUS_BAD_P /
-    _STATUS_NAN_BOUND / _STATUS_EMPTY_ROW, ``bad`` is the offending entry."""
-    Linv, LinvT, LT, C, K, prim, sec, scale, factor_of = consts
-    n = p.size
+    on a tie) with their own sides and multipliers.
+
+    ``consts``, ``index``: the solver's buffers (:func:`pack`). ``check``: first check that ``Q_check`` and
+    ``A_check``, the caller's matrices, are the solver's (:func:`pipeline.mpc.dense.solve_qp`; else they are not
+    read). Writes u (n,) to ``out_f[:n]``, the k active rows' multipliers to ``out_f[n:n + k]``, the rows to
+    ``out_i[:k]`` and their sides to ``out_i[k:2 k]`` (``out_f`` (n + cap,), ``out_i`` (2 cap,), cap =
+    min(m, n) + 2; returning arrays would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for
+    the input errors, ``bad`` is the offending entry. The explicit signature makes any other argument type a
+    TypeError (the caller converts and calls again) rather than a new compilation."""
+    n, m, m_user, Q, A, Linv, LinvT, LT, C, K, norms, scale, factor_of, prim, sec, merged_of = _unpack(consts, index)
+    if check and not (Q_check.shape[0] == n and Q_check.shape[1] == n and A_check.shape[0] == m_user
+                      and A_check.shape[1] == n and _same_bits(Q_check.reshape(n * n), Q.reshape(n * n))
+                      and _same_bits(A_check.reshape(m_user * n), A.reshape(m_user * n))):
+        return _STATUS_OTHER_MATRICES, 0, 0, -1
+    if p.size != n or lb_user.size != m_user or ub_user.size != m_user:
+        return _STATUS_BAD_SHAPE, 0, 0, -1
+    if start_rows.size != start_sides.size:
+        return _STATUS_BAD_WARM, 0, 0, -1
+    if u_start.size != 0:
+        if u_start.size != n:
+            return _STATUS_BAD_WARM, 0, 0, -1
+        for i in range(n):
+            if not np.isfinite(u_start[i]):
+                return _STATUS_BAD_WARM, 0, 0, i
     for i in range(n):
         if not np.isfinite(p[i]):
             return _STATUS_BAD_P, 0, 0, i
-    for o in range(lb_user.size):
+    for o in range(m_user):
         if np.isnan(lb_user[o]) or np.isnan(ub_user[o]):
             return _STATUS_NAN_BOUND, 0, 0, o
         if lb_user[o] > ub_user[o]:
             return _STATUS_EMPTY_ROW, 0, 0, o
-    start_idx = np.empty(start_rows.size, dtype=np.int64)
-    start_side = np.empty(start_rows.size, dtype=np.int64)
+    cap = min(m, n) + 2
+    iwork = np.empty(2 * (start_rows.size + cap), dtype=np.int64)
+    start_idx, start_side = iwork[:start_rows.size], iwork[start_rows.size:2 * start_rows.size]
+    rows, sides = iwork[2 * start_rows.size:2 * start_rows.size + cap], iwork[2 * start_rows.size + cap:]
     for i in range(start_rows.size):
         if start_sides[i] != 1 and start_sides[i] != -1:
             return _STATUS_BAD_SIDE, 0, 0, i
         o = start_rows[i]
-        inside = 0 <= o < merged_of.size
+        inside = 0 <= o < m_user
         start_idx[i] = merged_of[o] if inside else -1
         start_side[i] = start_sides[i] * (1 if inside and factor_of[o] > 0 else -1)
-    u, status, iterations, rows, sides, mult = _solve_merged(
-        Linv, LinvT, LT, C, K, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter, exact,
-        tol, dual)
-    out_u[:] = u
-    for i in range(rows.size):
+    mult = np.empty(cap)
+    status, iterations, k = _solve_merged(
+        Linv, LinvT, LT, C, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter,
+        exact, tol, dual, out_f[:n], rows, sides, mult)
+    for i in range(k):
         r = rows[i]
         o, o2 = prim[r], sec[r]
         lo, hi = lb_user[o], ub_user[o]
         lo2, hi2 = -np.inf, np.inf
         if o2 >= 0:
-            k = scale[r]
-            lo2, hi2 = (lb_user[o2] / k, ub_user[o2] / k) if k > 0 else (ub_user[o2] / k, lb_user[o2] / k)
+            c = scale[r]
+            lo2, hi2 = (lb_user[o2] / c, ub_user[o2] / c) if c > 0 else (ub_user[o2] / c, lb_user[o2] / c)
         lam = sides[i] * mult[i]  # the signed multiplier of the merged row
         lo_m, hi_m = max(lo, lo2), min(hi, hi2)
         if hi_m - lo_m <= 1e-12 * max(1.0, abs(lo_m), abs(hi_m)):  # an equality (one row, or two that meet)
             if lb_user[o] == ub_user[o] or (o2 >= 0 and lb_user[o2] == ub_user[o2]):
                 if lb_user[o] != ub_user[o]:
                     o = o2  # the user's equality row, with its signed multiplier
-                out_rows[i], out_sides[i], out_mult[i] = o, 1, lam / factor_of[o]
+                out_i[i], out_i[k + i], out_f[n + i] = o, 1, lam / factor_of[o]
                 continue
             side = 1 if lam >= 0.0 else -1  # two inequalities: the bound whose multiplier is >= 0
         else:
@@ -310,7 +409,7 @@ def _solve(consts, merged_of, lb_user, ub_user, p, u_start, start_rows, start_si
         if o2 >= 0 and ((side > 0 and hi2 < hi) or (side < 0 and lo2 > lo)):
             o = o2  # of two merged rows, the one that sets the active bound (the first on a tie)
         f = factor_of[o]
-        out_rows[i] = o
-        out_sides[i] = -side if f < 0 else side
-        out_mult[i] = abs(lam) / abs(f)
-    return status, iterations, rows.size, -1
+        out_i[i] = o
+        out_i[k + i] = -side if f < 0 else side
+        out_f[n + i] = abs(lam) / abs(f)
+    return status, iterations, k, -1

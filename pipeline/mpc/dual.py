@@ -63,9 +63,10 @@ def _primal(nw, k, lam, v0, v):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
     """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n), K = C C^T (m, m) once per matrix: the
-    Gram entries of the working set are read from it; bounds +-1e300 for none).
+    Gram entries of the working set are read from it; ``norms`` (m,) = sqrt(diag K), also once; bounds +-1e300 for
+    none).
 
     ``w_idx``, ``w_side`` (cap,) start with the k rows guessed active (equality rows must be among them, side +1);
     they end with the final working set. ``v`` (n,) receives the solution, ``mult`` (cap,) the multipliers of the
@@ -76,19 +77,16 @@ def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: 
     m, n = C.shape
     cap = min(w_idx.size, n)  # at most n independent rows
     k = min(k, cap)
-    lg = np.empty((cap, cap))
-    nw = np.empty((cap, n))
-    bw = np.empty(cap)
-    lam = np.empty(cap)
-    r = np.empty(cap)
-    y = np.empty(cap)
-    g = np.empty(cap)
-    z = np.empty(n)
-    n_plus = np.empty(n)
+    work = np.empty(cap * cap + cap * n + 5 * cap + 2 * n)  # one allocation (~20 ns each) for the vectors below
+    lg = work[:cap * cap].reshape((cap, cap))
+    o = cap * cap
+    nw = work[o:o + cap * n].reshape((cap, n))
+    o += cap * n
+    bw, lam, r, y, g = work[o:o + cap], work[o + cap:o + 2 * cap], work[o + 2 * cap:o + 3 * cap], \
+        work[o + 3 * cap:o + 4 * cap], work[o + 4 * cap:o + 5 * cap]
+    o += 5 * cap
+    z, n_plus = work[o:o + n], work[o + n:o + 2 * n]
     in_w = np.zeros(m, dtype=np.bool_)
-    norms = np.empty(m)
-    for row in range(m):
-        norms[row] = np.sqrt(K[row, row])
     # the guessed working set, made dual feasible: drop the negative inequality multipliers until none is left
     while True:
         k = _refactor(C, K, w_idx, w_side, k, lg, nw)
@@ -207,13 +205,13 @@ def gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: 
 
 
 @numba.njit(cache=True)
-def gi_checked(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+def gi_checked(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
     """:func:`gi_solve`, its optimum checked, the KKT conditions of the least-distance problem: every row's distance
     to its interval within 1e-9 (1 + |v| + |bound| / |c|) (a row's scale does not matter), every inequality
     multiplier >= -1e-9 of the largest, and stationarity v = v0 - sum lam_i n_i to 1e-9 (1 + |v0|) (a multiplier
     lost on the way fails it). False if not (an ill-conditioned working set: the caller falls back to the elastic
     primal start). Returns (ok, status, iterations, k)."""
-    status, iterations, k, _ = gi_solve(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult)
+    status, iterations, k, _ = gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult)
     if status != STATUS_OPTIMAL:
         return False, status, iterations, k
     n = C.shape[1]
@@ -225,7 +223,7 @@ def gi_checked(C, K, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma
             return False, status, iterations, k
     vnorm = np.sqrt(_dot(v, v))
     for row in range(C.shape[0]):
-        norm = np.sqrt(K[row, row])
+        norm = norms[row]
         if norm == 0.0:
             if lb[row] > 0.0 or ub[row] < 0.0:
                 return False, status, iterations, k

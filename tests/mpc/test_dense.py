@@ -262,3 +262,72 @@ def test_a_row_scale_changes_neither_the_answer_nor_its_honesty():
     except ValueError:
         return  # refusing is honest
     assert sol.found and sol.dual_residual() <= 1e-6  # an answer must satisfy the KKT conditions
+
+
+def test_inputs_the_compiled_signature_refuses_are_converted_to_the_same_answer():
+    """Lists, float32, strided and read-only arrays, numpy integers and a Solution with int32 rows take the
+    conversion path; the answer is the one of C-contiguous float64 arrays, to the bit."""
+    from pipeline.mpc.pldp import Solution
+
+    seq = lipm.planar_walk(count=10)
+    k = 8
+    P, q, G, h = seq.P[k], seq.q[k], seq.G[k], seq.h[k]
+    lower = np.full(h.size, -np.inf)
+    solver = DenseSolver(P, G)
+    ref = solver.solve(q, lower, h)
+    assert ref.active.size >= 3
+    wide = np.zeros((h.size, 2))
+    wide[:, 0] = h  # a strided column
+    frozen = q.copy()
+    frozen.flags.writeable = False
+    for p_, lb_, ub_ in ((q.tolist(), lower.tolist(), h.tolist()), (frozen, lower, wide[:, 0]),
+                         (q, lower.astype(np.float32).astype(np.float64), np.asfortranarray(h))):
+        sol = solver.solve(p_, lb_, ub_, max_iter=np.int64(100))
+        np.testing.assert_array_equal(sol.u, solver.solve(q, lower, h, max_iter=100).u)
+        np.testing.assert_array_equal(solver.solve(p_, lb_, ub_).u, ref.u)
+    warm = Solution(ref.u, ref.active.astype(np.int32), ref.sides.tolist(), 0, 0)
+    np.testing.assert_array_equal(solver.solve(q, lower, h, warm_start=warm).u,
+                                  solver.solve(q, lower, h, warm_start=ref).u)
+    np.testing.assert_array_equal(solve_qp(P.tolist(), q, G.astype(np.float64, order="F"), lower, h), ref.u)
+    for bad in (dict(max_iter=-1), dict(max_iter=True), dict(max_iter=2.0)):
+        with pytest.raises(ValueError, match="max_iter"):
+            solver.solve(q, lower, h, **bad)
+    with pytest.raises(ValueError, match="shapes do not match"):
+        solver.solve(q[:-1], lower, h)
+    with pytest.raises(ValueError, match="shapes do not match"):
+        solver.solve(q, lower[:, None], h)
+    with pytest.raises(ValueError, match="numeric"):
+        solver.solve(q, lower, "h")
+    with pytest.raises(ValueError, match="warm_start must be a finite"):
+        solver.solve(q, lower, h, warm_start=np.zeros(q.size + 1))
+    with pytest.raises(ValueError, match="warm_start must be a finite"):
+        solver.solve(q, lower, h, warm_start=np.full(q.size, np.nan))
+    with pytest.raises(ValueError, match="differ in shape"):
+        solver.solve(q, lower, h, warm_start=Solution(ref.u, ref.active, ref.sides[:-1], 0, 0))
+
+
+def test_solve_qp_on_alternating_and_edited_matrices_answers_each_qp(monkeypatch):
+    """solve_qp tries its most recent solver first and compares (Q, A) inside the compiled call: two sequences
+    interleaved, a matrix edited in place between calls and a matrix one bit away each get their own QP's answer
+    (quadprog's, independently)."""
+    from pipeline.mpc import dense
+
+    monkeypatch.setattr(dense, "_SOLVERS", [])
+    walk, balance = lipm.sagittal_walk(count=4), wip.balance(count=4)
+    for k in range(4):
+        for seq in (walk, balance):
+            lower = np.full(seq.h.shape[1], -np.inf)
+            u = solve_qp(seq.P[k], seq.q[k], seq.G[k], lower, seq.h[k])
+            ref = qpsolvers.solve_qp(seq.P[k], seq.q[k], seq.G[k], seq.h[k], solver="quadprog")
+            np.testing.assert_allclose(u, ref, atol=1e-8 * max(1.0, np.abs(ref).max()))
+    assert len(dense._SOLVERS) == 2
+    P, q, G, h = (x.copy() for x in (walk.P[0], walk.q[0], walk.G[0], walk.h[0]))
+    lower = np.full(h.size, -np.inf)
+    before = solve_qp(P, q, G, lower, h)
+    P[3, 3] *= 4.0  # in place: same array object, another QP
+    G[5] = np.nextafter(G[5], np.inf)  # one ulp per entry of one row
+    u = solve_qp(P, q, G, lower, h)
+    ref = qpsolvers.solve_qp(P, q, G, h, solver="quadprog")
+    np.testing.assert_allclose(u, ref, atol=1e-8 * np.abs(ref).max())
+    assert np.abs(u - before).max() > 1e-6
+    assert dense._SOLVERS[0].matches(P, G)
