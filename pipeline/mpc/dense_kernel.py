@@ -18,6 +18,7 @@ from pipeline.mpc.pldp import (
     _gram_solve,
     _ldp,
     _matvec,
+    _matvec_t,
 )
 
 _BIG = 1e300
@@ -126,7 +127,7 @@ def _trivial_rows(m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _solve_merged(Linv, LinvT, LT, C, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx,
+def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx,
                   start_side, max_iter, exact, tol, dual, u, out_idx, out_side,
                   out_mult):  # pragma: no cover - compiled
     """The solve on the merged rows: bounds, start, the dual (Goldfarb-Idnani) solve if ``dual`` and, if it is
@@ -149,11 +150,11 @@ def _solve_merged(Linv, LinvT, LT, C, K, norms, prim, sec, scale, lb_user, ub_us
         u[:] = 0.0
         out_idx[0], out_idx[1], out_side[0], out_side[1], out_mult[0], out_mult[1] = empty, empty, -1, 1, 1.0, 1.0
         return STATUS_INFEASIBLE, 0, 2
-    _matvec(Linv, p, v0)
+    _matvec_t(LinvT, p, v0)  # the products below from the transposes: vectorised, the same bits as _matvec
     for j in range(n):
         v0[j] = -v0[j]
     if u_start.size == n:
-        _matvec(LT, u_start, v)
+        _matvec_t(L, u_start, v)
     else:
         v[:] = v0
     in_w = np.zeros(m, dtype=np.bool_)
@@ -172,10 +173,10 @@ def _solve_merged(Linv, LinvT, LT, C, K, norms, prim, sec, scale, lb_user, ub_us
             k += 1
     if dual and u_start.size != n and K.shape[0] == m:
         w_dual[:k], s_dual[:k] = w_idx[:k], w_side[:k]
-        ok, _, iterations, k_dual = gi_checked(C, K, norms, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual,
+        ok, _, iterations, k_dual = gi_checked(C, CT, K, norms, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual,
                                                mult_dual)
         if ok:
-            _matvec(LinvT, v_dual, u)
+            _matvec_t(Linv, v_dual, u)
             out_idx[:k_dual], out_side[:k_dual], out_mult[:k_dual] = w_dual[:k_dual], s_dual[:k_dual], \
                 mult_dual[:k_dual]
             return STATUS_OPTIMAL, iterations, k_dual
@@ -270,7 +271,7 @@ def _solve_merged(Linv, LinvT, LT, C, K, norms, prim, sec, scale, lb_user, ub_us
         if bad_row:
             u[:] = 0.0
             return _STATUS_NO_START, it + elastic_iterations, 0
-    _matvec(LinvT, v, u)
+    _matvec_t(Linv, v, u)
     out_idx[:k], out_side[:k], out_mult[:k] = w_idx[:k], w_side[:k], mult[:k]
     return status, it + elastic_iterations, k
 
@@ -280,20 +281,21 @@ def pack(Q: np.ndarray, A: np.ndarray, Linv: np.ndarray, LT: np.ndarray, C: np.n
          factor_of: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A solver's constants as the two flat buffers :func:`_solve` reads (one float64, one int64: two arguments
     instead of ten, ~1 us less per call): Q (n, n) and A (m_user, n) as given (the matrices a call is checked
-    against), L^{-1}, L^{-T}, L^T (n, n), C (m, n), K (m, m) or (0, 0), the rows' norms sqrt(K_rr) (m,) (or
-    empty), the merged rows' prim, sec, scale (m,), merged_of and factor_of (m_user,); see :func:`_unpack`."""
+    against), L^{-1}, L^{-T}, L^T, L (n, n), C (m, n), C^T (n, m), K (m, m) or (0, 0), the rows' norms
+    sqrt(K_rr) (m,) (or empty), the merged rows' prim, sec, scale (m,), merged_of and factor_of (m_user,); see
+    :func:`_unpack`. The transposes serve :func:`pipeline.mpc.pldp._matvec_t`."""
     n, (m_user, m) = Q.shape[0], (A.shape[0], C.shape[0])
     norms = np.sqrt(np.diag(K)) if K.size else np.empty(0)
-    consts = np.concatenate([Q.ravel(), A.ravel(), Linv.ravel(), Linv.T.ravel(), LT.ravel(), C.ravel(), K.ravel(),
-                             norms, scale, factor_of]).astype(np.float64)
+    consts = np.concatenate([Q.ravel(), A.ravel(), Linv.ravel(), Linv.T.ravel(), LT.ravel(), LT.T.ravel(),
+                             C.ravel(), C.T.ravel(), K.ravel(), norms, scale, factor_of]).astype(np.float64)
     index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of]).astype(np.int64)
     return consts, index
 
 
 @numba.njit(cache=True)
 def _unpack(consts, index):  # pragma: no cover - compiled
-    """The views of :func:`pack`'s buffers: (n, m, m_user, Q, A, Linv, LinvT, LT, C, K, norms, scale, factor_of,
-    prim, sec, merged_of)."""
+    """The views of :func:`pack`'s buffers: (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale,
+    factor_of, prim, sec, merged_of)."""
     n, m, m_user, m_k = index[0], index[1], index[2], index[3]
     o = 0
     Q = consts[o:o + n * n].reshape((n, n))
@@ -306,7 +308,11 @@ def _unpack(consts, index):  # pragma: no cover - compiled
     o += n * n
     LT = consts[o:o + n * n].reshape((n, n))
     o += n * n
+    L = consts[o:o + n * n].reshape((n, n))
+    o += n * n
     C = consts[o:o + m * n].reshape((m, n))
+    o += m * n
+    CT = consts[o:o + m * n].reshape((n, m))
     o += m * n
     K = consts[o:o + m_k * m_k].reshape((m_k, m_k))
     o += m_k * m_k
@@ -316,7 +322,7 @@ def _unpack(consts, index):  # pragma: no cover - compiled
     o += m
     factor_of = consts[o:o + m_user]
     prim, sec, merged_of = index[4:4 + m], index[4 + m:4 + 2 * m], index[4 + 2 * m:4 + 2 * m + m_user]
-    return n, m, m_user, Q, A, Linv, LinvT, LT, C, K, norms, scale, factor_of, prim, sec, merged_of
+    return n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of
 
 
 @numba.njit(cache=True)
@@ -349,7 +355,8 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
     min(m, n) + 2; returning arrays would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for
     the input errors, ``bad`` is the offending entry. The explicit signature makes any other argument type a
     TypeError (the caller converts and calls again) rather than a new compilation."""
-    n, m, m_user, Q, A, Linv, LinvT, LT, C, K, norms, scale, factor_of, prim, sec, merged_of = _unpack(consts, index)
+    n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of = \
+        _unpack(consts, index)
     if check and not (Q_check.shape[0] == n and Q_check.shape[1] == n and A_check.shape[0] == m_user
                       and A_check.shape[1] == n and _same_bits(Q_check.reshape(n * n), Q.reshape(n * n))
                       and _same_bits(A_check.reshape(m_user * n), A.reshape(m_user * n))):
@@ -385,8 +392,8 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
         start_side[i] = start_sides[i] * (1 if inside and factor_of[o] > 0 else -1)
     mult = np.empty(cap)
     status, iterations, k = _solve_merged(
-        Linv, LinvT, LT, C, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side, max_iter,
-        exact, tol, dual, out_f[:n], rows, sides, mult)
+        Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side,
+        max_iter, exact, tol, dual, out_f[:n], rows, sides, mult)
     for i in range(k):
         r = rows[i]
         o, o2 = prim[r], sec[r]

@@ -19,7 +19,15 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from pipeline.mpc.pldp import STATUS_INFEASIBLE, STATUS_ITERATION_LIMIT, STATUS_OPTIMAL, _chol_append, _dot, _gram_solve
+from pipeline.mpc.pldp import (
+    STATUS_INFEASIBLE,
+    STATUS_ITERATION_LIMIT,
+    STATUS_OPTIMAL,
+    _chol_append,
+    _dot,
+    _gram_solve,
+    _matvec_t,
+)
 
 
 @numba.njit(cache=True)
@@ -54,19 +62,21 @@ def _multipliers(nw, k, lg, v0, bw, lam):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _primal(nw, k, lam, v0, v):  # pragma: no cover - compiled
-    """v = v0 - N^T lam: the optimum on the working set whose rows are nw[:k], for its multipliers lam."""
+    """v = v0 - N^T lam: the optimum on the working set whose rows are nw[:k], for its multipliers lam (row by row:
+    the inner loop over v's entries vectorises; each entry's sum in the order i = 0..k-1)."""
     for j in range(v.size):
-        acc = v0[j]
-        for i in range(k):
-            acc -= lam[i] * nw[i, j]
-        v[j] = acc
+        v[j] = v0[j]
+    for i in range(k):
+        lam_i = lam[i]
+        for j in range(v.size):
+            v[j] -= lam_i * nw[i, j]
 
 
 @numba.njit(cache=True)
-def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
-    """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n), K = C C^T (m, m) once per matrix: the
-    Gram entries of the working set are read from it; ``norms`` (m,) = sqrt(diag K), also once; bounds +-1e300 for
-    none).
+def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+    """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n) and CT = C^T (n, m), K = C C^T (m, m) once
+    per matrix: the Gram entries of the working set are read from it; ``norms`` (m,) = sqrt(diag K), also once;
+    bounds +-1e300 for none).
 
     ``w_idx``, ``w_side`` (cap,) start with the k rows guessed active (equality rows must be among them, side +1);
     they end with the final working set. ``v`` (n,) receives the solution, ``mult`` (cap,) the multipliers of the
@@ -77,7 +87,7 @@ def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # p
     m, n = C.shape
     cap = min(w_idx.size, n)  # at most n independent rows
     k = min(k, cap)
-    work = np.empty(cap * cap + cap * n + 5 * cap + 2 * n)  # one allocation (~20 ns each) for the vectors below
+    work = np.empty(cap * cap + cap * n + 5 * cap + 2 * n + m)  # one allocation (~20 ns each) for the vectors below
     lg = work[:cap * cap].reshape((cap, cap))
     o = cap * cap
     nw = work[o:o + cap * n].reshape((cap, n))
@@ -85,7 +95,7 @@ def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # p
     bw, lam, r, y, g = work[o:o + cap], work[o + cap:o + 2 * cap], work[o + 2 * cap:o + 3 * cap], \
         work[o + 3 * cap:o + 4 * cap], work[o + 4 * cap:o + 5 * cap]
     o += 5 * cap
-    z, n_plus = work[o:o + n], work[o + n:o + 2 * n]
+    z, n_plus, cv_all = work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 2 * n + m]
     in_w = np.zeros(m, dtype=np.bool_)
     # the guessed working set, made dual feasible: drop the negative inequality multipliers until none is left
     while True:
@@ -111,11 +121,12 @@ def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # p
         # the most violated row, by its distance (violation / |c|)
         p, p_side, p_val = -1, 0, 0.0
         vnorm = np.sqrt(_dot(v, v))
+        _matvec_t(CT, v, cv_all)
         for row in range(m):
             if in_w[row] or norms[row] == 0.0 and lb[row] <= 0.0 <= ub[row]:
                 continue
             norm = max(norms[row], 1e-300)
-            cv = _dot(C[row], v) / norm  # distances, so that a row's scale does not change its tolerance
+            cv = cv_all[row] / norm  # distances, so that a row's scale does not change its tolerance
             hi, lo = ub[row] / norm, lb[row] / norm
             if cv - hi > 1e-11 * (1.0 + vnorm) + 1e-12 * abs(hi):
                 if cv - hi > p_val:
@@ -135,11 +146,7 @@ def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # p
             for i in range(k):
                 g[i] = w_side[i] * p_side * K[w_idx[i], p]
             _gram_solve(lg, k, g, y, r)
-            for j in range(n):
-                acc = n_plus[j]
-                for i in range(k):
-                    acc -= r[i] * nw[i, j]
-                z[j] = acc
+            _primal(nw, k, r, n_plus, z)  # z = n_plus - N^T r
             zz = _dot(z, n_plus)
             t1, drop = np.inf, -1  # the dual step: the first inequality multiplier to reach 0
             for i in range(k):
@@ -194,9 +201,7 @@ def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # p
         for i in range(k):
             g[i] = _dot(nw[i], v) - bw[i]
         _gram_solve(lg, k, g, y, r)
-        for j in range(n):
-            for i in range(k):
-                v[j] -= r[i] * nw[i, j]
+        _primal(nw, k, r, v, v)
         for i in range(k):
             lam[i] += r[i]
     for i in range(k):
@@ -205,13 +210,13 @@ def gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # p
 
 
 @numba.njit(cache=True)
-def gi_checked(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
     """:func:`gi_solve`, its optimum checked, the KKT conditions of the least-distance problem: every row's distance
     to its interval within 1e-9 (1 + |v| + |bound| / |c|) (a row's scale does not matter), every inequality
     multiplier >= -1e-9 of the largest, and stationarity v = v0 - sum lam_i n_i to 1e-9 (1 + |v0|) (a multiplier
     lost on the way fails it). False if not (an ill-conditioned working set: the caller falls back to the elastic
     primal start). Returns (ok, status, iterations, k)."""
-    status, iterations, k, _ = gi_solve(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult)
+    status, iterations, k, _ = gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult)
     if status != STATUS_OPTIMAL:
         return False, status, iterations, k
     n = C.shape[1]
@@ -222,21 +227,28 @@ def gi_checked(C, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  #
         if lb[w_idx[i]] != ub[w_idx[i]] and mult[i] < -1e-9 * largest:
             return False, status, iterations, k
     vnorm = np.sqrt(_dot(v, v))
-    for row in range(C.shape[0]):
+    m = C.shape[0]
+    work = np.empty(m + n)
+    cv_all, res = work[:m], work[m:]
+    _matvec_t(CT, v, cv_all)
+    for row in range(m):
         norm = norms[row]
         if norm == 0.0:
             if lb[row] > 0.0 or ub[row] < 0.0:
                 return False, status, iterations, k
             continue
-        cv, hi, lo = _dot(C[row], v) / norm, ub[row] / norm, lb[row] / norm
+        cv, hi, lo = cv_all[row] / norm, ub[row] / norm, lb[row] / norm
         if cv - hi > 1e-9 * (1.0 + vnorm + abs(hi)) or lo - cv > 1e-9 * (1.0 + vnorm + abs(lo)):
             return False, status, iterations, k
+    for j in range(n):
+        res[j] = v[j] - v0[j]
+    for i in range(k):  # row by row (vectorised), each entry's sum in the order i = 0..k-1
+        weight = mult[i] * w_side[i]
+        for j in range(n):
+            res[j] += weight * C[w_idx[i], j]
     residual = 0.0
     for j in range(n):
-        acc = v[j] - v0[j]
-        for i in range(k):
-            acc += mult[i] * w_side[i] * C[w_idx[i], j]
-        residual = max(residual, abs(acc))
+        residual = max(residual, abs(res[j]))
     if residual > 1e-9 * (1.0 + np.sqrt(_dot(v0, v0))):
         return False, status, iterations, k
     return True, status, iterations, k

@@ -83,6 +83,21 @@ def _matvec(M, x, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _matvec_t(MT, x, out):  # pragma: no cover - compiled
+    """out = M x from MT = M^T (c, r) C-contiguous, column by column: the same sums in the same order as
+    :func:`_matvec` (the same bits), but the inner loop runs over out's entries with no dependence between them,
+    so LLVM vectorises it (4x :func:`_matvec` at 60 x 60, 1.3x at 16 x 16)."""
+    r = MT.shape[1]
+    for i in range(r):
+        out[i] = 0.0
+    for j in range(MT.shape[0]):
+        xj = x[j]
+        for i in range(r):
+            out[i] += MT[j, i] * xj
+    return out
+
+
+@numba.njit(cache=True)
 def _chol_append(lg, k, g_row, g_diag):  # pragma: no cover - compiled
     """Append row k to the Cholesky factor lg (k x k used) of the Gram matrix; returns False if dependent."""
     s = 0.0
