@@ -31,13 +31,17 @@ from pipeline.mpc.pldp import (
 
 
 @numba.njit(cache=True)
-def _refactor(C, K, w_idx, w_side, k, lg, nw):  # pragma: no cover - compiled
+def _refactor(C, K, w_idx, w_side, k, lg, nw, start):  # pragma: no cover - compiled
     """Rows nw[i] = side_i C[w_idx[i]] and the Cholesky factor of their Gram matrix (entries from K = C C^T);
-    dependent rows are dropped. Returns the number kept (w_idx, w_side compacted)."""
+    dependent rows are dropped. Returns the number kept (w_idx, w_side compacted).
+
+    Rows before ``start`` are kept as they are: row i of a Cholesky factor depends on rows 0..i only, so after the
+    working set loses its row ``start`` (the rest moved up by one) the rows before it are already the factor's,
+    bit for bit, and only the rows from ``start`` on are rebuilt (half the work on average)."""
     n = C.shape[1]
     g_row = np.empty(max(k, 1))
-    kept = 0
-    for i in range(k):
+    kept = start
+    for i in range(start, k):
         row, side = w_idx[i], w_side[i]
         for j in range(n):
             nw[kept, j] = side * C[row, j]
@@ -98,16 +102,20 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult): 
     z, n_plus, cv_all = work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 2 * n + m]
     in_w = np.zeros(m, dtype=np.bool_)
     # the guessed working set, made dual feasible: drop the negative inequality multipliers until none is left
+    first_changed = 0
     while True:
-        k = _refactor(C, K, w_idx, w_side, k, lg, nw)
+        k = _refactor(C, K, w_idx, w_side, k, lg, nw, first_changed)
         for i in range(k):
             bw[i] = w_side[i] * (ub[w_idx[i]] if w_side[i] > 0 else lb[w_idx[i]])
         _multipliers(nw, k, lg, v0, bw, lam)
         kept = 0  # every negative one at once: one refactorisation a round (usually one or two rounds)
+        first_changed = -1
         for i in range(k):
             if lb[w_idx[i]] == ub[w_idx[i]] or lam[i] >= 0.0:
                 w_idx[kept], w_side[kept] = w_idx[i], w_side[i]
                 kept += 1
+            elif first_changed < 0:
+                first_changed = i
         if kept == k:
             break
         k = kept
@@ -188,11 +196,11 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult): 
                 in_w[p] = True
                 k += 1
                 break
-            # a multiplier reached 0 first: that row leaves, the factor of the others is rebuilt
+            # a multiplier reached 0 first: that row leaves, the factor of the rows after it is rebuilt
             in_w[w_idx[drop]] = False
             for i in range(drop, k - 1):
                 w_idx[i], w_side[i], lam[i], bw[i] = w_idx[i + 1], w_side[i + 1], lam[i + 1], bw[i + 1]
-            k = _refactor(C, K, w_idx, w_side, k - 1, lg, nw)
+            k = _refactor(C, K, w_idx, w_side, k - 1, lg, nw, drop)
     if status == STATUS_OPTIMAL and k > 0:
         # The optimum on the final working set from its factor, refined once (the multipliers carried through
         # the dual steps drift by rounding; with tens of rows the Gram matrix is ill-conditioned).
