@@ -128,14 +128,15 @@ def _trivial_rows(m):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx,
-                  start_side, max_iter, exact, tol, dual, u, out_idx, out_side,
-                  out_mult):  # pragma: no cover - compiled
+                  start_side, max_iter, exact, tol, dual, u, out_idx, out_side, out_mult, lg_dual, nw_dual,
+                  factor_rows):  # pragma: no cover - compiled
     """The solve on the merged rows: bounds, start, the dual (Goldfarb-Idnani) solve if ``dual`` and, if it is
     not taken or its optimum fails its check, the elastic phase if needed and the kernel on the QP; u = L^{-T} v.
 
     Writes u (n,) and the final working set (its merged rows, sides and multipliers: ``out_idx``, ``out_side``,
     ``out_mult``, (min(m, n) + 2,) each) and returns (status, iterations, k); status STATUS_INFEASIBLE with the
-    rows at fault (and their sides and certificate weights) as the working set."""
+    rows at fault (and their sides and certificate weights) as the working set. ``lg_dual``, ``nw_dual``,
+    ``factor_rows``: the dual start's working-set factor kept between solves (:func:`pack`)."""
     m, n = C.shape
     cap = min(m, n)
     work = np.empty(2 * m + 3 * n + cap + 1)  # one allocation for the hot path's vectors
@@ -174,7 +175,7 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
     if dual and u_start.size != n and K.shape[0] == m:
         w_dual[:k], s_dual[:k] = w_idx[:k], w_side[:k]
         ok, _, iterations, k_dual = gi_checked(C, CT, K, norms, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual,
-                                               mult_dual)
+                                               mult_dual, lg_dual, nw_dual, factor_rows)
         if ok:
             _matvec_t(Linv, v_dual, u)
             out_idx[:k_dual], out_side[:k_dual], out_mult[:k_dual] = w_dual[:k_dual], s_dual[:k_dual], \
@@ -283,19 +284,31 @@ def pack(Q: np.ndarray, A: np.ndarray, Linv: np.ndarray, LT: np.ndarray, C: np.n
     instead of ten, ~1 us less per call): Q (n, n) and A (m_user, n) as given (the matrices a call is checked
     against), L^{-1}, L^{-T}, L^T, L (n, n), C (m, n), C^T (n, m), K (m, m) or (0, 0), the rows' norms
     sqrt(K_rr) (m,) (or empty), the merged rows' prim, sec, scale (m,), merged_of and factor_of (m_user,); see
-    :func:`_unpack`. The transposes serve :func:`pipeline.mpc.pldp._matvec_t`."""
+    :func:`_unpack`. The transposes serve :func:`pipeline.mpc.pldp._matvec_t`.
+
+    Both end with the one mutable part, the dual start's working-set factor kept between solves (the factor
+    (g, g) and rows (g, n) of :func:`pipeline.mpc.dual.gi_solve`, g = min(m + 1, n), and which rows they hold:
+    ``factor_rows`` (1 + 2 g,), none at first)."""
     n, (m_user, m) = Q.shape[0], (A.shape[0], C.shape[0])
+    g = _factor_size(n, m)
     norms = np.sqrt(np.diag(K)) if K.size else np.empty(0)
     consts = np.concatenate([Q.ravel(), A.ravel(), Linv.ravel(), Linv.T.ravel(), LT.ravel(), LT.T.ravel(),
-                             C.ravel(), C.T.ravel(), K.ravel(), norms, scale, factor_of]).astype(np.float64)
-    index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of]).astype(np.int64)
+                             C.ravel(), C.T.ravel(), K.ravel(), norms, scale, factor_of,
+                             np.zeros(g * g + g * n)]).astype(np.float64)
+    index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of, np.zeros(1 + 2 * g)]).astype(np.int64)
     return consts, index
+
+
+@numba.njit(cache=True)
+def _factor_size(n, m):  # pragma: no cover - compiled
+    """Rows of the dual start's working-set factor: gi_solve's cap for a working set of min(m, n) + 1 entries."""
+    return min(min(m, n) + 1, n)
 
 
 @numba.njit(cache=True)
 def _unpack(consts, index):  # pragma: no cover - compiled
     """The views of :func:`pack`'s buffers: (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale,
-    factor_of, prim, sec, merged_of)."""
+    factor_of, prim, sec, merged_of, lg, nw, factor_rows)."""
     n, m, m_user, m_k = index[0], index[1], index[2], index[3]
     o = 0
     Q = consts[o:o + n * n].reshape((n, n))
@@ -321,8 +334,15 @@ def _unpack(consts, index):  # pragma: no cover - compiled
     scale = consts[o:o + m]
     o += m
     factor_of = consts[o:o + m_user]
+    o += m_user
+    g = _factor_size(n, m)
+    lg = consts[o:o + g * g].reshape((g, g))
+    o += g * g
+    nw = consts[o:o + g * n].reshape((g, n))
     prim, sec, merged_of = index[4:4 + m], index[4 + m:4 + 2 * m], index[4 + 2 * m:4 + 2 * m + m_user]
-    return n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of
+    factor_rows = index[4 + 2 * m + m_user:4 + 2 * m + m_user + 1 + 2 * g]
+    return (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of, lg, nw,
+            factor_rows)
 
 
 @numba.njit(cache=True)
@@ -355,8 +375,8 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
     min(m, n) + 2; returning arrays would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for
     the input errors, ``bad`` is the offending entry. The explicit signature makes any other argument type a
     TypeError (the caller converts and calls again) rather than a new compilation."""
-    n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of = \
-        _unpack(consts, index)
+    n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of, lg, nw, \
+        factor_rows = _unpack(consts, index)
     if check and not (Q_check.shape[0] == n and Q_check.shape[1] == n and A_check.shape[0] == m_user
                       and A_check.shape[1] == n and _same_bits(Q_check.reshape(n * n), Q.reshape(n * n))
                       and _same_bits(A_check.reshape(m_user * n), A.reshape(m_user * n))):
@@ -393,7 +413,7 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
     mult = np.empty(cap)
     status, iterations, k = _solve_merged(
         Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side,
-        max_iter, exact, tol, dual, out_f[:n], rows, sides, mult)
+        max_iter, exact, tol, dual, out_f[:n], rows, sides, mult, lg, nw, factor_rows)
     for i in range(k):
         r = rows[i]
         o, o2 = prim[r], sec[r]

@@ -77,32 +77,49 @@ def _primal(nw, k, lam, v0, v):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+def _remember(w_idx, w_side, k, factor_rows):  # pragma: no cover - compiled
+    """Record that the factor's first k rows are those of (w_idx, w_side): factor_rows = [k, rows (cap), sides
+    (cap)]."""
+    cap = (factor_rows.size - 1) // 2
+    factor_rows[0] = k
+    factor_rows[1:1 + k] = w_idx[:k]
+    factor_rows[1 + cap:1 + cap + k] = w_side[:k]
+
+
+@numba.njit(cache=True)
+def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
+             factor_rows):  # pragma: no cover - compiled
     """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n) and CT = C^T (n, m), K = C C^T (m, m) once
     per matrix: the Gram entries of the working set are read from it; ``norms`` (m,) = sqrt(diag K), also once;
     bounds +-1e300 for none).
 
-    ``w_idx``, ``w_side`` (cap,) start with the k rows guessed active (equality rows must be among them, side +1);
-    they end with the final working set. ``v`` (n,) receives the solution, ``mult`` (cap,) the multipliers of the
-    final working set in the kernel's convention (>= 0 on inequalities: side * multiplier of the row). Returns
-    (status, iterations, k, bad): for STATUS_INFEASIBLE the working set holds the rows at fault (their certificate
-    weights in ``mult``) and ``bad`` the violated row that could not be added.
+    ``w_idx``, ``w_side`` (cap + 1,) start with the k rows guessed active (equality rows must be among them,
+    side +1); they end with the final working set. ``v`` (n,) receives the solution, ``mult`` (cap,) the
+    multipliers of the final working set in the kernel's convention (>= 0 on inequalities: side * multiplier of
+    the row). Returns (status, iterations, k, bad): for STATUS_INFEASIBLE the working set holds the rows at fault
+    (their certificate weights in ``mult``) and ``bad`` the violated row that could not be added.
+
+    ``lg`` (cap, cap) and ``nw`` (cap, n), cap = min(w_idx.size, n), are the working set's Cholesky factor and
+    rows, kept by the caller between solves; ``factor_rows`` (1 + 2 cap,) says which rows they hold (see
+    :func:`_remember`). A warm start guesses the previous solve's final working set, in the same order: the rows
+    the guess shares with the factor's, from the first, are not refactored (the same bits as a refactorisation:
+    a factor's row depends only on the rows before it and on K), which saves the k^3 / 6 of rebuilding the guess.
     """
     m, n = C.shape
     cap = min(w_idx.size, n)  # at most n independent rows
     k = min(k, cap)
-    work = np.empty(cap * cap + cap * n + 5 * cap + 2 * n + m)  # one allocation (~20 ns each) for the vectors below
-    lg = work[:cap * cap].reshape((cap, cap))
-    o = cap * cap
-    nw = work[o:o + cap * n].reshape((cap, n))
-    o += cap * n
-    bw, lam, r, y, g = work[o:o + cap], work[o + cap:o + 2 * cap], work[o + 2 * cap:o + 3 * cap], \
-        work[o + 3 * cap:o + 4 * cap], work[o + 4 * cap:o + 5 * cap]
-    o += 5 * cap
+    work = np.empty(5 * cap + 2 * n + m)  # one allocation (~20 ns each) for the vectors below
+    bw, lam, r, y, g = work[:cap], work[cap:2 * cap], work[2 * cap:3 * cap], work[3 * cap:4 * cap], \
+        work[4 * cap:5 * cap]
+    o = 5 * cap
     z, n_plus, cv_all = work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 2 * n + m]
     in_w = np.zeros(m, dtype=np.bool_)
+    first_changed = 0  # the guess's rows shared with the factor's, from the first
+    while first_changed < min(k, factor_rows[0]) and factor_rows[1 + first_changed] == w_idx[first_changed] \
+            and factor_rows[1 + cap + first_changed] == w_side[first_changed]:
+        first_changed += 1
+    factor_rows[0] = 0  # until the solve ends: a factor being changed holds no known rows
     # the guessed working set, made dual feasible: drop the negative inequality multipliers until none is left
-    first_changed = 0
     while True:
         k = _refactor(C, K, w_idx, w_side, k, lg, nw, first_changed)
         for i in range(k):
@@ -165,6 +182,7 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult): 
             dependent = zz <= 1e-12 * _dot(n_plus, n_plus)
             if dependent and drop < 0:
                 status, bad = STATUS_INFEASIBLE, p
+                _remember(w_idx, w_side, k, factor_rows)
                 j = 0
                 for i in range(k):  # the certificate: n_p = sum r_i n_i, r_i <= 0 on the inequalities
                     if abs(r[i]) > 1e-12:
@@ -188,6 +206,7 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult): 
                         nw[k, j] = n_plus[j]
                     joined = _chol_append(lg, k, g, K[p, p])
                 if not joined:  # numerically dependent after all: its multiplier would be lost, so give up
+                    _remember(w_idx, w_side, k, factor_rows)
                     status = STATUS_ITERATION_LIMIT
                     for i in range(k):
                         mult[i] = lam[i]
@@ -214,17 +233,20 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult): 
             lam[i] += r[i]
     for i in range(k):
         mult[i] = lam[i]
+    _remember(w_idx, w_side, k, factor_rows)
     return status, iterations, k, bad
 
 
 @numba.njit(cache=True)
-def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult):  # pragma: no cover - compiled
+def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
+               factor_rows):  # pragma: no cover - compiled
     """:func:`gi_solve`, its optimum checked, the KKT conditions of the least-distance problem: every row's distance
     to its interval within 1e-9 (1 + |v| + |bound| / |c|) (a row's scale does not matter), every inequality
     multiplier >= -1e-9 of the largest, and stationarity v = v0 - sum lam_i n_i to 1e-9 (1 + |v0|) (a multiplier
     lost on the way fails it). False if not (an ill-conditioned working set: the caller falls back to the elastic
     primal start). Returns (ok, status, iterations, k)."""
-    status, iterations, k, _ = gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult)
+    status, iterations, k, _ = gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
+                                        factor_rows)
     if status != STATUS_OPTIMAL:
         return False, status, iterations, k
     n = C.shape[1]

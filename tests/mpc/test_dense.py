@@ -331,3 +331,39 @@ def test_solve_qp_on_alternating_and_edited_matrices_answers_each_qp(monkeypatch
     np.testing.assert_allclose(u, ref, atol=1e-8 * np.abs(ref).max())
     assert np.abs(u - before).max() > 1e-6
     assert dense._SOLVERS[0].matches(P, G)
+
+
+def _fields(sol):
+    return sol.u, sol.active, sol.sides, sol.multipliers, sol.iterations
+
+
+def test_the_kept_factor_changes_no_bit_whatever_the_solver_solved_before():
+    """The dual start reuses the working-set factor of the solver's previous solve for the rows a warm start
+    shares with it, from the first (a factor's row depends only on the rows before it): every answer is the one of
+    a fresh solver, to the bit, after any history of solves (warm, cold, on other QPs, infeasible ones, a warm
+    start with the same rows on other sides)."""
+    from pipeline.mpc.pldp import Solution
+
+    seq = lipm.planar_walk(count=12)
+    lower = np.full(seq.h.shape[1], -np.inf)
+    used = DenseSolver(seq.P[0], seq.G[0])
+    previous = None
+    rng = np.random.default_rng(3)
+    for k in rng.permutation(len(seq)):
+        a = used.solve(seq.q[k], lower, seq.h[k], warm_start=previous)
+        b = DenseSolver(seq.P[0], seq.G[0]).solve(seq.q[k], lower, seq.h[k], warm_start=previous)
+        for x, y in zip(_fields(a), _fields(b)):
+            np.testing.assert_array_equal(x, y)
+        sides = a.sides.copy()
+        sides[sides.size // 2:] *= -1  # a's rows (the factor's now), half of them on their other side
+        flipped = Solution(a.u, a.active, sides, 0, 0)
+        for x, y in zip(_fields(used.solve(seq.q[k], lower, seq.h[k], warm_start=flipped)),
+                        _fields(DenseSolver(seq.P[0], seq.G[0]).solve(seq.q[k], lower, seq.h[k],
+                                                                      warm_start=flipped))):
+            np.testing.assert_array_equal(x, y)
+        with pytest.raises(InfeasibleQPError):  # an infeasible QP in between
+            used.solve(seq.q[k], seq.h[k] + 1.0, seq.h[k] + 2.0, warm_start=a)
+        used.solve(seq.q[k] * 0.5, lower, seq.h[k])
+        used.solve(seq.q[k], lower, seq.h[k], warm_start=a)
+        previous = a
+    assert a.active.size >= 3
