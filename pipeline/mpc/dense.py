@@ -162,7 +162,7 @@ class DenseSolver:
         self._consts, self._index = pack(Q_user, A, self.Linv, np.ascontiguousarray(L.T), self.C, K, self.prim,
                                          self.sec, self.scale, self.merged_of, self.factor_of)
         views = _unpack(self._consts, self._index)  # read-only views of the buffers: Q and A as given, and K
-        self.Q, self.A, self.K = views[3], views[4], views[11]
+        self.Q, self.A, self.K = views[3], views[4], views[11] if views[11].shape[0] else np.empty((0, 0))
         self.Q.flags.writeable = self.A.flags.writeable = self.K.flags.writeable = False
         self._cap = min(self.m, n) + 2  # the working set, or the rows at fault of an infeasible QP
         self._max_iter = 10 * (n + self.m)

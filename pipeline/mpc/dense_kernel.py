@@ -146,7 +146,6 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
     w_idx, w_side = iwork[:cap + 1], iwork[cap + 1:2 * (cap + 1)]
     w_dual, s_dual = iwork[2 * (cap + 1):3 * (cap + 1)], iwork[3 * (cap + 1):]
     empty = _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub)
-    none = np.empty((0, 0))
     if empty >= 0:
         u[:] = 0.0
         out_idx[0], out_idx[1], out_side[0], out_side[1], out_mult[0], out_mult[1] = empty, empty, -1, 1, 1.0, 1.0
@@ -181,6 +180,7 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
             out_idx[:k_dual], out_side[:k_dual], out_mult[:k_dual] = w_dual[:k_dual], s_dual[:k_dual], \
                 mult_dual[:k_dual]
             return STATUS_OPTIMAL, iterations, k_dual
+    none = np.empty((0, 0))
     lg = np.empty((cap + 1, cap + 1))
     cw = np.empty((cap + 1, n + 1))
     k = _project(C, lb, ub, v, w_idx, w_side, k, lg, cw)
@@ -282,19 +282,23 @@ def pack(Q: np.ndarray, A: np.ndarray, Linv: np.ndarray, LT: np.ndarray, C: np.n
          factor_of: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A solver's constants as the two flat buffers :func:`_solve` reads (one float64, one int64: two arguments
     instead of ten, ~1 us less per call): Q (n, n) and A (m_user, n) as given (the matrices a call is checked
-    against), L^{-1}, L^{-T}, L^T, L (n, n), C (m, n), C^T (n, m), K (m, m) or (0, 0), the rows' norms
-    sqrt(K_rr) (m,) (or empty), the merged rows' prim, sec, scale (m,), merged_of and factor_of (m_user,); see
-    :func:`_unpack`. The transposes serve :func:`pipeline.mpc.pldp._matvec_t`.
+    against), L^{-1}, L^{-T}, L^T, L (n, n), C (m, n), then C^T (n, m) and K (m, m) or none, then the rows' norms
+    sqrt(K_rr) (m,) (or empty), the merged rows' scale (m,) and factor_of (m_user,); the int64 buffer holds the
+    sizes, prim, sec (m,) and merged_of (m_user,); see :func:`_unpack`. The transposes serve
+    :func:`pipeline.mpc.pldp._matvec_t`. The matrices with n columns come first, as one (rows, n) block, and C^T
+    and K as one (n + m, m) block: :func:`_unpack` makes each matrix a slice of one of two reshapes (a reshape
+    costs ~25 ns in compiled code, a slice ~1).
 
-    Both end with the one mutable part, the dual start's working-set factor kept between solves (the factor
-    (g, g) and rows (g, n) of :func:`pipeline.mpc.dual.gi_solve`, g = min(m + 1, n), and which rows they hold:
-    ``factor_rows`` (1 + 2 g,), none at first)."""
+    The n-column block ends with the one mutable part, the dual start's working-set factor kept between solves:
+    the rows (g, n) and the factor (g, g, stored as its first g columns of g rows of n) of
+    :func:`pipeline.mpc.dual.gi_solve`, g = min(m + 1, n); the int64 buffer ends with ``factor_rows`` (1 + 2 g,),
+    which rows they hold (none at first)."""
     n, (m_user, m) = Q.shape[0], (A.shape[0], C.shape[0])
     g = _factor_size(n, m)
     norms = np.sqrt(np.diag(K)) if K.size else np.empty(0)
     consts = np.concatenate([Q.ravel(), A.ravel(), Linv.ravel(), Linv.T.ravel(), LT.ravel(), LT.T.ravel(),
-                             C.ravel(), C.T.ravel(), K.ravel(), norms, scale, factor_of,
-                             np.zeros(g * g + g * n)]).astype(np.float64)
+                             C.ravel(), np.zeros(2 * g * n), C.T.ravel(), K.ravel(), norms, scale,
+                             factor_of]).astype(np.float64)
     index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of, np.zeros(1 + 2 * g)]).astype(np.int64)
     return consts, index
 
@@ -308,37 +312,22 @@ def _factor_size(n, m):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def _unpack(consts, index):  # pragma: no cover - compiled
     """The views of :func:`pack`'s buffers: (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale,
-    factor_of, prim, sec, merged_of, lg, nw, factor_rows)."""
+    factor_of, prim, sec, merged_of, lg, nw, factor_rows); K is (0, m) when the solver keeps none, lg (g, n) (the
+    factor in its first g columns)."""
     n, m, m_user, m_k = index[0], index[1], index[2], index[3]
-    o = 0
-    Q = consts[o:o + n * n].reshape((n, n))
-    o += n * n
-    A = consts[o:o + m_user * n].reshape((m_user, n))
-    o += m_user * n
-    Linv = consts[o:o + n * n].reshape((n, n))
-    o += n * n
-    LinvT = consts[o:o + n * n].reshape((n, n))
-    o += n * n
-    LT = consts[o:o + n * n].reshape((n, n))
-    o += n * n
-    L = consts[o:o + n * n].reshape((n, n))
-    o += n * n
-    C = consts[o:o + m * n].reshape((m, n))
-    o += m * n
-    CT = consts[o:o + m * n].reshape((n, m))
-    o += m * n
-    K = consts[o:o + m_k * m_k].reshape((m_k, m_k))
-    o += m_k * m_k
-    norms = consts[o:o + m_k]
-    o += m_k
-    scale = consts[o:o + m]
-    o += m
-    factor_of = consts[o:o + m_user]
-    o += m_user
     g = _factor_size(n, m)
-    lg = consts[o:o + g * g].reshape((g, g))
-    o += g * g
-    nw = consts[o:o + g * n].reshape((g, n))
+    rows = 5 * n + m_user + m + 2 * g
+    by_n = consts[:rows * n].reshape((rows, n))
+    Q, A = by_n[:n], by_n[n:n + m_user]
+    o = n + m_user
+    Linv, LinvT, LT, L = by_n[o:o + n], by_n[o + n:o + 2 * n], by_n[o + 2 * n:o + 3 * n], by_n[o + 3 * n:o + 4 * n]
+    o += 4 * n
+    C, nw, lg = by_n[o:o + m], by_n[o + m:o + m + g], by_n[o + m + g:o + m + 2 * g]
+    o = rows * n
+    by_m = consts[o:o + (n + m_k) * m].reshape((n + m_k, m))
+    CT, K = by_m[:n], by_m[n:]
+    o += (n + m_k) * m
+    norms, scale, factor_of = consts[o:o + m_k], consts[o + m_k:o + m_k + m], consts[o + m_k + m:o + m_k + m + m_user]
     prim, sec, merged_of = index[4:4 + m], index[4 + m:4 + 2 * m], index[4 + 2 * m:4 + 2 * m + m_user]
     factor_rows = index[4 + 2 * m + m_user:4 + 2 * m + m_user + 1 + 2 * g]
     return (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of, lg, nw,
@@ -347,13 +336,14 @@ def _unpack(consts, index):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _same_bits(a, b):  # pragma: no cover - compiled
-    """Whether the float64 arrays a and b (same size, contiguous) hold the same bits (as the bytes of two arrays
-    compare; -0.0 is not 0.0): an integer OR of XORs, which LLVM vectorises (3.4x a loop that exits at the first
-    difference, measured on 10 800 entries)."""
+    """Whether the float64 matrices a and b (same shape, C-contiguous) hold the same bits (as the bytes of two
+    arrays compare; -0.0 is not 0.0): an integer OR of XORs, which LLVM vectorises (3.4x a loop that exits at the
+    first difference, measured on 10 800 entries)."""
     x, y = a.view(np.int64), b.view(np.int64)
     d = 0
-    for i in range(x.size):
-        d |= x[i] ^ y[i]
+    for i in range(x.shape[0]):
+        for j in range(x.shape[1]):
+            d |= x[i, j] ^ y[i, j]
     return d == 0
 
 
@@ -378,8 +368,7 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
     n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of, lg, nw, \
         factor_rows = _unpack(consts, index)
     if check and not (Q_check.shape[0] == n and Q_check.shape[1] == n and A_check.shape[0] == m_user
-                      and A_check.shape[1] == n and _same_bits(Q_check.reshape(n * n), Q.reshape(n * n))
-                      and _same_bits(A_check.reshape(m_user * n), A.reshape(m_user * n))):
+                      and A_check.shape[1] == n and _same_bits(Q_check, Q) and _same_bits(A_check, A)):
         return _STATUS_OTHER_MATRICES, 0, 0, -1
     if p.size != n or lb_user.size != m_user or ub_user.size != m_user:
         return _STATUS_BAD_SHAPE, 0, 0, -1

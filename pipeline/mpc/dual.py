@@ -24,6 +24,7 @@ from pipeline.mpc.pldp import (
     STATUS_ITERATION_LIMIT,
     STATUS_OPTIMAL,
     _chol_append,
+    _chol_append_solved,
     _dot,
     _gram_solve,
     _matvec_t,
@@ -31,15 +32,14 @@ from pipeline.mpc.pldp import (
 
 
 @numba.njit(cache=True)
-def _refactor(C, K, w_idx, w_side, k, lg, nw, start):  # pragma: no cover - compiled
+def _refactor(C, K, w_idx, w_side, k, lg, nw, start, g_row):  # pragma: no cover - compiled
     """Rows nw[i] = side_i C[w_idx[i]] and the Cholesky factor of their Gram matrix (entries from K = C C^T);
-    dependent rows are dropped. Returns the number kept (w_idx, w_side compacted).
+    dependent rows are dropped. Returns the number kept (w_idx, w_side compacted). ``g_row`` (>= k,): scratch.
 
     Rows before ``start`` are kept as they are: row i of a Cholesky factor depends on rows 0..i only, so after the
     working set loses its row ``start`` (the rest moved up by one) the rows before it are already the factor's,
     bit for bit, and only the rows from ``start`` on are rebuilt (half the work on average)."""
     n = C.shape[1]
-    g_row = np.empty(max(k, 1))
     kept = start
     for i in range(start, k):
         row, side = w_idx[i], w_side[i]
@@ -54,11 +54,9 @@ def _refactor(C, K, w_idx, w_side, k, lg, nw, start):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True)
-def _multipliers(nw, k, lg, v0, bw, lam):  # pragma: no cover - compiled
+def _multipliers(nw, k, lg, v0, bw, lam, rhs, y):  # pragma: no cover - compiled
     """lam = (N N^T)^{-1} (N v0 - b) for the working set's rows N = nw[:k] and bounds bw (the optimum on W is
-    v0 - N^T lam)."""
-    rhs = np.empty(max(k, 1))
-    y = np.empty(max(k, 1))
+    v0 - N^T lam). ``rhs``, ``y`` (>= k,): scratch."""
     for i in range(k):
         rhs[i] = _dot(nw[i], v0) - bw[i]
     _gram_solve(lg, k, rhs, y, lam)
@@ -108,11 +106,13 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
     m, n = C.shape
     cap = min(w_idx.size, n)  # at most n independent rows
     k = min(k, cap)
-    work = np.empty(5 * cap + 2 * n + m)  # one allocation (~20 ns each) for the vectors below
+    work = np.empty(7 * cap + 2 * n + m)  # one allocation (~20-80 ns each) for the vectors below
     bw, lam, r, y, g = work[:cap], work[cap:2 * cap], work[2 * cap:3 * cap], work[3 * cap:4 * cap], \
         work[4 * cap:5 * cap]
     o = 5 * cap
     z, n_plus, cv_all = work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 2 * n + m]
+    o += 2 * n + m
+    g_row, rhs = work[o:o + cap], work[o + cap:o + 2 * cap]  # the scratch of _refactor and _multipliers
     in_w = np.zeros(m, dtype=np.bool_)
     first_changed = 0  # the guess's rows shared with the factor's, from the first
     while first_changed < min(k, factor_rows[0]) and factor_rows[1 + first_changed] == w_idx[first_changed] \
@@ -121,10 +121,10 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
     factor_rows[0] = 0  # until the solve ends: a factor being changed holds no known rows
     # the guessed working set, made dual feasible: drop the negative inequality multipliers until none is left
     while True:
-        k = _refactor(C, K, w_idx, w_side, k, lg, nw, first_changed)
+        k = _refactor(C, K, w_idx, w_side, k, lg, nw, first_changed, g_row)
         for i in range(k):
             bw[i] = w_side[i] * (ub[w_idx[i]] if w_side[i] > 0 else lb[w_idx[i]])
-        _multipliers(nw, k, lg, v0, bw, lam)
+        _multipliers(nw, k, lg, v0, bw, lam, rhs, y)
         kept = 0  # every negative one at once: one refactorisation a round (usually one or two rounds)
         first_changed = -1
         for i in range(k):
@@ -199,12 +199,10 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
             lam_plus += t
             if t2 <= t1:  # row p is active: it joins the working set
                 joined = False
-                if k < cap:
-                    for i in range(k):
-                        g[i] = w_side[i] * p_side * K[w_idx[i], p]
+                if k < cap:  # y = L^{-1} g from the last _gram_solve: the factor's new row, without solving again
                     for j in range(n):
                         nw[k, j] = n_plus[j]
-                    joined = _chol_append(lg, k, g, K[p, p])
+                    joined = _chol_append_solved(lg, k, y, K[p, p])
                 if not joined:  # numerically dependent after all: its multiplier would be lost, so give up
                     _remember(w_idx, w_side, k, factor_rows)
                     status = STATUS_ITERATION_LIMIT
@@ -219,11 +217,11 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
             in_w[w_idx[drop]] = False
             for i in range(drop, k - 1):
                 w_idx[i], w_side[i], lam[i], bw[i] = w_idx[i + 1], w_side[i + 1], lam[i + 1], bw[i + 1]
-            k = _refactor(C, K, w_idx, w_side, k - 1, lg, nw, drop)
+            k = _refactor(C, K, w_idx, w_side, k - 1, lg, nw, drop, g_row)
     if status == STATUS_OPTIMAL and k > 0:
         # The optimum on the final working set from its factor, refined once (the multipliers carried through
         # the dual steps drift by rounding; with tens of rows the Gram matrix is ill-conditioned).
-        _multipliers(nw, k, lg, v0, bw, lam)
+        _multipliers(nw, k, lg, v0, bw, lam, rhs, y)
         _primal(nw, k, lam, v0, v)
         for i in range(k):
             g[i] = _dot(nw[i], v) - bw[i]
@@ -249,6 +247,8 @@ def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult,
                                         factor_rows)
     if status != STATUS_OPTIMAL:
         return False, status, iterations, k
+    if k == 0 and iterations == 0:  # v = v0 (a copy), no multiplier, and gi_solve's scan found every row within
+        return True, status, iterations, k  # a tighter tolerance (1e-11 (1 + |v|) + 1e-12 |bound|) than below
     n = C.shape[1]
     largest = 1.0
     for i in range(k):

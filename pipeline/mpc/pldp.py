@@ -115,6 +115,21 @@ def _chol_append(lg, k, g_row, g_diag):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _chol_append_solved(lg, k, y, g_diag):  # pragma: no cover - compiled
+    """:func:`_chol_append` when the forward solve y = L^{-1} g_row (k,) is already known (the first half of
+    :func:`_gram_solve` on g_row, the same operations in the same order: the same bits)."""
+    s = 0.0
+    for i in range(k):
+        lg[k, i] = y[i]
+        s += y[i] * y[i]
+    rest = g_diag - s
+    if rest <= 1e-14 * max(g_diag, 1.0):
+        return False
+    lg[k, k] = np.sqrt(rest)
+    return True
+
+
+@numba.njit(cache=True)
 def _gram_solve(lg, n_w, rhs, y, out):  # pragma: no cover - compiled
     """Solve (L L^T) out = rhs with the Cholesky factor lg of the working set's Gram matrix (k^2 flops)."""
     for i in range(n_w):

@@ -244,3 +244,30 @@ def test_a_perturbed_state_keeps_the_carried_rows_on_their_bounds(pushed_walk):
                           s._prev_idx, s._prev_side, s._prev_idx.size, True, 0, False, s.tol, s._lg, s._cw, s._kw,
                           s._mult, 0.0)
     assert shifted[2].size < idx.size  # without the band the perturbed rows are not on their bounds: dropped
+
+
+def test_a_factor_row_from_the_known_forward_solve_is_the_appended_row_to_the_bit():
+    """_chol_append_solved (the dual start's join: the new row from the forward solve it already made) writes the
+    bits _chol_append writes, and both grow numpy's Cholesky factor of the Gram matrix; a dependent row is refused
+    by both."""
+    from pipeline.mpc.pldp import _chol_append, _chol_append_solved, _gram_solve
+
+    rng = np.random.default_rng(11)
+    for k in (1, 3, 7, 12):
+        rows = rng.standard_normal((k + 1, 15))
+        gram = rows @ rows.T
+        lg = np.zeros((k + 1, k + 1))
+        for i in range(k):
+            assert _chol_append(lg, i, gram[i, :i].copy(), gram[i, i])
+        g = gram[k, :k].copy()
+        y, out = np.empty(k), np.empty(k)
+        _gram_solve(lg, k, g, y, out)  # its first half: y = L^-1 g
+        a, b = lg.copy(), lg.copy()
+        assert _chol_append(a, k, g, gram[k, k]) and _chol_append_solved(b, k, y, gram[k, k])
+        assert a.tobytes() == b.tobytes()
+        np.testing.assert_allclose(b, np.linalg.cholesky(gram), rtol=0, atol=1e-12 * np.abs(gram).max())
+        dependent = rows[:k].T @ rng.standard_normal(k)  # in the span of the first k rows
+        g = rows[:k] @ dependent
+        _gram_solve(lg, k, g, y, out)
+        assert not _chol_append(lg.copy(), k, g, dependent @ dependent)
+        assert not _chol_append_solved(lg.copy(), k, y, dependent @ dependent)
