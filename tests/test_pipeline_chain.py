@@ -31,6 +31,24 @@ def _clone(work: Path) -> None:
         if (REPO / rel).is_file():
             (work / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(REPO / rel, work / rel)
+    _reuse_numba_cache(work)
+
+
+def _reuse_numba_cache(work: Path) -> None:
+    """The repository's numba cache, for each module the clone holds byte for byte: the clone's source gets the
+    repository's modification time (numba's cache index checks a source's time and size) and its ``__pycache__``
+    the compiled functions. Compiling them again in the clone's stage processes took ~3 of this test's ~5 minutes
+    and tests nothing dvc does; a module that differs (or any other) is compiled as usual."""
+    for source in REPO.glob("pipeline/**/*.py"):
+        compiled = list(source.parent.glob(f"__pycache__/{source.stem}.*.nb[ic]"))
+        twin = work / source.relative_to(REPO)
+        if not compiled or not twin.is_file() or twin.read_bytes() != source.read_bytes():
+            continue
+        stat = source.stat()
+        os.utime(twin, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+        (twin.parent / "__pycache__").mkdir(exist_ok=True)
+        for cache_file in compiled:
+            shutil.copy2(cache_file, twin.parent / "__pycache__" / cache_file.name)
 
 
 @pytest.mark.slow
