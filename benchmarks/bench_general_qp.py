@@ -1,7 +1,7 @@
 """PLDP's general entry (:mod:`pipeline.mpc.dense`) on other controllers' QP sequences, against quadprog, DAQP and
 ProxQP in one run.
 
-    python benchmarks/bench_general_qp.py [--folder data/qpsets] [--repeats 15] [--out FILE.json]
+    python benchmarks/bench_general_qp.py [--folder data/qpsets] [--repeats 15] [--out FILE.json] [--floor]
 
 The sequences (:mod:`pipeline.mpc.qpsets`: Wieber's LIPM walking MPC, sagittal N = 16 and planar N = 16 / 30, a
 wheeled-inverted-pendulum balancing MPC with 50 inputs, with and without a terminal equality) are read from
@@ -12,6 +12,11 @@ PLDP runs as ``solve_qp`` cold (its solver of (Q, A) built by an untimed first c
 are reused along a sequence; the first call itself is timed apart), ``solve_qp`` warm-started from the
 previous QP's Solution, and ``DenseSolver.solve`` warm (no cache lookup). Ratios are quadprog's time over each
 solver's; "worst cold" is the smallest per-QP ratio of PLDP cold (>= 1: at least as fast on every QP).
+
+``--floor`` times instead where a warm ``DenseSolver.solve`` call goes, on the sequence's QP of fewest and of most
+warm iterations: the compiled kernel called in a compiled loop (no Python), the same call from Python (plus the
+crossing of its arguments), the whole ``solve`` (plus the Python around it), and quadprog, each the best of 5 loops
+of 2 000 calls.
 """
 
 from __future__ import annotations
@@ -141,12 +146,83 @@ def run(seq, repeats: int) -> dict:
     return out
 
 
+def floor(seq) -> None:
+    """Where a warm ``DenseSolver.solve`` call goes (see the module docstring), printed."""
+    forms = [native_forms(seq.problem(k)) for k in range(len(seq))]
+    solver = DenseSolver(forms[0]["P"], forms[0]["rows"])
+    solutions, previous = [], None
+    for f in forms:
+        previous = solver.solve(f["q"], f["lo"], f["hi"], warm_start=previous)
+        solutions.append(previous)
+    iterations = [s.iterations for s in solutions[1:]]
+    for k in sorted({1 + int(np.argmin(iterations)), 1 + int(np.argmax(iterations))}):
+        kernel, call, solve, ref = _floor_times(solver, forms[k], solutions[k - 1])
+        print(f"  QP {k} ({solutions[k].iterations} dual iterations, {solutions[k].active.size} active): kernel "
+              f"{kernel:.2f} us, + crossing {call - kernel:.2f}, + Python {solve - call:.2f} = solve {solve:.2f} us; "
+              f"quadprog {ref:.2f} us ({ref / solve:.2f}x; 5x needs {ref / 5:.2f} us)")
+
+
+def _floor_times(solver, f: dict, w) -> tuple[float, float, float, float]:
+    """us per call, best of 5 loops of 2 000: the kernel in a compiled loop, the kernel from Python, the solve,
+    quadprog."""
+    import numba
+
+    from pipeline.mpc.dense import _NO_MATRIX, _NO_START
+    from pipeline.mpc.dense_kernel import _solve
+
+    @numba.njit
+    def loop(calls, consts, index, p, lb, ub, rows, sides, max_iter, tol, out_f, out_i):
+        total = 0
+        for _ in range(calls):
+            total += _solve(consts, index, False, np.empty((0, 0)), np.empty((0, 0)), p, lb, ub, np.empty(0), rows,
+                            sides, max_iter, True, tol, True, out_f, out_i)[2]
+        return total
+
+    out_f, out_i = np.empty(solver.n + solver._cap), np.empty(2 * solver._cap, dtype=np.int64)
+    args = (solver._consts, solver._index, f["q"], f["lo"], f["hi"], w.active, w.sides, solver._max_iter,
+            solver.tol, out_f, out_i)
+
+    def kernel(calls):
+        loop(calls, *args)
+
+    def call(calls):
+        for _ in range(calls):
+            _solve(solver._consts, solver._index, False, _NO_MATRIX, _NO_MATRIX, f["q"], f["lo"], f["hi"], _NO_START,
+                   w.active, w.sides, solver._max_iter, True, solver.tol, True, out_f, out_i)
+
+    def solve(calls):
+        for _ in range(calls):
+            solver.solve(f["q"], f["lo"], f["hi"], warm_start=w)
+
+    def reference(calls):
+        for _ in range(calls):
+            quadprog.solve_qp(*f["quadprog"])
+
+    times = []
+    for fn in (kernel, call, solve, reference):
+        fn(1)
+        times.append(1e6 * min(_timed(fn, 2000) for _ in range(5)) / 2000)
+    return tuple(times)
+
+
+def _timed(fn, calls: int) -> float:
+    t0 = time.perf_counter()
+    fn(calls)
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--folder", type=Path, default=Path("data/qpsets"))
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--floor", action="store_true", help="where a warm call goes, instead of the comparison")
     args = parser.parse_args()
+    if args.floor:
+        for seq in sequences(args.folder):
+            print(f"\n{seq.name}: n = {seq.n}")
+            floor(seq)
+        return
     results = []
     for seq in sequences(args.folder):
         r = run(seq, args.repeats)
