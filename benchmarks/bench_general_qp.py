@@ -12,6 +12,9 @@ PLDP runs as ``solve_qp`` cold (its solver of (Q, A) built by an untimed first c
 are reused along a sequence; the first call itself is timed apart), ``solve_qp`` warm-started from the
 previous QP's Solution, and ``DenseSolver.solve`` warm (no cache lookup). Ratios are quadprog's time over each
 solver's; "worst cold" is the smallest per-QP ratio of PLDP cold (>= 1: at least as fast on every QP).
+Repeating a warm call of QP k leaves the solver's kept working-set factor (:mod:`pipeline.mpc.dual`) on QP k's
+own final working set, where in a sequence it holds QP k-1's, the warm start's guess itself: the repeats reuse only
+the two sets' common prefix, so the warm times are, if anything, pessimistic.
 
 ``--floor`` times instead where a warm ``DenseSolver.solve`` call goes, on the sequence's QP of fewest and of most
 warm iterations: the compiled kernel called in a compiled loop (no Python), the same call from Python (plus the

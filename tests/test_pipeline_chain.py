@@ -36,10 +36,18 @@ def _clone(work: Path) -> None:
 
 def _reuse_numba_cache(work: Path) -> None:
     """The repository's numba cache, for each module the clone holds byte for byte: the clone's source gets the
-    repository's modification time (numba's cache index checks a source's time and size) and its ``__pycache__``
-    the compiled functions. Compiling them again in the clone's stage processes took ~3 of this test's ~5 minutes
-    and tests nothing dvc does; a module that differs (or any other) is compiled as usual."""
-    for source in REPO.glob("pipeline/**/*.py"):
+    repository's modification time and its ``__pycache__`` the compiled functions. Compiling them again in the
+    clone's stage processes took ~3 of this test's ~5 minutes and tests nothing dvc does.
+
+    Only a cache written entirely after the last edit of any source is reused: numba checks a function's own
+    source but not its callees' in other files, so a cache file older than some source may hold that source's old
+    code (CI starts from no cache, so its cache is always fresh; after a local edit, nothing is reused until the
+    caches are rebuilt or cleared). A module that differs is compiled as usual."""
+    sources = list(REPO.glob("pipeline/**/*.py"))
+    caches = list(REPO.glob("pipeline/**/__pycache__/*.nb[ic]"))
+    if not caches or min(c.stat().st_mtime for c in caches) <= max(s.stat().st_mtime for s in sources):
+        return
+    for source in sources:
         compiled = list(source.parent.glob(f"__pycache__/{source.stem}.*.nb[ic]"))
         twin = work / source.relative_to(REPO)
         if not compiled or not twin.is_file() or twin.read_bytes() != source.read_bytes():

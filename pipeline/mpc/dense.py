@@ -48,6 +48,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from pipeline import validation
 from pipeline.mpc.dense_kernel import (
     _STATUS_BAD_P,
     _STATUS_BAD_SHAPE,
@@ -72,6 +73,8 @@ from pipeline.mpc.pldp import (
 __all__ = ["STATUS_ITERATION_LIMIT", "STATUS_OPTIMAL", "DenseSolver", "InfeasibleQPError", "solve_problem",
            "solve_qp"]
 
+_NO_LIMIT = 2 ** 62
+"""An iteration limit no solve reaches: a larger ``max_iter`` (also one beyond int64) becomes this."""
 _PAIRING_MAX_ROWS = 4000
 """Above this many rows the parallel-row search (an m x m product) is skipped: rows are kept as given."""
 _CACHE_SIZE = 8
@@ -153,7 +156,7 @@ class DenseSolver:
             m = A.shape[0]
             self.prim, self.sec, self.scale = np.arange(m), np.full(m, -1), np.ones(m)
             self.merged_of, self.factor_of = np.arange(m), np.ones(m)
-        self.tol = tol
+        self.tol = validation.positive("tol", tol)
         self.Linv = np.ascontiguousarray(scipy.linalg.solve_triangular(L, np.eye(n), lower=True))
         self.C = np.ascontiguousarray((A[self.prim] @ self.Linv.T).reshape(self.prim.size, n))
         # K = C C^T for the dual start's Gram entries (one lookup instead of an n-term product), up to
@@ -206,7 +209,9 @@ class DenseSolver:
         elif type(max_iter) is not int or max_iter < 0:  # (a bool is not an int here)
             if not isinstance(max_iter, (int, np.integer)) or isinstance(max_iter, bool) or max_iter < 0:
                 raise ValueError(f"max_iter must be a non-negative integer, got {max_iter!r}")
-            max_iter = int(max_iter)
+            max_iter = min(int(max_iter), _NO_LIMIT)
+        elif max_iter > _NO_LIMIT:  # beyond int64: no limit a solve can reach
+            max_iter = _NO_LIMIT
         out_f, out_i = np.empty(self.n + self._cap), np.empty(2 * self._cap, dtype=np.int64)
         args = [check, Q, A, p, lb, ub, u_start, start_rows, start_sides, max_iter, exact]
         try:
@@ -237,10 +242,13 @@ class DenseSolver:
         def array(x, dtype, ndim, name):
             try:
                 out = np.array(x, dtype=dtype, order="C")  # a copy: also of a read-only array
+                whole = dtype is not np.int64 or np.array_equal(out, np.asarray(x))  # not 2.7 read as row 2
             except (TypeError, ValueError):
                 raise ValueError(f"{name} must be a numeric array, got {type(x).__name__}") from None
             if out.ndim != ndim:
                 raise ValueError(f"shapes do not match: {name} has shape {out.shape}, a {ndim}-D array is needed")
+            if not whole:
+                raise ValueError(f"{name} must hold integers")
             return out
 
         Q, A = (array(Q, np.float64, 2, "Q"), array(A, np.float64, 2, "A")) if check else (_NO_MATRIX, _NO_MATRIX)

@@ -150,7 +150,11 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
         for row in range(m):
             if in_w[row] or norms[row] == 0.0 and lb[row] <= 0.0 <= ub[row]:
                 continue
-            norm = max(norms[row], 1e-300)
+            if norms[row] == 0.0:  # 0 outside its interval: no v satisfies it (dividing by a tiny norm instead
+                if p_val < np.inf:  # overflows past |bound| ~ 1e8 and then compares inf with inf); the first wins
+                    p, p_side, p_val = row, 1 if ub[row] < 0.0 else -1, np.inf
+                continue
+            norm = norms[row]
             cv = cv_all[row] / norm  # distances, so that a row's scale does not change its tolerance
             hi, lo = ub[row] / norm, lb[row] / norm
             if cv - hi > 1e-11 * (1.0 + vnorm) + 1e-12 * abs(hi):
@@ -217,7 +221,11 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
             in_w[w_idx[drop]] = False
             for i in range(drop, k - 1):
                 w_idx[i], w_side[i], lam[i], bw[i] = w_idx[i + 1], w_side[i + 1], lam[i + 1], bw[i + 1]
-            k = _refactor(C, K, w_idx, w_side, k - 1, lg, nw, drop, g_row)
+            kept = _refactor(C, K, w_idx, w_side, k - 1, lg, nw, drop, g_row)
+            if kept < k - 1:  # a row turned dependent once another left (rounding): lam and bw no longer line up
+                _remember(w_idx, w_side, kept, factor_rows)  # with w_idx; give up (the caller's check fails)
+                return STATUS_ITERATION_LIMIT, iterations, kept, p
+            k = kept
     if status == STATUS_OPTIMAL and k > 0:
         # The optimum on the final working set from its factor, refined once (the multipliers carried through
         # the dual steps drift by rounding; with tens of rows the Gram matrix is ill-conditioned).
@@ -247,8 +255,8 @@ def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult,
                                         factor_rows)
     if status != STATUS_OPTIMAL:
         return False, status, iterations, k
-    if k == 0 and iterations == 0:  # v = v0 (a copy), no multiplier, and gi_solve's scan found every row within
-        return True, status, iterations, k  # a tighter tolerance (1e-11 (1 + |v|) + 1e-12 |bound|) than below
+    if k == 0 and iterations == 0:  # v = v0 (a copy), no multiplier, and gi_solve's scan found every row within a
+        return True, status, iterations, k  # tighter tolerance than below (zero rows: 0 inside their interval)
     n = C.shape[1]
     largest = 1.0
     for i in range(k):

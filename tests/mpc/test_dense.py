@@ -110,6 +110,15 @@ def test_infeasible_problems_name_the_rows_at_fault():
     with pytest.raises(InfeasibleQPError):
         solve_qp(np.eye(2), np.zeros(2), np.array([[1.0, 0.0], [2.0, 0.0]]), np.array([1.0, 4.0]),
                  np.array([1.0, 4.0]))
+    # a zero row 0 u <= h with h < 0 holds for no u, at any scale of h (a review found the dual start taking
+    # v0 as the optimum past |h| ~ 1e8, where the bound over a tiny norm overflowed to inf)
+    for lb, ub in ((-np.inf, -1.0), (-np.inf, -1e9), (1e9, np.inf), (2e8, 2e8), (-1e300, -1e299)):
+        for kw in ({}, {"max_iter": 100}):
+            with pytest.raises(InfeasibleQPError):
+                DenseSolver(np.eye(2), np.zeros((1, 2))).solve(np.zeros(2), np.array([lb]), np.array([ub]), **kw)
+        with pytest.raises(InfeasibleQPError):
+            solve_qp(np.eye(2), np.ones(2), np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([lb, -1.0]),
+                     np.array([ub, 1.0]))
 
 
 def test_non_convex_singular_and_asymmetric_q_are_refused():
@@ -229,6 +238,14 @@ def test_bad_warm_starts_and_bad_input_are_refused():
         solver.solve(np.zeros(2), [np.nan], [1.0])
     with pytest.raises(ValueError, match="max_iter"):
         solver.solve(np.zeros(2), [0.0], [1.0], max_iter=-1)
+    # a limit beyond int64 is no limit; a tolerance that is not a positive number, rows that are not integers
+    np.testing.assert_allclose(solver.solve(np.array([-5.0, 0]), [-np.inf], [1.0], max_iter=2 ** 70).u, [1, 0])
+    for tol in (None, "x", 0.0, np.nan):
+        with pytest.raises(ValueError, match="tol"):
+            DenseSolver(np.eye(2), np.array([[1.0, 0]]), tol=tol)
+    for active, sides in ((np.array([0.5]), np.array([1])), (np.array([0]), np.array([1.5]))):
+        with pytest.raises(ValueError, match="must hold integers"):
+            solver.solve(np.array([-5.0, 0]), [-np.inf], [1.0], warm_start=Solution(np.zeros(2), active, sides, 0, 0))
     Q = np.array([[2.0, 1], [1 + 1e-15, 2]])  # symmetric to rounding: still one solver
     assert cached_solver(Q, np.eye(2)) is cached_solver(Q, np.eye(2))
 
