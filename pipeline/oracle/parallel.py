@@ -30,8 +30,6 @@ def _evaluate_chunk(index: int, steps: np.ndarray, gait: GaitParams, oracle: Ora
     return index, evaluate(steps, gait, oracle, robot)
 
 
-IN_FLIGHT = 4
-"""Chunks submitted per local worker at a time: one computing and a few queued, so that no worker waits."""
 _POOLS: dict[int, ProcessPoolExecutor] = {}
 
 
@@ -103,30 +101,13 @@ def evaluate_chunks(
         # A loky process pool of our own, kept warm across calls: futures complete without joblib's 10 ms polling
         # of its results, which cost a refinement round (a few tens of ms of work per worker) up to a fifth of its
         # time. Not loky's reusable singleton: joblib's own loky backend shares it and breaks when it is used raw.
-        # At most IN_FLIGHT chunks per worker are submitted at a time (a finished one is replaced before its result
-        # is handed on): an interruption then cancels a few futures, not every chunk of the run (a 100 000-step
-        # sample submitted 25 000 at once, and its exit after Ctrl-C took 1.5-2.4 s here, longer than CI's 30 s
-        # once on a slow VM).
         executor = _pool(jobs)
-        waiting = iter(chunks)
-        pending: dict[concurrent.futures.Future, int] = {}
-
-        def submit_next() -> None:
-            for index, steps in waiting:
-                pending[executor.submit(_evaluate_chunk, index, steps, gait, oracle, robot)] = index
-                return
-
-        for _ in range(IN_FLIGHT * jobs):
-            submit_next()
+        futures = [executor.submit(_evaluate_chunk, i, s, gait, oracle, robot) for i, s in chunks]
         try:
-            while pending:
-                done, _ = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
-                for future in sorted(done, key=pending.get):
-                    del pending[future]
-                    submit_next()
-                    yield future.result()
+            for future in concurrent.futures.as_completed(futures):
+                yield future.result()
         finally:
-            for future in pending:
+            for future in futures:
                 future.cancel()
         return
     with _backend(backend, scheduler):
