@@ -39,10 +39,14 @@ def interrupt_leaves_no_process(cmd, cwd, journal, pattern: str, signum: int) ->
     send ``signum`` to the command only (not its workers), and return its exit code after checking that no process
     of the session is left 5 s later (#20: no orphaned workers)."""
     import os
+    import signal
     import subprocess
     import time
 
+    # the command gets SIGINT's default disposition, as from a terminal: a suite started as a background job of a
+    # non-interactive shell runs with SIGINT ignored, which its children inherit (and Python then keeps ignoring)
     proc = subprocess.Popen(cmd, cwd=cwd, env={**os.environ, "PYTHONPATH": str(cwd)}, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 240
