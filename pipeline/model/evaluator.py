@@ -431,6 +431,58 @@ def _exact_parallel(points, out, table, value, roots, depth, baseline, hip_offse
         _exact(points[lo:hi], out[lo:hi], table, value, roots, depth, baseline, hip_offset, clip)
 
 
+KERNEL_HEADER = 8
+"""int32 entries at the head of a packed kernel's ints (:func:`pack_kernel`): d, gate nodes, polynomial leaf rows,
+leaf row width, jump cells per side, trees, tree nodes, jump cells."""
+
+
+def pack_kernel(kernel: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tables of :func:`value_one` (``Evaluator.kernel``) in three arrays: floats (float64: box, split values,
+    leaf rows, scale, bounds, the trees' values, baseline, hip offset, clip), ints (int32: :data:`KERNEL_HEADER`
+    sizes, then the gate's nodes, the jump table, the trees' roots and depths) and the trees' node table, for a
+    compiled function called from Python once per decision (:mod:`pipeline.planner.correct`): numba types each
+    argument of a call (~0.25 us an array), and three arrays cost less than fifteen arguments. :func:`unpack_kernel`
+    gives the tables back as views."""
+    box, nodes, split_value, leaves, jump, scale, bounds, side, table, value, roots, depth, baseline, hip, clip = kernel
+    floats = np.concatenate([box.ravel(), split_value, leaves.ravel(), scale, bounds.ravel(), value,
+                             [baseline, hip, clip]]).astype(np.float64)
+    sizes = [box.shape[1], nodes.shape[0], leaves.shape[0], leaves.shape[1], side, roots.size, value.size, jump.size]
+    ints = np.concatenate([np.array(sizes, dtype=np.int64), nodes.ravel(), jump, roots, depth])
+    if np.any(np.abs(ints) > np.iinfo(np.int32).max):
+        raise ValueError("an evaluator table too large for 32-bit indices")
+    return floats, ints.astype(np.int32), table
+
+
+@numba.njit(cache=True, inline="always")
+def unpack_kernel(floats, ints, table):  # pragma: no cover - compiled
+    """The tables of :func:`value_one`, views into the arrays of :func:`pack_kernel`."""
+    d, m, rows, width = np.int64(ints[0]), np.int64(ints[1]), np.int64(ints[2]), np.int64(ints[3])
+    side, trees, tree_nodes, cells = np.int64(ints[4]), np.int64(ints[5]), np.int64(ints[6]), np.int64(ints[7])
+    o = 0
+    box = floats[o:o + 2 * d].reshape((2, d))
+    o += 2 * d
+    split_value = floats[o:o + m]
+    o += m
+    leaves = floats[o:o + rows * width].reshape((rows, width))
+    o += rows * width
+    scale = floats[o:o + d]
+    o += d
+    bounds = floats[o:o + d * (side + 1)].reshape((d, side + 1))
+    o += d * (side + 1)
+    value = floats[o:o + tree_nodes]
+    o += tree_nodes
+    baseline, hip_offset, clip = floats[o], floats[o + 1], floats[o + 2]
+    o = KERNEL_HEADER
+    nodes = ints[o:o + 4 * m].reshape((m, 4))
+    o += 4 * m
+    jump = ints[o:o + cells]
+    o += cells
+    roots = ints[o:o + trees]
+    depth = ints[o + trees:o + 2 * trees]
+    return (box, nodes, split_value, leaves, jump, scale, bounds, side, table, value, roots, depth, baseline,
+            hip_offset, clip)
+
+
 def _tree_problem(a: dict[str, np.ndarray]) -> str:
     """What makes the gate's node arrays unusable ('' when nothing): a descent must end (children after their
     parent, in range), reach a leaf row that exists, and compare finite values in the box's dimensions."""
@@ -483,9 +535,12 @@ class Evaluator:
         self._exact_args = (table, arrays["ens_value"], arrays["ens_roots"], depth, baseline,
                             float(header["hip_offset"]), float(header["clip"]))
         self._one_shape = (self.dim,)
-        self.kernel = (*self._batch_args, *self._exact_args)
+        self.packed_kernel = pack_kernel((*self._batch_args, *self._exact_args))
+        """:attr:`kernel` in three arrays (:func:`pack_kernel`), for compiled callers called once per decision."""
+        self.kernel = unpack_kernel(*self.packed_kernel)  # views: the tables are held once
         """The tables of :func:`value_one`: ``value_one(x, *evaluator.kernel)`` is ``predict(x)`` for one finite
         step x (d,) inside numba-compiled code (a planner's inner loop, :mod:`pipeline.planner.correct`)."""
+        self._args, self._batch_args, self._exact_args = self.kernel[:4], self.kernel[:8], self.kernel[8:]
 
     @staticmethod
     def _pack(a: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:

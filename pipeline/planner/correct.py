@@ -28,7 +28,7 @@ import numpy as np
 from pipeline import validation
 from pipeline.angles import mean_yaw, wrap
 from pipeline.gait.footsteps import relative_step, world_pose
-from pipeline.model.evaluator import value_one
+from pipeline.model.evaluator import unpack_kernel, value_one
 from pipeline.planner.astar import LEFT, RIGHT, Plan, acceptance_threshold, check_talos_model
 
 NOMINAL_LANDINGS = np.array([(x, y) for x in np.arange(-0.10, 0.201, 0.05) for y in (0.15, 0.20, 0.25, 0.30)])
@@ -61,11 +61,12 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
     (6,) for a turning-step model; ``nominal_landings`` (k, 2) landings (x_e, y_e), or (k, 3) (x_e, y_e,
     theta_e) for a turning-step model (default :data:`NOMINAL_LANDINGS`, :data:`NOMINAL_TURNING_LANDINGS`); a yaw
     counts :func:`yaw_length` m per rad in the distances. A rejected step is corrected in one compiled call
-    (:func:`_correct` over the evaluator's tables, ``Evaluator.kernel``): no Python between the queries.
+    (:func:`_correct` over the evaluator's tables, ``Evaluator.packed_kernel``): no Python between the queries.
     ``ValueError`` if no nominal landing is accepted."""
     threshold = acceptance_threshold(model, conservative)
     dim = model.dim
-    step = np.asarray(step, dtype=np.float64)
+    if not (type(step) is np.ndarray and step.dtype == np.float64 and step.flags.c_contiguous):
+        step = np.ascontiguousarray(step, dtype=np.float64)
     if step.shape != (dim,):
         names = "x_s, y_s, x_e, y_e" if dim == 4 else "x_s, y_s, theta_s, x_e, y_e, theta_e"
         raise ValueError(f"a step to correct with this model is {dim} numbers ({names}), got shape {step.shape}")
@@ -76,14 +77,16 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
             backoff = validation.non_negative("backoff", backoff)
     else:
         resolution, backoff, nominal_landings = _checked(resolution, backoff, nominal_landings, dim // 2)
-    value, queries, best = _correct(np.ascontiguousarray(step), nominal_landings, resolution, backoff, threshold,
-                                    *model.kernel)
+    chosen = np.empty(dim)
+    value, queries = _correct(step, nominal_landings, chosen, resolution, backoff, threshold, *model.packed_kernel)
+    if queries == 1:
+        return step, value, 1
     if queries == NOT_FINITE:
         raise ValueError("a step to correct must be finite numbers")
     if queries == NO_NOMINAL:
         raise ValueError(f"no nominal landing is accepted from the swing start {step[:dim // 2].tolist()}: nothing "
                          "to correct toward")
-    return (step, float(value), 1) if queries == 1 else (best, float(value), int(queries))
+    return chosen, value, queries
 
 
 def yaw_length(model) -> float:
@@ -133,22 +136,24 @@ def _squared_distance(a, b, offset, yaw_weight):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _correct(step, nominal_landings, resolution, backoff, threshold, *kernel):
+def _correct(step, nominal_landings, chosen, resolution, backoff, threshold, floats, ints, table):
     # pragma: no cover - compiled
     """The decision on ``step`` (2h,): the step if accepted (1 query); else the nominal landings (k, h) asked
     nearest to the desired landing (``step[h:]``; a yaw counts :func:`yaw_length` m per rad, from the box
     ``kernel[0]``) first (ties: in their order), so that the first accepted is the closest, then the bisection and
-    the back-off. Returns (f_hat of the chosen step, the number of queries (the step's own included), the chosen
-    step (2h,)); the number is :data:`NO_NOMINAL` when no nominal landing is accepted, :data:`NOT_FINITE` for a
-    non-finite step."""
+    the back-off, the chosen step written into ``chosen`` (2h,). Returns (f_hat of the chosen step, the number of
+    queries (the step's own included)); the number is :data:`NO_NOMINAL` when no nominal landing is accepted,
+    :data:`NOT_FINITE` for a non-finite step, and ``chosen`` is left as it was when the step is accepted or neither
+    is found. The evaluator's tables come packed (``Evaluator.packed_kernel``) and the chosen step goes into an
+    array of the caller's: a call from Python costs about 0.5 us per array passed and ~1.5 us per array returned."""
+    kernel = unpack_kernel(floats, ints, table)
     h = nominal_landings.shape[1]
-    best = step.copy()
     for j in range(step.size):
         if not np.isfinite(step[j]):
-            return np.nan, NOT_FINITE, best
+            return np.nan, NOT_FINITE
     value = value_one(step, *kernel)
     if value > threshold:  # kept: one query, no more work
-        return value, 1, best
+        return value, 1
     box = kernel[0]
     yaw_weight = (box[1, 3] - box[0, 3]) / (box[1, 5] - box[0, 5]) if h == 3 else 1.0
     distance = np.empty(nominal_landings.shape[0])
@@ -166,10 +171,10 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, *kernel):
             pick, nominal_value = rank, v
             break
     if pick < 0:
-        return np.nan, NO_NOMINAL, best
+        return np.nan, NO_NOMINAL
     nominal = step.copy()
     nominal[h:] = nominal_landings[order[pick]]
-    best[:] = nominal
+    chosen[:] = nominal
     best_value = nominal_value
     length = math.sqrt(_squared_distance(nominal[h:], step, h, yaw_weight))
     lo, hi = 0.0, 1.0  # t = 0: nominal (accepted), 1: rejected
@@ -184,7 +189,7 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, *kernel):
         v = value_one(trial, *kernel)
         if v > threshold:
             lo, best_value = t, v
-            best[:] = trial
+            chosen[:] = trial
         else:
             hi = t
     back = max(0.0, lo - backoff / length) if length > 0 else 0.0
@@ -193,8 +198,8 @@ def _correct(step, nominal_landings, resolution, backoff, threshold, *kernel):
     v = value_one(trial, *kernel)
     if v > threshold:
         best_value = v
-        best[:] = trial
-    return best_value, 3 + pick + asked, best
+        chosen[:] = trial
+    return best_value, 3 + pick + asked
 
 
 def guided_reference(duration: float | None = None, period: float = 0.88,

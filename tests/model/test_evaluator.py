@@ -324,3 +324,30 @@ def test_single_queries_and_the_compiled_entry_answer_the_batch_bit_for_bit(name
     np.testing.assert_array_equal(compiled, batch)
     np.testing.assert_array_equal(ev.predict(steps[:5].tolist()), batch[:5])  # lists take the converting path
     assert ev.warm() is ev and np.array_equal(ev.predict(steps), batch)  # warming changes no answer
+
+
+@pytest.mark.parametrize("name", ["talos_step", "talos_step_yaw"])
+def test_the_packed_kernel_gives_back_the_evaluators_own_tables(name):
+    """The three arrays of ``packed_kernel`` hold every table of ``kernel`` (views into them, nothing copied twice),
+    checked against the tables built from the file's arrays again, independently of the packing."""
+    from pipeline.model import release_model
+    from pipeline.model.ensemble import Ensemble, self_looping
+    from pipeline.model.evaluator import jump_table, unpack_kernel
+
+    ev = release_model(name)
+    a = ev.arrays()
+    gate = Evaluator._pack(a)
+    table, depth = self_looping(Ensemble(*(a[f"ens_{k}"] for k in ("feature", "threshold", "left", "right", "value",
+                                                                   "roots")), 0.0, 1))
+    expected = (*gate, *jump_table(*gate[:3]), table, a["ens_value"], a["ens_roots"], depth,
+                float(ev.header["ensemble_baseline"]), float(ev.header["hip_offset"]), float(ev.header["clip"]))
+    for unpacked in (ev.kernel, unpack_kernel(*ev.packed_kernel)):
+        assert len(unpacked) == len(expected)
+        for got, want in zip(unpacked, expected):
+            if isinstance(want, np.ndarray):
+                assert got.dtype == want.dtype and got.flags.c_contiguous
+                np.testing.assert_array_equal(got, want)
+            else:
+                assert got == want and type(got) is type(want)
+    floats, ints, _ = ev.packed_kernel
+    assert np.shares_memory(ev.kernel[3], floats) and np.shares_memory(ev.kernel[1], ints)
