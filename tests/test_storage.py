@@ -104,29 +104,47 @@ def test_a_flipped_data_byte_is_an_error_naming_the_dataset(tmp_path, name):
         read_samples(path)
 
 
-def test_flips_anywhere_never_read_as_other_samples(tmp_path):
-    """Every single-byte flip of the file is refused with a ValueError, or is harmless (the padding of the user
-    block, or its magic: then read unsealed, the samples unchanged)."""
+def _flips_read_back(good_path, offsets, damaged):
+    """For each offset: flip that byte of the file at ``good_path`` into ``damaged`` and read it back. Returns (the
+    number refused with a ValueError, the offsets read back as samples other than the good file's)."""
     from pipeline.sampling.samples_file import read_samples
 
-    good_path = tmp_path / "good.h5"
-    arrays = _samples_file(good_path)
     good = good_path.read_bytes()
-    identity, _ = read_samples(good_path)
-    damaged = tmp_path / "d.h5"
-    refused = 0
-    for offset in range(len(good)):
-        damaged.write_bytes(good)
-        _flip(damaged, offset)
+    identity, arrays = read_samples(good_path)
+    refused, wrong = 0, []
+    for offset in offsets:
+        data = bytearray(good)
+        data[offset] ^= 0xFF
+        damaged.write_bytes(bytes(data))
         try:
             other_identity, other = read_samples(damaged)
         except ValueError:
             refused += 1
             continue
-        assert other_identity == identity, offset
-        for k in ("x", "f", "terms", "ticks", "status", "id"):
-            np.testing.assert_array_equal(other[k], arrays[k], err_msg=f"{k} at byte {offset}")
-    assert refused > 0
+        if other_identity != identity or not all(np.array_equal(other[k], arrays[k])
+                                                 for k in ("x", "f", "terms", "ticks", "status", "id")):
+            wrong.append(offset)
+    return refused, wrong
+
+
+def test_flips_anywhere_never_read_as_other_samples(tmp_path):
+    """Every single-byte flip of the file is refused with a ValueError, or is harmless (the padding of the user
+    block, or its magic: then read unsealed, the samples unchanged). The offsets are split over two processes."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from pipeline.sampling.samples_file import read_samples
+
+    good_path = tmp_path / "good.h5"
+    arrays = _samples_file(good_path)
+    _, back = read_samples(good_path)
+    for k in ("x", "f", "terms", "ticks", "status", "id"):  # the comparison's reference is the data written
+        np.testing.assert_array_equal(back[k], arrays[k])
+    offsets = np.arange(good_path.stat().st_size)
+    with ProcessPoolExecutor(2) as pool:
+        results = list(pool.map(_flips_read_back, [good_path] * 2, [offsets[0::2], offsets[1::2]],
+                                [tmp_path / "d0.h5", tmp_path / "d1.h5"]))
+    assert [offset for _, wrong in results for offset in wrong] == []
+    assert sum(refused for refused, _ in results) > 0
 
 
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):

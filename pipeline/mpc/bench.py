@@ -147,7 +147,9 @@ def run_solver(name: str, fn: Callable, K: int, repeats: int = 1) -> SolverRun:
     """
     times, best = np.empty(K), np.empty(K)
     sols = []
-    gc.collect()
+    gc.collect(1)  # the young generations: a full collection walks every object of the process (numba's,
+    # matplotlib's: 0.13 s a call in a stage process, 66 calls), and pausing the collector is what keeps it
+    # out of the timed loop
     gc.disable()
     try:
         for k in range(K):
