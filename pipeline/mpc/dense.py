@@ -203,7 +203,11 @@ class DenseSolver:
                 start_rows, start_sides = warm_start.active, warm_start.sides
         elif warm_start is not None:
             u_start = warm_start
-        dual = bool(exact) and max_iter is None  # an iteration limit asks for a feasible point: the primal start
+        if type(exact) is not bool:  # None, 0.5 or a string would read as a silent True or False
+            if not isinstance(exact, np.bool_):
+                raise ValueError(f"exact must be True or False, got {exact!r}")
+            exact = bool(exact)
+        dual = exact and max_iter is None  # an iteration limit asks for a feasible point: the primal start
         if max_iter is None:
             max_iter = self._max_iter
         elif type(max_iter) is not int or max_iter < 0:  # (a bool is not an int here)
@@ -240,6 +244,8 @@ class DenseSolver:
         """The arguments of a call the compiled signature refused, as C-contiguous float64 / int64 arrays and
         Python scalars, or a ``ValueError`` naming the one that cannot be."""
         def array(x, dtype, ndim, name):
+            if np.iscomplexobj(x):  # numpy would drop the imaginary parts with only a warning
+                raise ValueError(f"{name} must be real numbers, got complex values")
             try:
                 out = np.array(x, dtype=dtype, order="C")  # a copy: also of a read-only array
                 whole = dtype is not np.int64 or np.array_equal(out, np.asarray(x))  # not 2.7 read as row 2
@@ -317,6 +323,14 @@ def cached_solver(Q: np.ndarray, A: np.ndarray) -> DenseSolver:
     return solver
 
 
+def _real(x, name: str) -> np.ndarray:
+    """x as a float64 array, or ``ValueError`` if it holds complex numbers (numpy would drop their imaginary parts
+    with only a warning)."""
+    if np.iscomplexobj(x):
+        raise ValueError(f"{name} must be real numbers, got complex values")
+    return np.asarray(x, dtype=np.float64)
+
+
 def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, exact: bool = True,
              return_solution: bool = False):
     """Solve min 1/2 u^T Q u + p^T u s.t. lb <= A u <= ub with PLDP; returns u (n,) (or the :class:`Solution`).
@@ -329,7 +343,7 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
     # the most recent solver first, its (Q, A) compared inside the compiled call (a sequence's hot path)
     solution = _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact) if _SOLVERS else None
     if solution is None:
-        Q, A = np.asarray(Q, dtype=np.float64), np.asarray(A, dtype=np.float64)
+        Q, A = _real(Q, "Q"), _real(A, "A")
         if Q.ndim != 2 or A.ndim != 2:
             raise ValueError(f"shapes do not match: Q {Q.shape} and A {A.shape} must be matrices")
         solution = cached_solver(Q, A).solve(p, lb, ub, warm_start=warm_start, max_iter=max_iter, exact=exact)
@@ -339,10 +353,10 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
 def _stacked(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """(P, q, rows, lower, upper, kinds) of a qpsolvers Problem in the double-sided form: the rows of G (at most
     h), of A (equal to b), then one identity row per variable if the problem has lb or ub."""
-    P, q, G, h, A, b, lb, ub = (None if x is None else (x.toarray() if hasattr(x, "toarray") else np.asarray(x))
-                                for x in problem.unpack())
-    P = np.atleast_2d(np.asarray(P, dtype=np.float64))
-    q = np.asarray(q, dtype=np.float64).reshape(-1)
+    P, q, G, h, A, b, lb, ub = (None if x is None else _real(x.toarray() if hasattr(x, "toarray") else x, name)
+                                for x, name in zip(problem.unpack(), ("P", "q", "G", "h", "A", "b", "lb", "ub")))
+    P = np.atleast_2d(P)
+    q = q.reshape(-1)
     n = q.size
     blocks, lower, upper, kinds = [], [], [], []
     if G is not None:

@@ -250,6 +250,29 @@ def test_bad_warm_starts_and_bad_input_are_refused():
     assert cached_solver(Q, np.eye(2)) is cached_solver(Q, np.eye(2))
 
 
+def test_complex_numbers_and_an_exact_that_is_not_a_bool_are_refused(monkeypatch):
+    """numpy turns complex arrays into float64 with only a warning (the imaginary part dropped) and bool(None) is
+    False: both would have solved another QP than the one asked, silently."""
+    import pipeline.mpc.dense as dense
+
+    Q, A, p, lb, ub = np.eye(2), np.eye(2), np.array([1.0, -1.0]), -np.ones(2), np.ones(2)
+    for with_cached_solver in (False, True):  # the first call of a (Q, A) and the cached solver's fast path
+        monkeypatch.setattr(dense, "_SOLVERS", [])
+        if with_cached_solver:
+            solve_qp(Q, p, A, lb, ub)
+        for args, name in (((Q + 1j, p, A, lb, ub), "Q"), ((Q, p, A + 1j, lb, ub), "A"),
+                           ((Q, p + 1j, A, lb, ub), "p"), ((Q, p, A, lb + 0j, ub), "lb")):
+            with pytest.raises(ValueError, match=f"{name} must be real numbers"):
+                solve_qp(*args)
+        for exact in (None, "yes", 0.5, 1):
+            with pytest.raises(ValueError, match="exact must be True or False"):
+                solve_qp(Q, p, A, lb, ub, exact=exact)
+    problem = qpsolvers.Problem(Q, p + 1j, G=A, h=ub)
+    with pytest.raises(ValueError, match="q must be real numbers"):
+        solve_problem(problem)
+    np.testing.assert_allclose(solve_qp(Q, p, A, lb, ub, exact=np.True_), [-1, 1])  # numpy's bools are bools
+
+
 def test_without_the_dual_start_the_primal_start_gives_the_same_answers(monkeypatch):
     """Above _DUAL_MAX_ROWS merged rows the solver keeps no K and solves with the elastic primal start alone."""
     import pipeline.mpc.dense as dense
