@@ -293,13 +293,13 @@ def time_turning(turning: Evaluator, flat: Evaluator, repeats: int) -> None:
 def walk_decisions(repeats: int) -> dict[str, float]:
     """The guided walks' decisions of the newest 4-D and turning releases, alone in their loop (no other
     implementation in between): per decision the median of ``repeats``; the mean and max over the decisions, us,
-    and the 4-D plan around the two obstacles, median ms."""
+    and the 4-D plan around the two obstacles, median ms; and the mean over the decisions whose step the model
+    accepts at once (one query: mostly the cost of the call)."""
     out = {}
     for name, turn in (("talos_step", False), ("talos_step_yaw", True)):
         model = Evaluator.load(release_folder(name) / f"{name}.npz")
         steps = guided_walk(model, guided_reference(turn=turn)[1]).requested
-        for step in steps:
-            correct_step(model, step)
+        accepted = np.array([correct_step(model, step)[2] == 1 for step in steps])
         times = np.zeros((repeats, len(steps)))
         for r in range(repeats):
             for i, step in enumerate(steps):
@@ -308,6 +308,7 @@ def walk_decisions(repeats: int) -> dict[str, float]:
                 times[r, i] = time.perf_counter() - t0
         per_decision = 1e6 * np.median(times, axis=0)
         out[f"{name} mean"], out[f"{name} max"] = float(per_decision.mean()), float(per_decision.max())
+        out[f"{name} accepted at once, mean"] = float(per_decision[accepted].mean())  # the call's own cost
         if not turn:
             out["plan ms"] = 1e3 * float(np.median([plan(model, goal=(3.0, 0.085), obstacles=OBSTACLES).seconds
                                                     for _ in range(repeats)]))
@@ -330,12 +331,12 @@ def against_revision(revision: str, rounds: int, repeats: int) -> None:
             if len(runs["previous"]) == len(runs["current"]):
                 print(f"round {r + 1} of {rounds} done", flush=True)
     print(f"median of {rounds} rounds; previous = {revision}; per decision the median of {repeats} repeats")
-    for key in runs["current"][0]:
+    for key in [k for k in runs["current"][0] if k in runs["previous"][0]]:  # an older script may lack some
         old = float(np.median([run[key] for run in runs["previous"]]))
         new = float(np.median([run[key] for run in runs["current"]]))
         unit = "ms" if key.endswith("ms") else "us"
         label = key.replace(" ms", "") if unit == "ms" else f"{key} per decision"
-        print(f"  {label:32s} {old:7.1f} -> {new:7.1f} {unit} ({old / new:4.2f}x)", flush=True)
+        print(f"  {label:52s} {old:7.1f} -> {new:7.1f} {unit} ({old / new:4.2f}x)", flush=True)
 
 
 def main() -> None:

@@ -96,6 +96,11 @@ class GaitParams:
             raise ValueError(f"com_tracking must be 'com' or 'waist', got {self.com_tracking!r}")
         if self.preview_horizon < self.control_period:
             raise ValueError("preview_horizon must be at least one control_period")
+        for name in ("initial_rest", "double_support", "single_support", "final_rest"):
+            ticks = getattr(self, name) / self.control_period
+            if abs(ticks - round(ticks)) > 1e-6:  # the tick grid would cut the phase (rounded, silently)
+                raise ValueError(f"{name} ({getattr(self, name):g} s) must be a whole number of control periods "
+                                 f"({self.control_period:g} s), got {ticks:.4g}")
 
     @property
     def duration(self) -> float:
@@ -663,7 +668,7 @@ def _read_file(path: Path) -> dict[str, Any]:
     if path.is_dir():
         raise ValueError(f"{path}: a folder, not a params file")
     if not path.is_file():
-        raise ValueError(f"{path}: no such params file")
+        raise ValueError(f"{path}: {'not a regular file' if path.exists() else 'no such params file'}")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:

@@ -20,6 +20,10 @@ TURNING_YAW_COLUMNS = (2, 5)
 """Columns of theta_s and theta_e in a turning step."""
 TURNING_POSITION_COLUMNS = (0, 1, 3, 4)
 """Columns of (x_s, y_s, x_e, y_e) in a turning step."""
+MAX_STEP_COORDINATE = 10.0
+"""m: the largest |coordinate| of a step's positions :func:`as_steps` accepts. No leg reaches a tenth of it (f is
+very negative long before), and far beyond it the walk's arithmetic overflows (at 1e10 m: NaN in the IK residual,
+overflow warnings, an infinite collision margin)."""
 
 
 def as_steps(steps: Any, turning: bool = False) -> np.ndarray:
@@ -55,6 +59,13 @@ def as_steps(steps: Any, turning: bool = False) -> np.ndarray:
             row, col = np.argwhere(wide)[0]
             raise ValueError(f"step {row} has {('theta_s', 'theta_e')[col]} = {yaws[row, col]}: yaws are in "
                              "rad, within [-pi, pi]")
+    positions = arr[:, list(TURNING_POSITION_COLUMNS)] if arr.shape[1] == TURNING_STEP_DIM else arr
+    far = np.abs(positions) > MAX_STEP_COORDINATE
+    if far.any():
+        row, col = np.argwhere(far)[0]
+        name = ("x_s", "y_s", "x_e", "y_e")[col]
+        raise ValueError(f"step {row} has {name} = {positions[row, col]:g} m: a step's positions are within "
+                         f"{MAX_STEP_COORDINATE:g} m of the support sole")
     return arr
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import params as params_mod
-from pipeline.fileio import json_safe
+from pipeline.fileio import json_safe, sha256_file
 from pipeline.model.evaluation import (
     classification_report,
     classifier_fitter,
@@ -78,13 +78,19 @@ def run(params_path: str | Path | None = None, *, robot: str | None = None, repl
     if model_robot != load_robot(robot).name:
         raise ValueError(f"{model_path(params_path)} is a model of {model_robot}, the params walk "
                          f"{load_robot(robot).name}: its test steps would be another robot's")
-    tree_identity, nodes, train = read_tree(params_mod.refine_params(params_path).out)
+    tree_path = Path(params_mod.refine_params(params_path).out)
+    trained_on = evaluator.header.get("training", {}).get("tree_sha256")
+    if trained_on is not None and tree_path.is_file() and sha256_file(tree_path) != trained_on:
+        raise ValueError(f"{model_path(params_path)} was trained on another tree file than {tree_path} (sha256 "
+                         f"{str(trained_on)[:12]}... against {sha256_file(tree_path)[:12]}...): its training samples "
+                         "and learning curve would be another model's; run `blink fit` and `blink export` first")
+    tree_identity, nodes, train = read_tree(tree_path)
     n_train = int(train["f"].size)
 
     _sample(replace(sample, budget=cfg.test_budget, seed=cfg.test_seed, out=str(TEST)), gait, oracle, robot,
             "test set", replace_stale)
-    _, test = read_samples(TEST)
-    test_x, test_f = test["x"], test["f"]
+    _, test = read_samples(TEST)  # the first test_budget steps of the sequence: a larger earlier run holds them too
+    test_x, test_f = test["x"][:cfg.test_budget], test["f"][:cfg.test_budget]
 
     n_base = n_train if cfg.baseline_max is None else min(n_train, cfg.baseline_max)
     if not BASELINE.exists():

@@ -168,6 +168,20 @@ def test_run_main_job(tmp_path):
         assert (tmp_path / rel).stat().st_size > 0, rel
     summary = json.loads((tmp_path / "reports/gait/summary.json").read_text())
     assert summary["ik_converged"]
+    # a smaller [model].test_budget measures the first steps of the same test sequence, not all of those on disk
+    params = (tmp_path / "params.yaml").read_text()
+    budget = model_params(tmp_path / "params.yaml").test_budget
+    assert f"  test_budget: {budget} " in params
+    (tmp_path / "params.yaml").write_text(params.replace(f"  test_budget: {budget} ", f"  test_budget: {budget // 2} "))
+    res = blink("evaluate", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "reports/metrics.json").read_text())["test_samples"] == budget // 2
+    # a model of other training data beside this run's tree: refused before anything is measured or written
+    release = REPO / "pipeline/model/releases/talos_step/0.5.0/talos_step.npz"
+    (tmp_path / "models/talos_step.npz").write_bytes(release.read_bytes())
+    res = blink("evaluate", cwd=tmp_path)
+    assert res.returncode == 2 and "was trained on another tree file than data/tree.h5" in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
 
 
 def test_no_help_text_has_empty_brackets_or_double_spaces():

@@ -18,11 +18,19 @@ def test_defaults_and_duration():
         ({"com_tracking": "cog"}, "com_tracking"),
         ({"ik_max_iterations": 0}, "positive integer"),
         ({"preview_horizon": 0.001}, "at least one control_period"),
+        ({"control_period": 0.3}, r"double_support \(0.1 s\) must be a whole number of control periods \(0.3 s\)"),
+        ({"single_support": 0.7825}, "single_support"),  # 156.5 ticks of 5 ms
     ],
 )
 def test_invalid_values(kwargs, message):
     with pytest.raises(ValueError, match=message):
         GaitParams(**kwargs)
+
+
+def test_phases_of_whole_control_periods_are_accepted():
+    """0.78 / 0.005 is 156.00000000000003 in floating point: a whole number of ticks all the same."""
+    assert GaitParams(control_period=0.01).single_support == 0.78
+    assert GaitParams(control_period=0.002, single_support=0.7).control_period == 0.002
 
 
 def test_params_file_errors(tmp_path):
@@ -39,6 +47,8 @@ def test_params_file_errors(tmp_path):
         gait_params(tmp_path)
     with pytest.raises(ValueError, match="missing.yaml: no such params file"):
         gait_params(tmp_path / "missing.yaml")
+    with pytest.raises(ValueError, match="/dev/null: not a regular file"):  # it exists: not "no such file"
+        gait_params("/dev/null")
 
 
 def test_without_a_path_the_local_params_yaml_or_the_defaults(tmp_path, monkeypatch):

@@ -574,6 +574,9 @@ class Evaluator:
         if not path.is_file():
             raise EvaluatorFileError(f"{path}: no such evaluator file")
         try:
+            with open(path, "rb") as fh:
+                if fh.read(4) != b"PK\x03\x04":  # an .npz is a zip archive: anything else needs no parser's words
+                    raise EvaluatorFileError(f"{path}: not a blink evaluator (not a numpy .npz archive)")
             with np.load(path, allow_pickle=False) as npz:
                 names = ARRAYS if "leaf_exact" in npz.files else ARRAYS_V1
                 missing = [k for k in ("header", "checksum", *names) if k not in npz.files]

@@ -169,7 +169,9 @@ _KEYS = {"schema", "version", "name", "source", "legs", "soles", "reference_post
 
 def _mapping(where: str, value: Any, known: set[str], required: set[str] = frozenset()) -> dict:
     if not isinstance(value, dict):
-        raise ValueError(f"{where}: expected a mapping, got {value!r}")
+        shown = repr(value)
+        shown = shown if len(shown) <= 60 else f"{type(value).__name__} {shown[:40]}..."  # one line, not a whole file
+        raise ValueError(f"{where}: expected a mapping, got {shown}")
     unknown = sorted(set(value) - known)
     if unknown:
         raise ValueError(f"{where}: unknown key(s) {', '.join(map(str, unknown))}; known: {', '.join(sorted(known))}")

@@ -217,7 +217,7 @@ def run_sampling(
                                time.perf_counter() - start,
                                f"the first {params.budget} of the {have} samples, now kept as {kept.name}")
     if have >= params.budget:
-        msg = "already complete" if have == params.budget else f"holds {have} samples, more than the budget: unchanged"
+        msg = "already complete" if have == params.budget else f"more than the budget of {params.budget}: unchanged"
         return SamplingSummary(store.path, params.budget, have, 0, 0, 0, 0, time.perf_counter() - start, msg)
 
     c = params.chunk_size

@@ -119,6 +119,8 @@ def test_unreachable_step_is_walked_and_reported():
         ([0.0, 0.17, np.inf, 0.17], "non-finite x_e"),
         ([[0, 0.17, 0.2, 0.17], [0, 0.17, 0.2, 0.17]], "one step"),
         ("abcd", "numbers"),
+        ([0.0, 0.17, 1e10, 0.17], "x_e = 1e\\+10 m: a step's positions are within 10 m"),
+        ([0.0, -10.5, 0.0, 0.0, 0.17, 0.0], "y_s = -10.5 m"),  # a turning step: its positions, not its yaws
     ],
 )
 def test_bad_input_raises_value_error(bad, message):

@@ -67,7 +67,10 @@ def test_corrupted_truncated_foreign_and_tampered_files(fitted, tmp_path):
     garbage.write_bytes(b"\x00" * 1000)
     foreign = tmp_path / "foreign.npz"
     np.savez(foreign, weights=np.zeros(3))
-    for path, needle in ((truncated, "corrupted or truncated"), (garbage, "corrupted or truncated"),
+    text = tmp_path / "notes.npz"
+    text.write_text("a text file\n")  # numpy's own message would speak of pickles and allow_pickle=
+    for path, needle in ((truncated, "corrupted or truncated"), (garbage, r"not a numpy \.npz archive"),
+                         (text, r"not a blink evaluator \(not a numpy \.npz archive\)$"),
                          (foreign, "not a blink evaluator"), (tmp_path / "missing.npz", "no such")):
         with pytest.raises(EvaluatorFileError, match=needle):
             Evaluator.load(path)

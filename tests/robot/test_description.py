@@ -63,6 +63,15 @@ def test_bad_descriptions_name_the_field(tmp_path, old, new, message):
     assert "\n" not in str(info.value) and str(path) in str(info.value)
 
 
+def test_a_file_that_is_not_a_description_is_not_quoted_whole(tmp_path):
+    """A text file given as a description parses as one long YAML string: the error shows its start, on one line."""
+    path = tmp_path / "notes.yaml"
+    path.write_text("".join(f"line {i} of some notes that are not a robot\n" for i in range(200)))
+    with pytest.raises(ValueError, match=r"description: expected a mapping, got str 'line 0 of some") as info:
+        load_robot(str(path))
+    assert len(str(info.value)) < 200 + len(str(path)) and "\n" not in str(info.value)
+
+
 def test_an_unreachable_reference_posture_is_refused(tmp_path):
     # Romeo's knee bends to 2.007 rad at most: a posture with the knees at 2.5 rad cannot be made.
     path = _write(tmp_path, ROMEO.replace("knee: 0.75", "knee: 2.5"))
