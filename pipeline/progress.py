@@ -68,3 +68,23 @@ def tree_progress(description: str, total: int) -> Iterator[Callable]:
                        frontier=len(tree.frontier_leaves()), regular=len(tree.regular_leaves()))
 
         yield update
+
+
+@contextlib.contextmanager
+def gate_progress(description: str, max_leaves: int, target: float) -> Iterator[Callable]:
+    """A bar over the gate's boxes (at most ``max_leaves``) showing the share of the step box still uncertain
+    against its ``target``; yields ``update(leaves, uncertain)``."""
+    columns = [
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("boxes, uncertain {task.fields[uncertain]:6.1%} of the box (target {task.fields[target]:.1%})"),
+        TimeElapsedColumn(),
+    ]
+    with Progress(*columns, console=console) as bar:
+        task = bar.add_task(description, total=max_leaves, uncertain=1.0, target=target)
+
+        def update(leaves: int, uncertain: float) -> None:
+            bar.update(task, completed=min(leaves, max_leaves), uncertain=uncertain)
+
+        yield update

@@ -29,6 +29,7 @@ from pipeline.model.leaf_models import (
     held_out_predictions,
 )
 from pipeline.model.metrics import confusion, conservative_threshold
+from pipeline.progress import gate_progress
 from pipeline.sampling.tree_file import read_tree
 from stages import main
 
@@ -49,12 +50,14 @@ def _fit_steps(cfg, tree_path: Path, tree_sha256: str, identity: dict, nodes, sa
     from pipeline.model.step_model import fit_step_model
 
     lower, upper = nodes.lower[0], nodes.upper[0]
-    model = fit_step_model(samples["x"], samples["f"], lower, upper, hip_offset=cfg.hip_offset,
-                           learning_rates=cfg.learning_rate, max_leaf_nodes=cfg.max_leaf_nodes,
-                           max_depth=cfg.max_depth,
-                           probes=cfg.gate_probes, exact_volume=cfg.gate_exact_volume,
-                           max_leaves=cfg.gate_max_leaves, conservative_precision=cfg.conservative_precision,
-                           conservative_lower_bound=cfg.conservative_lower_bound, seed=cfg.seed)
+    with gate_progress("gate", cfg.gate_max_leaves, cfg.gate_exact_volume) as progress:
+        model = fit_step_model(samples["x"], samples["f"], lower, upper, hip_offset=cfg.hip_offset,
+                               learning_rates=cfg.learning_rate, max_leaf_nodes=cfg.max_leaf_nodes,
+                               max_depth=cfg.max_depth,
+                               probes=cfg.gate_probes, exact_volume=cfg.gate_exact_volume,
+                               max_leaves=cfg.gate_max_leaves, conservative_precision=cfg.conservative_precision,
+                               conservative_lower_bound=cfg.conservative_lower_bound, seed=cfg.seed,
+                               progress=progress)
     conservative = model.conservative_threshold
     header = {"dim": int(lower.size), "threshold": cfg.threshold,
               "conservative_threshold": conservative if np.isfinite(conservative) else None,

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,12 +56,21 @@ class StepModel:
                 "exact_leaves": int(self.tree.exact.sum()), "exact_volume": self.tree.exact_volume}
 
 
+def _fold_mean(values: list[float]) -> float:
+    """The mean over the folds where the rate is defined (NaN: a fold without a predicted or a true positive),
+    NaN if it is defined in none (numpy's nanmean would warn)."""
+    defined = [v for v in values if v == v]
+    return float(np.mean(defined)) if defined else float("nan")
+
+
 def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.ndarray, *, hip_offset: float,
                    learning_rates=(0.1, 0.2, 0.3), max_leaf_nodes=(31, 63), max_depth: int | None = 8,
                    probes: int = 256,
                    exact_volume: float = 0.02, max_leaves: int = 100_000, conservative_precision: float = 0.999,
-                   conservative_lower_bound: float = 0.995, seed: int = 0) -> StepModel:
-    """Fit the model of the module docstring on walked steps x (n, 4) (m) with their f (n,)."""
+                   conservative_lower_bound: float = 0.995, seed: int = 0,
+                   progress: Callable[[int, float], None] | None = None) -> StepModel:
+    """Fit the model of the module docstring on walked steps x (n, 4) (m) with their f (n,); ``progress`` is
+    the gate's (:func:`pipeline.model.gate.gate`)."""
     from sklearn.model_selection import StratifiedKFold
 
     x = np.asarray(x, dtype=np.float64)
@@ -85,9 +95,9 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
                     oof[held] = clf.fit(x[train], f[train]).decision_function(x[held])
                 per_fold = [confusion(f[held], oof[held]) for _, held in folds]
                 row = {"learning_rate": lr, "max_leaf_nodes": leaf_nodes, "max_depth": max_depth,
-                       "f1": float(np.nanmean([c.f1 for c in per_fold])),
-                       "precision": float(np.nanmean([c.precision.value for c in per_fold])),
-                       "recall": float(np.nanmean([c.recall.value for c in per_fold]))}
+                       "f1": _fold_mean([c.f1 for c in per_fold]),
+                       "precision": _fold_mean([c.precision.value for c in per_fold]),
+                       "recall": _fold_mean([c.recall.value for c in per_fold])}
                 table.append(row)
                 if best is None or row["f1"] > best["f1"]:
                     best, best_oof = row, oof
@@ -97,5 +107,5 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
         held_out = confusion(f, clipped, conservative).as_dict()
     clf = StepClassifier(hip_offset, seed=seed, **setting).fit(x, f)
     tree = gate(clf.decision_function, lower, upper, probes=probes, clip=CLIP, exact_volume=exact_volume,
-                max_leaves=max_leaves, seed=seed, anchors=x)
+                max_leaves=max_leaves, seed=seed, anchors=x, progress=progress)
     return StepModel(tree, clf.ensemble(), setting, table, conservative, held_out)
