@@ -14,7 +14,8 @@ import sys
 
 
 def _stop(signum: int, frame) -> None:
-    print(f"interrupted by {signal.Signals(signum).name}: workers stopped; run the same command to resume",
+    print(f"interrupted by {signal.Signals(signum).name}: workers stopped; the same command again resumes a "
+          "sampling run (sample, refine, the test steps) and redoes any other stage",
           file=sys.stderr, flush=True)
     sys.exit(128 + signum)
 

@@ -27,7 +27,8 @@ def test_sigterm_runs_the_exit_path_and_exits_143():
     child.send_signal(signal.SIGTERM)
     out, err = child.communicate(timeout=20)
     assert child.returncode == 128 + signal.SIGTERM and "atexit ran" in out
-    assert err.strip() == "interrupted by SIGTERM: workers stopped; run the same command to resume"
+    assert err.strip() == ("interrupted by SIGTERM: workers stopped; the same command again resumes a sampling run "
+                           "(sample, refine, the test steps) and redoes any other stage")
 
 
 def test_a_sighup_ignored_by_nohup_stays_ignored():
