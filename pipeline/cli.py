@@ -317,8 +317,8 @@ def export(
     format: str = typer.Option("npz", "--format", help="npz (the evaluator) or c (also a C99 header of it)."),
     model: Path | None = typer.Option(None, "--model", help="With --format c: the evaluator to convert (default: "
                                       "the one exported now, models/<name>.npz)."),
-    out: Path | None = typer.Option(None, "--out", help="With --format c: the header (default: "
-                                    "models/<model file name>.h)."),
+    out: Path | None = typer.Option(None, "--out", help="With --format c: the header (default: models/<name>.h, "
+                                    "<name> the model file's without .npz)."),
     robot: str | None = ROBOT_OPTION,
 ) -> None:
     """Write the compact evaluator models/<name>.npz (numpy + numba to load, checksummed), or with --format c a

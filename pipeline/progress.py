@@ -72,8 +72,9 @@ def tree_progress(description: str, total: int) -> Iterator[Callable]:
 
 @contextlib.contextmanager
 def gate_progress(description: str, max_leaves: int, target: float) -> Iterator[Callable]:
-    """A bar over the gate's boxes (at most ``max_leaves``) showing the share of the step box still uncertain
-    against its ``target``; yields ``update(leaves, uncertain)``."""
+    """A bar over the gate's boxes (at most ``max_leaves``; the gate usually stops before, on its ``target``)
+    showing the share of the step box still uncertain against ``target``; yields ``update(leaves, uncertain)``. The
+    bar appears at the first update: the work before the gate (a classifier's cross-validation) shows none."""
     columns = [
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -81,10 +82,18 @@ def gate_progress(description: str, max_leaves: int, target: float) -> Iterator[
         TextColumn("boxes, uncertain {task.fields[uncertain]:6.1%} of the box (target {task.fields[target]:.1%})"),
         TimeElapsedColumn(),
     ]
-    with Progress(*columns, console=console) as bar:
-        task = bar.add_task(description, total=max_leaves, uncertain=1.0, target=target)
+    bar = Progress(*columns, console=console)
+    task = None
 
-        def update(leaves: int, uncertain: float) -> None:
-            bar.update(task, completed=min(leaves, max_leaves), uncertain=uncertain)
+    def update(leaves: int, uncertain: float) -> None:
+        nonlocal task
+        if task is None:
+            bar.start()
+            task = bar.add_task(description, total=max_leaves, uncertain=uncertain, target=target)
+        bar.update(task, completed=min(leaves, max_leaves), uncertain=uncertain)
 
+    try:
         yield update
+    finally:
+        if task is not None:
+            bar.stop()

@@ -431,22 +431,27 @@ def _exact_parallel(points, out, table, value, roots, depth, baseline, hip_offse
         _exact(points[lo:hi], out[lo:hi], table, value, roots, depth, baseline, hip_offset, clip)
 
 
-KERNEL_HEADER = 8
+KERNEL_HEADER = 10
 """int32 entries at the head of a packed kernel's ints (:func:`pack_kernel`): d, gate nodes, polynomial leaf rows,
-leaf row width, jump cells per side, trees, tree nodes, jump cells."""
+leaf row width, jump cells per side, trees, tree nodes, jump cells, depth entries, :data:`KERNEL_LAYOUT`."""
+KERNEL_LAYOUT = 1
+"""The packed layout's version, checked by :func:`unpack_kernel`: numba's cache of a compiled caller in another
+module (``pipeline.planner.correct``) keeps the unpacking it was compiled with, so a change of the layout must come
+with a new version, which stale compiled code then refuses instead of reading the new arrays at the old offsets."""
 
 
 def pack_kernel(kernel: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The tables of :func:`value_one` (``Evaluator.kernel``) in three arrays: floats (float64: box, split values,
     leaf rows, scale, bounds, the trees' values, baseline, hip offset, clip), ints (int32: :data:`KERNEL_HEADER`
     sizes, then the gate's nodes, the jump table, the trees' roots and depths) and the trees' node table, for a
-    compiled function called from Python once per decision (:mod:`pipeline.planner.correct`): numba types each
-    argument of a call (~0.25 us an array), and three arrays cost less than fifteen arguments. :func:`unpack_kernel`
-    gives the tables back as views."""
+    compiled function called from Python once per decision (:mod:`pipeline.planner.correct`): numba types and
+    unboxes each argument of a call (~0.5 us an array), and three arrays cost less than fifteen arguments.
+    :func:`unpack_kernel` gives the tables back as views."""
     box, nodes, split_value, leaves, jump, scale, bounds, side, table, value, roots, depth, baseline, hip, clip = kernel
     floats = np.concatenate([box.ravel(), split_value, leaves.ravel(), scale, bounds.ravel(), value,
                              [baseline, hip, clip]]).astype(np.float64)
-    sizes = [box.shape[1], nodes.shape[0], leaves.shape[0], leaves.shape[1], side, roots.size, value.size, jump.size]
+    sizes = [box.shape[1], nodes.shape[0], leaves.shape[0], leaves.shape[1], side, roots.size, value.size, jump.size,
+             depth.size, KERNEL_LAYOUT]
     ints = np.concatenate([np.array(sizes, dtype=np.int64), nodes.ravel(), jump, roots, depth])
     if np.any(np.abs(ints) > np.iinfo(np.int32).max):
         raise ValueError("an evaluator table too large for 32-bit indices")
@@ -455,9 +460,14 @@ def pack_kernel(kernel: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 @numba.njit(cache=True, inline="always")
 def unpack_kernel(floats, ints, table):  # pragma: no cover - compiled
-    """The tables of :func:`value_one`, views into the arrays of :func:`pack_kernel`."""
+    """The tables of :func:`value_one`, views into the arrays of :func:`pack_kernel`; ``RuntimeError`` if they were
+    packed in another layout than this compiled code reads (a stale numba cache: see :data:`KERNEL_LAYOUT`)."""
+    if ints[KERNEL_HEADER - 1] != KERNEL_LAYOUT:
+        raise RuntimeError("the evaluator's tables are packed in another layout than this compiled code reads: a "
+                           "stale numba cache (delete the __pycache__ folders of pipeline/)")
     d, m, rows, width = np.int64(ints[0]), np.int64(ints[1]), np.int64(ints[2]), np.int64(ints[3])
     side, trees, tree_nodes, cells = np.int64(ints[4]), np.int64(ints[5]), np.int64(ints[6]), np.int64(ints[7])
+    depths = np.int64(ints[8])
     o = 0
     box = floats[o:o + 2 * d].reshape((2, d))
     o += 2 * d
@@ -478,7 +488,7 @@ def unpack_kernel(floats, ints, table):  # pragma: no cover - compiled
     jump = ints[o:o + cells]
     o += cells
     roots = ints[o:o + trees]
-    depth = ints[o + trees:o + 2 * trees]
+    depth = ints[o + trees:o + trees + depths]  # none without exact leaves (the trees are then never read)
     return (box, nodes, split_value, leaves, jump, scale, bounds, side, table, value, roots, depth, baseline,
             hip_offset, clip)
 
@@ -537,7 +547,7 @@ class Evaluator:
         self._one_shape = (self.dim,)
         self.packed_kernel = pack_kernel((*self._batch_args, *self._exact_args))
         """:attr:`kernel` in three arrays (:func:`pack_kernel`), for compiled callers called once per decision."""
-        self.kernel = unpack_kernel(*self.packed_kernel)  # views: the tables are held once
+        self.kernel = unpack_kernel(*self.packed_kernel)  # views: the packed tables are held once
         """The tables of :func:`value_one`: ``value_one(x, *evaluator.kernel)`` is ``predict(x)`` for one finite
         step x (d,) inside numba-compiled code (a planner's inner loop, :mod:`pipeline.planner.correct`)."""
         self._args, self._batch_args, self._exact_args = self.kernel[:4], self.kernel[:8], self.kernel[8:]

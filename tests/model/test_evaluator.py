@@ -335,7 +335,7 @@ def test_the_packed_kernel_gives_back_the_evaluators_own_tables(name):
     checked against the tables built from the file's arrays again, independently of the packing."""
     from pipeline.model import release_model
     from pipeline.model.ensemble import Ensemble, self_looping
-    from pipeline.model.evaluator import jump_table, unpack_kernel
+    from pipeline.model.evaluator import KERNEL_HEADER, jump_table, unpack_kernel
 
     ev = release_model(name)
     a = ev.arrays()
@@ -352,5 +352,9 @@ def test_the_packed_kernel_gives_back_the_evaluators_own_tables(name):
                 np.testing.assert_array_equal(got, want)
             else:
                 assert got == want and type(got) is type(want)
-    floats, ints, _ = ev.packed_kernel
+    floats, ints, table = ev.packed_kernel
     assert np.shares_memory(ev.kernel[3], floats) and np.shares_memory(ev.kernel[1], ints)
+    other_layout = ints.copy()  # what a stale compiled caller would meet after a change of the layout
+    other_layout[KERNEL_HEADER - 1] += 1
+    with pytest.raises(RuntimeError, match="stale numba cache"):
+        unpack_kernel(floats, other_layout, table)
