@@ -244,8 +244,7 @@ class DenseSolver:
         """The arguments of a call the compiled signature refused, as C-contiguous float64 / int64 arrays and
         Python scalars, or a ``ValueError`` naming the one that cannot be."""
         def array(x, dtype, ndim, name):
-            if np.iscomplexobj(x):  # numpy would drop the imaginary parts with only a warning
-                raise ValueError(f"{name} must be real numbers, got complex values")
+            _refuse_complex(x, name)
             try:
                 out = np.array(x, dtype=dtype, order="C")  # a copy: also of a read-only array
                 whole = dtype is not np.int64 or np.array_equal(out, np.asarray(x))  # not 2.7 read as row 2
@@ -323,11 +322,15 @@ def cached_solver(Q: np.ndarray, A: np.ndarray) -> DenseSolver:
     return solver
 
 
-def _real(x, name: str) -> np.ndarray:
-    """x as a float64 array, or ``ValueError`` if it holds complex numbers (numpy would drop their imaginary parts
-    with only a warning)."""
+def _refuse_complex(x, name: str) -> None:
+    """``ValueError`` if x holds complex numbers: numpy would drop their imaginary parts with only a warning."""
     if np.iscomplexobj(x):
         raise ValueError(f"{name} must be real numbers, got complex values")
+
+
+def _real(x, name: str) -> np.ndarray:
+    """x as a float64 array, or ``ValueError`` if it holds complex numbers."""
+    _refuse_complex(x, name)
     return np.asarray(x, dtype=np.float64)
 
 
