@@ -69,6 +69,7 @@ def output_lock(path: str | Path) -> Iterator[Path]:
     The kernel releases the lock when its holder dies (even by SIGKILL): a lock file left behind is simply taken
     over by the next writer. Yields the lock file's path; removes it on exit."""
     lock = Path(f"{path}.lock")
+    made = [p for p in lock.parents if not p.exists()]  # the deepest first: removed on exit if left empty
     while True:
         try:
             lock.parent.mkdir(parents=True, exist_ok=True)
@@ -97,18 +98,27 @@ def output_lock(path: str | Path) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             lock.unlink()
         os.close(fd)
+        for folder in made:  # a run that failed before writing leaves no empty folder behind
+            with contextlib.suppress(OSError):
+                folder.rmdir()
 
 
 def check_writable(folder: str | Path) -> Path:
-    """Create ``folder`` if needed and check that a file can be written in it; ``ValueError`` in one line if not
-    (called before long work whose results would otherwise be lost at the end)."""
+    """Check that a file can be written in ``folder``: ``ValueError`` in one line if not (called before long work
+    whose results would otherwise be lost at the end). The folders it makes for the test are removed again, so
+    that a command failing later leaves none behind: the writers make their own."""
     folder = Path(folder)
+    made = [p for p in (folder, *folder.parents) if not p.exists()]  # the deepest first
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as exc:
         raise ValueError(f"{folder}: cannot write there ({exc.strerror or exc})") from None
+    finally:
+        for path in made:
+            with contextlib.suppress(OSError):
+                path.rmdir()
     return folder
 
 

@@ -1,6 +1,8 @@
 import os
 import tempfile
 
+import pytest
+
 from pipeline.fileio import json_safe, make_readable, sha256_file
 
 
@@ -77,3 +79,30 @@ def test_output_lock_in_a_folder_that_cannot_be_written_is_one_clear_error(tmp_p
     with pytest.raises(ValueError, match="cannot write there"):
         with output_lock(tmp_path / "file" / "x.h5"):
             pass
+
+
+def test_check_writable_leaves_no_folder_behind(tmp_path):
+    """A command checks its output folder before its work; if the work then fails, no empty folder remains (the
+    writers make their folders when they write)."""
+    from pipeline.fileio import check_writable
+
+    assert check_writable(tmp_path / "a" / "b") == tmp_path / "a" / "b"
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "kept").mkdir()
+    check_writable(tmp_path / "kept")
+    assert (tmp_path / "kept").is_dir()  # an existing folder stays
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="cannot write there"):
+        check_writable(tmp_path / "file" / "below")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "kept"]
+
+
+def test_output_lock_removes_the_folders_it_made_when_nothing_was_written(tmp_path):
+    from pipeline.fileio import output_lock
+
+    with output_lock(tmp_path / "a" / "b" / "out.h5"):
+        assert (tmp_path / "a" / "b").is_dir()
+    assert list(tmp_path.iterdir()) == []  # e.g. `blink refine` without samples: no empty data/ left
+    with output_lock(tmp_path / "a" / "b" / "out.h5"):
+        (tmp_path / "a" / "b" / "out.h5").write_text("written")
+    assert (tmp_path / "a" / "b" / "out.h5").read_text() == "written"
