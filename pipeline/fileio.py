@@ -69,7 +69,7 @@ def output_lock(path: str | Path) -> Iterator[Path]:
     The kernel releases the lock when its holder dies (even by SIGKILL): a lock file left behind is simply taken
     over by the next writer. Yields the lock file's path; removes it on exit."""
     lock = Path(f"{path}.lock")
-    made = [p for p in lock.parents if not p.exists()]  # the deepest first: removed on exit if left empty
+    made = _missing_folders(lock.parent)
     while True:
         try:
             lock.parent.mkdir(parents=True, exist_ok=True)
@@ -98,9 +98,7 @@ def output_lock(path: str | Path) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             lock.unlink()
         os.close(fd)
-        for folder in made:  # a run that failed before writing leaves no empty folder behind
-            with contextlib.suppress(OSError):
-                folder.rmdir()
+        _remove_empty(made)  # a run that failed before writing leaves no empty folder behind
 
 
 def check_writable(folder: str | Path) -> Path:
@@ -108,7 +106,7 @@ def check_writable(folder: str | Path) -> Path:
     whose results would otherwise be lost at the end). The folders it makes for the test are removed again, so
     that a command failing later leaves none behind: the writers make their own."""
     folder = Path(folder)
-    made = [p for p in (folder, *folder.parents) if not p.exists()]  # the deepest first
+    made = _missing_folders(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
@@ -116,10 +114,20 @@ def check_writable(folder: str | Path) -> Path:
     except OSError as exc:
         raise ValueError(f"{folder}: cannot write there ({exc.strerror or exc})") from None
     finally:
-        for path in made:
-            with contextlib.suppress(OSError):
-                path.rmdir()
+        _remove_empty(made)
     return folder
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and its ancestors that do not exist yet, the deepest first: what a ``mkdir(parents=True)`` makes."""
+    return [p for p in (folder, *folder.parents) if not p.exists()]
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    """Remove those of ``folders`` (the deepest first) that are empty; the others stay."""
+    for folder in folders:
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def locks_output(output_of: Callable[..., str | Path]) -> Callable:

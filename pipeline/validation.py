@@ -63,9 +63,8 @@ def as_steps(steps: Any, turning: bool = False) -> np.ndarray:
     far = np.abs(positions) > MAX_STEP_COORDINATE
     if far.any():
         row, col = np.argwhere(far)[0]
-        name = ("x_s", "y_s", "x_e", "y_e")[col]
-        raise ValueError(f"step {row} has {name} = {positions[row, col]:g} m: a step's positions are within "
-                         f"{MAX_STEP_COORDINATE:g} m of the support sole")
+        raise ValueError(f"step {row} has {STEP_FIELDS[col]} = {positions[row, col]:g} m: a step's positions are "
+                         f"within {MAX_STEP_COORDINATE:g} m of the support sole")
     return arr
 
 

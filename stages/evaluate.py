@@ -80,9 +80,10 @@ def run(params_path: str | Path | None = None, *, robot: str | None = None, repl
                          f"{load_robot(robot).name}: its test steps would be another robot's")
     tree_path = Path(params_mod.refine_params(params_path).out)
     trained_on = evaluator.header.get("training", {}).get("tree_sha256")
-    if trained_on is not None and tree_path.is_file() and sha256_file(tree_path) != trained_on:
+    tree_sha256 = sha256_file(tree_path) if trained_on is not None and tree_path.is_file() else trained_on
+    if tree_sha256 != trained_on:
         raise ValueError(f"{model_path(params_path)} was trained on another tree file than {tree_path} (sha256 "
-                         f"{str(trained_on)[:12]}... against {sha256_file(tree_path)[:12]}...): its training samples "
+                         f"{str(trained_on)[:12]}... against {tree_sha256[:12]}...): its training samples "
                          "and learning curve would be another model's; run `blink fit` and `blink export` first")
     tree_identity, nodes, train = read_tree(tree_path)
     n_train = int(train["f"].size)
