@@ -140,6 +140,8 @@ class Plan:
     yaw: np.ndarray | None = None
     """(s + 1, 2) the (left, right) soles' yaws after each step, rad in [-pi, pi) (a turning-step model's plan);
     None: all 0."""
+    goal_yaw: float | None = None
+    """The heading the stance had to end with, rad wrapped to [-pi, pi) (None: none asked)."""
 
     @property
     def sole_yaw(self) -> np.ndarray:
@@ -275,7 +277,7 @@ def plan(model, start: tuple[float, float] = (0.0, 0.085), goal: tuple[float, fl
         return Plan(feet=feet0[None], swing=np.zeros(0, dtype=int), steps=empty, f_hat=np.zeros(0), reached=False,
                     reason="the goal is walled in: no way around the obstacles from the start", expansions=0,
                     checks=0, seconds=0.0, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles,
-                    yaw=np.zeros((1, 2)) if dim == 6 else None)
+                    yaw=np.zeros((1, 2)) if dim == 6 else None, goal_yaw=goal_yaw)
     threshold = acceptance_threshold(model, prm.conservative)
     if dim == 6:
         return _plan_turning(model, feet0, goal_xy, goal_yaw, obstacles, prm, field, scale, quantum, threshold)
@@ -339,4 +341,4 @@ def _plan_turning(model, feet0, goal_xy, goal_yaw, obstacles, prm, field, scale,
     return Plan(feet=feet[chain], swing=1 - swing_of[moved].astype(int), steps=steps[moved].reshape(-1, 6),
                 f_hat=values[moved], reached=found >= 0, reason=reason, expansions=int(expansions),
                 checks=int(checks), seconds=seconds, goal=(float(goal_xy[0]), float(goal_xy[1])), obstacles=obstacles,
-                yaw=wrap(yaws[chain] * prm.yaw_step))
+                yaw=wrap(yaws[chain] * prm.yaw_step), goal_yaw=goal_yaw)

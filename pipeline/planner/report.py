@@ -38,7 +38,7 @@ def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | No
               "transition": dict(zip(_transition_names(plan.steps.shape[1]), plan.steps[i].tolist())),
               "f_hat": float(plan.f_hat[i]), **({} if true_f is None else {"f": float(true_f[i])})}
              for i, s in enumerate(plan.swing)]
-    doc = {"reached": plan.reached, "reason": plan.reason, "goal_m": list(plan.goal),
+    doc = {"reached": plan.reached, "reason": plan.reason, "goal_m": list(plan.goal), "goal_yaw_rad": plan.goal_yaw,
            "start_feet_m": plan.feet[0].tolist(), "obstacles_m": [vars(o) for o in plan.obstacles],
            "steps": steps, "expansions": plan.expansions, "transition_checks": plan.checks,
            "seconds": plan.seconds, "checks_per_second": plan.checks_per_second,

@@ -1,13 +1,15 @@
 """The planner with the turning-step release: plans that turn the soles toward a goal yaw, whose every step is the
 transition between the plan's world poses, clear of the obstacles, and feasible by the real oracle (walked here)."""
 
+import json
+
 import numpy as np
 import pytest
 
 from pipeline.gait.footsteps import relative_step
 from pipeline.model import release_model
 from pipeline.planner import Obstacle, PlannerParams, plan
-from pipeline.planner.report import check_plan
+from pipeline.planner.report import check_plan, write_plan_report
 from pipeline.planner.search_turning import sole_overlaps
 from pipeline.planner.walk import walk_plan
 
@@ -122,3 +124,12 @@ def test_turning_in_place_and_refusals(model):
     again = plan(model, goal=(0.0, 0.085), goal_yaw=3 * np.pi)
     np.testing.assert_array_equal(again.feet, p.feet)
     assert np.all(np.abs(again.sole_yaw) <= np.pi)
+    assert again.goal_yaw == pytest.approx(-np.pi) and p.goal_yaw == pytest.approx(-np.pi)  # pi wraps to -pi
+
+
+def test_the_plan_report_records_the_goal_yaw(model, tmp_path):
+    turned = plan(model, goal=(0.0, 0.085), goal_yaw=0.5)
+    write_plan_report(turned, tmp_path / "turned")
+    assert json.loads((tmp_path / "turned" / "plan.json").read_text())["goal_yaw_rad"] == 0.5
+    write_plan_report(plan(model, goal=(0.5, 0.085)), tmp_path / "straight")
+    assert json.loads((tmp_path / "straight" / "plan.json").read_text())["goal_yaw_rad"] is None
