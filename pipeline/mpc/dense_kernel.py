@@ -65,7 +65,7 @@ def _project(C, lb, ub, v, w_idx, w_side, n_w, lg, cw):  # pragma: no cover - co
     res = np.empty(n_w)
     y = np.empty(n_w)
     lam = np.empty(n_w)
-    k = 0
+    k = np.int64(0)  # not the literal 0: a callee typed with it would compile twice (see _solve_merged)
     for i in range(n_w):
         row = w_idx[i]
         for j in range(n):
@@ -158,7 +158,9 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
     else:
         v[:] = v0
     in_w = np.zeros(m, dtype=np.bool_)
-    k = 0
+    # np.int64(0), not 0: numba types a counter first as the literal it starts from and compiles every callee it
+    # reaches for that literal too (gi_checked, _project, _ldp: ~25 s more of a first import)
+    k = np.int64(0)
     for r in range(m):  # equality rows first: they never leave
         if lb[r] == ub[r] and k < cap:
             w_idx[k], w_side[k] = r, 1
@@ -232,7 +234,7 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
             v01[n] = -rho
             cv1 = _matvec(C1, v1, np.empty(m + 1))
             status, it, k1 = _ldp(C1, none, d1_index, d1_coef, lb1, ub1, v01, v01, v1, cv1, w1_idx, w1_side, k1,
-                                  20 * (n + m + 1), True, tol, lg1, cw1, none, mult1, m)
+                                  20 * (n + m + 1), np.bool_(True), tol, lg1, cw1, none, mult1, m)
             elastic_iterations += it
             if v1[n] <= 1e-14:  # sigma reached 0 (the kernel stopped at its bound): a feasible point of the QP
                 found = True
@@ -251,7 +253,7 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
             u[:] = 0.0
             return _STATUS_NO_START, elastic_iterations, 0
         v = v1[:n] * alpha
-        k = 0
+        k = np.int64(0)
         for i in range(k1):  # the working set without sigma's bound
             if w1_idx[i] < m:
                 w_idx[k], w_side[k] = w1_idx[i], w1_side[i]
@@ -259,7 +261,7 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
     d_index, d_coef = _trivial_rows(m)
     cv = _matvec(C, v, np.empty(m))
     status, it, k = _ldp(C, none, d_index, d_coef, lb, ub, v0, v0, v, cv, w_idx, w_side, k, max_iter, exact, tol,
-                         lg, cw[:, :n].copy(), none, mult)
+                         lg, cw[:, :n].copy(), none, mult, np.int64(-1))
     cv = _matvec(C, v, np.empty(m))
     vnorm = np.sqrt(_dot(v, v))
     for r in range(m):  # the answer is feasible (in distance: a row's scale does not matter), or the caller referees

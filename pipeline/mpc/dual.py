@@ -114,7 +114,9 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
     o += 2 * n + m
     g_row, rhs = work[o:o + cap], work[o + cap:o + 2 * cap]  # the scratch of _refactor and _multipliers
     in_w = np.zeros(m, dtype=np.bool_)
-    first_changed = 0  # the guess's rows shared with the factor's, from the first
+    # the guess's rows shared with the factor's, from the first (np.int64: a literal would compile _refactor twice,
+    # see dense_kernel._solve_merged)
+    first_changed = np.int64(0)
     while first_changed < min(k, factor_rows[0]) and factor_rows[1 + first_changed] == w_idx[first_changed] \
             and factor_rows[1 + cap + first_changed] == w_side[first_changed]:
         first_changed += 1
@@ -125,7 +127,7 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
         for i in range(k):
             bw[i] = w_side[i] * (ub[w_idx[i]] if w_side[i] > 0 else lb[w_idx[i]])
         _multipliers(nw, k, lg, v0, bw, lam, rhs, y)
-        kept = 0  # every negative one at once: one refactorisation a round (usually one or two rounds)
+        kept = np.int64(0)  # every negative one at once: one refactorisation a round (usually one or two rounds)
         first_changed = -1
         for i in range(k):
             if lb[w_idx[i]] == ub[w_idx[i]] or lam[i] >= 0.0:
@@ -177,7 +179,7 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
             _gram_solve(lg, k, g, y, r)
             _primal(nw, k, r, n_plus, z)  # z = n_plus - N^T r
             zz = _dot(z, n_plus)
-            t1, drop = np.inf, -1  # the dual step: the first inequality multiplier to reach 0
+            t1, drop = np.inf, np.int64(-1)  # the dual step: the first inequality multiplier to reach 0
             for i in range(k):
                 if r[i] > 1e-14 and lb[w_idx[i]] != ub[w_idx[i]]:
                     t = lam[i] / r[i]

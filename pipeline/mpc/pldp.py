@@ -204,7 +204,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
         bw[k] = ub[row] if side > 0 else lb[row]
         return True
 
-    k = 0
+    k = np.int64(0)  # not the literal 0 (see dense_kernel._solve_merged)
     for i in range(n_w):
         row, side = w_idx[i], w_side[i]
         w_idx[k], w_side[k] = row, side  # add() reads the rows already in W from w_idx[:k]
@@ -298,7 +298,7 @@ def _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_
             w_idx[i] = w_idx[i + 1]
             w_side[i] = w_side[i + 1]
         old = n_w - 1
-        k = 0
+        k = np.int64(0)
         for i in range(old):  # removal: rebuild the factor of the smaller working set
             row, side = w_idx[i], w_side[i]
             w_idx[k], w_side[k] = row, side
@@ -367,7 +367,7 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
     mv0 = _axes(axis_t[_AXIS_M], v0)
     w_idx = np.empty(min(m, n), dtype=np.int64)
     w_side = np.empty(min(m, n), dtype=np.int64)
-    n_w = 0
+    n_w = np.int64(0)
     if use_warm:
         v = _axes(axis_t[_AXIS_S], v_prev)
         mv = _axes(axis_t[_AXIS_M], v)
@@ -390,7 +390,7 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
             res = np.empty(n_w)
             y = np.empty(n_w)
             lam = np.empty(n_w)
-            k = 0
+            k = np.int64(0)
             for i in range(n_w):
                 row = w_idx[i]
                 a, b = d_index[row, 0], d_index[row, 1]
@@ -436,7 +436,7 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
                     u[o + i] = acc / g[i, i]
                     mv[o + i] = z[o + i]
             v = _axes(axis_t[_AXIS_LT], u)
-            k = 0
+            k = np.int64(0)
             for i in range(n_w):  # the carried rows of the repaired samples are at the centre now
                 if w_idx[i] % per_block < first_bad:
                     w_idx[k], w_side[k] = w_idx[i], w_side[i]

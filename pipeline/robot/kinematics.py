@@ -176,7 +176,7 @@ def _forward_kinematics(q, kinds, parents, idx_q, place_rot, place_pos, identity
         for i in range(q.shape[1]):
             cs[k, i, 0] = np.cos(q[k, i])
             cs[k, i, 1] = np.sin(q[k, i])
-    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, identity, rot, pos, 0, n)
+    _forward_kinematics_into(q, cs, kinds, parents, idx_q, place_rot, place_pos, identity, rot, pos, np.int64(0), n)
     return rot, pos
 
 

@@ -267,7 +267,7 @@ def leg_ik_numeric_into(base_pos, base_rot, sole_pos, sole_rot, chain_rot, chain
                 th[KNEE] = knee_sign * RETRY_BEND
                 th_cs[KNEE, 0], th_cs[KNEE, 1] = np.cos(th[KNEE]), np.sin(th[KNEE])
             worst_again, size_again = _descend(th, th_cs, target_rot, target_pos, chain_rot, chain_pos, axes, tip_rot,
-                                               tip_pos, knee_sign, MAX_ITERATIONS, work)
+                                               tip_pos, knee_sign, np.int64(MAX_ITERATIONS), work)
             if size_again < size:
                 worst = worst_again
             else:
