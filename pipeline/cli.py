@@ -490,9 +490,11 @@ def run(params_file: Path | None = PARAMS_OPTION, robot: str | None = ROBOT_OPTI
 
 def main() -> None:
     """Console-script entry point."""
+    from pipeline.progress import announce_compilation
     from pipeline.signals import exit_on_signals
 
     exit_on_signals()
+    announce_compilation()
     try:
         app()
     except KeyboardInterrupt:

@@ -12,6 +12,32 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 console = Console(stderr=True)
 
+COMPILING = "compiling for this machine: once, a minute or two (numba caches it)"
+_announcing: set[int] = set()
+
+
+def announce_compilation(target: Console = console) -> None:
+    """Print :data:`COMPILING` on ``target`` when this process starts compiling numba code, once; only on a terminal
+    (pipes, logs and tests get nothing). Loading compiled code from numba's cache compiles nothing and prints
+    nothing, so the line shows on a fresh machine, where a first ``blink f`` was silent for a minute."""
+    if not target.is_terminal or id(target) in _announcing:
+        return
+    from numba.core import event
+
+    class Notice(event.Listener):
+        said = False
+
+        def on_start(self, _event) -> None:
+            if not self.said:
+                self.said = True
+                target.print(COMPILING, style="dim", markup=False, highlight=False)
+
+        def on_end(self, _event) -> None:
+            pass
+
+    event.register("numba:compile", Notice())
+    _announcing.add(id(target))
+
 
 @contextlib.contextmanager
 def sample_progress(description: str, total: int, already: int = 0) -> Iterator[Callable]:

@@ -19,10 +19,11 @@ outputs it made, so an output of other settings is set aside (``<name>.stale.<k>
 def main(run: Callable[..., Any], describe: Callable[[Any], str]) -> None:
     """``__main__`` of a stage module: ``python -m stages.<name> [--replace-stale] [params.yaml]``; bad input exits 2
     in one line."""
-    from pipeline.progress import console
+    from pipeline.progress import announce_compilation, console
     from pipeline.signals import exit_on_signals
 
     exit_on_signals()  # dvc repro runs the stages as python -m stages.<name>: SIGTERM stops their workers too
+    announce_compilation()
     args = sys.argv[1:]
     options = {"replace_stale": True} if REPLACE_STALE in args else {}
     args = [a for a in args if a != REPLACE_STALE]

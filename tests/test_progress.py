@@ -1,0 +1,35 @@
+"""The compilation notice (pipeline.progress.announce_compilation): once per process, only on a terminal, only
+when numba really compiles."""
+
+import io
+
+import numba
+import numpy as np
+from rich.console import Console
+
+from pipeline.progress import COMPILING, announce_compilation
+
+
+def _fresh_function():
+    @numba.njit  # no cache: calling it compiles
+    def twice(a):
+        return 2.0 * a.sum()
+    return twice
+
+
+def test_one_line_on_a_terminal_at_the_first_compilation_only():
+    out = io.StringIO()
+    terminal = Console(file=out, force_terminal=True, width=400)
+    announce_compilation(terminal)
+    announce_compilation(terminal)  # registered once
+    assert out.getvalue() == ""  # nothing compiled yet
+    assert _fresh_function()(np.ones(3)) == 6.0
+    assert _fresh_function()(np.ones(2)) == 4.0  # a second compilation: no second line
+    assert out.getvalue().count(COMPILING) == 1
+
+
+def test_nothing_off_a_terminal():
+    out = io.StringIO()
+    announce_compilation(Console(file=out, force_terminal=False))
+    assert _fresh_function()(np.ones(3)) == 6.0
+    assert out.getvalue() == ""
