@@ -19,6 +19,14 @@ app = typer.Typer(
     help="blink: footstep feasibility in the blink of an eye (Talos), and a PLDP walking-MPC benchmark.",
 )
 
+@app.callback()
+def _before_a_command() -> None:
+    """Runs before any command (not for ``blink`` or ``blink --help`` alone, which need no numba)."""
+    from pipeline.progress import announce_compilation
+
+    announce_compilation()
+
+
 # Steps often have negative coordinates (e.g. a swing foot landing at y < 0); let them through as arguments.
 NUMERIC_ARGS = {"ignore_unknown_options": True}
 PARAMS_DEFAULT = "default: ./params.yaml if present, else the built-in defaults"
@@ -490,11 +498,9 @@ def run(params_file: Path | None = PARAMS_OPTION, robot: str | None = ROBOT_OPTI
 
 def main() -> None:
     """Console-script entry point."""
-    from pipeline.progress import announce_compilation
     from pipeline.signals import exit_on_signals
 
     exit_on_signals()
-    announce_compilation()
     try:
         app()
     except KeyboardInterrupt:

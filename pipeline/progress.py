@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import sys
 import time
 from collections.abc import Callable, Iterator
 
@@ -16,27 +17,38 @@ COMPILING = "compiling for this machine: once, a minute or two (numba caches it)
 _announcing: set[int] = set()
 
 
-def announce_compilation(target: Console = console) -> None:
-    """Print :data:`COMPILING` on ``target`` when this process starts compiling numba code, once; only on a terminal
-    (pipes, logs and tests get nothing). Loading compiled code from numba's cache compiles nothing and prints
-    nothing, so the line shows on a fresh machine, where a first ``blink f`` was silent for a minute."""
+def announce_compilation(target: Console | None = None) -> None:
+    """Print :data:`COMPILING` on ``target`` when this process starts compiling numba code, once. By default on the
+    console of the progress bars, and only when stderr is a terminal itself (not a pipe or a log, even where
+    ``FORCE_COLOR`` or ``TTY_COMPATIBLE`` make rich draw colours there); a given ``target`` prints when it is a
+    terminal. Loading compiled code from numba's cache compiles nothing and prints nothing, so the line shows on a
+    fresh machine, where a first ``blink f`` was silent for a minute. Never raises: a notice must not stop a
+    command (numba's event API is in its developer manual, not its user reference)."""
+    if target is None:
+        if not sys.stderr.isatty():
+            return
+        target = console
     if not target.is_terminal or id(target) in _announcing:
         return
-    from numba.core import event
+    try:
+        from numba.core import event
 
-    class Notice(event.Listener):
-        said = False
+        class Notice(event.Listener):
+            said = False
 
-        def on_start(self, _event) -> None:
-            if not self.said:
-                self.said = True
-                target.print(COMPILING, style="dim", markup=False, highlight=False)
+            def on_start(self, _event) -> None:
+                if not self.said:
+                    self.said = True
+                    with contextlib.suppress(Exception):
+                        target.print(COMPILING, style="dim", markup=False, highlight=False)
 
-        def on_end(self, _event) -> None:
-            pass
+            def on_end(self, _event) -> None:
+                pass
 
-    event.register("numba:compile", Notice())
-    _announcing.add(id(target))
+        event.register("numba:compile", Notice())
+        _announcing.add(id(target))
+    except Exception:  # an older or newer numba without this API: no notice
+        pass
 
 
 @contextlib.contextmanager

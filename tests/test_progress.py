@@ -33,3 +33,15 @@ def test_nothing_off_a_terminal():
     announce_compilation(Console(file=out, force_terminal=False))
     assert _fresh_function()(np.ones(3)) == 6.0
     assert out.getvalue() == ""
+
+
+def test_not_on_a_pipe_even_where_rich_is_told_to_draw_colours(monkeypatch, capsys):
+    # FORCE_COLOR makes rich's console call a pipe a terminal; the notice asks stderr itself (a pipe here: captured)
+    monkeypatch.setenv("FORCE_COLOR", "1")
+    from pipeline import progress
+
+    monkeypatch.setattr(progress, "console", Console(stderr=True))  # built under FORCE_COLOR
+    assert progress.console.is_terminal
+    progress.announce_compilation()
+    assert _fresh_function()(np.ones(3)) == 6.0
+    assert COMPILING not in capsys.readouterr().err
