@@ -117,8 +117,9 @@ def _farkas(C, lb, ub, w_idx, w_side, mult, k, m, rho):  # pragma: no cover - co
 
 @numba.njit(cache=True)
 def _trivial_rows(m):  # pragma: no cover - compiled
-    """The D of C = D C: row r of C is 1 x row r (the walk kernel's two-term rows, second term zero)."""
-    d_index = np.empty((m, 2), dtype=np.int64)
+    """The D of C = D C: row r of C is 1 x row r (the walk kernel's two-term rows, second term zero). int32, as the
+    walk's D (pipeline.mpc.lmpc): the walk solver and this entry then share one compilation of pldp._ldp."""
+    d_index = np.empty((m, 2), dtype=np.int32)
     d_coef = np.zeros((m, 2))
     for r in range(m):
         d_index[r, 0], d_index[r, 1] = r, r
@@ -159,7 +160,7 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
         v[:] = v0
     in_w = np.zeros(m, dtype=np.bool_)
     # np.int64(0), not 0: numba types a counter first as the literal it starts from and compiles every callee it
-    # reaches for that literal too (gi_checked, _project, _ldp: ~25 s more of a first import)
+    # reaches for that literal too (docs/architecture.md: 15-30 s more of a first import)
     k = np.int64(0)
     for r in range(m):  # equality rows first: they never leave
         if lb[r] == ub[r] and k < cap:

@@ -447,7 +447,7 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
         v = _axes(axis_t[_AXIS_H], z)
         mv = z
     status, iterations, n_w = _ldp(M, K, d_index, d_coef, lb, ub, v0, mv0, v, mv, w_idx, w_side, n_w, max_iter, exact,
-                                   tol, lg, cw, kw, mult)
+                                   tol, lg, cw, kw, mult, np.int64(-1))  # the general entry's types: one compilation
     u = _axes(axis_t[_AXIS_LINV_T], v)
     return u, v, w_idx[:n_w].copy(), w_side[:n_w].copy(), mult[:n_w].copy(), status, iterations
 

@@ -674,8 +674,8 @@ def _track_com(base_init, base_rot, left_pos, left_rot, right_pos, right_rot, hi
             retry = done == 0 or first_reached
             _legs_and_com(base, base_rot, left_pos, left_rot, right_pos, right_rot, hips, lengths, columns, q, cs,
                           overreach, kinds, parents, idx_q, place_rot, place_pos, masses, levers, rot, pos, numeric,
-                          chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, False, knee_sign, reference, retry, com,
-                          identity, k, k + 1, numeric_work, closed_work)
+                          chain_rot, chain_pos, axes, tip_rot, tip_pos, theta, np.bool_(False), knee_sign, reference,
+                          retry, com, identity, k, k + 1, numeric_work, closed_work)
             sq = 0.0
             for a in range(3):
                 err[a] = com_plan[k, a] - com[k, a]
