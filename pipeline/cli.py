@@ -19,6 +19,7 @@ app = typer.Typer(
     help="blink: footstep feasibility in the blink of an eye (Talos), and a PLDP walking-MPC benchmark.",
 )
 
+
 @app.callback()
 def _before_a_command() -> None:
     """Runs before any command (not for ``blink`` or ``blink --help`` alone, which need no numba)."""
