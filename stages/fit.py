@@ -14,6 +14,7 @@ reports/fit.json).
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +58,8 @@ def _fit_steps(cfg, tree_path: Path, tree_sha256: str, identity: dict, nodes, sa
                                probes=cfg.gate_probes, exact_volume=cfg.gate_exact_volume,
                                max_leaves=cfg.gate_max_leaves, conservative_precision=cfg.conservative_precision,
                                conservative_lower_bound=cfg.conservative_lower_bound, seed=cfg.seed,
-                               progress=progress)
+                               progress=progress, notice=lambda message: print(f"warning: {message}", file=sys.stderr,
+                                                                              flush=True))
     conservative = model.conservative_threshold
     header = {"dim": int(lower.size), "threshold": cfg.threshold,
               "conservative_threshold": conservative if np.isfinite(conservative) else None,

@@ -68,9 +68,12 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
                    probes: int = 256,
                    exact_volume: float = 0.02, max_leaves: int = 100_000, conservative_precision: float = 0.999,
                    conservative_lower_bound: float = 0.995, seed: int = 0,
-                   progress: Callable[[int, float], None] | None = None) -> StepModel:
+                   progress: Callable[[int, float], None] | None = None,
+                   notice: Callable[[str], None] | None = None) -> StepModel:
     """Fit the model of the module docstring on walked steps x (n, 4) (m) with their f (n,); ``progress`` is
-    the gate's (:func:`pipeline.model.gate.gate`)."""
+    the gate's (:func:`pipeline.model.gate.gate`). ``notice`` is told, before the gate is built (its longest part),
+    when the classifier cannot be trusted: too few samples of one kind to cross-validate, or a cross-validated F1
+    that is 0 or undefined (no held-out feasible step recognised)."""
     from sklearn.model_selection import StratifiedKFold
 
     x = np.asarray(x, dtype=np.float64)
@@ -105,6 +108,15 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
         clipped = np.clip(best_oof, -CLIP, CLIP)
         conservative = conservative_threshold(f, clipped, conservative_precision, conservative_lower_bound)
         held_out = confusion(f, clipped, conservative).as_dict()
+    if notice is not None:
+        feasible = int(labels.sum())
+        if minority < 2:
+            notice(f"only {minority} sample(s) of one kind ({feasible} feasible of {f.size}): too few to "
+                   "cross-validate, so nothing measures this model; sample more (blink refine --budget N)")
+        elif not best["f1"] > 0:
+            notice(f"the classifier recognised no held-out feasible step (cross-validated F1 {best['f1']:.2f}; "
+                   f"{feasible} feasible of {f.size} samples): the model will accept next to nothing; sample more "
+                   "(blink refine --budget N)")
     clf = StepClassifier(hip_offset, seed=seed, **setting).fit(x, f)
     tree = gate(clf.decision_function, lower, upper, probes=probes, clip=CLIP, exact_volume=exact_volume,
                 max_leaves=max_leaves, seed=seed, anchors=x, progress=progress)

@@ -39,6 +39,25 @@ def test_one_feasible_sample_fits_without_cross_validation_and_none_is_an_error(
         fit_step_model(x, -np.ones(60), LOWER, UPPER, hip_offset=0.085)
 
 
+def test_a_classifier_that_learned_nothing_is_announced_before_the_gate():
+    # Three feasible steps scattered among 57 infeasible ones: a tree leaf needs 20 samples (scikit-learn's
+    # min_samples_leaf), so no fold can carve one out and no held-out feasible step is recognised (F1 0 or
+    # undefined). One feasible step: too few to cross-validate. A learnable frontier: no notice.
+    x = np.random.default_rng(2).uniform(LOWER, UPPER, (60, 4))
+    for feasible, says in (([3, 30, 51], "recognised no held-out feasible step"), ([7], "too few to cross-validate")):
+        f = -np.ones(60)
+        f[feasible] = 0.1
+        told = []
+        fit_step_model(x, f, LOWER, UPPER, hip_offset=0.085, learning_rates=(0.1,), max_leaf_nodes=(15,), probes=16,
+                       max_leaves=100, notice=told.append)
+        assert len(told) == 1 and says in told[0] and f"{len(feasible)} feasible of 60" in told[0]
+    x = np.random.default_rng(3).uniform(LOWER, UPPER, (3000, 4))
+    told = []
+    fit_step_model(x, _f(x), LOWER, UPPER, hip_offset=0.085, learning_rates=(0.2,), max_leaf_nodes=(15,), probes=16,
+                   max_leaves=200, notice=told.append)
+    assert told == []
+
+
 def test_a_large_batch_split_over_the_cores_answers_as_small_batches(tmp_path):
     # Batches of at least PARALLEL_MIN steps run on every core (numba.prange over chunks): same answers, exact leaves
     # (boosted trees) included, as the one-core kernel on batches of 1 000.
