@@ -8,8 +8,15 @@ fsync) counted as if it were serial: an upper bound, since refine writes it in a
 ``--measured`` also runs the tree once more with the workers simulated: each round sleeps f / jobs per point (the
 main process waits on the workers with the GIL released, as `blink refine` does) while the round's journal file is
 written by a thread as in `blink refine`; the wall time beyond the sleeps is the share outside f, measured.
+``--real N`` measures it on a real run instead: ``blink sample --budget 5000`` then ``blink refine --budget N
+--batch B`` (the 2010 rule, rounds of ``--batch`` points, ``--jobs`` workers) as a user runs them, its wall clock
+from start to exit, then the same N new steps evaluated again by the same workers in chunks of up to 2 000 (the f
+of the run itself, its dispatch negligible): the share outside f is 1 - (that time) / (the refine's wall clock),
+everything the run does besides f counted (start, tree, journal, the rounds' dispatch and their wait for the slower
+worker, the final file).
 
     python benchmarks/bench_refine_scaling.py [--samples 100000] [--batch 16] [--jobs 2] [--measured]
+    python benchmarks/bench_refine_scaling.py --real 95000 [--batch 16] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -18,6 +25,8 @@ import argparse
 import concurrent.futures
 import os
 import resource
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -27,10 +36,12 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from pipeline.oracle.feasibility import evaluate  # noqa: E402
-from pipeline.params import SampleParams  # noqa: E402
+from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
+from pipeline.params import SampleParams, gait_params, oracle_params  # noqa: E402
 from pipeline.sampling import analytic  # noqa: E402
 from pipeline.sampling.samples_file import batch_rows, write_rows  # noqa: E402
 from pipeline.sampling.tree import refine  # noqa: E402
+from pipeline.sampling.tree_file import SOURCE_TREE, read_tree  # noqa: E402
 from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
 MARKS = (10_000, 20_000, 50_000, 100_000)
@@ -42,7 +53,12 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--measured", action="store_true", help="also measure the share with simulated workers")
+    ap.add_argument("--real", type=int, default=0, metavar="N",
+                    help="only measure a real `blink refine --budget N` from 5 000 uniform samples")
     args = ap.parse_args()
+    if args.real:
+        real(args.real, args.jobs, args.batch)
+        return
 
     box = robot_box(SampleParams())  # Talos's step box
     steps = chunk_steps(11, 0, 60, np.array(box.lower), np.array(box.upper), 60)
@@ -118,6 +134,36 @@ def measured(args, f_wall: float, rows: dict, marks: list[int]) -> None:
         outside = 1.0 - (sl - prev_slept) / (wall - prev_wall)
         print(f"{m:8d} samples: outside f {100 * outside:5.1f} % of the wall time since the previous line")
         prev_wall, prev_slept = wall, sl
+
+
+def real(budget: int, jobs: int, batch: int) -> None:
+    """The share outside f of a real ``blink refine --budget budget`` run (see the module docstring)."""
+    repo = Path(__file__).resolve().parents[1]
+
+    def blink(*args: str) -> float:
+        t0 = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", "from pipeline.cli import app; app()", *args], cwd=repo,
+                              capture_output=True, text=True)
+        if done.returncode != 0:
+            raise SystemExit(f"blink {' '.join(args)} failed: {done.stderr.strip().splitlines()[-1:]}")
+        return time.perf_counter() - t0
+
+    with tempfile.TemporaryDirectory() as tmp:
+        samples, out = Path(tmp) / "samples.h5", Path(tmp) / "tree.h5"
+        blink("sample", "--budget", "5000", "--seed", "424250", "--out", str(samples), "--jobs", str(jobs))
+        wall = blink("refine", "--rule", "tree2010", "--budget", str(budget), "--batch", str(batch), "--samples",
+                     str(samples), "--out", str(out), "--jobs", str(jobs))
+        rows = read_tree(out)[2]
+    new = rows["x"][rows["source"] == SOURCE_TREE]
+    gait, oracle = gait_params(repo / "params.yaml"), oracle_params(repo / "params.yaml")
+    evaluate_parallel(new[:2 * jobs], gait, oracle, jobs=jobs, chunk_size=2)  # the workers started and warm
+    t0 = time.perf_counter()
+    again = evaluate_parallel(new, gait, oracle, jobs=jobs, chunk_size=max(1, min(2000, -(-new.shape[0] // jobs))))
+    f_time = time.perf_counter() - t0
+    same = np.array_equal(again.f, rows["f"][rows["source"] == SOURCE_TREE])
+    print(f"blink refine --budget {budget} --batch {batch} from 5 000 uniform samples, {jobs} workers: {wall:.1f} s "
+          f"({budget / wall:.0f} samples/s); the same {new.shape[0]} steps' f on the same workers in chunks of up to "
+          f"2 000: {f_time:.1f} s (the same f: {same}); share of the run outside f {100 * (1 - f_time / wall):.1f} %")
 
 
 if __name__ == "__main__":
