@@ -73,7 +73,7 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
     """Fit the model of the module docstring on walked steps x (n, 4) (m) with their f (n,); ``progress`` is
     the gate's (:func:`pipeline.model.gate.gate`). ``notice`` is told, before the gate is built (its longest part),
     when the classifier cannot be trusted: too few samples of one kind to cross-validate, or a cross-validated F1
-    that is 0 or undefined (no held-out feasible step recognised)."""
+    of 0 (no held-out feasible step recognised)."""
     from sklearn.model_selection import StratifiedKFold
 
     x = np.asarray(x, dtype=np.float64)
@@ -115,8 +115,8 @@ def fit_step_model(x: np.ndarray, f: np.ndarray, lower: np.ndarray, upper: np.nd
                    "cross-validate, so nothing measures this model; sample more (blink refine --budget N)")
         elif not best["f1"] > 0:
             notice(f"the classifier recognised no held-out feasible step (cross-validated F1 {best['f1']:.2f}; "
-                   f"{feasible} feasible of {f.size} samples): the model will accept next to nothing; sample more "
-                   "(blink refine --budget N)")
+                   f"{feasible} feasible of {f.size} samples): nothing shows that the model accepts feasible "
+                   "steps; sample more (blink refine --budget N)")
     clf = StepClassifier(hip_offset, seed=seed, **setting).fit(x, f)
     tree = gate(clf.decision_function, lower, upper, probes=probes, clip=CLIP, exact_volume=exact_volume,
                 max_leaves=max_leaves, seed=seed, anchors=x, progress=progress)

@@ -41,8 +41,8 @@ def test_one_feasible_sample_fits_without_cross_validation_and_none_is_an_error(
 
 def test_a_classifier_that_learned_nothing_is_announced_before_the_gate():
     # Three feasible steps scattered among 57 infeasible ones: a tree leaf needs 20 samples (scikit-learn's
-    # min_samples_leaf), so no fold can carve one out and no held-out feasible step is recognised (F1 0 or
-    # undefined). One feasible step: too few to cross-validate. A learnable frontier: no notice.
+    # min_samples_leaf), so no fold can carve one out and no held-out feasible step is recognised (F1 0). One
+    # feasible step: too few to cross-validate. A learnable frontier (3 000 samples): no notice.
     x = np.random.default_rng(2).uniform(LOWER, UPPER, (60, 4))
     for feasible, says in (([3, 30, 51], "recognised no held-out feasible step"), ([7], "too few to cross-validate")):
         f = -np.ones(60)
