@@ -437,9 +437,12 @@ def plan(
     typer.echo(f"{status}; {result.expansions} expansions, {result.checks} transition checks in "
                f"{1e3 * result.seconds:.0f} ms{checked}")
     if walked is not None:
+        worst = 1e3 * walked.zmp_excess.max()  # mm outside the support rectangle; <= 0: inside by -worst
+        closest = (f"up to {worst:.3f} mm outside" if not walked.zmp_inside else
+                   f"at least {-worst:.1f} mm inside" if worst <= -0.05 else "reaching the support's edge, to 1 um")
         typer.echo(f"walked by the LMPC with PLDP (warm, at most {walked.iterations.max()} iterations per QP): ZMP "
                    f"{'inside' if walked.zmp_inside else 'OUTSIDE'} the support at all {walked.time.size} samples "
-                   f"(max excess {1e3 * walked.zmp_excess.max():+.3f} mm)")
+                   f"({closest})")
     typer.echo(f"wrote {paths['json']} and {paths['png']}")
     if not result.reached:
         raise typer.Exit(1)
