@@ -2,18 +2,20 @@
 
 The tree's bookkeeping (pick leaves, farthest-point sampling, insert, split) does not depend on what f costs, so it
 is timed with an analytic 4-D f of negligible cost up to N samples (default 100 000), at the refine batch of
-params.yaml. The real f is timed on a few steps in the same run; the share of a refine run spent outside f is then
-(tree + journal) / (tree + journal + f / jobs) per sample, with the journal write of a round (one small HDF5 file,
-fsync) counted as if it were serial: an upper bound, since refine writes it in a thread during the next round.
+params.yaml. The real f is timed on a few steps in the same run; the tree's and the journal's share of a refine run
+is then (tree + journal) / (tree + journal + f / jobs) per sample, the journal write of a round (one small HDF5
+file, fsync) counted as if it were serial: a bound on those two only (a real run also dispatches each round and
+waits for its slower worker: ``--real``).
 ``--measured`` also runs the tree once more with the workers simulated: each round sleeps f / jobs per point (the
 main process waits on the workers with the GIL released, as `blink refine` does) while the round's journal file is
-written by a thread as in `blink refine`; the wall time beyond the sleeps is the share outside f, measured.
+written by a thread as in `blink refine`; the wall time beyond the sleeps is the share outside f of that model.
 ``--real N`` measures it on a real run instead: ``blink sample --budget 5000`` then ``blink refine --budget N
---batch B`` (the 2010 rule, rounds of ``--batch`` points, ``--jobs`` workers) as a user runs them, its wall clock
-from start to exit, then the same N new steps evaluated again by the same workers in chunks of up to 2 000 (the f
-of the run itself, its dispatch negligible): the share outside f is 1 - (that time) / (the refine's wall clock),
-everything the run does besides f counted (start, tree, journal, the rounds' dispatch and their wait for the slower
-worker, the final file).
+--batch B`` (the 2010 rule, rounds of ``--batch`` points, ``--jobs`` workers) as a user runs them, in a temporary
+folder (the refine's figure goes there), timed from start to exit; then the same N new steps evaluated again on a
+new pool of as many workers, in chunks of up to 500 (the f of the run itself, its dispatch negligible; refused
+unless it gives the run's f). The share outside f is 1 - (that time) / (the run's time), over the whole command
+(imports, the pool's start, the tree, the journal, the rounds' dispatch and their wait for the slower worker, the
+final file, the figure) and over the run's own clock (its summary line: from reading the samples to the final file).
 
     python benchmarks/bench_refine_scaling.py [--samples 100000] [--batch 16] [--jobs 2] [--measured]
     python benchmarks/bench_refine_scaling.py --real 95000 [--batch 16] [--jobs 2]
@@ -24,20 +26,20 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import os
+import re
 import resource
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
+_USER_THREADS = os.environ.get("OMP_NUM_THREADS")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
 from pipeline.oracle.feasibility import evaluate  # noqa: E402
 from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
-from pipeline.params import SampleParams, gait_params, oracle_params  # noqa: E402
+from pipeline.params import SampleParams, gait_params, oracle_params, robot_params  # noqa: E402
 from pipeline.sampling import analytic  # noqa: E402
 from pipeline.sampling.samples_file import batch_rows, write_rows  # noqa: E402
 from pipeline.sampling.tree import refine  # noqa: E402
@@ -45,6 +47,8 @@ from pipeline.sampling.tree_file import SOURCE_TREE, read_tree  # noqa: E402
 from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
 MARKS = (10_000, 20_000, 50_000, 100_000)
+RUN_SECONDS = re.compile(r"; ([0-9.]+) s, [0-9.]+ samples/s\s*$", re.MULTILINE)
+"""The seconds on the last line of ``blink refine`` (its summary: from reading the samples to the final file)."""
 
 
 def main() -> None:
@@ -89,13 +93,13 @@ def main() -> None:
     journal_per_sample = journal / args.batch
     print(f"f: {f_cost * 1e3:.2f} ms per step on one core ({f_wall * 1e3:.2f} ms per sample with {args.jobs} workers); "
           f"journal write {journal * 1e3:.2f} ms per round of {args.batch}")
-    print(f"{'samples':>8s} {'tree s (cum.)':>14s} {'tree ms/sample':>15s} {'outside f':>10s} {'max RSS MB':>11s}")
+    print(f"{'samples':>8s} {'tree s (cum.)':>14s} {'tree ms/sample':>15s} {'tree+journal':>12s} {'max RSS MB':>11s}")
     prev_n, prev_t = 0, 0.0
     for m in marks:
         t, rss = seen[m]
         per = (t - prev_t) / (m - prev_n)  # marginal cost per sample in this stretch
         outside = (per + journal_per_sample) / (per + journal_per_sample + f_wall)
-        print(f"{m:8d} {t:14.1f} {per * 1e3:15.3f} {100 * outside:9.1f} % {rss:11.0f}")
+        print(f"{m:8d} {t:14.1f} {per * 1e3:15.3f} {100 * outside:11.1f} % {rss:11.0f}")
         prev_n, prev_t = m, t
     if args.measured:
         measured(args, f_wall, rows, marks)
@@ -132,38 +136,43 @@ def measured(args, f_wall: float, rows: dict, marks: list[int]) -> None:
     for m in marks:
         wall, sl = seen[m]
         outside = 1.0 - (sl - prev_slept) / (wall - prev_wall)
-        print(f"{m:8d} samples: outside f {100 * outside:5.1f} % of the wall time since the previous line")
+        print(f"{m:8d} samples: outside the simulated f {100 * outside:5.1f} % of the wall time since the line above")
         prev_wall, prev_slept = wall, sl
 
 
 def real(budget: int, jobs: int, batch: int) -> None:
     """The share outside f of a real ``blink refine --budget budget`` run (see the module docstring)."""
-    repo = Path(__file__).resolve().parents[1]
+    from revision import REPO, blink_in  # here, so that the module imports as benchmarks.* too
 
-    def blink(*args: str) -> float:
-        t0 = time.perf_counter()
-        done = subprocess.run([sys.executable, "-c", "from pipeline.cli import app; app()", *args], cwd=repo,
-                              capture_output=True, text=True)
-        if done.returncode != 0:
-            raise SystemExit(f"blink {' '.join(args)} failed: {done.stderr.strip().splitlines()[-1:]}")
-        return time.perf_counter() - t0
-
+    if _USER_THREADS is None:  # set above for this process's own timings; the CLI and both pools get the user's
+        del os.environ["OMP_NUM_THREADS"]
     with tempfile.TemporaryDirectory() as tmp:
-        samples, out = Path(tmp) / "samples.h5", Path(tmp) / "tree.h5"
-        blink("sample", "--budget", "5000", "--seed", "424250", "--out", str(samples), "--jobs", str(jobs))
-        wall = blink("refine", "--rule", "tree2010", "--budget", str(budget), "--batch", str(batch), "--samples",
-                     str(samples), "--out", str(out), "--jobs", str(jobs))
+        tmp = Path(tmp)
+        samples, out = tmp / "samples.h5", tmp / "tree.h5"
+        blink_in(REPO, tmp, "sample", "--budget", "5000", "--seed", "424250", "--out", str(samples), "--jobs",
+                 str(jobs))
+        said, wall = blink_in(REPO, tmp, "refine", "--rule", "tree2010", "--budget", str(budget), "--batch",
+                              str(batch), "--samples", str(samples), "--out", str(out), "--jobs", str(jobs))
+        peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        own = RUN_SECONDS.search(said)  # the run's own clock: from its start to the final file, no imports or figure
         rows = read_tree(out)[2]
     new = rows["x"][rows["source"] == SOURCE_TREE]
-    gait, oracle = gait_params(repo / "params.yaml"), oracle_params(repo / "params.yaml")
-    evaluate_parallel(new[:2 * jobs], gait, oracle, jobs=jobs, chunk_size=2)  # the workers started and warm
+    params = REPO / "params.yaml"
+    gait, oracle, robot = gait_params(params), oracle_params(params), robot_params(params).name
+    for _ in range(2):  # every worker started and warm: 4 x jobs chunks of 10 steps
+        evaluate_parallel(new[:40 * jobs], gait, oracle, jobs=jobs, chunk_size=10, robot=robot)
     t0 = time.perf_counter()
-    again = evaluate_parallel(new, gait, oracle, jobs=jobs, chunk_size=max(1, min(2000, -(-new.shape[0] // jobs))))
+    again = evaluate_parallel(new, gait, oracle, jobs=jobs, chunk_size=min(500, -(-new.shape[0] // jobs)), robot=robot)
     f_time = time.perf_counter() - t0
-    same = np.array_equal(again.f, rows["f"][rows["source"] == SOURCE_TREE])
+    if not np.array_equal(again.f, rows["f"][rows["source"] == SOURCE_TREE]):
+        raise SystemExit("the steps evaluated again gave another f than the run's: not the same work")
     print(f"blink refine --budget {budget} --batch {batch} from 5 000 uniform samples, {jobs} workers: {wall:.1f} s "
-          f"({budget / wall:.0f} samples/s); the same {new.shape[0]} steps' f on the same workers in chunks of up to "
-          f"2 000: {f_time:.1f} s (the same f: {same}); share of the run outside f {100 * (1 - f_time / wall):.1f} %")
+          f"from start to exit ({budget / wall:.0f} samples/s), peak memory of a process {peak_mb:.0f} MB; the same "
+          f"{new.shape[0]} steps' f on a new pool of {jobs} workers in chunks of up to 500: {f_time:.1f} s "
+          f"({f_time / new.shape[0] * jobs * 1e3:.2f} ms a step on a worker; the same f as the run's)")
+    print(f"  share of the run outside f: {100 * (1 - f_time / wall):.1f} % from start to exit"
+          + (f", {100 * (1 - f_time / float(own.group(1))):.1f} % of its own clock ({float(own.group(1)):.1f} s: "
+             "from reading the samples to the final file)" if own else ""))
 
 
 if __name__ == "__main__":

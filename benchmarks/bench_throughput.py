@@ -16,8 +16,6 @@ from __future__ import annotations
 import argparse
 import re
 import statistics
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
@@ -31,15 +29,14 @@ BASELINE = "e71d965"  # the last commit before this benchmark's f (session 7's e
 RATE = re.compile(r"([0-9.]+) samples/s\s*$")
 
 
-def blink(cwd: Path, *args: str) -> float:
-    """Run ``blink ARGS`` from the package in ``cwd``; the samples/s it reports on its last line."""
-    done = subprocess.run([sys.executable, "-c", "from pipeline.cli import app; app()", *args], cwd=cwd,
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SystemExit(f"blink {' '.join(args)} in {cwd} failed: {done.stderr.strip().splitlines()[-1:]}")
-    match = RATE.search(done.stdout.strip().splitlines()[-1])
+def blink(tree: Path, workdir: Path, *args: str) -> float:
+    """Run ``blink ARGS`` with the pipeline of ``tree`` in ``workdir``; the samples/s it reports on its last line."""
+    from revision import blink_in  # here, so that the module imports as benchmarks.bench_throughput too
+
+    stdout, _ = blink_in(tree, workdir, *args)
+    match = RATE.search(stdout.strip().splitlines()[-1])
     if match is None:
-        raise SystemExit(f"no rate in the output of blink {' '.join(args)}: {done.stdout[-200:]}")
+        raise SystemExit(f"no rate in the output of blink {' '.join(args)}: {stdout[-200:]}")
     return float(match.group(1))
 
 
@@ -61,10 +58,10 @@ def main() -> None:
         for name, cwd in (("previous", tree), ("current", REPO)):  # untimed: fill each revision's numba cache
             warm = tmp / f"warm_{name}"
             warm.mkdir()
-            blink(cwd, "sample", "--budget", str(4 * args.jobs), "--seed", "1", "--out", str(warm / "s.h5"),
+            blink(cwd, warm, "sample", "--budget", str(4 * args.jobs), "--seed", "1", "--out", str(warm / "s.h5"),
                   "--jobs", str(args.jobs))
             for rule in rules:
-                blink(cwd, "refine", "--rule", rule, "--budget", str(4 * args.jobs), "--samples",
+                blink(cwd, warm, "refine", "--rule", rule, "--budget", str(4 * args.jobs), "--samples",
                       str(warm / "s.h5"), "--out", str(warm / f"t_{rule}.h5"), "--jobs", str(args.jobs))
         for repeat in range(args.repeats):
             order = [("previous", tree), ("current", REPO)]
@@ -74,11 +71,11 @@ def main() -> None:
                 jobs = ["--jobs", str(args.jobs)]
                 samples = out / "samples.h5"
                 rates.setdefault((name, "sample"), []).append(
-                    blink(cwd, "sample", "--budget", str(args.budget), "--seed", "424250", "--out", str(samples),
+                    blink(cwd, out, "sample", "--budget", str(args.budget), "--seed", "424250", "--out", str(samples),
                           *jobs))
                 for rule in rules:
                     rates.setdefault((name, f"refine {rule}"), []).append(
-                        blink(cwd, "refine", "--rule", rule, "--budget", str(args.refine), "--samples",
+                        blink(cwd, out, "refine", "--rule", rule, "--budget", str(args.refine), "--samples",
                               str(samples), "--out", str(out / f"tree_{rule}.h5"), *jobs))
                 print(f"repeat {repeat} {name:8s} " + ", ".join(
                     f"{cmd} {vals[-1]:.1f}/s" for (n, cmd), vals in rates.items() if n == name), flush=True)

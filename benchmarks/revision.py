@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -39,6 +40,21 @@ def python_in(tree: Path, *args: str) -> str:
     if out.returncode != 0:
         raise SystemExit(f"the baseline revision's run failed:\n{out.stderr}")
     return out.stdout
+
+
+def blink_in(tree: Path, workdir: Path, *args: str) -> tuple[str, float]:
+    """Run ``blink ARGS --params TREE/params.yaml`` with the ``pipeline`` of ``tree`` (PYTHONPATH) in ``workdir``,
+    where a command writes its reports (``blink refine`` draws reports/tree_slice.png), so that a benchmark leaves the
+    repository's own alone: (its stdout, its wall clock in s). SystemExit with the end of its stderr if it fails."""
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", "from pipeline.cli import app; app()", *args, "--params",
+                           str(tree / "params.yaml")], cwd=workdir, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(tree)})
+    seconds = time.perf_counter() - t0
+    if done.returncode != 0:
+        tail = "\n".join(done.stderr.strip().splitlines()[-5:]) or "no message"
+        raise SystemExit(f"blink {' '.join(args)} with the pipeline of {tree} failed:\n{tail}")
+    return done.stdout, seconds
 
 
 def alternate(rounds: int) -> Iterator[tuple[int, str]]:
