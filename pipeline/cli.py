@@ -439,7 +439,7 @@ def plan(
     if walked is not None:
         worst = 1e3 * walked.zmp_excess.max()  # mm outside the support rectangle; <= 0: inside by -worst
         closest = (f"up to {worst:.3f} mm outside" if not walked.zmp_inside else
-                   f"at least {-worst:.1f} mm inside" if worst <= -0.05 else "reaching the support's edge, to 1 um")
+                   f"at least {-worst:.1f} mm inside" if worst <= -0.05 else "at most 0.05 mm from its edge")
         typer.echo(f"walked by the LMPC with PLDP (warm, at most {walked.iterations.max()} iterations per QP): ZMP "
                    f"{'inside' if walked.zmp_inside else 'OUTSIDE'} the support at all {walked.time.size} samples "
                    f"({closest})")

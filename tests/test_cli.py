@@ -226,7 +226,7 @@ def test_plan_prints_checked_steps_and_writes_the_report(tmp_path):
     if "(at least " in lines[-2]:
         assert float(lines[-2].split("(at least ")[1].split(" mm inside)")[0]) == pytest.approx(closest, abs=0.05)
     else:  # the MPC keeps the ZMP on the edge of the support when its bound is active
-        assert "(reaching the support's edge, to 1 um)" in lines[-2] and -1e-3 <= closest < 0.05
+        assert "(at most 0.05 mm from its edge)" in lines[-2] and -1e-3 <= closest < 0.05
     assert (tmp_path / "plan" / "plan.png").stat().st_size > 10_000
     bad = blink("plan", "--goal", "0.7", "0.0", "--obstacle", "0.6", "-0.4", "0.9", "0.25", cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.strip().startswith("error: the goal (0.7, 0) is inside an obstacle")
