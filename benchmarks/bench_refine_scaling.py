@@ -12,10 +12,12 @@ written by a thread as in `blink refine`; the wall time beyond the sleeps is the
 ``--real N`` measures it on a real run instead: ``blink sample --budget 5000`` then ``blink refine --budget N
 --batch B`` (the 2010 rule, rounds of ``--batch`` points, ``--jobs`` workers) as a user runs them, in a temporary
 folder (the refine's figure goes there), timed from start to exit; then the same N new steps evaluated again on a
-new pool of as many workers, in chunks of up to 500 (the f of the run itself, its dispatch negligible; refused
-unless it gives the run's f). The share outside f is 1 - (that time) / (the run's time), over the whole command
-(imports, the pool's start, the tree, the journal, the rounds' dispatch and their wait for the slower worker, the
-final file, the figure) and over the run's own clock (its summary line: from reading the samples to the final file).
+new pool of as many workers, in chunks of up to 500 (the f of the run itself, its dispatch negligible, its last
+chunk's wait about a point of the share; refused unless it gives the run's f; needs at least 2 workers, since with
+one the CLI evaluates in its own process). The share outside f is 1 - (that time) / (the run's time), over the
+whole command (imports, the pool's start, the tree, the journal, the rounds' dispatch and their wait for the slower
+worker, the final file, the figure) and over the run's own clock (its summary line: from reading the samples to the
+final file).
 
     python benchmarks/bench_refine_scaling.py [--samples 100000] [--batch 16] [--jobs 2] [--measured]
     python benchmarks/bench_refine_scaling.py --real 95000 [--batch 16] [--jobs 2]
@@ -47,7 +49,7 @@ from pipeline.sampling.tree_file import SOURCE_TREE, read_tree  # noqa: E402
 from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
 MARKS = (10_000, 20_000, 50_000, 100_000)
-RUN_SECONDS = re.compile(r"; ([0-9.]+) s, [0-9.]+ samples/s\s*$", re.MULTILINE)
+RUN_SECONDS = re.compile(r"; ([0-9.]+) s, [0-9.]+ samples/s(?:;|\s*$)", re.MULTILINE)
 """The seconds on the last line of ``blink refine`` (its summary: from reading the samples to the final file)."""
 
 
@@ -144,6 +146,9 @@ def real(budget: int, jobs: int, batch: int) -> None:
     """The share outside f of a real ``blink refine --budget budget`` run (see the module docstring)."""
     from revision import REPO, blink_in  # here, so that the module imports as benchmarks.* too
 
+    if jobs < 2:  # one worker: the CLI evaluates in its own process, the second pass would run in this one's
+        raise SystemExit("--real needs --jobs 2 or more")
+
     if _USER_THREADS is None:  # set above for this process's own timings; the CLI and both pools get the user's
         del os.environ["OMP_NUM_THREADS"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -172,7 +177,8 @@ def real(budget: int, jobs: int, batch: int) -> None:
           f"({f_time / new.shape[0] * jobs * 1e3:.2f} ms a step on a worker; the same f as the run's)")
     print(f"  share of the run outside f: {100 * (1 - f_time / wall):.1f} % from start to exit"
           + (f", {100 * (1 - f_time / float(own.group(1))):.1f} % of its own clock ({float(own.group(1)):.1f} s: "
-             "from reading the samples to the final file)" if own else ""))
+             "from reading the samples to the final file)" if own else
+             "; the run's own clock not found on its summary line"))
 
 
 if __name__ == "__main__":

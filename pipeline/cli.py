@@ -7,6 +7,7 @@ Bad input (a ValueError from the library, a bad option) prints one line on stder
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -439,7 +440,8 @@ def plan(
     if walked is not None:
         worst = 1e3 * walked.zmp_excess.max()  # mm outside the support rectangle; <= 0: inside by -worst
         closest = (f"up to {worst:.3f} mm outside" if not walked.zmp_inside else
-                   f"at least {-worst:.1f} mm inside" if worst <= -0.05 else "at most 0.05 mm from its edge")
+                   f"at least {math.floor(-10 * worst) / 10:.1f} mm inside" if worst <= -0.1 else
+                   "less than 0.1 mm from its edge")
         typer.echo(f"walked by the LMPC with PLDP (warm, at most {walked.iterations.max()} iterations per QP): ZMP "
                    f"{'inside' if walked.zmp_inside else 'OUTSIDE'} the support at all {walked.time.size} samples "
                    f"({closest})")

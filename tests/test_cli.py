@@ -223,10 +223,11 @@ def test_plan_prints_checked_steps_and_writes_the_report(tmp_path):
     assert doc["walk"]["zmp_inside_every_sample"] and doc["walk"]["max_pldp_iterations"] <= 2
     # the ZMP's closest approach to the support's edge, as printed and as in the JSON
     closest = -1e3 * doc["walk"]["max_zmp_excess_m"]  # mm inside
-    if "(at least " in lines[-2]:
-        assert float(lines[-2].split("(at least ")[1].split(" mm inside)")[0]) == pytest.approx(closest, abs=0.05)
+    if "(at least " in lines[-2]:  # rounded down to 0.1 mm: never more than the JSON says
+        said = float(lines[-2].split("(at least ")[1].split(" mm inside)")[0])
+        assert closest - 0.1 < said <= closest
     else:  # the MPC keeps the ZMP on the edge of the support when its bound is active
-        assert "(at most 0.05 mm from its edge)" in lines[-2] and -1e-3 <= closest < 0.05
+        assert "(less than 0.1 mm from its edge)" in lines[-2] and -1e-3 <= closest < 0.1
     assert (tmp_path / "plan" / "plan.png").stat().st_size > 10_000
     bad = blink("plan", "--goal", "0.7", "0.0", "--obstacle", "0.6", "-0.4", "0.9", "0.25", cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.strip().startswith("error: the goal (0.7, 0) is inside an obstacle")
