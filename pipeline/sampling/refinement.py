@@ -2,7 +2,7 @@
 
 The tree's choices are a pure function of (initial samples, refine params, seed), and ``pipeline.sampling.tree.refine``
 consumes its random stream in a fixed order, so a run can be replayed: every finished round (its points and the
-full oracle output) is committed to ``<out>.journal/round_<r>.h5`` (temporary file, fsync, rename). A restarted
+full oracle output) is committed to ``<out>.journal/round_<r>.npz`` (temporary file, fsync, rename). A restarted
 run replays the tree from the start, takes the values of the rounds already in the journal (checking that the
 points are bit-identical) and evaluates only the rest. At the end ``<out>`` (tree + every sample) is written
 atomically and the journal removed. Killed at any moment, rerun, it ends with the file an uninterrupted run gives.
@@ -28,7 +28,7 @@ from pipeline.oracle.parallel import check_backend, evaluate_parallel
 from pipeline.params import MAX_JOBS, GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.robot.model import load_robot
 from pipeline.sampling.active import active_refine
-from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_rows, read_samples, write_rows
+from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_round, read_samples, write_round
 from pipeline.sampling.straddle import straddle_refine
 from pipeline.sampling.tree import BoxTree, refine
 from pipeline.sampling.tree_file import ROUND_SCHEMA, SOURCE_TREE, SOURCE_UNIFORM, read_tree, write_tree
@@ -150,8 +150,8 @@ def run_refinement(
 
     def oracle_f(points: np.ndarray) -> np.ndarray:
         r = len(rounds)
-        path = journal / f"round_{r:07d}.h5"
-        rows = read_rows(path, ROUND_SCHEMA)
+        path = journal / f"round_{r:07d}.npz"
+        rows = read_round(path, ROUND_SCHEMA)
         if rows is not None and rows["x"].shape == points.shape and np.array_equal(rows["x"], points):
             state["resumed"] += 1
         else:
@@ -160,7 +160,7 @@ def run_refinement(
             rows = batch_rows(batch)
             while pending:
                 pending.pop().result()  # a failed write (disk full...) stops the run here
-            pending.append(writer.submit(write_rows, path, ROUND_SCHEMA, rows))
+            pending.append(writer.submit(write_round, path, ROUND_SCHEMA, rows))
             state["evaluated"] += points.shape[0]
         rounds.append(rows)
         return rows["f"]

@@ -1,15 +1,19 @@
 """Samples files (``blink.samples`` version 1, ``data/samples.h5``) and their journal chunks: schema, reader, writer.
 
 Imports no oracle code (reading samples needs h5py and numpy only). The per-sample arrays are :data:`ARRAYS` plus
-``id`` and ``messages``; the layout is in ``docs/data_formats.md``. The same row writer and reader serve the
-journal files of sampling (``<out>.journal/chunk_<i>.h5``) and of refinement (rounds, see
-:mod:`pipeline.sampling.tree_file`).
+``id`` and ``messages``; the layout is in ``docs/data_formats.md``. The same rows are the journal files of
+sampling (``<out>.journal/chunk_<i>.h5``, HDF5: :func:`write_rows`, :func:`read_rows`) and of refinement (one
+small ``.npz`` a round, :func:`write_round`, :func:`read_round`; see :mod:`pipeline.sampling.tree_file`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
+import tempfile
+import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -17,6 +21,7 @@ import h5py
 import numpy as np
 
 from pipeline import __version__
+from pipeline.fileio import make_readable
 from pipeline.params import TERM_NAMES
 from pipeline.storage import atomic_h5, check_schema, open_h5
 
@@ -97,6 +102,52 @@ def write_rows(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
         f.attrs["schema"] = schema
         f.attrs["count"] = rows["f"].size
         write_arrays(f, rows)
+
+
+def write_round(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
+    """A refinement round's journal file: ``rows`` (:func:`batch_rows`) and the ``schema`` in one uncompressed
+    ``.npz`` (``messages`` as a unicode array, so that it loads without pickle), written atomically (temporary file,
+    fsync, rename). A round of 16 takes ~0.25 ms of CPU besides the fsync, against ~1.5 ms for the HDF5 of
+    :func:`write_rows`: ``blink refine`` writes one a round in a thread while its workers evaluate the next, and
+    the HDF5 write's CPU and GIL came out of their time and the tree's (docs/results.md, session 19)."""
+    path = Path(path)
+    arrays = {k: np.asarray(v) for k, v in rows.items() if k != "messages"}
+    arrays["messages"] = np.array([str(m) for m in rows["messages"]], dtype=str)
+    arrays["schema"] = np.array(schema)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot write there ({exc.strerror or exc})") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        make_readable(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:  # disk full, read-only or vanished folder: one line, nothing left behind
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise ValueError(f"{path}: cannot write ({exc.strerror or exc})") from None
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def read_round(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray] | None:
+    """The rows of a round file written by :func:`write_round` (``messages`` an object array of str, as
+    :func:`read_rows` gives), or None if absent, not that schema or unreadable: round files are only ever renamed
+    into place complete, so anything else is simply redone."""
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            if "schema" not in npz.files or str(npz["schema"]) != schema:
+                return None
+            rows = {k: npz[k] for k in keys}
+            rows["messages"] = np.array([str(m) for m in npz["messages"]], dtype=object)
+            return rows
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):  # damaged: redone
+        return None
 
 
 def read_rows(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray] | None:

@@ -3,8 +3,8 @@
 A tree file holds the nodes of the box tree (:class:`~pipeline.sampling.tree.TreeNodes`, group ``nodes``: the
 datasets :data:`NODE_ARRAYS`, read by :func:`read_nodes`, written by :func:`write_nodes`) and every sample
 (group ``samples``: ``id``, ``source`` (:data:`SOURCE_UNIFORM` or :data:`SOURCE_TREE`), ``round`` and the arrays
-of :mod:`pipeline.sampling.samples_file`). The journal rounds of a refinement run are row files
-(:func:`pipeline.sampling.samples_file.write_rows`) with schema :data:`ROUND_SCHEMA`. Layout in
+of :mod:`pipeline.sampling.samples_file`). The journal rounds of a refinement run are round files
+(:func:`pipeline.sampling.samples_file.write_round`, ``.npz``) with schema :data:`ROUND_SCHEMA`. Layout in
 ``docs/data_formats.md``.
 """
 

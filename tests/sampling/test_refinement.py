@@ -78,7 +78,7 @@ def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monke
     with pytest.raises(KeyboardInterrupt):
         run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **rule), QUICK_GAIT, OracleParams())
     assert not (tmp_path / "crashed.h5").exists()
-    assert len(list((tmp_path / "crashed.h5.journal").glob("round_*.h5"))) == 2
+    assert len(list((tmp_path / "crashed.h5.journal").glob("round_*.npz"))) == 2
     monkeypatch.setattr(refinement, "evaluate_parallel", real)
     summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **rule), QUICK_GAIT, OracleParams())
     assert summary.resumed_rounds == 2 and summary.evaluated == 12
@@ -180,11 +180,11 @@ def test_sigkill_mid_refine_then_resume(samples, tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     journal = tmp_path / "killed.h5.journal"
     deadline = time.time() + 240
-    while time.time() < deadline and len(list(journal.glob("round_*.h5"))) < 3:
+    while time.time() < deadline and len(list(journal.glob("round_*.npz"))) < 3:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    assert 3 <= len(list(journal.glob("round_*.h5"))) < 10
+    assert 3 <= len(list(journal.glob("round_*.npz"))) < 10
     res = subprocess.run(write(killed), cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     clean = tmp_path / "clean.h5"
@@ -200,7 +200,7 @@ def test_sigterm_stops_the_refine_workers(samples, tmp_path):
                       f"sample: {{jobs: 2}}\nrefine: {{budget: 100000, batch: 4, seed: 2, samples: {samples}, "
                       f"out: {tmp_path / 't.h5'}}}\n")
     cmd = [sys.executable, "-m", "pipeline.cli", "refine", "--params", str(params)]
-    code = interrupt_leaves_no_process(cmd, REPO, tmp_path / "t.h5.journal", "round_*.h5", signal.SIGTERM)
+    code = interrupt_leaves_no_process(cmd, REPO, tmp_path / "t.h5.journal", "round_*.npz", signal.SIGTERM)
     assert code == 128 + signal.SIGTERM
 
 

@@ -51,3 +51,43 @@ def test_missing_or_mismatched_node_arrays_are_refused(tree_file):
         del f["nodes/parent"]
     with pytest.raises(ValueError, match="missing dataset 'parent' in group 'nodes'"):
         read_tree(path)
+
+
+def _round_rows(n: int = 16) -> dict:
+    rng = np.random.default_rng(7)
+    return {"x": rng.random((n, 4)), "f": rng.normal(size=n), "terms": rng.normal(size=(n, 7)),
+            "margins": rng.normal(size=(n, 7)), "ticks": rng.integers(-1, 600, (n, 7)).astype(np.int32),
+            "limiting": rng.integers(0, 7, n).astype(np.int8), "ik_residual": rng.random(n) * 1e-9,
+            "status": (np.arange(n) % 5 == 0).astype(np.int8),
+            "messages": np.array(["" if i % 5 else f"evaluation raised: step {i} ünïcode" for i in range(n)],
+                                 dtype=object)}
+
+
+def test_a_round_file_gives_back_its_rows_and_refuses_anything_else(tmp_path):
+    from pipeline.sampling.samples_file import read_round, write_round
+    from pipeline.sampling.tree_file import ROUND_SCHEMA
+
+    rows = _round_rows()
+    path = tmp_path / "round_0000000.npz"
+    write_round(path, ROUND_SCHEMA, rows)
+    back = read_round(path, ROUND_SCHEMA)
+    assert sorted(back) == sorted(rows)
+    for k, a in rows.items():
+        assert back[k].dtype == a.dtype and back[k].shape == a.shape, k
+        assert back[k].tolist() == a.tolist(), k  # bit for bit: floats compared as Python floats, no tolerance
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary file left
+    assert read_round(path, "blink.samples.chunk") is None  # another schema
+    assert read_round(tmp_path / "absent.npz", ROUND_SCHEMA) is None
+    data = path.read_bytes()
+    for cut in (0, 10, len(data) // 2, len(data) - 1):  # a torn or damaged file is redone, never half read
+        path.write_bytes(data[:cut])
+        assert read_round(path, ROUND_SCHEMA) is None, cut
+    write_round(path, ROUND_SCHEMA, {k: v[:0] for k, v in rows.items()})  # an empty round
+    assert read_round(path, ROUND_SCHEMA)["f"].shape == (0,)
+
+
+def test_a_round_file_in_a_folder_that_cannot_take_it_is_one_line_error(tmp_path):
+    from pipeline.sampling.samples_file import write_round
+
+    with pytest.raises(ValueError, match="cannot write there"):
+        write_round(tmp_path / "no_such_folder" / "round_0000000.npz", "blink.tree.round", _round_rows())
