@@ -131,9 +131,11 @@ def check_schema(f: h5py.File, path: str | Path, schema: str, version: int | tup
 
 
 @contextlib.contextmanager
-def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
-    """Open a new HDF5 file that appears at ``path`` only once it is complete and sealed (write, seal, fsync,
-    rename)."""
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` (its folder made if missing) for the caller to write a new file at; on a
+    clean exit the file is flushed to disk (fsync), given the usual mode of new files and renamed to ``path``, so
+    that ``path`` only ever holds a complete file. ``ValueError`` in one line when the folder cannot take it or a
+    write fails (the caller's too); nothing is left behind."""
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -142,9 +144,7 @@ def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
         raise ValueError(f"{path}: cannot write there ({exc.strerror or exc})") from None
     os.close(fd)
     try:
-        with h5py.File(tmp, "w", userblock_size=USERBLOCK) as f:
-            yield f
-        seal_file(tmp)
+        yield Path(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         make_readable(tmp)
@@ -157,3 +157,13 @@ def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+@contextlib.contextmanager
+def atomic_h5(path: str | Path) -> Iterator[h5py.File]:
+    """Open a new HDF5 file that appears at ``path`` only once it is complete and sealed (write, seal, fsync,
+    rename: :func:`atomic_path`)."""
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w", userblock_size=USERBLOCK) as f:
+            yield f
+        seal_file(tmp)

@@ -8,11 +8,8 @@ small ``.npz`` a round, :func:`write_round`, :func:`read_round`; see :mod:`pipel
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -21,9 +18,8 @@ import h5py
 import numpy as np
 
 from pipeline import __version__
-from pipeline.fileio import make_readable
 from pipeline.params import TERM_NAMES
-from pipeline.storage import atomic_h5, check_schema, open_h5
+from pipeline.storage import atomic_h5, atomic_path, check_schema, open_h5
 
 if TYPE_CHECKING:  # pragma: no cover
     from pipeline.oracle.feasibility import FeasibilityBatch
@@ -106,33 +102,16 @@ def write_rows(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
 
 def write_round(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
     """A refinement round's journal file: ``rows`` (:func:`batch_rows`) and the ``schema`` in one uncompressed
-    ``.npz`` (``messages`` as a unicode array, so that it loads without pickle), written atomically (temporary file,
-    fsync, rename). A round of 16 takes ~0.25 ms of CPU besides the fsync, against ~1.5 ms for the HDF5 of
-    :func:`write_rows`: ``blink refine`` writes one a round in a thread while its workers evaluate the next, and
-    the HDF5 write's CPU and GIL came out of their time and the tree's (docs/results.md, session 19)."""
-    path = Path(path)
+    ``.npz`` (``messages`` as a unicode array, so that it loads without pickle), written atomically
+    (:func:`pipeline.storage.atomic_path`: temporary file, fsync, rename). A round of 16 takes ~0.25 ms of CPU
+    besides the fsync, against ~1.5 ms for the HDF5 of :func:`write_rows`: ``blink refine`` writes one a round in a
+    thread while its workers evaluate the next, and the HDF5 write's CPU and GIL came out of their time and the
+    tree's (docs/results.md, session 19)."""
     arrays = {k: np.asarray(v) for k, v in rows.items() if k != "messages"}
     arrays["messages"] = np.array([str(m) for m in rows["messages"]], dtype=str)
     arrays["schema"] = np.array(schema)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot write there ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        make_readable(tmp)
-        os.replace(tmp, path)
-    except OSError as exc:  # disk full, read-only or vanished folder: one line, nothing left behind
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise ValueError(f"{path}: cannot write ({exc.strerror or exc})") from None
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
 
 
 def read_round(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[str, np.ndarray] | None:

@@ -89,5 +89,7 @@ def test_a_round_file_gives_back_its_rows_and_refuses_anything_else(tmp_path):
 def test_a_round_file_in_a_folder_that_cannot_take_it_is_one_line_error(tmp_path):
     from pipeline.sampling.samples_file import write_round
 
+    (tmp_path / "a_file").write_text("")
     with pytest.raises(ValueError, match="cannot write there"):
-        write_round(tmp_path / "no_such_folder" / "round_0000000.npz", "blink.tree.round", _round_rows())
+        write_round(tmp_path / "a_file" / "round_0000000.npz", "blink.tree.round", _round_rows())
+    assert [p.name for p in tmp_path.iterdir()] == ["a_file"]
