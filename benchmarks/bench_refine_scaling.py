@@ -3,7 +3,7 @@
 The tree's bookkeeping (pick leaves, farthest-point sampling, insert, split) does not depend on what f costs, so it
 is timed with an analytic 4-D f of negligible cost up to N samples (default 100 000), at the refine batch of
 params.yaml. The real f is timed on a few steps in the same run; the tree's and the journal's share of a refine run
-is then (tree + journal) / (tree + journal + f / jobs) per sample, the journal write of a round (one small HDF5
+is then (tree + journal) / (tree + journal + f / jobs) per sample, the journal write of a round (one small .npz
 file, fsync) counted as if it were serial: a bound on those two only (a real run also dispatches each round and
 waits for its slower worker: ``--real``).
 ``--measured`` also runs the tree once more with the workers simulated: each round sleeps f / jobs per point (the
@@ -43,9 +43,9 @@ from pipeline.oracle.feasibility import evaluate  # noqa: E402
 from pipeline.oracle.parallel import evaluate_parallel  # noqa: E402
 from pipeline.params import SampleParams, gait_params, oracle_params, robot_params  # noqa: E402
 from pipeline.sampling import analytic  # noqa: E402
-from pipeline.sampling.samples_file import batch_rows, write_rows  # noqa: E402
+from pipeline.sampling.samples_file import batch_rows, write_round  # noqa: E402
 from pipeline.sampling.tree import refine  # noqa: E402
-from pipeline.sampling.tree_file import SOURCE_TREE, read_tree  # noqa: E402
+from pipeline.sampling.tree_file import ROUND_SCHEMA, SOURCE_TREE, read_tree  # noqa: E402
 from pipeline.sampling.uniform import chunk_steps, robot_box  # noqa: E402
 
 MARKS = (10_000, 20_000, 50_000, 100_000)
@@ -76,7 +76,7 @@ def main() -> None:
         rows = batch_rows(evaluate(steps[: args.batch]))
         t0 = time.perf_counter()
         for r in range(20):
-            write_rows(Path(tmp) / f"round_{r:07d}.h5", "blink.tree.round", rows)
+            write_round(Path(tmp) / f"round_{r:07d}.npz", ROUND_SCHEMA, rows)
         journal = (time.perf_counter() - t0) / 20
     del batch
 
@@ -121,8 +121,8 @@ def measured(args, f_wall: float, rows: dict, marks: list[int]) -> None:
             slept[0] += time.perf_counter() - t0
             while pending:
                 pending.pop().result()
-            pending.append(writer.submit(write_rows, Path(tmp) / f"round_{len(seen)}_{time.monotonic_ns()}.h5",
-                                         "blink.tree.round", rows))
+            pending.append(writer.submit(write_round, Path(tmp) / f"round_{len(seen)}_{time.monotonic_ns()}.npz",
+                                         ROUND_SCHEMA, rows))
             return ball(points)
 
         def on_round(tree, index, points, values):

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -88,8 +87,22 @@ def batch_rows(batch: FeasibilityBatch, ids: np.ndarray | None = None) -> dict[s
     out = {} if ids is None else {"id": np.asarray(ids, dtype=np.int64)}
     out.update({k: getattr(batch, k) for k in ARRAYS})
     out["ticks"] = out["ticks"].astype(np.int32)
-    out["messages"] = np.array(batch.messages, dtype=object)
+    out["messages"] = np.array([storable_message(m) for m in batch.messages], dtype=object)
     return out
+
+
+def storable_message(message: str) -> str:
+    """``message`` as every file of samples can hold it, so that a journal's rows and the final file's agree: NUL
+    characters written out as ``\\x00`` (HDF5 strings end at a NUL; numpy's unicode arrays drop trailing ones) and
+    what UTF-8 cannot encode (lone surrogates) as backslash escapes; any other message is unchanged."""
+    message = str(message)
+    if "\x00" in message:
+        message = message.replace("\x00", "\\x00")
+    try:
+        message.encode("utf-8")
+    except UnicodeEncodeError:
+        message = message.encode("utf-8", "backslashreplace").decode("utf-8")
+    return message
 
 
 def write_rows(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
@@ -104,9 +117,9 @@ def write_round(path: Path, schema: str, rows: dict[str, np.ndarray]) -> None:
     """A refinement round's journal file: ``rows`` (:func:`batch_rows`) and the ``schema`` in one uncompressed
     ``.npz`` (``messages`` as a unicode array, so that it loads without pickle), written atomically
     (:func:`pipeline.storage.atomic_path`: temporary file, fsync, rename). A round of 16 takes ~0.25 ms of CPU
-    besides the fsync, against ~1.5 ms for the HDF5 of :func:`write_rows`: ``blink refine`` writes one a round in a
-    thread while its workers evaluate the next, and the HDF5 write's CPU and GIL came out of their time and the
-    tree's (docs/results.md, session 19)."""
+    besides the fsync (~0.5 ms), against ~1.5 ms besides it for the HDF5 of :func:`write_rows`: ``blink refine``
+    writes one a round in a thread while its workers evaluate the next, and the HDF5 write's CPU and GIL came out of
+    their time and the tree's (docs/results.md, session 19)."""
     arrays = {k: np.asarray(v) for k, v in rows.items() if k != "messages"}
     arrays["messages"] = np.array([str(m) for m in rows["messages"]], dtype=str)
     arrays["schema"] = np.array(schema)
@@ -119,13 +132,13 @@ def read_round(path: Path, schema: str, keys: tuple[str, ...] = ARRAYS) -> dict[
     :func:`read_rows` gives), or None if absent, not that schema or unreadable: round files are only ever renamed
     into place complete, so anything else is simply redone."""
     try:
-        with np.load(path, allow_pickle=False) as npz:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as npz:
             if "schema" not in npz.files or str(npz["schema"]) != schema:
                 return None
             rows = {k: npz[k] for k in keys}
             rows["messages"] = np.array([str(m) for m in npz["messages"]], dtype=object)
             return rows
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):  # damaged: redone
+    except Exception:  # missing, foreign or damaged, whatever numpy's or zipfile's parser then raises: redone
         return None
 
 

@@ -7,13 +7,14 @@ import sys
 import time
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
 from pipeline.params import GaitParams, OracleParams, RefineParams, SampleParams
 from pipeline.sampling import refinement
 from pipeline.sampling.refinement import run_refinement
-from pipeline.sampling.samples_file import ARRAYS
+from pipeline.sampling.samples_file import ARRAYS, read_messages
 from pipeline.sampling.tree_file import read_tree
 from pipeline.sampling.uniform import run_sampling
 from tests.conftest import edit_sealed, interrupt_leaves_no_process
@@ -35,14 +36,17 @@ def _refine_params(samples, out, **kw):
     return RefineParams(**base)
 
 
-def _same_tree(a, b):
-    ia, na, sa = read_tree(a)
-    ib, nb, sb = read_tree(b)
+def _same_tree(path_a, path_b):
+    ia, na, sa = read_tree(path_a)
+    ib, nb, sb = read_tree(path_b)
     assert ia == ib
     for k, a in na.arrays().items():
         np.testing.assert_array_equal(a, getattr(nb, k), err_msg=k)
     for k in ("id", "source", "round", *ARRAYS):
         np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
+        assert sa[k].dtype == sb[k].dtype, k
+    with h5py.File(path_a) as fa, h5py.File(path_b) as fb:  # read_tree leaves the messages out
+        assert list(read_messages(fa["samples/messages"])) == list(read_messages(fb["samples/messages"]))
 
 
 def test_refine_keeps_the_initial_samples_and_adds_the_budget(samples, tmp_path):

@@ -60,7 +60,16 @@ def _round_rows(n: int = 16) -> dict:
             "limiting": rng.integers(0, 7, n).astype(np.int8), "ik_residual": rng.random(n) * 1e-9,
             "status": (np.arange(n) % 5 == 0).astype(np.int8),
             "messages": np.array(["" if i % 5 else f"evaluation raised: step {i} ünïcode" for i in range(n)],
-                                 dtype=object)}
+                                 dtype=object)} | _with_error_rows(n)
+
+
+def _with_error_rows(n: int) -> dict:
+    """Rows that failed, as the oracle writes them: f -1, NaN terms, margins and residual, and -0.0 once."""
+    error = np.arange(n) % 5 == 0
+    terms = np.where(error[:, None], np.nan, np.random.default_rng(8).normal(size=(n, 7)))
+    terms[1, 0] = -0.0
+    return {"f": np.where(error, -1.0, np.random.default_rng(9).normal(size=n)), "terms": terms,
+            "margins": np.where(error[:, None], np.nan, 0.25), "ik_residual": np.where(error, np.nan, 1e-10)}
 
 
 def test_a_round_file_gives_back_its_rows_and_refuses_anything_else(tmp_path):
@@ -74,7 +83,10 @@ def test_a_round_file_gives_back_its_rows_and_refuses_anything_else(tmp_path):
     assert sorted(back) == sorted(rows)
     for k, a in rows.items():
         assert back[k].dtype == a.dtype and back[k].shape == a.shape, k
-        assert back[k].tolist() == a.tolist(), k  # bit for bit: floats compared as Python floats, no tolerance
+        if k == "messages":
+            assert back[k].tolist() == a.tolist()
+        else:
+            assert back[k].tobytes() == a.tobytes(), k  # bit for bit: NaN, -0.0 and all
     assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary file left
     assert read_round(path, "blink.samples.chunk") is None  # another schema
     assert read_round(tmp_path / "absent.npz", ROUND_SCHEMA) is None
@@ -84,6 +96,26 @@ def test_a_round_file_gives_back_its_rows_and_refuses_anything_else(tmp_path):
         assert read_round(path, ROUND_SCHEMA) is None, cut
     write_round(path, ROUND_SCHEMA, {k: v[:0] for k, v in rows.items()})  # an empty round
     assert read_round(path, ROUND_SCHEMA)["f"].shape == (0,)
+    np.save(tmp_path / "plain.npy", rows["f"])  # foreign files under a round's name: redone, never a traceback
+    (tmp_path / "plain.npy").rename(path)
+    assert read_round(path, ROUND_SCHEMA) is None
+    path.write_bytes(b"PK\x03\x04" + bytes(200))
+    assert read_round(path, ROUND_SCHEMA) is None
+
+
+def test_messages_are_stored_as_every_samples_file_can_hold_them():
+    # HDF5 strings end at a NUL and numpy's unicode arrays drop trailing ones; UTF-8 has no lone surrogates:
+    # such characters are written out as escapes, so that a journal and the final file say the same.
+    from pipeline.sampling.samples_file import storable_message
+
+    assert storable_message("RuntimeError: singular") == "RuntimeError: singular"
+    assert storable_message("ünïcode") == "ünïcode"
+    assert storable_message("a\x00") == "a\\x00" and storable_message("a\x00b") == "a\\x00b"
+    assert storable_message("\ud800x") == "\\ud800x"
+    for message in ("a\x00", "\ud800x"):
+        stored = storable_message(message)
+        assert stored.encode("utf-8").decode("utf-8") == stored and "\x00" not in stored
+        assert np.array([stored], dtype=str)[0] == stored
 
 
 def test_a_round_file_in_a_folder_that_cannot_take_it_is_one_line_error(tmp_path):
