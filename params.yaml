@@ -74,6 +74,7 @@ refine:
   batch: 16                # points per round, evaluated in parallel
   candidates: 40           # farthest-point sampling candidates
   fps_margin: 0.0          # FPS keeps away from samples in the leaf box grown by this many widths (0: own samples only)
+  lookahead: false         # rule tree2010: propose each round while the previous one is evaluated (workers never wait)
   straddle_candidates: 100 # rule straddle: uniform candidates per new sample
   straddle_neighbours: 8   # rule straddle: nearest samples a candidate's score looks at
   straddle_clip: 0.1       # rule straddle: |f| clipped to this before it certifies a ball (feasible f <= 0.125)

@@ -20,7 +20,7 @@ worker, the final file, the figure) and over the run's own clock (its summary li
 final file).
 
     python benchmarks/bench_refine_scaling.py [--samples 100000] [--batch 16] [--jobs 2] [--measured]
-    python benchmarks/bench_refine_scaling.py --real 95000 [--batch 16] [--jobs 2]
+    python benchmarks/bench_refine_scaling.py --real 95000 [--batch 16] [--jobs 2] [--lookahead]
 """
 
 from __future__ import annotations
@@ -59,11 +59,13 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--measured", action="store_true", help="also measure the share with simulated workers")
+    ap.add_argument("--lookahead", action="store_true", help="with --real: refine --lookahead (each round proposed "
+                    "while the previous one is evaluated)")
     ap.add_argument("--real", type=int, default=0, metavar="N",
                     help="only measure a real `blink refine --budget N` from 5 000 uniform samples")
     args = ap.parse_args()
     if args.real:
-        real(args.real, args.jobs, args.batch)
+        real(args.real, args.jobs, args.batch, args.lookahead)
         return
 
     box = robot_box(SampleParams())  # Talos's step box
@@ -142,7 +144,7 @@ def measured(args, f_wall: float, rows: dict, marks: list[int]) -> None:
         prev_wall, prev_slept = wall, sl
 
 
-def real(budget: int, jobs: int, batch: int) -> None:
+def real(budget: int, jobs: int, batch: int, lookahead: bool = False) -> None:
     """The share outside f of a real ``blink refine --budget budget`` run (see the module docstring)."""
     from revision import REPO, blink_in  # here, so that the module imports as benchmarks.* too
 
@@ -157,7 +159,8 @@ def real(budget: int, jobs: int, batch: int) -> None:
         blink_in(REPO, tmp, "sample", "--budget", "5000", "--seed", "424250", "--out", str(samples), "--jobs",
                  str(jobs))
         said, wall = blink_in(REPO, tmp, "refine", "--rule", "tree2010", "--budget", str(budget), "--batch",
-                              str(batch), "--samples", str(samples), "--out", str(out), "--jobs", str(jobs))
+                              str(batch), "--samples", str(samples), "--out", str(out), "--jobs", str(jobs),
+                              *(["--lookahead"] if lookahead else []))
         peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         own = RUN_SECONDS.search(said)  # the run's own clock: from its start to the final file, no imports or figure
         rows = read_tree(out)[2]
@@ -171,8 +174,10 @@ def real(budget: int, jobs: int, batch: int) -> None:
     f_time = time.perf_counter() - t0
     if not np.array_equal(again.f, rows["f"][rows["source"] == SOURCE_TREE]):
         raise SystemExit("the steps evaluated again gave another f than the run's: not the same work")
-    print(f"blink refine --budget {budget} --batch {batch} from 5 000 uniform samples, {jobs} workers: {wall:.1f} s "
-          f"from start to exit ({budget / wall:.0f} samples/s), peak memory of a process {peak_mb:.0f} MB; the same "
+    flag = " --lookahead" if lookahead else ""
+    print(f"blink refine --budget {budget} --batch {batch}{flag} from 5 000 uniform samples, {jobs} workers: "
+          f"{wall:.1f} s from start to exit ({budget / wall:.0f} samples/s), peak memory of a process "
+          f"{peak_mb:.0f} MB; the same "
           f"{new.shape[0]} steps' f on a new pool of {jobs} workers in chunks of up to 500: {f_time:.1f} s "
           f"({f_time / new.shape[0] * jobs * 1e3:.2f} ms a step on a worker; the same f as the run's)")
     print(f"  share of the run outside f: {100 * (1 - f_time / wall):.1f} % from start to exit"

@@ -276,6 +276,9 @@ def refine(
     rho_boost: float | None = typer.Option(None, "--rho-boost", help="Probability of sampling the frontier boxes."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the tree's choices."),
     batch: int | None = typer.Option(None, "--batch", help="Points per round."),
+    lookahead: bool | None = typer.Option(
+        None, "--lookahead/--no-lookahead", help="Rule tree2010: propose each round while the previous one is "
+        "evaluated, from the tree one round behind (the workers never wait for the tree)."),
     jobs: int | None = typer.Option(None, "--jobs", help="Local worker processes."),
     samples: Path | None = typer.Option(None, "--samples", help="Initial samples (default data/samples.h5)."),
     out: Path | None = typer.Option(None, "--out", help="Tree file (default data/tree.h5)."),
@@ -289,7 +292,7 @@ def refine(
 
     try:
         summary = stage.run(params_file, backend=backend, scheduler=scheduler, jobs=jobs, robot=robot, budget=budget,
-                            rule=rule, rho_boost=rho_boost, seed=seed, batch=batch,
+                            rule=rule, rho_boost=rho_boost, seed=seed, batch=batch, lookahead=lookahead,
                             samples=str(samples) if samples else None, out=str(out) if out else None)
     except ValueError as exc:
         fail(str(exc))

@@ -331,6 +331,10 @@ class RefineParams:
     """Farthest-point sampling keeps away from the samples in the leaf's box grown by this many box widths on each
     side (0: the leaf's own samples only, which pushes new samples onto the box faces). 0.5 was better on the
     analytic benchmark (bench_tree) but worse on the full preset with two seeds (docs/results.md)."""
+    lookahead: bool = False
+    """Rule tree2010: propose each round from the tree one round behind, while the previous round is still being
+    evaluated (its points count as the round's own), so the workers never wait for the tree; the other rules
+    ignore it."""
     straddle_candidates: int = 100
     """Rule straddle: uniform candidates per new sample."""
     straddle_neighbours: int = 8
@@ -370,6 +374,8 @@ class RefineParams:
         validation.positive_int("batch", self.batch)
         validation.positive_int("candidates", self.candidates)
         validation.non_negative("fps_margin", self.fps_margin)
+        if not isinstance(self.lookahead, bool):
+            raise ValueError(f"lookahead must be true or false, got {self.lookahead!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
 

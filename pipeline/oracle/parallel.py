@@ -115,6 +115,40 @@ def evaluate_chunks(
         yield from parallel(joblib.delayed(_evaluate_chunk)(i, s, gait, oracle, robot) for i, s in chunks)
 
 
+class PendingBatch:
+    """f of steps handed to the workers and not waited for yet: :meth:`result` waits for every chunk and returns
+    the :class:`FeasibilityBatch` in the steps' order; :meth:`cancel` calls off the chunks not started."""
+
+    def __init__(self, futures: list[concurrent.futures.Future] | None = None,
+                 done: FeasibilityBatch | None = None) -> None:
+        self._futures, self._done = futures or [], done
+
+    def result(self) -> FeasibilityBatch:
+        if self._done is None:
+            results = dict(future.result() for future in self._futures)
+            self._done = FeasibilityBatch.concatenate([results[i] for i in range(len(self._futures))])
+            self._futures = []
+        return self._done
+
+    def cancel(self) -> None:
+        for future in self._futures:
+            future.cancel()
+
+
+def submit_parallel(steps: np.ndarray, gait: GaitParams, oracle: OracleParams, *, jobs: int = 1,
+                    chunk_size: int = 16, backend: str = "loky", scheduler: str | None = None,
+                    robot: str = "talos") -> PendingBatch:
+    """Hand f of ``steps`` (n, 4) to ``jobs`` local workers and return at once: the chunks queue behind any handed
+    earlier, so workers go from one call's chunks to the next without waiting. With one job or the dask backend,
+    f is evaluated here before returning (as :func:`evaluate_parallel`)."""
+    if backend != "loky" or jobs == 1:
+        return PendingBatch(done=evaluate_parallel(steps, gait, oracle, jobs=jobs, chunk_size=chunk_size,
+                                                   backend=backend, scheduler=scheduler, robot=robot))
+    executor = _pool(jobs)
+    return PendingBatch([executor.submit(_evaluate_chunk, i, steps[s: s + chunk_size], gait, oracle, robot)
+                         for i, s in enumerate(range(0, steps.shape[0], chunk_size))])
+
+
 def evaluate_parallel(steps: np.ndarray, gait: GaitParams, oracle: OracleParams, *, jobs: int = 1,
                       chunk_size: int = 16, backend: str = "loky", scheduler: str | None = None,
                       robot: str = "talos") -> FeasibilityBatch:

@@ -24,7 +24,7 @@ import numpy as np
 from pipeline import validation
 from pipeline.fileio import locks_output, set_aside
 from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR, robot_oracle
-from pipeline.oracle.parallel import check_backend, evaluate_parallel
+from pipeline.oracle.parallel import PendingBatch, check_backend, submit_parallel
 from pipeline.params import MAX_JOBS, GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.robot.model import load_robot
 from pipeline.sampling.active import active_refine
@@ -62,6 +62,14 @@ def _with_defaults(identity: dict) -> dict:
     if not isinstance(identity.get("refine"), dict):
         return identity
     return {"f_version": 1, **identity, "refine": {**refine_defaults, **identity["refine"]}}
+
+
+class _Pending:
+    """A round's values still being evaluated: ``result()`` waits for them (and journals the round), ``cancel()``
+    calls off its chunks not started."""
+
+    def __init__(self, result: Callable[[], np.ndarray], cancel: Callable[[], None]) -> None:
+        self.result, self.cancel = result, cancel
 
 
 @locks_output(lambda params, *args, **kwargs: params.out)
@@ -148,21 +156,27 @@ def run_refinement(
     writer = concurrent.futures.ThreadPoolExecutor(max_workers=1)
     pending: list[concurrent.futures.Future] = []
 
-    def oracle_f(points: np.ndarray) -> np.ndarray:
+    def oracle_f(points: np.ndarray):
+        """f of a round: from the journal if it holds the round, else handed to the workers (pending values, waited
+        for when the tree asks for them)."""
         r = len(rounds)
+        rounds.append({})
         path = journal / f"round_{r:07d}.npz"
         rows = read_round(path, ROUND_SCHEMA)
         if rows is not None and rows["x"].shape == points.shape and np.array_equal(rows["x"], points):
             state["resumed"] += 1
-        else:
-            batch = evaluate_parallel(points, gait, oracle, jobs=jobs, chunk_size=max(1, -(-points.shape[0] // jobs)),
-                                      backend=backend, scheduler=scheduler, robot=robot)
-            rows = batch_rows(batch)
-            while pending:
-                pending.pop().result()  # a failed write (disk full...) stops the run here
-            pending.append(writer.submit(write_round, path, ROUND_SCHEMA, rows))
-            state["evaluated"] += points.shape[0]
-        rounds.append(rows)
+            rounds[r] = rows
+            return rows["f"]
+        batch = submit_parallel(points, gait, oracle, jobs=jobs, chunk_size=max(1, -(-points.shape[0] // jobs)),
+                                backend=backend, scheduler=scheduler, robot=robot)
+        return _Pending(lambda: commit(r, path, batch), batch.cancel)
+
+    def commit(r: int, path: Path, batch: PendingBatch) -> np.ndarray:
+        rows = rounds[r] = batch_rows(batch.result())
+        while pending:
+            pending.pop().result()  # a failed write (disk full...) stops the run here
+        pending.append(writer.submit(write_round, path, ROUND_SCHEMA, rows))
+        state["evaluated"] += rows["f"].size
         return rows["f"]
 
     with progress(params.budget, 0) if progress else contextlib.nullcontext(None) as update:
@@ -182,7 +196,8 @@ def run_refinement(
                                        clip=params.straddle_clip, **common)
             else:
                 tree = refine(oracle_f, lower, upper, params.budget, batch=params.batch, rho_boost=params.rho_boost,
-                              candidates=params.candidates, fps_margin=params.fps_margin, **common)
+                              candidates=params.candidates, fps_margin=params.fps_margin,
+                              lookahead=params.lookahead, **common)
             while pending:
                 pending.pop().result()
         finally:

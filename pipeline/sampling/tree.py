@@ -335,15 +335,23 @@ class BoxTree:
                 stack.append(child)
 
     # ----------------------------------------------------------------------------------------- sampling
-    def pick_leaves(self, count: int, rho_boost: float, rng: np.random.Generator) -> list[int]:
-        """``count`` leaves for the next round (see the module docstring for the rule)."""
+    def pick_leaves(self, count: int, rho_boost: float, rng: np.random.Generator,
+                    busy: frozenset[int] | set[int] = frozenset()) -> list[int]:
+        """``count`` leaves for the next round (see the module docstring for the rule). Leaves in ``busy`` (those of
+        a round still being evaluated) count as already picked: they are picked only once their set has no other
+        leaf left."""
         leaves = self.leaves()
         conf = self.confidence(leaves)
         frontier = self._is_frontier(leaves)
+        free = np.ones(leaves.size, dtype=bool)
+        if busy:
+            free = ~np.isin(leaves, np.fromiter(busy, dtype=np.int64, count=len(busy)))
+            if not free.any():  # every leaf is busy (a tiny tree): the rule as if none were
+                free[:] = True
         # Lowest confidence first; ties broken by node id (leaves are sorted by id). A round takes at most ``count``
         # from each set, so only their ``count`` lowest are ordered (the same as the head of a stable full sort).
-        order = {True: _lowest(leaves[frontier], conf[frontier], count),
-                 False: _lowest(leaves[~frontier], conf[~frontier], count)}
+        order = {True: _lowest(leaves[frontier & free], conf[frontier & free], count),
+                 False: _lowest(leaves[~frontier & free], conf[~frontier & free], count)}
         position = {True: 0, False: 0}
         chosen: list[int] = []
         for _ in range(count):
@@ -387,16 +395,30 @@ class BoxTree:
         return cand[int(np.argmax(nearest))]
 
     def propose(self, count: int, rho_boost: float, rng: np.random.Generator, candidates: int = 40,
-                margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Points (count, d) for the next round and the leaves they were drawn for."""
-        leaves = self.pick_leaves(count, rho_boost, rng)
+                margin: float = 0.0, in_flight: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Points (count, d) for the next round and the leaves they were drawn for.
+
+        ``in_flight`` (k, d): points of a round not inserted yet (still being evaluated). Their leaves count as
+        already picked in this round, and the farthest-point sampling keeps away from them as from the round's own
+        earlier points."""
+        busy = np.empty((0, self.dim)) if in_flight is None else np.asarray(in_flight, dtype=np.float64)
+        busy_leaves = frozenset(self.locate(busy).tolist()) if busy.shape[0] else frozenset()
+        leaves = self.pick_leaves(count, rho_boost, rng, busy_leaves)
         points: list[np.ndarray] = []
         per_leaf: dict[int, list[np.ndarray]] = {}
         for leaf in leaves:
-            p = self.farthest_point(leaf, rng, candidates, per_leaf.get(leaf, []), margin)
-            per_leaf.setdefault(leaf, []).append(p)
+            if leaf not in per_leaf:
+                per_leaf[leaf] = list(busy[self._in_box(busy, leaf, margin)]) if leaf in busy_leaves else []
+            p = self.farthest_point(leaf, rng, candidates, per_leaf[leaf], margin)
+            per_leaf[leaf].append(p)
             points.append(p)
         return np.array(points), np.array(leaves, dtype=np.int64)
+
+    def _in_box(self, points: np.ndarray, leaf: int, margin: float) -> np.ndarray:
+        """Which of ``points`` (k, d) lie in ``leaf``'s box grown by ``margin`` box widths on every side."""
+        lo, hi = self._nodes.lower[leaf], self._nodes.upper[leaf]
+        grow = margin * (hi - lo)
+        return np.all((points >= lo - grow) & (points <= hi + grow), axis=1)
 
 
 def _lowest(ids: np.ndarray, values: np.ndarray, count: int) -> list[int]:
@@ -419,7 +441,13 @@ def nearest_sample_sign(tree: BoxTree, points: np.ndarray) -> np.ndarray:
 
 
 def checked_values(f: Callable, points: np.ndarray) -> np.ndarray:
-    values = np.asarray(f(points), dtype=np.float64)
+    return _checked(f(points), points)
+
+
+def _checked(answer, points: np.ndarray) -> np.ndarray:
+    """f's answer for ``points``, waited for if it is pending (anything with ``result()``), checked: shape (n,),
+    finite."""
+    values = np.asarray(answer.result() if hasattr(answer, "result") else answer, dtype=np.float64)
     if values.shape != (points.shape[0],):
         raise ValueError(f"f returned shape {values.shape} for {points.shape[0]} points; expected ({points.shape[0]},)")
     bad = ~np.isfinite(values)
@@ -439,7 +467,11 @@ class Rounds:
         self.index = 0
 
     def __call__(self, points: np.ndarray) -> None:
-        values = checked_values(self.f, points)
+        self.finish(points, self.f(points))
+
+    def finish(self, points: np.ndarray, answer) -> None:
+        """Insert ``points`` with f's ``answer`` for them (values, or pending values: waited for here)."""
+        values = _checked(answer, points)
         self.tree.insert(points, values)
         self.used += points.shape[0]
         if self.on_round is not None:
@@ -472,6 +504,7 @@ def refine(
     confidence: str = "original",
     max_depth: int | None = None,
     on_round: Callable[[BoxTree, int, np.ndarray, np.ndarray], None] | None = None,
+    lookahead: bool = False,
 ) -> BoxTree:
     """Build a :class:`BoxTree` by adaptive sampling of ``f`` in the box [lower, upper].
 
@@ -489,11 +522,18 @@ def refine(
         fps_margin: the farthest-point sampling keeps away from the samples in the leaf's box grown by this many
             box widths on every side (0: only the leaf's own samples).
         on_round: called after each round with (tree, round index, points, values).
+        lookahead: propose each round from the tree one round behind, before the previous round's values are in
+            (its points count as the round's own: their leaves already picked, the farthest-point sampling keeping
+            away from them). ``f`` may then answer with pending values (an object with ``result()``, and
+            ``cancel()`` if it can be called off, such as a ``concurrent.futures.Future``), and evaluates round r + 1
+            while the tree is busy with round r: no wait between rounds.
 
     Raises:
         ValueError: bad parameters, or f returning the wrong shape or non-finite values (nothing inserted).
     """
     budget = validation.positive_int("budget", budget)
+    if not isinstance(lookahead, (bool, np.bool_)):
+        raise ValueError(f"lookahead must be true or false, got {lookahead!r}")
     rho = validation.finite("rho_boost", rho_boost)
     if not 0.0 <= rho <= 1.0:
         raise ValueError(f"rho_boost must be in [0, 1], got {rho}")
@@ -506,7 +546,29 @@ def refine(
     rng = np.random.default_rng(seed)
     rounds = Rounds(tree, f, on_round)
     rounds.start(initial, budget, rng)
-    while rounds.used < budget:
-        points, _ = tree.propose(min(batch, budget - rounds.used), rho, rng, candidates, fps_margin)
-        rounds(points)
+    if not lookahead:
+        while rounds.used < budget:
+            points, _ = tree.propose(min(batch, budget - rounds.used), rho, rng, candidates, fps_margin)
+            rounds(points)
+        return tree
+    # One round ahead: round r + 1 is proposed and handed to f before round r's values are waited for, so an f that
+    # answers later (a pool of workers) evaluates it while the tree proposes the next. The rule never looks at
+    # whether an answer is ready, so the tree is the same for every f.
+    flight = upcoming = None  # (points, f's answer) of the rounds handed to f and not inserted yet
+    planned = rounds.used
+    try:
+        while planned < budget or flight is not None:
+            upcoming = None
+            if planned < budget:
+                points, _ = tree.propose(min(batch, budget - planned), rho, rng, candidates, fps_margin,
+                                         in_flight=None if flight is None else flight[0])
+                upcoming = (points, f(points))
+                planned += points.shape[0]
+            if flight is not None:
+                rounds.finish(*flight)
+            flight = upcoming
+    finally:  # after a failure, the rounds handed to f and never waited for are called off where they can be
+        for handed in (flight, upcoming):
+            if handed is not None and handed[1] is not None and hasattr(handed[1], "cancel"):
+                handed[1].cancel()
     return tree

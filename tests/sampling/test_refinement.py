@@ -62,14 +62,15 @@ def test_refine_keeps_the_initial_samples_and_adds_the_budget(samples, tmp_path)
 
 
 RULES = {"tree2010": {}, "straddle": {"rule": "straddle"},
-         "active": {"rule": "active", "active_pool": 200, "active_min_batch": 4}}
+         "active": {"rule": "active", "active_pool": 200, "active_min_batch": 4},
+         "tree2010 lookahead": {"lookahead": True}}
 
 
 @pytest.mark.parametrize("rule", list(RULES))
 def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monkeypatch, rule):
-    rule = RULES[rule]
-    run_refinement(_refine_params(samples, tmp_path / "clean.h5", **rule), QUICK_GAIT, OracleParams())
-    real = refinement.evaluate_parallel
+    settings = RULES[rule]
+    run_refinement(_refine_params(samples, tmp_path / "clean.h5", **settings), QUICK_GAIT, OracleParams())
+    real = refinement.submit_parallel
     calls = {"n": 0}
 
     def dies_on_third_round(*args, **kwargs):
@@ -78,15 +79,29 @@ def test_crash_mid_run_then_resume_equals_uninterrupted(samples, tmp_path, monke
             raise KeyboardInterrupt("power loss")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(refinement, "evaluate_parallel", dies_on_third_round)
+    monkeypatch.setattr(refinement, "submit_parallel", dies_on_third_round)
     with pytest.raises(KeyboardInterrupt):
-        run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **rule), QUICK_GAIT, OracleParams())
+        run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **settings), QUICK_GAIT, OracleParams())
     assert not (tmp_path / "crashed.h5").exists()
-    assert len(list((tmp_path / "crashed.h5.journal").glob("round_*.npz"))) == 2
-    monkeypatch.setattr(refinement, "evaluate_parallel", real)
-    summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **rule), QUICK_GAIT, OracleParams())
-    assert summary.resumed_rounds == 2 and summary.evaluated == 12
+    # One round ahead, the third round is handed to f before the second is inserted: the second is lost with it.
+    kept = 1 if settings.get("lookahead") else 2
+    assert len(list((tmp_path / "crashed.h5.journal").glob("round_*.npz"))) == kept
+    monkeypatch.setattr(refinement, "submit_parallel", real)
+    summary = run_refinement(_refine_params(samples, tmp_path / "crashed.h5", **settings), QUICK_GAIT, OracleParams())
+    assert summary.resumed_rounds == kept and summary.evaluated == 20 - 4 * kept
     _same_tree(tmp_path / "clean.h5", tmp_path / "crashed.h5")
+
+
+def test_lookahead_gives_the_same_tree_whether_the_workers_answer_at_once_or_later(samples, tmp_path):
+    """With one job f answers each round before the tree proposes the next; with two workers it answers later,
+    while the tree proposes. The rule must not notice: the same tree, the same samples."""
+    here, pool = tmp_path / "one.h5", tmp_path / "two.h5"
+    run_refinement(_refine_params(samples, here, lookahead=True), QUICK_GAIT, OracleParams(), jobs=1)
+    run_refinement(_refine_params(samples, pool, lookahead=True), QUICK_GAIT, OracleParams(), jobs=2)
+    _same_tree(here, pool)
+    plain = tmp_path / "plain.h5"
+    run_refinement(_refine_params(samples, plain), QUICK_GAIT, OracleParams(), jobs=1)
+    assert not np.array_equal(read_tree(plain)[2]["x"], read_tree(here)[2]["x"])  # another rule, other points
 
 
 def test_refuses_other_settings(samples, tmp_path):
@@ -157,7 +172,7 @@ def test_samples_that_predate_the_f_version_are_version_1(samples, tmp_path, mon
 def test_bad_refine_params(samples, tmp_path):
     for kw, needle in ((dict(budget=0), "budget"), (dict(rho_boost=-0.1), "rho_boost"), (dict(batch=0), "batch"),
                        (dict(rule="gp"), "rule"), (dict(straddle_clip=0.0), "straddle_clip"),
-                       (dict(straddle_neighbours=0), "straddle_neighbours")):
+                       (dict(straddle_neighbours=0), "straddle_neighbours"), (dict(lookahead="yes"), "lookahead")):
         with pytest.raises(ValueError, match=needle):
             _refine_params(samples, tmp_path / "t.h5", **kw)
     with pytest.raises(ValueError, match="not a readable HDF5"):

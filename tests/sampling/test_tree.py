@@ -93,6 +93,96 @@ def test_farthest_point_sampling_keeps_away_from_existing_samples():
     assert np.linalg.norm(p - [0.9, 0.1]) < 0.2  # the empty corner
 
 
+def test_busy_leaves_count_as_already_picked():
+    tree = _grown_tree()
+    frontier = tree.frontier_leaves()
+    ordered = frontier[np.argsort(tree.confidence(frontier), kind="stable")].tolist()
+    busy = set(ordered[:2])
+    assert tree.pick_leaves(3, 1.0, np.random.default_rng(0), busy) == ordered[2:5]
+    # Every leaf busy: the rule as if none were.
+    everything = set(tree.leaves().tolist())
+    assert tree.pick_leaves(3, 1.0, np.random.default_rng(0), everything) == ordered[:3]
+
+
+def test_proposal_keeps_away_from_the_points_in_flight():
+    """One leaf (the root), samples in three corners, one point in flight in the fourth: the new point is the
+    candidate farthest from all four, the candidates being the ones the tree's random stream draws (one draw
+    for the pick, then 400 x 2 for the candidates)."""
+    tree = BoxTree([0, 0], [1, 1], k_max=100)
+    tree.insert([[0.1, 0.1], [0.9, 0.9], [0.1, 0.9]], [1.0, -1.0, 1.0])
+    flight = np.array([[0.95, 0.05]])
+    point, leaves = tree.propose(1, 1.0, np.random.default_rng(5), candidates=400, in_flight=flight)
+    rng = np.random.default_rng(5)
+    rng.random()
+    cand = rng.random((400, 2))
+    existing = np.array([[0.1, 0.1], [0.9, 0.9], [0.1, 0.9], [0.95, 0.05]])
+    nearest = np.min(((cand[:, None, :] - existing[None]) ** 2).sum(axis=2), axis=1)
+    np.testing.assert_array_equal(point[0], cand[np.argmax(nearest)])
+    assert leaves.tolist() == [0]
+    alone, _ = tree.propose(1, 1.0, np.random.default_rng(5), candidates=400)
+    assert np.linalg.norm(alone[0] - flight[0]) < 0.2 < np.linalg.norm(point[0] - flight[0])  # that corner, without
+
+
+class _Later:
+    """Values handed back later, as a pool of workers does; counts the calls still pending."""
+
+    waiting = 0
+
+    def __init__(self, values):
+        self.values = values
+        _Later.waiting += 1
+
+    def result(self):
+        _Later.waiting -= 1
+        return self.values
+
+
+def test_lookahead_is_the_same_tree_whether_f_answers_now_or_later():
+    f = analytic.thin_shell(3)
+    now = refine(f, np.zeros(3), np.ones(3), 400, batch=8, seed=4, lookahead=True)
+    seen = []
+
+    def later(points):
+        seen.append(_Later.waiting)  # how many rounds were handed out and not waited for, when this one is
+        return _Later(f(points))
+
+    after = refine(later, np.zeros(3), np.ones(3), 400, batch=8, seed=4, lookahead=True)
+    np.testing.assert_array_equal(now.X, after.X)
+    np.testing.assert_array_equal(now.y, after.y)
+    # The initial 9 points are waited for at once; then each round is handed out while the previous one is pending.
+    assert seen[:2] == [0, 0] and set(seen[2:]) == {1} and _Later.waiting == 0
+    assert now.X.shape[0] == 400
+    plain = refine(f, np.zeros(3), np.ones(3), 400, batch=8, seed=4)
+    assert not np.array_equal(plain.X, now.X)
+
+
+def test_lookahead_calls_off_the_round_queued_behind_a_failed_one():
+    cancelled = []
+
+    class Pending:
+        def __init__(self, values, fail):
+            self.values, self.fail = values, fail
+
+        def result(self):
+            if self.fail:
+                raise RuntimeError("a worker died")
+            return self.values
+
+        def cancel(self):
+            cancelled.append(self)
+
+    f = analytic.ball(2)
+    calls = []
+
+    def flaky(points):
+        calls.append(Pending(f(points), fail=len(calls) == 3))
+        return calls[-1]
+
+    with pytest.raises(RuntimeError, match="a worker died"):
+        refine(flaky, np.zeros(2), np.ones(2), 200, batch=4, seed=0, lookahead=True)
+    assert calls[4] in cancelled  # the round handed out behind the one that failed
+
+
 def test_refine_is_deterministic_for_a_seed_and_batch():
     f = analytic.thin_shell(3)
     a = refine(f, np.zeros(3), np.ones(3), 300, batch=7, seed=3)
