@@ -13,6 +13,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 console = Console(stderr=True)
 
+SHOW_EVERY = 0.25
+"""Seconds between two redraws of a bar's figures that cost a pass over a tree (:func:`tree_progress`)."""
 COMPILING = "compiling for this machine: once, a minute or two (numba caches it)"
 _announcing: set[int] = set()
 
@@ -98,12 +100,18 @@ def tree_progress(description: str, total: int) -> Iterator[Callable]:
     ]
     with Progress(*columns, console=console) as bar:
         task = bar.add_task(description, total=total, rate=0.0, frontier=0, regular=0)
-        done = {"n": 0}
+        done = {"n": 0, "shown": -np.inf}
 
         def update(tree, n_new: int) -> None:
+            # Counting the leaves walks every node: at most every SHOW_EVERY s, and at the end, not every round.
             done["n"] += n_new
-            bar.update(task, completed=min(done["n"], total), rate=done["n"] / max(time.perf_counter() - start, 1e-9),
-                       frontier=len(tree.frontier_leaves()), regular=len(tree.regular_leaves()))
+            now = time.perf_counter()
+            if now - done["shown"] < SHOW_EVERY and done["n"] < total:
+                return
+            done["shown"] = now
+            frontier = len(tree.frontier_leaves())
+            bar.update(task, completed=min(done["n"], total), rate=done["n"] / max(now - start, 1e-9),
+                       frontier=frontier, regular=len(tree.leaves()) - frontier)
 
         yield update
 

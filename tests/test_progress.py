@@ -45,3 +45,39 @@ def test_not_on_a_pipe_even_where_rich_is_told_to_draw_colours(monkeypatch, caps
     progress.announce_compilation()
     assert _fresh_function()(np.ones(3)) == 6.0
     assert COMPILING not in capsys.readouterr().err
+
+
+class _CountingTree:
+    """Leaf counts of a fixed tree, and how often the bar asked for them."""
+
+    def __init__(self):
+        self.walks = 0
+
+    def frontier_leaves(self):
+        self.walks += 1
+        return np.arange(3)
+
+    def leaves(self):
+        self.walks += 1
+        return np.arange(10)
+
+
+def test_the_tree_bar_counts_leaves_at_most_every_quarter_second_and_at_the_end(monkeypatch):
+    from pipeline import progress
+
+    out = io.StringIO()
+    monkeypatch.setattr(progress, "console", Console(file=out, force_terminal=True, width=200))
+    clock = {"t": 100.0}
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: clock["t"])
+    tree = _CountingTree()
+    with progress.tree_progress("refining f", 100) as update:
+        for _ in range(99):  # 99 rounds of one sample, 1 ms apart: the first is shown, the rest within 0.25 s
+            update(tree, 1)
+            clock["t"] += 0.001
+        assert tree.walks == 2
+        clock["t"] += progress.SHOW_EVERY
+        update(tree, 0)  # a quarter second later: shown again
+        assert tree.walks == 4
+        update(tree, 1)  # the last sample: shown at once
+        assert tree.walks == 6
+    assert "100/100" in out.getvalue() and "3 frontier, 7 regular" in out.getvalue()
