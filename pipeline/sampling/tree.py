@@ -24,6 +24,12 @@ picks in sequence against the tree as it is at the start of the round; a leaf al
 picked again while the chosen set has another leaf (otherwise it is, and its farthest-point sampling then also
 keeps away from the round's earlier points in it). The result depends only on the seed, the batch size and the
 inputs: the random stream is consumed in a fixed order.
+
+Lookahead (``refine(..., lookahead=True)``, opt-in): round r + 1 is proposed from the tree as it is before round r's
+values are in, round r's points counting as the new round's own (their leaves already picked, the farthest-point
+sampling keeping away from them); a pool of workers then evaluates round r + 1 while the tree inserts round r and
+proposes round r + 2. A variant of the rule, not an implementation detail: its trees differ from the plain rule's
+(``benchmarks/bench_lookahead.py`` compares their accuracy).
 """
 
 from __future__ import annotations
