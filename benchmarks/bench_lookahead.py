@@ -1,6 +1,7 @@
 """Does the 2010 tree lose accuracy when each round is proposed one round behind (``refine.lookahead``)?
 
-Both variants at the same budget, seed and batch (16), paired:
+Both variants at the same budget and seed, paired; the plain rule in rounds of 16 (params.yaml's), lookahead in rounds
+of ``--batch`` (default 16; 64 fills the workers with less per-round overhead, ``bench_refine_scaling.py --real``):
 
 * analytic (default): every function of ``analytic.FUNCTIONS`` (the tree's settings were chosen on them) and
   ``analytic.HELD_OUT``, in ``--dims``, at ``--budgets``, for ``--seeds``. The sign error on 20 000 uniform test
@@ -13,8 +14,8 @@ Both variants at the same budget, seed and batch (16), paired:
   (never used for training or any choice). Boosted trees fitted on each tree's samples: precision, NPV and recall
   with 95 % Wilson intervals on the test steps.
 
-    python benchmarks/bench_lookahead.py [--dims 4] [--budgets 2000 8000] [--seeds 1 2 3]
-    python benchmarks/bench_lookahead.py --real 20000 [--seeds 1 2 3] [--jobs 2]
+    python benchmarks/bench_lookahead.py [--batch 16] [--dims 4] [--budgets 2000 8000] [--seeds 1 2 3]
+    python benchmarks/bench_lookahead.py --real 20000 [--batch 16] [--seeds 1 2 3] [--jobs 2]
 """
 
 from __future__ import annotations
@@ -58,7 +59,8 @@ def sign_test(wins: int, losses: int) -> float:
 
 def analytic_part(args) -> None:
     functions = {**analytic.FUNCTIONS, **analytic.HELD_OUT}
-    print("sign error, nearest sample / boosted trees; plain 2010 tree against lookahead, same budget, seed, batch 16")
+    print(f"sign error, nearest sample / boosted trees; plain 2010 tree (rounds of 16) against lookahead (rounds of "
+          f"{args.batch}), same budget and seed")
     print(f"{'function':15s} {'d':>2s} {'n':>6s} {'seed':>4s} | {'plain':>15s} | {'lookahead':>15s}")
     pairs: list[tuple[float, float, float, float]] = []
     for d in args.dims:
@@ -69,8 +71,8 @@ def analytic_part(args) -> None:
             for n in args.budgets:
                 for seed in args.seeds:
                     plain = _errors(refine(f, np.zeros(d), np.ones(d), n, batch=16, seed=seed), test, truth)
-                    ahead = _errors(refine(f, np.zeros(d), np.ones(d), n, batch=16, seed=seed, lookahead=True),
-                                    test, truth)
+                    ahead = _errors(refine(f, np.zeros(d), np.ones(d), n, batch=args.batch, seed=seed,
+                                           lookahead=True), test, truth)
                     pairs.append((*plain, *ahead))
                     print(f"{name:15s} {d:2d} {n:6d} {seed:4d} | {plain[0]:.4f} / {plain[1]:.4f} | "
                           f"{ahead[0]:.4f} / {ahead[1]:.4f}", flush=True)
@@ -84,7 +86,7 @@ def analytic_part(args) -> None:
               f"{sign_test(better, worse):.2f}; mean error {plain.mean():.4f} plain, {ahead.mean():.4f} lookahead")
 
 
-def real_part(budget: int, jobs: int, seeds: list[int]) -> None:
+def real_part(budget: int, jobs: int, seeds: list[int], batch: int) -> None:
     from revision import REPO, blink_in  # here, so that the module imports as benchmarks.* too
 
     from pipeline.model.metrics import confusion
@@ -100,18 +102,19 @@ def real_part(budget: int, jobs: int, seeds: list[int]) -> None:
                  str(jobs))
         runs = {}
         for seed in seeds:
-            for label, flag in (("plain", "--no-lookahead"), ("lookahead", "--lookahead")):
+            for label, flag, rounds in (("plain", "--no-lookahead", 16), ("lookahead", "--lookahead", batch)):
                 out = tmp / f"{label}_{seed}.h5"
                 _, wall = blink_in(REPO, tmp, "refine", "--rule", "tree2010", "--budget", str(budget), "--batch",
-                                   "16", "--seed", str(seed), "--samples", str(samples), "--out", str(out), "--jobs",
-                                   str(jobs), flag)
+                                   str(rounds), "--seed", str(seed), "--samples", str(samples), "--out", str(out),
+                                   "--jobs", str(jobs), flag)
                 _, nodes, rows = read_tree(out)
                 runs[label, seed] = (rows, wall)
     lower, upper = nodes.lower[0], nodes.upper[0]  # the root box: the robot's step box
     test = lower + (upper - lower) * np.random.default_rng(REAL_TEST_SEED).random((20000, lower.size))
     true_f = evaluate_parallel(test, gait_params(params), oracle_params(params), jobs=jobs, chunk_size=500,
                                robot=robot_params(params).name).f
-    print(f"real f: 5 000 uniform samples + {budget} from the 2010 tree (rounds of 16, {jobs} workers); 20 000 fresh "
+    print(f"real f: 5 000 uniform samples + {budget} from the 2010 tree (plain in rounds of 16, lookahead in rounds of "
+          f"{batch}; {jobs} workers); 20 000 fresh "
           f"uniform test steps of seed {REAL_TEST_SEED}, {100 * np.mean(true_f > 0):.1f} % feasible; boosted trees "
           "on each tree's samples")
     for (label, seed), (rows, wall) in runs.items():
@@ -128,9 +131,10 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3], help="the trees' seeds")
     ap.add_argument("--real", type=int, default=0, metavar="N", help="the real f with N samples from the tree")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--batch", type=int, default=16, help="lookahead's rounds (the plain rule's are 16)")
     args = ap.parse_args()
     if args.real:
-        real_part(args.real, args.jobs, args.seeds)
+        real_part(args.real, args.jobs, args.seeds, args.batch)
     else:
         analytic_part(args)
 

@@ -146,7 +146,8 @@ def measured(args, f_wall: float, rows: dict, marks: list[int]) -> None:
 
 def real(budget: int, jobs: int, batch: int, lookahead: bool = False) -> None:
     """The share outside f of a real ``blink refine --budget budget`` run (see the module docstring)."""
-    from revision import REPO, blink_in  # here, so that the module imports as benchmarks.* too
+    import f_trace  # here, so that the module imports as benchmarks.* too
+    from revision import REPO, blink_in
 
     if jobs < 2:  # one worker: the CLI evaluates in its own process, the second pass would run in this one's
         raise SystemExit("--real needs --jobs 2 or more")
@@ -158,12 +159,16 @@ def real(budget: int, jobs: int, batch: int, lookahead: bool = False) -> None:
         samples, out = tmp / "samples.h5", tmp / "tree.h5"
         blink_in(REPO, tmp, "sample", "--budget", "5000", "--seed", "424250", "--out", str(samples), "--jobs",
                  str(jobs))
+        trace = tmp / "f_trace"
+        trace.mkdir()
         said, wall = blink_in(REPO, tmp, "refine", "--rule", "tree2010", "--budget", str(budget), "--batch",
                               str(batch), "--samples", str(samples), "--out", str(out), "--jobs", str(jobs),
-                              *(["--lookahead"] if lookahead else []))
+                              *(["--lookahead"] if lookahead else []), prelude=f_trace.PRELUDE,
+                              env={"BLINK_F_TRACE": str(trace)})
         peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         own = RUN_SECONDS.search(said)  # the run's own clock: from its start to the final file, no imports or figure
         rows = read_tree(out)[2]
+        chunks = f_trace.read(trace)
     new = rows["x"][rows["source"] == SOURCE_TREE]
     params = REPO / "params.yaml"
     gait, oracle, robot = gait_params(params), oracle_params(params), robot_params(params).name
@@ -184,6 +189,18 @@ def real(budget: int, jobs: int, batch: int, lookahead: bool = False) -> None:
           + (f", {100 * (1 - f_time / float(own.group(1))):.1f} % of its own clock ({float(own.group(1)):.1f} s: "
              "from reading the samples to the final file)" if own else
              "; the run's own clock not found on its summary line"))
+    # The same share from f timed inside the run's own workers: no second run, so no drift of the VM between the two.
+    table = np.concatenate(list(chunks.values()))
+    if int(table[:, 3].sum()) != new.shape[0]:
+        raise SystemExit(f"the workers' trace holds {int(table[:, 3].sum())} steps, the run {new.shape[0]}")
+    f_wall, f_cpu = (table[:, 1] - table[:, 0]).sum() / jobs, table[:, 2].sum() / jobs
+    idle = [float(c[:, 1].max() - c[:, 0].min() - (c[:, 1] - c[:, 0]).sum()) for c in chunks.values()]
+    clock = float(own.group(1)) if own else wall
+    print(f"  f timed in the run's own {len(chunks)} workers ({table.shape[0]} chunks): {f_wall:.1f} s of wall clock "
+          f"({f_wall / new.shape[0] * jobs * 1e3:.2f} ms a step), {f_cpu:.1f} s of CPU a worker; outside f "
+          f"{100 * (1 - f_wall / clock):.1f} % of the run's {'own ' if own else ''}clock by the wall clock in f, "
+          f"{100 * (1 - f_cpu / clock):.1f} % by its CPU; each worker idle {', '.join(f'{i:.1f}' for i in idle)} s "
+          "between its first and last chunk")
 
 
 if __name__ == "__main__":

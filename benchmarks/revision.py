@@ -42,14 +42,18 @@ def python_in(tree: Path, *args: str) -> str:
     return out.stdout
 
 
-def blink_in(tree: Path, workdir: Path, *args: str) -> tuple[str, float]:
+def blink_in(tree: Path, workdir: Path, *args: str, prelude: str = "", env: dict[str, str] | None = None
+             ) -> tuple[str, float]:
     """Run ``blink ARGS --params TREE/params.yaml`` with the ``pipeline`` of ``tree`` (PYTHONPATH) in ``workdir``,
     where a command writes its reports (``blink refine`` draws reports/tree_slice.png), so that a benchmark leaves the
-    repository's own alone: (its stdout, its wall clock in s). SystemExit with the end of its stderr if it fails."""
+    repository's own alone: (its stdout, its wall clock in s). SystemExit with the end of its stderr if it fails.
+    ``prelude``: Python run in the CLI's process first, with this folder (``benchmarks/``) importable there and in its
+    workers (``f_trace.PRELUDE``); ``env``: more environment variables."""
     t0 = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", "from pipeline.cli import app; app()", *args, "--params",
-                           str(tree / "params.yaml")], cwd=workdir, capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": str(tree)})
+    path = f"{tree}{os.pathsep}{Path(__file__).resolve().parent}" if prelude else str(tree)
+    done = subprocess.run([sys.executable, "-c", f"{prelude}\nfrom pipeline.cli import app; app()", *args,
+                           "--params", str(tree / "params.yaml")], cwd=workdir, capture_output=True, text=True,
+                          env={**os.environ, **(env or {}), "PYTHONPATH": path})
     seconds = time.perf_counter() - t0
     if done.returncode != 0:
         tail = "\n".join(done.stderr.strip().splitlines()[-5:]) or "no message"

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import pytest
 
 from pipeline.params import GaitParams, gait_params
@@ -210,3 +212,17 @@ def test_giant_budgets_and_chunks_are_refused_and_command_line_values_are_named_
     bad.write_text("sample: {budget: 0}\n")
     with pytest.raises(ValueError, match=r"^.*p.yaml \[sample\]: budget must be a positive integer"):
         sample_params(bad, seed=3)  # the file's value, not the option's
+
+
+def test_refine_lookahead_is_true_or_false_from_the_file_or_the_command_line(tmp_path):
+    from pipeline.params import refine_params
+
+    # opt-in: the 2010 rule as published by default
+    assert refine_params(Path(__file__).resolve().parents[1] / "params.yaml").lookahead is False
+    path = tmp_path / "p.yaml"
+    path.write_text("refine: {lookahead: true}\n")
+    assert refine_params(path).lookahead is True
+    assert refine_params(path, lookahead=False).lookahead is False  # --no-lookahead
+    path.write_text("refine: {lookahead: 1}\n")
+    with pytest.raises(ValueError, match=r"p.yaml \[refine\]: lookahead must be true or false, got 1"):
+        refine_params(path)
