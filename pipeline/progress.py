@@ -100,18 +100,18 @@ def tree_progress(description: str, total: int) -> Iterator[Callable]:
     ]
     with Progress(*columns, console=console) as bar:
         task = bar.add_task(description, total=total, rate=0.0, frontier=0, regular=0)
-        done = {"n": 0, "shown": -np.inf}
+        done = {"n": 0, "counted": -np.inf}
 
         def update(tree, n_new: int) -> None:
-            # Counting the leaves walks every node: at most every SHOW_EVERY s, and at the end, not every round.
             done["n"] += n_new
             now = time.perf_counter()
-            if now - done["shown"] < SHOW_EVERY and done["n"] < total:
-                return
-            done["shown"] = now
-            frontier = len(tree.frontier_leaves())
-            bar.update(task, completed=min(done["n"], total), rate=done["n"] / max(now - start, 1e-9),
-                       frontier=frontier, regular=len(tree.leaves()) - frontier)
+            counts = {}
+            # Counting the leaves walks every node: at most every SHOW_EVERY s, and at the end, not every round.
+            if now - done["counted"] >= SHOW_EVERY or done["n"] >= total:
+                done["counted"] = now
+                frontier = len(tree.frontier_leaves())
+                counts = {"frontier": frontier, "regular": len(tree.leaves()) - frontier}
+            bar.update(task, completed=min(done["n"], total), rate=done["n"] / max(now - start, 1e-9), **counts)
 
         yield update
 

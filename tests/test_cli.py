@@ -37,6 +37,12 @@ def test_help_keeps_bracketed_words(command, words):
     assert words in " ".join(result.stdout.split())
 
 
+def test_refine_offers_lookahead_both_ways():
+    result = blink("refine", "--help")
+    assert result.returncode == 0
+    assert "--lookahead" in result.stdout and "--no-lookahead" in result.stdout
+
+
 def test_gait_json_and_out(tmp_path):
     out = tmp_path / "step.h5"
     res = blink("gait", "0.0", "0.17", "0.2", "0.17", "--json", "--out", str(out))

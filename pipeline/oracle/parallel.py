@@ -125,7 +125,11 @@ class PendingBatch:
 
     def result(self) -> FeasibilityBatch:
         if self._done is None:
-            results = dict(future.result() for future in self._futures)
+            try:
+                results = dict(future.result() for future in self._futures)
+            except BaseException:
+                self.cancel()  # a chunk failed: the others not started are not evaluated for nothing
+                raise
             self._done = FeasibilityBatch.concatenate([results[i] for i in range(len(self._futures))])
             self._futures = []
         return self._done

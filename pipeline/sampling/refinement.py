@@ -152,7 +152,8 @@ def run_refinement(
     rounds: list[dict[str, np.ndarray]] = []
     state = {"resumed": 0, "evaluated": 0}
     # A round's journal file is written by a thread while the tree picks and the workers evaluate the next round;
-    # at most one write is pending, so a crash loses at most that round and the one in flight.
+    # at most one write is pending, so a crash loses at most that round and the one in flight (with lookahead, also
+    # the one queued behind it).
     writer = concurrent.futures.ThreadPoolExecutor(max_workers=1)
     pending: list[concurrent.futures.Future] = []
 

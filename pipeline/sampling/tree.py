@@ -344,20 +344,21 @@ class BoxTree:
     def pick_leaves(self, count: int, rho_boost: float, rng: np.random.Generator,
                     busy: frozenset[int] | set[int] = frozenset()) -> list[int]:
         """``count`` leaves for the next round (see the module docstring for the rule). Leaves in ``busy`` (those of
-        a round still being evaluated) count as already picked: they are picked only once their set has no other
-        leaf left."""
+        a round still being evaluated) count as already picked in this round: a set without other leaves hands the
+        pick to the other set, and once both are exhausted the picks start again from the lowest confidence, busy
+        leaves included, as the plain rule does within a round."""
         leaves = self.leaves()
         conf = self.confidence(leaves)
         frontier = self._is_frontier(leaves)
-        free = np.ones(leaves.size, dtype=bool)
-        if busy:
-            free = ~np.isin(leaves, np.fromiter(busy, dtype=np.int64, count=len(busy)))
-            if not free.any():  # every leaf is busy (a tiny tree): the rule as if none were
-                free[:] = True
         # Lowest confidence first; ties broken by node id (leaves are sorted by id). A round takes at most ``count``
         # from each set, so only their ``count`` lowest are ordered (the same as the head of a stable full sort).
-        order = {True: _lowest(leaves[frontier & free], conf[frontier & free], count),
-                 False: _lowest(leaves[~frontier & free], conf[~frontier & free], count)}
+        every = {True: _lowest(leaves[frontier], conf[frontier], count),
+                 False: _lowest(leaves[~frontier], conf[~frontier], count)}
+        order = every
+        if busy:
+            free = ~np.isin(leaves, np.fromiter(busy, dtype=np.int64, count=len(busy)))
+            order = {True: _lowest(leaves[frontier & free], conf[frontier & free], count),
+                     False: _lowest(leaves[~frontier & free], conf[~frontier & free], count)}
         position = {True: 0, False: 0}
         chosen: list[int] = []
         for _ in range(count):
@@ -368,6 +369,8 @@ class BoxTree:
                     position[which] += 1
                     break
             else:  # both sets exhausted in this round: start again from the lowest confidence
+                if order is not every:  # busy leaves included from now on, both sets counted as exhausted
+                    order, position = every, {True: len(every[True]), False: len(every[False])}
                 which = want if order[want] else not want
                 position[which] = 0
                 chosen.append(order[which][0])
@@ -413,8 +416,8 @@ class BoxTree:
         points: list[np.ndarray] = []
         per_leaf: dict[int, list[np.ndarray]] = {}
         for leaf in leaves:
-            if leaf not in per_leaf:
-                per_leaf[leaf] = list(busy[self._in_box(busy, leaf, margin)]) if leaf in busy_leaves else []
+            if leaf not in per_leaf:  # the points in flight in the leaf's box (grown by the margin) count as its own
+                per_leaf[leaf] = list(busy[self._in_box(busy, leaf, margin)]) if busy.shape[0] else []
             p = self.farthest_point(leaf, rng, candidates, per_leaf[leaf], margin)
             per_leaf[leaf].append(p)
             points.append(p)
@@ -444,10 +447,6 @@ def nearest_sample_sign(tree: BoxTree, points: np.ndarray) -> np.ndarray:
     kd = scipy.spatial.cKDTree(tree.X / scale)
     _, idx = kd.query(np.atleast_2d(points) / scale)
     return tree.y[idx] > 0
-
-
-def checked_values(f: Callable, points: np.ndarray) -> np.ndarray:
-    return _checked(f(points), points)
 
 
 def _checked(answer, points: np.ndarray) -> np.ndarray:
@@ -495,7 +494,7 @@ class Rounds:
 
 
 def refine(
-    f: Callable[[np.ndarray], np.ndarray],
+    f: Callable[[np.ndarray], object],
     lower,
     upper,
     budget: int,
@@ -515,7 +514,8 @@ def refine(
     """Build a :class:`BoxTree` by adaptive sampling of ``f`` in the box [lower, upper].
 
     Args:
-        f: vectorised callable, (n, d) points -> (n,) finite values; f > 0 is the "positive" (feasible) side.
+        f: vectorised callable, (n, d) points -> (n,) finite values (or, with ``lookahead``, pending ones); f > 0 is
+            the "positive" (feasible) side.
         lower, upper: (d,) box, 1 <= d <= 8.
         budget: number of evaluations of f made here (initial uniform points included; given samples not).
         rho_boost: probability of sampling the frontier set rather than the regular set, in [0, 1].

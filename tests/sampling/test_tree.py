@@ -104,6 +104,19 @@ def test_busy_leaves_count_as_already_picked():
     assert tree.pick_leaves(3, 1.0, np.random.default_rng(0), everything) == ordered[:3]
 
 
+def test_busy_leaves_wait_until_both_sets_are_exhausted_then_the_rule_starts_over():
+    """The plain rule's wrap with busy leaves counted as picked: the wanted set's free leaves, then the other set's,
+    then from the lowest confidence of the wanted set again, busy leaves included."""
+    tree = _grown_tree()
+    frontier, regular = tree.frontier_leaves(), tree.regular_leaves()
+    f_order = frontier[np.argsort(tree.confidence(frontier), kind="stable")].tolist()
+    r_order = regular[np.argsort(tree.confidence(regular), kind="stable")].tolist()
+    busy = set(f_order[1:]) | set(r_order[1:])  # one free leaf in each set
+    picks = tree.pick_leaves(4, 1.0, np.random.default_rng(0), busy)
+    assert picks == [f_order[0], r_order[0], f_order[0], f_order[1]]
+    assert tree.pick_leaves(4, 1.0, np.random.default_rng(0)) == f_order[:4]  # nothing busy: the plain rule
+
+
 def test_proposal_keeps_away_from_the_points_in_flight():
     """One leaf (the root), samples in three corners, one point in flight in the fourth: the new point is the
     candidate farthest from all four, the candidates being the ones the tree's random stream draws (one draw
@@ -154,6 +167,24 @@ def test_lookahead_is_the_same_tree_whether_f_answers_now_or_later():
     assert now.X.shape[0] == 400
     plain = refine(f, np.zeros(3), np.ones(3), 400, batch=8, seed=4)
     assert not np.array_equal(plain.X, now.X)
+
+
+def test_lookahead_is_the_same_tree_when_answers_come_from_threads_at_random_times():
+    import concurrent.futures
+    import time
+
+    f = analytic.ball(3)
+    delays = np.random.default_rng(0)
+    now = refine(f, np.zeros(3), np.ones(3), 300, batch=8, seed=6, lookahead=True)
+
+    def slow(points):
+        time.sleep(float(delays.random()) * 2e-3)
+        return f(points)
+
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        later = refine(lambda p: pool.submit(slow, p), np.zeros(3), np.ones(3), 300, batch=8, seed=6,
+                       lookahead=True)
+    np.testing.assert_array_equal(now.X, later.X)
 
 
 def test_lookahead_calls_off_the_round_queued_behind_a_failed_one():
