@@ -5,6 +5,7 @@ import io
 
 import numba
 import numpy as np
+import pytest
 from rich.console import Console
 
 from pipeline.progress import COMPILING, announce_compilation
@@ -70,11 +71,23 @@ def test_the_tree_bar_counts_leaves_at_most_every_quarter_second_and_at_the_end(
     clock = {"t": 100.0}
     monkeypatch.setattr(progress.time, "perf_counter", lambda: clock["t"])
     tree = _CountingTree()
+    shown = []
+    real_update = progress.Progress.update
+
+    def spy(self, task, **fields):
+        shown.append(fields)
+        return real_update(self, task, **fields)
+
+    monkeypatch.setattr(progress.Progress, "update", spy)
     with progress.tree_progress("refining f", 100) as update:
         for _ in range(99):  # 99 rounds of one sample, 1 ms apart: the first is shown, the rest within 0.25 s
             update(tree, 1)
             clock["t"] += 0.001
         assert tree.walks == 2
+        # every round still moves the count and the rate; only the leaf counts wait
+        assert [f["completed"] for f in shown] == list(range(1, 100))
+        assert "frontier" in shown[0] and all("frontier" not in f for f in shown[1:])
+        assert shown[-1]["rate"] == pytest.approx(99 / (98 * 0.001))
         clock["t"] += progress.SHOW_EVERY
         update(tree, 0)  # a quarter second later: shown again
         assert tree.walks == 4

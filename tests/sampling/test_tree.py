@@ -185,6 +185,7 @@ def test_lookahead_is_the_same_tree_when_answers_come_from_threads_at_random_tim
         later = refine(lambda p: pool.submit(slow, p), np.zeros(3), np.ones(3), 300, batch=8, seed=6,
                        lookahead=True)
     np.testing.assert_array_equal(now.X, later.X)
+    np.testing.assert_array_equal(now.y, later.y)
 
 
 def test_lookahead_calls_off_the_round_queued_behind_a_failed_one():
