@@ -114,6 +114,11 @@ def test_busy_leaves_wait_until_both_sets_are_exhausted_then_the_rule_starts_ove
     busy = set(f_order[1:]) | set(r_order[1:])  # one free leaf in each set
     picks = tree.pick_leaves(4, 1.0, np.random.default_rng(0), busy)
     assert picks == [f_order[0], r_order[0], f_order[0], f_order[1]]
+    # Past the wrap the other set stays exhausted: once the frontier has been gone through again, the picks wrap once
+    # more to its lowest leaf, not to the regular set's second.
+    n = len(f_order)
+    picks = tree.pick_leaves(n + 3, 1.0, np.random.default_rng(0), busy)
+    assert picks == [f_order[0], r_order[0], *f_order, f_order[0]]
     assert tree.pick_leaves(4, 1.0, np.random.default_rng(0)) == f_order[:4]  # nothing busy: the plain rule
 
 
