@@ -149,15 +149,20 @@ def submit_parallel(steps: np.ndarray, gait: GaitParams, oracle: OracleParams, *
         return PendingBatch(done=evaluate_parallel(steps, gait, oracle, jobs=jobs, chunk_size=chunk_size,
                                                    backend=backend, scheduler=scheduler, robot=robot))
     executor = _pool(jobs)
-    return PendingBatch([executor.submit(_evaluate_chunk, i, steps[s: s + chunk_size], gait, oracle, robot)
-                         for i, s in enumerate(range(0, steps.shape[0], chunk_size))])
+    return PendingBatch([executor.submit(_evaluate_chunk, i, chunk, gait, oracle, robot)
+                         for i, chunk in _split(steps, chunk_size)])
+
+
+def _split(steps: np.ndarray, chunk_size: int) -> list[tuple[int, np.ndarray]]:
+    """``(index, steps[k: k + chunk_size])`` for consecutive chunks of ``steps``."""
+    return [(i, steps[s: s + chunk_size]) for i, s in enumerate(range(0, steps.shape[0], chunk_size))]
 
 
 def evaluate_parallel(steps: np.ndarray, gait: GaitParams, oracle: OracleParams, *, jobs: int = 1,
                       chunk_size: int = 16, backend: str = "loky", scheduler: str | None = None,
                       robot: str = "talos") -> FeasibilityBatch:
     """f for all ``steps`` (n, 4) of ``robot``, in order, evaluated in parallel chunks."""
-    chunks = [(i, steps[s: s + chunk_size]) for i, s in enumerate(range(0, steps.shape[0], chunk_size))]
+    chunks = _split(steps, chunk_size)
     results = dict(evaluate_chunks(chunks, gait, oracle, jobs=jobs, backend=backend, scheduler=scheduler,
                                    robot=robot))
     return FeasibilityBatch.concatenate([results[i] for i in range(len(chunks))])

@@ -350,15 +350,18 @@ class BoxTree:
         leaves = self.leaves()
         conf = self.confidence(leaves)
         frontier = self._is_frontier(leaves)
-        # Lowest confidence first; ties broken by node id (leaves are sorted by id). A round takes at most ``count``
-        # from each set, so only their ``count`` lowest are ordered (the same as the head of a stable full sort).
-        every = {True: _lowest(leaves[frontier], conf[frontier], count),
-                 False: _lowest(leaves[~frontier], conf[~frontier], count)}
-        order = every
-        if busy:
-            free = ~np.isin(leaves, np.fromiter(busy, dtype=np.int64, count=len(busy)))
-            order = {True: _lowest(leaves[frontier & free], conf[frontier & free], count),
-                     False: _lowest(leaves[~frontier & free], conf[~frontier & free], count)}
+        def lowest(among: np.ndarray | None) -> dict[bool, list[int]]:
+            """Per set, its ``count`` leaves of lowest confidence (of those ``among`` selects; None: all), ties by
+            node id (leaves are sorted by id): a round takes at most ``count`` from each set, so only those are
+            ordered (the head of a stable full sort)."""
+            front, regular = (frontier, ~frontier) if among is None else (frontier & among, ~frontier & among)
+            return {True: _lowest(leaves[front], conf[front], count),
+                    False: _lowest(leaves[regular], conf[regular], count)}
+
+        # With busy leaves the order over all leaves is only needed at a wrap, rarely: made then.
+        every = None if busy else lowest(None)
+        order = every if every is not None else lowest(
+            ~np.isin(leaves, np.fromiter(busy, dtype=np.int64, count=len(busy))))
         position = {True: 0, False: 0}
         chosen: list[int] = []
         for _ in range(count):
@@ -369,8 +372,9 @@ class BoxTree:
                     position[which] += 1
                     break
             else:  # both sets exhausted in this round: start again from the lowest confidence
-                if order is not every:  # busy leaves included from now on, both sets counted as exhausted
-                    order, position = every, {True: len(every[True]), False: len(every[False])}
+                if every is None:  # busy leaves included from now on, both sets counted as exhausted
+                    order = every = lowest(None)
+                    position = {True: len(every[True]), False: len(every[False])}
                 which = want if order[want] else not want
                 position[which] = 0
                 chosen.append(order[which][0])
