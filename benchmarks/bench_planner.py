@@ -14,7 +14,10 @@ For every model (default: the newest shipped ``talos_step`` release, and the pre
   below: the same search in Python, one ``Evaluator.predict`` call per query), interleaved; the mean and max over
   the decisions (each decision: the median of its repeats) and their ratio, and the queries per decision; the
   largest difference between the two implementations' corrected landings (today's bisection stops at 1 cm, the
-  previous one halved the segment 10 times: both then move 3 cm back, so they differ by less than 1 cm).
+  previous one halved the segment 10 times: both then move 3 cm back, so they differ by less than 1 cm);
+* **prepared correction**: the same decisions made from a prepared swing start (``prepare_start``, before the
+  desired landing is known, as ``blink correct`` does), against the unprepared decision in the same loop, the
+  preparation timed apart, and a check that both choose the same steps.
 
 ``--baseline REV [--rounds 3]`` instead times the guided walks' decisions (4-D and turning releases, each alone in
 its loop) and the 4-D plan with that git revision's pipeline (a temporary worktree, in a subprocess) and with
@@ -24,7 +27,7 @@ Then the turning-step release (``talos_step_yaw``, newest; ``--no-turning`` skip
 with a goal yaw (around the two obstacles facing +y and facing 0.4 rad, open ground to (1, 1.5) facing +y, a half
 turn in place), median of ``--repeats`` searches, against the 4-D model's plan of the two-obstacle scene timed in
 the same loop; and the decisions of the turning guided walk (``guided_reference(turn=True)``), mean and max per
-decision, against the 4-D walk's decisions timed in the same loop.
+decision, against the 4-D walk's decisions timed in the same loop, then the same decisions prepared.
 """
 
 from __future__ import annotations
@@ -52,7 +55,13 @@ from pipeline.planner.astar import (
     goal_distance,
     plan,
 )
-from pipeline.planner.correct import NOMINAL_LANDINGS, correct_step, guided_reference, guided_walk
+from pipeline.planner.correct import (
+    NOMINAL_LANDINGS,
+    correct_step,
+    guided_reference,
+    guided_walk,
+    prepare_start,
+)
 
 OBSTACLES = [Obstacle(0.8, -0.4, 1.2, 0.3), Obstacle(1.8, -0.1, 2.2, 0.6)]
 
@@ -256,6 +265,45 @@ def time_correction(model: Evaluator, requested: np.ndarray, repeats: int) -> di
             "queries_mean": float(np.mean(queries)), "queries_max": int(np.max(queries))}
 
 
+def time_prepared(model: Evaluator, requested: np.ndarray, repeats: int) -> dict:
+    """Each decision as a controller that prepares the swing start makes it: interleaved, ``repeats`` times, the
+    unprepared decision (:func:`correct_step` alone), the preparation (:func:`prepare_start`, before the desired
+    landing is known) and the prepared decision; per decision the median of its repeats, then the mean and max
+    over the decisions, us; and a check that both decisions choose the same step to the bit."""
+    h = model.dim // 2
+    times = np.zeros((3, repeats, len(requested)))
+    same, queries = True, []
+    for i, step in enumerate(requested):
+        prepared = prepare_start(model, step[:h])
+        plain, ready = correct_step(model, step), correct_step(model, step, prepared=prepared)
+        same &= bool(np.array_equal(plain[0], ready[0]) and plain[1] == ready[1])
+        queries.append((plain[2], ready[2]))
+        for r in range(repeats):
+            t0 = time.perf_counter()
+            correct_step(model, step)
+            t1 = time.perf_counter()
+            prepared = prepare_start(model, step[:h])
+            t2 = time.perf_counter()
+            correct_step(model, step, prepared=prepared)
+            t3 = time.perf_counter()
+            times[:, r, i] = t1 - t0, t2 - t1, t3 - t2
+    plain_us, prepare_us, ready_us = 1e6 * np.median(times, axis=1)
+    queries = np.array(queries)
+    return {"plain_mean_us": plain_us.mean(), "plain_max_us": plain_us.max(), "mean_us": ready_us.mean(),
+            "max_us": ready_us.max(), "prepare_mean_us": prepare_us.mean(), "prepare_max_us": prepare_us.max(),
+            "same": same, "plain_queries_max": int(queries[:, 0].max()), "queries_max": int(queries[:, 1].max()),
+            "decisions": len(requested)}
+
+
+def print_prepared(c: dict) -> None:
+    print(f"  prepared correction ({c['decisions']} decisions, at most {c['queries_max']} queries against "
+          f"{c['plain_queries_max']}): {c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max, against "
+          f"{c['plain_mean_us']:.1f} / {c['plain_max_us']:.1f} us unprepared in the same loop "
+          f"({c['plain_max_us'] / c['max_us']:.2f}x at the max); each swing start prepared in "
+          f"{c['prepare_mean_us']:.0f} us mean, {c['prepare_max_us']:.0f} us max, before its desired landing; "
+          f"{'the same steps' if c['same'] else 'DIFFERENT STEPS'}")
+
+
 TURNING_SCENES = (("two obstacles, facing +y", (3.0, 0.085), OBSTACLES, math.pi / 2),
                   ("two obstacles, facing 0.4 rad", (3.0, 0.085), OBSTACLES, 0.4),
                   ("open ground to (1, 1.5), facing +y", (1.0, 1.5), [], math.pi / 2),
@@ -288,6 +336,7 @@ def time_turning(turning: Evaluator, flat: Evaluator, repeats: int) -> None:
     print(f"  turning correction ({len(decisions)} decisions): {t.mean():.1f} us mean, {t.max():.1f} us max; the 4-D "
           f"walk's {len(flat_decisions)} decisions in the same loop {f.mean():.1f} / {f.max():.1f} us: "
           f"{t.mean() / f.mean():.2f}x")
+    print_prepared(time_prepared(turning, decisions, repeats))
 
 
 def walk_decisions(repeats: int) -> dict[str, float]:
@@ -381,6 +430,7 @@ def main() -> None:
               f"{c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max; "
               f"previous implementation {c['previous_mean_us']:.1f} / {c['previous_max_us']:.1f} us: "
               f"{c['ratio']:.2f}x; largest difference of the corrected steps {c['max_step_difference']:.1e} m")
+        print_prepared(time_prepared(model, requested, args.repeats))
 
     if not args.no_turning:
         yaw = release_folder("talos_step_yaw")

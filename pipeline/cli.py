@@ -488,7 +488,8 @@ def correct(
                    f"f {true_f[i]:+.3f}")
     inside = "inside" if walked.zmp_inside else "OUTSIDE"
     typer.echo(f"{int(result.corrected.sum())} of {len(true_f)} landings corrected; decision "
-               f"{result.decision_us.mean():.1f} us mean, {result.decision_us.max():.1f} us max; true f > 0 for "
+               f"{result.decision_us.mean():.1f} us mean, {result.decision_us.max():.1f} us max (each swing start "
+               f"prepared before its desired landing, {result.prepare_us.mean():.0f} us mean); true f > 0 for "
                f"{int((true_f > 0).sum())} of {len(true_f)} executed steps; walked with PLDP: ZMP {inside} the "
                f"support at all {walked.time.size} samples")
     typer.echo(f"wrote {paths['json']} and {paths['png']}")

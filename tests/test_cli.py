@@ -262,6 +262,7 @@ def test_correct_prints_every_decision_and_writes_the_report(tmp_path):
     assert f"true f > 0 for {n} of {n} executed steps" in summary and "ZMP inside" in summary
     doc = json.loads((tmp_path / "c" / "correct.json").read_text())
     assert doc["all_true_f_positive"] and doc["walk"]["zmp_inside_every_sample"] and doc["corrected"] >= 3
+    assert all(s["prepare_us"] > 0 for s in doc["steps"]) and "prepared before its desired landing" in summary
 
 
 def test_correct_with_the_turning_release_turns_and_refuses_two_models(tmp_path):

@@ -3,6 +3,12 @@ step; a landing the model rejects is corrected to the accepted one closest to it
 accepted nominal landing (a small lattice near a step in place, asked nearest first), found by bisection on the
 model to 1 cm, then moved 3 cm back toward the nominal landing; all of it in one compiled call.
 
+The nominal landings' answers depend on the swing start alone, which a walking controller knows one step ahead
+(the next step swings the current support foot, seen from the current landing): :func:`prepare_start` asks them
+all in one batch beforehand, and a decision from a prepared start asks only the step, the bisection and the
+back-off (9 queries at most with the default settings, against 27 for the turning walk's slowest decision
+asked in full), choosing the same step to the bit.
+
 With a turning-step model (6-D: the soles' yaws) the landing's yaw is corrected too: the nominal landings are the
 lattice at five yaws, and distances along the landing's yaw count :func:`yaw_length` m per rad, the model box's
 forward range over its yaw range (Talos's yaw box: 0.9 m over 0.8 rad, 1.125 m/rad), so that 1 cm of the
@@ -51,11 +57,17 @@ without it)."""
 
 def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = None,
                  resolution: float = RESOLUTION, conservative: bool = True,
-                 backoff: float = BACKOFF) -> tuple[np.ndarray, float, int]:
+                 backoff: float = BACKOFF, prepared: PreparedStart | None = None) -> tuple[np.ndarray, float, int]:
     """The step itself if the model accepts it; else, among ``nominal_landings`` from the same swing start, the
     accepted one closest to the desired landing (asked nearest first, up to the first accepted), and from it the
     accepted step closest to the desired one on the segment between them, to ``resolution`` m, then ``backoff``
     m back toward the nominal landing (if that point is accepted too). Returns (step, its f_hat, model queries).
+
+    ``prepared``: the nominal landings already asked from this step's swing start (:func:`prepare_start`, made
+    before the desired landing is known, e.g. while the previous step is walked): the decision then asks only the
+    step, the bisection and the back-off, and chooses the same step to the bit. Its swing start must be this
+    step's, bit for bit, its model and operating point this call's, and ``nominal_landings`` left to it
+    (``ValueError`` otherwise); the queries returned count the decision's own only.
 
     A step is (x_s, y_s, x_e, y_e) (4,) for a model of the 4-D step space, (x_s, y_s, theta_s, x_e, y_e, theta_e)
     (6,) for a turning-step model; ``nominal_landings`` (k, 2) landings (x_e, y_e), or (k, 3) (x_e, y_e,
@@ -76,13 +88,27 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
             resolution = validation.positive("resolution", resolution)
             backoff = validation.non_negative("backoff", backoff)
     else:
+        if prepared is not None:
+            raise ValueError("nominal_landings comes from the prepared start: give one or the other")
         resolution, backoff, nominal_landings = _checked(resolution, backoff, nominal_landings, dim // 2)
+    answers = _NOT_PREPARED
+    if prepared is not None:
+        if not isinstance(prepared, PreparedStart):
+            raise ValueError(f"prepared must be a PreparedStart (prepare_start), got {type(prepared).__name__}")
+        if prepared.model is not model or prepared.threshold != threshold:
+            raise ValueError("prepared for another model or operating point (prepare_start with this model and "
+                             "conservative setting)")
+        nominal_landings, answers = prepared.landings, prepared.answers
     chosen = np.empty(dim)
-    value, queries = _correct(step, nominal_landings, chosen, resolution, backoff, threshold, *model.packed_kernel)
+    value, queries = _correct(step, nominal_landings, answers, chosen, resolution, backoff, threshold,
+                              *model.packed_kernel)
     if queries == 1:
         return step, value, 1
     if queries == NOT_FINITE:
         raise ValueError("a step to correct must be finite numbers")
+    if queries == OTHER_START:
+        raise ValueError(f"prepared from the swing start {prepared.start.tolist()}, not this step's "
+                         f"{step[:dim // 2].tolist()}")
     if queries == NO_NOMINAL:
         raise ValueError(f"no nominal landing is accepted from the swing start {step[:dim // 2].tolist()}: nothing "
                          "to correct toward")
@@ -99,8 +125,60 @@ def yaw_length(model) -> float:
     return float((upper[3] - lower[3]) / (upper[5] - lower[5]))
 
 
-NOT_FINITE, NO_NOMINAL = -2, -1
-"""The query counts :func:`_correct` returns for a non-finite step and when no nominal landing is accepted."""
+NOT_FINITE, NO_NOMINAL, OTHER_START = -2, -1, -3
+"""The query counts :func:`_correct` returns for a non-finite step, when no nominal landing is accepted, and for a
+prepared start that is not the step's."""
+_NOT_PREPARED = np.empty(0)
+""":func:`_correct`'s answers when the nominal landings are to be asked in the decision itself."""
+
+
+@dataclass(frozen=True)
+class PreparedStart:
+    """The model's answers at every nominal landing from one swing start (:func:`prepare_start`): what a correction
+    from that start asks before the desired landing matters. ``start`` (h,) the swing start (x_s, y_s) m, or
+    (x_s, y_s, theta_s) m and rad for a turning-step model; ``landings`` (k, h) the nominal landings; ``answers``
+    (h + k,) the start, then f_hat at each landing from it, in their order; ``threshold`` the operating point they
+    are judged at; ``model`` the evaluator asked."""
+
+    start: np.ndarray
+    landings: np.ndarray
+    answers: np.ndarray
+    threshold: float
+    model: object
+
+    @property
+    def values(self) -> np.ndarray:
+        """f_hat (k,) at each nominal landing from the start."""
+        return self.answers[self.start.size:]
+
+
+def prepare_start(model, start, nominal_landings: np.ndarray | None = None,
+                  conservative: bool = True) -> PreparedStart:
+    """Ask the model at every nominal landing from the swing start ``start`` (h,) (x_s, y_s) m, or (x_s, y_s,
+    theta_s) m and rad for a turning-step model, in one batch (:meth:`Evaluator.predict`, the same bits as the
+    decision's own queries), for :func:`correct_step`'s ``prepared``.
+
+    The next step's swing start is known as soon as the current step is chosen (the swing foot of the next step is
+    the current support foot, seen from the current landing), so a walking controller prepares it while the current
+    step is walked and a decision, when the desired landing comes, asks only the bisection's queries."""
+    threshold = acceptance_threshold(model, conservative)
+    dim = model.dim
+    h = dim // 2
+    names = "x_s, y_s" if h == 2 else "x_s, y_s, theta_s"
+    try:
+        start = np.array(start, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"a swing start for this model is {h} numbers ({names})") from None
+    if start.shape != (h,) or not np.all(np.isfinite(start)):
+        raise ValueError(f"a swing start for this model is {h} finite numbers ({names}), got shape {start.shape}")
+    if nominal_landings is None:
+        landings = NOMINAL_LANDINGS if dim == 4 else NOMINAL_TURNING_LANDINGS
+    else:
+        landings = _checked(RESOLUTION, BACKOFF, nominal_landings, h)[2]
+    points = np.empty((landings.shape[0], dim))
+    points[:, :h], points[:, h:] = start, landings
+    answers = np.concatenate([start, model.predict(points)])
+    return PreparedStart(start, landings, answers, threshold, model)
 
 
 def _checked(resolution, backoff, nominal_landings, width: int = 2) -> tuple[float, float, np.ndarray]:
@@ -136,44 +214,60 @@ def _squared_distance(a, b, offset, yaw_weight):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _correct(step, nominal_landings, chosen, resolution, backoff, threshold, floats, ints, table):
+def _correct(step, nominal_landings, answers, chosen, resolution, backoff, threshold, floats, ints, table):
     # pragma: no cover - compiled
     """The decision on ``step`` (2h,): the step if accepted (1 query); else the nominal landings (k, h) asked
     nearest to the desired landing (``step[h:]``; a yaw counts :func:`yaw_length` m per rad, from the box
     ``kernel[0]``) first (ties: in their order), so that the first accepted is the closest, then the bisection and
-    the back-off, the chosen step written into ``chosen`` (2h,). Returns (f_hat of the chosen step, the number of
-    queries (the step's own included)); the number is :data:`NO_NOMINAL` when no nominal landing is accepted,
-    :data:`NOT_FINITE` for a non-finite step, and ``chosen`` is left as it was when the step is accepted or neither
-    is found. The evaluator's tables come packed (``Evaluator.packed_kernel``) and the chosen step goes into an
-    array of the caller's: a call from Python costs about 0.5 us per array passed and ~1.5 us per array returned."""
+    the back-off, the chosen step written into ``chosen`` (2h,). ``answers`` (h + k,): a prepared start
+    (:class:`PreparedStart`), its swing start then f_hat at each nominal landing, read instead of asked (the
+    closest accepted is then the same landing: the smallest distance among the accepted, the first on a tie); or
+    empty. Returns (f_hat of the chosen step, the number of queries (the step's own included)); the number is
+    :data:`NO_NOMINAL` when no nominal landing is accepted, :data:`NOT_FINITE` for a non-finite step,
+    :data:`OTHER_START` when ``answers`` are of another swing start, and ``chosen`` is left as it was when the step
+    is accepted or neither is found. The evaluator's tables come packed (``Evaluator.packed_kernel``) and the
+    chosen step goes into an array of the caller's: a call from Python costs about 0.5 us per array passed and
+    ~1.5 us per array returned."""
     kernel = unpack_kernel(floats, ints, table)
     h = nominal_landings.shape[1]
+    k = nominal_landings.shape[0]
     for j in range(step.size):
         if not np.isfinite(step[j]):
             return np.nan, NOT_FINITE
+    prepared = answers.size == h + k
+    if prepared:
+        for j in range(h):
+            if answers[j] != step[j]:
+                return np.nan, OTHER_START
     value = value_one(step, *kernel)
     if value > threshold:  # kept: one query, no more work
         return value, 1
     box = kernel[0]
     yaw_weight = (box[1, 3] - box[0, 3]) / (box[1, 5] - box[0, 5]) if h == 3 else 1.0
-    distance = np.empty(nominal_landings.shape[0])
-    for i in range(distance.size):
+    distance = np.empty(k)
+    for i in range(k):
         distance[i] = _squared_distance(nominal_landings[i], step, h, yaw_weight)
-    order = np.argsort(distance, kind="mergesort")  # stable
-    k = nominal_landings.shape[0]
     trial = step.copy()
-    pick, nominal_value = -1, 0.0
-    for rank in range(k):
-        i = order[rank]
-        trial[h:] = nominal_landings[i]
-        v = value_one(trial, *kernel)
-        if v > threshold:
-            pick, nominal_value = rank, v
-            break
-    if pick < 0:
+    pick, nominal_value, landing = -1, 0.0, -1
+    if prepared:  # no queries: the accepted landing of smallest distance, the first on a tie (a stable order's)
+        for i in range(k):
+            if answers[h + i] > threshold and (landing < 0 or distance[i] < distance[landing]):
+                landing = i
+        if landing >= 0:
+            pick, nominal_value = -1, answers[h + landing]
+    else:
+        order = np.argsort(distance, kind="mergesort")  # stable
+        for rank in range(k):
+            i = order[rank]
+            trial[h:] = nominal_landings[i]
+            v = value_one(trial, *kernel)
+            if v > threshold:
+                pick, nominal_value, landing = rank, v, i
+                break
+    if landing < 0:
         return np.nan, NO_NOMINAL
     nominal = step.copy()
-    nominal[h:] = nominal_landings[order[pick]]
+    nominal[h:] = nominal_landings[landing]
     chosen[:] = nominal
     best_value = nominal_value
     length = math.sqrt(_squared_distance(nominal[h:], step, h, yaw_weight))
@@ -199,7 +293,7 @@ def _correct(step, nominal_landings, chosen, resolution, backoff, threshold, flo
     if v > threshold:
         best_value = v
         chosen[:] = trial
-    return best_value, 3 + pick + asked
+    return best_value, 3 + pick + asked  # a prepared start: pick = -1, the step, the halvings and the back-off
 
 
 def guided_reference(duration: float | None = None, period: float = 0.88,
@@ -236,7 +330,8 @@ class Correction:
     ``corrected`` (s,) bool, ``decision_us`` (s,) time per decision, µs, ``queries`` (s,) model queries per decision,
     ``requested`` (s, d) the desired steps in the model's frame (x_s, y_s, x_e, y_e, m, or with a turning-step
     model x_s, y_s, theta_s, x_e, y_e, theta_e, m and rad; a right-foot step mirrored), as :func:`correct_step` was
-    asked."""
+    asked; ``prepare_us`` (s,) the time to prepare each decision's swing start (:func:`prepare_start`, before its
+    desired landing is known), µs, 0 where the walk did not prepare."""
 
     desired: np.ndarray
     executed: np.ndarray
@@ -247,6 +342,7 @@ class Correction:
     requested: np.ndarray
     desired_yaw: np.ndarray
     executed_yaw: np.ndarray
+    prepare_us: np.ndarray
 
 
 MAX_TURN_ASKED = math.pi / 2
@@ -254,14 +350,17 @@ MAX_TURN_ASKED = math.pi / 2
 to it; the model's +-0.4 rad per step corrects it further)."""
 
 
-
-
 def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width: float = 0.17,
-                resolution: float = RESOLUTION, conservative: bool = True) -> Correction:
+                resolution: float = RESOLUTION, conservative: bool = True, prepare: bool = True) -> Correction:
     """Walk the hand's ``velocity`` (s, 3) (forward m/s, leftward m/s, yaw rate rad/s in the stance's heading
     frame; (s, 2): no yaw rate), one step per entry, alternating feet (left first), correcting every desired
     landing the model rejects (:func:`correct_step`). A yaw rate needs a turning-step model; the desired stance
-    turns at most :data:`MAX_TURN_ASKED` from the current heading. Yaws are wrapped to [-pi, pi)."""
+    turns at most :data:`MAX_TURN_ASKED` from the current heading. Yaws are wrapped to [-pi, pi).
+
+    ``prepare``: each step's swing start is prepared (:func:`prepare_start`, timed apart in ``prepare_us``) once
+    the step before it is chosen, before the hand's desired landing is read, as a controller would while that step
+    is walked; a decision then asks only the step, the bisection and the back-off. The executed steps are the same
+    to the bit either way."""
     dim = int(np.asarray(getattr(model, "lower", np.zeros(0))).size)
     if dim not in (4, 6):
         raise ValueError("the online correction needs a model of the step space (4-D, or 6-D with the soles' yaws)")
@@ -279,13 +378,24 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
     position = [0, 1, 3, 4] if dim == 4 else slice(None)  # a 4-D model's step: the turning step without yaws
     feet = np.array([[0.0, stance_width, 0.0], [0.0, 0.0, 0.0]])  # (left, right) sole poses (x, y, yaw)
     history, swing_of, steps, values, requested = [feet.copy()], [], [], [], []
-    desired_all, executed_all, corrected, times, queries = [], [], [], [], []
+    desired_all, executed_all, corrected, times, queries, prepare_times = [], [], [], [], [], []
     swing = LEFT
     model.warm()  # the compiled kernels loaded before the first timed decision, then a corrected step's own
-    correct_step(model, np.array([0.0, stance_width, 0.0, 2.0, stance_width, 0.0])[position], None, resolution,
-                 conservative)  # a 2 m stride: corrected
+    h = dim // 2
+    stride = np.array([0.0, stance_width, 0.0, 2.0, stance_width, 0.0])[position]  # a 2 m stride: corrected
+    correct_step(model, stride, None, resolution, conservative,
+                 prepared=prepare_start(model, stride[:h], conservative=conservative) if prepare else None)
     for v in velocity:
         support = feet[1 - swing]
+        name = "left" if swing == LEFT else "right"
+        prepared = None
+        if prepare:  # known once the previous step is chosen: the swing start, with no landing yet
+            t0 = time.perf_counter()
+            prepared = prepare_start(model, relative_step(support, feet[swing], feet[swing], swing=name)[position][:h],
+                                     conservative=conservative)
+            prepare_times.append(1e6 * (time.perf_counter() - t0))
+        else:
+            prepare_times.append(0.0)
         side = 1.0 if swing == LEFT else -1.0
         heading = mean_yaw(feet[0, 2], feet[1, 2])  # the stance's
         c, s = math.cos(heading), math.sin(heading)
@@ -296,11 +406,10 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
         offset = side * stance_width / 2
         desired = np.array([mid_goal[0] - math.sin(goal_heading) * offset,
                             mid_goal[1] + math.cos(goal_heading) * offset, float(wrap(goal_heading))])
-        name = "left" if swing == LEFT else "right"
         step = relative_step(support, feet[swing], desired, swing=name)[position]
         requested.append(step)
         t0 = time.perf_counter()
-        chosen, value, asked = correct_step(model, step, None, resolution, conservative)
+        chosen, value, asked = correct_step(model, step, None, resolution, conservative, prepared=prepared)
         times.append(1e6 * (time.perf_counter() - t0))
         landing = world_pose(support, chosen[3:] if dim == 6 else np.r_[chosen[2:], 0.0], swing=name)
         corrected.append(bool(not np.array_equal(chosen, step)))
@@ -322,4 +431,4 @@ def guided_walk(model, velocity: np.ndarray, period: float = 0.88, stance_width:
     desired_all, executed_all = np.array(desired_all).reshape(-1, 3), np.array(executed_all).reshape(-1, 3)
     return Correction(desired_all[:, :2], executed_all[:, :2], plan, np.array(corrected), np.array(times),
                       np.array(queries), np.array(requested).reshape(-1, dim), desired_all[:, 2],
-                      executed_all[:, 2])
+                      executed_all[:, 2], np.array(prepare_times))

@@ -61,8 +61,8 @@ def write_plan_report(plan: Plan, folder: str | Path, params: PlannerParams | No
 def write_correction_report(correction, folder: str | Path, true_f: np.ndarray, walk, times: np.ndarray,
                             velocity: np.ndarray, params: PlannerParams | None = None) -> dict[str, Path]:
     """``folder/correct.json`` (every step: the hand's velocity, desired and executed landing, corrected or not,
-    decision time, f_hat, true f; the walk's ZMP check) and ``folder/correct.png`` (desired vs executed footprints,
-    CoM and ZMP)."""
+    decision time, the time its swing start took to prepare, f_hat, true f; the walk's ZMP check) and
+    ``folder/correct.png`` (desired vs executed footprints, CoM and ZMP)."""
     prm = params or PlannerParams()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -74,10 +74,12 @@ def write_correction_report(correction, folder: str | Path, true_f: np.ndarray, 
               **({"desired_yaw_rad": float(c.desired_yaw[i]), "executed_yaw_rad": float(c.executed_yaw[i])}
                  if turning else {}),
               "corrected": bool(c.corrected[i]), "decision_us": float(c.decision_us[i]),
-              "model_queries": int(c.queries[i]), "f_hat": float(c.plan.f_hat[i]), "f": float(true_f[i])}
+              "prepare_us": float(c.prepare_us[i]), "model_queries": int(c.queries[i]),
+              "f_hat": float(c.plan.f_hat[i]), "f": float(true_f[i])}
              for i, s in enumerate(c.plan.swing)]
     doc = {"steps": steps, "corrected": int(c.corrected.sum()),
            "decision_us": {"mean": float(c.decision_us.mean()), "max": float(c.decision_us.max())},
+           "prepare_us": {"mean": float(c.prepare_us.mean()), "max": float(c.prepare_us.max())},
            "all_true_f_positive": bool(np.all(true_f > 0)),
            "walk": {"samples": int(walk.time.size), "zmp_inside_every_sample": walk.zmp_inside,
                     "max_zmp_excess_m": float(walk.zmp_excess.max())}}

@@ -146,3 +146,74 @@ def test_a_model_without_yaw_refuses_a_turning_reference(model):
         guided_walk(model, velocity)
     with pytest.raises(ValueError, match="4 numbers"):
         correct_step(model, np.zeros(6))
+
+
+@pytest.mark.parametrize("turning", [False, True])
+def test_a_prepared_start_chooses_the_same_step_asking_only_the_bisection(model, yaw_model, turning):
+    from pipeline.planner.correct import NOMINAL_TURNING_LANDINGS, PreparedStart, prepare_start
+
+    m, landings = (yaw_model, NOMINAL_TURNING_LANDINGS) if turning else (model, NOMINAL_LANDINGS)
+    h = m.dim // 2
+    rng = np.random.default_rng(23)
+    steps = m.lower + (m.upper - m.lower) * rng.random((60, m.dim))
+    corrected = 0
+    for step in steps:
+        prepared = prepare_start(m, step[:h])
+        assert isinstance(prepared, PreparedStart) and np.array_equal(prepared.start, step[:h])
+        # the answers are the single queries' own, bit for bit (the single query's descent starts at the root,
+        # the batch's from the jump table)
+        for landing, value in zip(landings[::7], prepared.values[::7]):
+            assert m.predict(np.r_[step[:h], landing]) == value
+        try:
+            plain = correct_step(m, step)
+        except ValueError:  # no nominal landing accepted from this start: the prepared decision says so too
+            with pytest.raises(ValueError, match="no nominal landing"):
+                correct_step(m, step, prepared=prepared)
+            continue
+        ready = correct_step(m, step, prepared=prepared)
+        assert np.array_equal(plain[0], ready[0]) and plain[1] == ready[1]
+        if plain[2] == 1:
+            assert ready[2] == 1
+            continue
+        corrected += 1
+        # theory: the prepared decision asks the step, the bisection's halvings and the back-off; the plain one
+        # also asks the nominal landings up to the first accepted (at least one)
+        ok = prepared.values > m.conservative_threshold
+        weight = np.r_[np.ones(h - 1), (m.upper[3] - m.lower[3]) / (m.upper[5] - m.lower[5]) if turning else 1.0]
+        distance = np.sqrt(np.sum(((landings - step[h:]) * weight) ** 2, axis=1))
+        pick = np.flatnonzero(ok)[np.argmin(distance[ok])]
+        halvings = max(0, int(np.ceil(np.log2(distance[pick] / RESOLUTION))))
+        assert ready[2] == 1 + halvings + 1
+        nearer = np.sum((distance < distance[pick]) | ((distance == distance[pick]) & (np.arange(len(ok)) < pick)))
+        assert plain[2] == ready[2] + nearer + 1
+    assert corrected >= 10
+
+
+def test_a_prepared_start_is_refused_for_another_step_model_or_operating_point(model, yaw_model):
+    from pipeline.planner.correct import prepare_start
+
+    far = np.array([0.0, 0.17, 0.9, 0.17])
+    prepared = prepare_start(model, far[:2])
+    for kwargs, needle in (({"prepared": prepare_start(model, [0.0, 0.18])}, "swing start"),
+                           ({"prepared": prepare_start(yaw_model, [0.0, 0.17, 0.0])}, "another model"),
+                           ({"prepared": prepared, "conservative": False}, "operating point"),
+                           ({"prepared": prepared, "nominal_landings": NOMINAL_LANDINGS}, "one or the other"),
+                           ({"prepared": far}, "PreparedStart")):
+        with pytest.raises(ValueError, match=needle):
+            correct_step(model, far, **kwargs)
+    for start, needle in (([0.0], "2 finite numbers"), ([0.0, np.inf], "finite"), (["a", "b"], "2 numbers"),
+                          ([0.0, 0.17, 0.0], r"got shape \(3,\)")):
+        with pytest.raises(ValueError, match=needle):
+            prepare_start(model, start)
+    with pytest.raises(ValueError, match=r"\(k, 2\)"):
+        prepare_start(model, far[:2], nominal_landings=np.zeros((3, 3)))
+
+
+def test_the_guided_walk_prepares_each_start_and_executes_the_same_steps(model):
+    _, velocity = guided_reference()
+    ready, plain = guided_walk(model, velocity), guided_walk(model, velocity, prepare=False)
+    assert np.array_equal(ready.plan.steps, plain.plan.steps) and np.array_equal(ready.plan.f_hat, plain.plan.f_hat)
+    assert np.all(ready.prepare_us > 0) and np.all(plain.prepare_us == 0)
+    corrected = plain.corrected
+    assert corrected.sum() >= 3 and np.all(ready.queries[corrected] < plain.queries[corrected])
+    assert np.array_equal(ready.queries[~corrected], plain.queries[~corrected])
