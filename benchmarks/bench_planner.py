@@ -17,7 +17,9 @@ For every model (default: the newest shipped ``talos_step`` release, and the pre
   previous one halved the segment 10 times: both then move 3 cm back, so they differ by less than 1 cm);
 * **prepared correction**: the same decisions made from a prepared swing start (``prepare_start``, before the
   desired landing is known, as ``blink correct`` does), against the unprepared decision in the same loop, the
-  preparation timed apart, and a check that both choose the same steps.
+  preparation timed apart, and a check that both choose the same steps; once with warm caches, once with the
+  caches emptied before each call (a 32 MB array written), as a controller's other work between a preparation
+  and its decision would leave them.
 
 ``--baseline REV [--rounds 3]`` instead times the guided walks' decisions (4-D and turning releases, each alone in
 its loop) and the 4-D plan with that git revision's pipeline (a temporary worktree, in a subprocess) and with
@@ -265,11 +267,21 @@ def time_correction(model: Evaluator, requested: np.ndarray, repeats: int) -> di
             "queries_mean": float(np.mean(queries)), "queries_max": int(np.max(queries))}
 
 
-def time_prepared(model: Evaluator, requested: np.ndarray, repeats: int) -> dict:
+_EVICTION = np.zeros(4 << 20)  # 32 MB: more than this machine's caches hold
+
+
+def evict() -> None:
+    """Push the model's tables out of the caches, as a controller's other work (the LMPC, the state estimate)
+    between a preparation and its decision, 0.88 s later, would."""
+    np.add(_EVICTION, 1.0, out=_EVICTION)
+
+
+def time_prepared(model: Evaluator, requested: np.ndarray, repeats: int, cold: bool = False) -> dict:
     """Each decision as a controller that prepares the swing start makes it: interleaved, ``repeats`` times, the
     unprepared decision (:func:`correct_step` alone), the preparation (:func:`prepare_start`, before the desired
-    landing is known) and the prepared decision; per decision the median of its repeats, then the mean and max
-    over the decisions, us; and a check that both decisions choose the same step to the bit."""
+    landing is known) and the prepared decision; with ``cold``, the caches emptied (:func:`evict`) before each of
+    the three. Per decision the median of its repeats, then the mean and max over the decisions, us, and the
+    slowest single repeat; and a check that both decisions choose the same step to the bit."""
     h = model.dim // 2
     times = np.zeros((3, repeats, len(requested)))
     same, queries = True, []
@@ -279,29 +291,36 @@ def time_prepared(model: Evaluator, requested: np.ndarray, repeats: int) -> dict
         same &= bool(np.array_equal(plain[0], ready[0]) and plain[1] == ready[1])
         queries.append((plain[2], ready[2]))
         for r in range(repeats):
-            t0 = time.perf_counter()
-            correct_step(model, step)
-            t1 = time.perf_counter()
-            prepared = prepare_start(model, step[:h])
-            t2 = time.perf_counter()
-            correct_step(model, step, prepared=prepared)
-            t3 = time.perf_counter()
-            times[:, r, i] = t1 - t0, t2 - t1, t3 - t2
+            for j in range(3):
+                if cold:
+                    evict()
+                t0 = time.perf_counter()
+                if j == 0:
+                    correct_step(model, step)
+                elif j == 1:
+                    prepared = prepare_start(model, step[:h])
+                else:
+                    correct_step(model, step, prepared=prepared)
+                times[j, r, i] = time.perf_counter() - t0
     plain_us, prepare_us, ready_us = 1e6 * np.median(times, axis=1)
     queries = np.array(queries)
     return {"plain_mean_us": plain_us.mean(), "plain_max_us": plain_us.max(), "mean_us": ready_us.mean(),
             "max_us": ready_us.max(), "prepare_mean_us": prepare_us.mean(), "prepare_max_us": prepare_us.max(),
-            "same": same, "plain_queries_max": int(queries[:, 0].max()), "queries_max": int(queries[:, 1].max()),
-            "decisions": len(requested)}
+            "slowest_us": 1e6 * times[2].max(), "plain_slowest_us": 1e6 * times[0].max(), "same": same,
+            "plain_queries_max": int(queries[:, 0].max()), "queries_max": int(queries[:, 1].max()),
+            "decisions": len(requested), "cold": cold,
+            "accepted_at_once_us": float(ready_us[queries[:, 1] == 1].mean()) if np.any(queries[:, 1] == 1) else np.nan}
 
 
 def print_prepared(c: dict) -> None:
-    print(f"  prepared correction ({c['decisions']} decisions, at most {c['queries_max']} queries against "
-          f"{c['plain_queries_max']}): {c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max, against "
-          f"{c['plain_mean_us']:.1f} / {c['plain_max_us']:.1f} us unprepared in the same loop "
-          f"({c['plain_max_us'] / c['max_us']:.2f}x at the max); each swing start prepared in "
-          f"{c['prepare_mean_us']:.0f} us mean, {c['prepare_max_us']:.0f} us max, before its desired landing; "
-          f"{'the same steps' if c['same'] else 'DIFFERENT STEPS'}")
+    caches = "caches emptied before each call" if c["cold"] else "warm caches"
+    print(f"  prepared correction, {caches} ({c['decisions']} decisions, at most {c['queries_max']} queries against "
+          f"{c['plain_queries_max']}): {c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max (slowest repeat "
+          f"{c['slowest_us']:.1f}), against {c['plain_mean_us']:.1f} / {c['plain_max_us']:.1f} us (slowest "
+          f"{c['plain_slowest_us']:.1f}) unprepared in the same loop ({c['plain_max_us'] / c['max_us']:.2f}x at the "
+          f"max); the decisions on a step accepted at once (one query) {c['accepted_at_once_us']:.1f} us on average; "
+          f"each swing start prepared in {c['prepare_mean_us']:.0f} us mean, {c['prepare_max_us']:.0f} us max, "
+          f"before its desired landing; {'the same steps' if c['same'] else 'DIFFERENT STEPS'}")
 
 
 TURNING_SCENES = (("two obstacles, facing +y", (3.0, 0.085), OBSTACLES, math.pi / 2),
@@ -336,7 +355,8 @@ def time_turning(turning: Evaluator, flat: Evaluator, repeats: int) -> None:
     print(f"  turning correction ({len(decisions)} decisions): {t.mean():.1f} us mean, {t.max():.1f} us max; the 4-D "
           f"walk's {len(flat_decisions)} decisions in the same loop {f.mean():.1f} / {f.max():.1f} us: "
           f"{t.mean() / f.mean():.2f}x")
-    print_prepared(time_prepared(turning, decisions, repeats))
+    for cold in (False, True):
+        print_prepared(time_prepared(turning, decisions, repeats, cold))
 
 
 def walk_decisions(repeats: int) -> dict[str, float]:
@@ -430,7 +450,8 @@ def main() -> None:
               f"{c['mean_us']:.1f} us mean, {c['max_us']:.1f} us max; "
               f"previous implementation {c['previous_mean_us']:.1f} / {c['previous_max_us']:.1f} us: "
               f"{c['ratio']:.2f}x; largest difference of the corrected steps {c['max_step_difference']:.1e} m")
-        print_prepared(time_prepared(model, requested, args.repeats))
+        for cold in (False, True):
+            print_prepared(time_prepared(model, requested, args.repeats, cold))
 
     if not args.no_turning:
         yaw = release_folder("talos_step_yaw")

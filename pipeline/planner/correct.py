@@ -1,13 +1,15 @@
 """Online footstep correction, the paper's Fig. 4 analogue: a hand-guided reference asks for a landing at every
 step; a landing the model rejects is corrected to the accepted one closest to it on the segment toward the closest
-accepted nominal landing (a small lattice near a step in place, asked nearest first), found by bisection on the
-model to 1 cm, then moved 3 cm back toward the nominal landing; all of it in one compiled call.
+accepted nominal landing (a small lattice near a step in place, asked nearest first, or answered beforehand:
+below), found by bisection on the model to 1 cm, then moved 3 cm back toward the nominal landing; all of it in one
+compiled call.
 
-The nominal landings' answers depend on the swing start alone, which a walking controller knows one step ahead
-(the next step swings the current support foot, seen from the current landing): :func:`prepare_start` asks them
-all in one batch beforehand, and a decision from a prepared start asks only the step, the bisection and the
-back-off (9 queries at most with the default settings, against 27 for the turning walk's slowest decision
-asked in full), choosing the same step to the bit.
+The nominal landings' answers depend on the swing start alone, which a controller knows one step ahead (the next
+step swings the current support foot, seen from the current landing): :func:`prepare_start` asks them all in one
+batch beforehand, and a decision from a prepared start asks only the step, the bisection and the back-off,
+choosing the same step to the bit. That is 2 + ceil(log2(L / 1 cm)) queries for a segment of length L: 9 at most
+in the scripted walks, where the turning walk's slowest decision asks 27 in full. Each step then costs a batch of
+every nominal landing (140 with yaw, 28 without), even when the desired landing is accepted at once.
 
 With a turning-step model (6-D: the soles' yaws) the landing's yaw is corrected too: the nominal landings are the
 lattice at five yaws, and distances along the landing's yaw count :func:`yaw_length` m per rad, the model box's
@@ -26,7 +28,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -65,9 +67,10 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
 
     ``prepared``: the nominal landings already asked from this step's swing start (:func:`prepare_start`, made
     before the desired landing is known, e.g. while the previous step is walked): the decision then asks only the
-    step, the bisection and the back-off, and chooses the same step to the bit. Its swing start must be this
-    step's, bit for bit, its model and operating point this call's, and ``nominal_landings`` left to it
-    (``ValueError`` otherwise); the queries returned count the decision's own only.
+    step, the bisection and the back-off, and chooses the same step to the bit. Its swing start must equal this
+    step's, coordinate by coordinate (0.0 and -0.0 count as equal: the model answers them alike), its model and
+    operating point must be this call's, and ``nominal_landings`` left to it (``ValueError`` otherwise); the
+    queries returned count the decision's own only.
 
     A step is (x_s, y_s, x_e, y_e) (4,) for a model of the 4-D step space, (x_s, y_s, theta_s, x_e, y_e, theta_e)
     (6,) for a turning-step model; ``nominal_landings`` (k, 2) landings (x_e, y_e), or (k, 3) (x_e, y_e,
@@ -95,10 +98,12 @@ def correct_step(model, step: np.ndarray, nominal_landings: np.ndarray | None = 
     if prepared is not None:
         if not isinstance(prepared, PreparedStart):
             raise ValueError(f"prepared must be a PreparedStart (prepare_start), got {type(prepared).__name__}")
-        if prepared.model is not model or prepared.threshold != threshold:
+        if prepared.model is not model or prepared.checksum != model.checksum or prepared.threshold != threshold:
             raise ValueError("prepared for another model or operating point (prepare_start with this model and "
                              "conservative setting)")
-        nominal_landings, answers = prepared.landings, prepared.answers
+        nominal_landings, answers = prepared.kernel_arguments
+        if answers.shape != (nominal_landings.shape[0] + dim // 2,):
+            raise ValueError("a PreparedStart whose answers do not match its landings (make it with prepare_start)")
     chosen = np.empty(dim)
     value, queries = _correct(step, nominal_landings, answers, chosen, resolution, backoff, threshold,
                               *model.packed_kernel)
@@ -132,24 +137,24 @@ _NOT_PREPARED = np.empty(0)
 """:func:`_correct`'s answers when the nominal landings are to be asked in the decision itself."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PreparedStart:
     """The model's answers at every nominal landing from one swing start (:func:`prepare_start`): what a correction
     from that start asks before the desired landing matters. ``start`` (h,) the swing start (x_s, y_s) m, or
-    (x_s, y_s, theta_s) m and rad for a turning-step model; ``landings`` (k, h) the nominal landings; ``answers``
-    (h + k,) the start, then f_hat at each landing from it, in their order; ``threshold`` the operating point they
-    are judged at; ``model`` the evaluator asked."""
+    (x_s, y_s, theta_s) m and rad for a turning-step model; ``landings`` (k, h) the nominal landings; ``values``
+    (k,) f_hat at each landing from the start, in their order (all three read-only views of the preparation's own
+    copies: a caller's array changed afterwards does not change them); ``threshold`` the operating point they are
+    judged at; ``model`` the evaluator asked and ``checksum`` its file's."""
 
     start: np.ndarray
     landings: np.ndarray
-    answers: np.ndarray
+    values: np.ndarray
     threshold: float
     model: object
-
-    @property
-    def values(self) -> np.ndarray:
-        """f_hat (k,) at each nominal landing from the start."""
-        return self.answers[self.start.size:]
+    checksum: str
+    kernel_arguments: tuple[np.ndarray, np.ndarray] = field(repr=False)
+    """(landings (k, h), answers (h + k,): the start, then ``values``), the writable buffers behind the views, as
+    :func:`_correct` takes them."""
 
 
 def prepare_start(model, start, nominal_landings: np.ndarray | None = None,
@@ -159,8 +164,10 @@ def prepare_start(model, start, nominal_landings: np.ndarray | None = None,
     decision's own queries), for :func:`correct_step`'s ``prepared``.
 
     The next step's swing start is known as soon as the current step is chosen (the swing foot of the next step is
-    the current support foot, seen from the current landing), so a walking controller prepares it while the current
-    step is walked and a decision, when the desired landing comes, asks only the bisection's queries."""
+    the current support foot, seen from the current landing), so a controller that keeps it can prepare it while
+    the current step is walked; a decision, when the desired landing comes, then asks only the step, the
+    bisection and the back-off. A start measured or re-planned afterwards (another start, to the bit) needs a new
+    preparation: :func:`correct_step` refuses the old one."""
     threshold = acceptance_threshold(model, conservative)
     dim = model.dim
     h = dim // 2
@@ -169,16 +176,21 @@ def prepare_start(model, start, nominal_landings: np.ndarray | None = None,
         start = np.array(start, dtype=np.float64)
     except (TypeError, ValueError):
         raise ValueError(f"a swing start for this model is {h} numbers ({names})") from None
-    if start.shape != (h,) or not np.all(np.isfinite(start)):
-        raise ValueError(f"a swing start for this model is {h} finite numbers ({names}), got shape {start.shape}")
+    if start.shape != (h,):
+        raise ValueError(f"a swing start for this model is {h} numbers ({names}), got shape {start.shape}")
+    if not np.all(np.isfinite(start)):
+        raise ValueError(f"a swing start must be finite numbers, got {start.tolist()}")
     if nominal_landings is None:
-        landings = NOMINAL_LANDINGS if dim == 4 else NOMINAL_TURNING_LANDINGS
+        landings = (NOMINAL_LANDINGS if dim == 4 else NOMINAL_TURNING_LANDINGS).copy()
     else:
-        landings = _checked(RESOLUTION, BACKOFF, nominal_landings, h)[2]
+        landings = np.array(_checked(RESOLUTION, BACKOFF, nominal_landings, h)[2])  # a copy
     points = np.empty((landings.shape[0], dim))
     points[:, :h], points[:, h:] = start, landings
     answers = np.concatenate([start, model.predict(points)])
-    return PreparedStart(start, landings, answers, threshold, model)
+    views = [landings.view(), answers[:h].view(), answers[h:].view()]
+    for v in views:
+        v.flags.writeable = False
+    return PreparedStart(views[1], views[0], views[2], threshold, model, model.checksum, (landings, answers))
 
 
 def _checked(resolution, backoff, nominal_landings, width: int = 2) -> tuple[float, float, np.ndarray]:

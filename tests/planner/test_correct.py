@@ -150,6 +150,7 @@ def test_a_model_without_yaw_refuses_a_turning_reference(model):
 
 @pytest.mark.parametrize("turning", [False, True])
 def test_a_prepared_start_chooses_the_same_step_asking_only_the_bisection(model, yaw_model, turning):
+    from pipeline.model.evaluator import value_one
     from pipeline.planner.correct import NOMINAL_TURNING_LANDINGS, PreparedStart, prepare_start
 
     m, landings = (yaw_model, NOMINAL_TURNING_LANDINGS) if turning else (model, NOMINAL_LANDINGS)
@@ -160,10 +161,9 @@ def test_a_prepared_start_chooses_the_same_step_asking_only_the_bisection(model,
     for step in steps:
         prepared = prepare_start(m, step[:h])
         assert isinstance(prepared, PreparedStart) and np.array_equal(prepared.start, step[:h])
-        # the answers are the single queries' own, bit for bit (the single query's descent starts at the root,
-        # the batch's from the jump table)
-        for landing, value in zip(landings[::7], prepared.values[::7]):
-            assert m.predict(np.r_[step[:h], landing]) == value
+        # the answers are the decision's own single queries (value_one), bit for bit
+        points = np.c_[np.tile(step[:h], (len(landings), 1)), landings]
+        assert np.array_equal(prepared.values, [value_one(x, *m.kernel) for x in points])
         try:
             plain = correct_step(m, step)
         except ValueError:  # no nominal landing accepted from this start: the prepared decision says so too
@@ -177,8 +177,9 @@ def test_a_prepared_start_chooses_the_same_step_asking_only_the_bisection(model,
             continue
         corrected += 1
         # theory: the prepared decision asks the step, the bisection's halvings and the back-off; the plain one
-        # also asks the nominal landings up to the first accepted (at least one)
-        ok = prepared.values > m.conservative_threshold
+        # also asks the nominal landings up to the first accepted (at least one); which are accepted is asked of
+        # the model one step at a time (predict, its descent from the root)
+        ok = np.array([m.predict(x) for x in points]) > m.conservative_threshold
         weight = np.r_[np.ones(h - 1), (m.upper[3] - m.lower[3]) / (m.upper[5] - m.lower[5]) if turning else 1.0]
         distance = np.sqrt(np.sum(((landings - step[h:]) * weight) ** 2, axis=1))
         pick = np.flatnonzero(ok)[np.argmin(distance[ok])]
@@ -189,19 +190,47 @@ def test_a_prepared_start_chooses_the_same_step_asking_only_the_bisection(model,
     assert corrected >= 10
 
 
+def test_a_prepared_start_breaks_ties_as_the_nearest_first_order_and_keeps_the_settings(model):
+    from pipeline.planner.correct import prepare_start
+
+    far = np.array([0.0, 0.17, 1.0, 0.25])  # a 1 m stride: rejected
+    # two accepted landings at the same distance from the desired one, exactly (dyadic coordinates)
+    tie = np.array([[0.0, 0.1875], [0.0, 0.3125]])
+    assert np.all(model.predict(np.c_[np.tile(far[:2], (2, 1)), tie]) > model.conservative_threshold)
+    for landings in (tie, tie[::-1]):
+        plain = correct_step(model, far, nominal_landings=landings)
+        ready = correct_step(model, far, prepared=prepare_start(model, far[:2], nominal_landings=landings))
+        assert np.array_equal(plain[0], ready[0]) and plain[1] == ready[1] and ready[2] == plain[2] - 1
+        d, e = far[2:] - landings[0], ready[0][2:] - landings[0]  # on the segment from the first of the two
+        assert abs(d[0] * e[1] - d[1] * e[0]) < 1e-12 and 0 <= e @ d <= d @ d
+    prepared = prepare_start(model, far[:2])
+    for kwargs in ({"resolution": 10.0}, {"backoff": 0.0}, {"resolution": 1e-300}, {"resolution": 0.002}):
+        plain, ready = correct_step(model, far, **kwargs), correct_step(model, far, prepared=prepared, **kwargs)
+        assert np.array_equal(plain[0], ready[0]) and plain[1] == ready[1] and ready[2] < plain[2]
+    assert correct_step(model, far, prepared=prepared, resolution=10.0)[2] == 2  # no halving: step and back-off
+    # the preparation keeps its own copy of the landings: changing the caller's array afterwards changes nothing
+    landings = NOMINAL_LANDINGS.copy()
+    kept = prepare_start(model, far[:2], nominal_landings=landings)
+    landings[:] = 5.0
+    assert np.array_equal(correct_step(model, far, prepared=kept)[0], correct_step(model, far)[0])
+    with pytest.raises(ValueError, match="read-only"):
+        kept.values[0] = 1.0
+
+
 def test_a_prepared_start_is_refused_for_another_step_model_or_operating_point(model, yaw_model):
     from pipeline.planner.correct import prepare_start
 
     far = np.array([0.0, 0.17, 0.9, 0.17])
     prepared = prepare_start(model, far[:2])
-    for kwargs, needle in (({"prepared": prepare_start(model, [0.0, 0.18])}, "swing start"),
+    next_start = [0.0, np.nextafter(0.17, 1.0)]  # one ulp away: another start
+    for kwargs, needle in (({"prepared": prepare_start(model, next_start)}, "swing start"),
                            ({"prepared": prepare_start(yaw_model, [0.0, 0.17, 0.0])}, "another model"),
                            ({"prepared": prepared, "conservative": False}, "operating point"),
                            ({"prepared": prepared, "nominal_landings": NOMINAL_LANDINGS}, "one or the other"),
                            ({"prepared": far}, "PreparedStart")):
         with pytest.raises(ValueError, match=needle):
             correct_step(model, far, **kwargs)
-    for start, needle in (([0.0], "2 finite numbers"), ([0.0, np.inf], "finite"), (["a", "b"], "2 numbers"),
+    for start, needle in (([0.0], "2 numbers"), ([0.0, np.inf], "finite"), (["a", "b"], "2 numbers"),
                           ([0.0, 0.17, 0.0], r"got shape \(3,\)")):
         with pytest.raises(ValueError, match=needle):
             prepare_start(model, start)
