@@ -8,7 +8,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from pipeline.mpc.dual import gi_checked
+from pipeline.mpc.borrow import borrowed
+from pipeline.mpc.dual import gi_checked, gi_work_size
 from pipeline.mpc.pldp import (
     STATUS_INFEASIBLE,
     STATUS_ITERATION_LIMIT,
@@ -130,22 +131,23 @@ def _trivial_rows(m):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx,
                   start_side, max_iter, exact, tol, dual, u, out_idx, out_side, out_mult, lg_dual, nw_dual,
-                  factor_rows):  # pragma: no cover - compiled
+                  factor_rows, work, iwork):  # pragma: no cover - compiled
     """The solve on the merged rows: bounds, start, the dual (Goldfarb-Idnani) solve if ``dual`` and, if it is
     not taken or its optimum fails its check, the elastic phase if needed and the kernel on the QP; u = L^{-T} v.
 
     Writes u (n,) and the final working set (its merged rows, sides and multipliers: ``out_idx``, ``out_side``,
     ``out_mult``, (min(m, n) + 2,) each) and returns (status, iterations, k); status STATUS_INFEASIBLE with the
     rows at fault (and their sides and certificate weights) as the working set. ``lg_dual``, ``nw_dual``,
-    ``factor_rows``: the dual start's working-set factor kept between solves (:func:`pack`)."""
+    ``factor_rows``: the dual start's working-set factor kept between solves (:func:`pack`). ``work``, ``iwork``:
+    the hot path's scratch, the solver's (:func:`_merged_work_sizes`): the dual start allocates nothing."""
     m, n = C.shape
     cap = min(m, n)
-    work = np.empty(2 * m + 3 * n + cap + 1)  # one allocation for the hot path's vectors
+    o = 2 * m + 3 * n + cap + 1
     lb, ub, v0, v = work[:m], work[m:2 * m], work[2 * m:2 * m + n], work[2 * m + n:2 * m + 2 * n]
-    v_dual, mult_dual = work[2 * m + 2 * n:2 * m + 3 * n], work[2 * m + 3 * n:]
-    iwork = np.empty(4 * (cap + 1), dtype=np.int64)
+    v_dual, mult_dual, work_dual = work[2 * m + 2 * n:2 * m + 3 * n], work[2 * m + 3 * n:o], work[o:]
     w_idx, w_side = iwork[:cap + 1], iwork[cap + 1:2 * (cap + 1)]
-    w_dual, s_dual = iwork[2 * (cap + 1):3 * (cap + 1)], iwork[3 * (cap + 1):]
+    w_dual, s_dual = iwork[2 * (cap + 1):3 * (cap + 1)], iwork[3 * (cap + 1):4 * (cap + 1)]
+    in_w, in_w_dual = iwork[4 * (cap + 1):4 * (cap + 1) + m], iwork[4 * (cap + 1) + m:4 * (cap + 1) + 2 * m]
     empty = _merged_bounds(lb_user, ub_user, prim, sec, scale, lb, ub)
     if empty >= 0:
         u[:] = 0.0
@@ -158,26 +160,27 @@ def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user
         _matvec_t(L, u_start, v)
     else:
         v[:] = v0
-    in_w = np.zeros(m, dtype=np.bool_)
+    for r in range(m):
+        in_w[r] = 0
     # np.int64(0), not 0: numba types a counter first as the literal it starts from and compiles every callee it
     # reaches for that literal too (docs/architecture.md: 15-30 s more of a first import)
     k = np.int64(0)
     for r in range(m):  # equality rows first: they never leave
         if lb[r] == ub[r] and k < cap:
             w_idx[k], w_side[k] = r, 1
-            in_w[r] = True
+            in_w[r] = 1
             k += 1
     for i in range(start_idx.size):
         r = start_idx[i]
         if 0 <= r < m and not in_w[r] and k < cap and (start_side[i] > 0 and ub[r] < _BIG
                                                       or start_side[i] < 0 and lb[r] > -_BIG):
             w_idx[k], w_side[k] = r, start_side[i]
-            in_w[r] = True
+            in_w[r] = 1
             k += 1
     if dual and u_start.size != n and K.shape[0] == m:
         w_dual[:k], s_dual[:k] = w_idx[:k], w_side[:k]
         ok, _, iterations, k_dual = gi_checked(C, CT, K, norms, lb, ub, v0, w_dual, s_dual, k, 10 * (n + m), v_dual,
-                                               mult_dual, lg_dual, nw_dual, factor_rows)
+                                               mult_dual, lg_dual, nw_dual, factor_rows, work_dual, in_w_dual)
         if ok:
             _matvec_t(Linv, v_dual, u)
             out_idx[:k_dual], out_side[:k_dual], out_mult[:k_dual] = w_dual[:k_dual], s_dual[:k_dual], \
@@ -295,14 +298,19 @@ def pack(Q: np.ndarray, A: np.ndarray, Linv: np.ndarray, LT: np.ndarray, C: np.n
     The n-column block ends with the one mutable part, the dual start's working-set factor kept between solves:
     the rows (g, n) and the factor (g, g, stored as its first g columns of g rows of n) of
     :func:`pipeline.mpc.dual.gi_solve`, g = min(m + 1, n); the int64 buffer ends with ``factor_rows`` (1 + 2 g,),
-    which rows they hold (none at first)."""
+    which rows they hold (none at first). Both buffers end with a call's scratch (:func:`_work_sizes`), so that a
+    solve allocates nothing on the dual start's path (a solver answers one call at a time: the compiled call holds
+    the GIL)."""
     n, (m_user, m) = Q.shape[0], (A.shape[0], C.shape[0])
     g = _factor_size(n, m)
     norms = np.sqrt(np.diag(K)) if K.size else np.empty(0)
     consts = np.concatenate([Q.ravel(), A.ravel(), Linv.ravel(), Linv.T.ravel(), LT.ravel(), LT.T.ravel(),
                              C.ravel(), np.zeros(2 * g * n), C.T.ravel(), K.ravel(), norms, scale,
                              factor_of]).astype(np.float64)
-    index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of, np.zeros(1 + 2 * g)]).astype(np.int64)
+    floats, ints = _work_sizes(n, m)
+    consts = np.concatenate([consts, np.zeros(floats)])
+    index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of, np.zeros(1 + 2 * g),
+                            np.zeros(ints)]).astype(np.int64)
     return consts, index
 
 
@@ -313,10 +321,28 @@ def _factor_size(n, m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _merged_work_sizes(n, m):  # pragma: no cover - compiled
+    """(floats, ints) of :func:`_solve_merged`'s scratch: its vectors, then :func:`pipeline.mpc.dual.gi_checked`'s
+    (floats); four working sets of min(m, n) + 1 entries and two row flags (m,) (ints)."""
+    cap = min(m, n)
+    return 2 * m + 3 * n + cap + 1 + gi_work_size(m, n, cap + 1), 4 * (cap + 1) + 2 * m
+
+
+@numba.njit(cache=True)
+def _work_sizes(n, m):  # pragma: no cover - compiled
+    """(floats, ints) of a call's scratch, kept at the end of :func:`pack`'s buffers: :func:`_solve`'s multipliers
+    (min(m, n) + 2,) and its warm start's and answer's rows and sides (4 (min(m, n) + 2),), then
+    :func:`_merged_work_sizes`."""
+    cap = min(m, n) + 2
+    floats, ints = _merged_work_sizes(n, m)
+    return cap + floats, 4 * cap + ints
+
+
+@numba.njit(cache=True)
 def _unpack(consts, index):  # pragma: no cover - compiled
     """The views of :func:`pack`'s buffers: (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale,
-    factor_of, prim, sec, merged_of, lg, nw, factor_rows); K is (0, m) when the solver keeps none, lg (g, n) (the
-    factor in its first g columns)."""
+    factor_of, prim, sec, merged_of, lg, nw, factor_rows, work, iwork); K is (0, m) when the solver keeps none, lg
+    (g, n) (the factor in its first g columns), work and iwork the scratch (:func:`_work_sizes`)."""
     n, m, m_user, m_k = index[0], index[1], index[2], index[3]
     g = _factor_size(n, m)
     rows = 5 * n + m_user + m + 2 * g
@@ -332,9 +358,10 @@ def _unpack(consts, index):  # pragma: no cover - compiled
     o += (n + m_k) * m
     norms, scale, factor_of = consts[o:o + m_k], consts[o + m_k:o + m_k + m], consts[o + m_k + m:o + m_k + m + m_user]
     prim, sec, merged_of = index[4:4 + m], index[4 + m:4 + 2 * m], index[4 + 2 * m:4 + 2 * m + m_user]
-    factor_rows = index[4 + 2 * m + m_user:4 + 2 * m + m_user + 1 + 2 * g]
+    o_i = 4 + 2 * m + m_user + 1 + 2 * g
+    factor_rows = index[4 + 2 * m + m_user:o_i]
     return (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of, lg, nw,
-            factor_rows)
+            factor_rows, consts[o + m_k + m + m_user:], index[o_i:])
 
 
 @numba.njit(cache=True)
@@ -368,8 +395,13 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
     min(m, n) + 2; returning arrays would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for
     the input errors, ``bad`` is the offending entry. The explicit signature makes any other argument type a
     TypeError (the caller converts and calls again) rather than a new compilation."""
+    # every argument outlives the call: its views skip numba's reference counting (pipeline.mpc.borrow)
+    consts, index, Q_check, A_check, p, lb_user, ub_user = borrowed(consts), borrowed(index), borrowed(Q_check), \
+        borrowed(A_check), borrowed(p), borrowed(lb_user), borrowed(ub_user)
+    u_start, start_rows, start_sides, out_f, out_i = borrowed(u_start), borrowed(start_rows), \
+        borrowed(start_sides), borrowed(out_f), borrowed(out_i)
     n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of, lg, nw, \
-        factor_rows = _unpack(consts, index)
+        factor_rows, work, work_i = _unpack(consts, index)
     if check and not (Q_check.shape[0] == n and Q_check.shape[1] == n and A_check.shape[0] == m_user
                       and A_check.shape[1] == n and _same_bits(Q_check, Q) and _same_bits(A_check, A)):
         return _STATUS_OTHER_MATRICES, 0, 0, -1
@@ -392,9 +424,11 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
         if lb_user[o] > ub_user[o]:
             return _STATUS_EMPTY_ROW, 0, 0, o
     cap = min(m, n) + 2
-    iwork = np.empty(2 * (start_rows.size + cap), dtype=np.int64)
-    start_idx, start_side = iwork[:start_rows.size], iwork[start_rows.size:2 * start_rows.size]
-    rows, sides = iwork[2 * start_rows.size:2 * start_rows.size + cap], iwork[2 * start_rows.size + cap:]
+    starts = start_rows.size
+    # the scratch's first 4 cap ints: the warm start's rows and sides (a longer list than a Solution's gets its own)
+    iwork = work_i[:4 * cap] if starts <= cap else np.empty(2 * (starts + cap), dtype=np.int64)
+    start_idx, start_side = iwork[:starts], iwork[starts:2 * starts]
+    rows, sides = iwork[2 * starts:2 * starts + cap], iwork[2 * starts + cap:2 * (starts + cap)]
     for i in range(start_rows.size):
         if start_sides[i] != 1 and start_sides[i] != -1:
             return _STATUS_BAD_SIDE, 0, 0, i
@@ -402,10 +436,10 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
         inside = 0 <= o < m_user
         start_idx[i] = merged_of[o] if inside else -1
         start_side[i] = start_sides[i] * (1 if inside and factor_of[o] > 0 else -1)
-    mult = np.empty(cap)
+    mult = work[:cap]
     status, iterations, k = _solve_merged(
         Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx, start_side,
-        max_iter, exact, tol, dual, out_f[:n], rows, sides, mult, lg, nw, factor_rows)
+        max_iter, exact, tol, dual, out_f[:n], rows, sides, mult, lg, nw, factor_rows, work[cap:], work_i[4 * cap:])
     for i in range(k):
         r = rows[i]
         o, o2 = prim[r], sec[r]

@@ -85,8 +85,15 @@ def _remember(w_idx, w_side, k, factor_rows):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def gi_work_size(m, n, entries):  # pragma: no cover - compiled
+    """The size of :func:`gi_checked`'s float scratch ``work`` for m rows, n columns and a working set of
+    ``entries`` entries (``w_idx.size``); its int64 scratch ``in_w`` has m."""
+    return 7 * min(entries, n) + 3 * n + 2 * m
+
+
+@numba.njit(cache=True)
 def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
-             factor_rows):  # pragma: no cover - compiled
+             factor_rows, work, in_w):  # pragma: no cover - compiled
     """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n) and CT = C^T (n, m), K = C C^T (m, m) once
     per matrix: the Gram entries of the working set are read from it; ``norms`` (m,) = sqrt(diag K), also once;
     bounds +-1e300 for none).
@@ -102,18 +109,21 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
     :func:`_remember`). A warm start guesses the previous solve's final working set, in the same order: the rows
     the guess shares with the factor's, from the first, are not refactored (the same bits as a refactorisation:
     a factor's row depends only on the rows before it and on K), which saves the k^3 / 6 of rebuilding the guess.
+
+    ``work`` (at least :func:`gi_work_size` floats) and ``in_w`` (m,) int64: scratch, the caller's (a kernel that
+    allocates nothing on its hot path passes views it borrowed, :mod:`pipeline.mpc.borrow`).
     """
     m, n = C.shape
     cap = min(w_idx.size, n)  # at most n independent rows
     k = min(k, cap)
-    work = np.empty(7 * cap + 2 * n + m)  # one allocation (~20-80 ns each) for the vectors below
     bw, lam, r, y, g = work[:cap], work[cap:2 * cap], work[2 * cap:3 * cap], work[3 * cap:4 * cap], \
         work[4 * cap:5 * cap]
     o = 5 * cap
     z, n_plus, cv_all = work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 2 * n + m]
     o += 2 * n + m
     g_row, rhs = work[o:o + cap], work[o + cap:o + 2 * cap]  # the scratch of _refactor and _multipliers
-    in_w = np.zeros(m, dtype=np.bool_)
+    for row in range(m):
+        in_w[row] = 0
     # the guess's rows shared with the factor's, from the first (np.int64: a literal would compile _refactor twice,
     # see dense_kernel._solve_merged)
     first_changed = np.int64(0)
@@ -140,7 +150,7 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
         k = kept
     _primal(nw, k, lam, v0, v)
     for i in range(k):
-        in_w[w_idx[i]] = True
+        in_w[w_idx[i]] = 1
     iterations = 0
     status = STATUS_ITERATION_LIMIT
     bad = -1
@@ -216,11 +226,11 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
                         mult[i] = lam[i]
                     return status, iterations, k, p
                 w_idx[k], w_side[k], lam[k], bw[k] = p, p_side, lam_plus, b_plus
-                in_w[p] = True
+                in_w[p] = 1
                 k += 1
                 break
             # a multiplier reached 0 first: that row leaves, the factor of the rows after it is rebuilt
-            in_w[w_idx[drop]] = False
+            in_w[w_idx[drop]] = 0
             for i in range(drop, k - 1):
                 w_idx[i], w_side[i], lam[i], bw[i] = w_idx[i + 1], w_side[i + 1], lam[i + 1], bw[i + 1]
             kept = _refactor(C, K, w_idx, w_side, k - 1, lg, nw, drop, g_row)
@@ -247,14 +257,14 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
 
 @numba.njit(cache=True)
 def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
-               factor_rows):  # pragma: no cover - compiled
+               factor_rows, work, in_w):  # pragma: no cover - compiled
     """:func:`gi_solve`, its optimum checked, the KKT conditions of the least-distance problem: every row's distance
     to its interval within 1e-9 (1 + |v| + |bound| / |c|) (a row's scale does not matter), every inequality
     multiplier >= -1e-9 of the largest, and stationarity v = v0 - sum lam_i n_i to 1e-9 (1 + |v0|) (a multiplier
     lost on the way fails it). False if not (an ill-conditioned working set: the caller falls back to the elastic
     primal start). Returns (ok, status, iterations, k)."""
     status, iterations, k, _ = gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
-                                        factor_rows)
+                                        factor_rows, work, in_w)
     if status != STATUS_OPTIMAL:
         return False, status, iterations, k
     if k == 0 and iterations == 0:  # v = v0 (a copy), no multiplier, and gi_solve's scan found every row within a
@@ -268,8 +278,8 @@ def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult,
             return False, status, iterations, k
     vnorm = np.sqrt(_dot(v, v))
     m = C.shape[0]
-    work = np.empty(m + n)
-    cv_all, res = work[:m], work[m:]
+    o = gi_work_size(m, n, w_idx.size) - m - n  # after gi_solve's part of the scratch
+    cv_all, res = work[o:o + m], work[o + m:o + m + n]
     _matvec_t(CT, v, cv_all)
     for row in range(m):
         norm = norms[row]
