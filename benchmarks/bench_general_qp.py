@@ -19,7 +19,8 @@ the two sets' common prefix, so the warm times are, if anything, pessimistic.
 ``--floor`` times instead where a warm ``DenseSolver.solve`` call goes, on the sequence's QP of fewest and of most
 warm iterations: the compiled kernel called in a compiled loop (no Python), the same call from Python (plus the
 crossing of its arguments), the whole ``solve`` (plus the Python around it), and quadprog, each the best of 5 loops
-of 2 000 calls.
+of 2 000 calls; and what the objects a call returns cost alone, made from Python with no kernel and no crossing
+(the two output arrays, their four views, the Solution): a floor of this API however fast the kernel.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ import proxsuite
 import quadprog
 
 from pipeline.mpc.dense import DenseSolver, _stacked, cached_solver, solve_qp
+from pipeline.mpc.pldp import Solution
 from pipeline.mpc.qpsets import lipm, wip
 from pipeline.mpc.qpsets.qpfile import read_qp_sequence, write_qp_sequence
 
@@ -160,9 +162,25 @@ def floor(seq) -> None:
     iterations = [s.iterations for s in solutions[1:]]
     for k in sorted({1 + int(np.argmin(iterations)), 1 + int(np.argmax(iterations))}):
         kernel, call, solve, ref = _floor_times(solver, forms[k], solutions[k - 1])
+        objects = _solution_objects(solver, solutions[k])
         print(f"  QP {k} ({solutions[k].iterations} dual iterations, {solutions[k].active.size} active): kernel "
               f"{kernel:.2f} us, + crossing {call - kernel:.2f}, + Python {solve - call:.2f} = solve {solve:.2f} us; "
-              f"quadprog {ref:.2f} us ({ref / solve:.2f}x; 5x needs {ref / 5:.2f} us)")
+              f"quadprog {ref:.2f} us ({ref / solve:.2f}x; 5x needs {ref / 5:.2f} us); a Solution's own objects "
+              f"(two output arrays, four views, the dataclass) {objects:.2f} us")
+
+
+def _solution_objects(solver, solution) -> float:
+    """us to make what a call returns, from Python, with no kernel and no crossing: the two output arrays, the four
+    views of them and the Solution (best of 5 loops of 2 000)."""
+    n, cap, k = solver.n, solver._cap, solution.active.size
+
+    def objects(calls):
+        for _ in range(calls):
+            out_f, out_i = np.empty(n + cap), np.empty(2 * cap, dtype=np.int64)
+            Solution(out_f[:n], out_i[:k], out_i[k:2 * k], 0, 0, out_f[n:n + k])
+
+    objects(1)
+    return 1e6 * min(_timed(objects, 2000) for _ in range(5)) / 2000
 
 
 def _floor_times(solver, f: dict, w) -> tuple[float, float, float, float]:

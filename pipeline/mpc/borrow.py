@@ -5,9 +5,11 @@ one is sliced, reshaped, passed to a function that is not inlined or returned fr
 hundreds of such views per call (the general PLDP entry: 16-variable QPs in 1-4 us) the counting was most of the
 time (``perf``: NRT_incref and NRT_decref 36 % of a warm solve loop's samples, the kernel's own code 19 %). A view
 made by :func:`borrowed` carries no reference (a null meminfo, as a view of foreign memory has), so every view
-derived from it skips the counting. It is safe only while the array it was made from stays alive: the caller of
-the compiled function holds its arguments for the call's duration, so a kernel borrows its arguments, never an
-array it allocates itself.
+derived from it skips the counting (numba's NRT_incref and NRT_decref are still called, and return at once on a
+null meminfo). It is safe only while the array it was made from stays alive: the caller of the compiled function
+holds its arguments for the call's duration, so a kernel borrows its arguments, never an array it allocates
+itself. A borrowed view must never be returned, boxed or stored: Python would get an array that does not keep its
+memory alive.
 """
 
 from __future__ import annotations

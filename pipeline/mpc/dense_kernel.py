@@ -295,7 +295,7 @@ def pack(Q: np.ndarray, A: np.ndarray, Linv: np.ndarray, LT: np.ndarray, C: np.n
     and K as one (n + m, m) block: :func:`_unpack` makes each matrix a slice of one of two reshapes (a reshape
     costs ~25 ns in compiled code, a slice ~1).
 
-    The n-column block ends with the one mutable part, the dual start's working-set factor kept between solves:
+    The n-column block ends with a mutable part, the dual start's working-set factor kept between solves:
     the rows (g, n) and the factor (g, g, stored as its first g columns of g rows of n) of
     :func:`pipeline.mpc.dual.gi_solve`, g = min(m + 1, n); the int64 buffer ends with ``factor_rows`` (1 + 2 g,),
     which rows they hold (none at first). Both buffers end with a call's scratch (:func:`_work_sizes`), so that a
@@ -380,6 +380,8 @@ def _same_bits(a, b):  # pragma: no cover - compiled
 _F1, _F2, _I1 = numba.float64[::1], numba.float64[:, ::1], numba.int64[::1]
 
 
+# No nogil and no parallel: the call holds the GIL, so one solver answers one call at a time (its kept factor and
+# its scratch live in ``consts`` and ``index``).
 @numba.njit((_F1, _I1, numba.boolean, _F2, _F2, _F1, _F1, _F1, _F1, _I1, _I1, numba.int64, numba.boolean,
              numba.float64, numba.boolean, _F1, _I1), cache=True)
 def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start, start_rows, start_sides, max_iter,
@@ -393,7 +395,9 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
     read). Writes u (n,) to ``out_f[:n]``, the k active rows' multipliers to ``out_f[n:n + k]``, the rows to
     ``out_i[:k]`` and their sides to ``out_i[k:2 k]`` (``out_f`` (n + cap,), ``out_i`` (2 cap,), cap =
     min(m, n) + 2; returning arrays would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for
-    the input errors, ``bad`` is the offending entry. The explicit signature makes any other argument type a
+    the input errors, ``bad`` is the offending entry. It also writes the kept factor and its scratch in
+    ``consts`` and ``index`` (:func:`pack`), and borrows every argument (:mod:`pipeline.mpc.borrow`): it returns
+    integers only. The explicit signature makes any other argument type a
     TypeError (the caller converts and calls again) rather than a new compilation."""
     # every argument outlives the call: its views skip numba's reference counting (pipeline.mpc.borrow)
     consts, index, Q_check, A_check, p, lb_user, ub_user = borrowed(consts), borrowed(index), borrowed(Q_check), \

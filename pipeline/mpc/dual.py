@@ -110,8 +110,9 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
     the guess shares with the factor's, from the first, are not refactored (the same bits as a refactorisation:
     a factor's row depends only on the rows before it and on K), which saves the k^3 / 6 of rebuilding the guess.
 
-    ``work`` (at least :func:`gi_work_size` floats) and ``in_w`` (m,) int64: scratch, the caller's (a kernel that
-    allocates nothing on its hot path passes views it borrowed, :mod:`pipeline.mpc.borrow`).
+    ``work`` (7 cap + 2 n + m floats; :func:`gi_checked` needs :func:`gi_work_size`, m + n more) and ``in_w`` (m,)
+    int64: scratch, the caller's (a kernel that allocates nothing on its hot path passes views it borrowed,
+    :mod:`pipeline.mpc.borrow`); every entry is written before it is read.
     """
     m, n = C.shape
     cap = min(w_idx.size, n)  # at most n independent rows
@@ -262,7 +263,8 @@ def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult,
     to its interval within 1e-9 (1 + |v| + |bound| / |c|) (a row's scale does not matter), every inequality
     multiplier >= -1e-9 of the largest, and stationarity v = v0 - sum lam_i n_i to 1e-9 (1 + |v0|) (a multiplier
     lost on the way fails it). False if not (an ill-conditioned working set: the caller falls back to the elastic
-    primal start). Returns (ok, status, iterations, k)."""
+    primal start). Returns (ok, status, iterations, k). ``work`` (:func:`gi_work_size` floats) and ``in_w`` (m,)
+    int64: scratch, as :func:`gi_solve`'s."""
     status, iterations, k, _ = gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
                                         factor_rows, work, in_w)
     if status != STATUS_OPTIMAL:

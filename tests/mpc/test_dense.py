@@ -407,3 +407,61 @@ def test_the_kept_factor_changes_no_bit_whatever_the_solver_solved_before():
         used.solve(seq.q[k], lower, seq.h[k], warm_start=a)
         previous = a
     assert a.active.size >= 3
+
+
+def test_scratch_left_by_earlier_solves_changes_no_answer():
+    """The kernel solves in scratch kept at the end of the solver's buffers (pipeline.mpc.dense_kernel._work_sizes):
+    scratch filled with garbage (NaN floats, ones and a huge row index in the ints) before each solve must change
+    no bit of any answer against a fresh solver, on every path: cold, warm from a Solution, from a point, with an
+    iteration limit, in the paper's mode, a warm start longer than the scratch holds, an infeasible QP."""
+    from pipeline.mpc.dense_kernel import _work_sizes
+    from pipeline.mpc.pldp import Solution
+
+    seq = lipm.planar_walk(count=6)
+    lower = np.full(seq.h.shape[1], -np.inf)
+    used = DenseSolver(seq.P[0], seq.G[0])
+    floats, ints = _work_sizes(used.n, used.m)
+
+    def poison():
+        used._consts[-floats:] = np.nan
+        used._index[-ints:] = 1
+        used._index[-ints::7] = 10 ** 9
+
+    previous = None
+    for k in range(len(seq)):
+        q, h = seq.q[k], seq.h[k]
+        long = None if previous is None else Solution(previous.u, np.r_[previous.active, np.arange(used._cap + 3)],
+                                                      np.r_[previous.sides, np.ones(used._cap + 3, dtype=np.int64)],
+                                                      0, 0)
+        for kwargs in ({}, {"warm_start": previous}, {"warm_start": None if previous is None else previous.u},
+                       {"max_iter": 2}, {"exact": False}, {"warm_start": long}):
+            poison()
+            a = used.solve(q, lower, h, **kwargs)
+            b = DenseSolver(seq.P[0], seq.G[0]).solve(q, lower, h, **kwargs)
+            for x, y in zip(_fields(a), _fields(b)):
+                np.testing.assert_array_equal(x, y)
+        previous = a
+        poison()
+        with pytest.raises(InfeasibleQPError):
+            used.solve(q, np.full_like(h, 1e3), h)
+
+
+def test_a_solver_with_no_rows_solves_the_unconstrained_qp_again_and_again():
+    Q, p = np.diag([2.0, 4.0, 8.0]), np.array([2.0, -4.0, 8.0])
+    solver = DenseSolver(Q, np.zeros((0, 3)))
+    for _ in range(3):  # theory: u = -Q^-1 p
+        solution = solver.solve(p, np.zeros(0), np.zeros(0))
+        np.testing.assert_allclose(solution.u, [-1.0, 1.0, -1.0], rtol=1e-15)
+        assert solution.active.size == 0
+
+
+def test_the_compiled_call_returns_no_array():
+    """Views borrowed from the arguments (pipeline.mpc.borrow) must never reach Python: the call returns only
+    integers, its answers go into the caller's arrays."""
+    from numba import types
+
+    from pipeline.mpc.dense_kernel import _solve
+
+    (signature,) = _solve.nopython_signatures
+    assert isinstance(signature.return_type, types.BaseTuple)
+    assert all(isinstance(t, types.Integer) for t in signature.return_type.types)
