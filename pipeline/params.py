@@ -307,6 +307,13 @@ class SampleParams:
 
 
 REFINE_RULES = ("tree2010", "straddle", "active")
+RULE_SETTINGS = {
+    "tree2010": ("batch", "rho_boost", "candidates", "fps_margin", "lookahead"),
+    "straddle": ("batch", "straddle_candidates", "straddle_neighbours", "straddle_clip"),
+    "active": ("active_pool", "active_growth", "active_min_batch"),
+}
+"""The refine settings only some rules read, by rule: a run's identity keeps those of its own rule (the others
+cannot change its tree), besides the settings every rule reads (budget, rule, k_max, seed)."""
 
 
 @dataclass(frozen=True)

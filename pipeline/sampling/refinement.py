@@ -25,7 +25,7 @@ from pipeline import validation
 from pipeline.fileio import locks_output, set_aside
 from pipeline.oracle.feasibility import F_VERSION, STATUS_ERROR, robot_oracle
 from pipeline.oracle.parallel import PendingBatch, check_backend, submit_parallel
-from pipeline.params import MAX_JOBS, GaitParams, OracleParams, RefineParams, as_dict
+from pipeline.params import MAX_JOBS, RULE_SETTINGS, GaitParams, OracleParams, RefineParams, as_dict
 from pipeline.robot.model import load_robot
 from pipeline.sampling.active import active_refine
 from pipeline.sampling.samples_file import ARRAYS, batch_rows, identity_hash, read_round, read_samples, write_round
@@ -54,14 +54,23 @@ class RefineSummary:
         return self.evaluated / self.seconds if self.seconds > 0 else 0.0
 
 
+def _rule_settings(settings: dict) -> dict:
+    """The refine settings that make a run's tree: without the settings of the rules it does not use
+    (:data:`pipeline.params.RULE_SETTINGS`), so that changing one of those (``lookahead`` for a straddle run) does
+    not make a finished run "other settings"."""
+    others = {k for rule, keys in RULE_SETTINGS.items() if rule != settings.get("rule") for k in keys}
+    own = set(RULE_SETTINGS.get(settings.get("rule"), ()))
+    return {k: v for k, v in settings.items() if k in own or k not in others}
+
+
 def _with_defaults(identity: dict) -> dict:
     """A stored run identity with the settings it predates filled in at their defaults (files made before ``rule``
-    existed were made with the 2010 tree, the default; before ``f_version``, by f version 1), so that such a
-    finished run is still recognised."""
+    existed were made with the 2010 tree, the default; before ``f_version``, by f version 1) and without the
+    settings its rule does not read (:func:`_rule_settings`), so that such a finished run is still recognised."""
     refine_defaults = {k: v for k, v in as_dict(RefineParams()).items() if k not in ("out", "samples")}
     if not isinstance(identity.get("refine"), dict):
         return identity
-    return {"f_version": 1, **identity, "refine": {**refine_defaults, **identity["refine"]}}
+    return {"f_version": 1, **identity, "refine": _rule_settings({**refine_defaults, **identity["refine"]})}
 
 
 class _Pending:
@@ -119,7 +128,7 @@ def run_refinement(
     identity = {
         "samples_sha256": identity_hash(sample_identity),
         "initial": int(initial["id"].size),
-        "refine": {k: v for k, v in as_dict(params).items() if k not in ("out", "samples")},
+        "refine": _rule_settings({k: v for k, v in as_dict(params).items() if k not in ("out", "samples")}),
         "oracle": oracle_now,
         "f_version": F_VERSION,
     }

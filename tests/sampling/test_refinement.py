@@ -118,6 +118,28 @@ def test_refuses_other_settings(samples, tmp_path):
     )
 
 
+def test_a_setting_the_rule_does_not_read_leaves_a_finished_run_complete(samples, tmp_path):
+    """lookahead is the 2010 tree's, straddle_* the straddle rule's: toggling one that a run's rule ignores cannot
+    change its tree, so the run stays complete; one its rule reads makes it another run."""
+    path = tmp_path / "s.h5"
+    run_refinement(_refine_params(samples, path, rule="straddle"), QUICK_GAIT, OracleParams())
+    before = path.read_bytes()
+    for ignored in ({"lookahead": True}, {"fps_margin": 0.3}, {"active_pool": 1000}):
+        summary = run_refinement(_refine_params(samples, path, rule="straddle", **ignored), QUICK_GAIT,
+                                 OracleParams())
+        assert summary.message == "already complete", ignored
+    with pytest.raises(ValueError, match="other settings"):
+        run_refinement(_refine_params(samples, path, rule="straddle", straddle_neighbours=4), QUICK_GAIT,
+                       OracleParams())
+    assert path.read_bytes() == before
+    plain = tmp_path / "t.h5"
+    run_refinement(_refine_params(samples, plain), QUICK_GAIT, OracleParams())
+    assert run_refinement(_refine_params(samples, plain, straddle_clip=0.5), QUICK_GAIT,
+                          OracleParams()).message == "already complete"
+    with pytest.raises(ValueError, match="other settings"):  # the 2010 tree reads lookahead
+        run_refinement(_refine_params(samples, plain, lookahead=True), QUICK_GAIT, OracleParams())
+
+
 def test_replace_stale_sets_the_old_tree_aside(samples, tmp_path):
     run_refinement(_refine_params(samples, tmp_path / "t.h5", budget=8), QUICK_GAIT, OracleParams())
     before = (tmp_path / "t.h5").read_bytes()
