@@ -140,6 +140,42 @@ def test_a_setting_the_rule_does_not_read_leaves_a_finished_run_complete(samples
         run_refinement(_refine_params(samples, plain, lookahead=True), QUICK_GAIT, OracleParams())
 
 
+_CHANGED = {"batch": 5, "rho_boost": 0.7, "candidates": 41, "fps_margin": 0.1, "lookahead": True,
+            "straddle_candidates": 99, "straddle_neighbours": 4, "straddle_clip": 0.2, "active_pool": 999,
+            "active_growth": 0.2, "active_min_batch": 9, "budget": 21, "k_max": 3, "seed": 7}
+
+
+@pytest.mark.parametrize("rule", ["tree2010", "straddle", "active"])
+def test_every_setting_a_rule_reads_makes_another_run(samples, tmp_path, rule):
+    """RULE_SETTINGS pinned from the rules' own signatures: a setting a rule reads must change the run's identity
+    (else a stale tree would be reused), one it does not must not."""
+    import inspect
+
+    from pipeline.params import RULE_SETTINGS
+    from pipeline.sampling.active import active_refine
+    from pipeline.sampling.straddle import straddle_refine
+    from pipeline.sampling.tree import refine
+
+    function = {"tree2010": refine, "straddle": straddle_refine, "active": active_refine}[rule]
+    read = set(inspect.signature(function).parameters)
+    own = set(RULE_SETTINGS[rule])
+    prefix = {"straddle": "straddle_", "active": "active_"}.get(rule, "")
+    # the rule's keyword names as RefineParams spells them: straddle's candidates is straddle_candidates, active's
+    # pool active_pool; batch, and every name of the 2010 tree's, are spelled alike
+    spelled = {k if k == "batch" or not prefix else prefix + k for k in read}
+    assert own <= spelled and own == {k for k in _CHANGED if k in spelled and k not in ("budget", "k_max", "seed")}
+    base = dict(rule=rule, active_pool=1000, active_min_batch=4)
+    path = tmp_path / "t.h5"
+    run_refinement(_refine_params(samples, path, **base), QUICK_GAIT, OracleParams())
+    for key, value in _CHANGED.items():
+        changed = _refine_params(samples, path, **{**base, key: value})
+        if key in own or key in ("budget", "k_max", "seed"):
+            with pytest.raises(ValueError, match="other settings"):
+                run_refinement(changed, QUICK_GAIT, OracleParams())
+        else:
+            assert run_refinement(changed, QUICK_GAIT, OracleParams()).message == "already complete", key
+
+
 def test_replace_stale_sets_the_old_tree_aside(samples, tmp_path):
     run_refinement(_refine_params(samples, tmp_path / "t.h5", budget=8), QUICK_GAIT, OracleParams())
     before = (tmp_path / "t.h5").read_bytes()
