@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import typer
@@ -508,14 +507,14 @@ def run(params_file: Path | None = PARAMS_OPTION, robot: str | None = ROBOT_OPTI
 
 def main() -> None:
     """Console-script entry point."""
-    from pipeline.signals import exit_on_signals
+    from pipeline.signals import exit_on_signals, exit_soon
 
     exit_on_signals()
     try:
         app()
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
-        sys.exit(130)
+        exit_soon(130)
 
 
 if __name__ == "__main__":

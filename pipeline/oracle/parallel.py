@@ -11,6 +11,7 @@ from __future__ import annotations
 import atexit
 import concurrent.futures
 import contextlib
+import itertools
 import os
 from collections.abc import Iterable, Iterator
 
@@ -31,6 +32,8 @@ def _evaluate_chunk(index: int, steps: np.ndarray, gait: GaitParams, oracle: Ora
 
 
 _POOLS: dict[int, ProcessPoolExecutor] = {}
+IN_FLIGHT = 4
+"""Chunks per worker :func:`evaluate_chunks` keeps handed to the pool at a time."""
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -101,13 +104,23 @@ def evaluate_chunks(
         # A loky process pool of our own, kept warm across calls: futures complete without joblib's 10 ms polling
         # of its results, which cost a refinement round (a few tens of ms of work per worker) up to a fifth of its
         # time. Not loky's reusable singleton: joblib's own loky backend shares it and breaks when it is used raw.
+        # At most IN_FLIGHT chunks a worker are handed to the pool at a time, refilled as they finish: enough to keep
+        # every worker busy while this process writes a chunk, few to drain or cancel when the run stops (a
+        # 100 000-step run in chunks of 4 once queued 25 000 at once).
         executor = _pool(jobs)
-        futures = [executor.submit(_evaluate_chunk, i, s, gait, oracle, robot) for i, s in chunks]
+        queued = iter(chunks)
+        running = {executor.submit(_evaluate_chunk, i, s, gait, oracle, robot)
+                   for i, s in itertools.islice(queued, IN_FLIGHT * jobs)}
         try:
-            for future in concurrent.futures.as_completed(futures):
-                yield future.result()
+            while running:
+                done, running = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
+                for future in done:
+                    following = next(queued, None)
+                    if following is not None:
+                        running.add(executor.submit(_evaluate_chunk, *following, gait, oracle, robot))
+                    yield future.result()
         finally:
-            for future in futures:
+            for future in running:
                 future.cancel()
         return
     with _backend(backend, scheduler):
