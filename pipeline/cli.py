@@ -507,14 +507,9 @@ def run(params_file: Path | None = PARAMS_OPTION, robot: str | None = ROBOT_OPTI
 
 def main() -> None:
     """Console-script entry point."""
-    from pipeline.signals import exit_on_signals, exit_soon
+    from pipeline.signals import run_main
 
-    exit_on_signals()
-    try:
-        app()
-    except KeyboardInterrupt:
-        typer.echo("interrupted", err=True)
-        exit_soon(130)
+    run_main(app)
 
 
 if __name__ == "__main__":

@@ -1,15 +1,18 @@
-"""Leave on SIGTERM and SIGHUP the way Ctrl-C leaves (standard library only).
+"""Leave on SIGTERM, SIGHUP and Ctrl-C the normal way, promptly, leaving no worker behind (standard library only).
 
 By default SIGTERM kills the process at once: worker pools never shut down (loky workers were left computing) and
-nothing of the normal exit path runs. :func:`exit_on_signals` turns both signals into ``SystemExit(128 + signal)``
-after one line on stderr, so ``finally`` blocks and ``atexit`` hooks (the pools' shutdown) run; the journals are
-then as after any interruption. A signal the process was started with ignored (``nohup`` ignores SIGHUP) stays
-ignored.
+nothing of the normal exit path runs. :func:`exit_on_signals` turns SIGTERM, SIGHUP and SIGINT into
+``SystemExit(128 + signal)`` after one line on stderr, so ``finally`` blocks run; the journals are then as after
+any interruption. A signal the process was started with ignored (``nohup`` ignores SIGHUP) stays ignored.
 
-An interrupted process that has not left :data:`GRACE` seconds later (its exit path waiting on something, as a
-pool's shutdown waiting for work nobody will read) kills its child processes and exits at once, with the same
-code (:func:`exit_soon`): a stopped command never hangs and leaves no worker behind. The journals are written a
-file at a time, atomically, so that exit loses only the work in flight, as any interruption.
+:func:`run_main` runs a command's main function and then, before the interpreter's own exit path, the callbacks
+registered with :func:`before_exit` (the worker pools' shutdown, ``pipeline.oracle.parallel``): loky's exit hook
+runs before any ``atexit`` hook and waits for every chunk still queued or running, so the pools must be killed
+earlier.
+
+A process still alive :data:`GRACE` seconds after the signal (an exit path waiting on something) kills its child
+processes and exits at once with the same code, and so does a second signal: a stopped command never hangs. The
+journals are written a file at a time, atomically, so that exit loses only the work in flight.
 """
 
 from __future__ import annotations
@@ -21,39 +24,75 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 
 GRACE = 10.0
 """s an interrupted process has to leave the normal way before it kills its children and exits at once."""
+_WATCH: dict[str, int] = {}
+"""The write end of the pipe the watchdog thread waits on (``"fd"``), once started."""
+_BEFORE_EXIT: list[Callable[[], None]] = []
+
+
+def _say(text: str) -> None:
+    """One line on stderr, written to the file descriptor itself: a signal handler must not wait for, or re-enter,
+    the lock of ``sys.stderr``'s buffer, which the interrupted code may hold."""
+    with contextlib.suppress(OSError):
+        os.write(2, (text + "\n").encode())
 
 
 def _stop(signum: int, frame) -> None:
-    print(f"interrupted by {signal.Signals(signum).name}: workers stopped; the same command again resumes a "
-          "sampling run (sample, refine, the test steps) and redoes any other stage",
-          file=sys.stderr, flush=True)
-    exit_soon(128 + signum)
-
-
-def exit_soon(code: int, grace: float | None = None) -> None:
-    """``sys.exit(code)``, after starting a daemon thread that, if the process is still alive ``grace`` seconds
-    later (default :data:`GRACE`), kills its child processes (SIGKILL) and ends the process with ``os._exit(code)``.
-    """
-    threading.Thread(target=_exit_later, args=(code, GRACE if grace is None else grace), daemon=True,
-                     name="exit-after-grace").start()
+    code = 128 + signum
+    if "stopping" in _WATCH:  # a second signal: no more waiting
+        _kill_children_and_exit(code)
+    _WATCH["stopping"] = code
+    _say(f"interrupted by {signal.Signals(signum).name}: workers stopped; the same command again resumes a "
+         "sampling run (sample, refine, the test steps) and redoes any other stage")
+    if "fd" in _WATCH:
+        with contextlib.suppress(OSError):
+            os.write(_WATCH["fd"], bytes([code]))
     sys.exit(code)
 
 
-def _exit_later(code: int, grace: float) -> None:
-    time.sleep(grace)
-    print(f"still running {grace:g} s after the interruption: worker processes killed, exiting now",
-          file=sys.stderr, flush=True)
-    for child in multiprocessing.active_children():
-        with contextlib.suppress(Exception):
-            child.kill()
-    os._exit(code)
+def _watch(read_fd: int) -> None:
+    code = os.read(read_fd, 1)[0]
+    time.sleep(GRACE)
+    _say(f"still running {GRACE:g} s after the interruption: worker processes killed, exiting now")
+    _kill_children_and_exit(code)
 
 
-def exit_on_signals(signals: tuple[int, ...] = (signal.SIGTERM, signal.SIGHUP)) -> None:
-    """Install the handler for each of ``signals`` whose disposition is the default (not one ignored or set)."""
+def _kill_children_and_exit(code: int) -> None:
+    """SIGKILL to every child process of this one (loky's workers among them), then ``os._exit(code)``."""
+    try:
+        for child in multiprocessing.active_children():
+            with contextlib.suppress(OSError):
+                os.kill(child.pid, signal.SIGKILL)  # loky's process objects have no kill()
+    finally:
+        os._exit(code)
+
+
+def exit_on_signals(signals: tuple[int, ...] = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)) -> None:
+    """Install the handler for each of ``signals`` whose disposition is the default (SIG_DFL, or Python's own
+    KeyboardInterrupt for SIGINT; not one ignored or set), and start the watchdog thread (once)."""
     for signum in signals:
-        if signal.getsignal(signum) is signal.SIG_DFL:
+        if signal.getsignal(signum) in (signal.SIG_DFL, signal.default_int_handler):
             signal.signal(signum, _stop)
+    if "fd" not in _WATCH:
+        read_fd, _WATCH["fd"] = os.pipe()
+        threading.Thread(target=_watch, args=(read_fd,), daemon=True, name="exit-after-grace").start()
+
+
+def before_exit(callback: Callable[[], None]) -> None:
+    """Have :func:`run_main` call ``callback()`` when the main function ends, however it ends (last registered
+    first; an exception in one does not stop the others)."""
+    _BEFORE_EXIT.append(callback)
+
+
+def run_main(main: Callable[[], None]) -> None:
+    """``main()`` with :func:`exit_on_signals` installed, then the :func:`before_exit` callbacks."""
+    exit_on_signals()
+    try:
+        main()
+    finally:
+        while _BEFORE_EXIT:
+            with contextlib.suppress(Exception):
+                _BEFORE_EXIT.pop()()

@@ -20,16 +20,18 @@ def main(run: Callable[..., Any], describe: Callable[[Any], str]) -> None:
     """``__main__`` of a stage module: ``python -m stages.<name> [--replace-stale] [params.yaml]``; bad input exits 2
     in one line."""
     from pipeline.progress import announce_compilation, console
-    from pipeline.signals import exit_on_signals
+    from pipeline.signals import run_main
 
-    exit_on_signals()  # dvc repro runs the stages as python -m stages.<name>: SIGTERM stops their workers too
-    announce_compilation()
-    args = sys.argv[1:]
-    options = {"replace_stale": True} if REPLACE_STALE in args else {}
-    args = [a for a in args if a != REPLACE_STALE]
-    try:
-        result = run(args[0] if args else None, **options)
-    except ValueError as exc:
-        console.print(f"error: {exc}", markup=False)
-        sys.exit(2)
-    console.print(describe(result), markup=False)
+    def stage() -> None:
+        announce_compilation()
+        args = sys.argv[1:]
+        options = {"replace_stale": True} if REPLACE_STALE in args else {}
+        args = [a for a in args if a != REPLACE_STALE]
+        try:
+            result = run(args[0] if args else None, **options)
+        except ValueError as exc:
+            console.print(f"error: {exc}", markup=False)
+            sys.exit(2)
+        console.print(describe(result), markup=False)
+
+    run_main(stage)  # dvc repro runs the stages as python -m stages.<name>: SIGTERM stops their workers too

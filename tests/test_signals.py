@@ -1,8 +1,11 @@
 """SIGTERM and SIGHUP leave through the normal exit path; a signal ignored at start (nohup) stays ignored."""
 
+import contextlib
 import signal
 import subprocess
 import sys
+
+import pytest
 
 CHILD = """
 import atexit, signal, sys, time
@@ -44,39 +47,66 @@ def test_a_sighup_ignored_by_nohup_stays_ignored():
 
 
 HANGING = """
-import atexit, multiprocessing, signal, sys, threading, time
+import sys, threading, time
+from joblib.externals.loky import ProcessPoolExecutor
 import pipeline.signals as signals
-signals.GRACE = 1.0
+signals.GRACE = float(sys.argv[1])
 signals.exit_on_signals()
-worker = multiprocessing.get_context("spawn").Process(target=time.sleep, args=(300,))
-worker.start()
+pool = ProcessPoolExecutor(max_workers=1)
+pool.submit(time.sleep, 300)  # a loky worker computing a chunk nobody will read
+while not pool._processes:
+    time.sleep(0.01)
 threading.Thread(target=time.sleep, args=(300,)).start()  # not a daemon: the normal exit path waits for it
-print(worker.pid, flush=True)
+print(*[p.pid for p in pool._processes.values()], flush=True)
 time.sleep(300)
 """
 
 
-def test_an_exit_path_that_hangs_ends_after_the_grace_with_no_child_left():
-    """A process whose exit path waits on something (here a thread that never ends) must still leave after the
-    signal, within signals.GRACE (1 s here), with the signal's code, its child processes killed."""
+def _gone(pid: int) -> bool:
+    """Whether process ``pid`` has ended (gone, or a zombie not yet reaped by init)."""
+    import os
+
+    try:
+        os.kill(pid, 0)
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except (ProcessLookupError, FileNotFoundError):
+        return True
+
+
+@pytest.mark.parametrize("signals_sent, grace", [(1, 1.0), (2, 60.0)])
+def test_an_exit_path_that_hangs_ends_with_no_child_left(signals_sent, grace):
+    """A process whose exit path waits on something (a thread that never ends) still leaves after the signal, with
+    the signal's code and its loky worker killed: after signals.GRACE (1 s here), or at once on a second signal
+    (the grace then 60 s)."""
     import os
     import time
 
-    child = subprocess.Popen([sys.executable, "-c", HANGING], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True)
+    child = subprocess.Popen([sys.executable, "-c", HANGING, str(grace)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    workers = []
     try:
-        worker = int(child.stdout.readline())
+        workers = [int(pid) for pid in child.stdout.readline().split()]
+        assert workers
         t0 = time.monotonic()
         child.send_signal(signal.SIGTERM)
+        if signals_sent == 2:
+            time.sleep(0.5)
+            child.send_signal(signal.SIGTERM)
         _, err = child.communicate(timeout=30)
-        assert child.returncode == 128 + signal.SIGTERM and 1.0 <= time.monotonic() - t0 < 20
-        assert "still running 1 s after the interruption: worker processes killed, exiting now" in err
-        time.sleep(0.5)
-        try:  # the worker is gone (or a zombie of init's): signal 0 fails, or /proc says so
-            os.kill(worker, 0)
-            with open(f"/proc/{worker}/stat") as stat:
-                assert stat.read().split()[2] == "Z"
-        except (ProcessLookupError, FileNotFoundError):
-            pass
+        elapsed = time.monotonic() - t0
+        assert child.returncode == 128 + signal.SIGTERM
+        if signals_sent == 1:
+            assert 1.0 <= elapsed < 20
+            assert "still running 1 s after the interruption: worker processes killed, exiting now" in err
+        else:
+            assert elapsed < 20 and "still running" not in err
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and not all(_gone(pid) for pid in workers):
+            time.sleep(0.05)
+        assert all(_gone(pid) for pid in workers)
     finally:
         child.kill()
+        for pid in workers:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)

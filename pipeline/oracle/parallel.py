@@ -11,8 +11,10 @@ from __future__ import annotations
 import atexit
 import concurrent.futures
 import contextlib
+import functools
 import itertools
 import os
+import queue
 from collections.abc import Iterable, Iterator
 
 import joblib
@@ -21,6 +23,7 @@ from joblib.externals.loky import ProcessPoolExecutor
 
 from pipeline.oracle.feasibility import FeasibilityBatch, evaluate
 from pipeline.params import GaitParams, OracleParams
+from pipeline.signals import before_exit
 
 BACKENDS = ("loky", "dask")
 
@@ -38,12 +41,16 @@ IN_FLIGHT = 4
 
 def _pool(workers: int) -> ProcessPoolExecutor:
     """A process pool of ``workers`` local workers, started once per process and reused by every call; its
-    workers are killed when this process exits (normally, by an exception, or by SystemExit from a signal
-    handler such as the CLI's for SIGTERM), so none is left computing a chunk nobody will read."""
+    workers are killed when the command's main function ends (normally, by an exception, or by SystemExit from a
+    signal handler such as the CLI's for SIGTERM: :func:`pipeline.signals.before_exit`), so none is left computing
+    a chunk nobody will read. loky's own exit hook, which runs before any ``atexit`` hook, would wait for every
+    chunk still queued or running; the ``atexit`` shutdown is for library callers."""
     pool = _POOLS.get(workers)
     if pool is None or getattr(pool, "_broken", False):
         pool = _POOLS[workers] = ProcessPoolExecutor(max_workers=workers)
-        atexit.register(pool.shutdown, wait=False, kill_workers=True)
+        kill = functools.partial(pool.shutdown, wait=False, kill_workers=True)
+        before_exit(kill)
+        atexit.register(kill)
     return pool
 
 
@@ -107,18 +114,29 @@ def evaluate_chunks(
         # At most IN_FLIGHT chunks a worker are handed to the pool at a time, refilled as they finish: enough to keep
         # every worker busy while this process writes a chunk, few to drain or cancel when the run stops (a
         # 100 000-step run in chunks of 4 once queued 25 000 at once).
+        # Finished futures arrive through a queue their callbacks fill: waiting takes one lock, where
+        # concurrent.futures.wait takes every future's in turn (a signal's SystemExit between two of them would
+        # leave the others held, and the pool's thread blocked on them).
         executor = _pool(jobs)
         queued = iter(chunks)
-        running = {executor.submit(_evaluate_chunk, i, s, gait, oracle, robot)
-                   for i, s in itertools.islice(queued, IN_FLIGHT * jobs)}
+        finished: queue.SimpleQueue = queue.SimpleQueue()
+        running: set[concurrent.futures.Future] = set()
+
+        def submit(index: int, steps: np.ndarray) -> None:
+            future = executor.submit(_evaluate_chunk, index, steps, gait, oracle, robot)
+            running.add(future)
+            future.add_done_callback(finished.put)
+
         try:
+            for index, steps in itertools.islice(queued, IN_FLIGHT * jobs):
+                submit(index, steps)
             while running:
-                done, running = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
-                for future in done:
-                    following = next(queued, None)
-                    if following is not None:
-                        running.add(executor.submit(_evaluate_chunk, *following, gait, oracle, robot))
-                    yield future.result()
+                future = finished.get()
+                running.discard(future)
+                following = next(queued, None)
+                if following is not None:
+                    submit(*following)
+                yield future.result()
         finally:
             for future in running:
                 future.cancel()
