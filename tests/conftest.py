@@ -37,17 +37,20 @@ def tiny_params(repo_params: str) -> str:
 def interrupt_leaves_no_process(cmd, cwd, journal, pattern: str, signum: int) -> int:
     """Start ``cmd`` in a session of its own, wait until ``journal`` holds a ``pattern`` file (its workers are busy),
     send ``signum`` to the command only (not its workers), and return its exit code after checking that no process
-    of the session is left 5 s later (#20: no orphaned workers)."""
+    of the session is left 5 s later (#20: no orphaned workers) and that it left by its normal exit path, not by
+    the grace watchdog of pipeline.signals (whose line names the workers it had to kill)."""
     import os
     import signal
     import subprocess
+    import tempfile
     import time
 
     # the command gets SIGINT's default disposition, as from a terminal: a suite started as a background job of a
     # non-interactive shell runs with SIGINT ignored, which its children inherit (and Python then keeps ignoring)
+    err = tempfile.TemporaryFile(mode="w+")
     proc = subprocess.Popen(cmd, cwd=cwd, env={**os.environ, "PYTHONPATH": str(cwd)}, start_new_session=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=err)
     try:
         deadline = time.time() + 240
         while time.time() < deadline and not list(journal.glob(pattern)):
@@ -59,6 +62,8 @@ def interrupt_leaves_no_process(cmd, cwd, journal, pattern: str, signum: int) ->
         time.sleep(5)
         left = subprocess.run(["pgrep", "-s", str(proc.pid)], capture_output=True, text=True).stdout.split()
         assert not left, f"processes left after {signal_name(signum)}: {left}"
+        err.seek(0)
+        assert "after the interruption" not in err.read(), "the exit path hung: the grace watchdog ended it"
         return code
     finally:
         try:

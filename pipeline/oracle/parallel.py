@@ -15,6 +15,7 @@ import functools
 import itertools
 import os
 import queue
+import signal
 from collections.abc import Iterable, Iterator
 
 import joblib
@@ -48,10 +49,22 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     pool = _POOLS.get(workers)
     if pool is None or getattr(pool, "_broken", False):
         pool = _POOLS[workers] = ProcessPoolExecutor(max_workers=workers)
-        kill = functools.partial(pool.shutdown, wait=False, kill_workers=True)
+        kill = functools.partial(_kill, pool)
         before_exit(kill)
         atexit.register(kill)
     return pool
+
+
+def _kill(pool: ProcessPoolExecutor) -> None:
+    """SIGKILL to the pool's workers, then its shutdown: its thread finds the pool broken and gives up every chunk
+    left. Not ``shutdown(kill_workers=True)``: loky's thread then sets an exception on every future still pending,
+    and one cancelled already (:func:`evaluate_chunks` cancels its own when it stops) raises InvalidStateError and
+    ends that thread before it kills the workers, which the interpreter's exit then waits for (measured: every
+    SIGTERM of a `blink sample` took the 10 s grace of :mod:`pipeline.signals`)."""
+    for process in list(getattr(pool, "_processes", {}).values()):
+        with contextlib.suppress(OSError):
+            os.kill(process.pid, signal.SIGKILL)
+    pool.shutdown(wait=False)
 
 
 def check_backend(backend: str, scheduler: str | None) -> None:
