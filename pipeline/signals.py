@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import select
 import signal
 import sys
 import threading
@@ -29,7 +30,8 @@ from collections.abc import Callable
 GRACE = 10.0
 """s an interrupted process has to leave the normal way before it kills its children and exits at once."""
 _WATCH: dict[str, int] = {}
-"""The write end of the pipe the watchdog thread waits on (``"fd"``), once started."""
+"""The write end of the pipe the watchdog thread waits on (``"fd"``, also the interpreter's wakeup fd), once
+started, and the first signal handled (``"stopping"``)."""
 _BEFORE_EXIT: list[Callable[[], None]] = []
 
 
@@ -41,31 +43,41 @@ def _say(text: str) -> None:
 
 
 def _stop(signum: int, frame) -> None:
-    code = 128 + signum
-    if "stopping" in _WATCH:  # a second signal: no more waiting
-        _kill_children_and_exit(code)
-    _WATCH["stopping"] = code
+    if "stopping" in _WATCH:  # a second signal, handled before the watchdog saw it: no more waiting
+        _kill_children_and_exit(128 + signum)
+    _WATCH["stopping"] = signum
     _say(f"interrupted by {signal.Signals(signum).name}: workers stopped; the same command again resumes a "
          "sampling run (sample, refine, the test steps) and redoes any other stage")
-    if "fd" in _WATCH:
-        with contextlib.suppress(OSError):
-            os.write(_WATCH["fd"], bytes([code]))
-    sys.exit(code)
+    sys.exit(128 + signum)
 
 
-def _watch(read_fd: int) -> None:
-    code = os.read(read_fd, 1)[0]
-    time.sleep(GRACE)
-    _say(f"still running {GRACE:g} s after the interruption: worker processes killed, exiting now")
-    _kill_children_and_exit(code)
+def _watch(read_fd: int, handled: frozenset[int]) -> None:
+    """The watchdog: the interpreter writes each signal's number to the pipe itself, at once, even while the main
+    thread is in a long C call (``signal.set_wakeup_fd``); the first handled one starts the grace, a second one
+    ends it."""
+    first = None
+    deadline = None
+    while True:
+        ready, _, _ = select.select([read_fd], [], [], None if deadline is None else max(0.0, deadline - time.time()))
+        if not ready:  # the grace is over
+            _say(f"still running {GRACE:g} s after the interruption: worker processes killed, exiting now")
+            _kill_children_and_exit(128 + first)
+        for signum in os.read(read_fd, 64):
+            if signum not in handled:
+                continue
+            if first is not None:
+                _kill_children_and_exit(128 + first)
+            first, deadline = signum, time.time() + GRACE
 
 
 def _kill_children_and_exit(code: int) -> None:
-    """SIGKILL to every child process of this one (loky's workers among them), then ``os._exit(code)``."""
+    """SIGKILL to every child process of this one still running (loky's workers among them), then
+    ``os._exit(code)``."""
     try:
         for child in multiprocessing.active_children():
-            with contextlib.suppress(OSError):
-                os.kill(child.pid, signal.SIGKILL)  # loky's process objects have no kill()
+            if child.exitcode is None:
+                with contextlib.suppress(OSError):
+                    os.kill(child.pid, signal.SIGKILL)  # loky's process objects have no kill()
     finally:
         os._exit(code)
 
@@ -73,12 +85,20 @@ def _kill_children_and_exit(code: int) -> None:
 def exit_on_signals(signals: tuple[int, ...] = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)) -> None:
     """Install the handler for each of ``signals`` whose disposition is the default (SIG_DFL, or Python's own
     KeyboardInterrupt for SIGINT; not one ignored or set), and start the watchdog thread (once)."""
-    for signum in signals:
-        if signal.getsignal(signum) in (signal.SIG_DFL, signal.default_int_handler):
-            signal.signal(signum, _stop)
-    if "fd" not in _WATCH:
-        read_fd, _WATCH["fd"] = os.pipe()
-        threading.Thread(target=_watch, args=(read_fd,), daemon=True, name="exit-after-grace").start()
+    handled = frozenset(signum for signum in signals
+                        if signal.getsignal(signum) in (signal.SIG_DFL, signal.default_int_handler, _stop))
+    for signum in handled:
+        signal.signal(signum, _stop)
+    if "fd" not in _WATCH and threading.current_thread() is threading.main_thread():
+        read_fd, write_fd = os.pipe()
+        os.set_blocking(write_fd, False)
+        if signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False) != -1:  # someone else's: leave it theirs
+            signal.set_wakeup_fd(-1)
+            os.close(read_fd)
+            os.close(write_fd)
+            return
+        _WATCH["fd"] = write_fd
+        threading.Thread(target=_watch, args=(read_fd, handled), daemon=True, name="exit-after-grace").start()
 
 
 def before_exit(callback: Callable[[], None]) -> None:
@@ -93,6 +113,11 @@ def run_main(main: Callable[[], None]) -> None:
     try:
         main()
     finally:
+        raised = None
         while _BEFORE_EXIT:
-            with contextlib.suppress(Exception):
+            try:
                 _BEFORE_EXIT.pop()()
+            except BaseException as exc:  # a signal meanwhile (SystemExit) too: the other callbacks still run
+                raised = raised or exc
+        if raised is not None and isinstance(raised, (SystemExit, KeyboardInterrupt)):
+            raise raised

@@ -63,7 +63,9 @@ def interrupt_leaves_no_process(cmd, cwd, journal, pattern: str, signum: int) ->
         left = subprocess.run(["pgrep", "-s", str(proc.pid)], capture_output=True, text=True).stdout.split()
         assert not left, f"processes left after {signal_name(signum)}: {left}"
         err.seek(0)
-        assert "after the interruption" not in err.read(), "the exit path hung: the grace watchdog ended it"
+        said = err.read()
+        assert f"interrupted by {signal_name(signum)}" in said  # the handler of pipeline.signals ran
+        assert "after the interruption" not in said, "the exit path hung: the grace watchdog ended it"
         return code
     finally:
         try:

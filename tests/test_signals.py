@@ -62,6 +62,16 @@ time.sleep(300)
 """
 
 
+def _kill_all(child: subprocess.Popen, workers: list[int]) -> None:
+    """The test's own clean-up, whatever happened: the child and its workers killed."""
+    import os
+
+    child.kill()
+    for pid in workers:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+
+
 def _gone(pid: int) -> bool:
     """Whether process ``pid`` has ended (gone, or a zombie not yet reaped by init)."""
     import os
@@ -79,7 +89,6 @@ def test_an_exit_path_that_hangs_ends_with_no_child_left(signals_sent, grace):
     """A process whose exit path waits on something (a thread that never ends) still leaves after the signal, with
     the signal's code and its loky worker killed: after signals.GRACE (1 s here), or at once on a second signal
     (the grace then 60 s)."""
-    import os
     import time
 
     child = subprocess.Popen([sys.executable, "-c", HANGING, str(grace)], stdout=subprocess.PIPE,
@@ -91,7 +100,7 @@ def test_an_exit_path_that_hangs_ends_with_no_child_left(signals_sent, grace):
         t0 = time.monotonic()
         child.send_signal(signal.SIGTERM)
         if signals_sent == 2:
-            time.sleep(0.5)
+            assert child.stderr.readline().startswith("interrupted by SIGTERM")  # the first one handled
             child.send_signal(signal.SIGTERM)
         _, err = child.communicate(timeout=30)
         elapsed = time.monotonic() - t0
@@ -106,7 +115,48 @@ def test_an_exit_path_that_hangs_ends_with_no_child_left(signals_sent, grace):
             time.sleep(0.05)
         assert all(_gone(pid) for pid in workers)
     finally:
-        child.kill()
-        for pid in workers:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
+        _kill_all(child, workers)
+
+
+POOLED = """
+import time
+from pipeline.oracle.parallel import _pool
+from pipeline.signals import run_main
+
+def main():
+    pool = _pool(1)
+    pool.submit(time.sleep, 300)  # a chunk nobody will read
+    while not pool._processes:
+        time.sleep(0.01)
+    print(*[p.pid for p in pool._processes.values()], flush=True)
+    time.sleep(300)
+
+run_main(main)
+"""
+
+
+def test_run_main_kills_the_pools_before_the_interpreter_exits():
+    """The normal exit path itself (not the watchdog) kills a pool's busy worker: loky's own exit hook would wait
+    for its chunk."""
+
+    child = subprocess.Popen([sys.executable, "-c", POOLED], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+    workers = []
+    try:
+        workers = [int(pid) for pid in child.stdout.readline().split()]
+        child.send_signal(signal.SIGTERM)
+        _, err = child.communicate(timeout=30)
+        assert child.returncode == 128 + signal.SIGTERM and "after the interruption" not in err
+        assert all(_gone(pid) for pid in workers)
+    finally:
+        _kill_all(child, workers)
+
+
+def test_importing_the_pools_installs_no_handler():
+    """Only a command's main (run_main, exit_on_signals) takes the signals over: a library user's do not change."""
+    code = ("import signal, pipeline.oracle.parallel, pipeline.sampling.uniform\n"
+            "print(signal.getsignal(signal.SIGTERM) is signal.SIG_DFL,"
+            " signal.getsignal(signal.SIGINT) is signal.default_int_handler, signal.set_wakeup_fd(-1))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert out.stdout.split() == ["True", "True", "-1"], out.stderr

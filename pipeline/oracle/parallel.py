@@ -45,9 +45,10 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     workers are killed when the command's main function ends (normally, by an exception, or by SystemExit from a
     signal handler such as the CLI's for SIGTERM: :func:`pipeline.signals.before_exit`), so none is left computing
     a chunk nobody will read. loky's own exit hook, which runs before any ``atexit`` hook, would wait for every
-    chunk still queued or running; the ``atexit`` shutdown is for library callers."""
+    chunk still queued or running (the ``atexit`` registration is only a fallback, see :func:`_kill`)."""
     pool = _POOLS.get(workers)
-    if pool is None or getattr(pool, "_broken", False):
+    flags = getattr(pool, "_flags", None)
+    if pool is None or flags is None or flags.broken is not None or flags.shutdown:  # a dead worker breaks a pool
         pool = _POOLS[workers] = ProcessPoolExecutor(max_workers=workers)
         kill = functools.partial(_kill, pool)
         before_exit(kill)
@@ -60,10 +61,12 @@ def _kill(pool: ProcessPoolExecutor) -> None:
     left. Not ``shutdown(kill_workers=True)``: loky's thread then sets an exception on every future still pending,
     and one cancelled already (:func:`evaluate_chunks` cancels its own when it stops) raises InvalidStateError and
     ends that thread before it kills the workers, which the interpreter's exit then waits for (measured: every
-    SIGTERM of a `blink sample` took the 10 s grace of :mod:`pipeline.signals`)."""
+    SIGTERM of a `blink sample` took the 10 s grace of :mod:`pipeline.signals`). The ``atexit`` registration is a
+    fallback only: it runs after loky's exit hook, which waits for the work queued."""
     for process in list(getattr(pool, "_processes", {}).values()):
-        with contextlib.suppress(OSError):
-            os.kill(process.pid, signal.SIGKILL)
+        if process.exitcode is None:  # never a pid already reaped (and perhaps reused)
+            with contextlib.suppress(OSError):
+                os.kill(process.pid, signal.SIGKILL)
     pool.shutdown(wait=False)
 
 
