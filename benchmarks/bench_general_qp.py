@@ -91,6 +91,9 @@ def proxqp(form: dict, warm: dict | None):
     qp.settings.eps_abs = 1e-9
     qp.settings.max_iter = 10000
     qp.settings.verbose = False
+    # infeasibility detected at 1e-8, not the default 1e-4: warm-started from the previous QP's point, ProxQP
+    # declared 6 of the 30 feasible planar N = 30 QPs primal infeasible (objectives up to 4e7 off); none at 1e-8
+    qp.settings.eps_primal_inf = qp.settings.eps_dual_inf = 1e-8
     qp.init(form["P"], form["q"], form["prox_A"], form["prox_b"], form["prox_C"], form["prox_l"], form["prox_u"])
     if warm is not None:
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
