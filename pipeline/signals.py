@@ -44,7 +44,7 @@ def _say(text: str) -> None:
 
 def _stop(signum: int, frame) -> None:
     if "stopping" in _WATCH:  # a second signal, handled before the watchdog saw it: no more waiting
-        _kill_children_and_exit(128 + signum)
+        _kill_children_and_exit(128 + _WATCH["stopping"])  # the first signal's code, as the watchdog's
     _WATCH["stopping"] = signum
     _say(f"interrupted by {signal.Signals(signum).name}: workers stopped; the same command again resumes a "
          "sampling run (sample, refine, the test steps) and redoes any other stage")
@@ -92,8 +92,9 @@ def exit_on_signals(signals: tuple[int, ...] = (signal.SIGTERM, signal.SIGHUP, s
     if "fd" not in _WATCH and threading.current_thread() is threading.main_thread():
         read_fd, write_fd = os.pipe()
         os.set_blocking(write_fd, False)
-        if signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False) != -1:  # someone else's: leave it theirs
-            signal.set_wakeup_fd(-1)
+        theirs = signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False)
+        if theirs != -1:  # someone else's wakeup fd (an event loop's): give it back, no watchdog
+            signal.set_wakeup_fd(theirs)
             os.close(read_fd)
             os.close(write_fd)
             return

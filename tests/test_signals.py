@@ -160,3 +160,11 @@ def test_importing_the_pools_installs_no_handler():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert out.stdout.split() == ["True", "True", "-1"], out.stderr
+
+
+def test_an_event_loops_wakeup_fd_is_left_to_it():
+    """exit_on_signals takes the interpreter's wakeup fd only when nobody holds it: another's is given back."""
+    code = ("import os, signal\nr, w = os.pipe()\nos.set_blocking(w, False)\nsignal.set_wakeup_fd(w)\n"
+            "from pipeline.signals import exit_on_signals\nexit_on_signals()\nprint(signal.set_wakeup_fd(-1) == w)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "True", out.stderr

@@ -304,11 +304,10 @@ def pack(Q: np.ndarray, A: np.ndarray, Linv: np.ndarray, LT: np.ndarray, C: np.n
     n, (m_user, m) = Q.shape[0], (A.shape[0], C.shape[0])
     g = _factor_size(n, m)
     norms = np.sqrt(np.diag(K)) if K.size else np.empty(0)
+    floats, ints = _work_sizes(n, m)
     consts = np.concatenate([Q.ravel(), A.ravel(), Linv.ravel(), Linv.T.ravel(), LT.ravel(), LT.T.ravel(),
                              C.ravel(), np.zeros(2 * g * n), C.T.ravel(), K.ravel(), norms, scale,
-                             factor_of]).astype(np.float64)
-    floats, ints = _work_sizes(n, m)
-    consts = np.concatenate([consts, np.zeros(floats)])
+                             factor_of, np.zeros(floats)]).astype(np.float64)
     index = np.concatenate([[n, m, m_user, K.shape[0]], prim, sec, merged_of, np.zeros(1 + 2 * g),
                             np.zeros(ints)]).astype(np.int64)
     return consts, index
