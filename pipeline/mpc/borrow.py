@@ -34,3 +34,24 @@ def borrowed(typingctx, array):  # pragma: no cover - compiled
         return view._getvalue()
 
     return array(array), codegen
+
+
+def _pointer_to(dtype):
+    @intrinsic
+    def pointer(typingctx, address):  # pragma: no cover - compiled
+        if not isinstance(address, types.Integer):
+            return None
+
+        def codegen(context, builder, signature, arguments):
+            return builder.inttoptr(arguments[0], context.get_value_type(signature.return_type))
+
+        return types.CPointer(dtype)(address), codegen
+
+    return pointer
+
+
+float_pointer = _pointer_to(types.float64)
+"""``float_pointer(address)``: the integer ``address`` as a ``float64*`` (for ``numba.carray``: an array over foreign
+memory, with no reference count, as :func:`borrowed` makes)."""
+int_pointer = _pointer_to(types.int64)
+"""``int_pointer(address)``: the integer ``address`` as an ``int64*``."""

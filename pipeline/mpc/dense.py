@@ -59,6 +59,7 @@ from pipeline.mpc.dense_kernel import (
     _STATUS_NO_START,
     _STATUS_OTHER_MATRICES,
     _solve,
+    _solve_c,
     _unpack,
     pack,
 )
@@ -69,6 +70,11 @@ from pipeline.mpc.pldp import (
     InfeasibleQPError,
     Solution,
 )
+
+try:  # the C entry (setup.py builds it if it can; without it, numba's dispatcher: the same answers, slower)
+    from pipeline.mpc import _entry
+except ImportError:  # pragma: no cover - an install without a C compiler
+    _entry = None
 
 __all__ = ["STATUS_ITERATION_LIMIT", "STATUS_OPTIMAL", "DenseSolver", "InfeasibleQPError", "solve_problem",
            "solve_qp"]
@@ -169,6 +175,9 @@ class DenseSolver:
         self.Q.flags.writeable = self.A.flags.writeable = self.K.flags.writeable = False
         self._cap = min(self.m, n) + 2  # the working set, or the rows at fault of an infeasible QP
         self._max_iter = 10 * (n + self.m)
+        self._entry = None if _entry is None else _entry.Entry(self._consts, self._index, n, self._cap,
+                                                               self._max_iter, self.tol, _solve_c.address, Solution)
+        """The C entry of this solver's plain calls (:mod:`pipeline.mpc._entry`), or None (numba's entry only)."""
 
     @property
     def m(self) -> int:
@@ -190,6 +199,10 @@ class DenseSolver:
         :class:`InfeasibleQPError` (with ``rows``) if the constraints cannot all hold, ``ValueError`` for bad
         input.
         """
+        if max_iter is None and self._entry is not None:
+            solution = self._entry.solve(False, None, None, p, lb, ub, warm_start, exact)
+            if type(solution) is Solution:
+                return solution
         return self._solve(False, _NO_MATRIX, _NO_MATRIX, p, lb, ub, warm_start, max_iter, exact)
 
     def _solve(self, check, Q, A, p, lb, ub, warm_start, max_iter, exact) -> Solution | None:
@@ -343,8 +356,18 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
     point u. Raises :class:`InfeasibleQPError` (with ``rows``) if the constraints cannot all hold; ``max_iter``
     stops early at a feasible point (status ``STATUS_ITERATION_LIMIT``).
     """
-    # the most recent solver first, its (Q, A) compared inside the compiled call (a sequence's hot path)
-    solution = _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact) if _SOLVERS else None
+    # the most recent solver first, its (Q, A) compared inside the compiled call (a sequence's hot path), from C
+    # when the call is the C entry's plain case
+    solution = None
+    if _SOLVERS:
+        entry = _SOLVERS[0]._entry
+        if max_iter is None and entry is not None:
+            solution = entry.solve(True, Q, A, p, lb, ub, warm_start, exact)
+            if type(solution) is not Solution:
+                solution = None if solution == _STATUS_OTHER_MATRICES else \
+                    _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact)
+        else:
+            solution = _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact)
     if solution is None:
         Q, A = _real(Q, "Q"), _real(A, "A")
         if Q.ndim != 2 or A.ndim != 2:

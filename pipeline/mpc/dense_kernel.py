@@ -8,7 +8,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from pipeline.mpc.borrow import borrowed
+from pipeline.mpc.borrow import borrowed, float_pointer, int_pointer
 from pipeline.mpc.dual import gi_checked, gi_work_size
 from pipeline.mpc.pldp import (
     STATUS_INFEASIBLE,
@@ -34,6 +34,8 @@ other than +-1, p or a bound of the wrong size, a warm start point of the wrong 
 whose active and sides differ in size)."""
 _STATUS_OTHER_MATRICES = 9
 """The call was asked to check (Q, A) and they are not the solver's (:func:`pipeline.mpc.dense.solve_qp`)."""
+STATUS_RAISED = 12
+""":func:`_solve_c` only: the kernel raised (the C caller then calls :func:`_solve`, which raises it in Python)."""
 
 
 @numba.njit(cache=True)
@@ -366,25 +368,22 @@ def _unpack(consts, index):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def _same_bits(a, b):  # pragma: no cover - compiled
     """Whether the float64 matrices a and b (same shape, C-contiguous) hold the same bits (as the bytes of two
-    arrays compare; -0.0 is not 0.0): an integer OR of XORs, which LLVM vectorises (3.4x a loop that exits at the
-    first difference, measured on 10 800 entries)."""
-    x, y = a.view(np.int64), b.view(np.int64)
+    arrays compare; -0.0 is not 0.0): an integer OR of XORs over their flat entries, which LLVM vectorises with
+    one reduction at the end (3.4x a loop that exits at the first difference, measured on 10 800 entries; a loop
+    by rows reduced each row, 2x slower on 16-column matrices)."""
+    x, y = a.ravel().view(np.int64), b.ravel().view(np.int64)
     d = 0
-    for i in range(x.shape[0]):
-        for j in range(x.shape[1]):
-            d |= x[i, j] ^ y[i, j]
+    for i in range(x.size):
+        d |= x[i] ^ y[i]
     return d == 0
 
 
 _F1, _F2, _I1 = numba.float64[::1], numba.float64[:, ::1], numba.int64[::1]
 
 
-# No nogil and no parallel: the call holds the GIL, so one solver answers one call at a time (its kept factor and
-# its scratch live in ``consts`` and ``index``).
-@numba.njit((_F1, _I1, numba.boolean, _F2, _F2, _F1, _F1, _F1, _F1, _I1, _I1, numba.int64, numba.boolean,
-             numba.float64, numba.boolean, _F1, _I1), cache=True)
-def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start, start_rows, start_sides, max_iter,
-           exact, tol, dual, out_f, out_i):  # pragma: no cover - compiled
+@numba.njit(cache=True)
+def _solve_core(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start, start_rows, start_sides,
+                max_iter, exact, tol, dual, out_f, out_i):  # pragma: no cover - compiled
     """One call in the user's rows: input checks, the warm start's rows to merged rows, :func:`_solve_merged`,
     and its active set back to the user's rows (of two merged rows, the one that sets the active bound; the first
     on a tie) with their own sides and multipliers.
@@ -395,14 +394,8 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
     ``out_i[:k]`` and their sides to ``out_i[k:2 k]`` (``out_f`` (n + cap,), ``out_i`` (2 cap,), cap =
     min(m, n) + 2; returning arrays would cost ~0.5 us each to box) and returns (status, iterations, k, bad): for
     the input errors, ``bad`` is the offending entry. It also writes the kept factor and its scratch in
-    ``consts`` and ``index`` (:func:`pack`), and borrows every argument (:mod:`pipeline.mpc.borrow`): it returns
-    integers only. The explicit signature makes any other argument type a
-    TypeError (the caller converts and calls again) rather than a new compilation."""
-    # every argument outlives the call: its views skip numba's reference counting (pipeline.mpc.borrow)
-    consts, index, Q_check, A_check, p, lb_user, ub_user = borrowed(consts), borrowed(index), borrowed(Q_check), \
-        borrowed(A_check), borrowed(p), borrowed(lb_user), borrowed(ub_user)
-    u_start, start_rows, start_sides, out_f, out_i = borrowed(u_start), borrowed(start_rows), \
-        borrowed(start_sides), borrowed(out_f), borrowed(out_i)
+    ``consts`` and ``index`` (:func:`pack`). Its arrays carry no reference count (views made by
+    :func:`pipeline.mpc.borrow.borrowed` or over raw pointers): the two entries below make them."""
     n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale, factor_of, prim, sec, merged_of, lg, nw, \
         factor_rows, work, work_i = _unpack(consts, index)
     if check and not (Q_check.shape[0] == n and Q_check.shape[1] == n and A_check.shape[0] == m_user
@@ -418,14 +411,20 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
         for i in range(n):
             if not np.isfinite(u_start[i]):
                 return _STATUS_BAD_WARM, 0, 0, i
+    bad_input = 0  # one pass with no exit, which vectorises; the entry at fault is looked for only if there is one
     for i in range(n):
-        if not np.isfinite(p[i]):
-            return _STATUS_BAD_P, 0, 0, i
+        bad_input |= not (p[i] - p[i] == 0.0)  # inf and NaN
     for o in range(m_user):
-        if np.isnan(lb_user[o]) or np.isnan(ub_user[o]):
-            return _STATUS_NAN_BOUND, 0, 0, o
-        if lb_user[o] > ub_user[o]:
-            return _STATUS_EMPTY_ROW, 0, 0, o
+        bad_input |= not (lb_user[o] <= ub_user[o])  # a NaN bound or an empty row
+    if bad_input:
+        for i in range(n):
+            if not np.isfinite(p[i]):
+                return _STATUS_BAD_P, 0, 0, i
+        for o in range(m_user):
+            if np.isnan(lb_user[o]) or np.isnan(ub_user[o]):
+                return _STATUS_NAN_BOUND, 0, 0, o
+            if lb_user[o] > ub_user[o]:
+                return _STATUS_EMPTY_ROW, 0, 0, o
     cap = min(m, n) + 2
     starts = start_rows.size
     # the scratch's first 4 cap ints: the warm start's rows and sides (a longer list than a Solution's gets its own)
@@ -469,3 +468,57 @@ def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start,
         out_i[k + i] = -side if f < 0 else side
         out_f[n + i] = abs(lam) / abs(f)
     return status, iterations, k, -1
+
+
+# No nogil and no parallel: the call holds the GIL, so one solver answers one call at a time (its kept factor and
+# its scratch live in ``consts`` and ``index``).
+@numba.njit((_F1, _I1, numba.boolean, _F2, _F2, _F1, _F1, _F1, _F1, _I1, _I1, numba.int64, numba.boolean,
+             numba.float64, numba.boolean, _F1, _I1), cache=True)
+def _solve(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_start, start_rows, start_sides, max_iter,
+           exact, tol, dual, out_f, out_i):  # pragma: no cover - compiled
+    """:func:`_solve_core` called from Python through numba's dispatcher (the entry when the C one,
+    :mod:`pipeline.mpc._entry`, is not built or a call is not its plain case). The explicit signature makes any
+    other argument type a TypeError (the caller converts and calls again) rather than a new compilation."""
+    # every argument outlives the call: its views skip numba's reference counting (pipeline.mpc.borrow)
+    return _solve_core(borrowed(consts), borrowed(index), check, borrowed(Q_check), borrowed(A_check), borrowed(p),
+                       borrowed(lb_user), borrowed(ub_user), borrowed(u_start), borrowed(start_rows),
+                       borrowed(start_sides), max_iter, exact, tol, dual, borrowed(out_f), borrowed(out_i))
+
+
+DESCRIPTOR_FIELDS = ("consts", "consts_size", "index", "index_size", "check", "Q", "Q_rows", "Q_cols", "A", "A_rows",
+                     "A_cols", "p", "p_size", "lb", "lb_size", "ub", "ub_size", "rows", "rows_size", "sides",
+                     "sides_size", "max_iter", "exact", "dual", "out_f", "out_f_size", "out_i", "out_i_size",
+                     "iterations", "k", "bad")
+"""The int64 fields of the C entry's call descriptor, in order (addresses of C-contiguous arrays and their sizes;
+the last three are written by :func:`_solve_c`): ``pipeline/mpc/_entry.c`` keeps the same list (a test compares
+them)."""
+_D = {name: i for i, name in enumerate(DESCRIPTOR_FIELDS)}
+(_D_CONSTS, _D_CONSTS_SIZE, _D_INDEX, _D_INDEX_SIZE, _D_CHECK, _D_Q, _D_Q_ROWS, _D_Q_COLS, _D_A, _D_A_ROWS,
+ _D_A_COLS, _D_P, _D_P_SIZE, _D_LB, _D_LB_SIZE, _D_UB, _D_UB_SIZE, _D_ROWS, _D_ROWS_SIZE, _D_SIDES, _D_SIDES_SIZE,
+ _D_MAX_ITER, _D_EXACT, _D_DUAL, _D_OUT_F, _D_OUT_F_SIZE, _D_OUT_I, _D_OUT_I_SIZE, _D_ITERATIONS, _D_K,
+ _D_BAD) = range(len(DESCRIPTOR_FIELDS))
+
+
+@numba.cfunc(numba.int64(numba.types.CPointer(numba.int64), numba.float64), cache=True)
+def _solve_c(descriptor, tol):  # pragma: no cover - compiled
+    """:func:`_solve_core` called from C (``pipeline/mpc/_entry.c``) with a descriptor of raw arrays
+    (:data:`DESCRIPTOR_FIELDS`, int64 each) and the tolerance; returns the status and writes iterations, k and bad
+    into the descriptor. No warm start point (the C entry leaves those calls to :func:`_solve`)."""
+    d = numba.carray(descriptor, len(DESCRIPTOR_FIELDS))
+    out_f = numba.carray(float_pointer(d[_D_OUT_F]), d[_D_OUT_F_SIZE])
+    try:
+        status, iterations, k, bad = _solve_core(
+            numba.carray(float_pointer(d[_D_CONSTS]), d[_D_CONSTS_SIZE]),
+            numba.carray(int_pointer(d[_D_INDEX]), d[_D_INDEX_SIZE]), d[_D_CHECK] != 0,
+            numba.carray(float_pointer(d[_D_Q]), (d[_D_Q_ROWS], d[_D_Q_COLS])),
+            numba.carray(float_pointer(d[_D_A]), (d[_D_A_ROWS], d[_D_A_COLS])),
+            numba.carray(float_pointer(d[_D_P]), d[_D_P_SIZE]),
+            numba.carray(float_pointer(d[_D_LB]), d[_D_LB_SIZE]),
+            numba.carray(float_pointer(d[_D_UB]), d[_D_UB_SIZE]), out_f[:0],
+            numba.carray(int_pointer(d[_D_ROWS]), d[_D_ROWS_SIZE]),
+            numba.carray(int_pointer(d[_D_SIDES]), d[_D_SIDES_SIZE]), d[_D_MAX_ITER], d[_D_EXACT] != 0, tol,
+            d[_D_DUAL] != 0, out_f, numba.carray(int_pointer(d[_D_OUT_I]), d[_D_OUT_I_SIZE]))
+    except Exception:  # a C caller cannot receive it: numba's entry, called next, raises it to Python
+        return STATUS_RAISED
+    d[_D_ITERATIONS], d[_D_K], d[_D_BAD] = iterations, k, bad
+    return status

@@ -167,6 +167,8 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
                 if p_val < np.inf:  # overflows past |bound| ~ 1e8 and then compares inf with inf); the first wins
                     p, p_side, p_val = row, 1 if ub[row] < 0.0 else -1, np.inf
                 continue
+            if lb[row] <= cv_all[row] <= ub[row]:  # inside: neither test below can pass (a division by the
+                continue  # same norm keeps the order), so skip their three divisions
             norm = norms[row]
             cv = cv_all[row] / norm  # distances, so that a row's scale does not change its tolerance
             hi, lo = ub[row] / norm, lb[row] / norm
@@ -241,9 +243,11 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
             k = kept
     if status == STATUS_OPTIMAL and k > 0:
         # The optimum on the final working set from its factor, refined once (the multipliers carried through
-        # the dual steps drift by rounding; with tens of rows the Gram matrix is ill-conditioned).
-        _multipliers(nw, k, lg, v0, bw, lam, rhs, y)
-        _primal(nw, k, lam, v0, v)
+        # the dual steps drift by rounding; with tens of rows the Gram matrix is ill-conditioned). With no dual
+        # step, lam and v are already that optimum, bit for bit (the same factor, bounds and products).
+        if iterations > 0:
+            _multipliers(nw, k, lg, v0, bw, lam, rhs, y)
+            _primal(nw, k, lam, v0, v)
         for i in range(k):
             g[i] = _dot(nw[i], v) - bw[i]
         _gram_solve(lg, k, g, y, r)
@@ -288,6 +292,8 @@ def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult,
         if norm == 0.0:
             if lb[row] > 0.0 or ub[row] < 0.0:
                 return False, status, iterations, k
+            continue
+        if lb[row] <= cv_all[row] <= ub[row]:  # inside: the tests below cannot fail (as in gi_solve's scan)
             continue
         cv, hi, lo = cv_all[row] / norm, ub[row] / norm, lb[row] / norm
         if cv - hi > 1e-9 * (1.0 + vnorm + abs(hi)) or lo - cv > 1e-9 * (1.0 + vnorm + abs(lo)):

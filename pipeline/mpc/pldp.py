@@ -87,12 +87,27 @@ def _matvec_t(MT, x, out):  # pragma: no cover - compiled
     """out = M x from MT = M^T (c, r) C-contiguous, column by column: the same sums in the same order as
     :func:`_matvec` (the same bits), but the inner loop runs over out's entries with no dependence between them,
     so LLVM vectorises it (4x :func:`_matvec` at 60 x 60, 1.3x at 16 x 16)."""
-    r = MT.shape[1]
-    for i in range(r):
+    r, c = MT.shape[1], MT.shape[0]
+    block = r - r % 8
+    for i0 in range(0, block, 8):  # eight sums in locals: registers, not a load and a store of out for every j
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+        for j in range(c):
+            xj = x[j]
+            a0 += MT[j, i0] * xj
+            a1 += MT[j, i0 + 1] * xj
+            a2 += MT[j, i0 + 2] * xj
+            a3 += MT[j, i0 + 3] * xj
+            a4 += MT[j, i0 + 4] * xj
+            a5 += MT[j, i0 + 5] * xj
+            a6 += MT[j, i0 + 6] * xj
+            a7 += MT[j, i0 + 7] * xj
+        out[i0], out[i0 + 1], out[i0 + 2], out[i0 + 3] = a0, a1, a2, a3
+        out[i0 + 4], out[i0 + 5], out[i0 + 6], out[i0 + 7] = a4, a5, a6, a7
+    for i in range(block, r):
         out[i] = 0.0
-    for j in range(MT.shape[0]):
+    for j in range(c):
         xj = x[j]
-        for i in range(r):
+        for i in range(block, r):
             out[i] += MT[j, i] * xj
     return out
 
@@ -452,7 +467,7 @@ def _walk_solve(M, K, axis_t, p, d_index, d_coef, lb, ub, v_prev, prev_idx, prev
     return u, v, w_idx[:n_w].copy(), w_side[:n_w].copy(), mult[:n_w].copy(), status, iterations
 
 
-@dataclass
+@dataclass(slots=True)
 class Solution:
     """A PLDP result: u (n,), the final working set (row indices ``active``, ``sides`` +1 upper / -1 lower bound),
     its ``multipliers`` (KKT multipliers of those bounds: all >= 0 at an exact optimum; a negative one marks a

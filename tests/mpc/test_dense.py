@@ -10,6 +10,20 @@ from pipeline.mpc.pldp import STATUS_ITERATION_LIMIT, InfeasibleQPError
 from pipeline.mpc.qpsets import lipm, wip
 
 
+@pytest.fixture(autouse=True, params=["c_entry", "numba_entry"])
+def entry(request, monkeypatch):
+    """Every test of this module through both entries of the kernel: the C one (pipeline/mpc/_entry.c) and
+    numba's dispatcher, which a build without a C compiler uses and which takes the calls the C one does not."""
+    import pipeline.mpc.dense as dense
+
+    if request.param == "c_entry" and dense._entry is None:
+        pytest.skip("the C entry is not built (test_c_entry.py fails where a C compiler exists)")
+    if request.param == "numba_entry":
+        monkeypatch.setattr(dense, "_entry", None)
+    monkeypatch.setattr(dense, "_SOLVERS", [])
+    return request.param
+
+
 @pytest.fixture(scope="module")
 def sequences():
     return [lipm.sagittal_walk(), lipm.planar_walk(count=12), wip.balance(count=10),

@@ -1,0 +1,338 @@
+/* The C entry of PLDP's general solver (pipeline.mpc.dense): one call from Python to the compiled kernel with no
+ * numba dispatcher in between.
+ *
+ * numba's dispatcher costs ~70 ns an array argument (its type, then a reference-counted wrapper made and freed),
+ * ~1.2 us for the kernel's 17 arguments, and a Solution built from Python costs ~1 us more: on a 16-variable MPC
+ * QP the kernel itself takes 1.5-2.5 us. This entry checks its arguments' types itself (exact ndarrays, C order,
+ * aligned, native float64 / int64), fills a descriptor of raw addresses and sizes (DESCRIPTOR_FIELDS below, the
+ * same list as pipeline.mpc.dense_kernel.DESCRIPTOR_FIELDS), calls the kernel's C function
+ * (pipeline.mpc.dense_kernel._solve_c, a numba cfunc whose address it is given) and builds the Solution's arrays
+ * and the Solution itself (its slots set directly, as its __init__ would).
+ *
+ * Entry(consts, index, n, cap, max_iter, tol, kernel_address, solution_type)
+ *     consts, index: the solver's buffers (kept alive by the entry: the kernel writes its kept factor and scratch
+ *     there); n variables; cap = min(m, n) + 2, the largest working set; max_iter: the solve's iteration limit;
+ *     tol: the kernel's multiplier tolerance; kernel_address: _solve_c.address; solution_type:
+ *     pipeline.mpc.pldp.Solution (a dataclass with slots u, active, sides, iterations, status, multipliers).
+ * Entry.solve(check, Q, A, p, lb, ub, warm_start, exact) -> Solution | int
+ *     The plain case: check True or False (then Q and A are not read), arrays as above (read-only ones too: the
+ *     kernel does not write them), warm_start None or a Solution (exactly that type) whose active and sides are
+ *     None or int64 arrays, exact True or False, no iteration limit. Returns the Solution of an optimal solve or
+ *     of one that stopped at the iteration limit; otherwise an int: -1 when the call is not the plain case, or
+ *     the kernel's status (another Q and A, an input error, an infeasible QP, no feasible start): the caller
+ *     then takes numba's entry, which reports each of them.
+ *
+ * The call holds the GIL throughout (as numba's entry does): one solver answers one call at a time, so the
+ * entry's output scratch, like the kernel's, is the solver's own.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <structmember.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+#include <stdint.h>
+#include <string.h>
+
+#define DESCRIPTOR_FIELDS \
+    X(consts) X(consts_size) X(index) X(index_size) X(check) X(Q) X(Q_rows) X(Q_cols) X(A) X(A_rows) X(A_cols) \
+    X(p) X(p_size) X(lb) X(lb_size) X(ub) X(ub_size) X(rows) X(rows_size) X(sides) X(sides_size) X(max_iter) \
+    X(exact) X(dual) X(out_f) X(out_f_size) X(out_i) X(out_i_size) X(iterations) X(k) X(bad)
+
+enum {
+#define X(name) D_##name,
+    DESCRIPTOR_FIELDS
+#undef X
+    D_SIZE
+};
+
+static const char *descriptor_names[] = {
+#define X(name) #name,
+    DESCRIPTOR_FIELDS
+#undef X
+};
+
+#define STATUS_OPTIMAL 0
+#define STATUS_ITERATION_LIMIT 1
+#define NOT_PLAIN -1
+
+typedef int64_t (*kernel_fn)(int64_t *descriptor, double tol);
+
+static const char *solution_fields[] = {"u", "active", "sides", "iterations", "status", "multipliers"};
+#define N_FIELDS 6
+
+typedef struct {
+    PyObject_HEAD
+    PyObject *consts, *index, *solution_type;
+    PyMemberDef *members[N_FIELDS];
+    kernel_fn kernel;
+    double tol;
+    Py_ssize_t n, cap;
+    int64_t max_iter;
+    double *out_f;   /* (n + cap,) */
+    int64_t *out_i;  /* (2 cap,) */
+} Entry;
+
+static PyObject *str_active, *str_sides;
+
+/* Whether o is an exact ndarray of ndim dimensions, native type_num entries, C order and aligned. */
+static inline int plain(PyObject *o, int ndim, int type_num)
+{
+    if (!PyArray_CheckExact(o))
+        return 0;
+    PyArrayObject *a = (PyArrayObject *)o;
+    return PyArray_NDIM(a) == ndim && PyArray_TYPE(a) == type_num && PyArray_ISCARRAY_RO(a)
+           && PyArray_ISNOTSWAPPED(a);
+}
+
+static inline void put(int64_t *d, int field, PyObject *o)
+{
+    PyArrayObject *a = (PyArrayObject *)o;
+    d[field] = (int64_t)(intptr_t)PyArray_DATA(a);
+    d[field + 1] = (int64_t)PyArray_DIM(a, 0);
+}
+
+static PyObject *new_array(Py_ssize_t size, int type_num, const void *from, size_t bytes)
+{
+    npy_intp dims[1] = {size};
+    PyObject *a = PyArray_SimpleNew(1, dims, type_num);
+    if (a != NULL && bytes)
+        memcpy(PyArray_DATA((PyArrayObject *)a), from, bytes);
+    return a;
+}
+
+static PyObject *Entry_solve(Entry *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "Entry.solve takes 8 arguments");
+        return NULL;
+    }
+    PyObject *check = args[0], *Q = args[1], *A = args[2], *p = args[3], *lb = args[4], *ub = args[5],
+             *warm = args[6], *exact = args[7];
+    int64_t d[D_SIZE];
+    if ((check != Py_True && check != Py_False) || (exact != Py_True && exact != Py_False))
+        return PyLong_FromLong(NOT_PLAIN);
+    if (!plain(p, 1, NPY_DOUBLE) || !plain(lb, 1, NPY_DOUBLE) || !plain(ub, 1, NPY_DOUBLE))
+        return PyLong_FromLong(NOT_PLAIN);
+    d[D_check] = check == Py_True;
+    if (d[D_check]) {
+        if (!plain(Q, 2, NPY_DOUBLE) || !plain(A, 2, NPY_DOUBLE))
+            return PyLong_FromLong(NOT_PLAIN);
+        d[D_Q] = (int64_t)(intptr_t)PyArray_DATA((PyArrayObject *)Q);
+        d[D_Q_rows] = PyArray_DIM((PyArrayObject *)Q, 0);
+        d[D_Q_cols] = PyArray_DIM((PyArrayObject *)Q, 1);
+        d[D_A] = (int64_t)(intptr_t)PyArray_DATA((PyArrayObject *)A);
+        d[D_A_rows] = PyArray_DIM((PyArrayObject *)A, 0);
+        d[D_A_cols] = PyArray_DIM((PyArrayObject *)A, 1);
+    } else {  /* not read: empty matrices over valid memory */
+        d[D_Q] = d[D_A] = (int64_t)(intptr_t)self->out_f;
+        d[D_Q_rows] = d[D_Q_cols] = d[D_A_rows] = d[D_A_cols] = 0;
+    }
+    put(d, D_p, p);
+    put(d, D_lb, lb);
+    put(d, D_ub, ub);
+    d[D_rows] = d[D_sides] = (int64_t)(intptr_t)self->out_i;
+    d[D_rows_size] = d[D_sides_size] = 0;
+    PyObject *active = NULL, *sides = NULL;
+    if (warm != Py_None) {
+        if ((PyObject *)Py_TYPE(warm) != self->solution_type)
+            return PyLong_FromLong(NOT_PLAIN);  /* a point, or another type: numba's entry validates it */
+        active = PyObject_GetAttr(warm, str_active);
+        if (active == NULL)
+            return NULL;
+        sides = PyObject_GetAttr(warm, str_sides);
+        if (sides == NULL) {
+            Py_DECREF(active);
+            return NULL;
+        }
+        if (active != Py_None && sides != Py_None) {
+            if (!plain(active, 1, NPY_INT64) || !plain(sides, 1, NPY_INT64)) {
+                Py_DECREF(active);
+                Py_DECREF(sides);
+                return PyLong_FromLong(NOT_PLAIN);
+            }
+            put(d, D_rows, active);
+            put(d, D_sides, sides);
+        }
+    }
+    d[D_consts] = (int64_t)(intptr_t)PyArray_DATA((PyArrayObject *)self->consts);
+    d[D_consts_size] = PyArray_DIM((PyArrayObject *)self->consts, 0);
+    d[D_index] = (int64_t)(intptr_t)PyArray_DATA((PyArrayObject *)self->index);
+    d[D_index_size] = PyArray_DIM((PyArrayObject *)self->index, 0);
+    d[D_max_iter] = self->max_iter;
+    d[D_exact] = d[D_dual] = exact == Py_True;  /* no iteration limit: an exact solve takes the dual start */
+    d[D_out_f] = (int64_t)(intptr_t)self->out_f;
+    d[D_out_f_size] = self->n + self->cap;
+    d[D_out_i] = (int64_t)(intptr_t)self->out_i;
+    d[D_out_i_size] = 2 * self->cap;
+    d[D_iterations] = d[D_k] = 0;
+    d[D_bad] = -1;
+    int64_t status = self->kernel(d, self->tol);
+    Py_XDECREF(active);  /* the warm start's arrays were read by the kernel only */
+    Py_XDECREF(sides);
+    if (status != STATUS_OPTIMAL && status != STATUS_ITERATION_LIMIT)
+        return PyLong_FromLongLong(status);
+    Py_ssize_t n = self->n, k = (Py_ssize_t)d[D_k];
+    if (k < 0 || k > self->cap) {
+        PyErr_SetString(PyExc_RuntimeError, "PLDP kernel returned a working set of impossible size");
+        return NULL;
+    }
+    PyObject *values[N_FIELDS];
+    values[0] = new_array(n, NPY_DOUBLE, self->out_f, n * sizeof(double));
+    values[1] = new_array(k, NPY_INT64, self->out_i, k * sizeof(int64_t));
+    values[2] = new_array(k, NPY_INT64, self->out_i + k, k * sizeof(int64_t));
+    values[3] = PyLong_FromLongLong(d[D_iterations]);
+    values[4] = PyLong_FromLongLong(status);
+    values[5] = new_array(k, NPY_DOUBLE, self->out_f + n, k * sizeof(double));
+    PyTypeObject *type = (PyTypeObject *)self->solution_type;
+    PyObject *solution = NULL;
+    int i;
+    for (i = 0; i < N_FIELDS; i++)
+        if (values[i] == NULL)
+            goto done;
+    solution = type->tp_alloc(type, 0);
+    if (solution == NULL)
+        goto done;
+    for (i = 0; i < N_FIELDS; i++)
+        if (PyMember_SetOne((char *)solution, self->members[i], values[i]) < 0) {
+            Py_CLEAR(solution);
+            goto done;
+        }
+done:
+    for (i = 0; i < N_FIELDS; i++)
+        Py_XDECREF(values[i]);
+    return solution;
+}
+
+static int Entry_init(Entry *self, PyObject *args, PyObject *kwds)
+{
+    PyObject *consts, *index, *solution_type;
+    Py_ssize_t n, cap;
+    long long max_iter, address;
+    double tol;
+    if (kwds != NULL && PyDict_Size(kwds)) {
+        PyErr_SetString(PyExc_TypeError, "Entry takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "OOnnLdLO", &consts, &index, &n, &cap, &max_iter, &tol, &address, &solution_type))
+        return -1;
+    if (!plain(consts, 1, NPY_DOUBLE) || !plain(index, 1, NPY_INT64)
+        || !PyArray_ISWRITEABLE((PyArrayObject *)consts) || !PyArray_ISWRITEABLE((PyArrayObject *)index)) {
+        PyErr_SetString(PyExc_TypeError, "consts and index must be writeable C-ordered float64 and int64 arrays");
+        return -1;
+    }
+    if (n < 1 || cap < 2 || address == 0 || !PyType_Check(solution_type)) {
+        PyErr_SetString(PyExc_ValueError, "Entry: n >= 1, cap >= 2, a kernel address and a type are needed");
+        return -1;
+    }
+    for (int i = 0; i < N_FIELDS; i++) {  /* the Solution's slots, set as its __init__ would */
+        PyObject *descr = PyObject_GetAttrString(solution_type, solution_fields[i]);
+        if (descr == NULL)
+            return -1;
+        int is_slot = Py_IS_TYPE(descr, &PyMemberDescr_Type)
+                      && ((PyMemberDescrObject *)descr)->d_member->type == T_OBJECT_EX;
+        self->members[i] = is_slot ? ((PyMemberDescrObject *)descr)->d_member : NULL;
+        Py_DECREF(descr);
+        if (!is_slot) {
+            PyErr_Format(PyExc_TypeError, "Entry: %R.%s must be a slot", solution_type, solution_fields[i]);
+            return -1;
+        }
+    }
+    PyMem_Free(self->out_f);
+    PyMem_Free(self->out_i);
+    self->out_f = PyMem_Malloc((n + cap) * sizeof(double));
+    self->out_i = PyMem_Malloc(2 * cap * sizeof(int64_t));
+    if (self->out_f == NULL || self->out_i == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    Py_INCREF(consts);
+    Py_INCREF(index);
+    Py_INCREF(solution_type);
+    Py_XSETREF(self->consts, consts);
+    Py_XSETREF(self->index, index);
+    Py_XSETREF(self->solution_type, solution_type);
+    self->n = n;
+    self->cap = cap;
+    self->max_iter = max_iter;
+    self->tol = tol;
+    self->kernel = (kernel_fn)(intptr_t)address;
+    return 0;
+}
+
+static int Entry_traverse(Entry *self, visitproc visit, void *arg)
+{
+    Py_VISIT(self->consts);
+    Py_VISIT(self->index);
+    Py_VISIT(self->solution_type);
+    return 0;
+}
+
+static int Entry_clear(Entry *self)
+{
+    Py_CLEAR(self->consts);
+    Py_CLEAR(self->index);
+    Py_CLEAR(self->solution_type);
+    return 0;
+}
+
+static void Entry_dealloc(Entry *self)
+{
+    PyObject_GC_UnTrack(self);
+    Entry_clear(self);
+    PyMem_Free(self->out_f);
+    PyMem_Free(self->out_i);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyMethodDef Entry_methods[] = {
+    {"solve", (PyCFunction)(void (*)(void))Entry_solve, METH_FASTCALL,
+     "solve(check, Q, A, p, lb, ub, warm_start, exact) -> Solution | int (see the module)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject EntryType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "pipeline.mpc._entry.Entry",
+    .tp_basicsize = sizeof(Entry),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
+    .tp_doc = "The C entry of one DenseSolver (see pipeline/mpc/_entry.c).",
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Entry_init,
+    .tp_dealloc = (destructor)Entry_dealloc,
+    .tp_traverse = (traverseproc)Entry_traverse,
+    .tp_clear = (inquiry)Entry_clear,
+    .tp_methods = Entry_methods,
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "pipeline.mpc._entry",
+    "The C entry of PLDP's general solver (pipeline.mpc.dense); see pipeline/mpc/_entry.c.", -1, NULL,
+};
+
+PyMODINIT_FUNC PyInit__entry(void)
+{
+    import_array();
+    if (PyType_Ready(&EntryType) < 0)
+        return NULL;
+    str_active = PyUnicode_InternFromString("active");
+    str_sides = PyUnicode_InternFromString("sides");
+    if (str_active == NULL || str_sides == NULL)
+        return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL)
+        return NULL;
+    PyObject *names = PyTuple_New(D_SIZE);
+    if (names == NULL) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    for (int i = 0; i < D_SIZE; i++)
+        PyTuple_SET_ITEM(names, i, PyUnicode_FromString(descriptor_names[i]));
+    Py_INCREF(&EntryType);
+    if (PyModule_AddObject(m, "Entry", (PyObject *)&EntryType) < 0
+        || PyModule_AddObject(m, "DESCRIPTOR_FIELDS", names) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
