@@ -6,8 +6,15 @@ benchmarks/bench_general_qp.py prints which entry it measured). After editing pi
 `pip install -e .` again (or `python setup.py build_ext --inplace`). Everything else is in pyproject.toml.
 """
 
-import numpy
+import warnings
+
 from setuptools import Extension, setup
 
-setup(ext_modules=[Extension("pipeline.mpc._entry", ["pipeline/mpc/_entry.c"], include_dirs=[numpy.get_include()],
-                             optional=True)])
+try:  # a build requirement (pyproject.toml); absent only in a build without isolation and without numpy
+    import numpy
+except ImportError:
+    numpy = None
+    warnings.warn("numpy is not installed: the C entry of PLDP's general solver is not built", stacklevel=1)
+
+setup(ext_modules=[] if numpy is None else [
+    Extension("pipeline.mpc._entry", ["pipeline/mpc/_entry.c"], include_dirs=[numpy.get_include()], optional=True)])

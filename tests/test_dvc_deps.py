@@ -8,6 +8,7 @@ import json
 import os
 import subprocess
 import sys
+from importlib.machinery import EXTENSION_SUFFIXES
 from pathlib import Path
 
 import pytest
@@ -39,11 +40,24 @@ def module_file(name: str) -> str | None:
     return None
 
 
+def source_of(rel: str) -> str:
+    """The repository file a module was built from: itself, or for a compiled extension (pipeline/mpc/_entry.*.so,
+    setup.py) its C source, which must exist."""
+    if not rel.endswith(tuple(EXTENSION_SUFFIXES)):
+        return rel
+    source = Path(rel).name.split(".")[0] + ".c"
+    assert (REPO / Path(rel).parent / source).is_file(), f"no C source beside the extension {rel}"
+    return str(Path(rel).parent / source)
+
+
 def with_lazy_imports(files: set[str]) -> set[str]:
     """``files`` and, transitively, the repository modules their import statements name (function bodies too)."""
+    files = {source_of(f) for f in files}
     todo, seen = list(files), set(files)
     while todo:
         rel = todo.pop()
+        if rel.endswith(".c"):  # a compiled extension's source: it imports no Python module
+            continue
         parts = list(Path(rel).with_suffix("").parts)
         is_package = parts[-1] == "__init__"
         module = ".".join(parts[:-1] if is_package else parts)
@@ -68,6 +82,7 @@ def test_checker_itself():
     assert not covered("pipeline/mpc_extra.py", ["pipeline/mpc"]) and not covered("pipeline/params.py", ["stages"])
     lazy = with_lazy_imports({"stages/sample.py"})  # imports pipeline.robot.model inside run()
     assert "pipeline/robot/model.py" in lazy and "pipeline/sampling/uniform.py" in lazy
+    assert source_of(f"pipeline/mpc/_entry{EXTENSION_SUFFIXES[0]}") == "pipeline/mpc/_entry.c"
 
 
 @pytest.mark.parametrize("name", sorted(STAGES))

@@ -9,11 +9,12 @@
  * (pipeline.mpc.dense_kernel._solve_c, a numba cfunc whose address it is given) and builds the Solution's arrays
  * and the Solution itself (its slots set directly, as its __init__ would).
  *
- * Entry(consts, index, n, cap, max_iter, tol, kernel_address, solution_type)
+ * Entry(consts, index, max_iter, tol, kernel_address, solution_type)
  *     consts, index: the solver's buffers (kept alive by the entry: the kernel writes its kept factor and scratch
- *     there); n variables; cap = min(m, n) + 2, the largest working set; max_iter: the solve's iteration limit;
- *     tol: the kernel's multiplier tolerance; kernel_address: _solve_c.address; solution_type:
- *     pipeline.mpc.pldp.Solution (a dataclass with slots u, active, sides, iterations, status, multipliers).
+ *     there; index[0], index[1] are n and m, which size the outputs); max_iter: the solve's iteration limit;
+ *     tol: the kernel's multiplier tolerance; kernel_address: _solve_c.address (a module global of
+ *     pipeline.mpc.dense_kernel: it lives as long as the process); solution_type: pipeline.mpc.pldp.Solution (a
+ *     dataclass with slots u, active, sides, iterations, status, multipliers). Initialised once.
  * Entry.solve(check, Q, A, p, lb, ub, warm_start, exact) -> Solution | int
  *     The plain case: check True or False (then Q and A are not read), arrays as above (read-only ones too: the
  *     kernel does not write them), warm_start None or a Solution (exactly that type) whose active and sides are
@@ -100,14 +101,9 @@ static PyObject *new_array(Py_ssize_t size, int type_num, const void *from, size
     return a;
 }
 
-static PyObject *Entry_solve(Entry *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *entry_solve(Entry *self, PyObject *check, PyObject *Q, PyObject *A, PyObject *p, PyObject *lb,
+                             PyObject *ub, PyObject *warm, PyObject *exact)
 {
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError, "Entry.solve takes 8 arguments");
-        return NULL;
-    }
-    PyObject *check = args[0], *Q = args[1], *A = args[2], *p = args[3], *lb = args[4], *ub = args[5],
-             *warm = args[6], *exact = args[7];
     int64_t d[D_SIZE];
     if ((check != Py_True && check != Py_False) || (exact != Py_True && exact != Py_False))
         return PyLong_FromLong(NOT_PLAIN);
@@ -203,25 +199,46 @@ done:
     return solution;
 }
 
+static PyObject *Entry_solve(Entry *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "Entry.solve takes 8 arguments");
+        return NULL;
+    }
+    if (self->kernel == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "Entry: not initialised");
+        return NULL;
+    }
+    return entry_solve(self, args[0], args[1], args[2], args[3], args[4], args[5], args[6], args[7]);
+}
+
 static int Entry_init(Entry *self, PyObject *args, PyObject *kwds)
 {
     PyObject *consts, *index, *solution_type;
-    Py_ssize_t n, cap;
     long long max_iter, address;
     double tol;
+    PyMemberDef *members[N_FIELDS];
+    if (self->kernel != NULL) {
+        PyErr_SetString(PyExc_TypeError, "Entry: already initialised");
+        return -1;
+    }
     if (kwds != NULL && PyDict_Size(kwds)) {
         PyErr_SetString(PyExc_TypeError, "Entry takes positional arguments only");
         return -1;
     }
-    if (!PyArg_ParseTuple(args, "OOnnLdLO", &consts, &index, &n, &cap, &max_iter, &tol, &address, &solution_type))
+    if (!PyArg_ParseTuple(args, "OOLdLO", &consts, &index, &max_iter, &tol, &address, &solution_type))
         return -1;
     if (!plain(consts, 1, NPY_DOUBLE) || !plain(index, 1, NPY_INT64)
-        || !PyArray_ISWRITEABLE((PyArrayObject *)consts) || !PyArray_ISWRITEABLE((PyArrayObject *)index)) {
+        || !PyArray_ISWRITEABLE((PyArrayObject *)consts) || !PyArray_ISWRITEABLE((PyArrayObject *)index)
+        || PyArray_DIM((PyArrayObject *)index, 0) < 2) {
         PyErr_SetString(PyExc_TypeError, "consts and index must be writeable C-ordered float64 and int64 arrays");
         return -1;
     }
-    if (n < 1 || cap < 2 || address == 0 || !PyType_Check(solution_type)) {
-        PyErr_SetString(PyExc_ValueError, "Entry: n >= 1, cap >= 2, a kernel address and a type are needed");
+    /* n and m from the solver's own buffers (pipeline.mpc.dense_kernel.pack): the output sizes follow them */
+    const int64_t *sizes = (const int64_t *)PyArray_DATA((PyArrayObject *)index);
+    int64_t n = sizes[0], m = sizes[1];
+    if (n < 1 || m < 0 || n > (1 << 24) || m > (1 << 24) || address == 0 || !PyType_Check(solution_type)) {
+        PyErr_SetString(PyExc_ValueError, "Entry: the solver's buffers, a kernel address and a type are needed");
         return -1;
     }
     for (int i = 0; i < N_FIELDS; i++) {  /* the Solution's slots, set as its __init__ would */
@@ -230,32 +247,33 @@ static int Entry_init(Entry *self, PyObject *args, PyObject *kwds)
             return -1;
         int is_slot = Py_IS_TYPE(descr, &PyMemberDescr_Type)
                       && ((PyMemberDescrObject *)descr)->d_member->type == T_OBJECT_EX;
-        self->members[i] = is_slot ? ((PyMemberDescrObject *)descr)->d_member : NULL;
+        members[i] = is_slot ? ((PyMemberDescrObject *)descr)->d_member : NULL;
         Py_DECREF(descr);
         if (!is_slot) {
             PyErr_Format(PyExc_TypeError, "Entry: %R.%s must be a slot", solution_type, solution_fields[i]);
             return -1;
         }
     }
-    PyMem_Free(self->out_f);
-    PyMem_Free(self->out_i);
-    self->out_f = PyMem_Malloc((n + cap) * sizeof(double));
-    self->out_i = PyMem_Malloc(2 * cap * sizeof(int64_t));
-    if (self->out_f == NULL || self->out_i == NULL) {
+    Py_ssize_t cap = (Py_ssize_t)(m < n ? m : n) + 2;  /* the kernel's: the largest working set, or rows at fault */
+    double *out_f = PyMem_Malloc((n + cap) * sizeof(double));
+    int64_t *out_i = PyMem_Malloc(2 * cap * sizeof(int64_t));
+    if (out_f == NULL || out_i == NULL) {
+        PyMem_Free(out_f);
+        PyMem_Free(out_i);
         PyErr_NoMemory();
         return -1;
     }
-    Py_INCREF(consts);
-    Py_INCREF(index);
-    Py_INCREF(solution_type);
-    Py_XSETREF(self->consts, consts);
-    Py_XSETREF(self->index, index);
-    Py_XSETREF(self->solution_type, solution_type);
-    self->n = n;
+    memcpy(self->members, members, sizeof members);
+    self->out_f = out_f;
+    self->out_i = out_i;
+    self->consts = Py_NewRef(consts);
+    self->index = Py_NewRef(index);
+    self->solution_type = Py_NewRef(solution_type);
+    self->n = (Py_ssize_t)n;
     self->cap = cap;
     self->max_iter = max_iter;
     self->tol = tol;
-    self->kernel = (kernel_fn)(intptr_t)address;
+    self->kernel = (kernel_fn)(intptr_t)address;  /* last: a solve checks it */
     return 0;
 }
 
@@ -304,6 +322,165 @@ static PyTypeObject EntryType = {
     .tp_methods = Entry_methods,
 };
 
+/* SolveQP(fallback, namespace): pipeline.mpc.dense.solve_qp's plain calls in C. fallback is the Python
+ * solve_qp (every other call, and every call whose answer is not a Solution of the C entry, goes to it with the same
+ * arguments); namespace is pipeline.mpc.dense's globals, whose _SOLVERS is read at each call as the Python code
+ * reads it (the most recent solver first; a test may replace the list). A plain call: five positional arguments,
+ * keywords among warm_start, max_iter (None), exact and return_solution (True or False), and the first solver's
+ * _entry an Entry: its answer is the Entry's, checked against that solver's (Q, A) in the kernel. It saves the
+ * ~0.2 us of a Python function call with keywords. __wrapped__, __doc__ and __name__ are the fallback's. */
+typedef struct {
+    PyObject_HEAD
+    PyObject *fallback, *namespace;
+    vectorcallfunc vectorcall;
+} SolveQP;
+
+static PyObject *str_solvers, *str_entry, *str_warm_start, *str_max_iter, *str_exact, *str_return_solution;
+
+static PyObject *SolveQP_vectorcall(SolveQP *self, PyObject *const *args, size_t nargsf, PyObject *kwnames)
+{
+    Py_ssize_t nargs = PyVectorcall_NARGS(nargsf), nkw = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
+    PyObject *warm = Py_None, *max_iter = Py_None, *exact = Py_True, *whole = Py_False;
+    if (self->fallback == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "SolveQP: not initialised");
+        return NULL;
+    }
+    if (nargs != 5)
+        goto general;
+    for (Py_ssize_t i = 0; i < nkw; i++) {
+        PyObject *name = PyTuple_GET_ITEM(kwnames, i), *value = args[nargs + i];
+        if (name == str_warm_start)
+            warm = value;
+        else if (name == str_max_iter)
+            max_iter = value;
+        else if (name == str_exact)
+            exact = value;
+        else if (name == str_return_solution)
+            whole = value;
+        else
+            goto general;  /* not interned, or not a keyword of solve_qp: the Python function decides */
+    }
+    if (max_iter != Py_None || (whole != Py_True && whole != Py_False))
+        goto general;
+    PyObject *solvers = PyDict_GetItemWithError(self->namespace, str_solvers);  /* borrowed */
+    if (solvers == NULL || !PyList_CheckExact(solvers) || PyList_GET_SIZE(solvers) == 0)
+        goto general_or_error;
+    PyObject *entry = PyObject_GetAttr(PyList_GET_ITEM(solvers, 0), str_entry);
+    if (entry == NULL)
+        return NULL;
+    PyObject *solution = NULL;
+    if (Py_IS_TYPE(entry, &EntryType) && ((Entry *)entry)->kernel != NULL) {
+        Entry *e = (Entry *)entry;
+        solution = entry_solve(e, Py_True, args[0], args[2], args[1], args[3], args[4], warm, exact);
+        if (solution != NULL && (PyObject *)Py_TYPE(solution) != e->solution_type) {
+            Py_CLEAR(solution);  /* a status: the Python function reports it (or finds another solver) */
+            Py_DECREF(entry);
+            goto general;
+        }
+        if (solution != NULL && whole == Py_False) {
+            PyObject *u = PyMember_GetOne((char *)solution, e->members[0]);
+            Py_DECREF(solution);
+            solution = u;
+        }
+        Py_DECREF(entry);
+        return solution;  /* the answer, or NULL with the error set */
+    }
+    Py_DECREF(entry);
+    goto general;
+general_or_error:
+    if (PyErr_Occurred())
+        return NULL;
+general:
+    return PyObject_Vectorcall(self->fallback, args, nargsf, kwnames);
+}
+
+static PyObject *SolveQP_call(SolveQP *self, PyObject *args, PyObject *kwargs)
+{
+    if (self->fallback == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "SolveQP: not initialised");
+        return NULL;
+    }
+    return PyObject_Call(self->fallback, args, kwargs);  /* a call made without vectorcall: the Python function */
+}
+
+static int SolveQP_init(SolveQP *self, PyObject *args, PyObject *kwds)
+{
+    PyObject *fallback, *namespace;
+    if (self->fallback != NULL) {
+        PyErr_SetString(PyExc_TypeError, "SolveQP: already initialised");
+        return -1;
+    }
+    if (kwds != NULL && PyDict_Size(kwds)) {
+        PyErr_SetString(PyExc_TypeError, "SolveQP takes positional arguments only");
+        return -1;
+    }
+    if (!PyArg_ParseTuple(args, "OO!", &fallback, &PyDict_Type, &namespace))
+        return -1;
+    if (!PyCallable_Check(fallback)) {
+        PyErr_SetString(PyExc_TypeError, "SolveQP: the fallback must be callable");
+        return -1;
+    }
+    self->namespace = Py_NewRef(namespace);
+    self->vectorcall = (vectorcallfunc)SolveQP_vectorcall;
+    self->fallback = Py_NewRef(fallback);  /* last: a call checks it */
+    return 0;
+}
+
+static int SolveQP_traverse(SolveQP *self, visitproc visit, void *arg)
+{
+    Py_VISIT(self->fallback);
+    Py_VISIT(self->namespace);
+    return 0;
+}
+
+static int SolveQP_clear(SolveQP *self)
+{
+    Py_CLEAR(self->fallback);
+    Py_CLEAR(self->namespace);
+    return 0;
+}
+
+static void SolveQP_dealloc(SolveQP *self)
+{
+    PyObject_GC_UnTrack(self);
+    SolveQP_clear(self);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyObject *SolveQP_forward(SolveQP *self, void *name)
+{
+    if (self->fallback == NULL) {
+        PyErr_SetString(PyExc_AttributeError, (const char *)name);
+        return NULL;
+    }
+    if (strcmp((const char *)name, "__wrapped__") == 0)
+        return Py_NewRef(self->fallback);
+    return PyObject_GetAttrString(self->fallback, (const char *)name);
+}
+
+static PyGetSetDef SolveQP_getset[] = {
+    {"__wrapped__", (getter)SolveQP_forward, NULL, NULL, "__wrapped__"},
+    {"__doc__", (getter)SolveQP_forward, NULL, NULL, "__doc__"},
+    {"__name__", (getter)SolveQP_forward, NULL, NULL, "__name__"},
+    {"__qualname__", (getter)SolveQP_forward, NULL, NULL, "__qualname__"},
+    {NULL, NULL, NULL, NULL, NULL},
+};
+
+static PyTypeObject SolveQPType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "pipeline.mpc._entry.SolveQP",
+    .tp_basicsize = sizeof(SolveQP),
+    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC | Py_TPFLAGS_HAVE_VECTORCALL,
+    .tp_vectorcall_offset = offsetof(SolveQP, vectorcall),
+    .tp_call = (ternaryfunc)SolveQP_call,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)SolveQP_init,
+    .tp_dealloc = (destructor)SolveQP_dealloc,
+    .tp_traverse = (traverseproc)SolveQP_traverse,
+    .tp_clear = (inquiry)SolveQP_clear,
+    .tp_getset = SolveQP_getset,
+};
+
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "pipeline.mpc._entry",
     "The C entry of PLDP's general solver (pipeline.mpc.dense); see pipeline/mpc/_entry.c.", -1, NULL,
@@ -314,9 +491,18 @@ PyMODINIT_FUNC PyInit__entry(void)
     import_array();
     if (PyType_Ready(&EntryType) < 0)
         return NULL;
+    if (PyType_Ready(&SolveQPType) < 0)
+        return NULL;
     str_active = PyUnicode_InternFromString("active");
     str_sides = PyUnicode_InternFromString("sides");
-    if (str_active == NULL || str_sides == NULL)
+    str_solvers = PyUnicode_InternFromString("_SOLVERS");
+    str_entry = PyUnicode_InternFromString("_entry");
+    str_warm_start = PyUnicode_InternFromString("warm_start");
+    str_max_iter = PyUnicode_InternFromString("max_iter");
+    str_exact = PyUnicode_InternFromString("exact");
+    str_return_solution = PyUnicode_InternFromString("return_solution");
+    if (str_active == NULL || str_sides == NULL || str_solvers == NULL || str_entry == NULL
+        || str_warm_start == NULL || str_max_iter == NULL || str_exact == NULL || str_return_solution == NULL)
         return NULL;
     PyObject *m = PyModule_Create(&module);
     if (m == NULL)
@@ -326,13 +512,22 @@ PyMODINIT_FUNC PyInit__entry(void)
         Py_DECREF(m);
         return NULL;
     }
-    for (int i = 0; i < D_SIZE; i++)
-        PyTuple_SET_ITEM(names, i, PyUnicode_FromString(descriptor_names[i]));
-    Py_INCREF(&EntryType);
-    if (PyModule_AddObject(m, "Entry", (PyObject *)&EntryType) < 0
-        || PyModule_AddObject(m, "DESCRIPTOR_FIELDS", names) < 0) {
+    for (int i = 0; i < D_SIZE; i++) {
+        PyObject *name = PyUnicode_FromString(descriptor_names[i]);
+        if (name == NULL) {
+            Py_DECREF(names);
+            Py_DECREF(m);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(names, i, name);
+    }
+    if (PyModule_AddObjectRef(m, "Entry", (PyObject *)&EntryType) < 0
+        || PyModule_AddObjectRef(m, "SolveQP", (PyObject *)&SolveQPType) < 0
+        || PyModule_AddObjectRef(m, "DESCRIPTOR_FIELDS", names) < 0) {
+        Py_DECREF(names);
         Py_DECREF(m);
         return NULL;
     }
+    Py_DECREF(names);
     return m;
 }

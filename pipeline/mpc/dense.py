@@ -45,6 +45,8 @@ first, at ~2 us. The solver's constants travel as two flat buffers (:func:`pipel
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg
 
@@ -58,6 +60,7 @@ from pipeline.mpc.dense_kernel import (
     _STATUS_NAN_BOUND,
     _STATUS_NO_START,
     _STATUS_OTHER_MATRICES,
+    DESCRIPTOR_FIELDS,
     _solve,
     _solve_c,
     _unpack,
@@ -74,6 +77,11 @@ from pipeline.mpc.pldp import (
 try:  # the C entry (setup.py builds it if it can; without it, numba's dispatcher: the same answers, slower)
     from pipeline.mpc import _entry
 except ImportError:  # pragma: no cover - an install without a C compiler
+    _entry = None
+if _entry is not None and _entry.DESCRIPTOR_FIELDS != DESCRIPTOR_FIELDS:  # pragma: no cover - a stale build
+    warnings.warn("pipeline/mpc/_entry.c was built from another version (its call descriptor differs): run "
+                  "`pip install -e .` again; until then PLDP's general solver calls its kernel through numba",
+                  RuntimeWarning, stacklevel=1)
     _entry = None
 
 __all__ = ["STATUS_ITERATION_LIMIT", "STATUS_OPTIMAL", "DenseSolver", "InfeasibleQPError", "solve_problem",
@@ -162,7 +170,7 @@ class DenseSolver:
             m = A.shape[0]
             self.prim, self.sec, self.scale = np.arange(m), np.full(m, -1), np.ones(m)
             self.merged_of, self.factor_of = np.arange(m), np.ones(m)
-        self.tol = validation.positive("tol", tol)
+        self._tol = validation.positive("tol", tol)
         self.Linv = np.ascontiguousarray(scipy.linalg.solve_triangular(L, np.eye(n), lower=True))
         self.C = np.ascontiguousarray((A[self.prim] @ self.Linv.T).reshape(self.prim.size, n))
         # K = C C^T for the dual start's Gram entries (one lookup instead of an n-term product), up to
@@ -175,9 +183,25 @@ class DenseSolver:
         self.Q.flags.writeable = self.A.flags.writeable = self.K.flags.writeable = False
         self._cap = min(self.m, n) + 2  # the working set, or the rows at fault of an infeasible QP
         self._max_iter = 10 * (n + self.m)
-        self._entry = None if _entry is None else _entry.Entry(self._consts, self._index, n, self._cap,
-                                                               self._max_iter, self.tol, _solve_c.address, Solution)
+        self._entry = self._new_entry()
+
+    def _new_entry(self):
         """The C entry of this solver's plain calls (:mod:`pipeline.mpc._entry`), or None (numba's entry only)."""
+        return None if _entry is None else _entry.Entry(self._consts, self._index, self._max_iter, self.tol,
+                                                        _solve_c.address, Solution)
+
+    def __getstate__(self) -> dict:
+        """A pickled or copied solver leaves its C entry behind (it holds raw addresses) and makes its own."""
+        return {name: value for name, value in self.__dict__.items() if name != "_entry"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._entry = self._new_entry()
+
+    @property
+    def tol(self) -> float:
+        """Multiplier tolerance of the optimality check (fixed: the C entry keeps it)."""
+        return self._tol
 
     @property
     def m(self) -> int:
@@ -374,6 +398,12 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
             raise ValueError(f"shapes do not match: Q {Q.shape} and A {A.shape} must be matrices")
         solution = cached_solver(Q, A).solve(p, lb, ub, warm_start=warm_start, max_iter=max_iter, exact=exact)
     return solution if return_solution else solution.u
+
+
+_solve_qp_python = solve_qp
+if _entry is not None:  # its plain calls answered in C (the same answer, ~0.2 us less than a Python function with
+    solve_qp = _entry.SolveQP(_solve_qp_python, globals())  # keywords); every other call, and its signature and
+    # docstring, are the Python function's (pipeline/mpc/_entry.c)
 
 
 def _stacked(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[str]]:

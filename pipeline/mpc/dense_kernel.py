@@ -401,7 +401,8 @@ def _solve_core(consts, index, check, Q_check, A_check, p, lb_user, ub_user, u_s
     if check and not (Q_check.shape[0] == n and Q_check.shape[1] == n and A_check.shape[0] == m_user
                       and A_check.shape[1] == n and _same_bits(Q_check, Q) and _same_bits(A_check, A)):
         return _STATUS_OTHER_MATRICES, 0, 0, -1
-    if p.size != n or lb_user.size != m_user or ub_user.size != m_user:
+    if p.size != n or lb_user.size != m_user or ub_user.size != m_user \
+            or out_f.size < n + min(m, n) + 2 or out_i.size < 2 * (min(m, n) + 2):  # (outputs: the callers' own)
         return _STATUS_BAD_SHAPE, 0, 0, -1
     if start_rows.size != start_sides.size:
         return _STATUS_BAD_WARM, 0, 0, -1

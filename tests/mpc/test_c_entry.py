@@ -52,11 +52,17 @@ def test_both_entries_give_the_same_bits_cold_and_warm(make):
     warm_c = warm_numba = None
     largest = 0
     for _, q, _, lo, hi, _ in forms:
-        _same(c_solver.solve(q, lo, hi), numba_solver.solve(q, lo, hi))
+        cold = c_solver.solve(q, lo, hi)
+        _same(cold, numba_solver.solve(q, lo, hi))
+        _same(c_solver._entry.solve(False, None, None, q, lo, hi, warm_c, True),
+              numba_solver.solve(q, lo, hi, warm_start=warm_numba))  # the C entry itself answers: a Solution
         warm_c = c_solver.solve(q, lo, hi, warm_start=warm_c)
         warm_numba = numba_solver.solve(q, lo, hi, warm_start=warm_numba)
         _same(warm_c, warm_numba)
-        _same(c_solver.solve(q, lo, hi, exact=False), numba_solver.solve(q, lo, hi, exact=False))
+        paper = c_solver._entry.solve(False, None, None, q, lo, hi, warm_c, False)
+        _same(paper, numba_solver.solve(q, lo, hi, warm_start=warm_numba, exact=False))
+        # the C entry answered (its arrays are its own; numba's entry returns views of one output buffer)
+        assert cold.u.base is None and warm_c.u.base is None and warm_numba.u.base is not None
         largest = max(largest, warm_c.active.size)
     assert largest >= 2  # warm starts with active rows were compared, not only unconstrained optima
 
@@ -112,7 +118,7 @@ def test_a_kernel_that_raises_hands_the_call_back_and_numbas_entry_raises_it():
     solver = DenseSolver(np.eye(2), np.eye(2))
     broken_index = solver._index.copy()
     broken_index[0] = 4
-    entry = dense._entry.Entry(solver._consts.copy(), broken_index, 2, solver._cap, solver._max_iter, solver.tol,
+    entry = dense._entry.Entry(solver._consts.copy(), broken_index, solver._max_iter, solver.tol,
                                dense_kernel._solve_c.address, Solution)
     p, lb, ub = np.zeros(2), -np.ones(2), np.ones(2)
     assert entry.solve(False, None, None, p, lb, ub, None, True) == dense_kernel.STATUS_RAISED
@@ -132,6 +138,14 @@ def test_the_answers_own_their_memory_and_no_reference_leaks():
     before = [sys.getrefcount(x) for x in arguments]
     answers = [solver._entry.solve(True, P, rows, q, lo, hi, warm, True) for _ in range(200)]
     assert [sys.getrefcount(x) for x in arguments] == before
+    int_rows = Solution(warm.u.copy(), warm.active.astype(np.int32), warm.sides.copy(), 0, 0)  # read, not plain
+    rows_before = [sys.getrefcount(x) for x in (int_rows.active, int_rows.sides)]
+    for _ in range(200):  # the calls left to numba's entry, and the kernel's failures
+        assert solver._entry.solve(True, P, rows, q, lo, hi, int_rows, True) == NOT_PLAIN
+        assert solver._entry.solve(True, P, rows, q, hi + 1.0, hi + 2.0, warm, True) == STATUS_INFEASIBLE
+        assert solver._entry.solve(True, P + 1.0, rows, q, lo, hi, warm, True) == dense_kernel._STATUS_OTHER_MATRICES
+    assert [sys.getrefcount(x) for x in arguments] == before
+    assert [sys.getrefcount(x) for x in (int_rows.active, int_rows.sides)] == rows_before
     first, second = answers[0], answers[1]
     for name in ("u", "active", "sides", "multipliers"):
         a, b = getattr(first, name), getattr(second, name)
@@ -147,15 +161,81 @@ def test_the_answers_own_their_memory_and_no_reference_leaks():
 
 def test_the_entry_refuses_what_it_cannot_use():
     solver = DenseSolver(np.eye(2), np.eye(2))
-    args = [solver._consts, solver._index, 2, solver._cap, solver._max_iter, solver.tol,
-            dense_kernel._solve_c.address, Solution]
+    args = [solver._consts, solver._index, solver._max_iter, solver.tol, dense_kernel._solve_c.address, Solution]
     frozen = solver._consts.copy()
     frozen.flags.writeable = False
+    no_variables = solver._index.copy()
+    no_variables[0] = 0
 
     class Plain:
         u = active = sides = iterations = status = multipliers = None
 
-    for i, bad, error in ((0, frozen, TypeError), (1, solver._index.astype(np.int32), TypeError), (2, 0, ValueError),
-                          (6, 0, ValueError), (7, Plain, TypeError)):
+    for i, bad, error in ((0, frozen, TypeError), (1, solver._index.astype(np.int32), TypeError),
+                          (1, no_variables, ValueError), (4, 0, ValueError), (5, Plain, TypeError)):
         with pytest.raises(error):
             dense._entry.Entry(*args[:i], bad, *args[i + 1:])
+    with pytest.raises(TypeError, match="already initialised"):
+        solver._entry.__init__(*args)
+    with pytest.raises(RuntimeError, match="not initialised"):
+        dense._entry.Entry.__new__(dense._entry.Entry).solve(False, None, None, np.zeros(2), -np.ones(2),
+                                                              np.ones(2), None, True)
+    with pytest.raises(RuntimeError, match="not initialised"):
+        dense._entry.SolveQP.__new__(dense._entry.SolveQP)(np.eye(2), np.zeros(2), np.eye(2), -np.ones(2),
+                                                           np.ones(2))
+    with pytest.raises(AttributeError):
+        solver.tol = 1e-3  # the C entry keeps the tolerance it was made with
+
+
+def test_a_pickled_or_copied_solver_makes_its_own_entry():
+    import copy
+
+    seq = lipm.sagittal_walk()
+    P, q, rows, lo, hi, _ = dense._stacked(seq.problem(6))
+    solver = DenseSolver(P, rows)
+    ref = solver.solve(q, lo, hi)
+    for twin in (pickle.loads(pickle.dumps(solver)), copy.deepcopy(solver)):
+        assert twin._entry is not None and twin._entry is not solver._entry
+        _same(twin.solve(q, lo, hi), ref)
+        twin._consts[-1] = np.nan  # its buffers are its own: the original's scratch is untouched
+        _same(solver.solve(q, lo, hi), ref)
+
+
+def test_solve_qp_from_c_answers_as_the_python_function(monkeypatch):
+    """solve_qp's plain calls are answered in C (SolveQP); every other call goes to the Python function with the
+    same arguments: the same answers, the same errors, the same cache."""
+    monkeypatch.setattr(dense, "_SOLVERS", [])
+    assert type(solve_qp) is dense._entry.SolveQP and solve_qp.__wrapped__ is dense._solve_qp_python
+    assert solve_qp.__name__ == "solve_qp" and "PLDP" in solve_qp.__doc__
+    seq = lipm.planar_walk(count=8)
+    lower = np.full(seq.h.shape[1], -np.inf)
+    python = dense._solve_qp_python
+    previous = None
+    for k in range(len(seq)):
+        P, q, G, h = seq.P[k], seq.q[k], seq.G[k], seq.h[k]
+        for kwargs in ({}, {"warm_start": previous}, {"exact": False}, {"max_iter": 3}, {"exact": np.True_},
+                       {"warm_start": None if previous is None else previous.u}):
+            for whole in ({}, {"return_solution": True}, {"return_solution": 1}):
+                a, b = solve_qp(P, q, G, lower, h, **kwargs, **whole), python(P, q, G, lower, h, **kwargs, **whole)
+                if whole:
+                    _same(a, b)
+                else:
+                    assert a.tobytes() == b.tobytes()
+        previous = solve_qp(P, q, G, lower, h, warm_start=previous, return_solution=True)
+    matrices = len({(seq.P[k].tobytes(), seq.G[k].tobytes()) for k in range(len(seq))})
+    assert len(dense._SOLVERS) == matrices  # a solver for each (Q, A), none made twice
+    other = np.eye(2), np.zeros(2), np.eye(2), -np.ones(2), np.ones(2)
+    np.testing.assert_array_equal(solve_qp(*other), np.zeros(2))
+    assert len(dense._SOLVERS) == min(matrices + 1, dense._CACHE_SIZE)
+    assert dense._SOLVERS[0].matches(np.eye(2), np.eye(2))
+    monkeypatch.setattr(dense, "_SOLVERS", [])  # a replaced cache is the one read
+    np.testing.assert_array_equal(solve_qp(*other), np.zeros(2))
+    assert len(dense._SOLVERS) == 1
+    with pytest.raises(TypeError, match="warm"):
+        solve_qp(*other, warm=None)
+    with pytest.raises(TypeError):
+        solve_qp(*other[:4])
+    with pytest.raises(InfeasibleQPError):
+        solve_qp(np.eye(2), np.zeros(2), np.eye(2), np.ones(2) * 2, np.ones(2), warm_start=None)
+    with pytest.raises(ValueError, match="exact must be True or False"):
+        solve_qp(*other, exact=None)
+    np.testing.assert_array_equal(solve_qp(*other, **{"".join(["ex", "act"]): True}), np.zeros(2))  # not interned
