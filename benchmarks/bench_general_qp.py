@@ -16,11 +16,11 @@ Repeating a warm call of QP k leaves the solver's kept working-set factor (:mod:
 own final working set, where in a sequence it holds QP k-1's, the warm start's guess itself: the repeats reuse only
 the two sets' common prefix, so the warm times are, if anything, pessimistic.
 
-``--floor`` times instead where a warm ``DenseSolver.solve`` call goes, on the sequence's QP of fewest and of most
-warm iterations: the compiled kernel called in a compiled loop (no Python), the same call from Python (plus the
-crossing of its arguments), the whole ``solve`` (plus the Python around it), and quadprog, each the best of 5 loops
-of 2 000 calls; and what the objects a call returns cost alone, made from Python with no kernel and no crossing
-(the two output arrays, their four views, the Solution): a floor of this API however fast the kernel.
+``--floor`` times instead where a warm ``solve_qp`` call goes, on the sequence's QP of fewest and of most warm
+iterations: the compiled kernel called in a compiled loop (no Python), the C entry's call from Python (its checks,
+the kernel, the Solution and its arrays made in C), the same C entry with a kernel that returns at once (a floor of
+this API however fast the kernel), ``DenseSolver.solve``, ``solve_qp``, the kernel through numba's dispatcher (the
+entry of a build without a C compiler) and quadprog, each the best of 5 loops of 2 000 calls.
 """
 
 from __future__ import annotations
@@ -155,7 +155,7 @@ def run(seq, repeats: int) -> dict:
 
 
 def floor(seq) -> None:
-    """Where a warm ``DenseSolver.solve`` call goes (see the module docstring), printed."""
+    """Where a warm ``solve_qp`` call goes (see the module docstring), printed."""
     forms = [native_forms(seq.problem(k)) for k in range(len(seq))]
     solver = DenseSolver(forms[0]["P"], forms[0]["rows"])
     solutions, previous = [], None
@@ -164,69 +164,86 @@ def floor(seq) -> None:
         solutions.append(previous)
     iterations = [s.iterations for s in solutions[1:]]
     for k in sorted({1 + int(np.argmin(iterations)), 1 + int(np.argmax(iterations))}):
-        kernel, call, solve, ref = _floor_times(solver, forms[k], solutions[k - 1])
-        objects = _solution_objects(solver, solutions[k])
-        print(f"  QP {k} ({solutions[k].iterations} dual iterations, {solutions[k].active.size} active): kernel "
-              f"{kernel:.2f} us, + crossing {call - kernel:.2f}, + Python {solve - call:.2f} = solve {solve:.2f} us; "
-              f"quadprog {ref:.2f} us ({ref / solve:.2f}x; 5x needs {ref / 5:.2f} us); a Solution's own objects "
-              f"(two output arrays, four views, the dataclass) {objects:.2f} us")
+        t = _floor_times(solver, forms[k], solutions[k - 1])
+        line = (f"  QP {k} ({solutions[k].iterations} dual iterations, {solutions[k].active.size} active): kernel "
+                f"{t['kernel']:.2f} us")
+        if "entry" in t:
+            line += (f", + C entry {t['entry'] - t['kernel']:.2f} (alone, a kernel that returns at once: "
+                     f"{t['entry_alone']:.2f})")
+        line += (f", DenseSolver.solve {t['solve']:.2f}, solve_qp {t['solve_qp']:.2f} us; numba's dispatcher call "
+                 f"{t['dispatcher']:.2f} us; quadprog {t['quadprog']:.2f} us ({t['quadprog'] / t['solve_qp']:.2f}x; "
+                 f"5x needs {t['quadprog'] / 5:.2f} us)")
+        print(line)
 
 
-def _solution_objects(solver, solution) -> float:
-    """us to make what a call returns, from Python, with no kernel and no crossing: the two output arrays, the four
-    views of them and the Solution (best of 5 loops of 2 000)."""
-    n, cap, k = solver.n, solver._cap, solution.active.size
-
-    def objects(calls):
-        for _ in range(calls):
-            out_f, out_i = np.empty(n + cap), np.empty(2 * cap, dtype=np.int64)
-            Solution(out_f[:n], out_i[:k], out_i[k:2 * k], 0, 0, out_f[n:n + k])
-
-    objects(1)
-    return 1e6 * min(_timed(objects, 2000) for _ in range(5)) / 2000
-
-
-def _floor_times(solver, f: dict, w) -> tuple[float, float, float, float]:
-    """us per call, best of 5 loops of 2 000: the kernel in a compiled loop, the kernel from Python, the solve,
-    quadprog."""
+def _floor_times(solver, f: dict, w) -> dict:
+    """us per call, best of 5 loops of 2 000: the kernel in a compiled loop (with solve_qp's check of (Q, A)), the
+    C entry's call from Python, a C entry whose kernel returns at once, DenseSolver.solve, solve_qp, the kernel
+    through numba's dispatcher, quadprog."""
     import numba
 
-    from pipeline.mpc.dense import _NO_MATRIX, _NO_START
-    from pipeline.mpc.dense_kernel import _solve
+    from pipeline.mpc import dense
+    from pipeline.mpc.dense import _NO_START
+    from pipeline.mpc.dense_kernel import DESCRIPTOR_FIELDS, _solve, _solve_c
 
     @numba.njit
-    def loop(calls, consts, index, p, lb, ub, rows, sides, max_iter, tol, out_f, out_i):
+    def loop(calls, consts, index, Q, A, p, lb, ub, rows, sides, max_iter, tol, out_f, out_i):
         total = 0
         for _ in range(calls):
-            total += _solve(consts, index, False, np.empty((0, 0)), np.empty((0, 0)), p, lb, ub, np.empty(0), rows,
-                            sides, max_iter, True, tol, True, out_f, out_i)[2]
+            total += _solve(consts, index, True, Q, A, p, lb, ub, np.empty(0), rows, sides, max_iter, True, tol,
+                            True, out_f, out_i)[2]
         return total
 
+    @numba.cfunc(numba.int64(numba.types.CPointer(numba.int64), numba.float64))
+    def returns_at_once(descriptor, tol):  # k = 0 (the descriptor's as the C entry fills it): an empty working set
+        numba.carray(descriptor, len(DESCRIPTOR_FIELDS))
+        return 0
+
     out_f, out_i = np.empty(solver.n + solver._cap), np.empty(2 * solver._cap, dtype=np.int64)
-    args = (solver._consts, solver._index, f["q"], f["lo"], f["hi"], w.active, w.sides, solver._max_iter,
-            solver.tol, out_f, out_i)
+    P, q, rows, lo, hi = f["P"], f["q"], f["rows"], f["lo"], f["hi"]
+    cached = cached_solver(P, rows)
+    args = (cached._consts, cached._index, P, rows, q, lo, hi, w.active, w.sides, cached._max_iter, cached.tol,
+            out_f, out_i)
+    fns = {"kernel": lambda calls: loop(calls, *args)}
+    if dense._entry is not None:
+        entry = cached._entry
+        alone = dense._entry.Entry(cached._consts.copy(), cached._index.copy(), cached._max_iter, cached.tol,
+                                   returns_at_once.address, Solution)
 
-    def kernel(calls):
-        loop(calls, *args)
+        def entry_call(calls):
+            for _ in range(calls):
+                entry.solve(True, P, rows, q, lo, hi, w, True)
 
-    def call(calls):
-        for _ in range(calls):
-            _solve(solver._consts, solver._index, False, _NO_MATRIX, _NO_MATRIX, f["q"], f["lo"], f["hi"], _NO_START,
-                   w.active, w.sides, solver._max_iter, True, solver.tol, True, out_f, out_i)
+        def entry_alone(calls):
+            for _ in range(calls):
+                alone.solve(True, P, rows, q, lo, hi, w, True)
+
+        fns.update(entry=entry_call, entry_alone=entry_alone)
+        assert _solve_c.address  # the kernel the entry calls
 
     def solve(calls):
         for _ in range(calls):
-            solver.solve(f["q"], f["lo"], f["hi"], warm_start=w)
+            cached.solve(q, lo, hi, warm_start=w)
+
+    def solve_qp_call(calls):
+        for _ in range(calls):
+            solve_qp(P, q, rows, lo, hi, warm_start=w)
+
+    def dispatcher(calls):
+        for _ in range(calls):
+            _solve(cached._consts, cached._index, True, P, rows, q, lo, hi, _NO_START, w.active, w.sides,
+                   cached._max_iter, True, cached.tol, True, out_f, out_i)
 
     def reference(calls):
         for _ in range(calls):
             quadprog.solve_qp(*f["quadprog"])
 
-    times = []
-    for fn in (kernel, call, solve, reference):
+    fns.update(solve=solve, solve_qp=solve_qp_call, dispatcher=dispatcher, quadprog=reference)
+    times = {}
+    for name, fn in fns.items():
         fn(1)
-        times.append(1e6 * min(_timed(fn, 2000) for _ in range(5)) / 2000)
-    return tuple(times)
+        times[name] = 1e6 * min(_timed(fn, 2000) for _ in range(5)) / 2000
+    return times
 
 
 def _timed(fn, calls: int) -> float:
@@ -242,6 +259,10 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--floor", action="store_true", help="where a warm call goes, instead of the comparison")
     args = parser.parse_args()
+    from pipeline.mpc import dense
+
+    print("PLDP's entry: " + ("C (pipeline/mpc/_entry.c)" if dense._entry is not None else
+                              "numba's dispatcher (the C entry is not built: pip install -e . with a C compiler)"))
     if args.floor:
         for seq in sequences(args.folder):
             print(f"\n{seq.name}: n = {seq.n}")
