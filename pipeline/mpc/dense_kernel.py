@@ -130,7 +130,7 @@ def _trivial_rows(m):  # pragma: no cover - compiled
     return d_index, d_coef
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # (inlined: see gi_checked)
 def _solve_merged(Linv, LinvT, LT, L, C, CT, K, norms, prim, sec, scale, lb_user, ub_user, p, u_start, start_idx,
                   start_side, max_iter, exact, tol, dual, u, out_idx, out_side, out_mult, lg_dual, nw_dual,
                   factor_rows, work, iwork):  # pragma: no cover - compiled

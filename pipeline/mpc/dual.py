@@ -260,7 +260,7 @@ def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, l
     return status, iterations, k, bad
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # (inlined: its call cost ~10 % of a 16-variable solve)
 def gi_checked(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
                factor_rows, work, in_w):  # pragma: no cover - compiled
     """:func:`gi_solve`, its optimum checked, the KKT conditions of the least-distance problem: every row's distance
