@@ -339,7 +339,7 @@ def _work_sizes(n, m):  # pragma: no cover - compiled
     return cap + floats, 4 * cap + ints
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _unpack(consts, index):  # pragma: no cover - compiled
     """The views of :func:`pack`'s buffers: (n, m, m_user, Q, A, Linv, LinvT, LT, L, C, CT, K, norms, scale,
     factor_of, prim, sec, merged_of, lg, nw, factor_rows, work, iwork); K is (0, m) when the solver keeps none, lg

@@ -31,7 +31,7 @@ from pipeline.mpc.pldp import (
 )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _refactor(C, K, w_idx, w_side, k, lg, nw, start, g_row):  # pragma: no cover - compiled
     """Rows nw[i] = side_i C[w_idx[i]] and the Cholesky factor of their Gram matrix (entries from K = C C^T);
     dependent rows are dropped. Returns the number kept (w_idx, w_side compacted). ``g_row`` (>= k,): scratch.
@@ -53,7 +53,7 @@ def _refactor(C, K, w_idx, w_side, k, lg, nw, start, g_row):  # pragma: no cover
     return kept
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _multipliers(nw, k, lg, v0, bw, lam, rhs, y):  # pragma: no cover - compiled
     """lam = (N N^T)^{-1} (N v0 - b) for the working set's rows N = nw[:k] and bounds bw (the optimum on W is
     v0 - N^T lam). ``rhs``, ``y`` (>= k,): scratch."""
@@ -62,7 +62,7 @@ def _multipliers(nw, k, lg, v0, bw, lam, rhs, y):  # pragma: no cover - compiled
     _gram_solve(lg, k, rhs, y, lam)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _primal(nw, k, lam, v0, v):  # pragma: no cover - compiled
     """v = v0 - N^T lam: the optimum on the working set whose rows are nw[:k], for its multipliers lam (row by row:
     the inner loop over v's entries vectorises; each entry's sum in the order i = 0..k-1)."""
@@ -74,7 +74,7 @@ def _primal(nw, k, lam, v0, v):  # pragma: no cover - compiled
             v[j] -= lam_i * nw[i, j]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _remember(w_idx, w_side, k, factor_rows):  # pragma: no cover - compiled
     """Record that the factor's first k rows are those of (w_idx, w_side): factor_rows = [k, rows (cap), sides
     (cap)]."""
