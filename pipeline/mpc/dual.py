@@ -91,7 +91,7 @@ def gi_work_size(m, n, entries):  # pragma: no cover - compiled
     return 7 * min(entries, n) + 3 * n + 2 * m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def gi_solve(C, CT, K, norms, lb, ub, v0, w_idx, w_side, k, max_iter, v, mult, lg, nw,
              factor_rows, work, in_w):  # pragma: no cover - compiled
     """Goldfarb-Idnani on min 1/2 |v - v0|^2, lb <= C v <= ub (C (m, n) and CT = C^T (n, m), K = C C^T (m, m) once
