@@ -2,6 +2,7 @@
 ProxQP in one run.
 
     python benchmarks/bench_general_qp.py [--folder data/qpsets] [--repeats 15] [--out FILE.json] [--floor]
+                                          [--numba-entry]
 
 The sequences (:mod:`pipeline.mpc.qpsets`: Wieber's LIPM walking MPC, sagittal N = 16 and planar N = 16 / 30, a
 wheeled-inverted-pendulum balancing MPC with 50 inputs, with and without a terminal equality) are read from
@@ -258,11 +259,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--floor", action="store_true", help="where a warm call goes, instead of the comparison")
+    parser.add_argument("--numba-entry", action="store_true",
+                        help="PLDP through numba's dispatcher, as an install without a C compiler")
     args = parser.parse_args()
     from pipeline.mpc import dense
 
+    if args.numba_entry:
+        dense._entry = None  # the solvers built from now on have no C entry (solve_qp's plain calls then fall back)
     print("PLDP's entry: " + ("C (pipeline/mpc/_entry.c)" if dense._entry is not None else
-                              "numba's dispatcher (the C entry is not built: pip install -e . with a C compiler)"))
+                              "numba's dispatcher (--numba-entry, or the C entry is not built: pip install -e . "
+                              "with a C compiler)"))
     if args.floor:
         for seq in sequences(args.folder):
             print(f"\n{seq.name}: n = {seq.n}")
