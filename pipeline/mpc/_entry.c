@@ -52,6 +52,7 @@ static const char *descriptor_names[] = {
 #undef X
 };
 
+#define ENTRY_VERSION 2  /* pipeline.mpc.dense.ENTRY_VERSION: raised with any change of this module's API */
 #define STATUS_OPTIMAL 0
 #define STATUS_ITERATION_LIMIT 1
 #define NOT_PLAIN -1
@@ -172,13 +173,27 @@ static PyObject *entry_solve(Entry *self, PyObject *check, PyObject *Q, PyObject
         PyErr_SetString(PyExc_RuntimeError, "PLDP kernel returned a working set of impossible size");
         return NULL;
     }
+    /* The answer first moves out of the solver's buffers: an allocation below may start a garbage collection
+     * whose finaliser calls this solver again. On the stack when small (a 16-variable QP: 38 doubles). */
+    double small[512], *f = small;
+    size_t f_size = (size_t)(n + k), i_size = (size_t)(2 * k);
+    if (f_size + i_size > 512) {
+        f = PyMem_Malloc((f_size + i_size) * sizeof(double));
+        if (f == NULL)
+            return PyErr_NoMemory();
+    }
+    int64_t *ints = (int64_t *)(f + f_size);  /* (doubles and int64 are both 8 bytes) */
+    memcpy(f, self->out_f, f_size * sizeof(double));
+    memcpy(ints, self->out_i, i_size * sizeof(int64_t));
     PyObject *values[N_FIELDS];
-    values[0] = new_array(n, NPY_DOUBLE, self->out_f, n * sizeof(double));
-    values[1] = new_array(k, NPY_INT64, self->out_i, k * sizeof(int64_t));
-    values[2] = new_array(k, NPY_INT64, self->out_i + k, k * sizeof(int64_t));
+    values[0] = new_array(n, NPY_DOUBLE, f, n * sizeof(double));
+    values[1] = new_array(k, NPY_INT64, ints, k * sizeof(int64_t));
+    values[2] = new_array(k, NPY_INT64, ints + k, k * sizeof(int64_t));
     values[3] = PyLong_FromLongLong(d[D_iterations]);
     values[4] = PyLong_FromLongLong(status);
-    values[5] = new_array(k, NPY_DOUBLE, self->out_f + n, k * sizeof(double));
+    values[5] = new_array(k, NPY_DOUBLE, f + n, k * sizeof(double));
+    if (f != small)
+        PyMem_Free(f);
     PyTypeObject *type = (PyTypeObject *)self->solution_type;
     PyObject *solution = NULL;
     int i;
@@ -287,6 +302,7 @@ static int Entry_traverse(Entry *self, visitproc visit, void *arg)
 
 static int Entry_clear(Entry *self)
 {
+    self->kernel = NULL;  /* a call after a clear raises instead of reading the buffers it released */
     Py_CLEAR(self->consts);
     Py_CLEAR(self->index);
     Py_CLEAR(self->solution_type);
@@ -365,7 +381,9 @@ static PyObject *SolveQP_vectorcall(SolveQP *self, PyObject *const *args, size_t
     PyObject *solvers = PyDict_GetItemWithError(self->namespace, str_solvers);  /* borrowed */
     if (solvers == NULL || !PyList_CheckExact(solvers) || PyList_GET_SIZE(solvers) == 0)
         goto general_or_error;
-    PyObject *entry = PyObject_GetAttr(PyList_GET_ITEM(solvers, 0), str_entry);
+    PyObject *solver = Py_NewRef(PyList_GET_ITEM(solvers, 0));  /* held: the list may change meanwhile */
+    PyObject *entry = PyObject_GetAttr(solver, str_entry);
+    Py_DECREF(solver);
     if (entry == NULL)
         return NULL;
     PyObject *solution = NULL;
@@ -458,7 +476,18 @@ static PyObject *SolveQP_forward(SolveQP *self, void *name)
     return PyObject_GetAttrString(self->fallback, (const char *)name);
 }
 
+static PyObject *SolveQP_reduce(SolveQP *self, PyObject *unused)
+{
+    return PyUnicode_FromString("solve_qp");  /* pickled and copied as the module's global (pickle checks it) */
+}
+
+static PyMethodDef SolveQP_methods[] = {
+    {"__reduce__", (PyCFunction)SolveQP_reduce, METH_NOARGS, NULL},
+    {NULL, NULL, 0, NULL},
+};
+
 static PyGetSetDef SolveQP_getset[] = {
+    {"__module__", (getter)SolveQP_forward, NULL, NULL, "__module__"},
     {"__wrapped__", (getter)SolveQP_forward, NULL, NULL, "__wrapped__"},
     {"__doc__", (getter)SolveQP_forward, NULL, NULL, "__doc__"},
     {"__name__", (getter)SolveQP_forward, NULL, NULL, "__name__"},
@@ -479,6 +508,7 @@ static PyTypeObject SolveQPType = {
     .tp_traverse = (traverseproc)SolveQP_traverse,
     .tp_clear = (inquiry)SolveQP_clear,
     .tp_getset = SolveQP_getset,
+    .tp_methods = SolveQP_methods,
 };
 
 static struct PyModuleDef module = {
@@ -523,7 +553,8 @@ PyMODINIT_FUNC PyInit__entry(void)
     }
     if (PyModule_AddObjectRef(m, "Entry", (PyObject *)&EntryType) < 0
         || PyModule_AddObjectRef(m, "SolveQP", (PyObject *)&SolveQPType) < 0
-        || PyModule_AddObjectRef(m, "DESCRIPTOR_FIELDS", names) < 0) {
+        || PyModule_AddObjectRef(m, "DESCRIPTOR_FIELDS", names) < 0
+        || PyModule_AddIntConstant(m, "VERSION", ENTRY_VERSION) < 0) {
         Py_DECREF(names);
         Py_DECREF(m);
         return NULL;

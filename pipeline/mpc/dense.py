@@ -39,8 +39,10 @@ pays the factorisation once (the most recent solver's matrices are compared with
 call, bit for bit); :func:`solve_problem` takes and returns qpsolvers' ``Problem`` and ``Solution``.
 
 A call hands its arrays to the compiled kernel as they are when they are C-contiguous float64 (int64 for a
-warm start's rows); anything else (lists, other dtypes, strided or read-only arrays) is copied into that form
-first, at ~2 us. The solver's constants travel as two flat buffers (:func:`pipeline.mpc.dense_kernel.pack`).
+warm start's rows), from C (:mod:`pipeline.mpc._entry`, which also takes read-only ones) or, without it or for a
+call it does not take, through numba's dispatcher; anything else (lists, other dtypes, strided arrays, and
+read-only ones on numba's path) is copied into that form first, at ~2 us. The solver's constants travel as two
+flat buffers (:func:`pipeline.mpc.dense_kernel.pack`).
 """
 
 from __future__ import annotations
@@ -74,15 +76,28 @@ from pipeline.mpc.pldp import (
     Solution,
 )
 
+ENTRY_VERSION = 2
+"""The version of pipeline/mpc/_entry.c this module calls (its ``VERSION``): raised with any change of its API."""
+
+
+def _usable_entry(module):
+    """``module`` (the built C entry) if it is this version's (its ``VERSION`` and call descriptor), else None with
+    a warning: a build left from another version would be called with other arguments."""
+    if module is None:
+        return None
+    if getattr(module, "VERSION", None) != ENTRY_VERSION \
+            or getattr(module, "DESCRIPTOR_FIELDS", None) != DESCRIPTOR_FIELDS:
+        warnings.warn("pipeline/mpc/_entry.c was built from another version of blink: run `pip install -e .` again; "
+                      "until then PLDP's general solver calls its kernel through numba", RuntimeWarning, stacklevel=2)
+        return None
+    return module
+
+
 try:  # the C entry (setup.py builds it if it can; without it, numba's dispatcher: the same answers, slower)
     from pipeline.mpc import _entry
 except ImportError:  # pragma: no cover - an install without a C compiler
     _entry = None
-if _entry is not None and _entry.DESCRIPTOR_FIELDS != DESCRIPTOR_FIELDS:  # pragma: no cover - a stale build
-    warnings.warn("pipeline/mpc/_entry.c was built from another version (its call descriptor differs): run "
-                  "`pip install -e .` again; until then PLDP's general solver calls its kernel through numba",
-                  RuntimeWarning, stacklevel=1)
-    _entry = None
+_entry = _usable_entry(_entry)
 
 __all__ = ["STATUS_ITERATION_LIMIT", "STATUS_OPTIMAL", "DenseSolver", "InfeasibleQPError", "solve_problem",
            "solve_qp"]

@@ -1,9 +1,14 @@
 """The C entry of the general solver (pipeline/mpc/_entry.c): built where a C compiler is, the same answers as
 numba's entry to the bit, the calls it does not take left to numba's, no reference leaked."""
 
+import copy
+import inspect
 import pickle
 import shutil
 import sys
+import sysconfig
+import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +21,9 @@ from pipeline.mpc.qpsets import lipm, wip
 
 NOT_PLAIN = -1
 
-pytestmark = pytest.mark.skipif(dense._entry is None and shutil.which("cc") is None,
-                                reason="no C compiler: the C entry cannot be built here")
+CAN_BUILD = shutil.which("cc") is not None and (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file()
+pytestmark = pytest.mark.skipif(dense._entry is None and not CAN_BUILD,
+                                reason="no C compiler or no Python headers: the C entry cannot be built here")
 
 
 def test_the_c_entry_is_built_and_its_descriptor_is_the_kernels():
@@ -97,7 +103,7 @@ def test_calls_the_c_entry_does_not_take_go_to_numbas_entry():
                  (1, None, None, q, lower, h, None, True),
                  (True, P.tolist(), G, q, lower, h, None, True)):
         assert entry.solve(*args) == NOT_PLAIN
-    assert entry.solve(True, P, G, q, lower, h, None, True) is not None
+    assert isinstance(entry.solve(True, P, G, q, lower, h, None, True), Solution)
     assert entry.solve(True, P + 1.0, G, q, lower, h, None, True) == dense_kernel._STATUS_OTHER_MATRICES
     assert entry.solve(False, None, None, q, h + 1.0, h + 2.0, None, True) == STATUS_INFEASIBLE
     with pytest.raises(InfeasibleQPError):
@@ -187,8 +193,6 @@ def test_the_entry_refuses_what_it_cannot_use():
 
 
 def test_a_pickled_or_copied_solver_makes_its_own_entry():
-    import copy
-
     seq = lipm.sagittal_walk()
     P, q, rows, lo, hi, _ = dense._stacked(seq.problem(6))
     solver = DenseSolver(P, rows)
@@ -239,3 +243,53 @@ def test_solve_qp_from_c_answers_as_the_python_function(monkeypatch):
     with pytest.raises(ValueError, match="exact must be True or False"):
         solve_qp(*other, exact=None)
     np.testing.assert_array_equal(solve_qp(*other, **{"".join(["ex", "act"]): True}), np.zeros(2))  # not interned
+
+
+def test_solve_qp_answers_its_plain_calls_in_c_and_leaks_nothing(monkeypatch):
+    """A SolveQP whose fallback records its calls: the plain calls never reach it, the others always do (with the
+    same arguments); the arguments' reference counts are unchanged after many calls of each kind."""
+    monkeypatch.setattr(dense, "_SOLVERS", [])
+    seen = []
+
+    def spy(*args, **kwargs):
+        seen.append(sorted(kwargs))  # the keywords only: holding the arguments would change their counts
+        return dense._solve_qp_python(*args, **kwargs)
+
+    fast = dense._entry.SolveQP(spy, vars(dense))
+    seq = lipm.sagittal_walk()
+    P, q, rows, lo, hi, _ = dense._stacked(seq.problem(6))
+    warm = fast(P, q, rows, lo, hi, return_solution=True)  # the first call of a (Q, A): no solver yet
+    assert len(seen) == 1 and isinstance(warm, Solution)
+    arguments = (P, q, rows, lo, hi, warm, warm.active, warm.sides)
+    before = [sys.getrefcount(x) for x in arguments]
+    for _ in range(200):
+        fast(P, q, rows, lo, hi, warm_start=warm)
+        fast(P, q, rows, lo, hi, warm_start=warm, exact=False, return_solution=True)
+    assert len(seen) == 1 and [sys.getrefcount(x) for x in arguments] == before
+    for _ in range(50):
+        fast(P, q, rows, lo, hi, warm_start=warm, max_iter=5)
+        fast(P, q, rows, lo, hi, warm_start=warm.u)
+        with pytest.raises(InfeasibleQPError):
+            fast(P, q, rows, hi + 1.0, hi + 2.0)
+    assert len(seen) == 151 and seen[-3] == ["max_iter", "warm_start"]
+    assert [sys.getrefcount(x) for x in arguments] == before
+
+
+def test_solve_qp_pickles_copies_and_shows_its_signature():
+    assert pickle.loads(pickle.dumps(solve_qp)) is solve_qp
+    assert copy.copy(solve_qp) is solve_qp and copy.deepcopy(solve_qp) is solve_qp
+    assert solve_qp.__module__ == "pipeline.mpc.dense" and solve_qp.__qualname__ == "solve_qp"
+    assert list(inspect.signature(solve_qp).parameters) == ["Q", "p", "A", "lb", "ub", "warm_start", "max_iter",
+                                                            "exact", "return_solution"]
+
+
+def test_a_build_of_another_version_is_not_used():
+    """A stale build (another VERSION or call descriptor) would be called with other arguments: refused, with a
+    warning, and the solver falls back to numba's entry."""
+    assert dense._usable_entry(dense._entry) is dense._entry
+    assert dense._usable_entry(None) is None
+    for fake in (types.SimpleNamespace(VERSION=dense.ENTRY_VERSION - 1, DESCRIPTOR_FIELDS=dense.DESCRIPTOR_FIELDS),
+                 types.SimpleNamespace(VERSION=dense.ENTRY_VERSION, DESCRIPTOR_FIELDS=dense.DESCRIPTOR_FIELDS[:-1]),
+                 types.SimpleNamespace(DESCRIPTOR_FIELDS=dense.DESCRIPTOR_FIELDS)):
+        with pytest.warns(RuntimeWarning, match="another version"):
+            assert dense._usable_entry(fake) is None
