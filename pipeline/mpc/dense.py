@@ -395,18 +395,9 @@ def solve_qp(Q, p, A, lb, ub, *, warm_start=None, max_iter: int | None = None, e
     point u. Raises :class:`InfeasibleQPError` (with ``rows``) if the constraints cannot all hold; ``max_iter``
     stops early at a feasible point (status ``STATUS_ITERATION_LIMIT``).
     """
-    # the most recent solver first, its (Q, A) compared inside the compiled call (a sequence's hot path), from C
-    # when the call is the C entry's plain case
-    solution = None
-    if _SOLVERS:
-        entry = _SOLVERS[0]._entry
-        if max_iter is None and entry is not None:
-            solution = entry.solve(True, Q, A, p, lb, ub, warm_start, exact)
-            if type(solution) is not Solution:
-                solution = None if solution == _STATUS_OTHER_MATRICES else \
-                    _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact)
-        else:
-            solution = _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact)
+    # the most recent solver first, its (Q, A) compared inside the compiled call (a sequence's hot path; its plain
+    # calls are answered in C before they reach this function, see below)
+    solution = _SOLVERS[0]._solve(True, Q, A, p, lb, ub, warm_start, max_iter, exact) if _SOLVERS else None
     if solution is None:
         Q, A = _real(Q, "Q"), _real(A, "A")
         if Q.ndim != 2 or A.ndim != 2:

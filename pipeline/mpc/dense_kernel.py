@@ -493,7 +493,6 @@ DESCRIPTOR_FIELDS = ("consts", "consts_size", "index", "index_size", "check", "Q
 """The int64 fields of the C entry's call descriptor, in order (addresses of C-contiguous arrays and their sizes;
 the last three are written by :func:`_solve_c`): ``pipeline/mpc/_entry.c`` keeps the same list (a test compares
 them)."""
-_D = {name: i for i, name in enumerate(DESCRIPTOR_FIELDS)}
 (_D_CONSTS, _D_CONSTS_SIZE, _D_INDEX, _D_INDEX_SIZE, _D_CHECK, _D_Q, _D_Q_ROWS, _D_Q_COLS, _D_A, _D_A_ROWS,
  _D_A_COLS, _D_P, _D_P_SIZE, _D_LB, _D_LB_SIZE, _D_UB, _D_UB_SIZE, _D_ROWS, _D_ROWS_SIZE, _D_SIDES, _D_SIDES_SIZE,
  _D_MAX_ITER, _D_EXACT, _D_DUAL, _D_OUT_F, _D_OUT_F_SIZE, _D_OUT_I, _D_OUT_I_SIZE, _D_ITERATIONS, _D_K,
