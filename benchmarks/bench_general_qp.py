@@ -185,7 +185,7 @@ def _floor_times(solver, f: dict, w) -> dict:
 
     from pipeline.mpc import dense
     from pipeline.mpc.dense import _NO_START
-    from pipeline.mpc.dense_kernel import DESCRIPTOR_FIELDS, _solve, _solve_c
+    from pipeline.mpc.dense_kernel import DESCRIPTOR_FIELDS, _solve
 
     @numba.njit
     def loop(calls, consts, index, Q, A, p, lb, ub, rows, sides, max_iter, tol, out_f, out_i):
@@ -220,7 +220,6 @@ def _floor_times(solver, f: dict, w) -> dict:
                 alone.solve(True, P, rows, q, lo, hi, w, True)
 
         fns.update(entry=entry_call, entry_alone=entry_alone)
-        assert _solve_c.address  # the kernel the entry calls
 
     def solve(calls):
         for _ in range(calls):

@@ -24,7 +24,8 @@
  *     then takes numba's entry, which reports each of them.
  *
  * The call holds the GIL throughout (as numba's entry does): one solver answers one call at a time, so the
- * entry's output scratch, like the kernel's, is the solver's own.
+ * kernel's scratch is the solver's own. Its outputs go to a buffer of the call itself (on the stack when small),
+ * from which the answer's arrays are made: nothing of a call stays in the entry.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -70,11 +71,11 @@ typedef struct {
     double tol;
     Py_ssize_t n, cap;
     int64_t max_iter;
-    double *out_f;   /* (n + cap,) */
-    int64_t *out_i;  /* (2 cap,) */
 } Entry;
 
 static PyObject *str_active, *str_sides;
+static double no_matrix[1];  /* the valid memory of arguments the kernel does not read (sizes 0) */
+static int64_t no_rows[1];
 
 /* Whether o is an exact ndarray of ndim dimensions, native type_num entries, C order and aligned. */
 static inline int plain(PyObject *o, int ndim, int type_num)
@@ -121,13 +122,13 @@ static PyObject *entry_solve(Entry *self, PyObject *check, PyObject *Q, PyObject
         d[D_A_rows] = PyArray_DIM((PyArrayObject *)A, 0);
         d[D_A_cols] = PyArray_DIM((PyArrayObject *)A, 1);
     } else {  /* not read: empty matrices over valid memory */
-        d[D_Q] = d[D_A] = (int64_t)(intptr_t)self->out_f;
+        d[D_Q] = d[D_A] = (int64_t)(intptr_t)no_matrix;
         d[D_Q_rows] = d[D_Q_cols] = d[D_A_rows] = d[D_A_cols] = 0;
     }
     put(d, D_p, p);
     put(d, D_lb, lb);
     put(d, D_ub, ub);
-    d[D_rows] = d[D_sides] = (int64_t)(intptr_t)self->out_i;
+    d[D_rows] = d[D_sides] = (int64_t)(intptr_t)no_rows;
     d[D_rows_size] = d[D_sides_size] = 0;
     PyObject *active = NULL, *sides = NULL;
     if (warm != Py_None) {
@@ -157,45 +158,47 @@ static PyObject *entry_solve(Entry *self, PyObject *check, PyObject *Q, PyObject
     d[D_index_size] = PyArray_DIM((PyArrayObject *)self->index, 0);
     d[D_max_iter] = self->max_iter;
     d[D_exact] = d[D_dual] = exact == Py_True;  /* no iteration limit: an exact solve takes the dual start */
-    d[D_out_f] = (int64_t)(intptr_t)self->out_f;
-    d[D_out_f_size] = self->n + self->cap;
-    d[D_out_i] = (int64_t)(intptr_t)self->out_i;
-    d[D_out_i_size] = 2 * self->cap;
+    /* The kernel's outputs: n + cap doubles, then 2 cap int64 (both 8 bytes), in this call's own buffer, so that
+     * an allocation below, which may start a garbage collection whose finaliser calls this solver again, cannot
+     * overwrite them. On the stack when small (a 16-variable QP: 70 words). */
+    Py_ssize_t n = self->n, cap = self->cap, words = n + 3 * cap;
+    double small[512], *out_f = small;
+    if (words > 512) {
+        out_f = PyMem_Malloc(words * sizeof(double));
+        if (out_f == NULL) {
+            Py_XDECREF(active);
+            Py_XDECREF(sides);
+            return PyErr_NoMemory();
+        }
+    }
+    int64_t *out_i = (int64_t *)(out_f + n + cap);
+    d[D_out_f] = (int64_t)(intptr_t)out_f;
+    d[D_out_f_size] = n + cap;
+    d[D_out_i] = (int64_t)(intptr_t)out_i;
+    d[D_out_i_size] = 2 * cap;
     d[D_iterations] = d[D_k] = 0;
     d[D_bad] = -1;
     int64_t status = self->kernel(d, self->tol);
     Py_XDECREF(active);  /* the warm start's arrays were read by the kernel only */
     Py_XDECREF(sides);
-    if (status != STATUS_OPTIMAL && status != STATUS_ITERATION_LIMIT)
-        return PyLong_FromLongLong(status);
-    Py_ssize_t n = self->n, k = (Py_ssize_t)d[D_k];
-    if (k < 0 || k > self->cap) {
+    PyObject *solution = NULL;
+    Py_ssize_t k = (Py_ssize_t)d[D_k];
+    if (status != STATUS_OPTIMAL && status != STATUS_ITERATION_LIMIT) {
+        solution = PyLong_FromLongLong(status);
+        goto free_buffer;
+    }
+    if (k < 0 || k > cap) {
         PyErr_SetString(PyExc_RuntimeError, "PLDP kernel returned a working set of impossible size");
-        return NULL;
+        goto free_buffer;
     }
-    /* The answer first moves out of the solver's buffers: an allocation below may start a garbage collection
-     * whose finaliser calls this solver again. On the stack when small (a 16-variable QP: 38 doubles). */
-    double small[512], *f = small;
-    size_t f_size = (size_t)(n + k), i_size = (size_t)(2 * k);
-    if (f_size + i_size > 512) {
-        f = PyMem_Malloc((f_size + i_size) * sizeof(double));
-        if (f == NULL)
-            return PyErr_NoMemory();
-    }
-    int64_t *ints = (int64_t *)(f + f_size);  /* (doubles and int64 are both 8 bytes) */
-    memcpy(f, self->out_f, f_size * sizeof(double));
-    memcpy(ints, self->out_i, i_size * sizeof(int64_t));
     PyObject *values[N_FIELDS];
-    values[0] = new_array(n, NPY_DOUBLE, f, n * sizeof(double));
-    values[1] = new_array(k, NPY_INT64, ints, k * sizeof(int64_t));
-    values[2] = new_array(k, NPY_INT64, ints + k, k * sizeof(int64_t));
+    values[0] = new_array(n, NPY_DOUBLE, out_f, n * sizeof(double));
+    values[1] = new_array(k, NPY_INT64, out_i, k * sizeof(int64_t));
+    values[2] = new_array(k, NPY_INT64, out_i + k, k * sizeof(int64_t));
     values[3] = PyLong_FromLongLong(d[D_iterations]);
     values[4] = PyLong_FromLongLong(status);
-    values[5] = new_array(k, NPY_DOUBLE, f + n, k * sizeof(double));
-    if (f != small)
-        PyMem_Free(f);
+    values[5] = new_array(k, NPY_DOUBLE, out_f + n, k * sizeof(double));
     PyTypeObject *type = (PyTypeObject *)self->solution_type;
-    PyObject *solution = NULL;
     int i;
     for (i = 0; i < N_FIELDS; i++)
         if (values[i] == NULL)
@@ -211,6 +214,9 @@ static PyObject *entry_solve(Entry *self, PyObject *check, PyObject *Q, PyObject
 done:
     for (i = 0; i < N_FIELDS; i++)
         Py_XDECREF(values[i]);
+free_buffer:
+    if (out_f != small)
+        PyMem_Free(out_f);
     return solution;
 }
 
@@ -269,23 +275,12 @@ static int Entry_init(Entry *self, PyObject *args, PyObject *kwds)
             return -1;
         }
     }
-    Py_ssize_t cap = (Py_ssize_t)(m < n ? m : n) + 2;  /* the kernel's: the largest working set, or rows at fault */
-    double *out_f = PyMem_Malloc((n + cap) * sizeof(double));
-    int64_t *out_i = PyMem_Malloc(2 * cap * sizeof(int64_t));
-    if (out_f == NULL || out_i == NULL) {
-        PyMem_Free(out_f);
-        PyMem_Free(out_i);
-        PyErr_NoMemory();
-        return -1;
-    }
     memcpy(self->members, members, sizeof members);
-    self->out_f = out_f;
-    self->out_i = out_i;
     self->consts = Py_NewRef(consts);
     self->index = Py_NewRef(index);
     self->solution_type = Py_NewRef(solution_type);
     self->n = (Py_ssize_t)n;
-    self->cap = cap;
+    self->cap = (Py_ssize_t)(m < n ? m : n) + 2;  /* the kernel's: the largest working set, or rows at fault */
     self->max_iter = max_iter;
     self->tol = tol;
     self->kernel = (kernel_fn)(intptr_t)address;  /* last: a solve checks it */
@@ -313,8 +308,6 @@ static void Entry_dealloc(Entry *self)
 {
     PyObject_GC_UnTrack(self);
     Entry_clear(self);
-    PyMem_Free(self->out_f);
-    PyMem_Free(self->out_i);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
